@@ -82,6 +82,65 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from exotraj.export.plan_files import plan_summary, write_plan
+    from exotraj.model import Exoskeleton
+    from exotraj.protocol import find_exercise, load_protocol
+    from exotraj.reference.plan import patient_for, plan_protocol
+
+    exo = Exoskeleton()
+    if (args.exercise is None) == (args.protocol is None):
+        raise ExotrajUsageError("give exactly one of --exercise NAME or --protocol FILE")
+    path = find_exercise(args.exercise) if args.exercise else args.protocol
+    protocol = load_protocol(path, exo)
+    patient = patient_for(protocol, args.height_m, args.mass_kg)
+    out = args.out or Path("out") / protocol.name
+    if not args.json:
+        print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
+              f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
+    plan = plan_protocol(protocol, patient, exo)
+    write_plan(plan, out)
+    summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
+    if args.json:
+        print(json.dumps(summary))
+        return EXIT_OK
+    print(f"{protocol.name}: {summary['n_samples']} samples at {protocol.rate_hz:g} Hz; "
+          f"ZMP {summary['zmp_min_m']:+.3f}..{summary['zmp_max_m']:+.3f} m in the support "
+          f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m (margin "
+          f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
+    for note in plan.notes:
+        print(f"note: {note}")
+    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
+          "model.urdf, plan.png)")
+    return EXIT_OK
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from exotraj.protocol import list_exercises
+
+    rows = list_exercises()
+    width = max(len(name) for name, _ in rows)
+    for name, description in rows:
+        print(f"{name:<{width}}  {description}")
+    return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from exotraj.protocol import validate_protocol_file
+
+    problems = validate_protocol_file(args.file)
+    if problems:
+        for line in problems:
+            print(line, file=sys.stderr)
+        return EXIT_INVALID
+    print(f"{args.file}: valid")
+    return EXIT_OK
+
+
+class ExotrajUsageError(ExotrajError):
+    """A wrong combination of command-line options."""
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="exotraj", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"exotraj {__version__}")
@@ -94,6 +153,24 @@ def _parser() -> argparse.ArgumentParser:
     urdf.add_argument("--out", type=Path, default=Path("out/urdf"), help="output folder")
     urdf.add_argument("--json", action="store_true", help="print one JSON object")
     urdf.set_defaults(run=_cmd_urdf)
+
+    plan = sub.add_parser("plan", help="plan the references of one exercise")
+    plan.add_argument("--exercise", help="a shipped exercise (see `exotraj list`)")
+    plan.add_argument("--protocol", type=Path, help="a protocol TOML file")
+    plan.add_argument("--height-m", type=float, default=None,
+                      help="patient height [m] (default: the protocol's, else 1.75)")
+    plan.add_argument("--mass-kg", type=float, default=None,
+                      help="patient mass [kg] (default: the protocol's, else 75)")
+    plan.add_argument("--out", type=Path, default=None, help="output folder (out/NAME)")
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+    plan.set_defaults(run=_cmd_plan)
+
+    listing = sub.add_parser("list", help="list the shipped exercises")
+    listing.set_defaults(run=_cmd_list)
+
+    validate = sub.add_parser("validate", help="check a protocol file without planning")
+    validate.add_argument("file", type=Path)
+    validate.set_defaults(run=_cmd_validate)
     return parser
 
 

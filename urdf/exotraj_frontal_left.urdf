@@ -54,7 +54,7 @@
   </joint>
   <link name="right_thigh">
     <inertial>
-      <origin xyz="0 0.004202004837 -0.19385625" rpy="0 0 0" />
+      <origin xyz="0 -0.004202004837 -0.19385625" rpy="0 0 0" />
       <mass value="10.5" />
       <inertia ixx="0.1952397629" ixy="0" ixz="0" iyy="0.1952397629" iyz="0" izz="0.02797744691" />
     </inertial>
@@ -69,13 +69,13 @@
   </joint>
   <link name="right_shank">
     <inertial>
-      <origin xyz="0 0.004268391281 -0.1969189374" rpy="0 0 0" />
+      <origin xyz="0 -0.004268391281 -0.1969189374" rpy="0 0 0" />
       <mass value="5.4875" />
       <inertia ixx="0.09336563368" ixy="0" ixz="0" iyy="0.09336563368" iyz="0" izz="0.01276774045" />
     </inertial>
   </link>
   <joint name="right_knee_pitch" type="revolute">
-    <origin xyz="0 0.009293533605 -0.42875" rpy="0 0 0" />
+    <origin xyz="0 -0.009293533605 -0.42875" rpy="0 0 0" />
     <parent link="right_thigh" />
     <child link="right_shank" />
     <axis xyz="0 -1 0" />
@@ -90,7 +90,7 @@
     </inertial>
   </link>
   <joint name="right_foot_frame" type="fixed">
-    <origin xyz="0 0.009331466395 -0.49875" rpy="0 0 0" />
+    <origin xyz="0 -0.009331466395 -0.49875" rpy="0 0 0" />
     <parent link="right_shank" />
     <child link="right_foot" />
   </joint>

@@ -8,6 +8,7 @@
 - ``frame_position(name)``: ``<name>_position(q) -> (3,)`` [m] and
   ``<name>_jacobian(q) -> (3, n)`` [m/rad] of any Pinocchio frame,
 - ``gravity(q) -> (n,)``: generalized gravity [N m] (= ``pin.computeGeneralizedGravity``),
+- ``inverse_dynamics(q, v, a) -> (n,), (n, n)``: joint torques [N m] and the mass matrix,
 - ``zmp(q, v, a) -> (2,)``: the centre of pressure of the ground reaction on the floor plane
   z = 0 [m] (x, y), from the rate of change of linear and angular momentum of every body,
 - ``link_attitudes(theta) -> (n,)``: the link attitudes of [0041] for a serial planar chain.
@@ -238,13 +239,7 @@ class SymbolicModel:
                 com = self._kin.positions[i] + rot @ ca.SX(inertia.lever)
                 vel = ca.jtimes(com, self.q, v)
                 acc = ca.jtimes(com, self.q, a) + ca.jtimes(vel, self.q, v)
-                # Angular velocity: the sum of the joint axes (world) times their rates.
-                omega = ca.SX.zeros(3)
-                j = i
-                while j > 0:
-                    axis_world = self._kin.rotations[j] @ ca.SX(_axis(model.joints[j]))
-                    omega += axis_world * v[model.joints[j].idx_v]
-                    j = model.parents[j]
+                omega = self._angular_velocity(i, v)
                 inertia_world = rot @ ca.SX(inertia.inertia) @ rot.T
                 ang_mom = inertia_world @ omega
                 d_ang_mom = ca.jtimes(ang_mom, self.q, v) + ca.jtimes(ang_mom, v, a)
@@ -257,6 +252,53 @@ class SymbolicModel:
                                ["zmp_m", "ground_force_n", "ground_moment_nm"])
 
         return self._function("zmp", build)
+
+    def _angular_velocity(self, i: int, v: ca.SX) -> ca.SX:
+        """World angular velocity of body i: the sum of its ancestors' joint axes x rates."""
+        model = self.robot.model
+        omega = ca.SX.zeros(3)
+        j = i
+        while j > 0:
+            omega += self._kin.rotations[j] @ ca.SX(_axis(model.joints[j])) * \
+                v[model.joints[j].idx_v]
+            j = model.parents[j]
+        return omega
+
+    def kinetic_energy_expr(self, v: ca.SX) -> ca.SX:
+        """Kinetic energy of the moving bodies [J] at joint rates ``v`` [rad/s]."""
+        model = self.robot.model
+        energy = ca.SX(0.0)
+        for i in range(1, model.njoints):
+            inertia = model.inertias[i]
+            if inertia.mass <= 0.0:
+                continue
+            rot = self._kin.rotations[i]
+            com = self._kin.positions[i] + rot @ ca.SX(inertia.lever)
+            vel = ca.jtimes(com, self.q, v)
+            omega = self._angular_velocity(i, v)
+            inertia_world = rot @ ca.SX(inertia.inertia) @ rot.T
+            energy += 0.5 * inertia.mass * ca.dot(vel, vel) + 0.5 * ca.dot(
+                omega, inertia_world @ omega)
+        return energy
+
+    @property
+    def inverse_dynamics(self) -> ca.Function:
+        """tau = M(q) a + C(q, v) v + g(q) [N m] (rigid bodies; as ``pin.rnea``), by Lagrange:
+        M = d^2 T / dv^2, C(q, v) v = d(M v)/dq v - dT/dq. Also returns M [kg m^2]."""
+        def build() -> ca.Function:
+            n = self.robot.nq
+            v = ca.SX.sym("v", n)
+            a = ca.SX.sym("a", n)
+            energy = self.kinetic_energy_expr(v)
+            mass = ca.hessian(energy, v)[0]
+            momentum = mass @ v
+            coriolis = ca.jtimes(momentum, self.q, v) - ca.gradient(energy, self.q)
+            gravity = ca.gradient(self.potential_energy_expr(), self.q)
+            tau = mass @ a + coriolis + gravity
+            return ca.Function("inverse_dynamics", [self.q, v, a], [tau, mass],
+                               ["q_rad", "v_rad_s", "a_rad_s2"], ["tau_nm", "mass_kg_m2"])
+
+        return self._function("inverse_dynamics", build)
 
     @property
     def link_attitudes(self) -> ca.Function:

@@ -200,7 +200,9 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     b.link(f"{free}_hip")
     b.revolute(f"{free}_hip_roll", "pelvis", f"{free}_hip", [0.0, -2.0 * s * half_hips, 0.0],
                roll_axis, exo, paired=False)
-    down = np.array([0.0, -inward, -leg_len]) / leg_len  # from the free hip to its ankle
+    # From the free hip down to its ankle: the same lateral step outward as the stance leg's
+    # step inward from its ankle up to its hip (the two ankles are wider apart than the hips).
+    down = np.array([0.0, inward, -leg_len]) / leg_len
     free_thigh = _segment(body.thigh, exo.thigh)
     # The thigh's COM measured from the knee upward; from the hip it is (L - c) down the line.
     free_thigh = pin.Inertia(free_thigh.mass,

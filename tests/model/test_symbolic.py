@@ -125,3 +125,19 @@ def test_unknown_frame_is_a_clear_error(symbolic: dict) -> None:
 
     with pytest.raises(ModelError, match="no frame 'toe'.*frames are"):
         symbolic["sagittal"].frame_position("toe")
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_inverse_dynamics_equals_rnea_and_crba(name: str, robots: dict, symbolic: dict) -> None:
+    robot, sym = robots[name], symbolic[name]
+    data = robot.model.createData()
+    rng = np.random.default_rng(8)
+    for q in _configurations(robot, seed=8)[:30]:
+        v, a = rng.normal(size=robot.nq), rng.normal(size=robot.nq)
+        tau, mass = sym.inverse_dynamics(q, v, a)
+        # Torques reach ~1e3 N m: 1e-10 relative is ~1e-7 absolute.
+        np.testing.assert_allclose(np.array(tau).ravel(), pin.rnea(robot.model, data, q, v, a),
+                                   rtol=EXACT_TOL, atol=1e-8)
+        crba = pin.crba(robot.model, data, q)
+        crba = np.triu(crba) + np.triu(crba, 1).T
+        np.testing.assert_allclose(np.array(mass), crba, atol=EXACT_TOL)

@@ -117,3 +117,18 @@ def test_check_urdf_reports_a_broken_file(tmp_path: Path) -> None:
                    "<parent link='a'/><child link='missing'/></joint></robot>")
     with pytest.raises(ModelError, match="broken.urdf"):
         check_urdf(bad)
+
+
+@pytest.mark.parametrize("stance, free", [("right", "left"), ("left", "right")])
+def test_free_foot_stands_on_its_footplate_at_zero(stance: str, free: str, robots: dict,
+                                                   symbolic: dict,
+                                                   exoskeleton: Exoskeleton) -> None:
+    """At q = 0 the free foot's sole is on the floor at the other ankle (double stance)."""
+    sym = symbolic[f"frontal_{stance}"]
+    position, _ = sym.frame_position(f"{free}_foot")
+    half = 0.5 * exoskeleton.footplate.ankle_separation_m
+    expected_y = half if free == "left" else -half
+    np.testing.assert_allclose(np.array(position(np.zeros(5))).ravel(), [0.0, expected_y, 0.0],
+                               atol=1e-12)
+    # Symmetric standing: the whole-body COG is midway between the feet.
+    assert abs(robots[f"frontal_{stance}"].com(np.zeros(5))[1]) < 1e-12

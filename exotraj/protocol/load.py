@@ -1,0 +1,118 @@
+"""Protocol files -> `Protocol`: read the TOML, check all of it against a device, build it.
+
+A file is validated whole: every problem is reported at once, one line each, naming the file,
+the key path, the value and what is allowed, e.g.
+
+    problems/limits_of_equilibrium.toml: phases[2].zmp_target_m = 0.31 is outside the support
+    region -0.05..0.25 m (the footplate along x, ankle at 0)
+
+(one line in the message). Checks that need the device (joint ranges, support region, motor
+speeds) use the `Exoskeleton` given. Phases are numbered from 0 in key paths, as in the TOML
+array ``phases``. Angles are degrees in the file and radians in the `Protocol`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from typing import Any
+
+from exotraj.errors import ProtocolError
+from exotraj.model.exoskeleton import Exoskeleton
+from exotraj.protocol.protocol import Compliance, PatientOverrides, Phase, Protocol
+from exotraj.protocol.rules import DEFAULT_RATE_HZ
+from exotraj.protocol.validate import CheckedFile, check_mapping
+
+__all__ = ["load_protocol", "parse_protocol", "validate_protocol_file"]
+
+#: The device a protocol is checked against when the caller names none (frozen, so shared).
+_DEFAULT_EXOSKELETON = Exoskeleton()
+
+
+def load_protocol(path: str | os.PathLike[str],
+                  exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> Protocol:
+    """Read, validate and build the protocol in the TOML file ``path``.
+
+    Raises ProtocolError listing every problem, each line starting with ``path`` as given.
+    """
+    return parse_protocol(_read(path), os.fspath(path), exoskeleton)
+
+
+def validate_protocol_file(path: str | os.PathLike[str],
+                           exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> list[str]:
+    """Every problem of the protocol file ``path``, one line each; empty if it is valid."""
+    try:
+        load_protocol(path, exoskeleton)
+    except ProtocolError as err:
+        return err.problems
+    return []
+
+
+def parse_protocol(mapping: Mapping[str, Any], source: str,
+                   exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> Protocol:
+    """Validate the parsed TOML ``mapping`` of one exercise and build its `Protocol`.
+
+    ``source`` names it in messages (a file path, or e.g. "<test>"). Raises ProtocolError
+    listing every problem.
+    """
+    checked, problems = check_mapping(mapping, source, exoskeleton)
+    if problems or checked is None:
+        raise ProtocolError(problems)
+    try:
+        return _build(checked, source)
+    except ProtocolError as err:  # the mapping passed every check: a gap between the two
+        raise ProtocolError([f"{source}: {line}" for line in err.problems]) from err
+
+
+def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
+    source = os.fspath(path)
+    try:
+        with open(path, "rb") as file:
+            return tomllib.load(file)
+    except tomllib.TOMLDecodeError as err:
+        raise ProtocolError([f"{source}: TOML syntax error: {err}"]) from err
+    except UnicodeDecodeError as err:
+        raise ProtocolError([f"{source}: is not UTF-8 text ({err.reason} at byte {err.start})"]
+                            ) from err
+    except OSError as err:
+        raise ProtocolError([f"{source}: cannot be read: {err.strerror or err}"]) from err
+
+
+def _radians(posture_deg: Mapping[str, float]) -> tuple[tuple[str, float], ...]:
+    return tuple((joint, math.radians(angle)) for joint, angle in posture_deg.items())
+
+
+def _build(checked: CheckedFile, source: str) -> Protocol:
+    """The `Protocol` of a file that passed `check_mapping` (degrees -> radians)."""
+    phases = tuple(
+        Phase(
+            duration_s=raw["duration_s"],
+            label=raw.get("label", ""),
+            posture_rad=_radians(raw.get("posture_deg", {})),
+            zmp_target_m=raw.get("zmp_target_m"),
+            zmp_target_y_m=raw.get("zmp_target_y_m"),
+            support=raw.get("support"),
+            foot_lift_m=raw.get("foot_lift_m"),
+            start_posture_rad=_radians(raw.get("start_posture_deg", {})),
+            start_zmp_target_m=raw.get("start_zmp_target_m"),
+            start_zmp_target_y_m=raw.get("start_zmp_target_y_m"),
+        )
+        for raw in checked.phases
+    )
+    compliance = tuple(Compliance(joint, entry["stiffness_nm_rad"], entry["viscosity_nms_rad"])
+                       for joint, entry in checked.compliance.items())
+    top = checked.top
+    return Protocol(
+        name=top["name"],
+        description=top["description"],
+        plane=top["plane"],
+        strategy=top["strategy"],
+        phases=phases,
+        compliance=compliance,
+        stance=top.get("stance"),
+        rate_hz=top.get("rate_hz", DEFAULT_RATE_HZ),
+        patient=PatientOverrides(**checked.patient),
+        source=source,
+    )

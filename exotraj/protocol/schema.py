@@ -1,0 +1,175 @@
+"""The keys of a protocol file, and how problems with them are worded.
+
+Each table of the file has a tuple of `Key`s: its name (with the unit as a suffix), the TOML
+type it takes, what it means (quoted when it is missing), whether it is required, and the
+planes that accept it. `problems/README.md` documents the same keys for protocol authors.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from exotraj.protocol.rules import PLANES, SEXES, STANCES, STRATEGIES, SUPPORTS, TABLES
+
+__all__ = [
+    "COMPLIANCE_KEYS",
+    "KINDS",
+    "PATIENT_KEYS",
+    "PHASE_KEYS",
+    "TOP_LEVEL_KEYS",
+    "Key",
+    "closest",
+    "did_you_mean",
+    "format_choices",
+    "format_range",
+    "kind_of",
+    "show",
+]
+
+#: TOML types a key can take, as worded in messages.
+KINDS = {
+    "string": "a string",
+    "number": "a number",
+    "table": "a table",
+    "array of tables": "an array of tables ([[phases]])",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Key:
+    """One key of a protocol table.
+
+    kind: one of KINDS; meaning: what it states, with its unit or allowed values;
+    required_in: the planes where it must be given; planes: the planes that accept it.
+    """
+
+    name: str
+    kind: str
+    meaning: str
+    required_in: tuple[str, ...] = ()
+    planes: tuple[str, ...] = PLANES
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:  # a programming error in the tables below
+            raise ValueError(f"Key {self.name!r}: kind {self.kind!r} is not one of {list(KINDS)}")
+
+
+def _choices(values: Iterable[str]) -> str:
+    return ", ".join(f'"{value}"' for value in values)
+
+
+TOP_LEVEL_KEYS = (
+    Key("name", "string", "the exercise name (the file stem: lowercase, digits, underscores)",
+        required_in=PLANES),
+    Key("description", "string", "a one-line summary for the catalogue", required_in=PLANES),
+    Key("plane", "string", f"the plane of the exercise, one of {_choices(PLANES)}",
+        required_in=PLANES),
+    Key("stance", "string", f"the stance foot the weight moves to, one of {_choices(STANCES)}",
+        required_in=("frontal",), planes=("frontal",)),
+    Key("strategy", "string", f"the equilibrium strategy, one of {_choices(STRATEGIES)}",
+        required_in=PLANES),
+    Key("rate_hz", "number", "the output sample rate [Hz], 50..1000 (default 200)"),
+    Key("compliance", "table", "one { stiffness_nm_rad, viscosity_nms_rad } per joint",
+        required_in=PLANES),
+    Key("patient", "table", "optional patient overrides (height_m, mass_kg, sex, table)"),
+    Key("phases", "array of tables", "the phases, in order ([[phases]] tables)",
+        required_in=PLANES),
+)
+
+PHASE_KEYS = (
+    Key("label", "string", "an optional one-line label"),
+    Key("duration_s", "number", "the phase duration [s], a finite number > 0",
+        required_in=PLANES),
+    Key("start_posture_deg", "table",
+        "first phase only: joint angles at t = 0 [deg], by URDF joint name"),
+    Key("posture_deg", "table", "joint angles at the end of the phase [deg], by URDF joint name"),
+    Key("start_zmp_target_m", "number", "first phase only: ZMP target along x at t = 0 [m]",
+        planes=("sagittal",)),
+    Key("zmp_target_m", "number", "ZMP target along x at the end of the phase [m]",
+        planes=("sagittal",)),
+    Key("start_zmp_target_y_m", "number", "first phase only: ZMP target along y at t = 0 [m]",
+        planes=("frontal",)),
+    Key("zmp_target_y_m", "number", "ZMP target along y at the end of the phase [m]",
+        planes=("frontal",)),
+    Key("support", "string", f"the support during the phase, one of {_choices(SUPPORTS)}",
+        required_in=("frontal",), planes=("frontal",)),
+    Key("foot_lift_m", "number", "free-foot height at the end of the phase [m]",
+        planes=("frontal",)),
+)
+
+COMPLIANCE_KEYS = (
+    Key("stiffness_nm_rad", "number", "the joint stiffness k_o [N m/rad], > 0",
+        required_in=PLANES),
+    Key("viscosity_nms_rad", "number", "the joint viscosity beta_o [N m s/rad], > 0",
+        required_in=PLANES),
+)
+
+PATIENT_KEYS = (
+    Key("height_m", "number", "the patient's height [m], 1.0..2.3"),
+    Key("mass_kg", "number", "the patient's mass [kg], 20..250"),
+    Key("sex", "string", f"one of {_choices(SEXES)}"),
+    Key("table", "string", f"the anthropometric table, one of {_choices(TABLES)}"),
+)
+
+
+def show(value: object, limit: int = 60) -> str:
+    """A value as it would be written in TOML (strings quoted), shortened to ``limit`` chars."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, str):
+        text = '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    elif isinstance(value, float):
+        text = "nan" if math.isnan(value) else repr(value)
+    elif isinstance(value, dict):
+        text = "{ " + ", ".join(f"{k} = {show(v, limit)}" for k, v in value.items()) + " }"
+    elif isinstance(value, list):
+        text = "[" + ", ".join(show(item, limit) for item in value) + "]"
+    else:
+        text = str(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def kind_of(value: object) -> str:
+    """The TOML type of a parsed value, as worded in messages."""
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    return "a date/time"
+
+
+def closest(word: str, choices: Sequence[str]) -> str | None:
+    """The choice ``word`` most likely meant: the closest by difflib, else the first choice that
+    starts with or contains it (``knee`` -> ``knee_pitch``); None if none is close."""
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if close:
+        return close[0]
+    for choice in choices:
+        if word and (choice.startswith(word) or word in choice):
+            return choice
+    return None
+
+
+def did_you_mean(word: str, choices: Sequence[str]) -> str:
+    """' (did you mean "x"?)' for the `closest` of ``choices``, or '' if none is close."""
+    match = closest(word, choices)
+    return f' (did you mean "{match}"?)' if match else ""
+
+
+def format_choices(values: Iterable[str]) -> str:
+    """'"a", "b"': allowed string values as written in TOML."""
+    return _choices(values)
+
+
+def format_range(low: float, high: float, unit: str = "") -> str:
+    """'low..high unit', with numbers in their shortest form."""
+    return f"{low:g}..{high:g}" + (f" {unit}" if unit else "")

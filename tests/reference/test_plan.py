@@ -1,0 +1,171 @@
+"""exotraj plan: every shipped sagittal exercise plans feasibly for three patients, and the
+written files agree with Pinocchio."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
+from exotraj.export.opensim import read_opensim_table
+from exotraj.export.plan_files import write_plan
+from exotraj.model import Exoskeleton, Patient, load_robot
+from exotraj.protocol import list_exercises, load_exercise
+from exotraj.reference.plan import ZMP_SAMPLING_SLACK_M, Plan, plan_protocol
+
+SAGITTAL = [name for name, _ in list_exercises()
+            if load_exercise(name).plane == "sagittal"]
+PATIENTS = {"default": Patient(), "small": Patient(1.55, 50.0), "large": Patient(1.95, 110.0)}
+#: The CSV is written with 9 significant digits.
+CSV_TOL = 1e-8
+
+
+@pytest.fixture(scope="module")
+def plans() -> dict[tuple[str, str], Plan]:
+    return {}
+
+
+def _plan(plans: dict, exercise: str, who: str) -> Plan:
+    key = (exercise, who)
+    if key not in plans:
+        plans[key] = plan_protocol(load_exercise(exercise), PATIENTS[who])
+    return plans[key]
+
+
+@pytest.mark.parametrize("who", list(PATIENTS))
+@pytest.mark.parametrize("exercise", SAGITTAL)
+def test_every_sagittal_exercise_plans_inside_the_support_region(exercise: str, who: str,
+                                                                 plans: dict) -> None:
+    plan = _plan(plans, exercise, who)
+    lo, hi = Exoskeleton().footplate.sagittal_support_m
+    assert plan.support_m == (lo, hi)
+    # The full-model ZMP (Pinocchio RNEA) inside the region at every output sample.
+    assert plan.zmp_m[:, 0].min() >= lo - ZMP_SAMPLING_SLACK_M
+    assert plan.zmp_m[:, 0].max() <= hi + ZMP_SAMPLING_SLACK_M
+    robot_limits = plan_limits(plan)
+    assert np.all(plan.angle_rad >= robot_limits[0] - 1e-9)
+    assert np.all(plan.angle_rad <= robot_limits[1] + 1e-9)
+    # Keyframes are met where the protocol states them, and the plan ends at rest.
+    protocol = plan.protocol
+    for t_key, key, phase in zip(protocol.keyframe_times_s[1:], protocol.keyframes_rad[1:],
+                                 protocol.phases, strict=True):
+        if phase.posture_rad:
+            k = int(round(t_key * protocol.rate_hz))
+            np.testing.assert_allclose(plan.angle_rad[k], key, atol=1e-6)
+    np.testing.assert_allclose(plan.velocity_rad_s[-1], 0.0, atol=1e-6)
+
+
+def plan_limits(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    exo = Exoskeleton()
+    lower = np.array([exo.joint(j).lower_rad for j in plan.joint_names])
+    upper = np.array([exo.joint(j).upper_rad for j in plan.joint_names])
+    return lower, upper
+
+
+def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None:
+    """com_* columns = Pinocchio's COG of the URDF named in metadata.json, at the planned
+    angles; the .mot is the same motion in degrees."""
+    plan = _plan(plans, "sit_to_stand", "default")
+    out = write_plan(plan, tmp_path / "sts")
+    meta = json.loads((out / "metadata.json").read_text())
+    robot = load_robot(out / meta["urdf"]["file"])
+    table = np.genfromtxt(out / "reference.csv", delimiter=",", names=True)
+    joints = list(plan.joint_names)
+    q = np.column_stack([table[f"{j}_rad"] for j in joints])
+    data = robot.model.createData()
+    for k in range(0, q.shape[0], 25):
+        com = robot.com(q[k], data)
+        assert table["com_x_m"][k] == pytest.approx(com[0], abs=CSV_TOL)
+        assert table["com_z_m"][k] == pytest.approx(com[2], abs=CSV_TOL)
+        v = np.column_stack([table[f"{j}_rad_s"] for j in joints])[k]
+        a = np.column_stack([table[f"{j}_rad_s2"] for j in joints])[k]
+        tau = pin.rnea(robot.model, data, q[k], v, a) + robot.damping_nms_rad * v
+        np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau, atol=1e-5)
+    header, labels, mot = read_opensim_table(out / "reference.mot")
+    assert header["inDegrees"] == "yes" and int(header["nRows"]) == q.shape[0]
+    np.testing.assert_allclose(mot[:, labels.index("knee_angle_r")], np.degrees(q[:, 1]),
+                               atol=1e-6)
+    assert meta["protocol"]["name"] == "sit_to_stand" and len(meta["protocol"]["sha256"]) == 64
+    assert meta["columns"][0] == "time_s"
+
+
+def test_sit_to_stand_torques_are_in_the_literature_range(plans: dict) -> None:
+    """Peak joint torques per leg per kg body mass within Yoshioka et al. 2007's spread of
+    STS strategies (hip 0.24-1.92, knee 0.51-1.97, ankle up to 1.32 N m/kg); the device's
+    frames add ~25% mass, so the bounds are widened by that factor."""
+    plan = _plan(plans, "sit_to_stand", "default")
+    per_leg_per_kg = np.abs(plan.torque_nm).max(axis=0) / 2.0 / plan.patient.mass_kg
+    ankle, knee, hip = per_leg_per_kg
+    assert ankle <= 1.32 * 1.25
+    assert 0.51 <= knee <= 1.97 * 1.25
+    assert 0.24 <= hip <= 1.92 * 1.25
+
+
+def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "plan"
+    assert main(["plan", "--exercise", "stand_to_sit", "--out", str(out), "--json"]) == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("exercise", "duration_s", "n_samples", "zmp_min_m", "zmp_max_m",
+                "support_min_m", "support_max_m", "feasible", "solve_time_s"):
+        assert key in summary
+    assert summary["feasible"] is True
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
+         "plan.png"])
+
+
+def _write_bad(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    return path
+
+
+UPRIGHT = """name = "bad"
+description = "test"
+plane = "sagittal"
+strategy = "ankle"
+[compliance]
+ankle_pitch = { stiffness_nm_rad = 500.0, viscosity_nms_rad = 50.0 }
+knee_pitch = { stiffness_nm_rad = 500.0, viscosity_nms_rad = 50.0 }
+hip_pitch = { stiffness_nm_rad = 500.0, viscosity_nms_rad = 50.0 }
+[[phases]]
+duration_s = 3.0
+posture_deg = { ankle_pitch = 0.0, knee_pitch = -100.0, hip_pitch = 30.0 }
+"""
+
+
+def test_infeasible_protocol_exits_1_and_keeps_the_earlier_result(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """A chair-sitting posture (shank vertical, trunk upright) puts the COG far behind the
+    heel: caught before the solver, exit 1, the earlier good result untouched."""
+    out = tmp_path / "out"
+    assert main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
+    before = (out / "reference.csv").read_bytes()
+    capsys.readouterr()
+    bad = _write_bad(tmp_path, UPRIGHT)
+    assert main(["plan", "--protocol", str(bad), "--out", str(out)]) == EXIT_FAILED
+    err = capsys.readouterr().err
+    assert "phases[0] posture puts the static COG" in err and "outside the support region" in err
+    assert (out / "reference.csv").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "out"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--exercise", "sit_to_stnd"], 'did you mean "sit_to_stand"'),
+    (["--protocol", str(Path(__file__).parents[1] / "protocol" / "bad" / "several_problems.toml")],
+     "phases[2].zmp_target_m = 0.31"),
+    (["--exercise", "sit_to_stand", "--height-m", "0"], "Patient.height_m = 0.0"),
+    ([], "exactly one of --exercise NAME or --protocol FILE"),
+])
+def test_cli_plan_invalid_input_exits_2_and_writes_nothing(args: list[str], message: str,
+                                                          tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "never"
+    assert main(["plan", *args, "--out", str(out)]) == EXIT_INVALID
+    assert message in capsys.readouterr().err
+    assert not out.exists()
