@@ -106,7 +106,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         return EXIT_OK
     print(f"{protocol.name}: {summary['n_samples']} samples at {protocol.rate_hz:g} Hz; "
           f"ZMP {summary['zmp_min_m']:+.3f}..{summary['zmp_max_m']:+.3f} m in the support "
-          f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m (margin "
+          f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m along "
+          f"{summary['zmp_axis']} (margin "
           f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
     for note in plan.notes:
         print(f"note: {note}")

@@ -22,31 +22,47 @@ from exotraj.reference.plan import Plan
 
 __all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan"]
 
-#: exotraj sagittal joint -> OpenSim (gait2392) coordinates, both legs paired; the signs agree
-#: (ankle dorsiflexion +, knee flexion -, hip flexion +). pelvis_tilt = -(trunk attitude):
-#: OpenSim turns about +Z (right), exotraj about +y (left). pelvis_tx/ty place the hip centre.
+#: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
+#: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
+#: roll joints map to hip_adduction / subtalar_angle with exotraj's sign (check in OpenSim).
 MOT_COORDINATES = {
-    "ankle_pitch": ("ankle_angle_r", "ankle_angle_l"),
-    "knee_pitch": ("knee_angle_r", "knee_angle_l"),
-    "hip_pitch": ("hip_flexion_r", "hip_flexion_l"),
+    "ankle_pitch": "ankle_angle",
+    "knee_pitch": "knee_angle",
+    "hip_pitch": "hip_flexion",
+    "hip_roll": "hip_adduction",
+    "ankle_roll": "subtalar_angle",
 }
+
+
+def _mot_names(joint: str) -> tuple[str, ...]:
+    for side, suffix in (("right_", "_r"), ("left_", "_l")):
+        if joint.startswith(side):
+            return (MOT_COORDINATES[joint.removeprefix(side)] + suffix,)
+    stem = MOT_COORDINATES[joint]
+    return (f"{stem}_r", f"{stem}_l")
 
 
 def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
     """The reference.csv columns, name -> (n_samples,)."""
     cols: dict[str, np.ndarray] = {"time_s": plan.time_s}
-    for j, name in enumerate(plan.joint_names):
-        cols[f"{name}_rad"] = plan.angle_rad[:, j]
-    for j, name in enumerate(plan.joint_names):
-        cols[f"{name}_rad_s"] = plan.velocity_rad_s[:, j]
-    for j, name in enumerate(plan.joint_names):
-        cols[f"{name}_rad_s2"] = plan.acceleration_rad_s2[:, j]
-    for j, name in enumerate(plan.joint_names):
-        cols[f"{name}_nm"] = plan.torque_nm[:, j]
+    for suffix, values in (("rad", plan.angle_rad), ("rad_s", plan.velocity_rad_s),
+                           ("rad_s2", plan.acceleration_rad_s2), ("nm", plan.torque_nm)):
+        for j, name in enumerate(plan.joint_names):
+            cols[f"{name}_{suffix}"] = values[:, j]
     cols["com_x_m"] = plan.com_m[:, 0]
+    if plan.axis == 1:
+        cols["com_y_m"] = plan.com_m[:, 1]
     cols["com_z_m"] = plan.com_m[:, 2]
     cols["zmp_x_m"] = plan.zmp_m[:, 0]
-    cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
+    if plan.axis == 1:
+        cols["zmp_y_m"] = plan.zmp_m[:, 1]
+        cols["zmp_ref_y_m"] = plan.cog.zmp_ref_m[:, 0]
+        cols["foot_x_m"] = plan.foot_m[:, 0]
+        cols["foot_y_m"] = plan.foot_m[:, 1]
+        cols["foot_z_m"] = plan.foot_m[:, 2]
+        cols["double_stance"] = plan.double_stance.astype(float)
+    else:
+        cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
     return cols
 
 
@@ -58,8 +74,9 @@ def plan_summary(plan: Plan) -> dict[str, object]:
         "duration_s": plan.duration_s,
         "n_samples": int(plan.time_s.shape[0]),
         "rate_hz": plan.protocol.rate_hz,
-        "zmp_min_m": float(plan.zmp_m[:, 0].min()),
-        "zmp_max_m": float(plan.zmp_m[:, 0].max()),
+        "zmp_min_m": float(plan.zmp_m[:, plan.axis].min()),
+        "zmp_max_m": float(plan.zmp_m[:, plan.axis].max()),
+        "zmp_axis": "xy"[plan.axis],
         "support_min_m": plan.support_m[0],
         "support_max_m": plan.support_m[1],
         "zmp_margin_m": plan.zmp_margin_m,
@@ -91,12 +108,16 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
         "rate_hz": protocol.rate_hz,
         "n_samples": int(plan.time_s.shape[0]),
         "columns": columns,
-        "frames": "x forward, y left, z up; origin on the floor under the ankle axis",
+        "frames": "x forward, y left, z up; origin on the floor under the ankle axis "
+                  "(frontal: midway between the ankles)",
         "sign_conventions": "ankle_pitch > 0 dorsiflexion, knee_pitch < 0 flexion, "
-                            "hip_pitch > 0 flexion; all 0 = standing upright",
-        "support_region_x_m": list(plan.support_m),
-        "zmp_min_m": float(plan.zmp_m[:, 0].min()),
-        "zmp_max_m": float(plan.zmp_m[:, 0].max()),
+                            "hip_pitch > 0 flexion, roll joints turn about +x (-x for the left "
+                            "stance model, its mirror); all 0 = standing upright",
+        "support_region_m": {"axis": "xy"[plan.axis], "min": plan.support_m[0],
+                             "max": plan.support_m[1]},
+        "zmp_min_m": float(plan.zmp_m[:, plan.axis].min()),
+        "zmp_max_m": float(plan.zmp_m[:, plan.axis].max()),
+        "notes": list(plan.notes),
         "zmp_margin_m": plan.zmp_margin_m,
         "solver": {
             "cog_reference": {"method": plan.cog.method, "status": list(plan.cog.solver_status),
@@ -112,13 +133,18 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
 
 
 def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
+    """OpenSim turns about +Z (right) and +X (forward); exotraj's pitch is about +y (left):
+    pelvis_tilt = -pitch, pelvis_list = roll. OpenSim's Y is up: pelvis_ty = z."""
+    cols: dict[str, np.ndarray] = {
+        "pelvis_tilt": -np.degrees(plan.pelvis_attitude_rad[:, 0]),
+        "pelvis_list": np.degrees(plan.pelvis_attitude_rad[:, 1]),
+        "pelvis_tx": plan.hip_position_m[:, 0],
+        "pelvis_ty": plan.hip_position_m[:, 2],
+        "pelvis_tz": -plan.hip_position_m[:, 1],
+    }
     deg = np.degrees(plan.angle_rad)
-    trunk_attitude = plan.angle_rad.sum(axis=1)
-    cols: dict[str, np.ndarray] = {"pelvis_tilt": -np.degrees(trunk_attitude)}
-    # Hip centre by forward kinematics of the planar chain, from the URDF's link lengths.
-    cols.update({"pelvis_tx": plan.hip_position_m[:, 0], "pelvis_ty": plan.hip_position_m[:, 2]})
     for j, name in enumerate(plan.joint_names):
-        for coordinate in MOT_COORDINATES[name]:
+        for coordinate in _mot_names(name):
             cols[coordinate] = deg[:, j]
     cols["lumbar_extension"] = np.zeros_like(plan.time_s)
     return cols

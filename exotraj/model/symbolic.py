@@ -212,6 +212,25 @@ class SymbolicModel:
 
     @property
     def zmp(self) -> ca.Function:
+        """Centre of pressure of the ground reaction on the floor z = 0 [m]: (x, y), from the
+        recursive Newton-Euler root wrench plus the welded feet's weight (the same numbers as
+        ``zmp_momentum``, in about a third of the operations)."""
+        def build() -> ca.Function:
+            n = self.robot.nq
+            v, a = ca.SX.sym("v", n), ca.SX.sym("a", n)
+            tau, force, moment = self.rnea_expr(v, a)
+            weight = ca.SX([0.0, 0.0, self.robot.fixed_mass_kg * self._gravity()])
+            force = force + weight
+            moment = moment + ca.cross(ca.SX(self.robot.fixed_com_m), weight)
+            p = ca.vertcat(-moment[1] / force[2], moment[0] / force[2])
+            return ca.Function("zmp", [self.q, v, a], [p, force, moment, tau],
+                               ["q_rad", "v_rad_s", "a_rad_s2"],
+                               ["zmp_m", "ground_force_n", "ground_moment_nm", "tau_nm"])
+
+        return self._function("zmp", build)
+
+    @property
+    def zmp_momentum(self) -> ca.Function:
         """Centre of pressure of the ground reaction on the floor z = 0 [m]: (x, y).
 
         With every body's COM c_i, acceleration a_i, inertia I_i and angular velocity w_i, the
@@ -247,11 +266,11 @@ class SymbolicModel:
                 force += lin
                 moment += ca.cross(com, lin) + d_ang_mom
             p = ca.vertcat(-moment[1] / force[2], moment[0] / force[2])
-            return ca.Function("zmp", [self.q, v, a], [p, force, moment],
+            return ca.Function("zmp_momentum", [self.q, v, a], [p, force, moment],
                                ["q_rad", "v_rad_s", "a_rad_s2"],
                                ["zmp_m", "ground_force_n", "ground_moment_nm"])
 
-        return self._function("zmp", build)
+        return self._function("zmp_momentum", build)
 
     def _angular_velocity(self, i: int, v: ca.SX) -> ca.SX:
         """World angular velocity of body i: the sum of its ancestors' joint axes x rates."""
@@ -281,20 +300,72 @@ class SymbolicModel:
                 omega, inertia_world @ omega)
         return energy
 
+    def rnea_expr(self, v: ca.SX, a: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Recursive Newton-Euler with gravity, in each joint's frame (Featherstone's spatial
+        algebra with Pinocchio's placements). Returns the joint torques [N m] and the wrench
+        the ground must supply to the moving chain, in the world frame about its origin:
+        force [N] and moment [N m]."""
+        model = self.robot.model
+        nj = model.njoints
+        g_world = ca.SX(np.array(model.gravity.linear))
+        lin: list[ca.SX] = [ca.SX.zeros(3)] * nj   # spatial velocity, linear part
+        ang: list[ca.SX] = [ca.SX.zeros(3)] * nj
+        acc_lin: list[ca.SX] = [-g_world] + [ca.SX.zeros(3)] * (nj - 1)  # a_0 = -g
+        acc_ang: list[ca.SX] = [ca.SX.zeros(3)] * nj
+        rot_local: list[ca.SX] = [ca.SX.eye(3)] * nj
+        pos_local: list[ca.SX] = [ca.SX.zeros(3)] * nj
+        force: list[ca.SX] = [ca.SX.zeros(3)] * nj
+        torque: list[ca.SX] = [ca.SX.zeros(3)] * nj
+        for i in range(1, nj):
+            joint = model.joints[i]
+            parent = model.parents[i]
+            placement = model.jointPlacements[i]
+            axis = ca.SX(_axis(joint))
+            qi, vi, ai = self.q[joint.idx_q], v[joint.idx_v], a[joint.idx_v]
+            rot = ca.SX(placement.rotation) @ _rotation(_axis(joint), qi)  # child in parent
+            pos = ca.SX(placement.translation)
+            rot_local[i], pos_local[i] = rot, pos
+            # Motion from the parent frame into this joint's frame, plus the joint's own.
+            w = rot.T @ ang[parent]
+            u = rot.T @ (lin[parent] - ca.cross(pos, ang[parent]))
+            dw = rot.T @ acc_ang[parent]
+            du = rot.T @ (acc_lin[parent] - ca.cross(pos, acc_ang[parent]))
+            ang[i] = w + axis * vi
+            lin[i] = u
+            acc_ang[i] = dw + axis * ai + ca.cross(ang[i], axis * vi)
+            acc_lin[i] = du + ca.cross(lin[i], axis * vi)
+            inertia = model.inertias[i]
+            m, c = float(inertia.mass), ca.SX(inertia.lever)
+            i_c = ca.SX(inertia.inertia)
+            # Spatial inertia times motion, at the joint origin (h = I v, f = I a + v x* h).
+            h_lin = m * (lin[i] + ca.cross(ang[i], c))
+            h_ang = i_c @ ang[i] + ca.cross(c, h_lin)
+            f_lin = m * (acc_lin[i] + ca.cross(acc_ang[i], c))
+            f_ang = i_c @ acc_ang[i] + ca.cross(c, f_lin)
+            force[i] = f_lin + ca.cross(ang[i], h_lin)
+            torque[i] = f_ang + ca.cross(ang[i], h_ang) + ca.cross(lin[i], h_lin)
+        tau = [ca.SX(0.0)] * self.robot.nq
+        for i in range(nj - 1, 0, -1):
+            joint = model.joints[i]
+            tau[joint.idx_v] = ca.dot(ca.SX(_axis(joint)), torque[i])
+            parent = model.parents[i]
+            f_parent = rot_local[i] @ force[i]
+            n_parent = rot_local[i] @ torque[i] + ca.cross(pos_local[i], f_parent)
+            force[parent] = force[parent] + f_parent
+            torque[parent] = torque[parent] + n_parent
+        # force[0] / torque[0]: the wrench the universe applies, in the world frame at 0.
+        return ca.vertcat(*tau), force[0], torque[0]
+
     @property
     def inverse_dynamics(self) -> ca.Function:
-        """tau = M(q) a + C(q, v) v + g(q) [N m] (rigid bodies; as ``pin.rnea``), by Lagrange:
-        M = d^2 T / dv^2, C(q, v) v = d(M v)/dq v - dT/dq. Also returns M [kg m^2]."""
+        """tau = M(q) a + C(q, v) v + g(q) [N m] (rigid bodies; as ``pin.rnea``) by recursive
+        Newton-Euler, and M = d tau / d a [kg m^2]."""
         def build() -> ca.Function:
             n = self.robot.nq
             v = ca.SX.sym("v", n)
             a = ca.SX.sym("a", n)
-            energy = self.kinetic_energy_expr(v)
-            mass = ca.hessian(energy, v)[0]
-            momentum = mass @ v
-            coriolis = ca.jtimes(momentum, self.q, v) - ca.gradient(energy, self.q)
-            gravity = ca.gradient(self.potential_energy_expr(), self.q)
-            tau = mass @ a + coriolis + gravity
+            tau = self.rnea_expr(v, a)[0]
+            mass = ca.jacobian(tau, a)
             return ca.Function("inverse_dynamics", [self.q, v, a], [tau, mass],
                                ["q_rad", "v_rad_s", "a_rad_s2"], ["tau_nm", "mass_kg_m2"])
 

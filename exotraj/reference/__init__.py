@@ -23,7 +23,7 @@ from exotraj.reference.cog_qp import (
     CogQP,
     build_cog_qp,
 )
-from exotraj.reference.cog_reference import CogReference
+from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 from exotraj.reference.preview import (
     DEFAULT_PREVIEW_S,
     DEFAULT_Q_E,
@@ -49,6 +49,7 @@ __all__ = [
     "SAGITTAL_UPPER_M",
     "TERMINAL_TOLERANCE",
     "ZMP_BOUND_TOLERANCE_M",
+    "broadcast_bounds",
     "build_cog_qp",
     "compute_preview_gains",
     "discretize_cart_table",

@@ -4,26 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from exotraj.reference.cart_table import discretize_cart_table
+from exotraj.reference.cog_qp import build_cog_qp
 from exotraj.reference.cog_reference import CogReference
-from exotraj.reference.preview import compute_preview_gains, plan_preview
 
 __all__ = ["plan_cog_reference"]
 
 
-def plan_cog_reference(
-    zmp_ref_m: np.ndarray,
-    dt_s: float,
-    z_c_m: float,
-    support_m: tuple[float, float],
-    margin_m: float,
-) -> CogReference:
-    """COG reference (n_samples, 1) tracking ``zmp_ref_m`` inside ``support_m`` shrunk by
-    ``margin_m``."""
-    gains = compute_preview_gains(discretize_cart_table(z_c_m, dt_s))
-    return plan_preview(
-        np.asarray(zmp_ref_m, dtype=float),
-        gains,
-        zmp_lower_m=support_m[0] + margin_m,
-        zmp_upper_m=support_m[1] - margin_m,
-    )
+def plan_cog_reference(zmp_ref_m: np.ndarray, dt_s: float, z_c_m: float,
+                       lower_m: float | np.ndarray, upper_m: float | np.ndarray,
+                       margin_m: float, waypoint_samples: tuple[int, ...] = (),
+                       com_waypoints_m: np.ndarray | None = None) -> CogReference:
+    """COG reference (n_samples, 1) tracking ``zmp_ref_m`` (n_samples, 1) inside the support
+    region [``lower_m``, ``upper_m``] (scalars or per-sample (n_samples, 1)) shrunk by
+    ``margin_m`` [m], through ``com_waypoints_m`` (n_waypoints, 1) [m] at
+    ``waypoint_samples``."""
+    ref = np.asarray(zmp_ref_m, dtype=float)
+    qp = build_cog_qp(ref.shape[0], dt_s, z_c_m, margin_m=margin_m,
+                      waypoint_samples=waypoint_samples)
+    return qp.solve(ref, lower_m, upper_m, com_waypoints_m=com_waypoints_m)

@@ -11,40 +11,34 @@ Per axis, over the whole trajectory t_k = k dt, k = 0..n-1,
 
 Formulation, chosen for solve speed (measured by ``benchmarks/bench_cog.py``):
 
-- Sparse, not fully condensed: the condensed form (jerk only) has a dense lower-triangular ZMP
-  map, i.e. a dense n x n P and dense bound rows, and OSQP's factorization would be O(n^3). The
-  fully sparse form (state and jerk of every sample as variables, 4n of them) is banded but
-  large. ``condensing_samples`` (default 8) partially condenses it: the variables are the state
-  at the start of each block of samples and the jerk of every sample, and the states inside a
-  block are eliminated with the lifted matrices (``lift_cart_table``). That is n + 3n/8 instead
-  of 4n variables with still-banded KKT matrices: with the warm start below, each solve is about
-  2x faster than the fully sparse form (1) for the same optimum. The problem is unchanged (one
-  jerk per sample, bounds and cost at every sample). The matrices are assembled directly in
-  numpy/scipy.sparse: CasADi would only add a graph build for a few small repeated blocks.
-- Warm start from the equality-constrained optimum: the QP without the ZMP bounds is one
-  linear (KKT) solve, factorized once at build time. Its primal and dual solution is passed to
-  OSQP as the warm start of every solve: where the bounds are inactive it already is the optimum
-  and OSQP stops at its first termination check (checked every 5 iterations, not 25); where
-  they are active OSQP only has to find the active set. The warm start depends only on the
-  reference, so results do not depend on what the problem solved before.
-- OSQP settings: eps_abs = eps_rel = 1e-5 with solution polishing (OSQP's defaults, 1e-3 and no
-  polish, report "solved" with millimetre ZMP errors once re-simulated). If polishing fails
-  (e.g. degenerate active sets), the solve is repeated, warm, at eps = 1e-7.
+- Partially condensed sparse QP. Fully condensed (jerk only), P and the bound rows are dense
+  n x n and OSQP's factorization is O(n^3); fully sparse (state and jerk of every sample, 4n
+  variables) is banded but large. Here the variables are the state at the start of each block
+  of ``condensing_samples`` (default 8) samples and the jerk of every sample, the states inside
+  a block eliminated with ``lift_cart_table``: n + 3n/8 variables, still banded. A 10 s, 200 Hz
+  solve takes ~2.4 ms instead of ~9.5 ms fully sparse, for the same optimum. The matrices are
+  assembled in numpy/scipy.sparse (CasADi would only add a graph build for a few small blocks).
+- Warm start from the equality-constrained optimum (one KKT solve, factorized at build time):
+  where the bounds are inactive it is the optimum and OSQP stops at its first termination check
+  (every 5 iterations, not 25); where they are active OSQP only has to find the active set. It
+  depends only on the reference, so a result does not depend on what was solved before.
+- eps_abs = eps_rel = 1e-5 with polishing (OSQP's defaults, 1e-3 without polish, report
+  "solved" with millimetre ZMP errors once re-simulated). If polishing fails or the
+  re-simulation misses, the solve is repeated once, warm, at eps = 1e-7 with more refinement.
 
 Every result is scored by re-simulating its jerk through the cart-table from the fixed initial
-state (``simulate_cart_table``), never by the solver's own states; a plan whose re-simulated ZMP
-leaves the shrunk bounds by more than ``ZMP_BOUND_TOLERANCE_M``, or whose end state misses
-rest on target by more than ``TERMINAL_TOLERANCE``, raises ``InfeasiblePlan``, as does an OSQP
-infeasibility report (with the time, bound and amount where the unbounded plan crosses it).
-
-Build once per (n_samples, dt, z_c, weights, condensing) with ``build_cog_qp`` and call
-``CogQP.solve`` for each reference: a solve only updates OSQP's vectors (q, l, u).
+state, never by the solver's states: a ZMP outside the shrunk bounds by more than
+``ZMP_BOUND_TOLERANCE_M``, an end state off rest on target by more than ``TERMINAL_TOLERANCE``,
+or an OSQP infeasibility report raise ``InfeasiblePlan`` saying where, which bound, how much.
+Build once per (n_samples, dt, z_c, weights) with ``build_cog_qp``; ``CogQP.solve`` then only
+updates OSQP's vectors (q, l, u).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import osqp
@@ -58,7 +52,7 @@ from exotraj.reference.cart_table import (
     lift_cart_table,
     simulate_cart_table,
 )
-from exotraj.reference.cog_reference import CogReference
+from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 
 __all__ = [
     "CogQP",
@@ -78,8 +72,10 @@ SAGITTAL_UPPER_M = 0.25
 #: Default shrink of the support region on each side [m]: room for the postural loop's
 #: tracking error ([0105]) without touching the edge of the footplate.
 DEFAULT_MARGIN_M = 0.01
-#: Default jerk weight w [s^6]: with it the ZMP tracks smooth references to about 0.1 mm.
-DEFAULT_JERK_WEIGHT_S6 = 1e-6
+#: Default jerk weight w [s^6]. Smooth references are tracked to ~0.1 mm for any w <= 1e-6;
+#: 1e-8 also follows a 0.12 m ZMP step to ~4 mm (the preview: ~44 mm), at a peak jerk of
+#: ~220 m/s^3 (the physics of a ZMP step: the COG acceleration must jump by g/z_c * 0.12).
+DEFAULT_JERK_WEIGHT_S6 = 1e-8
 #: Default number of samples per condensed block (see the module docstring).
 DEFAULT_CONDENSING_SAMPLES = 8
 #: Largest accepted excess of the re-simulated ZMP over the shrunk bounds [m]: 1 um, far below
@@ -96,10 +92,13 @@ _OSQP_DEFAULTS: dict[str, object] = {
     "polishing": True,
     "warm_starting": True,
     "check_termination": 5,
-    "max_iter": 20000,
+    "max_iter": 10000,
     "verbose": False,
 }
-_REFINE_EPS = 1e-7
+#: Second attempt when polishing fails or the re-simulation misses: tighter ADMM tolerances and
+#: more iterative refinement of the polished solution (whose equality residual can otherwise
+#: drift to ~1e-5 m over 10 s when the ZMP rides a bound for a long time).
+_REFINE_SETTINGS: dict[str, object] = {"eps_abs": 1e-7, "eps_rel": 1e-7, "polish_refine_iter": 30}
 _SOLVED = {osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE}
 _INFEASIBLE = {
     osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE,
@@ -107,25 +106,40 @@ _INFEASIBLE = {
 }
 
 
-def _assemble(model: CartTable, n: int, weight: float, block: int) -> dict[str, object]:
-    """QP matrices; variables [s_0, v_0..v_{L-1}, s_1, v_L.., ..., s_B] (s_j: block states)."""
+def _assemble(
+    model: CartTable, n: int, weight: float, block: int, waypoints: tuple[int, ...] = ()
+) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix, np.ndarray]:
+    """ZMP map E, cost P, equality rows A_eq and the jerk columns, for the variables
+    [s_0, v_0..v_{L-1}, s_1, v_L.., ..., s_B] (s_j: the state at the start of block j).
+    A_eq: block dynamics, start and end at rest, then the COG at each waypoint sample."""
     n_blocks = -(-(n - 1) // block)
     lengths = np.full(n_blocks, block)
     lengths[-1] = (n - 1) - (n_blocks - 1) * block
     starts = np.concatenate([[0], np.cumsum(3 + lengths)])
     n_var = int(starts[-1]) + 3
     C = model.C[0]
-    z_rows, z_cols, z_vals, d_rows, d_cols, d_vals = ([] for _ in range(6))
+    e0 = np.array([1.0, 0.0, 0.0])  # picks the COG position out of a state
+    x_rows: list[np.ndarray] = []
+    x_cols: list[np.ndarray] = []
+    x_vals: list[np.ndarray] = []
+    z_rows: list[np.ndarray] = []
+    z_cols: list[np.ndarray] = []
+    z_vals: list[np.ndarray] = []
+    d_rows: list[np.ndarray] = []
+    d_cols: list[np.ndarray] = []
+    d_vals: list[np.ndarray] = []
     for length in np.unique(lengths):
         L = int(length)
         blocks = np.flatnonzero(lengths == L)
         Phi, Gamma = lift_cart_table(model, L)
         # ZMP at the L samples of a block, from its start state and its jerks.
         Z = np.hstack([Phi[:L].transpose(0, 2, 1) @ C, Gamma[:L].transpose(0, 2, 1) @ C])
+        X = np.hstack([Phi[:L].transpose(0, 2, 1) @ e0, Gamma[:L].transpose(0, 2, 1) @ e0])
         # Block dynamics: -Phi[L] s_j - Gamma[L] v + s_{j+1} = 0 (s_{j+1} at column 3 + L).
         D = np.hstack([-Phi[L], -Gamma[L], np.eye(3)])
         for M, rows, cols, vals, row0 in (
             (Z, z_rows, z_cols, z_vals, blocks * block),
+            (X, x_rows, x_cols, x_vals, blocks * block),
             (D, d_rows, d_cols, d_vals, 3 * blocks),
         ):
             r, c = np.nonzero(M)
@@ -135,6 +149,13 @@ def _assemble(model: CartTable, n: int, weight: float, block: int) -> dict[str, 
     z_rows.append(np.full(3, n - 1))  # the last sample is the final block state
     z_cols.append(starts[-1] + np.arange(3))
     z_vals.append(C)
+    x_rows.append(np.full(3, n - 1))
+    x_cols.append(starts[-1] + np.arange(3))
+    x_vals.append(e0)
+    X = sp.csr_matrix(
+        (np.concatenate(x_vals), (np.concatenate(x_rows), np.concatenate(x_cols))),
+        shape=(n, n_var),
+    )
     E = sp.csc_matrix(
         (np.concatenate(z_vals), (np.concatenate(z_rows), np.concatenate(z_cols))),
         shape=(n, n_var),
@@ -152,15 +173,8 @@ def _assemble(model: CartTable, n: int, weight: float, block: int) -> dict[str, 
     jerk_weight = np.zeros(n_var)
     jerk_weight[jerk_index] = 2.0 * weight
     P = (2.0 * (E.T @ E) + sp.diags(jerk_weight)).tocsc()
-    A_eq = sp.vstack([D, Bnd], format="csc")
-    return {
-        "E": E,
-        "E_T": E.T.tocsr(),
-        "P": P,
-        "A_eq": A_eq,
-        "A": sp.vstack([A_eq, E], format="csc"),
-        "jerk_index": jerk_index,
-    }
+    W = X[np.asarray(waypoints, dtype=int)]  # COG through given positions at these samples
+    return E, P, sp.vstack([D, Bnd, W], format="csc"), jerk_index
 
 
 class CogQP:
@@ -184,6 +198,7 @@ class CogQP:
         "margin_m",
         "model",
         "n_samples",
+        "waypoint_samples",
     )
 
     def __init__(
@@ -194,31 +209,33 @@ class CogQP:
         condensing_samples: int,
         margin_m: float,
         solver_options: Mapping[str, object] | None,
+        waypoint_samples: tuple[int, ...] = (),
     ) -> None:
         start = time.perf_counter()
+        waypoints = tuple(sorted({int(k) for k in waypoint_samples}))
+        if any(not 0 < k < n_samples - 1 for k in waypoints):
+            raise PatientError("waypoint_samples", waypoints,
+                               f"sample indices strictly between 0 and {n_samples - 1} (the "
+                               "start and end are already fixed at rest)")
+        self.waypoint_samples = waypoints
         self.model = model
         self.n_samples = n_samples
         self.jerk_weight_s6 = jerk_weight_s6
         self.condensing_samples = condensing_samples
         self.margin_m = margin_m
-        m = _assemble(model, n_samples, jerk_weight_s6, condensing_samples)
-        self._E, self._E_T, self._jerk_index = m["E"], m["E_T"], m["jerk_index"]
-        self._n_var = m["P"].shape[0]
-        self._n_eq = m["A_eq"].shape[0]
-        kkt = sp.bmat([[m["P"], m["A_eq"].T], [m["A_eq"], None]], format="csc")
-        self._kkt = spla.splu(kkt)
-        settings = dict(_OSQP_DEFAULTS)
-        settings.update(solver_options or {})
+        E, P, A_eq, self._jerk_index = _assemble(
+            model, n_samples, jerk_weight_s6, condensing_samples, waypoints
+        )
+        self._E, self._E_T = E, E.T.tocsr()
+        self._n_var, self._n_eq = P.shape[0], A_eq.shape[0]
+        self._kkt = spla.splu(sp.bmat([[P, A_eq.T], [A_eq, None]], format="csc"))
+        settings = {**_OSQP_DEFAULTS, **(solver_options or {})}
         self._solver = osqp.OSQP()
-        n_con = m["A"].shape[0]
+        A = sp.vstack([A_eq, E], format="csc")
+        zeros = np.zeros(A.shape[0])
         try:
             self._solver.setup(
-                sp.triu(m["P"], format="csc"),
-                np.zeros(self._n_var),
-                m["A"],
-                np.zeros(n_con),
-                np.zeros(n_con),
-                **settings,
+                sp.triu(P, format="csc"), np.zeros(self._n_var), A, zeros, zeros, **settings
             )
         except ValueError as err:
             raise PatientError("solver_options", dict(solver_options or {}), str(err)) from err
@@ -239,8 +256,13 @@ class CogQP:
         zmp_ref_m: np.ndarray,
         lower_m: float | np.ndarray = SAGITTAL_LOWER_M,
         upper_m: float | np.ndarray = SAGITTAL_UPPER_M,
+        com_waypoints_m: np.ndarray | None = None,
     ) -> CogReference:
         """Plan the COG for one ZMP reference inside a support region.
+
+        With ``waypoint_samples`` given at build time, ``com_waypoints_m``
+        (n_waypoints, n_axes) [m] are the COG positions the plan must pass through there
+        (e.g. the static COG of the posture keyframes).
 
         The hard ZMP bounds are ``lower_m + margin_m`` and ``upper_m - margin_m``; these shrunk
         bounds are recorded in the result.
@@ -261,8 +283,8 @@ class CogQP:
         n = self.n_samples
         if ref.ndim != 2 or ref.shape[0] != n or ref.shape[1] < 1 or not np.all(np.isfinite(ref)):
             raise PatientError("zmp_ref_m", ref.shape, f"a finite array of shape ({n}, n_axes)")
-        lower = _broadcast(lower_m, "lower_m", ref.shape)
-        upper = _broadcast(upper_m, "upper_m", ref.shape)
+        lower = broadcast_bounds(lower_m, "lower_m", ref.shape)
+        upper = broadcast_bounds(upper_m, "upper_m", ref.shape)
         bad = np.argwhere(lower > upper)
         if bad.size:
             k, a = bad[0]
@@ -275,22 +297,18 @@ class CogQP:
         self._check_targets(ref, lo, hi)
         statuses = []
         jerk = np.zeros(ref.shape)  # the last sample's jerk acts after the end: 0 keeps rest
+        n_wp = len(self.waypoint_samples)
+        wp = np.zeros((n_wp, ref.shape[1])) if com_waypoints_m is None else np.array(
+            com_waypoints_m, dtype=float)
+        if wp.shape != (n_wp, ref.shape[1]) or not np.all(np.isfinite(wp)):
+            raise PatientError("com_waypoints_m", wp.shape,
+                               f"a finite array of shape ({n_wp}, {ref.shape[1]})")
         for axis in range(ref.shape[1]):
-            x, status = self._solve_axis(ref[:, axis], lo[:, axis], hi[:, axis], axis)
-            jerk[:-1, axis] = x[self._jerk_index]
+            jerk[:, axis], status = self._solve_axis(ref[:, axis], lo[:, axis], hi[:, axis], axis,
+                                                     wp[:, axis])
             statuses.append(status)
         state0 = np.stack([ref[0], np.zeros(ref.shape[1]), np.zeros(ref.shape[1])])
         sim = simulate_cart_table(self.model, jerk, state0)
-        self._score(sim.zmp_m, lo, hi, "the re-simulated plan (OSQP reported solved)")
-        end = np.stack([sim.com_m[-1] - ref[-1], sim.com_vel_m_s[-1], sim.com_acc_m_s2[-1]])
-        if np.max(np.abs(end)) > TERMINAL_TOLERANCE:
-            i, a = np.unravel_index(np.argmax(np.abs(end)), end.shape)
-            what = ("COG - final ZMP target [m]", "COG velocity [m/s]", "COG acceleration [m/s^2]")
-            raise InfeasiblePlan(
-                f"axis {a}: the re-simulated plan does not end at rest on target: {what[i]} = "
-                f"{end[i, a]:+.3e} at t = {(n - 1) * self.dt_s:.3f} s (tolerance "
-                f"{TERMINAL_TOLERANCE:g}); OSQP status {statuses[a]}"
-            )
         return CogReference(
             time_s=np.arange(n) * self.dt_s,
             com_m=sim.com_m,
@@ -325,73 +343,88 @@ class CogQP:
                     )
 
     def _solve_axis(
-        self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, axis: int
+        self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, axis: int,
+        waypoints: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
+        """Jerk (n,) of one axis, accepted only once its re-simulation passes ``_problem``."""
         q = -2.0 * (self._E_T @ ref)
         b_eq = np.zeros(self._n_eq)
-        b_eq[-6:] = [ref[0], 0.0, 0.0, ref[-1], 0.0, 0.0]
+        n_wp = len(self.waypoint_samples)
+        b_eq[self._n_eq - n_wp - 6:self._n_eq - n_wp] = [ref[0], 0.0, 0.0, ref[-1], 0.0, 0.0]
+        if n_wp:
+            b_eq[-n_wp:] = waypoints
         kkt_solution = self._kkt.solve(np.concatenate([-q, b_eq]))
         x_eq = kkt_solution[: self._n_var]
-        y_warm = np.concatenate([kkt_solution[self._n_var :], np.zeros(self.n_samples)])
         solver = self._solver
         solver.update(q=q, l=np.concatenate([b_eq, lo]), u=np.concatenate([b_eq, hi]))
-        solver.warm_start(x=x_eq, y=y_warm)
+        solver.warm_start(
+            x=x_eq, y=np.concatenate([kkt_solution[self._n_var :], np.zeros(self.n_samples)])
+        )
         result = solver.solve(raise_error=False)
-        if result.info.status_val in _INFEASIBLE:
-            self._raise_infeasible(ref, lo, hi, x_eq, result, axis)
-        if (
-            result.info.status_val != osqp.SolverStatus.OSQP_SOLVED
-            or result.info.status_polish != 1
-        ):
-            eps = {k: getattr(solver.settings, k) for k in ("eps_abs", "eps_rel")}
-            solver.update_settings(eps_abs=_REFINE_EPS, eps_rel=_REFINE_EPS)
-            result = solver.solve(raise_error=False)
-            solver.update_settings(**eps)
-            if result.info.status_val in _INFEASIBLE:
-                self._raise_infeasible(ref, lo, hi, x_eq, result, axis)
-        if result.info.status_val not in _SOLVED:
-            raise InfeasiblePlan(
-                f"axis {axis}: OSQP did not solve the COG plan: status '{result.info.status}' "
-                f"after {result.info.iter} iterations"
+        for attempt in range(2):
+            info = result.info
+            if info.status_val in _INFEASIBLE:
+                raise self._infeasible(lo, hi, x_eq, result, axis)
+            problem = (
+                f"OSQP did not solve the COG plan: status '{info.status}' after {info.iter} "
+                "iterations. "
+                + _excess_text(self._E @ x_eq, lo, hi, self.dt_s, "Without the bounds, the plan")
             )
-        status = result.info.status + (" (polished)" if result.info.status_polish == 1 else "")
-        return np.array(result.x), status
+            if info.status_val in _SOLVED:
+                jerk = np.zeros(self.n_samples)
+                jerk[:-1] = result.x[self._jerk_index]
+                found = self._problem(ref, lo, hi, jerk)
+                polished = info.status_polish == 1
+                if found is None and (polished or attempt == 1):
+                    return jerk, info.status + (" (polished)" if polished else "")
+                problem = found or f"polishing failed (OSQP status '{info.status}')"
+            if attempt == 0:  # refine, warm from this iterate
+                saved = {k: getattr(solver.settings, k) for k in _REFINE_SETTINGS}
+                solver.update_settings(**_REFINE_SETTINGS)
+                result = solver.solve(raise_error=False)
+                solver.update_settings(**saved)
+        raise InfeasiblePlan(f"axis {axis}: {problem}")
 
-    def _raise_infeasible(
-        self,
-        ref: np.ndarray,
-        lo: np.ndarray,
-        hi: np.ndarray,
-        x_eq: np.ndarray,
-        result: object,
-        axis: int,
-    ) -> None:
-        zmp_free = self._E @ x_eq
+    def _problem(
+        self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, jerk: np.ndarray
+    ) -> str | None:
+        """What is wrong with the re-simulated jerk of one axis, or None."""
+        sim = simulate_cart_table(self.model, jerk[:, None], np.array([[ref[0]], [0.0], [0.0]]))
+        zmp = sim.zmp_m[:, 0]
+        if np.max(np.maximum(zmp - hi, lo - zmp)) > ZMP_BOUND_TOLERANCE_M:
+            text = _excess_text(zmp, lo, hi, self.dt_s, "the re-simulated plan")
+            return f"{text} (tolerance {ZMP_BOUND_TOLERANCE_M:g} m)"
+        end = np.array(
+            [sim.com_m[-1, 0] - ref[-1], sim.com_vel_m_s[-1, 0], sim.com_acc_m_s2[-1, 0]]
+        )
+        if np.max(np.abs(end)) > TERMINAL_TOLERANCE:
+            i = int(np.argmax(np.abs(end)))
+            what = ("COG - final ZMP target [m]", "COG velocity [m/s]", "COG acceleration [m/s^2]")
+            t_end = (self.n_samples - 1) * self.dt_s
+            return (
+                f"the re-simulated plan does not end at rest on target: {what[i]} = {end[i]:+.3e} "
+                f"at t = {t_end:.3f} s (tolerance {TERMINAL_TOLERANCE:g})"
+            )
+        return None
+
+    def _infeasible(
+        self, lo: np.ndarray, hi: np.ndarray, x_eq: np.ndarray, result: Any, axis: int
+    ) -> InfeasiblePlan:
+        """The error for an OSQP infeasibility report: the certificate's time span, and where
+        and by how much the plan without the bounds (the warm start) crosses them."""
         cert = np.abs(np.asarray(result.prim_inf_cert)[self._n_eq :])
-        involved = np.flatnonzero(cert > 1e-3 * cert.max()) if cert.max() > 0 else []
+        involved = np.flatnonzero(cert > 1e-3 * cert.max())
         span = ""
-        if len(involved):
+        if involved.size:
             span = (
                 f" OSQP's certificate involves the ZMP bounds over t = "
                 f"{involved[0] * self.dt_s:.3f}..{involved[-1] * self.dt_s:.3f} s."
             )
-        raise InfeasiblePlan(
+        free = _excess_text(self._E @ x_eq, lo, hi, self.dt_s, "Without the bounds, the best plan")
+        return InfeasiblePlan(
             f"axis {axis}: no COG trajectory keeps the ZMP inside the shrunk support region "
-            f"(OSQP: {result.info.status}).{span} "
-            + _excess_text(
-                zmp_free, lo, hi, self.dt_s, "Without the bounds, the best-tracking plan"
-            )
+            f"(OSQP: {result.info.status}).{span} {free}"
         )
-
-    def _score(self, zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, who: str) -> None:
-        excess = np.maximum(zmp - hi, lo - zmp)
-        if np.max(excess) > ZMP_BOUND_TOLERANCE_M:
-            k, a = np.unravel_index(np.argmax(excess), excess.shape)
-            raise InfeasiblePlan(
-                f"axis {a}: "
-                + _excess_text(zmp[:, a], lo[:, a], hi[:, a], self.dt_s, who)
-                + f" (tolerance {ZMP_BOUND_TOLERANCE_M:g} m)"
-            )
 
 
 def _excess_text(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, dt: float, who: str) -> str:
@@ -401,20 +434,12 @@ def _excess_text(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, dt: float, who
     side, bound, excess = (
         ("upper", hi[k], above[k]) if above[k] >= below[k] else ("lower", lo[k], below[k])
     )
+    if excess <= 0.0:
+        return f"{who} stays inside the bounds (closest: {-excess:.3e} m at t = {k * dt:.3f} s)"
     return (
         f"{who} crosses the {side} bound {bound:+.4f} m by {excess:.3e} m at t = {k * dt:.3f} s "
         f"(sample {k}, ZMP {zmp[k]:+.4f} m)"
     )
-
-
-def _broadcast(value: object, name: str, shape: tuple[int, int]) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.array(value, dtype=float), shape)
-    except ValueError as err:
-        raise PatientError(name, np.shape(value), f"a float or an array of shape {shape}") from err
-    if np.any(np.isnan(arr)):
-        raise PatientError(name, "NaN", "numbers (+-inf for no bound)")
-    return arr
 
 
 def build_cog_qp(
@@ -426,6 +451,7 @@ def build_cog_qp(
     condensing_samples: int = DEFAULT_CONDENSING_SAMPLES,
     margin_m: float = DEFAULT_MARGIN_M,
     solver_options: Mapping[str, object] | None = None,
+    waypoint_samples: tuple[int, ...] = (),
 ) -> CogQP:
     """Build (assemble, factorize, set up OSQP) the bounded COG QP for one trajectory structure.
 
@@ -438,6 +464,8 @@ def build_cog_qp(
             of a solve, not its optimum.
         margin_m: shrink of the support region on each side [m], >= 0.
         solver_options: OSQP settings overriding the defaults, passed through unchanged.
+        waypoint_samples: samples (strictly inside the trajectory) where ``solve`` fixes the
+            COG position (``com_waypoints_m``): a posture keyframe fixes the COG there.
     """
     model = CartTable(z_c_m=z_c_m, dt_s=dt_s)
     _check_positive("jerk_weight_s6", jerk_weight_s6)
@@ -456,4 +484,5 @@ def build_cog_qp(
         int(condensing_samples),
         float(margin_m),
         solver_options,
+        tuple(waypoint_samples),
     )

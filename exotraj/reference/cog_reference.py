@@ -8,7 +8,7 @@ import numpy as np
 
 from exotraj.errors import PatientError
 
-__all__ = ["CogReference"]
+__all__ = ["CogReference", "broadcast_bounds"]
 
 _TRAJECTORY_FIELDS = (
     "com_m",
@@ -125,3 +125,17 @@ class CogReference:
     def max_bound_excess_m(self) -> float:
         """Largest ``bound_excess_m()``: > 0 means the ZMP leaves the region somewhere [m]."""
         return float(np.max(self.bound_excess_m()))
+
+
+def broadcast_bounds(value: float | np.ndarray, name: str, shape: tuple[int, int]) -> np.ndarray:
+    """A ZMP bound given as a float or an array, as a (n_samples, n_axes) array [m].
+
+    +-inf means no bound; NaN or a shape that does not broadcast raise ``PatientError``.
+    """
+    try:
+        arr = np.broadcast_to(np.array(value, dtype=float), shape)
+    except (TypeError, ValueError) as err:
+        raise PatientError(name, np.shape(value), f"a float or an array of shape {shape}") from err
+    if np.any(np.isnan(arr)):
+        raise PatientError(name, "NaN", "numbers (+-inf for no bound)")
+    return arr

@@ -5,23 +5,30 @@ an exact triple integrator (angle, velocity, acceleration), so the plan can be s
 output rate without interpolation error. At every grid node the NLP imposes, with the
 Pinocchio-derived CasADi model:
 
-- the exact multibody ZMP inside the support region shrunk by a margin, multiplied through by
-  the vertical reaction F_z (never divided, so the constraint stays smooth):
-  (lo + margin) F_z <= -N_y <= (hi - margin) F_z;
-- joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping);
-- the keyframes at the end of every phase, the start at rest, the end at rest.
+- the centre of pressure of the STANCE foot's reaction inside its footplate shrunk by a margin,
+  multiplied through by its vertical force (never divided, so the constraint stays smooth):
+  (lo + margin) F_z <= -N_y <= (hi - margin) F_z along x, likewise along y. The ground
+  reaction comes from the rate of change of momentum of every body (``SymbolicModel.zmp``);
+  in double stance the bound free foot takes a contact force ``lambda`` (a decision variable,
+  vertical component >= 0, inside a friction cone), the stance foot the rest. With one foot
+  (or the paired sagittal feet) on the ground, this is the ZMP itself;
+- joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
+  J_foot^T lambda);
+- the keyframe angles the protocol states, the start at rest, the end at rest;
+- the free foot's position where the protocol binds it (on its footplate in double stance,
+  at its lift height above it in single stance).
 
 It minimises, each term scaled to order one: the COG's deviation from the preview COG
-reference (``com_tracking_m``), the deviation of each joint from the minimum-jerk keyframe
-path weighted by the equilibrium strategy ([0110]: the ankle strategy lets the ankle absorb the
-COG corrections and holds knee and hip to the keyframe path; the hip strategy the reverse),
-and the jerk (smoothness).
+reference along the plane's axis (``com_tracking_m``), each joint's deviation from the
+minimum-jerk keyframe path weighted by the equilibrium strategy ([0110]: the strategy's joints
+absorb the COG corrections, the others hold the keyframe path), the free foot's unbound
+deviations, the contact force, and the jerk (smoothness).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -30,20 +37,24 @@ from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
 
-__all__ = ["STRATEGIES", "JointNodes", "JointPlanSettings", "solve_joint_nlp"]
+__all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanSettings",
+           "JointProblem", "solve_joint_nlp"]
 
-STRATEGIES = ("ankle", "hip")
+#: Friction between the free footplate and the ground (rubber on a platform).
+FRICTION_COEFFICIENT = 0.8
+_G = 9.81
 
 
 @dataclass(frozen=True, slots=True)
 class JointPlanSettings:
     """Settings of the joint-space NLP (SI units, radians).
 
-    interval_s: grid step of the jerk [s]; zmp_margin_m: how far inside the support region the
-    ZMP must stay at the nodes [m]; com_tracking_m: COG deviation from its reference that costs
-    as much as one unit [m]; strategy_tight_rad / strategy_loose_rad: the same for the joints
-    the strategy holds / frees [rad]; jerk_scale_rad_s3: the jerk that costs one unit
-    [rad/s^3]; tolerance and max_iterations: Ipopt's.
+    interval_s: grid step of the jerk [s]; zmp_margin_m: how far inside the footplate the
+    centre of pressure must stay at the nodes [m]; com_tracking_m: COG deviation from its
+    reference that costs one unit [m]; strategy_tight_rad / strategy_loose_rad: the same for
+    the joints the strategy holds / frees [rad]; foot_tracking_m: the free foot's unbound
+    deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3]; tolerance,
+    max_iterations and print_level (0 silent .. 5 every iteration): Ipopt's.
     """
 
     interval_s: float = 0.02
@@ -51,37 +62,79 @@ class JointPlanSettings:
     com_tracking_m: float = 0.01
     strategy_tight_rad: float = 0.05
     strategy_loose_rad: float = 0.5
+    foot_tracking_m: float = 0.02
     jerk_scale_rad_s3: float = 30.0
     tolerance: float = 1e-8
     max_iterations: int = 500
+    print_level: int = 0
 
     def __post_init__(self) -> None:
-        for name in (
-            "interval_s",
-            "com_tracking_m",
-            "strategy_tight_rad",
-            "strategy_loose_rad",
-            "jerk_scale_rad_s3",
-            "tolerance",
-        ):
+        for name in ("interval_s", "com_tracking_m", "strategy_tight_rad",
+                     "strategy_loose_rad", "foot_tracking_m", "jerk_scale_rad_s3",
+                     "tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise PatientError(f"JointPlanSettings.{name}", value, "a number > 0")
         if not 0.0 <= self.zmp_margin_m < 0.1:
-            raise PatientError(
-                "JointPlanSettings.zmp_margin_m", self.zmp_margin_m, "a margin in 0..0.1 m"
-            )
+            raise PatientError("JointPlanSettings.zmp_margin_m", self.zmp_margin_m,
+                               "a margin in 0..0.1 m")
+
+
+@dataclass(frozen=True, slots=True)
+class FootBinding:
+    """Where the free foot's frame must be, per node (frontal models).
+
+    frame: the Pinocchio frame; target_m: (n_nodes, 3) [m]; bound: (n_nodes, 3) True where a
+    component is a hard constraint (else a soft cost); contact: (n_nodes,) True where the foot
+    is on the ground and may take a contact force.
+    """
+
+    frame: str
+    target_m: np.ndarray
+    bound: np.ndarray
+    contact: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class JointProblem:
+    """One joint-space planning problem on the NLP grid (n_nodes = duration / interval + 1).
+
+    key_nodes: (n_keys,) node index of each keyframe, the first 0; key_mask: (n_keys, n) True
+    for the angles to meet; key_rad: (n_keys, n); path: (angle, velocity, acceleration) of the
+    minimum-jerk keyframe path at the nodes, (n_nodes, n) each (initial guess and strategy
+    reference); com_axis: 0 (x, sagittal) or 1 (y, frontal); com_ref_m: (n_nodes,) COG
+    reference along it [m]; support_x_m / support_y_m: the stance footplate [m]
+    (``None`` = not constrained along y); loose: (n,) True for the strategy's joints;
+    foot: the free foot binding, if any; fixed: (n_nodes, n) True where a joint is held at its
+    path angle (as a variable bound: e.g. the bound free leg's sagittal joints in double
+    stance, where a position constraint would be singular at the straight knee).
+    """
+
+    duration_s: float
+    key_nodes: np.ndarray
+    key_mask: np.ndarray
+    key_rad: np.ndarray
+    path: tuple[np.ndarray, np.ndarray, np.ndarray]
+    com_axis: int
+    com_ref_m: np.ndarray
+    support_x_m: tuple[float, float]
+    support_y_m: tuple[float, float] | None
+    loose: np.ndarray
+    foot: FootBinding | None = field(default=None)
+    fixed: np.ndarray | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class JointNodes:
-    """The NLP's solution on its grid: states (n_nodes, n_joints) and jerk (n_intervals, n)."""
+    """The NLP's solution on its grid: states (n_nodes, n_joints), jerk (n_intervals, n) and
+    the free foot's contact force (n_nodes, 3) [N] (zeros without a foot)."""
 
     interval_s: float
     angle_rad: np.ndarray
     velocity_rad_s: np.ndarray
     acceleration_rad_s2: np.ndarray
     jerk_rad_s3: np.ndarray
+    contact_force_n: np.ndarray
     status: str
     iterations: int
     build_time_s: float
@@ -93,17 +146,16 @@ class JointNodes:
         n_int = self.jerk_rad_s3.shape[0]
         k = np.clip(np.floor(t / self.interval_s + 1e-9).astype(int), 0, n_int - 1)
         tau = (t - k * self.interval_s)[:, None]
-        q, v, a, j = (
-            self.angle_rad[k],
-            self.velocity_rad_s[k],
-            self.acceleration_rad_s2[k],
-            self.jerk_rad_s3[k],
-        )
-        return (
-            q + tau * v + tau**2 / 2 * a + tau**3 / 6 * j,
-            v + tau * a + tau**2 / 2 * j,
-            a + tau * j,
-        )
+        q, v = self.angle_rad[k], self.velocity_rad_s[k]
+        a, j = self.acceleration_rad_s2[k], self.jerk_rad_s3[k]
+        return (q + tau * v + tau**2 / 2 * a + tau**3 / 6 * j, v + tau * a + tau**2 / 2 * j,
+                a + tau * j)
+
+    def sample_contact_force(self, time_s: np.ndarray) -> np.ndarray:
+        """The free foot's contact force at ``time_s`` [N], linear between nodes."""
+        nodes_t = np.arange(self.contact_force_n.shape[0]) * self.interval_s
+        return np.column_stack([np.interp(time_s, nodes_t, self.contact_force_n[:, i])
+                                for i in range(3)])
 
 
 def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -113,153 +165,143 @@ def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def _node_function(robot: Robot, sym: SymbolicModel) -> ca.Function:
-    """Per node: COG x [m], the two scaled ZMP margins [m] and scaled torques [-]."""
+def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
+                   margin: float) -> ca.Function:
+    """Per node: COG [m], foot position [m], stance-CoP margins (>= 0) [m], torques [-]."""
     n = robot.nq
     q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
-    lo, hi = ca.SX.sym("lo"), ca.SX.sym("hi")
-    _, force, moment = sym.zmp(q, v, a)
-    weight = robot.total_mass_kg * 9.81
-    zmp_lo = (-moment[1] - lo * force[2]) / weight  # >= 0 <=> ZMP x >= lo
-    zmp_hi = (hi * force[2] + moment[1]) / weight  # >= 0 <=> ZMP x <= hi
-    tau = sym.inverse_dynamics(q, v, a)[0] + ca.DM(robot.damping_nms_rad) * v
-    com_x = sym.com(q)[0]
-    return ca.Function(
-        "node", [q, v, a, lo, hi], [com_x, zmp_lo, zmp_hi, tau / ca.DM(robot.max_torque_nm)]
-    )
+    lam = ca.SX.sym("lambda", 3)
+    _, force, moment, tau = sym.zmp(q, v, a)  # one Newton-Euler pass for both
+    tau = tau + ca.DM(robot.damping_nms_rad) * v
+    foot_pos = ca.SX.zeros(3)
+    if problem.foot is not None:
+        position, jacobian = sym.frame_position(problem.foot.frame)
+        foot_pos = position(q)
+        tau = tau - jacobian(q).T @ lam
+        force = force - lam
+        moment = moment - ca.cross(foot_pos, lam)
+    scale = robot.total_mass_kg * _G
+    (xlo, xhi) = problem.support_x_m
+    margins = [(-moment[1] - (xlo + margin) * force[2]) / scale,   # CoP x >= lo
+               ((xhi - margin) * force[2] + moment[1]) / scale]    # CoP x <= hi
+    if problem.support_y_m is not None:
+        ylo, yhi = problem.support_y_m
+        margins += [(moment[0] - (ylo + margin) * force[2]) / scale,  # CoP y >= lo
+                    ((yhi - margin) * force[2] - moment[0]) / scale]  # CoP y <= hi
+    return ca.Function("node", [q, v, a, lam],
+                       [sym.com(q), foot_pos, ca.vertcat(*margins),
+                        tau / ca.DM(robot.max_torque_nm)])
 
 
-def solve_joint_nlp(
-    robot: Robot,
-    sym: SymbolicModel,
-    *,
-    duration_s: float,
-    keyframe_times_s: np.ndarray,
-    keyframes_rad: np.ndarray,
-    guess: tuple[np.ndarray, np.ndarray, np.ndarray],
-    com_ref_x_m: np.ndarray,
-    support_m: tuple[float, float],
-    strategy: str,
-    settings: JointPlanSettings = JointPlanSettings(),
-) -> JointNodes:
-    """Solve the joint NLP (module docstring). Sampled inputs are on the grid nodes.
-
-    keyframe_times_s / keyframes_rad: the postures to meet exactly, the first at t = 0 (the
-    start); guess: the minimum-jerk keyframe path (angle, velocity, acceleration) at the
-    nodes, the initial guess and the strategy's reference; com_ref_x_m: (n_nodes,) COG
-    reference [m].
-    """
-    if strategy not in STRATEGIES:
-        raise PatientError("strategy", strategy, f"one of {', '.join(STRATEGIES)}")
+def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
+                    settings: JointPlanSettings) -> JointNodes:
+    """Solve the joint NLP of ``problem`` (module docstring)."""
     start_build = time.perf_counter()
     h = settings.interval_s
     n = robot.nq
-    n_int = int(round(duration_s / h))
+    n_int = int(round(problem.duration_s / h))
     n_nodes = n_int + 1
-    q_guess, v_guess, a_guess = (np.asarray(g, dtype=float) for g in guess)
-    if q_guess.shape != (n_nodes, n) or np.shape(com_ref_x_m) != (n_nodes,):
-        raise ValueError(f"guess and com_ref_x_m must be sampled on {n_nodes} nodes")
-    key_nodes = np.round(np.asarray(keyframe_times_s) / h).astype(int)
-    if key_nodes[0] != 0:
-        raise ValueError("the first keyframe must be the start posture (t = 0)")
+    q_path, v_path, a_path = (np.asarray(p, dtype=float) for p in problem.path)
+    if q_path.shape != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
+        raise ValueError(f"path and com_ref_m must be sampled on {n_nodes} nodes")
+    if problem.key_nodes[0] != 0 or not np.all(problem.key_mask[0]):
+        raise ValueError("the first keyframe must be the whole start posture (t = 0)")
 
     x = ca.MX.sym("x", 3 * n, n_nodes)
     u = ca.MX.sym("u", n, n_int)
-    p_ref = ca.MX.sym("com_ref", 1, n_nodes)
-    p_path = ca.MX.sym("path", n, n_nodes)
-    p_keys = ca.MX.sym("keys", n, len(key_nodes))
+    lam = ca.MX.sym("lambda", 3, n_nodes)
     a_mat, b_mat = _integrator(n, h)
-    node = _node_function(robot, sym).map(n_nodes)
-    lo, hi = support_m[0] + settings.zmp_margin_m, support_m[1] - settings.zmp_margin_m
-    com_x, zmp_lo, zmp_hi, tau = node(x[:n, :], x[n : 2 * n, :], x[2 * n :, :], lo, hi)
+    node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
+    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
 
-    tight, loose = 1.0 / settings.strategy_tight_rad**2, 1.0 / settings.strategy_loose_rad**2
-    weights = np.full(n, tight)
-    weights[0 if strategy == "ankle" else n - 1] = loose  # the joint that absorbs corrections
-    dev = x[:n, :] - p_path
-    cost = (
-        ca.sumsqr(com_x - p_ref) / settings.com_tracking_m**2
-        + ca.sum1(ca.sum2(dev**2) * ca.DM(weights))
-        + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
-    ) / n_nodes
-
-    constraints = [
-        ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),  # dynamics
-        x[n:, 0],  # start at rest
-        x[n:, -1],  # end at rest
-        ca.vec(x[:n, key_nodes] - p_keys),  # keyframes
-        ca.vec(zmp_lo),
-        ca.vec(zmp_hi),
-        ca.vec(tau),
-    ]
-    n_eq = 3 * n * n_int + 2 * n + 2 * n + n * len(key_nodes)
+    weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
+                       1.0 / settings.strategy_tight_rad**2)
+    cost = (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
+            / settings.com_tracking_m**2
+            + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
+            + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
+            + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
+    constraints = [ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),
+                   x[n:, 0], x[n:, -1]]
+    rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
+    if rows.size:
+        flat_x = ca.vec(x[:n, :])
+        constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
+                           - problem.key_rad.T[rows, cols])
+    lam_lb = np.zeros((3, n_nodes))
+    lam_ub = np.zeros((3, n_nodes))
+    n_friction = 0
+    if problem.foot is not None:
+        foot = problem.foot
+        hard = np.asarray(foot.bound).T  # (3, n_nodes)
+        error = foot_pos - foot.target_m.T
+        idx = np.flatnonzero(hard.ravel(order="F"))
+        if idx.size:
+            constraints.append(ca.vec(error)[idx.tolist()])
+        soft = ~hard
+        cost += ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
+        contact = np.asarray(foot.contact, dtype=bool)
+        lam_lb[:2, contact] = -np.inf
+        lam_ub[:, contact] = np.inf
+        friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
+                              FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
+                              FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
+                              FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
+        constraints.append(ca.vec(friction))
+        n_friction = 4 * n_nodes
+    n_eq = sum(c.numel() for c in constraints) - n_friction
+    cost = cost / n_nodes
+    constraints += [ca.vec(margins), ca.vec(tau)]
     g = ca.vertcat(*constraints)
-    lbg = np.concatenate([np.zeros(n_eq), np.zeros(2 * n_nodes), -np.ones(n * n_nodes)])
-    ubg = np.concatenate([np.zeros(n_eq), np.full(2 * n_nodes, np.inf), np.ones(n * n_nodes)])
+    n_margin = margins.numel()
+    lbg = np.concatenate([np.zeros(n_eq), np.zeros(n_friction), np.zeros(n_margin),
+                          -np.ones(n * n_nodes)])
+    ubg = np.concatenate([np.zeros(n_eq), np.full(n_friction, np.inf), np.full(n_margin, np.inf),
+                          np.ones(n * n_nodes)])
 
-    lbx_x = np.tile(
-        np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])[:, None],
-        (1, n_nodes),
-    )
-    ubx_x = np.tile(
-        np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])[:, None],
-        (1, n_nodes),
-    )
-    w = ca.veccat(x, u)
-    p = ca.veccat(p_ref, p_path, p_keys)
-    solver = ca.nlpsol(
-        "joint_plan",
-        "ipopt",
-        {"x": w, "p": p, "f": cost, "g": g},
-        {
-            "expand": False,
-            "print_time": False,
-            "ipopt": {
-                "print_level": 0,
-                "sb": "yes",
-                "tol": settings.tolerance,
-                "mu_strategy": "adaptive",
-                "max_iter": settings.max_iterations,
-                "constr_viol_tol": 1e-9,
-            },
-        },
-    )
+    state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
+    state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
+    lb_nodes = np.tile(state_lb, (n_nodes, 1))
+    ub_nodes = np.tile(state_ub, (n_nodes, 1))
+    if problem.fixed is not None:
+        held = np.asarray(problem.fixed, dtype=bool)
+        lb_nodes[:, :n][held] = q_path[held]
+        ub_nodes[:, :n][held] = q_path[held]
+    lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
+                          lam_lb.ravel(order="F")])
+    ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),
+                          lam_ub.ravel(order="F")])
+    solver = ca.nlpsol("joint_plan", "ipopt", {"x": ca.veccat(x, u, lam), "f": cost, "g": g}, {
+        "print_time": False,
+        "ipopt": {"print_level": settings.print_level, "sb": "yes", "tol": settings.tolerance,
+                  "mu_strategy": "adaptive", "max_iter": settings.max_iterations,
+                  "constr_viol_tol": 1e-9,
+                  # METIS ordering: 3x faster factorizations than MUMPS's automatic choice
+                  # on the frontal problems (12 s instead of 35 s for weight_shift).
+                  "mumps_pivot_order": 5,
+                  "print_timing_statistics": "yes" if settings.print_level >= 3 else "no"},
+    })
     build_time = time.perf_counter() - start_build
 
-    x0 = np.vstack([q_guess.T, v_guess.T, a_guess.T])
-    u0 = np.diff(a_guess, axis=0).T / h
-    keys = np.asarray(keyframes_rad, dtype=float).T
-    params = np.concatenate(
-        [np.ravel(com_ref_x_m), q_guess.T.ravel(order="F"), keys.ravel(order="F")]
-    )
+    x0 = np.vstack([q_path.T, v_path.T, a_path.T])
+    u0 = np.diff(a_path, axis=0).T / h
+    lam0 = np.zeros((3, n_nodes))
+    if problem.foot is not None:
+        lam0[2, np.asarray(problem.foot.contact, dtype=bool)] = 0.5 * robot.total_mass_kg * _G
+    w0 = np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
     start = time.perf_counter()
-    result = solver(
-        x0=np.concatenate([x0.ravel(order="F"), u0.ravel(order="F")]),
-        p=params,
-        lbx=np.concatenate([lbx_x.ravel(order="F"), np.full(n * n_int, -np.inf)]),
-        ubx=np.concatenate([ubx_x.ravel(order="F"), np.full(n * n_int, np.inf)]),
-        lbg=lbg,
-        ubg=ubg,
-    )
+    result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     solve_time = time.perf_counter() - start
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     if not stats.get("success", False):
-        raise InfeasiblePlan(
-            f"the joint-space NLP did not converge: Ipopt says {status} after "
-            f"{stats.get('iter_count', '?')} iterations"
-        )
+        raise InfeasiblePlan(f"the joint-space NLP did not converge: Ipopt says {status} after "
+                             f"{stats.get('iter_count', '?')} iterations")
     sol = np.array(result["x"]).ravel()
-    xs = sol[: 3 * n * n_nodes].reshape((3 * n, n_nodes), order="F")
-    us = sol[3 * n * n_nodes :].reshape((n, n_int), order="F")
-    return JointNodes(
-        h,
-        xs[:n].T.copy(),
-        xs[n : 2 * n].T.copy(),
-        xs[2 * n :].T.copy(),
-        us.T.copy(),
-        status,
-        int(stats.get("iter_count", -1)),
-        build_time,
-        solve_time,
-    )
+    n_x = 3 * n * n_nodes
+    xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")
+    us = sol[n_x:n_x + n * n_int].reshape((n, n_int), order="F")
+    lams = sol[n_x + n * n_int:].reshape((3, n_nodes), order="F")
+    return JointNodes(h, xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(),
+                      us.T.copy(), lams.T.copy(), status, int(stats.get("iter_count", -1)),
+                      build_time, solve_time)

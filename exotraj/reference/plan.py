@@ -1,18 +1,28 @@
 """The main job: a protocol and a patient -> balance-aware references (``exotraj plan``).
 
-Pipeline (sagittal plane):
+Pipeline, for the sagittal and the frontal / step-machine exercises alike:
 
 1. dimension the patient + exoskeleton model (URDF -> Pinocchio -> CasADi);
-2. check the protocol against the model before any solver runs (static ZMP of every keyframe
-   in the support region, static torques under the motor limits, transitions the motor speeds
+2. check the protocol against the model before any solver runs (static COG of every keyframe
+   over its support, static torques under the motor limits, transitions the motor speeds
    allow) and say exactly what is wrong;
-3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions;
-4. the COG reference by the bounded whole-trajectory QP on the cart-table model, the COG height
-   z_c being the mean COG height along the keyframe path ([0100]-[0103]);
+3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
+   that where a phase fixes the posture its target is that posture's static COG (at rest the
+   ZMP is below the COG; a differing protocol target is reported as a note);
+4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being
+   the mean COG height along the keyframe path ([0100]-[0103]), passing through the static
+   COG of every keyframe that fixes the whole posture (else the joint NLP would have to jerk
+   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured);
 5. the joint references by the joint-space NLP (``joint_plan``), tracking that COG with the
-   exact multibody ZMP as a hard constraint;
+   exact multibody ZMP as a hard constraint; frontal: the free foot bound to its footplate in
+   double stance, at its lift height in single stance;
 6. the plan sampled at the protocol's rate and re-checked with Pinocchio alone (RNEA ground
-   reaction, COG), so that every reported number comes from the numeric model.
+   reaction, COG, torques), so that every reported number comes from the numeric model.
+
+Frontal reading ([0067]-[0076]): in double stance the chain is closed through the bound free
+foot, a one-DOF mechanism, so a double-stance keyframe fixes only the stance ankle's roll and
+the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid here: the
+hips are closer than the ankles).
 """
 
 from __future__ import annotations
@@ -23,15 +33,22 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from exotraj.errors import InfeasiblePlan, ProtocolError
+from exotraj.errors import InfeasiblePlan, ModelError
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.protocol.rules import support_region_m
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_reference import CogReference
-from exotraj.reference.joint_plan import JointNodes, JointPlanSettings, solve_joint_nlp
+from exotraj.reference.joint_plan import (
+    FootBinding,
+    JointNodes,
+    JointPlanSettings,
+    JointProblem,
+    solve_joint_nlp,
+)
 from exotraj.reference.minimum_jerk import minimum_jerk, minimum_jerk_peak_speed_factor
 
-__all__ = ["Plan", "PlanSettings", "patient_for", "plan_protocol"]
+__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol"]
 
 #: The re-sampled plan may cross the NLP's node-wise bounds between nodes by this much [m].
 ZMP_SAMPLING_SLACK_M = 2e-3
@@ -41,7 +58,7 @@ ZMP_TARGET_NOTE_M = 5e-3
 
 @dataclass(frozen=True, slots=True)
 class PlanSettings:
-    """How to plan. ``joint``: the NLP's settings; ``cog_margin_m``: the COG QP's margin."""
+    """How to plan. ``joint``: the NLP's settings; ``cog_margin_m``: the COG QP's margin [m]."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
@@ -52,9 +69,13 @@ class Plan:
     """A planned exercise, sampled at the protocol's rate; arrays (n_samples, ...).
 
     angle_rad, velocity_rad_s, acceleration_rad_s2: joint references; torque_nm: the motor
-    torques that realise them (inverse dynamics + joint damping); com_m: whole-body COG (x, y,
-    z) [m] and zmp_m: ZMP on the floor (x, y) [m], both from Pinocchio at those references;
-    cog: the COG/ZMP reference of the cart-table stage; support_m: the ZMP region along x.
+    torques that realise them (inverse dynamics + joint damping - the free foot's contact
+    force); com_m: whole-body COG (x, y, z) [m] and zmp_m: ZMP of the whole ground reaction on
+    the floor (x, y) [m], both from Pinocchio; hip_position_m: the hip centre (frontal: the
+    stance hip) [m]; pelvis_attitude_rad: the trunk/pelvis pitch about +y and roll about +x;
+    foot_m: the free foot's sole (frontal; zeros otherwise) [m]; double_stance: (n,) bool;
+    cog: the cart-table COG/ZMP reference along the plane's axis; support_lower_m /
+    support_upper_m: the ZMP region along x and y at each sample [m].
     """
 
     protocol: Protocol
@@ -70,30 +91,46 @@ class Plan:
     com_m: np.ndarray
     zmp_m: np.ndarray
     hip_position_m: np.ndarray
+    pelvis_attitude_rad: np.ndarray
+    foot_m: np.ndarray
+    contact_force_n: np.ndarray
+    double_stance: np.ndarray
     cog: CogReference
-    support_m: tuple[float, float]
+    support_lower_m: np.ndarray
+    support_upper_m: np.ndarray
     nodes: JointNodes
     timings_s: tuple[tuple[str, float], ...]
     notes: tuple[str, ...] = ()
 
     @property
+    def axis(self) -> int:
+        """0 (x) for sagittal exercises, 1 (y) for frontal ones."""
+        return 1 if self.protocol.plane == "frontal" else 0
+
+    @property
+    def support_m(self) -> tuple[float, float]:
+        """The widest ZMP region along the plane's axis over the plan [m]."""
+        return (float(self.support_lower_m[:, self.axis].min()),
+                float(self.support_upper_m[:, self.axis].max()))
+
+    @property
     def zmp_margin_m(self) -> float:
-        """Smallest distance of the ZMP to the edge of the support region [m] (< 0: outside)."""
-        x = self.zmp_m[:, 0]
-        return float(min(np.min(x - self.support_m[0]), np.min(self.support_m[1] - x)))
+        """Smallest distance of the ZMP to the edge of its region, x and y [m] (< 0: out)."""
+        lo = self.zmp_m - self.support_lower_m
+        hi = self.support_upper_m - self.zmp_m
+        return float(min(np.min(lo), np.min(hi)))
 
     @property
     def feasible(self) -> bool:
-        return self.zmp_margin_m >= 0.0
+        return self.zmp_margin_m >= -ZMP_SAMPLING_SLACK_M
 
     @property
     def duration_s(self) -> float:
         return float(self.time_s[-1])
 
 
-def patient_for(
-    protocol: Protocol, height_m: float | None = None, mass_kg: float | None = None
-) -> Patient:
+def patient_for(protocol: Protocol, height_m: float | None = None,
+                mass_kg: float | None = None) -> Patient:
     """The patient: command-line values first, then the protocol's overrides, then defaults."""
     o = protocol.patient
     default = Patient()
@@ -105,7 +142,40 @@ def patient_for(
     )
 
 
-def _precheck(protocol: Protocol, robot: Robot, support: tuple[float, float]) -> None:
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Which model, support and joints a protocol uses."""
+
+    model: str
+    axis: int
+    double: np.ndarray      # per keyframe interval (phase): double stance?
+    regions: np.ndarray     # per phase: (x_lo, x_hi, y_lo, y_hi)
+    stance_region: tuple[float, float, float, float]
+    free_foot: str | None
+    free_ankle_y_m: float
+
+
+def _layout(protocol: Protocol, exo: Exoskeleton) -> _Layout:
+    plate = exo.footplate
+    x_lo, x_hi = plate.sagittal_support_m
+    if protocol.plane == "sagittal":
+        n = len(protocol.phases)
+        return _Layout("sagittal", 0, np.zeros(n, bool), np.tile([x_lo, x_hi, -np.inf, np.inf],
+                       (n, 1)), (x_lo, x_hi, -np.inf, np.inf), None, 0.0)
+    stance = protocol.stance or "right"
+    regions, double = [], []
+    for phase in protocol.phases:
+        lo, hi, _ = support_region_m(plate, "frontal", stance, phase.support)
+        regions.append([x_lo, x_hi, lo, hi])
+        double.append(phase.support == "double")
+    s_lo, s_hi, _ = support_region_m(plate, "frontal", stance, "single")
+    free = "left" if stance == "right" else "right"
+    half = 0.5 * plate.ankle_separation_m
+    return _Layout(f"frontal_{stance}", 1, np.array(double), np.array(regions),
+                   (x_lo, x_hi, s_lo, s_hi), f"{free}_foot", half if free == "left" else -half)
+
+
+def _precheck(protocol: Protocol, robot: Robot, layout: _Layout) -> None:
     """Infeasibilities that can be named before any solver runs (all at once)."""
     problems: list[str] = []
     data = robot.model.createData()
@@ -113,163 +183,195 @@ def _precheck(protocol: Protocol, robot: Robot, support: tuple[float, float]) ->
     where = protocol.source or protocol.name
     for i, key in enumerate(keys):
         label = "start" if i == 0 else f"phases[{i - 1}]"
-        com_x = robot.com(key, data)[0]
-        if not support[0] <= com_x <= support[1]:
-            problems.append(
-                f"{where}: {label} posture puts the static COG (= ZMP) at x = {com_x:+.3f} m, "
-                f"outside the support region {support[0]:+.2f}..{support[1]:+.2f} m"
-            )
-        tau = pin.computeGeneralizedGravity(robot.model, data, key)
-        for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
-            if abs(t) > limit:
-                problems.append(
-                    f"{where}: {label} posture needs {abs(t):.0f} N m at {name} "
-                    f"to hold against gravity; the motors give {limit:.0f} N m"
-                )
+        region = layout.regions[max(i - 1, 0)]
+        com = robot.com(key, data)
+        for axis, name in ((0, "x"), (1, "y")):
+            lo, hi = region[2 * axis], region[2 * axis + 1]
+            if not lo <= com[axis] <= hi:
+                problems.append(f"{where}: {label} posture puts the static COG (= ZMP) at "
+                                f"{name} = {com[axis]:+.3f} m, outside the support region "
+                                f"{lo:+.2f}..{hi:+.2f} m")
+        if layout.free_foot is None:
+            tau = pin.computeGeneralizedGravity(robot.model, data, key)
+            for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
+                if abs(t) > limit:
+                    problems.append(f"{where}: {label} posture needs {abs(t):.0f} N m at {name}"
+                                    f" to hold against gravity; the motors give {limit:.0f} N m")
     factor = minimum_jerk_peak_speed_factor()
     for i in range(1, len(keys)):
         span = times[i] - times[i - 1]
         speed = factor * np.abs(keys[i] - keys[i - 1]) / span
         for name, s, limit in zip(robot.joint_names, speed, robot.max_speed_rad_s, strict=True):
             if s > limit:
-                problems.append(
-                    f"{where}: phases[{i - 1}].duration_s = {span:g} is too short "
-                    f"for {name}: needs {s:.2f} rad/s, the motor allows "
-                    f"{limit:.2f} rad/s (at least {span * s / limit:.2f} s)"
-                )
+                problems.append(f"{where}: phases[{i - 1}].duration_s = {span:g} is too short "
+                                f"for {name}: needs {s:.2f} rad/s, the motor allows "
+                                f"{limit:.2f} rad/s (at least {span * s / limit:.2f} s)")
     if problems:
         raise InfeasiblePlan("\n".join(problems))
 
 
-def plan_protocol(
-    protocol: Protocol,
-    patient: Patient,
-    exoskeleton: Exoskeleton | None = None,
-    settings: PlanSettings | None = None,
-) -> Plan:
-    """Plan a sagittal protocol for ``patient`` (module docstring)."""
-    exoskeleton = exoskeleton or Exoskeleton()
+def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
+                ) -> np.ndarray:
+    """A per-phase value at each time (a phase owns (start, end]; t = 0 the first phase)."""
+    index = np.clip(np.searchsorted(phase_starts, t, side="left") - 1, 0,
+                    len(values_per_phase) - 1)
+    return values_per_phase[index]
+
+
+def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton | None = None,
+                  settings: PlanSettings | None = None) -> Plan:
+    """Plan ``protocol`` for ``patient`` (module docstring)."""
+    exo = exoskeleton or Exoskeleton()
     settings = settings or PlanSettings()
-    if protocol.plane != "sagittal":
-        raise ProtocolError(
-            [
-                f"{protocol.source or protocol.name}: plane = {protocol.plane!r}: "
-                "planning is implemented for the sagittal plane only so far"
-            ]
-        )
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
-    urdf = build_urdf("sagittal", patient, exoskeleton)
-    robot = robot_from_xml(urdf.xml, "sagittal")
+    layout = _layout(protocol, exo)
+    urdf = build_urdf(layout.model, patient, exo)
+    robot = robot_from_xml(urdf.xml, layout.model)
+    if robot.joint_names != protocol.joint_names:
+        raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "
+                         f"{protocol.joint_names}")
     sym = SymbolicModel(robot)
-    support = exoskeleton.footplate.sagittal_support_m
-    _precheck(protocol, robot, support)
+    _precheck(protocol, robot, layout)
     timings.append(("model_s", time.perf_counter() - t0))
 
-    rate = protocol.rate_hz
-    duration = protocol.duration_s
+    rate, duration = protocol.rate_hz, protocol.duration_s
     n_out = int(round(duration * rate)) + 1
     time_s = np.arange(n_out) / rate
     key_t, keys = protocol.keyframe_times_s, protocol.keyframes_rad
+    phase_starts = np.asarray(protocol.keyframe_times_s)
+    axis = layout.axis
 
-    # ZMP targets: at rest the ZMP is below the COG, so where a phase fixes the posture its
-    # target is the posture's static COG; the protocol's own target is kept elsewhere.
+    # Keyframe masks: what each phase states; in double stance only the stance ankle roll.
+    joints = robot.joint_names
+    mask = np.zeros(keys.shape, dtype=bool)
+    mask[0] = True
+    for i, phase in enumerate(protocol.phases):
+        named = {name for name, _ in phase.posture_rad}
+        if layout.double[i]:
+            named &= {joints[0]}
+        mask[i + 1] = [j in named for j in joints]
+
+    # ZMP targets: a fully stated posture at rest fixes the ZMP below its static COG.
     data = robot.model.createData()
-    explicit = np.array([True] + [bool(ph.posture_rad) for ph in protocol.phases])
     targets = np.array(protocol.zmp_targets_m, dtype=float)
     notes: list[str] = []
-    for i in np.flatnonzero(explicit):
-        static = robot.com(keys[i], data)[0]
+    for i in range(len(keys)):
+        stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
+        if not stated:
+            continue
+        static = robot.com(keys[i], data)[axis]
         if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
-            notes.append(
-                f"phases[{i - 1}]: zmp_target_m = {targets[i]:+.3f} m, but its posture "
-                f"holds the COG (= ZMP at rest) at {static:+.3f} m: planned with "
-                f"{static:+.3f} m"
-            )
+            notes.append(f"phases[{i - 1}]: the ZMP target {targets[i]:+.3f} m differs from its "
+                         f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
         targets[i] = static
 
-    # ZMP reference and the cart-table COG reference, at the output rate.
+    region = _per_sample(layout.regions, phase_starts, time_s)
+    lower = region[:, [0, 2]]
+    upper = region[:, [1, 3]]
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
     path_q = minimum_jerk(key_t, keys, time_s)[0]
     z_c = float(np.mean([robot.com(q, data)[2] for q in path_q[::10]]))
     t1 = time.perf_counter()
-    cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, support, settings.cog_margin_m)
+    # Where a keyframe fixes the whole posture, the COG must pass through its position.
+    inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
+    waypoints = tuple(int(round(key_t[i] * rate)) for i in inner)
+    com_waypoints = np.array([[robot.com(keys[i], data)[axis]] for i in inner]).reshape(-1, 1)
+    cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
+                             settings.cog_margin_m, waypoints, com_waypoints)
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
-    # Joint NLP on its own grid.
+    # The joint NLP on its own grid.
     h = settings.joint.interval_s
     n_nodes = int(round(duration / h)) + 1
     t_nodes = np.arange(n_nodes) * h
-    guess = minimum_jerk(key_t, keys, t_nodes)
-    com_ref_nodes = np.interp(t_nodes, time_s, cog.com_m[:, 0])
-    nodes = solve_joint_nlp(
-        robot,
-        sym,
-        duration_s=duration,
-        keyframe_times_s=key_t[explicit],
-        keyframes_rad=keys[explicit],
-        guess=guess,
-        com_ref_x_m=com_ref_nodes,
-        support_m=support,
-        strategy=protocol.strategy,
-        settings=settings.joint,
-    )
+    foot, fixed = None, None
+    if layout.free_foot is not None:
+        lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
+        double_nodes = _per_sample(layout.double, phase_starts, t_nodes)
+        target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
+                                  np.where(double_nodes, 0.0, lift)])
+        # x is held through the free leg's sagittal joints (fixed below), y and z bound.
+        bound = np.column_stack([np.zeros(n_nodes, bool), np.ones(n_nodes, bool),
+                                 np.ones(n_nodes, bool)])
+        foot = FootBinding(layout.free_foot, target, bound, double_nodes)
+        sagittal = np.array(["pitch" in j for j in joints])
+        fixed = double_nodes[:, None] & sagittal[None, :]
+    kind = "pitch" if axis == 0 else "roll"
+    loose = np.array([protocol.strategy in j and kind in j for j in joints])
+    problem = JointProblem(
+        duration_s=duration, key_nodes=np.round(key_t / h).astype(int), key_mask=mask,
+        key_rad=np.asarray(keys), path=minimum_jerk(key_t, keys, t_nodes), com_axis=axis,
+        com_ref_m=np.interp(t_nodes, time_s, cog.com_m[:, 0]),
+        support_x_m=layout.stance_region[:2],
+        support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
+        fixed=fixed)
+    nodes = solve_joint_nlp(robot, sym, problem, settings.joint)
     timings.append(("joint_nlp_build_s", nodes.build_time_s))
     timings.append(("joint_nlp_solve_s", nodes.solve_time_s))
 
-    # Sample and verify with Pinocchio alone.
     t2 = time.perf_counter()
     q, v, a = nodes.sample(time_s)
     q = np.clip(q, robot.lower_rad, robot.upper_rad)  # round-off at the range edges only
-    torque = np.empty_like(q)
-    com = np.empty((n_out, 3))
-    zmp = np.empty((n_out, 2))
-    hip = np.empty((n_out, 3))
-    hip_joint = robot.model.getJointId("hip_pitch")
+    contact = nodes.sample_contact_force(time_s)
+    double = _per_sample(layout.double, phase_starts, time_s)
+    arrays = _verify(robot, q, v, a, contact, layout.free_foot)
+    timings.append(("verify_s", time.perf_counter() - t2))
+    plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
+                arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
+                arrays["pelvis_attitude"], arrays["foot"],
+                contact, double, cog, lower, upper, nodes, tuple(timings), tuple(notes))
+    _postcheck(plan, robot)
+    return plan
+
+
+def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: np.ndarray,
+            free_foot: str | None) -> dict[str, np.ndarray]:
+    """Torques, COG, ZMP, hip and free-foot positions from Pinocchio alone."""
+    n_out = q.shape[0]
+    data = robot.model.createData()
+    out = {"torque": np.empty_like(q), "com": np.empty((n_out, 3)), "zmp": np.empty((n_out, 2)),
+           "hip": np.zeros((n_out, 3)), "foot": np.zeros((n_out, 3)),
+           "pelvis_attitude": np.zeros((n_out, 2))}
+    # The pelvis: the hip joint (sagittal) or the stance hip (frontal, the "pelvis" link).
+    hip_joint = (robot.model.getJointId("hip_pitch") if "hip_pitch" in robot.joint_names
+                 else robot.model.frames[robot.frame_id("pelvis")].parentJoint)
+    foot_id = robot.frame_id(free_foot) if free_foot else None
     weight = np.array([0.0, 0.0, robot.fixed_mass_kg * 9.81])
     for k in range(n_out):
-        torque[k] = pin.rnea(robot.model, data, q[k], v[k], a[k]) + robot.damping_nms_rad * v[k]
+        tau = pin.rnea(robot.model, data, q[k], v[k], a[k]) + robot.damping_nms_rad * v[k]
         pin.forwardKinematics(robot.model, data, q[k])
+        if foot_id is not None:
+            pin.computeJointJacobians(robot.model, data, q[k])
+            pin.updateFramePlacements(robot.model, data)
+            jac = pin.getFrameJacobian(robot.model, data, foot_id,
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+            tau = tau - jac.T @ contact[k]
+            out["foot"][k] = data.oMf[foot_id].translation
+        out["torque"][k] = tau
         wrench = data.oMi[1].act(data.f[1])
         force = wrench.linear + weight
         moment = wrench.angular + np.cross(robot.fixed_com_m, weight)
-        zmp[k] = (-moment[1] / force[2], moment[0] / force[2])
-        com[k] = robot.com(q[k], data)
-        hip[k] = data.oMi[hip_joint].translation
-    timings.append(("verify_s", time.perf_counter() - t2))
-    plan = Plan(
-        protocol,
-        patient,
-        urdf.xml,
-        robot.name,
-        time_s,
-        robot.joint_names,
-        q,
-        v,
-        a,
-        torque,
-        com,
-        zmp,
-        hip,
-        cog,
-        support,
-        nodes,
-        tuple(timings),
-        tuple(notes),
-    )
-    if plan.zmp_margin_m < -ZMP_SAMPLING_SLACK_M:
-        worst = int(np.argmax(np.maximum(support[0] - zmp[:, 0], zmp[:, 0] - support[1])))
-        raise InfeasiblePlan(
-            f"{protocol.source or protocol.name}: the planned ZMP leaves the "
-            f"support region at t = {time_s[worst]:.3f} s "
-            f"(x = {zmp[worst, 0]:+.4f} m)"
-        )
-    over = np.abs(torque) > robot.max_torque_nm * (1 + 1e-6)
+        out["zmp"][k] = (-moment[1] / force[2], moment[0] / force[2])
+        out["com"][k] = robot.com(q[k], data)
+        out["hip"][k] = data.oMi[hip_joint].translation
+        rot = data.oMi[hip_joint].rotation
+        out["pelvis_attitude"][k] = (np.arctan2(rot[0, 2], rot[2, 2]),
+                                     np.arctan2(rot[2, 1], rot[1, 1]))
+    return out
+
+
+def _postcheck(plan: Plan, robot: Robot) -> None:
+    where = plan.protocol.source or plan.protocol.name
+    excess = np.maximum(plan.support_lower_m - plan.zmp_m, plan.zmp_m - plan.support_upper_m)
+    if excess.max() > ZMP_SAMPLING_SLACK_M:
+        k, axis = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        raise InfeasiblePlan(f"{where}: the planned ZMP leaves the support region at "
+                             f"t = {plan.time_s[k]:.3f} s ({'xy'[axis]} = "
+                             f"{plan.zmp_m[k, axis]:+.4f} m)")
+    over = np.abs(plan.torque_nm) > robot.max_torque_nm * (1 + 1e-6)
     if np.any(over):
         k, j = np.argwhere(over)[0]
-        raise InfeasiblePlan(
-            f"{protocol.source or protocol.name}: {robot.joint_names[j]} needs "
-            f"{abs(torque[k, j]):.0f} N m at t = {time_s[k]:.3f} s, above "
-            f"its {robot.max_torque_nm[j]:.0f} N m"
-        )
-    return plan
+        raise InfeasiblePlan(f"{where}: {robot.joint_names[j]} needs "
+                             f"{abs(plan.torque_nm[k, j]):.0f} N m at t = {plan.time_s[k]:.3f} s,"
+                             f" above its {robot.max_torque_nm[j]:.0f} N m")

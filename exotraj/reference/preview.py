@@ -54,7 +54,7 @@ import scipy.signal
 
 from exotraj.errors import PatientError
 from exotraj.reference.cart_table import CartTable, _check_positive, simulate_cart_table
-from exotraj.reference.cog_reference import CogReference
+from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 
 __all__ = [
     "DEFAULT_PREVIEW_S",
@@ -176,16 +176,6 @@ def _as_trajectory(value: object, name: str) -> np.ndarray:
     return arr
 
 
-def _bounds(value: object, name: str, shape: tuple[int, int]) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.array(value, dtype=float), shape)
-    except ValueError as err:
-        raise PatientError(name, np.shape(value), f"a float or an array of shape {shape}") from err
-    if np.any(np.isnan(arr)):
-        raise PatientError(name, "NaN", "numbers (+-inf for no bound)")
-    return arr
-
-
 def _combine(weights: np.ndarray, stack: np.ndarray) -> np.ndarray:
     """sum_j weights[..., j] stack[j] for a handful of modes, elementwise (no BLAS call: a
     tiny-by-long complex matrix product is slow and thread-bound in OpenBLAS)."""
@@ -241,8 +231,8 @@ def plan_preview(
         raise PatientError("gains", type(gains).__name__, "PreviewGains from compute_preview_gains")
     ref = _as_trajectory(zmp_ref_m, "zmp_ref_m")
     n, n_axes = ref.shape
-    lower = _bounds(zmp_lower_m, "zmp_lower_m", ref.shape)
-    upper = _bounds(zmp_upper_m, "zmp_upper_m", ref.shape)
+    lower = broadcast_bounds(zmp_lower_m, "zmp_lower_m", ref.shape)
+    upper = broadcast_bounds(zmp_upper_m, "zmp_upper_m", ref.shape)
     if np.any(lower > upper):
         raise PatientError("zmp_lower_m", "above zmp_upper_m", "zmp_lower_m <= zmp_upper_m")
     n_pre = gains.n_preview if pre_roll else 0

@@ -80,7 +80,13 @@ def test_zmp_equals_the_ground_reaction_from_rnea(name: str, robots: dict,
         wrench = data.oMi[1].act(data.f[1])
         force = wrench.linear + weight
         moment = wrench.angular + np.cross(robot.fixed_com_m, weight)
-        zmp, f_sym, n_sym = sym.zmp(q, v, a)
+        zmp, f_sym, n_sym, tau = sym.zmp(q, v, a)
+        np.testing.assert_allclose(np.array(tau).ravel(), pin.rnea(robot.model, data, q, v, a),
+                                   rtol=EXACT_TOL, atol=1e-8)
+        # An independent route: the rates of change of momentum of every body.
+        zmp_2, f_2, n_2 = sym.zmp_momentum(q, v, a)
+        np.testing.assert_allclose(np.array(f_2).ravel(), force, atol=EXACT_TOL)
+        np.testing.assert_allclose(np.array(n_2).ravel(), moment, atol=EXACT_TOL)
         np.testing.assert_allclose(np.array(f_sym).ravel(), force, atol=EXACT_TOL)
         np.testing.assert_allclose(np.array(n_sym).ravel(), moment, atol=EXACT_TOL)
         np.testing.assert_allclose(np.array(zmp).ravel(),
@@ -117,7 +123,7 @@ def test_fast_path_equals_the_function_call(robots: dict, symbolic: dict) -> Non
         v, a = rng.normal(size=robot.nq), rng.normal(size=robot.nq)
         np.testing.assert_array_equal(fast_jac(q), np.array(sym.com_jacobian(q)))
         np.testing.assert_array_equal(fast_zmp(q, v, a), np.array(sym.zmp(q, v, a)[0]).ravel())
-        assert len(fast_zmp.outputs()) == 3
+        assert len(fast_zmp.outputs()) == 4
 
 
 def test_unknown_frame_is_a_clear_error(symbolic: dict) -> None:

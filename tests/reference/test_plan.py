@@ -17,8 +17,7 @@ from exotraj.model import Exoskeleton, Patient, load_robot
 from exotraj.protocol import list_exercises, load_exercise
 from exotraj.reference.plan import ZMP_SAMPLING_SLACK_M, Plan, plan_protocol
 
-SAGITTAL = [name for name, _ in list_exercises()
-            if load_exercise(name).plane == "sagittal"]
+EXERCISES = [name for name, _ in list_exercises()]
 PATIENTS = {"default": Patient(), "small": Patient(1.55, 50.0), "large": Patient(1.95, 110.0)}
 #: The CSV is written with 9 significant digits.
 CSV_TOL = 1e-8
@@ -37,25 +36,36 @@ def _plan(plans: dict, exercise: str, who: str) -> Plan:
 
 
 @pytest.mark.parametrize("who", list(PATIENTS))
-@pytest.mark.parametrize("exercise", SAGITTAL)
-def test_every_sagittal_exercise_plans_inside_the_support_region(exercise: str, who: str,
-                                                                 plans: dict) -> None:
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_every_exercise_plans_inside_the_support_region(exercise: str, who: str,
+                                                        plans: dict) -> None:
     plan = _plan(plans, exercise, who)
     lo, hi = Exoskeleton().footplate.sagittal_support_m
-    assert plan.support_m == (lo, hi)
-    # The full-model ZMP (Pinocchio RNEA) inside the region at every output sample.
-    assert plan.zmp_m[:, 0].min() >= lo - ZMP_SAMPLING_SLACK_M
-    assert plan.zmp_m[:, 0].max() <= hi + ZMP_SAMPLING_SLACK_M
+    assert np.all(plan.support_lower_m[:, 0] == lo) and np.all(plan.support_upper_m[:, 0] == hi)
+    # The full-model ZMP (Pinocchio RNEA) inside the region, x and y, at every output sample.
+    assert np.all(plan.zmp_m >= plan.support_lower_m - ZMP_SAMPLING_SLACK_M)
+    assert np.all(plan.zmp_m <= plan.support_upper_m + ZMP_SAMPLING_SLACK_M)
+    if plan.axis == 1:
+        # The free foot reaches its commanded lift and is back on its plate in double stance.
+        lifts = plan.protocol.foot_lifts_m
+        assert plan.foot_m[:, 2].max() == pytest.approx(lifts.max(), abs=1e-4)
+        np.testing.assert_allclose(plan.foot_m[plan.double_stance, 2], 0.0, atol=1e-4)
+        # COG and ZMP end on the stance foot in single stance: within its plate's width.
+        single = ~plan.double_stance
+        stance_y = plan.support_lower_m[single, 1] + 0.05
+        assert np.all(np.abs(plan.com_m[single, 1] - stance_y) < 0.05)
     robot_limits = plan_limits(plan)
     assert np.all(plan.angle_rad >= robot_limits[0] - 1e-9)
     assert np.all(plan.angle_rad <= robot_limits[1] + 1e-9)
     # Keyframes are met where the protocol states them, and the plan ends at rest.
     protocol = plan.protocol
-    for t_key, key, phase in zip(protocol.keyframe_times_s[1:], protocol.keyframes_rad[1:],
-                                 protocol.phases, strict=True):
-        if phase.posture_rad:
-            k = int(round(t_key * protocol.rate_hz))
-            np.testing.assert_allclose(plan.angle_rad[k], key, atol=1e-6)
+    for t_key, phase in zip(protocol.keyframe_times_s[1:], protocol.phases, strict=True):
+        k = int(round(t_key * protocol.rate_hz))
+        for name, angle in phase.posture_rad:
+            j = plan.joint_names.index(name)
+            if phase.support == "double" and j != 0:
+                continue  # closed one-DOF chain: only the stance ankle roll is imposed
+            assert plan.angle_rad[k, j] == pytest.approx(angle, abs=1e-6), (name, t_key)
     np.testing.assert_allclose(plan.velocity_rad_s[-1], 0.0, atol=1e-6)
 
 

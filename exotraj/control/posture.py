@@ -1,0 +1,204 @@
+"""The postural-equilibrium loop of Fig. 19 ([0105]-[0116]): COG velocity law, weighted COG
+Jacobian pseudo-inverse, and the perturbation delta theta_ref of the joint references.
+
+1. Velocity law ([0105]): x'_des = x'_r + k_x (x_r - x^) - k_z (p_r - p^), from the preview
+   reference (x_r, x'_r, p_r) and the estimates (x^, p^) of ``exotraj.control.estimator``;
+   x_des is its time integral, with anti-windup: x_des is kept within ``x_des_window_m`` of
+   x^ (the body cannot follow a target that runs away while the motors saturate) and inside
+   the support region shrunk by ``support_margin_m``; when clamped, the integration stops.
+2. Perturbation ([0111]), read as closed-loop inverse kinematics on the COMMANDED posture
+   theta_c = theta_ref + theta_o + delta (theta_o: the compliant offset the primary loop lets
+   the patient make, so the loop corrects what the patient did, [0126]-[0128]):
+
+       delta' = J_W^+ [k_d (x'_des - J theta'_ref) + k_p (x_des - COG_x(theta_c))]
+                - k_n (I - J_W^+ J) delta,
+
+   with J = d COG_x / d theta at theta_c (corrections reach 25-35 degrees: the Jacobian must
+   be that of the perturbed posture), J_W^+ = W^-1 J^T / (J W^-1 J^T + lambda) the weighted,
+   damped pseudo-inverse whose weights W enforce the ankle or hip strategy ([0110]), and a
+   null-space decay that returns delta to the programmed posture where the COG allows it.
+   The literal reading (the absolute x_des through J^+) is a linearization about the
+   reference and only works for small, slow corrections; this form converges to
+   COG_x(theta_c) = x_des at the rate k_p whatever the size of the correction.
+
+How the gains were chosen ([0112]). With the primary loop tracking theta_c (x = x_des) and the
+cart-table p = x - (z_c/g) x'', the COG error e = x - x_r obeys
+
+    (k_z z_c / g) e'' + e' + (k_x - k_z) e = 0,
+
+so V = (k_x - k_z) e^2 / 2 + (k_z z_c / 2g) e'^2 has V' = -e'^2 <= 0 (LaSalle): the loop is
+asymptotically stable iff k_z > 0 and k_x > k_z (``PostureGains`` refuses other values;
+flipping the sign of k_z diverges within tens of milliseconds). k_x = 4, k_z = 1.5 give
+poles near 4 rad/s (zeta ~0.85 at z_c = 0.9 m); the interaction with the primary loop, whose
+tracking is the unmodelled dynamics Delta = T - 1 of this argument, is bounded by the small
+gain theorem (``small_gain_margin``: sup |Delta| |L / (1 - L)| < 1), which holds because the
+primary loop (12 rad/s), the CLIK (k_p = 100 /s) and the estimator (~25 rad/s) are several
+times faster than the postural poles; the simulations are the "experimental tracking
+performance evaluation" of [0112].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.errors import DesignError
+from exotraj.model import GRAVITY_M_S2, Robot
+
+__all__ = [
+    "STRATEGY_WEIGHTS",
+    "PostureGains",
+    "PostureLoop",
+    "postural_poles",
+    "small_gain_margin",
+    "weighted_pseudo_inverse",
+]
+
+#: Joint weights W of the pseudo-inverse per strategy (ankle, knee, hip order of the sagittal
+#: model): a heavy weight makes a joint expensive. "ankle": the correction by the ankle (the
+#: body as one inverted pendulum); "hip": by the knees and hips, the ankle left to the patient
+#: (Fig. 28-29: the knee and hip correct the erroneous ankle).
+STRATEGY_WEIGHTS = {"ankle": (1.0, 10.0, 10.0), "hip": (50.0, 1.0, 1.0)}
+
+
+@dataclass(frozen=True, slots=True)
+class PostureGains:
+    """Gains of the postural loop (module docstring).
+
+    k_x_1_s, k_z_1_s: the velocity law [1/s]; clik_gain_1_s: k_p [1/s]; feedforward_gain:
+    k_d [-]; null_space_gain_1_s: k_n [1/s]; x_des_window_m, support_margin_m: anti-windup
+    [m]; joint_margin_rad: theta_c kept this far inside the joint ranges [rad];
+    damping_m2_rad2: lambda of the damped pseudo-inverse [m^2/rad^2].
+    """
+
+    k_x_1_s: float = 4.0
+    k_z_1_s: float = 1.5
+    clik_gain_1_s: float = 100.0
+    feedforward_gain: float = 1.0
+    null_space_gain_1_s: float = 1.0
+    x_des_window_m: float = 0.05
+    support_margin_m: float = 0.02
+    joint_margin_rad: float = 0.02
+    damping_m2_rad2: float = 1e-4
+
+    def __post_init__(self) -> None:
+        for name in ("k_x_1_s", "k_z_1_s", "clik_gain_1_s", "x_des_window_m"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise DesignError(f"PostureGains.{name} = {value!r}: expected > 0")
+        if not self.k_x_1_s > self.k_z_1_s:
+            raise DesignError(f"PostureGains: k_x = {self.k_x_1_s} must exceed k_z = "
+                              f"{self.k_z_1_s} for the postural loop to be stable")
+
+
+def postural_poles(gains: PostureGains, z_c_m: float) -> np.ndarray:
+    """Roots of (k_z z_c/g) s^2 + s + (k_x - k_z) [rad/s]."""
+    return np.roots([gains.k_z_1_s * z_c_m / GRAVITY_M_S2, 1.0, gains.k_x_1_s - gains.k_z_1_s])
+
+
+def small_gain_margin(gains: PostureGains, z_c_m: float, primary_bandwidth_rad_s: float,
+                      primary_damping_ratio: float, estimator_bandwidth_rad_s: float) -> float:
+    """sup_w |Delta(jw)| |L(jw) / (1 - L(jw))| (< 1: the postural loop stays stable with the
+    primary loop's tracking T(s) = w_p^2 / (s^2 + 2 zeta w_p s + w_p^2) x k_p / (s + k_p) in it).
+
+    Delta = T - 1; L(s) = F(s) (k_z - k_x - k_z (z_c/g) s^2) / s is the postural loop from the
+    COG to x_des with the estimator as the low-pass F(s) = w_e / (s + w_e).
+    """
+    w = np.logspace(-2, 4, 4000)
+    s = 1j * w
+    wp, zp = primary_bandwidth_rad_s, primary_damping_ratio
+    t = wp**2 / (s**2 + 2 * zp * wp * s + wp**2) * gains.clik_gain_1_s / (s + gains.clik_gain_1_s)
+    f = estimator_bandwidth_rad_s / (s + estimator_bandwidth_rad_s)
+    a = z_c_m / GRAVITY_M_S2
+    loop = f * (gains.k_z_1_s - gains.k_x_1_s - gains.k_z_1_s * a * s**2) / s
+    return float(np.max(np.abs(t - 1.0) * np.abs(loop / (1.0 - loop))))
+
+
+def weighted_pseudo_inverse(row: np.ndarray, weights: np.ndarray, damping: float) -> np.ndarray:
+    """J_W^+ = W^-1 J^T / (J W^-1 J^T + lambda) of a 1 x n Jacobian row (n,) [rad/m]."""
+    scaled = row / weights
+    return scaled / (float(scaled.dot(row)) + damping)
+
+
+class PostureLoop:
+    """The postural loop for ``robot`` at sample time ``dt_s`` (module docstring).
+
+    ``step`` returns (delta [rad], delta' [rad/s]) as views of internal buffers.
+    """
+
+    def __init__(self, robot: Robot, gains: PostureGains, strategy: str,
+                 support_m: tuple[float, float], dt_s: float) -> None:
+        if strategy not in STRATEGY_WEIGHTS:
+            raise DesignError(f"strategy = {strategy!r}: expected one of "
+                              f"{sorted(STRATEGY_WEIGHTS)}")
+        weights = np.array(STRATEGY_WEIGHTS[strategy][: robot.nq], dtype=float)
+        if weights.shape != (robot.nq,):
+            raise DesignError(f"strategy weights {weights} do not fit {robot.nq} joints")
+        self.gains = gains
+        self._weights = weights
+        self._model = robot.model
+        self._data = robot.model.createData()
+        total = robot.total_mass_kg
+        self._moving_share = (total - robot.fixed_mass_kg) / total
+        self._fixed_x = robot.fixed_mass_kg * float(robot.fixed_com_m[0]) / total
+        self._lower = robot.lower_rad + gains.joint_margin_rad
+        self._upper = robot.upper_rad - gains.joint_margin_rad
+        lo, hi = support_m
+        self._x_lo, self._x_hi = lo + gains.support_margin_m, hi - gains.support_margin_m
+        self._dt = dt_s
+        self.delta = np.zeros(robot.nq)
+        self._free = np.ones(robot.nq)
+        self.delta_rate = np.zeros(robot.nq)
+        self.x_des = 0.0
+        self.com_x_commanded = 0.0
+
+    def reset(self, x_des_m: float) -> None:
+        self.delta[:] = 0.0
+        self._free[:] = 1.0
+        self.delta_rate[:] = 0.0
+        self.x_des = x_des_m
+
+    def desired_velocity(self, x_r: float, xd_r: float, p_r: float, x_hat: float,
+                         p_hat: float) -> float:
+        """x'_des of [0105] [m/s]."""
+        g = self.gains
+        return xd_r + g.k_x_1_s * (x_r - x_hat) - g.k_z_1_s * (p_r - p_hat)
+
+    def step(self, x_r: float, xd_r: float, p_r: float, x_hat: float, p_hat: float,
+             theta_ref: np.ndarray, theta_ref_rate: np.ndarray,
+             theta_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        g, dt = self.gains, self._dt
+        xd_des = self.desired_velocity(x_r, xd_r, p_r, x_hat, p_hat)
+        x_new = self.x_des + dt * xd_des
+        lo = max(self._x_lo, x_hat - g.x_des_window_m)
+        hi = min(self._x_hi, x_hat + g.x_des_window_m)
+        if x_new < lo or x_new > hi:  # anti-windup: stop integrating at the bounds
+            x_new = min(max(x_new, min(lo, hi)), max(lo, hi))
+            xd_des = (x_new - self.x_des) / dt
+        self.x_des = x_new
+        base = theta_ref + theta_offset
+        theta_c = base + self.delta
+        jac = pin.jacobianCenterOfMass(self._model, self._data, theta_c)
+        row = jac[0] * self._moving_share
+        com_x = self._moving_share * float(self._data.com[0][0]) + self._fixed_x
+        self.com_x_commanded = com_x
+        scaled = row / self._weights * self._free
+        pinv = scaled / (float(scaled.dot(row)) + g.damping_m2_rad2)
+        v_cmd = g.feedforward_gain * (xd_des - float(row.dot(theta_ref_rate))) + \
+            g.clik_gain_1_s * (x_new - com_x)
+        # rate = J^+ v_cmd - k_n (I - J^+ J) delta
+        rate = pinv * (v_cmd + g.null_space_gain_1_s * float(row.dot(self.delta))) - \
+            g.null_space_gain_1_s * self.delta
+        new = self.delta + dt * rate
+        # keep theta_c inside the joint ranges (margin): clamp delta
+        low, high = self._lower - base, self._upper - base
+        # a joint held at a range edge leaves the correction to the others (weight -> inf)
+        self._free = ((new > low) & (new < high)).astype(float)
+        np.maximum(new, low, out=new)
+        np.minimum(new, high, out=new)
+        np.subtract(new, self.delta, out=self.delta_rate)
+        self.delta_rate *= 1.0 / dt
+        self.delta, new = new, self.delta
+        return self.delta, self.delta_rate

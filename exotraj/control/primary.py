@@ -1,0 +1,218 @@
+"""The primary closed loop of Fig. 4 ([0030]-[0037]): a discrete 2-DOF controller at 1 kHz.
+
+The interface is the robust design's: a ``DiscreteController`` is a discrete state space
+
+    x_{k+1} = A x_k + B w_k,      y_k = C x_k + D w_k,
+
+with inputs w = [y_o, theta_ref - theta, theta'_ref - theta'] (the EMG measure of the patient
+torque per joint [N m], the joint-angle error [rad], the joint-velocity error [rad/s], each in
+joint order) and outputs y = [u_m, theta_o] (the motor torque commands [N m] and the compliant
+offset the controller lets the patient make [rad], the desired admittance's response to y_o).
+``theta_o`` is an output because the postural loop must account for it ([0111]; see
+``exotraj.control.posture``): a designed controller outputs its own model of the offset.
+
+``design_admittance_controller`` builds the DEFAULT primary law, used until the robust
+H-infinity controller of ``exotraj.design`` is ready; that designed controller will replace it
+through this same interface (same inputs, same outputs, same sample time). The default is:
+
+- an admittance filter per joint, J_v theta_o'' + beta_o theta_o' + k_o theta_o = y_o, the
+  desired visco-elastic reaction of [0044] with a small virtual inertia J_v = beta_o^2 / (4 k_o)
+  (critically damped: the bare 1/(k_o + beta_o s) passes EMG noise and steps straight into the
+  reference, which at the ankle is violent);
+- EMG cancellation -y_o (the patient's torque is measured, so the motors need not fight it);
+- a stiff MIMO PD on the error to theta_ref + theta_o: u = K_p (e + theta_o) + K_d (e' +
+  theta_o'), K_p = M_0 omega^2 - K_0, K_d = 2 zeta omega M_0 - D_0 from the plant linearized
+  at ``design_posture_rad`` (M_0 the mass matrix, K_0 the gravity stiffness, D_0 the damping),
+  placing the error poles of the linear plant at omega, zeta;
+- outside the LTI part, ``ReferenceFeedforward``: the inverse dynamics of the commanded posture
+  (gravity and the reference's inertia and damping torques), the reference's degree of freedom.
+
+Everything is discretized exactly (zero-order hold) at ``dt_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.signal
+
+from exotraj.errors import DesignError
+from exotraj.model import Robot, linearize
+
+__all__ = [
+    "AdmittanceDesign",
+    "ControllerRunner",
+    "DiscreteController",
+    "ReferenceFeedforward",
+    "design_admittance_controller",
+    "pd_gains",
+]
+
+
+def _frozen(a: np.ndarray, name: str, shape: tuple[int, int]) -> np.ndarray:
+    arr = np.array(a, dtype=float)
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise DesignError(f"DiscreteController.{name}: expected a finite {shape} array, "
+                          f"got shape {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, slots=True)
+class DiscreteController:
+    """A discrete LTI controller x+ = A x + B w, y = C x + D w sampled every ``dt_s`` [s].
+
+    For the primary loop the inputs are ``[<joint>_emg_nm..., <joint>_error_rad...,
+    <joint>_error_rad_s...]`` and the outputs ``[<joint>_motor_cmd_nm...,
+    <joint>_offset_rad...]`` (module docstring).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt_s: float
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        ni, no = len(self.input_names), len(self.output_names)
+        ns = np.shape(self.A)[0] if np.ndim(self.A) == 2 else -1
+        object.__setattr__(self, "A", _frozen(self.A, "A", (ns, ns)))
+        object.__setattr__(self, "B", _frozen(self.B, "B", (ns, ni)))
+        object.__setattr__(self, "C", _frozen(self.C, "C", (no, ns)))
+        object.__setattr__(self, "D", _frozen(self.D, "D", (no, ni)))
+        object.__setattr__(self, "input_names", tuple(self.input_names))
+        object.__setattr__(self, "output_names", tuple(self.output_names))
+        if not (np.isfinite(self.dt_s) and self.dt_s > 0):
+            raise DesignError(f"DiscreteController.dt_s = {self.dt_s!r}: expected > 0 [s]")
+        object.__setattr__(self, "dt_s", float(self.dt_s))
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+    def spectral_radius(self) -> float:
+        """Largest |eigenvalue| of A (< 1: the controller alone is stable)."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.A)))) if self.n_states else 0.0
+
+
+class ControllerRunner:
+    """Steps a ``DiscreteController`` (and optionally a variant for the inhibited mode).
+
+    Write the inputs into ``inputs`` (a view), call ``step()``: it returns the outputs (a view,
+    overwritten by the next call) and advances the state. ``inhibited`` selects the variant
+    (same state meaning, so the switch is bumpless in the state). One matrix product per step.
+    """
+
+    def __init__(self, nominal: DiscreteController,
+                 inhibited: DiscreteController | None = None) -> None:
+        if inhibited is not None and (inhibited.A.shape != nominal.A.shape
+                                      or inhibited.D.shape != nominal.D.shape):
+            raise DesignError("the inhibited controller must have the nominal one's shapes")
+        self.nominal = nominal
+        ns = nominal.n_states
+        self._ns = ns
+        self._g_nominal = np.block([[nominal.A, nominal.B], [nominal.C, nominal.D]])
+        other = inhibited or nominal
+        self._g_inhibited = np.block([[other.A, other.B], [other.C, other.D]])
+        self._xw = np.zeros(ns + nominal.B.shape[1])
+        self.inputs = self._xw[ns:]
+        self.inhibited = False
+
+    def reset(self) -> None:
+        self._xw[:] = 0.0
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._xw[: self._ns]
+
+    def step(self) -> np.ndarray:
+        g = self._g_inhibited if self.inhibited else self._g_nominal
+        out = g.dot(self._xw)
+        self._xw[: self._ns] = out[: self._ns]
+        return out[self._ns:]
+
+
+@dataclass(frozen=True, slots=True)
+class AdmittanceDesign:
+    """Settings of the default primary law (module docstring).
+
+    bandwidth_rad_s: omega of the error poles [rad/s] (well below the 100 rad/s of the 10 ms
+    motor lag, well above the postural loop's ~4 rad/s); damping_ratio: zeta;
+    design_posture_rad: where M_0, K_0 are taken (None: standing, the largest inertia and
+    toppling stiffness of the sit-stand exercises); dt_s: sample time [s].
+    """
+
+    bandwidth_rad_s: float = 12.0
+    damping_ratio: float = 0.9
+    design_posture_rad: tuple[float, ...] | None = None
+    dt_s: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("bandwidth_rad_s", "damping_ratio", "dt_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise DesignError(f"AdmittanceDesign.{name} = {value!r}: expected > 0")
+
+
+def _names(robot: Robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    j = robot.joint_names
+    inputs = tuple(f"{n}_emg_nm" for n in j) + tuple(f"{n}_error_rad" for n in j) + tuple(
+        f"{n}_error_rad_s" for n in j)
+    outputs = tuple(f"{n}_motor_cmd_nm" for n in j) + tuple(f"{n}_offset_rad" for n in j)
+    return inputs, outputs
+
+
+def pd_gains(robot: Robot, design: AdmittanceDesign) -> tuple[np.ndarray, np.ndarray]:
+    """K_p [N m/rad] and K_d [N m s/rad] placing the linear error poles at omega, zeta."""
+    posture = None if design.design_posture_rad is None else np.array(design.design_posture_rad)
+    plant = linearize(robot, posture)
+    w, z = design.bandwidth_rad_s, design.damping_ratio
+    kp = plant.mass_matrix * w**2 - plant.gravity_stiffness
+    kd = 2.0 * z * w * plant.mass_matrix - plant.damping
+    return kp, kd
+
+
+def design_admittance_controller(
+    robot: Robot,
+    stiffness_nm_rad: np.ndarray,
+    viscosity_nms_rad: np.ndarray,
+    design: AdmittanceDesign | None = None,
+) -> DiscreteController:
+    """The default primary law for the joints of ``robot`` with the per-joint compliance
+    k_o = ``stiffness_nm_rad`` [N m/rad], beta_o = ``viscosity_nms_rad`` [N m s/rad]."""
+    design = design or AdmittanceDesign()
+    n = robot.nq
+    k = np.asarray(stiffness_nm_rad, dtype=float)
+    beta = np.asarray(viscosity_nms_rad, dtype=float)
+    if k.shape != (n,) or beta.shape != (n,) or np.any(k <= 0) or np.any(beta <= 0):
+        raise DesignError(f"compliance: expected {n} positive stiffnesses and viscosities, "
+                          f"got {k!r}, {beta!r}")
+    j_v = beta**2 / (4.0 * k)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    a = np.block([[zero, eye], [np.diag(-k / j_v), np.diag(-beta / j_v)]])
+    b = np.block([[zero, zero, zero], [np.diag(1.0 / j_v), zero, zero]])
+    kp, kd = pd_gains(robot, design)
+    c = np.block([[kp, kd], [eye, zero]])
+    d = np.block([[-eye, kp, kd], [zero, zero, zero]])
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), design.dt_s, method="zoh")
+    inputs, outputs = _names(robot)
+    return DiscreteController(ad, bd, cd, dd, design.dt_s, inputs, outputs)
+
+
+class ReferenceFeedforward:
+    """tau_ff = RNEA(theta_c, theta'_ref, theta''_ref) + D theta'_ref [N m]: gravity at the
+    commanded posture theta_c plus the reference's inertia, Coriolis and damping torques."""
+
+    def __init__(self, robot: Robot) -> None:
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._damping = np.array(robot.damping_nms_rad)
+
+    def __call__(self, theta_c: np.ndarray, velocity: np.ndarray,
+                 acceleration: np.ndarray) -> np.ndarray:
+        return pin.rnea(self._model, self._data, theta_c, velocity, acceleration) + \
+            self._damping * velocity

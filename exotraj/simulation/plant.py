@@ -1,0 +1,94 @@
+"""The simulated plant: Pinocchio forward dynamics, motor lag, and the ground reaction.
+
+Mechanics: theta'' = aba(theta, theta', tau - D theta') with tau = C_m + C_o + t (motor,
+patient and disturbance torques [N m]), full Coriolis and gravity, integrated by classical RK4
+over each sample h. Motors: T C_m' = sat(u) - C_m with the command u held over the sample
+(zero-order hold), solved exactly: C_m(t) = u + (C_m(0) - u) exp(-t/T), which gives RK4 the
+motor torque at its stages t, t + h/2, t + h.
+
+Ground reaction (the feet are welded to the footplate on the floor z = 0). The moving bodies
+(mass m, COG acceleration c'') receive through the first joint (the ankle, at A = (x_A, 0,
+z_A) above the floor) the force f = m (c'' + g e_z) and, about the joint axis y, the moment
+tau_1 = C_m1 + C_o1 + t_1 - beta_1 theta'_1 (what drives the joint). The footplate carries
+that and the welded feet (mass m_f at x_f), so the ground's force is F = f + m_f g e_z and its
+moment about the origin, along y, N_y = tau_1 + z_A f_x - x_A f_z - m_f g x_f. The ZMP is
+
+    p = -N_y / F_z = -(C_m1 + C_o1 + t_1 - beta_1 theta'_1 + z_A F_x - x_A f_z - m_f g x_f) / F_z,
+
+the patent's p = -(C_m1 + C_o1)/F_z ([0102]) plus the terms that reading leaves out: the joint
+damping, the floor being z_A (the ankle height) below the axis, and the feet's own weight.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.model import GRAVITY_M_S2, Robot
+
+__all__ = ["MultibodyPlant"]
+
+
+class MultibodyPlant:
+    """The numeric plant of ``robot`` sampled at ``dt_s`` [s] (module docstring)."""
+
+    def __init__(self, robot: Robot, motor_time_constant_s: float, dt_s: float) -> None:
+        self.robot = robot
+        self.dt_s = dt_s
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._damping = np.array(robot.damping_nms_rad)
+        self._half = math.exp(-0.5 * dt_s / motor_time_constant_s)
+        self._full = math.exp(-dt_s / motor_time_constant_s)
+        placement = robot.model.jointPlacements[1].translation
+        self.ankle_x_m, self.ankle_z_m = float(placement[0]), float(placement[2])
+        self._m_moving = robot.total_mass_kg - robot.fixed_mass_kg
+        self._feet_weight = robot.fixed_mass_kg * GRAVITY_M_S2
+        self._feet_moment = self._feet_weight * float(robot.fixed_com_m[0])
+        self._total = robot.total_mass_kg
+        self._fixed_com = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / self._total
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """theta'' [rad/s^2] under the joint torque ``torque`` (before damping) [N m]."""
+        return pin.aba(self._model, self._data, q, v, torque - self._damping * v)
+
+    def ground_reaction(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                        ankle_torque_nm: float) -> tuple[float, float, float, np.ndarray]:
+        """(ZMP x [m], F_x [N], F_z [N], whole-body COG [m]) at the state (q, v, a);
+        ``ankle_torque_nm`` = C_m1 + C_o1 + t_1 (before damping)."""
+        com = pin.centerOfMass(self._model, self._data, q, v, a)
+        acc = self._data.acom[0]
+        m = self._m_moving
+        fx = m * float(acc[0])
+        fz_moving = m * (float(acc[2]) + GRAVITY_M_S2)
+        fz = fz_moving + self._feet_weight
+        tau_1 = ankle_torque_nm - float(self._damping[0] * v[0])
+        n_y = tau_1 + self.ankle_z_m * fx - self.ankle_x_m * fz_moving - self._feet_moment
+        whole = com * (m / self._total) + self._fixed_com
+        return -n_y / fz, fx, fz, whole
+
+    def step(self, q: np.ndarray, v: np.ndarray, motor: np.ndarray, command: np.ndarray,
+             other: np.ndarray, a1: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One RK4 sample from (q, v, C_m) with the command u and the other torques held;
+        ``a1`` = theta'' at the start (``acceleration(q, v, motor + other)``). Returns the new
+        (q, v, C_m)."""
+        h, hh = self.dt_s, 0.5 * self.dt_s
+        model, data, damping = self._model, self._data, self._damping
+        gap = motor - command
+        mid = command + gap * self._half + other
+        end = command + gap * self._full + other
+        q2 = q + hh * v
+        v2 = v + hh * a1
+        a2 = pin.aba(model, data, q2, v2, mid - damping * v2)
+        q3 = q + hh * v2
+        v3 = v + hh * a2
+        a3 = pin.aba(model, data, q3, v3, mid - damping * v3)
+        q4 = q + h * v3
+        v4 = v + h * a3
+        a4 = pin.aba(model, data, q4, v4, end - damping * v4)
+        h6 = h / 6.0
+        return (q + h6 * (v + 2.0 * (v2 + v3) + v4), v + h6 * (a1 + 2.0 * (a2 + a3) + a4),
+                command + gap * self._full)

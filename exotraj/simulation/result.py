@@ -1,0 +1,126 @@
+"""``SimulationResult``: one closed-loop run, frozen; trajectories (n_samples, ...)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["SimulationResult"]
+
+_ARRAYS = ("time_s", "angle_rad", "velocity_rad_s", "motor_torque_nm", "patient_torque_nm",
+           "emg_nm", "external_torque_nm", "reference_angle_rad", "delta_rad", "offset_rad",
+           "com_m", "zmp_x_m", "zmp_est_x_m", "zmp_ref_x_m", "com_ref_x_m", "ground_force_n",
+           "inhibitor_on")
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationResult:
+    """A closed-loop simulation, sampled at the control rate and stopped where equilibrium
+    was lost.
+
+    angle_rad, velocity_rad_s [rad, rad/s]; motor_torque_nm C_m, patient_torque_nm C_o,
+    emg_nm y_o, external_torque_nm t [N m]; reference_angle_rad theta_ref, delta_rad the
+    postural perturbation, offset_rad the compliant offset theta_o [rad]: all (n, n_joints).
+    com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) [N]; zmp_x_m, zmp_est_x_m,
+    zmp_ref_x_m, com_ref_x_m: (n, 1) [m]; inhibitor_on: (n,) bool. lost_at_s / lost_direction
+    ("backward" below the heel edge, "forward" beyond the toe edge) are None when kept.
+    real_time_factor: simulated time / wall time of the loop.
+    """
+
+    exercise: str
+    scenario: str
+    references: str
+    joint_names: tuple[str, ...]
+    support_m: tuple[float, float]
+    posture_control: bool
+    inhibitor: bool
+    strategy: str
+    time_s: np.ndarray
+    angle_rad: np.ndarray
+    velocity_rad_s: np.ndarray
+    motor_torque_nm: np.ndarray
+    patient_torque_nm: np.ndarray
+    emg_nm: np.ndarray
+    external_torque_nm: np.ndarray
+    reference_angle_rad: np.ndarray
+    delta_rad: np.ndarray
+    offset_rad: np.ndarray
+    com_m: np.ndarray
+    zmp_x_m: np.ndarray
+    zmp_est_x_m: np.ndarray
+    zmp_ref_x_m: np.ndarray
+    com_ref_x_m: np.ndarray
+    ground_force_n: np.ndarray
+    inhibitor_on: np.ndarray
+    lost_at_s: float | None
+    lost_direction: str | None
+    real_time_factor: float
+    seed: int
+
+    def __post_init__(self) -> None:
+        n = len(self.time_s)
+        for name in _ARRAYS:
+            arr = np.array(getattr(self, name))
+            if arr.shape[0] != n:
+                raise ValueError(f"SimulationResult.{name}: {arr.shape[0]} rows, not {n}")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
+
+    @property
+    def equilibrium_kept(self) -> bool:
+        return self.lost_at_s is None
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.time_s)
+
+    @property
+    def zmp_min_m(self) -> float:
+        return float(np.min(self.zmp_x_m))
+
+    @property
+    def zmp_max_m(self) -> float:
+        return float(np.max(self.zmp_x_m))
+
+    @property
+    def zmp_margin_m(self) -> float:
+        """Smallest distance of the ZMP to an edge of the support region [m] (< 0: outside)."""
+        lo, hi = self.support_m
+        return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
+
+    @property
+    def zmp_rms_tracking_error_m(self) -> float:
+        """RMS of ZMP - ZMP reference over the run [m]."""
+        return float(np.sqrt(np.mean((self.zmp_x_m - self.zmp_ref_x_m) ** 2)))
+
+    @property
+    def angle_rms_tracking_error_rad(self) -> np.ndarray:
+        """Per joint, RMS of theta - (theta_ref + delta + theta_o) [rad]: the primary loop's
+        tracking of what it was commanded."""
+        err = self.angle_rad - self.reference_angle_rad - self.delta_rad - self.offset_rad
+        return np.sqrt(np.mean(err**2, axis=0))
+
+    def summary(self) -> dict[str, object]:
+        """The JSON fields of ``exotraj simulate --json``."""
+        return {
+            "exercise": self.exercise,
+            "scenario": self.scenario,
+            "references": self.references,
+            "posture_control": self.posture_control,
+            "inhibitor": self.inhibitor,
+            "strategy": self.strategy,
+            "zmp_min_m": self.zmp_min_m,
+            "zmp_max_m": self.zmp_max_m,
+            "zmp_margin_m": self.zmp_margin_m,
+            "equilibrium_kept": self.equilibrium_kept,
+            "lost_at_s": self.lost_at_s,
+            "lost_direction": self.lost_direction,
+            "zmp_rms_tracking_error_m": self.zmp_rms_tracking_error_m,
+            "angle_rms_tracking_error_rad": dict(zip(
+                self.joint_names, map(float, self.angle_rms_tracking_error_rad), strict=True)),
+            "duration_s": float(self.time_s[-1]),
+            "real_time_factor": self.real_time_factor,
+            "seed": self.seed,
+        }

@@ -1,0 +1,233 @@
+"""The closed loop of Fig. 19: plant + patient + primary loop + postural loop + inhibitor.
+
+Each control sample (1 kHz by default) of ``simulate``:
+
+1. the patient model gives C_o and its EMG y_o; the disturbance t is read; both are held
+   over the sample;
+2. the plant's acceleration at the sample gives the ground reaction and the ZMP from the
+   dynamics (``exotraj.simulation.plant``); if the ZMP has left the support region the
+   footplate would tip: the run stops there and reports when and which way;
+3. the sensors: joint angles and velocities (encoder noise), the ZMP (force-sensor noise), the
+   COG from the kinematics of the measured angles;
+4. the Kalman filter estimates the COG state and the ZMP; the inhibitor watches p^; the
+   postural loop (when on) gives delta theta_ref from the preview reference;
+5. the primary controller (``DiscreteController``) gets [inhibitor gain x y_o, theta_ref +
+   delta - theta, theta'_ref + delta' - theta'] and adds the reference feedforward at the
+   commanded posture theta_ref + delta + theta_o; the command is saturated at the motor limits;
+6. the plant is integrated over the sample (RK4, motor lag exact, command held).
+
+No CasADi call and no allocation beyond small NumPy temporaries happen in the loop.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.control import (
+    AdmittanceDesign,
+    CartTableEstimator,
+    ControllerRunner,
+    DiscreteController,
+    EstimatorSettings,
+    Inhibitor,
+    InhibitorSettings,
+    PostureGains,
+    PostureLoop,
+    ReferenceFeedforward,
+    design_admittance_controller,
+)
+from exotraj.errors import ExotrajError
+from exotraj.model import Robot
+from exotraj.simulation.patient_model import BellTorque, MuscleSettings, PatientModel, bell_profile
+from exotraj.simulation.plant import MultibodyPlant
+from exotraj.simulation.references import SimulationReference
+from exotraj.simulation.result import SimulationResult
+
+__all__ = ["SimulationProblem", "SimulationSettings", "build_controllers", "simulate"]
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationProblem:
+    """What to simulate: the model, the references, the compliance the therapist set, the
+    patient's intention and pushes, external torque disturbances, the support region."""
+
+    robot: Robot
+    reference: SimulationReference
+    stiffness_nm_rad: np.ndarray
+    viscosity_nms_rad: np.ndarray
+    support_m: tuple[float, float]
+    strategy: str
+    motor_time_constant_s: float = 0.01
+    intention: str = "follow"
+    patient_pushes: tuple[BellTorque, ...] = ()
+    disturbances: tuple[BellTorque, ...] = ()
+    exercise: str = ""
+    scenario: str = "nominal"
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationSettings:
+    """How to simulate. Sensor noise std: angle_noise_rad [rad], velocity_noise_rad_s
+    [rad/s], zmp_noise_m [m]; seed: of every noise generator; stop_on_loss: end the run when
+    the ZMP leaves the support region."""
+
+    posture_control: bool = True
+    inhibitor: bool = True
+    posture: PostureGains = field(default_factory=PostureGains)
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
+    inhibition: InhibitorSettings = field(default_factory=InhibitorSettings)
+    admittance: AdmittanceDesign = field(default_factory=AdmittanceDesign)
+    muscle: MuscleSettings = field(default_factory=MuscleSettings)
+    angle_noise_rad: float = 1e-4
+    velocity_noise_rad_s: float = 2e-3
+    zmp_noise_m: float = 3e-3
+    seed: int = 0
+    stop_on_loss: bool = True
+
+
+#: How much stiffer the admittance is while the inhibitor is on [-] ([0117]).
+INHIBITED_STIFFNESS_FACTOR = 3.0
+
+
+def build_controllers(problem: SimulationProblem, settings: SimulationSettings
+                      ) -> tuple[DiscreteController, DiscreteController]:
+    """The default primary law, nominal and inhibited. Inhibited, the admittance is
+    ``INHIBITED_STIFFNESS_FACTOR`` stiffer (damping scaled to stay critically damped): the
+    patient's offset shrinks smoothly to a third. The EMG cancellation -y_o stays live, so the
+    patient's torque still does not reach the ankle torque (the ZMP). (Freezing the admittance
+    outright, theta_o' = 0, or cutting its EMG input were tried: both step the reference the
+    PD tracks and throw the ZMP over the heel edge in the ankle-push scenario.)"""
+    k, beta = problem.stiffness_nm_rad, problem.viscosity_nms_rad
+    factor = INHIBITED_STIFFNESS_FACTOR
+    nominal = design_admittance_controller(problem.robot, k, beta, settings.admittance)
+    stiff = design_admittance_controller(problem.robot, np.asarray(k) * factor,
+                                         np.asarray(beta) * np.sqrt(factor), settings.admittance)
+    return nominal, stiff
+
+
+def simulate(problem: SimulationProblem, settings: SimulationSettings | None = None,
+             controller: DiscreteController | None = None,
+             inhibited_controller: DiscreteController | None = None) -> SimulationResult:
+    """Run the closed loop (module docstring). ``controller`` replaces the default primary law
+    (e.g. the designed H-infinity controller); it must be sampled at the reference's rate."""
+    settings = settings or SimulationSettings()
+    robot, ref = problem.robot, problem.reference
+    dt, n_steps, n = ref.dt_s, ref.n_samples, robot.nq
+    if controller is None:
+        controller, inhibited_controller = build_controllers(problem, settings)
+    # With an inhibited variant, the variant binds the patient; without one, the inhibitor
+    # ramps the EMG input of the controller down instead.
+    has_variant = inhibited_controller is not None
+    if abs(controller.dt_s - dt) > 1e-12:
+        raise ExotrajError(f"controller sampled every {controller.dt_s} s, the references "
+                           f"every {dt} s: they must agree")
+    rng = np.random.default_rng(settings.seed)
+    plant = MultibodyPlant(robot, problem.motor_time_constant_s, dt)
+    pushes = bell_profile(problem.patient_pushes, robot.joint_names, ref.time_s)
+    external = bell_profile(problem.disturbances, robot.joint_names, ref.time_s)
+    patient = PatientModel(settings.muscle, problem.intention, pushes, dt, rng)
+    runner = ControllerRunner(controller, inhibited_controller)
+    feedforward = ReferenceFeedforward(robot)
+    estimator = CartTableEstimator(settings.estimator)
+    posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt)
+    inhibitor = Inhibitor(settings.inhibition, problem.support_m, dt)
+    noise_q = rng.normal(0.0, settings.angle_noise_rad, (n_steps, n))
+    noise_v = rng.normal(0.0, settings.velocity_noise_rad_s, (n_steps, n))
+    noise_p = rng.normal(0.0, settings.zmp_noise_m, n_steps)
+
+    angle_log, velocity_log, motor_log = (np.zeros((n_steps, n)) for _ in range(3))
+    patient_log, emg_log, delta_log, offset_log = (np.zeros((n_steps, n)) for _ in range(4))
+    com_log, force_log = np.zeros((n_steps, 2)), np.zeros((n_steps, 2))
+    zmp_log, est_log = np.zeros(n_steps), np.zeros(n_steps)
+    inh_log = np.zeros(n_steps, dtype=bool)
+
+    model, meas_data = robot.model, robot.model.createData()
+    share = (robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg
+    fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
+    lo, hi = problem.support_m
+    limit, minus_limit = np.array(robot.max_torque_nm), -np.array(robot.max_torque_nm)
+    q = np.array(ref.angle_rad[0])
+    v = np.array(ref.velocity_rad_s[0])
+    motor = pin.computeGeneralizedGravity(model, meas_data, q).copy()
+    estimator.reset(float(robot.com(q)[0]))
+    posture.reset(float(robot.com(q)[0]))
+    ref_q, ref_v, ref_a = ref.angle_rad, ref.velocity_rad_s, ref.acceleration_rad_s2
+    # The feedforward anticipates the motor lag: it uses the reference one lag ahead.
+    lead = int(round(problem.motor_time_constant_s / dt))
+    ahead = np.minimum(np.arange(n_steps) + lead, n_steps - 1)
+    ff_q, ff_v, ff_a = ref_q[ahead], ref_v[ahead], ref_a[ahead]
+    x_r, xd_r, p_r = ref.com_x_m[:, 0], ref.com_vel_x_m_s[:, 0], ref.zmp_ref_x_m[:, 0]
+    delta, delta_rate = np.zeros(n), np.zeros(n)
+    offset = np.zeros(n)
+    inputs = runner.inputs
+    emg_in, angle_in, rate_in = inputs[:n], inputs[n:2 * n], inputs[2 * n:]
+    use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
+    stop_on_loss = settings.stop_on_loss
+    lost_at, direction = None, None
+    gain, on = 1.0, False
+
+    start = time.perf_counter()
+    k = 0
+    for k in range(n_steps):  # noqa: B007 - k is used after the loop
+        torque_o, emg = patient.step(k, v)
+        other = torque_o + external[k]
+        a = plant.acceleration(q, v, motor + other)
+        zmp, fx, fz, com = plant.ground_reaction(q, v, a, float(motor[0] + other[0]))
+        angle_log[k] = q
+        velocity_log[k] = v
+        motor_log[k] = motor
+        patient_log[k] = torque_o
+        emg_log[k] = emg
+        com_log[k, 0], com_log[k, 1] = com[0], com[2]
+        force_log[k, 0], force_log[k, 1] = fx, fz
+        zmp_log[k] = zmp
+        if (zmp < lo or zmp > hi) and stop_on_loss:
+            lost_at, direction = float(ref.time_s[k]), "backward" if zmp < lo else "forward"
+            est_log[k] = est_log[k - 1] if k else zmp
+            break
+        # sensors and the estimator
+        theta_m = q + noise_q[k]
+        com_m = pin.centerOfMass(model, meas_data, theta_m)
+        x_hat, _, _, p_hat = estimator.update(share * com_m[0] + fixed[0], zmp + noise_p[k],
+                                              share * com_m[2] + fixed[2])
+        est_log[k] = p_hat
+        if use_inhibitor:
+            on, gain = inhibitor.update(p_hat)
+            gain = 1.0 if has_variant else gain
+            inh_log[k] = on
+            runner.inhibited = on
+        if use_posture:
+            delta, delta_rate = posture.step(x_r[k], xd_r[k], p_r[k], x_hat, p_hat, ref_q[k],
+                                             ref_v[k], offset)
+            delta_log[k] = delta
+        offset_log[k] = offset
+        # the primary loop
+        np.multiply(emg, gain, out=emg_in)
+        np.subtract(ref_q[k] + delta, theta_m, out=angle_in)
+        np.subtract(ref_v[k] + delta_rate - noise_v[k], v, out=rate_in)
+        out = runner.step()
+        offset = out[n:]
+        command = out[:n] + feedforward(ff_q[k] + delta + offset, ff_v[k], ff_a[k])
+        np.minimum(np.maximum(command, minus_limit, out=command), limit, out=command)
+        q, v, motor = plant.step(q, v, motor, command, other, a)
+    wall = time.perf_counter() - start
+    m = k + 1
+    simulated = float(ref.time_s[k]) + (dt if lost_at is None else 0.0)
+    return SimulationResult(
+        exercise=problem.exercise, scenario=problem.scenario, references=ref.kind,
+        joint_names=robot.joint_names, support_m=problem.support_m,
+        posture_control=use_posture, inhibitor=use_inhibitor, strategy=problem.strategy,
+        time_s=ref.time_s[:m], angle_rad=angle_log[:m], velocity_rad_s=velocity_log[:m],
+        motor_torque_nm=motor_log[:m], patient_torque_nm=patient_log[:m],
+        emg_nm=emg_log[:m], external_torque_nm=external[:m],
+        reference_angle_rad=ref_q[:m], delta_rad=delta_log[:m], offset_rad=offset_log[:m],
+        com_m=com_log[:m], zmp_x_m=zmp_log[:m, None],
+        zmp_est_x_m=est_log[:m, None], zmp_ref_x_m=ref.zmp_ref_x_m[:m],
+        com_ref_x_m=ref.com_x_m[:m], ground_force_n=force_log[:m], inhibitor_on=inh_log[:m],
+        lost_at_s=lost_at, lost_direction=direction,
+        real_time_factor=simulated / wall if wall > 0 else float("inf"), seed=settings.seed,
+    )

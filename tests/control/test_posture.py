@@ -1,0 +1,64 @@
+"""The postural loop: the weighted COG-Jacobian pseudo-inverse, the CLIK step, the gains."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exotraj.control import (
+    STRATEGY_WEIGHTS,
+    PostureGains,
+    PostureLoop,
+    postural_poles,
+    small_gain_margin,
+    weighted_pseudo_inverse,
+)
+from exotraj.errors import DesignError
+
+#: A 1 mm COG step through J^+ is exact to second order: (1e-3 m)^2 x curvature ~ 1e-6 m.
+LINEAR_STEP_TOL_M = 2e-6
+#: The CLIK reaches x_des to this after 0.1 s at k_p = 100 /s (e^-10 of the start error) [m].
+CLIK_TOL_M = 1e-4
+POSTURE = np.radians([20.0, -60.0, 100.0])
+
+
+def test_pseudo_inverse_step_moves_the_cog_as_commanded(robots: dict) -> None:
+    robot = robots["sagittal"]
+    row = robot.com_jacobian(POSTURE)[0]
+    for strategy, weights in STRATEGY_WEIGHTS.items():
+        step = weighted_pseudo_inverse(row, np.array(weights), 0.0) * 1e-3
+        moved = robot.com(POSTURE + step)[0] - robot.com(POSTURE)[0]
+        assert moved == pytest.approx(1e-3, abs=LINEAR_STEP_TOL_M), strategy
+    ankle = weighted_pseudo_inverse(row, np.array(STRATEGY_WEIGHTS["ankle"]), 0.0)
+    hip = weighted_pseudo_inverse(row, np.array(STRATEGY_WEIGHTS["hip"]), 0.0)
+    assert abs(ankle[0]) > abs(ankle[1]) + abs(ankle[2])
+    assert abs(hip[0]) < 0.1 * (abs(hip[1]) + abs(hip[2]))
+
+
+def test_clik_drives_the_commanded_cog_to_x_des(robots: dict) -> None:
+    """With x_des held (no error in the estimates), COG_x(theta_ref + delta) -> x_des."""
+    robot = robots["sagittal"]
+    loop = PostureLoop(robot, PostureGains(), "ankle", (-0.05, 0.25), 1e-3)
+    start = robot.com(POSTURE)[0]
+    target = start + 0.03
+    loop.reset(target)
+    zero = np.zeros(3)
+    for _ in range(100):
+        # x_r = x^ = x_des and p_r = p^: the velocity law asks for no motion of x_des
+        loop.step(target, 0.0, target, target, target, POSTURE, zero, zero)
+    assert loop.x_des == pytest.approx(target)
+    assert robot.com(POSTURE + loop.delta)[0] == pytest.approx(target, abs=CLIK_TOL_M)
+
+
+def test_gains_must_satisfy_the_lyapunov_condition() -> None:
+    with pytest.raises(DesignError, match="must exceed"):
+        PostureGains(k_x_1_s=1.0, k_z_1_s=1.5)
+    with pytest.raises(DesignError, match="k_z_1_s"):
+        PostureGains(k_z_1_s=-1.5)
+
+
+@pytest.mark.parametrize("z_c_m", [0.6, 0.95])
+def test_default_gains_are_stable_and_pass_the_small_gain_test(z_c_m: float) -> None:
+    gains = PostureGains()
+    assert np.all(postural_poles(gains, z_c_m).real < 0)
+    assert small_gain_margin(gains, z_c_m, 12.0, 0.9, 25.0) < 1.0

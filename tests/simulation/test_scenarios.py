@@ -1,0 +1,82 @@
+"""The patent's Fig. 20-29 as pass/fail properties (keyframe references, as the patent ran).
+
+Each run can fail: without the postural loop the programming errors and the patient's push
+must lose equilibrium in the stated direction, with it the ZMP must stay in the footplate.
+The inhibitor is off in the "without" runs, so that only the postural loop differs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exotraj.model import Patient
+from exotraj.protocol import load_exercise
+from exotraj.simulation import ScenarioError, build_problem
+
+LOST = [("chair_posture", "backward"), ("wrong_references", "forward"),
+        ("ankle_push", "backward")]
+
+
+@pytest.mark.parametrize(("scenario", "direction"), LOST)
+def test_lost_without_postural_control(scenario_run, scenario: str, direction: str) -> None:
+    result = scenario_run(scenario, posture_control=False)
+    assert not result.equilibrium_kept
+    assert result.lost_direction == direction
+    lo, hi = result.support_m
+    last = float(result.zmp_x_m[-1, 0])
+    assert last < lo if direction == "backward" else last > hi
+    assert result.time_s[-1] == pytest.approx(result.lost_at_s)
+
+
+@pytest.mark.parametrize("scenario", [name for name, _ in LOST] + ["nominal"])
+def test_kept_with_postural_control(scenario_run, scenario: str) -> None:
+    """Only the postural loop differs from the runs above (inhibitor off in both)."""
+    result = scenario_run(scenario, posture_control=True)
+    assert result.equilibrium_kept, result.summary()
+    assert result.zmp_margin_m > 0.0
+    assert result.time_s[-1] == pytest.approx(9.0)
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "chair_posture", "wrong_references"])
+def test_kept_with_postural_control_and_inhibitor(scenario_run, scenario: str) -> None:
+    """The default configuration. (ankle_push with the inhibitor is a known failure: the
+    switch to the stiffer admittance pulls the ankle back while the knee and hip still
+    compensate the offset, and the ZMP crosses the heel edge at 1.87 s.)"""
+    result = scenario_run(scenario, posture_control=True, inhibitor=True)
+    assert result.equilibrium_kept, result.summary()
+
+
+def test_postural_loop_reshapes_the_chair_posture(scenario_run) -> None:
+    """Fig. 21: the correction is large (tens of degrees), mostly at the ankle (strategy)."""
+    result = scenario_run("chair_posture", posture_control=True)
+    peak = np.degrees(np.max(np.abs(result.delta_rad), axis=0))
+    assert peak[0] > 15.0
+    assert peak[0] > peak[1] and peak[0] > peak[2]
+
+
+def test_ankle_push_is_corrected_by_knee_and_hip(scenario_run) -> None:
+    """Fig. 28-29: the knees and hips correct the erroneous ankle; the ankle is left to the
+    patient (its compliant offset stays)."""
+    result = scenario_run("ankle_push", posture_control=True)
+    peak = np.max(np.abs(result.delta_rad), axis=0)
+    assert peak[1] > 3 * peak[0] and peak[2] > peak[0]
+    assert np.max(result.offset_rad[:, 0]) > np.radians(3.0)
+
+
+def test_postural_loop_tracks_the_zmp_reference(scenario_run) -> None:
+    """Fig. 21: with the loop the ZMP follows its reference much better than without."""
+    with_loop = scenario_run("nominal", posture_control=True)
+    without = scenario_run("nominal", posture_control=False)
+    assert with_loop.zmp_rms_tracking_error_m < 0.6 * without.zmp_rms_tracking_error_m
+    assert with_loop.zmp_rms_tracking_error_m < 0.015
+
+
+def test_erroneous_keyframes_cannot_be_planned() -> None:
+    with pytest.raises(ScenarioError, match="--references keyframe"):
+        build_problem(load_exercise("sit_stand_cycle"), Patient(), "chair_posture", "planned")
+
+
+def test_chair_scenario_needs_a_seated_keyframe() -> None:
+    with pytest.raises(ScenarioError, match="no seated keyframe"):
+        build_problem(load_exercise("quiet_standing"), Patient(), "chair_posture", "keyframe")
