@@ -27,6 +27,7 @@ hips are closer than the ankles).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -58,10 +59,28 @@ ZMP_TARGET_NOTE_M = 5e-3
 
 @dataclass(frozen=True, slots=True)
 class PlanSettings:
-    """How to plan. ``joint``: the NLP's settings; ``cog_margin_m``: the COG QP's margin [m]."""
+    """How to plan. ``joint``: the NLP's settings; ``cog_margin_m``: the COG QP's margin [m];
+    ``frontal_interval_s``: the NLP grid of the frontal exercises [s] (coarser than the
+    sagittal one: 5 joints and a contact force per node; 0.04 s gave the same ZMP margin to
+    0.2 mm as 0.02 s on weight_shift, in a third of the time). Either grid is refined, if
+    needed, so that every keyframe falls on a node."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
+    frontal_interval_s: float = 0.04
+
+
+#: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).
+_GRID_STEPS_S = (0.05, 0.04, 0.025, 0.02, 0.0125, 0.01, 0.005)
+
+
+def _grid_interval(preferred_s: float, keyframe_times_s: np.ndarray, rate_hz: float) -> float:
+    """The largest step up to 1.25 x ``preferred_s`` that puts every keyframe on a node [s]."""
+    for h in (step for step in _GRID_STEPS_S if step <= 1.25 * preferred_s):
+        ratios = np.asarray(keyframe_times_s) / h
+        if np.all(np.abs(ratios - np.round(ratios)) < 1e-6):
+            return h
+    return 1.0 / rate_hz
 
 
 @dataclass(frozen=True, slots=True)
@@ -282,7 +301,9 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
     # The joint NLP on its own grid.
-    h = settings.joint.interval_s
+    preferred = settings.joint.interval_s if axis == 0 else settings.frontal_interval_s
+    h = _grid_interval(preferred, key_t, rate)
+    joint_settings = dataclasses.replace(settings.joint, interval_s=h)
     n_nodes = int(round(duration / h)) + 1
     t_nodes = np.arange(n_nodes) * h
     foot, fixed = None, None
@@ -306,7 +327,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
         fixed=fixed)
-    nodes = solve_joint_nlp(robot, sym, problem, settings.joint)
+    nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
     timings.append(("joint_nlp_build_s", nodes.build_time_s))
     timings.append(("joint_nlp_solve_s", nodes.solve_time_s))
 
