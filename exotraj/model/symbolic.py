@@ -283,23 +283,6 @@ class SymbolicModel:
             j = model.parents[j]
         return omega
 
-    def kinetic_energy_expr(self, v: ca.SX) -> ca.SX:
-        """Kinetic energy of the moving bodies [J] at joint rates ``v`` [rad/s]."""
-        model = self.robot.model
-        energy = ca.SX(0.0)
-        for i in range(1, model.njoints):
-            inertia = model.inertias[i]
-            if inertia.mass <= 0.0:
-                continue
-            rot = self._kin.rotations[i]
-            com = self._kin.positions[i] + rot @ ca.SX(inertia.lever)
-            vel = ca.jtimes(com, self.q, v)
-            omega = self._angular_velocity(i, v)
-            inertia_world = rot @ ca.SX(inertia.inertia) @ rot.T
-            energy += 0.5 * inertia.mass * ca.dot(vel, vel) + 0.5 * ca.dot(
-                omega, inertia_world @ omega)
-        return energy
-
     def rnea_expr(self, v: ca.SX, a: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Recursive Newton-Euler with gravity, in each joint's frame (Featherstone's spatial
         algebra with Pinocchio's placements). Returns the joint torques [N m] and the wrench

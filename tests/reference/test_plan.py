@@ -179,3 +179,22 @@ def test_cli_plan_invalid_input_exits_2_and_writes_nothing(args: list[str], mess
     assert main(["plan", *args, "--out", str(out)]) == EXIT_INVALID
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict) -> None:
+    """[0110]: the same lean planned with the ankle strategy moves the hip less away from the
+    keyframe path than with the hip strategy, and the ankle more."""
+    import dataclasses
+
+    from exotraj.reference.minimum_jerk import minimum_jerk
+
+    base = load_exercise("sit_to_stand")
+    deviation = {}
+    for strategy in ("ankle", "hip"):
+        protocol = dataclasses.replace(base, strategy=strategy)
+        plan = plan_protocol(protocol, Patient())
+        path = minimum_jerk(protocol.keyframe_times_s, protocol.keyframes_rad, plan.time_s)[0]
+        deviation[strategy] = np.abs(plan.angle_rad - path).max(axis=0)
+    ankle, hip = 0, 2
+    assert deviation["ankle"][hip] < deviation["hip"][hip]
+    assert deviation["ankle"][ankle] > deviation["hip"][ankle]
