@@ -10,7 +10,7 @@ from exotraj.reference.cog_reference import CogReference
 __all__ = ["plan_cog_reference"]
 
 
-def plan_cog_reference(zmp_ref_m: np.ndarray, dt_s: float, z_c_m: float,
+def plan_cog_reference(zmp_ref_m: np.ndarray, dt_s: float, z_c_m: float | np.ndarray,
                        lower_m: float | np.ndarray, upper_m: float | np.ndarray,
                        margin_m: float, waypoint_samples: tuple[int, ...] = (),
                        com_waypoints_m: np.ndarray | None = None) -> CogReference:

@@ -46,6 +46,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from exotraj.errors import InfeasiblePlan, PatientError
+from exotraj.model.linear_plant import GRAVITY_M_S2
 from exotraj.reference.cart_table import (
     CartTable,
     _check_positive,
@@ -107,11 +108,14 @@ _INFEASIBLE = {
 
 
 def _assemble(
-    model: CartTable, n: int, weight: float, block: int, waypoints: tuple[int, ...] = ()
+    model: CartTable, n: int, weight: float, block: int, waypoints: tuple[int, ...] = (),
+    z_profile_m: np.ndarray | None = None,
 ) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix, np.ndarray]:
     """ZMP map E, cost P, equality rows A_eq and the jerk columns, for the variables
     [s_0, v_0..v_{L-1}, s_1, v_L.., ..., s_B] (s_j: the state at the start of block j).
-    A_eq: block dynamics, start and end at rest, then the COG at each waypoint sample."""
+    A_eq: block dynamics, start and end at rest, then the COG at each waypoint sample.
+    With ``z_profile_m`` (n,), the ZMP of sample k is x_k - z_k / g x''_k (a COG height that
+    changes along the motion: the dynamics are a triple integrator whatever z_c is)."""
     n_blocks = -(-(n - 1) // block)
     lengths = np.full(n_blocks, block)
     lengths[-1] = (n - 1) - (n_blocks - 1) * block
@@ -119,6 +123,10 @@ def _assemble(
     n_var = int(starts[-1]) + 3
     C = model.C[0]
     e0 = np.array([1.0, 0.0, 0.0])  # picks the COG position out of a state
+    e2 = np.array([0.0, 0.0, 1.0])  # picks its acceleration
+    a_rows: list[np.ndarray] = []
+    a_cols: list[np.ndarray] = []
+    a_vals: list[np.ndarray] = []
     x_rows: list[np.ndarray] = []
     x_cols: list[np.ndarray] = []
     x_vals: list[np.ndarray] = []
@@ -135,11 +143,13 @@ def _assemble(
         # ZMP at the L samples of a block, from its start state and its jerks.
         Z = np.hstack([Phi[:L].transpose(0, 2, 1) @ C, Gamma[:L].transpose(0, 2, 1) @ C])
         X = np.hstack([Phi[:L].transpose(0, 2, 1) @ e0, Gamma[:L].transpose(0, 2, 1) @ e0])
+        Acc = np.hstack([Phi[:L].transpose(0, 2, 1) @ e2, Gamma[:L].transpose(0, 2, 1) @ e2])
         # Block dynamics: -Phi[L] s_j - Gamma[L] v + s_{j+1} = 0 (s_{j+1} at column 3 + L).
         D = np.hstack([-Phi[L], -Gamma[L], np.eye(3)])
         for M, rows, cols, vals, row0 in (
             (Z, z_rows, z_cols, z_vals, blocks * block),
             (X, x_rows, x_cols, x_vals, blocks * block),
+            (Acc, a_rows, a_cols, a_vals, blocks * block),
             (D, d_rows, d_cols, d_vals, 3 * blocks),
         ):
             r, c = np.nonzero(M)
@@ -152,6 +162,9 @@ def _assemble(
     x_rows.append(np.full(3, n - 1))
     x_cols.append(starts[-1] + np.arange(3))
     x_vals.append(e0)
+    a_rows.append(np.full(3, n - 1))
+    a_cols.append(starts[-1] + np.arange(3))
+    a_vals.append(e2)
     X = sp.csr_matrix(
         (np.concatenate(x_vals), (np.concatenate(x_rows), np.concatenate(x_cols))),
         shape=(n, n_var),
@@ -160,6 +173,12 @@ def _assemble(
         (np.concatenate(z_vals), (np.concatenate(z_rows), np.concatenate(z_cols))),
         shape=(n, n_var),
     )
+    if z_profile_m is not None:
+        Acc_map = sp.csr_matrix(
+            (np.concatenate(a_vals), (np.concatenate(a_rows), np.concatenate(a_cols))),
+            shape=(n, n_var),
+        )
+        E = (X - sp.diags(np.asarray(z_profile_m) / GRAVITY_M_S2) @ Acc_map).tocsc()
     E.eliminate_zeros()
     D = sp.csc_matrix(
         (np.concatenate(d_vals), (np.concatenate(d_rows), np.concatenate(d_cols))),
@@ -199,6 +218,7 @@ class CogQP:
         "model",
         "n_samples",
         "waypoint_samples",
+        "z_profile_m",
     )
 
     def __init__(
@@ -210,8 +230,10 @@ class CogQP:
         margin_m: float,
         solver_options: Mapping[str, object] | None,
         waypoint_samples: tuple[int, ...] = (),
+        z_profile_m: np.ndarray | None = None,
     ) -> None:
         start = time.perf_counter()
+        self.z_profile_m = z_profile_m
         waypoints = tuple(sorted({int(k) for k in waypoint_samples}))
         if any(not 0 < k < n_samples - 1 for k in waypoints):
             raise PatientError("waypoint_samples", waypoints,
@@ -224,7 +246,7 @@ class CogQP:
         self.condensing_samples = condensing_samples
         self.margin_m = margin_m
         E, P, A_eq, self._jerk_index = _assemble(
-            model, n_samples, jerk_weight_s6, condensing_samples, waypoints
+            model, n_samples, jerk_weight_s6, condensing_samples, waypoints, z_profile_m
         )
         self._E, self._E_T = E, E.T.tocsr()
         self._n_var, self._n_eq = P.shape[0], A_eq.shape[0]
@@ -309,12 +331,13 @@ class CogQP:
             statuses.append(status)
         state0 = np.stack([ref[0], np.zeros(ref.shape[1]), np.zeros(ref.shape[1])])
         sim = simulate_cart_table(self.model, jerk, state0)
+        zmp = self._zmp(sim.com_m, sim.com_acc_m_s2, sim.zmp_m)
         return CogReference(
             time_s=np.arange(n) * self.dt_s,
             com_m=sim.com_m,
             com_vel_m_s=sim.com_vel_m_s,
             com_acc_m_s2=sim.com_acc_m_s2,
-            zmp_m=sim.zmp_m,
+            zmp_m=zmp,
             zmp_ref_m=ref,
             jerk_m_s3=jerk,
             zmp_lower_m=lo,
@@ -385,12 +408,18 @@ class CogQP:
                 solver.update_settings(**saved)
         raise InfeasiblePlan(f"axis {axis}: {problem}")
 
+    def _zmp(self, com: np.ndarray, acc: np.ndarray, zmp_constant: np.ndarray) -> np.ndarray:
+        """The ZMP (n, n_axes) of a re-simulated plan, with the COG-height profile if any."""
+        if self.z_profile_m is None:
+            return zmp_constant
+        return com - (self.z_profile_m / GRAVITY_M_S2)[:, None] * acc
+
     def _problem(
         self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, jerk: np.ndarray
     ) -> str | None:
         """What is wrong with the re-simulated jerk of one axis, or None."""
         sim = simulate_cart_table(self.model, jerk[:, None], np.array([[ref[0]], [0.0], [0.0]]))
-        zmp = sim.zmp_m[:, 0]
+        zmp = self._zmp(sim.com_m, sim.com_acc_m_s2, sim.zmp_m)[:, 0]
         if np.max(np.maximum(zmp - hi, lo - zmp)) > ZMP_BOUND_TOLERANCE_M:
             text = _excess_text(zmp, lo, hi, self.dt_s, "the re-simulated plan")
             return f"{text} (tolerance {ZMP_BOUND_TOLERANCE_M:g} m)"
@@ -445,7 +474,7 @@ def _excess_text(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, dt: float, who
 def build_cog_qp(
     n_samples: int,
     dt_s: float,
-    z_c_m: float,
+    z_c_m: float | np.ndarray,
     *,
     jerk_weight_s6: float = DEFAULT_JERK_WEIGHT_S6,
     condensing_samples: int = DEFAULT_CONDENSING_SAMPLES,
@@ -458,7 +487,8 @@ def build_cog_qp(
     Args:
         n_samples: number of samples n of every reference it will solve (t_k = k dt), >= 4.
         dt_s: sample time [s].
-        z_c_m: COG height of the cart-table [m].
+        z_c_m: COG height of the cart-table [m], a constant or one per sample (n_samples,)
+            (a posture change moves the COG up and down: sit-to-stand from ~0.6 to ~0.95 m).
         jerk_weight_s6: weight w of the squared jerk [s^6] per sample, > 0.
         condensing_samples: samples per condensed block (1 = fully sparse); changes the speed
             of a solve, not its optimum.
@@ -467,7 +497,14 @@ def build_cog_qp(
         waypoint_samples: samples (strictly inside the trajectory) where ``solve`` fixes the
             COG position (``com_waypoints_m``): a posture keyframe fixes the COG there.
     """
-    model = CartTable(z_c_m=z_c_m, dt_s=dt_s)
+    profile = None
+    if np.ndim(z_c_m) == 1:
+        profile = np.array(z_c_m, dtype=float)
+        if profile.shape != (n_samples,) or not np.all(np.isfinite(profile) & (profile > 0)):
+            raise PatientError("z_c_m", f"array of shape {profile.shape}",
+                               f"a COG height > 0 [m], or one per sample ({n_samples},)")
+        profile.setflags(write=False)
+    model = CartTable(z_c_m=float(np.mean(z_c_m)), dt_s=dt_s)
     _check_positive("jerk_weight_s6", jerk_weight_s6)
     for name, value, least in (
         ("n_samples", n_samples, 4),
@@ -485,4 +522,5 @@ def build_cog_qp(
         float(margin_m),
         solver_options,
         tuple(waypoint_samples),
+        profile,
     )

@@ -10,7 +10,8 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
    that where a phase fixes the posture its target is that posture's static COG (at rest the
    ZMP is below the COG; a differing protocol target is reported as a note);
 4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being
-   the mean COG height along the keyframe path ([0100]-[0103]), passing through the static
+   the COG height along the keyframe path, sample by sample ([0100]-[0103]), passing through
+   the static
    COG of every keyframe that fixes the whole posture (else the joint NLP would have to jerk
    the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured);
 5. the joint references by the joint-space NLP (``joint_plan``), tracking that COG with the
@@ -290,7 +291,8 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     upper = region[:, [1, 3]]
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
     path_q = minimum_jerk(key_t, keys, time_s)[0]
-    z_c = float(np.mean([robot.com(q, data)[2] for q in path_q[::10]]))
+    # The cart-table's COG height follows the keyframe path (sit-to-stand: ~0.6 to ~0.95 m).
+    z_c = np.array([robot.com(q, data)[2] for q in path_q])
     t1 = time.perf_counter()
     # Where a keyframe fixes the whole posture, the COG must pass through its position.
     inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
