@@ -10,7 +10,6 @@ from __future__ import annotations
 import time
 
 from exotraj.design import (
-    DesignRequirements,
     SynthesisOptions,
     build_extended_system,
     synthesize_controller,
@@ -18,16 +17,20 @@ from exotraj.design import (
     synthesize_reduced,
     verify_design,
 )
-from exotraj.model.linear_plant import case_study_plant
+from exotraj.design.pipeline import prepare_sagittal
 
 
 def prepare_system():
-    """The sagittal admittance extended system of the case-study plant, clinical requirements."""
-    return build_extended_system(case_study_plant().to_joint_space(),
-                                 DesignRequirements.therapist_default())
+    """The sagittal admittance extended system of the default patient's Pinocchio plant, with
+    the requirements derived from the patient and the device."""
+    problem = prepare_sagittal()
+    return build_extended_system(problem.plant, problem.requirements)
 
 
-def main(small: bool = False, with_nlp: bool = True) -> list[dict[str, float]]:
+def main(small: bool = False, with_nlp: bool = False) -> list[dict[str, float]]:
+    """Rows of (gamma ratio, order, fastest pole, time ratio, discrete ratio). The NLP is off by
+    default: on the 2-core machine one round takes minutes and none has beaten the reduced
+    warm start on this plant yet (``python benchmarks/bench_design.py --nlp`` runs it)."""
     system = prepare_system()
     t0 = time.perf_counter()
     full = synthesize_full_order(system)
@@ -39,7 +42,7 @@ def main(small: bool = False, with_nlp: bool = True) -> list[dict[str, float]]:
     rows.append(("reduced (residualize + balred)", synthesize_reduced(system, order=12)))
     if with_nlp:
         opts = SynthesisOptions(grid_points=12 if small else 40, refine_rounds=0 if small else 3,
-                                max_iter=5 if small else 300)
+                                max_iter=5 if small else 100)
         rows.append(("NLP (CasADi/Ipopt)", synthesize_controller(system, opts)))
     out = []
     print(f"full-order gamma_opt {full.gamma_opt:.4f} (slycot sb10ad: {full.slycot_gamma:.4f}),"
@@ -57,4 +60,6 @@ def main(small: bool = False, with_nlp: bool = True) -> list[dict[str, float]]:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(with_nlp="--nlp" in sys.argv[1:])

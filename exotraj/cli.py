@@ -172,6 +172,18 @@ def _parser() -> argparse.ArgumentParser:
     validate = sub.add_parser("validate", help="check a protocol file without planning")
     validate.add_argument("file", type=Path)
     validate.set_defaults(run=_cmd_validate)
+
+    # The stages' own commands, each defined next to its stage.
+    from exotraj.design.commands import add_design_parser
+
+    add_design_parser(sub)
+    try:
+        from exotraj.simulation.commands import add_check_parser, add_simulate_parser
+    except ImportError:  # pragma: no cover - the simulation commands are not installed
+        pass
+    else:
+        add_simulate_parser(sub)
+        add_check_parser(sub)
     return parser
 
 

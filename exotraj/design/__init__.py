@@ -3,12 +3,27 @@
 ``build_extended_system`` (Fig. 6 admittance / Fig. 7 impedance), ``synthesize_full_order`` (the
 full-order H-infinity yardstick), ``synthesize_reduced`` (its residualized, balanced-truncated
 reduction), ``synthesize_controller`` (the fixed-structure CasADi/Ipopt NLP, experimental) and
-``verify_design`` (norm, sweep, poles, inertia spread, 1 kHz discretisation).
+``verify_design`` (norm, sweep, poles, inertia spread, 1 kHz discretisation); the scalings
+derived from the patient and the device (``requirements_for``), the Fig. 8-11 responses, and
+the ``exotraj design`` pipeline (``prepare_sagittal``, ``design_controller``).
 """
 
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
 from exotraj.design.hinf_reference import FullOrderResult, synthesize_full_order
+from exotraj.design.pipeline import (
+    SagittalProblem,
+    check_design,
+    design_controller,
+    prepare_sagittal,
+)
 from exotraj.design.requirements import DesignRequirements
+from exotraj.design.responses import (
+    admittance_response,
+    dc_admittance,
+    disturbance_response,
+    loop_sensitivities,
+)
+from exotraj.design.scalings import choose_uncertainty_scale, requirements_for
 from exotraj.design.synthesis import (
     SynthesisOptions,
     synthesize_controller,
@@ -21,9 +36,19 @@ __all__ = [
     "DesignResult",
     "ExtendedSystem",
     "FullOrderResult",
+    "SagittalProblem",
     "SynthesisOptions",
+    "admittance_response",
     "build_extended_system",
+    "check_design",
+    "choose_uncertainty_scale",
     "close_loop",
+    "dc_admittance",
+    "design_controller",
+    "disturbance_response",
+    "loop_sensitivities",
+    "prepare_sagittal",
+    "requirements_for",
     "synthesize_controller",
     "synthesize_full_order",
     "synthesize_reduced",

@@ -181,6 +181,8 @@ def build_extended_system(plant: JointSpacePlant, requirements: DesignRequiremen
     states = [("theta", n), ("theta_dot", n), ("motor", n), ("muscle", n)]
     states += [("theta_o", n)] if form == "admittance" else []
     states += [("weight", n), ("accel_filter", n)]
+
+
     w_groups = [("C_o", n), ("n_o", n), ("n", 2 * n), ("w_1", n), ("t", n)]
     w_groups += [("theta_ref", n)] if with_ref else []
     bld = _Builder({"x": states, "w": w_groups, "u": [("u", n)],
@@ -193,12 +195,14 @@ def build_extended_system(plant: JointSpacePlant, requirements: DesignRequiremen
     # Mechanics; the filtered acceleration a_f' = omega_1 (theta'' - a_f); z_1 from a_f.
     accel = {"theta": -m0_inv @ plant.gravity_stiffness, "theta_dot": -m0_inv @ plant.damping,
              "motor": m0_inv, "muscle": m0_inv, "t": m0_inv @ t_max, "w_1": -m0_inv * tau_d}
+
     bld.add("theta", "theta_dot", eye)
     for col, value in accel.items():
         bld.add("theta_dot", col, value)
         bld.add("accel_filter", col, om1 * value)
     bld.add("accel_filter", "accel_filter", -om1 * eye)
     bld.add("z_1", "accel_filter", z1_gain)
+
     bld.add("motor", "motor", -eye / plant.motor_time_constant_s)
     bld.add("motor", "u", eye / plant.motor_time_constant_s)
     bld.add("muscle", "muscle", -eye / req.muscle_time_constant_s)

@@ -34,8 +34,13 @@ __all__ = ["GAMMA_BACKOFF", "FullOrderResult", "riccati_controller", "synthesize
 GAMMA_BACKOFF = 1.02
 #: Relative width at which the gamma bisection stops.
 BISECTION_RTOL = 1e-3
-#: Hamiltonian eigenvalues with |Re| below this x ||H|| count as imaginary (no solution).
-IMAG_AXIS_RTOL = 1e-9
+#: Hamiltonian eigenvalues with |Re| < IMAG_AXIS_RTOL x (1 + |lambda|) count as imaginary (no
+#: stabilizing solution). Relative to each eigenvalue, not to ||H||: the Hamiltonians of these
+#: plants have ||H|| ~ 1e10 (precise encoders make C2^T R2^-1 C2 large) while the weights put
+#: genuine eigenvalues at +-lambda = +-3 rad/s, which a test relative to ||H|| rejects.
+IMAG_AXIS_RTOL = 1e-8
+#: A Riccati solution is accepted if its residual is below this x the size of its terms.
+RESIDUAL_RTOL = 1e-6
 #: Eigenvalues of X, Y above -this x their norm count as positive semi-definite.
 PSD_RTOL = 1e-8
 
@@ -67,7 +72,7 @@ def _stabilizing_solution(h: np.ndarray) -> np.ndarray | None:
     """X with H [I; X] = [I; X] Lambda, Lambda stable, or None if there is none."""
     n = h.shape[0] // 2
     ev = linalg.eigvals(h)
-    if np.min(np.abs(ev.real)) < IMAG_AXIS_RTOL * np.linalg.norm(h, 1):
+    if np.min(np.abs(ev.real) / (1.0 + np.abs(ev))) < IMAG_AXIS_RTOL:
         return None
     t, u, sdim = linalg.schur(h, output="real", sort="lhp")
     if sdim != n:
@@ -76,7 +81,13 @@ def _stabilizing_solution(h: np.ndarray) -> np.ndarray | None:
     if np.linalg.cond(u11) > 1e12:
         return None
     x = np.linalg.solve(u11.T, u21.T).T
-    return 0.5 * (x + x.T)
+    x = 0.5 * (x + x.T)
+    a, r, q = h[:n, :n], h[:n, n:], -h[n:, :n]
+    residual = a.T @ x + x @ a + x @ r @ x + q
+    size = (2 * np.linalg.norm(a.T @ x) + np.linalg.norm(x @ r @ x) + np.linalg.norm(q) + 1e-300)
+    if np.linalg.norm(residual) > RESIDUAL_RTOL * size:
+        return None
+    return x
 
 
 def _psd(x: np.ndarray) -> bool:

@@ -6,25 +6,30 @@ exoskeleton" ([0046]). ``DesignRequirements`` holds those factors together with 
 visco-elastic reaction beta_o theta_o' + k_o theta_o = C_o of [0044] and the weight
 W = diag(h / (s + lambda)) of [0051]. Every factor is the size of one physical signal:
 
-- ``patient_torque_nm``: the range of the patient's voluntary joint torques C_o. A rehabilitation
-  patient's voluntary sagittal torques are tens of N m; 20 N m per joint is the default.
+- ``patient_torque_nm``: the range of the patient's voluntary joint torques C_o, derived from the
+  patient's mass (``exotraj.design.scalings``: 10 % of a healthy leg's peak torque, 12, 18,
+  18 N m for 75 kg).
 - ``torque_disturbance_nm``: external torques t (pushes, unmodelled friction), 10 N m: the
   bell-shaped disturbance the patent applies in its simulations (Fig. 13-16).
-- ``actuator_budget_nm``: the motor torque available around the gravity-holding torque; the
-  objective z_u = u / budget. 200 N m: holding a 0.15 rad compliant deflection of a standing
-  patient against gravity (a toppling stiffness near 1000 N m/rad at the ankle) takes ~150 N m.
+- ``actuator_budget_nm``: the motor torque limits of the paired sagittal joints (300, 400,
+  400 N m); the objective z_u = u / budget. At the standing design posture the reference's
+  gravity torque is balanced, so the whole limit is the primary loop's. Holding a compliant
+  deflection C_max / k_o of a standing patient against gravity (a toppling stiffness of
+  800-1200 N m/rad) takes ~100 N m at the ankle: the earlier 200 N m on every joint left too
+  little for the rest (gamma 1.75 on the real plant).
 - ``reference_range_rad``: the size of the joint-reference deviations the loop must track
   within its bandwidth. Default 0: the design is linearized about the reference posture, whose
   gravity torque the reference generator supplies; the controller of Fig. 4 only sees
   theta - theta_ref, so at low frequency it cannot tell a reference change from a patient
   motion against gravity, and a reference input would dominate gamma at DC.
-- ``emg_noise_nm``: the error of the EMG estimate of C_o, 10 % of the patient torque range.
+- ``emg_noise_nm``: the error of the EMG estimate of C_o, 10 % of the patient torque range
+  (1.2, 1.8, 1.8 N m).
 - ``position_noise_rad`` 5e-4 rad (a 14-bit encoder plus joint play) and
   ``velocity_noise_rad_s`` 0.02 rad/s (the filtered 1 kHz difference of that encoder).
 - ``weight_bandwidth_rad_s`` lambda = 3 rad/s (0.5 Hz, the pace of sit-to-stand and weight
   shifts) and ``viscosity_nms_rad`` 30 N m s/rad (corner k_o / beta_o = 5 rad/s): following
   1 / (k_o + beta_o s) means the motors carry the patient's inertia, M lambda^2 x deflection,
-  about 130 N m at the ankle (M_11 ~ 130 kg m^2) for lambda = 3 rad/s; the patent's 10 rad/s
+  about 70 N m at the ankle (M_11 ~ 90 kg m^2) for lambda = 3 rad/s; the patent's 10 rad/s
   would need ten times the actuator budget.
 - ``inertia_uncertainty``: the relative spread of the inertia, 0.3 (mass matrix 0.7..1.3 x).
 - ``uncertainty_torque_nm`` tau_D and ``uncertainty_bandwidth_rad_s`` omega_1: the scaling and
@@ -32,14 +37,15 @@ W = diag(h / (s + lambda)) of [0051]. Every factor is the size of one physical s
   scalar Delta, so any matrix D-scaling commutes with it; exotraj scales by the inertia
   itself: w_1 enters as the torque tau_D w_1 and z_1 = (delta / tau_D) M_0 theta''_f, where
   theta''_f is the acceleration low-passed at omega_1. The loop w_1 -> z_1 is unchanged by
-  tau_D, which only trades the robustness channel against the others: external torques t
-  accelerate the links directly, t -> z_1 = delta t_max / tau_D above the loop bandwidth, a
-  floor no controller removes (the first try's 1.76). tau_D = 20 N m = 2 t_max puts that
-  floor at delta / 2 and makes the inertia error a torque of the size of the patient's. The
-  low-pass keeps the extended system strictly proper in w (D11 = 0: slycot's sb10ad refuses
-  every gamma otherwise, and the Riccati test of ``hinf_reference`` assumes it); 300 rad/s is three
-  times the motor bandwidth, and the
-  true inertia spread is verified separately (``exotraj.design.verify``).
+  tau_D, which only trades the robustness channel against the others (external torques t
+  accelerate the links directly, t -> z_1 = delta t_max / tau_D above the loop bandwidth: the
+  first try's floor of 1.76). tau_D is therefore a D-scale, chosen per plant to minimize the
+  full-order gamma (``exotraj.design.scalings.choose_uncertainty_scale``, the D-step of
+  mu-synthesis); the default 120 N m is that choice on the default patient (122.6 N m).
+  The low-pass keeps the extended system strictly proper in w (D11 = 0: slycot's sb10ad
+  refuses every gamma otherwise, and the Riccati test of ``hinf_reference`` assumes it);
+  300 rad/s is three times the motor bandwidth, and the true inertia spread is verified
+  separately (``exotraj.design.verify``).
 - ``admittance_tolerance``: the relative error of the achieved admittance allowed at low
   frequency: W's DC gain h / lambda is 1 / (tolerance x patient deflection), with the patient
   deflection C_max / k_o; 0.3 keeps the achieved admittance within 3 dB for gamma near 1.
@@ -89,15 +95,15 @@ class DesignRequirements:
     weight_bandwidth_rad_s: float = 3.0
     admittance_tolerance: float = 0.3
     muscle_time_constant_s: float = 0.05
-    patient_torque_nm: np.ndarray | float = 20.0
+    patient_torque_nm: np.ndarray | float = (12.0, 18.0, 18.0)
     torque_disturbance_nm: np.ndarray | float = 10.0
-    actuator_budget_nm: np.ndarray | float = 200.0
+    actuator_budget_nm: np.ndarray | float = (300.0, 400.0, 400.0)
     reference_range_rad: float = 0.0
-    emg_noise_nm: np.ndarray | float = 2.0
+    emg_noise_nm: np.ndarray | float = (1.2, 1.8, 1.8)
     position_noise_rad: float = 5e-4
     velocity_noise_rad_s: float = 0.02
     inertia_uncertainty: float = 0.3
-    uncertainty_torque_nm: float = 20.0
+    uncertainty_torque_nm: float = 120.0
     uncertainty_bandwidth_rad_s: float = 300.0
 
     def __post_init__(self) -> None:
@@ -107,6 +113,8 @@ class DesignRequirements:
         for name in ("viscosity_nms_rad", "patient_torque_nm", "torque_disturbance_nm",
                      "actuator_budget_nm", "emg_noise_nm"):
             value = getattr(self, name)
+            if isinstance(value, tuple):
+                value = np.array(value, dtype=float)
             if np.ndim(value) == 0:
                 value = np.full(n, float(value))
             object.__setattr__(self, name, _per_joint(value, name, n))
@@ -142,9 +150,15 @@ class DesignRequirements:
     @classmethod
     def therapist_default(cls, n_joints: int = 3, stiffness_nm_rad: float = 150.0,
                           viscosity_nms_rad: float = 30.0) -> DesignRequirements:
-        """A realistic clinical setting: k_o 150 N m/rad, beta_o 30 N m s/rad on every joint."""
+        """A realistic clinical setting: k_o 150 N m/rad, beta_o 30 N m s/rad on every joint,
+        with the scalings of the default 75 kg patient on the default device (for 3 joints;
+        ``exotraj.design.scalings.requirements_for`` derives them for any patient)."""
+        if n_joints == 3:
+            return cls(stiffness_nm_rad=np.full(n_joints, stiffness_nm_rad),
+                       viscosity_nms_rad=np.full(n_joints, viscosity_nms_rad))
         return cls(stiffness_nm_rad=np.full(n_joints, stiffness_nm_rad),
-                   viscosity_nms_rad=np.full(n_joints, viscosity_nms_rad))
+                   viscosity_nms_rad=np.full(n_joints, viscosity_nms_rad),
+                   patient_torque_nm=18.0, actuator_budget_nm=400.0, emg_noise_nm=1.8)
 
     @classmethod
     def patent_case_study(cls) -> DesignRequirements:

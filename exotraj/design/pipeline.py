@@ -1,0 +1,126 @@
+"""The design pipeline of ``exotraj design``: patient + device -> plant -> requirements -> design.
+
+``prepare_sagittal`` builds the Pinocchio linearization of the patient in the exoskeleton and
+the requirements derived from both (``exotraj.design.scalings``); ``design_controller`` runs
+the reduced full-order design and, if asked, the fixed-structure NLP from it, and keeps the
+controller that verifies best; ``check_design`` lists what a design fails.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from exotraj.design.extended_system import ExtendedSystem, build_extended_system
+from exotraj.design.requirements import DesignRequirements
+from exotraj.design.scalings import requirements_for
+from exotraj.design.synthesis import SynthesisOptions, synthesize_controller, synthesize_reduced
+from exotraj.design.verify import DesignResult
+from exotraj.model.linear_plant import JointSpacePlant
+
+__all__ = [
+    "DISCRETE_RTOL",
+    "POLE_LIMIT_RAD_S",
+    "SagittalProblem",
+    "build_system",
+    "check_design",
+    "design_controller",
+    "prepare_sagittal",
+]
+
+#: Every controller pole must be slower than this [rad/s]: a tenth of the 1 kHz sampling rate.
+POLE_LIMIT_RAD_S = 2 * np.pi * 100
+#: The 1 kHz discrete closed-loop norm must be within this of the continuous one (issue 4).
+DISCRETE_RTOL = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class SagittalProblem:
+    """The linearized plant of one patient in the device, and the requirements derived for it.
+
+    max_torque_nm: the device's motor limits per paired joint [N m].
+    """
+
+    plant: JointSpacePlant
+    requirements: DesignRequirements
+    max_torque_nm: np.ndarray
+
+
+def prepare_sagittal(
+    height_m: float = 1.75,
+    mass_kg: float = 75.0,
+    stiffness_nm_rad: np.ndarray | float = 150.0,
+    viscosity_nms_rad: np.ndarray | float = 30.0,
+    form: str = "admittance",
+) -> SagittalProblem:
+    """The sagittal plant of a patient of ``height_m`` [m], ``mass_kg`` [kg] in the default
+    exoskeleton, and its requirements (k_o [N m/rad], beta_o [N m s/rad]: one or per joint)."""
+    from exotraj.model import Exoskeleton, Patient, build_urdf, linearize, robot_from_xml
+
+    patient = Patient(height_m, mass_kg)
+    robot = robot_from_xml(build_urdf("sagittal", patient, Exoskeleton()).xml, "sagittal")
+    plant = linearize(robot)
+    req = requirements_for(
+        plant, mass_kg, robot.max_torque_nm, stiffness_nm_rad, viscosity_nms_rad, form
+    )
+    return SagittalProblem(plant, req, np.array(robot.max_torque_nm, dtype=float))
+
+
+def check_design(result: DesignResult, pole_limit_rad_s: float = POLE_LIMIT_RAD_S) -> list[str]:
+    """One line per verification the design fails (empty: it passes)."""
+    problems = []
+    if not result.closed_loop_stable:
+        problems.append("the nominal closed loop is unstable")
+    if not result.stable_over_inertia_spread:
+        problems.append(
+            f"the closed loop is unstable for part of the inertia spread {result.inertia_scales}"
+        )
+    if not result.discrete_stable:
+        problems.append(
+            f"the 1 kHz loop is unstable (spectral radius {result.discrete_spectral_radius:.4f})"
+        )
+    elif abs(result.hinf_norm_discrete / result.hinf_norm - 1) > DISCRETE_RTOL:
+        problems.append(
+            f"the 1 kHz norm {result.hinf_norm_discrete:.4g} differs from the "
+            f"continuous {result.hinf_norm:.4g} by more than {DISCRETE_RTOL:.0%}"
+        )
+    if result.max_controller_pole_rad_s > pole_limit_rad_s:
+        problems.append(
+            f"a controller pole at {result.max_controller_pole_rad_s:.1f} rad/s "
+            f"exceeds the limit {pole_limit_rad_s:.1f} rad/s"
+        )
+    return problems
+
+
+def design_controller(
+    system: ExtendedSystem,
+    order: int = 12,
+    nlp: SynthesisOptions | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[DesignResult, list[DesignResult]]:
+    """(best, all tried): the reduced design, then the NLP from it if ``nlp`` is given.
+
+    The best is the one with the smallest verified norm among those ``check_design`` passes
+    (or the reduced design if none does); the NLP never replaces a better warm start.
+    """
+    say = progress or (lambda message: None)
+    say(f"full-order H-infinity + reduction to {order} states")
+    tried = [synthesize_reduced(system, order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S)]
+    say(
+        f"reduced: verified norm {tried[0].hinf_norm:.4g} (full order "
+        f"{tried[0].reference_gamma:.4g})"
+    )
+    if nlp is not None:
+        say("fixed-structure NLP (CasADi/Ipopt)")
+        tried.append(synthesize_controller(system, nlp))
+        say(f"NLP: verified norm {tried[1].hinf_norm:.4g}")
+    passing = [r for r in tried if not check_design(r)]
+    best = min(passing or tried[:1], key=lambda r: r.hinf_norm)
+    return best, tried
+
+
+def build_system(problem: SagittalProblem, form: str) -> ExtendedSystem:
+    """The extended system of ``problem`` in ``form``."""
+    return build_extended_system(problem.plant, problem.requirements, form)

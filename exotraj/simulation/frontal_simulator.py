@@ -1,0 +1,297 @@
+"""The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
+
+One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
+one RK4 step of the plant. After each step the contact is checked on the MEASURED state:
+
+- double stance, vertical reaction on the free foot <= 0: the contact opens (single stance);
+- single stance, free foot at or below the floor while moving down: touchdown (plastic impact,
+  ``FrontalDynamics.touchdown``), double stance.
+
+Equilibrium ([0076]): in single stance the COG, the capture point y_c + y_c'/omega
+(omega = sqrt(g/z_c)) and the stance foot's centre of pressure must stay within the stance
+foot's width; in double stance within the two feet's hull. The first sample outside ends the
+run (the fall) and is reported as ``lost_at_s`` and ``lost_direction`` ("left"/"right").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from exotraj.control.frontal_control import FrontalController
+from exotraj.control.frontal_inhibitor import FrontalInhibitor
+from exotraj.simulation.frontal_dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
+
+__all__ = ["TOUCHDOWN_DEPTH_M", "FrontalInputs", "FrontalResult", "run_frontal"]
+
+#: The free foot touches down when its sole is this far below the floor [m]: the compliance of
+#: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
+#: round-off, every step).
+TOUCHDOWN_DEPTH_M = 5e-4
+
+
+def _zero(t: float) -> float:
+    return 0.0
+
+
+def _zero2(t: float) -> np.ndarray:
+    return np.zeros(2)
+
+
+@dataclass(frozen=True, slots=True)
+class FrontalInputs:
+    """What acts on the loop besides the references, as functions of time [s]:
+    ankle_disturbance_nm: external torque on the stance ankle roll [N m]; patient_ankle_nm:
+    the patient's stance-ankle roll torque intention from EMG [N m], input of the ankle's
+    compliance (it moves the ankle reference); patient_foot_force_n: the
+    patient's intended free-foot force (y, z) from EMG [N], input of the admittance."""
+
+    ankle_disturbance_nm: Callable[[float], float] = _zero
+    patient_ankle_nm: Callable[[float], float] = _zero
+    patient_foot_force_n: Callable[[float], np.ndarray] = _zero2
+
+
+@dataclass(frozen=True, slots=True)
+class FrontalResult:
+    """A frontal closed-loop run, one row per control period; arrays (n_samples, ...).
+
+    angle_rad, velocity_rad_s, torque_nm: joints (n, n_joints) [rad], [rad/s], [N m] (motor);
+    reference_rad: joint references; stance: "double" or the stance side per sample; com_m
+    (n, 3), zmp_m (n, 2) (whole ground reaction), stance_zmp_m (n, 2), capture_point_y_m (n,),
+    foot_m / foot_ref_m (n, 3) [m]; contact_force_n (n, 3) on the free foot; stance_fz_n,
+    free_fz_n (n,) [N]; disturbance_nm (n,); inhibited (n,) bool; switch_times_s and
+    switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked.
+    """
+
+    exercise: str
+    scenario: str
+    binding: str
+    inhibitor: bool
+    time_s: np.ndarray
+    joint_names: tuple[str, ...]
+    angle_rad: np.ndarray
+    velocity_rad_s: np.ndarray
+    torque_nm: np.ndarray
+    reference_rad: np.ndarray
+    stance: tuple[str, ...]
+    com_m: np.ndarray
+    zmp_m: np.ndarray
+    stance_zmp_m: np.ndarray
+    capture_point_y_m: np.ndarray
+    foot_m: np.ndarray
+    foot_ref_m: np.ndarray
+    contact_force_n: np.ndarray
+    stance_fz_n: np.ndarray
+    free_fz_n: np.ndarray
+    disturbance_nm: np.ndarray
+    inhibited: np.ndarray
+    support_y_m: np.ndarray
+    stance_ankle_y_m: float
+    switch_times_s: tuple[float, ...]
+    switch_kinds: tuple[str, ...]
+    equilibrium_kept: bool
+    lost_at_s: float | None
+    lost_direction: str | None
+    notes: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        for name in (
+            "time_s",
+            "angle_rad",
+            "velocity_rad_s",
+            "torque_nm",
+            "reference_rad",
+            "com_m",
+            "zmp_m",
+            "stance_zmp_m",
+            "capture_point_y_m",
+            "foot_m",
+            "foot_ref_m",
+            "contact_force_n",
+            "stance_fz_n",
+            "free_fz_n",
+            "disturbance_nm",
+            "inhibited",
+            "support_y_m",
+        ):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.time_s)
+
+    @property
+    def zmp_min_m(self) -> float:
+        """Smallest ZMP y [m] (stance foot's CoP in single stance, the whole in double)."""
+        return float(self._zmp_y().min())
+
+    @property
+    def zmp_max_m(self) -> float:
+        return float(self._zmp_y().max())
+
+    def _zmp_y(self) -> np.ndarray:
+        single = np.array([s != "double" for s in self.stance])
+        return np.where(single, self.stance_zmp_m[:, 1], self.zmp_m[:, 1])
+
+    @property
+    def single_stance(self) -> np.ndarray:
+        return np.array([s != "double" for s in self.stance])
+
+
+def _capture_point(dyn: FrontalDynamics, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
+    com = dyn.com(q)
+    vel = dyn.com_velocity(q, v)
+    return com, float(com[1] + vel[1] / np.sqrt(GRAVITY_M_S2 / com[2]))
+
+
+def run_frontal(
+    dyn: FrontalDynamics,
+    controller: FrontalController,
+    inputs: FrontalInputs,
+    *,
+    inhibitor: FrontalInhibitor | None,
+    exercise: str,
+    scenario: str,
+    duration_s: float | None = None,
+    half_width_m: float = 0.05,
+    ankle_stiffness_nm_rad: float | None = None,
+) -> FrontalResult:
+    """Simulate the closed loop from the plan's first sample (module docstring)."""
+    ref = controller.ref
+    duration = ref.duration_s if duration_s is None else duration_s
+    n_steps = int(round(duration / STEP_S))
+    nq = dyn.model.nv
+    q, v = ref.sample("q", 0.0).copy(), ref.sample("v", 0.0).copy()
+    double = ref.is_double(0.0)
+    if double:
+        dyn.set_anchor(dyn.foot_position(q) * np.array([1.0, 1.0, 0.0]))
+    tau_m = ref.sample("tau", 0.0).copy()
+    controller.command(0.0, q, v, double)
+    rows: dict[str, list] = {
+        k: []
+        for k in (
+            "t",
+            "q",
+            "v",
+            "tau",
+            "ref",
+            "stance",
+            "com",
+            "zmp",
+            "szmp",
+            "cp",
+            "foot",
+            "foot_ref",
+            "force",
+            "sfz",
+            "ffz",
+            "dist",
+            "inh",
+            "support",
+        )
+    }
+    switches: list[tuple[float, str]] = []
+    stance_y = dyn.stance_ankle_y_m
+    free_y = -stance_y
+    lost_at, lost_dir = None, None
+    for k in range(n_steps + 1):
+        t = k * STEP_S
+        a, force = dyn.acceleration(q, v, tau_m + _external(inputs, t, nq), double)
+        reaction = dyn.ground_reaction(q, v, a, force)
+        com, cp = _capture_point(dyn, q, v)
+        foot = dyn.foot_position(q)
+        active = False
+        if inhibitor is not None:
+            active = inhibitor.update(t, com[1], cp, double, reaction.stance_zmp_m[1])
+        controller.ankle_override = inhibitor.ankle_gains if active else None
+        controller.update_admittance(
+            inputs.patient_foot_force_n(t),
+            STEP_S,
+            frozen=active,
+            stiffness_factor=inhibitor.stiffness_factor if inhibitor else 1.0,
+            ankle_torque_nm=inputs.patient_ankle_nm(t),
+        )
+        q_ref, _ = controller.references(t)
+        if double:
+            lo, hi = min(stance_y, free_y) - half_width_m, max(stance_y, free_y) + half_width_m
+        else:
+            lo, hi = stance_y - half_width_m, stance_y + half_width_m
+        zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
+        rows["t"].append(t)
+        rows["q"].append(q.copy())
+        rows["v"].append(v.copy())
+        rows["tau"].append(tau_m.copy())
+        rows["ref"].append(q_ref.copy())
+        rows["stance"].append("double" if double else dyn.stance)
+        rows["com"].append(com)
+        rows["zmp"].append(reaction.zmp_m)
+        rows["szmp"].append(reaction.stance_zmp_m)
+        rows["cp"].append(cp)
+        rows["foot"].append(foot)
+        rows["foot_ref"].append(ref.sample("foot", t) + np.r_[0.0, controller.foot_offset_m])
+        rows["force"].append(force)
+        rows["sfz"].append(reaction.stance_fz_n)
+        rows["ffz"].append(reaction.free_fz_n)
+        rows["dist"].append(inputs.ankle_disturbance_nm(t))
+        rows["inh"].append(active)
+        rows["support"].append((lo, hi))
+        for value in (com[1], cp, zmp_y):
+            if not lo <= value <= hi:
+                lost_at, lost_dir = t, "left" if value > hi else "right"
+                break
+        if lost_at is not None or k == n_steps:
+            break
+        u = controller.command(t, q, v, double)
+        q, v, tau_m = dyn.step(q, v, tau_m, u, _external(inputs, t, nq), double)
+        if double:
+            _, f_end = dyn.acceleration(q, v, tau_m + _external(inputs, t + STEP_S, nq), True)
+            if f_end[2] <= 0.0:
+                double = False
+                switches.append((t + STEP_S, "double->single"))
+        else:
+            foot_end = dyn.foot_position(q)
+            if foot_end[2] <= -TOUCHDOWN_DEPTH_M and (dyn.foot_velocity(q, v)[2] < 0.0):
+                v = dyn.touchdown(q, v)
+                double = True
+                switches.append((t + STEP_S, "single->double"))
+    return FrontalResult(
+        exercise=exercise,
+        scenario=scenario,
+        binding=dyn.binding,
+        inhibitor=inhibitor is not None,
+        time_s=np.array(rows["t"]),
+        joint_names=dyn.robot.joint_names,
+        angle_rad=np.array(rows["q"]),
+        velocity_rad_s=np.array(rows["v"]),
+        torque_nm=np.array(rows["tau"]),
+        reference_rad=np.array(rows["ref"]),
+        stance=tuple(rows["stance"]),
+        com_m=np.array(rows["com"]),
+        zmp_m=np.array(rows["zmp"]),
+        stance_zmp_m=np.array(rows["szmp"]),
+        capture_point_y_m=np.array(rows["cp"]),
+        foot_m=np.array(rows["foot"]),
+        foot_ref_m=np.array(rows["foot_ref"]),
+        contact_force_n=np.array(rows["force"]),
+        stance_fz_n=np.array(rows["sfz"]),
+        free_fz_n=np.array(rows["ffz"]),
+        disturbance_nm=np.array(rows["dist"]),
+        inhibited=np.array(rows["inh"]),
+        support_y_m=np.array(rows["support"]),
+        stance_ankle_y_m=stance_y,
+        switch_times_s=tuple(s[0] for s in switches),
+        switch_kinds=tuple(s[1] for s in switches),
+        equilibrium_kept=lost_at is None,
+        lost_at_s=lost_at,
+        lost_direction=lost_dir,
+    )
+
+
+def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:
+    ext = np.zeros(nq)
+    ext[0] = inputs.ankle_disturbance_nm(t)
+    return ext

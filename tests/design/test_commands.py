@@ -1,0 +1,97 @@
+"""``exotraj design`` through a local argparse parser (the lead wires it into exotraj/cli.py)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from exotraj.design.commands import EXIT_INVALID, EXIT_OK, add_design_parser
+from exotraj.plots.design_plots import FIGURE_FILES
+
+#: Claim 20: a re-design must run when a protocol is planned; on this shared 2-core machine
+#: the whole command (plant, design, verification, plots, files) takes ~3-5 s.
+REDESIGN_BUDGET_S = 30.0
+JSON_KEYS = (
+    "gamma",
+    "hinf_norm",
+    "hinf_norm_discrete",
+    "reference_gamma",
+    "controller_order",
+    "max_controller_pole_rad_s",
+    "closed_loop_stable",
+    "stable_over_inertia_spread",
+    "dc_admittance_rad_per_nm",
+    "solve_time_s",
+)
+
+
+def run(argv):
+    parser = argparse.ArgumentParser(prog="exotraj")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_design_parser(sub)
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / "d"
+    return out
+
+
+@pytest.fixture(scope="module")
+def json_run(designed):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = run(["design", "--plane", "sagittal", "--out", str(designed), "--json"])
+    return code, json.loads(buf.getvalue())
+
+
+def test_design_writes_the_files_and_exits_0(json_run, designed):
+    code, summary = json_run
+    assert code == EXIT_OK
+    for name in ("controller.npz", "controller.json", "report.md", *FIGURE_FILES):
+        assert (designed / name).is_file(), name
+    data = np.load(designed / "controller.npz")
+    assert data["A_d"].shape == data["A"].shape == (summary["controller_order"],) * 2
+    doc = json.loads((designed / "controller.json").read_text())
+    assert doc["input_names"][0].startswith("y_o") and len(doc["output_names"]) == 3
+    assert "requirements" in doc and "plant" in doc
+
+
+def test_json_summary_has_the_issue_keys(json_run):
+    _, summary = json_run
+    for key in JSON_KEYS:
+        assert key in summary, key
+    assert summary["closed_loop_stable"] and summary["stable_over_inertia_spread"]
+    assert summary["max_controller_pole_rad_s"] < 2 * np.pi * 100
+    assert len(summary["dc_admittance_rad_per_nm"]) == 3
+
+
+def test_redesign_is_fast(json_run):
+    assert json_run[1]["total_time_s"] < REDESIGN_BUDGET_S
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (
+            ["--stiffness-nm-rad", "100", "200"],
+            "--stiffness-nm-rad 100 200: got 2 values, expected 1",
+        ),
+        (["--viscosity-nms-rad", "-3"], "--viscosity-nms-rad -3: expected values > 0"),
+        (["--plane", "frontal"], "not implemented yet"),
+        (["--order", "13"], "--order 13"),
+        (["--mass-kg", "500"], "mass_kg"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message(argv, match, capsys, tmp_path):
+    assert run(["design", "--out", str(tmp_path / "x"), *argv]) == EXIT_INVALID
+    assert match in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
