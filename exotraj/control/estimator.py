@@ -17,6 +17,7 @@ check that it equals the converged filterpy filter.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,43 +92,56 @@ def steady_state_gain(settings: EstimatorSettings, z_c_m: float) -> np.ndarray:
     return p @ h.T @ np.linalg.inv(h @ p @ h.T + settings.measurement_noise())
 
 
+@functools.lru_cache(maxsize=8)
+def _scheduled_filter(settings: EstimatorSettings) -> tuple[tuple[float, ...], ...]:
+    """Per grid point of z_c, the 15 coefficients of x+ = (I - K H) F x + K z, row by row
+    ((3, 3) then (3, 2)), as floats: solved once per settings (36 Riccati equations, ~0.6 s)."""
+    f = settings.transition()
+    rows = []
+    for z_c in settings.z_c_grid_m:
+        gain = steady_state_gain(settings, float(z_c))
+        a = (np.eye(3) - gain @ measurement_matrix(float(z_c))) @ f
+        rows.append(tuple(float(c) for c in np.hstack([a, gain]).ravel()))
+    return tuple(rows)
+
+
 class CartTableEstimator:
     """The steady-state filter, gain-scheduled on z_c (module docstring).
 
     ``update(com_x_m, zmp_x_m, com_z_m)`` predicts, corrects and returns (x^, x'^, x''^, p^)
-    as floats; ``state`` is [x, x', x''].
+    as floats; ``state`` is [x, x', x'']. The 3-state update runs on Python floats (a few
+    hundred nanoseconds, where two NumPy products of this size cost microseconds).
     """
 
     def __init__(self, settings: EstimatorSettings | None = None) -> None:
         self.settings = settings or EstimatorSettings()
-        grid = np.array(self.settings.z_c_grid_m, dtype=float)
+        grid = self.settings.z_c_grid_m
         self._grid0, self._step = float(grid[0]), float(grid[1] - grid[0])
-        self._gains = [steady_state_gain(self.settings, z) for z in grid]
-        # x+ = (I - K H) F x + K z: one (3, 3) and one (3, 2) matrix per grid point.
-        f = self.settings.transition()
-        self._a = [(np.eye(3) - k @ measurement_matrix(z)) @ f
-                   for k, z in zip(self._gains, grid, strict=True)]
+        self._coefficients = _scheduled_filter(self.settings)
         self._n = len(grid)
-        self.state = np.zeros(3)
-        self._z = np.zeros(2)
+        self._x = (0.0, 0.0, 0.0)
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.array(self._x)
 
     def reset(self, x0_m: float) -> None:
-        self.state = np.array([x0_m, 0.0, 0.0])
+        self._x = (float(x0_m), 0.0, 0.0)
 
     def gain(self, z_c_m: float) -> np.ndarray:
-        return self._gains[self._index(z_c_m)]
+        return np.array(self._coefficients[self._index(z_c_m)]).reshape(3, 5)[:, 3:]
 
     def _index(self, z_c_m: float) -> int:
-        i = int(round((z_c_m - self._grid0) / self._step))
-        return min(max(i, 0), self._n - 1)
+        i = int((z_c_m - self._grid0) / self._step + 0.5)
+        return 0 if i < 0 else (i if i < self._n else self._n - 1)
 
     def update(self, com_x_m: float, zmp_x_m: float,
                com_z_m: float) -> tuple[float, float, float, float]:
-        i = self._index(com_z_m)
-        z = self._z
-        z[0] = com_x_m
-        z[1] = zmp_x_m
-        s = self._a[i].dot(self.state) + self._gains[i].dot(z)
-        self.state = s
-        x, xd, xdd = float(s[0]), float(s[1]), float(s[2])
+        a00, a01, a02, k00, k01, a10, a11, a12, k10, k11, a20, a21, a22, k20, k21 = \
+            self._coefficients[self._index(com_z_m)]
+        x0, x1, x2 = self._x
+        x = a00 * x0 + a01 * x1 + a02 * x2 + k00 * com_x_m + k01 * zmp_x_m
+        xd = a10 * x0 + a11 * x1 + a12 * x2 + k10 * com_x_m + k11 * zmp_x_m
+        xdd = a20 * x0 + a21 * x1 + a22 * x2 + k20 * com_x_m + k21 * zmp_x_m
+        self._x = (x, xd, xdd)
         return x, xd, xdd, x - com_z_m / GRAVITY_M_S2 * xdd

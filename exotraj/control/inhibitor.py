@@ -1,18 +1,26 @@
 """The inhibitor of [0117] (and [0076]): near the equilibrium limits, bind the patient.
 
-Input: the ZMP (the estimate of the force-sensor measure [m]). It switches ON when the ZMP
-comes within ``on_margin_m`` of either edge of the support region, and OFF only once the ZMP
-is back more than ``off_margin_m`` inside AND at least ``hold_s`` have passed (hysteresis: a
-ZMP that hovers at the threshold does not chatter). While on, the primary loop switches to
-its inhibited variant (``ControllerRunner.inhibited``): for the default law, a stiffer
-admittance (``exotraj.simulation.simulator.build_controllers``), while the EMG cancellation
-stays (the patient's torque must not reach the ankle torque, hence the ZMP).
-For a controller without such a variant the EMG input gain ramps from 1 to 0 in ``ramp_s``
-instead (and back when off).
+Input: the ZMP (the estimate of the force-sensor measure [m]), low-passed with the time
+constant ``filter_s`` (the estimate passes most of the force-sensor noise, ~3 mm rms, and a
+ZMP held at the ankle, 5 cm from the heel edge, would otherwise trip the inhibitor on
+single-sample spikes). It switches ON when the filtered ZMP comes within ``on_margin_m`` of
+either edge of the support region, and OFF only once it is back more than ``off_margin_m``
+inside AND at least ``hold_s`` have passed (hysteresis: a ZMP that hovers at the threshold
+does not chatter).
+
+The switch itself is never applied as a step: it drives the inhibition LEVEL s in 0..1, a
+smoothstep s = r^2 (3 - 2 r) of a ramp r that moves toward 1 (on) or 0 (off) in ``ramp_s``.
+The level is continuous with a continuous rate, so whatever it schedules (the primary loop
+blends its nominal and inhibited variants by s, ``ControllerRunner.set_inhibition``) changes
+the joint references smoothly: a step of the admittance's stiffness or of its EMG input
+moves the reference the joint PD tracks by tens of N m within milliseconds, which throws the
+ZMP across the footplate (this was measured: the ankle push was lost 30 ms after such a
+switch). For a controller without an inhibited variant the EMG input gain is 1 - s.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,15 +33,17 @@ __all__ = ["Inhibitor", "InhibitorSettings"]
 @dataclass(frozen=True, slots=True)
 class InhibitorSettings:
     """on_margin_m < off_margin_m [m]: distances to the edge; hold_s: minimum on time [s];
-    ramp_s: EMG gain ramp time [s] (for controllers without an inhibited variant)."""
+    ramp_s: time of the inhibition level's smooth ramp from 0 to 1 and back [s]; filter_s:
+    time constant of the input low-pass [s] (module docstring)."""
 
     on_margin_m: float = 0.03
     off_margin_m: float = 0.06
-    hold_s: float = 0.3
-    ramp_s: float = 0.1
+    hold_s: float = 0.5
+    ramp_s: float = 0.3
+    filter_s: float = 0.02
 
     def __post_init__(self) -> None:
-        for name in ("on_margin_m", "off_margin_m", "hold_s", "ramp_s"):
+        for name in ("on_margin_m", "off_margin_m", "hold_s", "ramp_s", "filter_s"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise DesignError(f"InhibitorSettings.{name} = {value!r}: expected > 0")
@@ -43,7 +53,7 @@ class InhibitorSettings:
 
 
 class Inhibitor:
-    """``update(zmp_x_m)`` -> (on, EMG gain in 0..1), once per sample of ``dt_s`` [s]."""
+    """``update(zmp_x_m)`` -> (on, level s in 0..1), once per sample of ``dt_s`` [s]."""
 
     def __init__(self, settings: InhibitorSettings, support_m: tuple[float, float],
                  dt_s: float) -> None:
@@ -53,23 +63,34 @@ class Inhibitor:
         self._off_lo, self._off_hi = lo + settings.off_margin_m, hi - settings.off_margin_m
         self._hold = int(round(settings.hold_s / dt_s))
         self._rate = dt_s / settings.ramp_s
+        self._alpha = 1.0 - math.exp(-dt_s / settings.filter_s)
+        self._zmp: float | None = None
         self.on = False
-        self.gain = 1.0
+        self.level = 0.0
+        self._ramp = 0.0
         self._count = 0
 
     def reset(self) -> None:
-        self.on, self.gain, self._count = False, 1.0, 0
+        self.on, self.level, self._ramp, self._count = False, 0.0, 0.0, 0
+        self._zmp = None
 
     def update(self, zmp_x_m: float) -> tuple[bool, float]:
+        zmp = self._zmp
+        zmp = zmp_x_m if zmp is None else zmp + self._alpha * (zmp_x_m - zmp)
+        self._zmp = zmp_x_m = zmp
         if self.on:
             self._count += 1
-            inside = self._off_lo < zmp_x_m < self._off_hi
-            if inside and self._count >= self._hold:
+            if self._off_lo < zmp_x_m < self._off_hi and self._count >= self._hold:
                 self.on = False
         elif not self._on_lo < zmp_x_m < self._on_hi:
             self.on, self._count = True, 0
-        if self.on:
-            self.gain = max(0.0, self.gain - self._rate)
+        r = self._ramp
+        if self.on and r < 1.0:
+            r = min(1.0, r + self._rate)
+        elif not self.on and r > 0.0:
+            r = max(0.0, r - self._rate)
         else:
-            self.gain = min(1.0, self.gain + self._rate)
-        return self.on, self.gain
+            return self.on, self.level
+        self._ramp = r
+        self.level = r * r * (3.0 - 2.0 * r)
+        return self.on, self.level

@@ -125,7 +125,9 @@ def weighted_pseudo_inverse(row: np.ndarray, weights: np.ndarray, damping: float
 class PostureLoop:
     """The postural loop for ``robot`` at sample time ``dt_s`` (module docstring).
 
-    ``step`` returns (delta [rad], delta' [rad/s]) as views of internal buffers.
+    ``step`` returns (delta [rad], delta' [rad/s]) as views of internal buffers, overwritten
+    by the next step. The n-joint arithmetic of a step runs on Python floats (n = 3 here: a
+    NumPy operation on three elements costs ~0.5 us, the same arithmetic in floats ~50 ns).
     """
 
     def __init__(self, robot: Robot, gains: PostureGains, strategy: str,
@@ -137,27 +139,33 @@ class PostureLoop:
         if weights.shape != (robot.nq,):
             raise DesignError(f"strategy weights {weights} do not fit {robot.nq} joints")
         self.gains = gains
-        self._weights = weights
+        self._inverse_weights = (1.0 / weights).tolist()
         self._model = robot.model
         self._data = robot.model.createData()
+        pin.centerOfMass(self._model, self._data, np.zeros(robot.nq))
+        self._com = self._data.com[0]  # a live view of Pinocchio's COG, updated in place
         total = robot.total_mass_kg
         self._moving_share = (total - robot.fixed_mass_kg) / total
         self._fixed_x = robot.fixed_mass_kg * float(robot.fixed_com_m[0]) / total
-        self._lower = robot.lower_rad + gains.joint_margin_rad
-        self._upper = robot.upper_rad - gains.joint_margin_rad
+        self._lower = (robot.lower_rad + gains.joint_margin_rad).tolist()
+        self._upper = (robot.upper_rad - gains.joint_margin_rad).tolist()
         lo, hi = support_m
         self._x_lo, self._x_hi = lo + gains.support_margin_m, hi - gains.support_margin_m
         self._dt = dt_s
+        self._n = robot.nq
         self.delta = np.zeros(robot.nq)
-        self._free = np.ones(robot.nq)
         self.delta_rate = np.zeros(robot.nq)
+        self._theta_c = np.zeros(robot.nq)
+        self._free = [1.0] * robot.nq
+        self._delta = [0.0] * robot.nq
         self.x_des = 0.0
         self.com_x_commanded = 0.0
 
     def reset(self, x_des_m: float) -> None:
         self.delta[:] = 0.0
-        self._free[:] = 1.0
         self.delta_rate[:] = 0.0
+        self._delta = [0.0] * self._n
+        self._free = [1.0] * self._n
         self.x_des = x_des_m
 
     def desired_velocity(self, x_r: float, xd_r: float, p_r: float, x_hat: float,
@@ -170,7 +178,7 @@ class PostureLoop:
              theta_ref: np.ndarray, theta_ref_rate: np.ndarray,
              theta_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         g, dt = self.gains, self._dt
-        xd_des = self.desired_velocity(x_r, xd_r, p_r, x_hat, p_hat)
+        xd_des = xd_r + g.k_x_1_s * (x_r - x_hat) - g.k_z_1_s * (p_r - p_hat)
         x_new = self.x_des + dt * xd_des
         lo = max(self._x_lo, x_hat - g.x_des_window_m)
         hi = min(self._x_hi, x_hat + g.x_des_window_m)
@@ -178,27 +186,49 @@ class PostureLoop:
             x_new = min(max(x_new, min(lo, hi)), max(lo, hi))
             xd_des = (x_new - self.x_des) / dt
         self.x_des = x_new
-        base = theta_ref + theta_offset
-        theta_c = base + self.delta
-        jac = pin.jacobianCenterOfMass(self._model, self._data, theta_c)
-        row = jac[0] * self._moving_share
-        com_x = self._moving_share * float(self._data.com[0][0]) + self._fixed_x
+        base = (theta_ref + theta_offset).tolist()
+        delta = self._delta
+        theta_c = self._theta_c
+        theta_c[:] = base
+        theta_c += self.delta
+        share = self._moving_share
+        jac_x = pin.jacobianCenterOfMass(self._model, self._data, theta_c)[0].tolist()
+        com_x = share * float(self._com[0]) + self._fixed_x
         self.com_x_commanded = com_x
-        scaled = row / self._weights * self._free
-        pinv = scaled / (float(scaled.dot(row)) + g.damping_m2_rad2)
-        v_cmd = g.feedforward_gain * (xd_des - float(row.dot(theta_ref_rate))) + \
-            g.clik_gain_1_s * (x_new - com_x)
-        # rate = J^+ v_cmd - k_n (I - J^+ J) delta
-        rate = pinv * (v_cmd + g.null_space_gain_1_s * float(row.dot(self.delta))) - \
-            g.null_space_gain_1_s * self.delta
-        new = self.delta + dt * rate
-        # keep theta_c inside the joint ranges (margin): clamp delta
-        low, high = self._lower - base, self._upper - base
-        # a joint held at a range edge leaves the correction to the others (weight -> inf)
-        self._free = ((new > low) & (new < high)).astype(float)
-        np.maximum(new, low, out=new)
-        np.minimum(new, high, out=new)
-        np.subtract(new, self.delta, out=self.delta_rate)
-        self.delta_rate *= 1.0 / dt
-        self.delta, new = new, self.delta
+        row, scaled = [], []
+        j_rate = j_delta = denominator = 0.0
+        for j_i, w_i, f_i, v_i, d_i in zip(jac_x, self._inverse_weights, self._free,  # noqa: B905
+                                           theta_ref_rate.tolist(), delta):
+            r = share * j_i
+            s_i = r * w_i * f_i
+            row.append(r)
+            scaled.append(s_i)
+            denominator += s_i * r
+            j_rate += r * v_i
+            j_delta += r * d_i
+        k_n = g.null_space_gain_1_s
+        v_cmd = g.feedforward_gain * (xd_des - j_rate) + g.clik_gain_1_s * (x_new - com_x)
+        # delta' = J^+ v_cmd - k_n (I - J^+ J) delta
+        coefficient = (v_cmd + k_n * j_delta) / (denominator + g.damping_m2_rad2)
+        new, rate, free = [], [], []
+        for d_i, s_i, b, low, high in zip(delta, scaled, base, self._lower,  # noqa: B905
+                                          self._upper):
+            # keep theta_c inside the joint ranges (margin): clamp delta; a joint held at a
+            # range edge leaves the correction to the others (its weight -> infinity)
+            value = d_i + dt * (coefficient * s_i - k_n * d_i)
+            low -= b
+            high -= b
+            if value <= low:
+                value = low
+                free.append(0.0)
+            elif value >= high:
+                value = high
+                free.append(0.0)
+            else:
+                free.append(1.0)
+            new.append(value)
+            rate.append((value - d_i) / dt)
+        self._delta, self._free = new, free
+        self.delta[:] = new
+        self.delta_rate[:] = rate
         return self.delta, self.delta_rate

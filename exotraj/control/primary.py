@@ -103,8 +103,12 @@ class ControllerRunner:
     """Steps a ``DiscreteController`` (and optionally a variant for the inhibited mode).
 
     Write the inputs into ``inputs`` (a view), call ``step()``: it returns the outputs (a view,
-    overwritten by the next call) and advances the state. ``inhibited`` selects the variant
-    (same state meaning, so the switch is bumpless in the state). One matrix product per step.
+    overwritten by the next call) and advances the state. ``set_inhibition(s)`` blends the
+    nominal (s = 0) and inhibited (s = 1) matrices, [A B; C D](s) = (1 - s) G_0 + s G_1: both
+    variants share the meaning of their state, so a smooth s changes the law smoothly (to
+    O(dt^2), the blend of two zero-order-hold discretizations is the discretization of the
+    blended continuous law). One matrix product per step; the blend is recomputed only while
+    s moves.
     """
 
     def __init__(self, nominal: DiscreteController,
@@ -118,22 +122,42 @@ class ControllerRunner:
         self._g_nominal = np.block([[nominal.A, nominal.B], [nominal.C, nominal.D]])
         other = inhibited or nominal
         self._g_inhibited = np.block([[other.A, other.B], [other.C, other.D]])
+        self._g_difference = self._g_inhibited - self._g_nominal
+        self._g_blend = self._g_nominal.copy()
+        self._g = self._g_nominal
         self._xw = np.zeros(ns + nominal.B.shape[1])
+        self._result = np.zeros(self._g.shape[0])
+        self.outputs = self._result[ns:]
         self.inputs = self._xw[ns:]
-        self.inhibited = False
+        self.inhibition = 0.0
 
     def reset(self) -> None:
         self._xw[:] = 0.0
+        self.set_inhibition(0.0)
 
     @property
     def state(self) -> np.ndarray:
         return self._xw[: self._ns]
 
+    def set_inhibition(self, level: float) -> None:
+        """The inhibition level s in 0..1 (clipped) of the next steps."""
+        level = min(max(float(level), 0.0), 1.0)
+        if level == self.inhibition:
+            return
+        self.inhibition = level
+        if level == 0.0:
+            self._g = self._g_nominal
+        elif level == 1.0:
+            self._g = self._g_inhibited
+        else:
+            np.multiply(self._g_difference, level, out=self._g_blend)
+            self._g_blend += self._g_nominal
+            self._g = self._g_blend
+
     def step(self) -> np.ndarray:
-        g = self._g_inhibited if self.inhibited else self._g_nominal
-        out = g.dot(self._xw)
-        self._xw[: self._ns] = out[: self._ns]
-        return out[self._ns:]
+        np.dot(self._g, self._xw, out=self._result)
+        self._xw[: self._ns] = self._result[: self._ns]
+        return self.outputs
 
 
 @dataclass(frozen=True, slots=True)

@@ -108,7 +108,10 @@ class MuscleSettings:
 class PatientModel:
     """The patient over one run of ``n_steps`` samples of ``dt_s`` [s] (module docstring).
 
-    ``step(k, velocity)`` advances to sample k and returns (C_o, y_o) [N m] as views.
+    ``step(k, velocity)`` advances to sample k and returns (C_o, y_o) [N m] as views, which
+    are also the rows k of ``torque_log`` and ``emg_log`` (n_steps, n_joints): the patient
+    records its own history, so the loop does not copy it. A patient that only follows and
+    is never scripted to push has C_o = 0 and y_o = the EMG noise floor, known in advance.
     """
 
     def __init__(self, settings: MuscleSettings, intention: str, pushes_nm: np.ndarray,
@@ -128,16 +131,26 @@ class PatientModel:
         self._absolute = rng.normal(0.0, settings.emg_noise_nm, (n_steps, n))
         self._idle = self._viscosity == 0.0 and not np.any(self._pushes)
         self.activation = np.zeros(n)
-        self.torque = np.zeros(n)
-        self.emg = np.zeros(n)
+        self._excitation = np.zeros(n)
+        self._zero = np.zeros(n)
+        self._zero.setflags(write=False)
+        self.torque_log = np.zeros((n_steps, n))
+        self.emg_log = self._absolute.copy() if self._idle else np.zeros((n_steps, n))
 
     def step(self, k: int, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self._idle:
-            self.emg[:] = self._absolute[k]
-            return self.torque, self.emg
-        desired = self._pushes[k] - self._viscosity * velocity
-        excitation = np.clip(desired / self._strength, -1.0, 1.0)
-        self.activation += self._alpha * (excitation - self.activation)
-        np.multiply(self.activation, self._strength, out=self.torque)
-        self.emg[:] = self.torque * (1.0 + self._relative[k]) + self._absolute[k]
-        return self.torque, self.emg
+            return self._zero, self.emg_log[k]
+        u = self._excitation
+        np.multiply(velocity, -self._viscosity, out=u)
+        u += self._pushes[k]
+        u /= self._strength
+        np.minimum(np.maximum(u, -1.0, out=u), 1.0, out=u)
+        u -= self.activation
+        u *= self._alpha
+        self.activation += u
+        torque, emg = self.torque_log[k], self.emg_log[k]
+        np.multiply(self.activation, self._strength, out=torque)
+        np.multiply(self._relative[k], torque, out=emg)
+        emg += torque
+        emg += self._absolute[k]
+        return torque, emg

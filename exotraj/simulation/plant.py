@@ -48,26 +48,32 @@ class MultibodyPlant:
         self._feet_weight = robot.fixed_mass_kg * GRAVITY_M_S2
         self._feet_moment = self._feet_weight * float(robot.fixed_com_m[0])
         self._total = robot.total_mass_kg
-        self._fixed_com = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / self._total
+        fixed_com = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / self._total
+        self._fixed_com_x, self._fixed_com_z = float(fixed_com[0]), float(fixed_com[2])
+        self._ankle_damping = float(self._damping[0])
+        zero = np.zeros(robot.nq)
+        pin.centerOfMass(self._model, self._data, zero, zero, zero)
+        self._com, self._acom = self._data.com[0], self._data.acom[0]
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """theta'' [rad/s^2] under the joint torque ``torque`` (before damping) [N m]."""
         return pin.aba(self._model, self._data, q, v, torque - self._damping * v)
 
     def ground_reaction(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                        ankle_torque_nm: float) -> tuple[float, float, float, np.ndarray]:
-        """(ZMP x [m], F_x [N], F_z [N], whole-body COG [m]) at the state (q, v, a);
+                        ankle_torque_nm: float) -> tuple[float, float, float, float, float]:
+        """(ZMP x [m], F_x [N], F_z [N], whole-body COG x, z [m]) at the state (q, v, a);
         ``ankle_torque_nm`` = C_m1 + C_o1 + t_1 (before damping)."""
-        com = pin.centerOfMass(self._model, self._data, q, v, a)
-        acc = self._data.acom[0]
+        pin.centerOfMass(self._model, self._data, q, v, a)
+        com, acc = self._com, self._acom  # live views of Pinocchio's data, updated in place
         m = self._m_moving
         fx = m * float(acc[0])
         fz_moving = m * (float(acc[2]) + GRAVITY_M_S2)
         fz = fz_moving + self._feet_weight
-        tau_1 = ankle_torque_nm - float(self._damping[0] * v[0])
+        tau_1 = ankle_torque_nm - self._ankle_damping * float(v[0])
         n_y = tau_1 + self.ankle_z_m * fx - self.ankle_x_m * fz_moving - self._feet_moment
-        whole = com * (m / self._total) + self._fixed_com
-        return -n_y / fz, fx, fz, whole
+        share = m / self._total
+        return (-n_y / fz, fx, fz, float(com[0]) * share + self._fixed_com_x,
+                float(com[2]) * share + self._fixed_com_z)
 
     def step(self, q: np.ndarray, v: np.ndarray, motor: np.ndarray, command: np.ndarray,
              other: np.ndarray, a1: np.ndarray

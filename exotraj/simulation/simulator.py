@@ -37,7 +37,6 @@ from exotraj.control import (
     InhibitorSettings,
     PostureGains,
     PostureLoop,
-    ReferenceFeedforward,
     design_admittance_controller,
 )
 from exotraj.errors import ExotrajError
@@ -89,18 +88,30 @@ class SimulationSettings:
     stop_on_loss: bool = True
 
 
-#: How much stiffer the admittance is while the inhibitor is on [-] ([0117]).
+#: How much stiffer the admittance is while the inhibitor is on [-] ([0117]); its viscosity
+#: grows by the square root, so the (virtual-inertia) admittance stays critically damped.
 INHIBITED_STIFFNESS_FACTOR = 3.0
 
 
 def build_controllers(problem: SimulationProblem, settings: SimulationSettings
                       ) -> tuple[DiscreteController, DiscreteController]:
-    """The default primary law, nominal and inhibited. Inhibited, the admittance is
-    ``INHIBITED_STIFFNESS_FACTOR`` stiffer (damping scaled to stay critically damped): the
-    patient's offset shrinks smoothly to a third. The EMG cancellation -y_o stays live, so the
-    patient's torque still does not reach the ankle torque (the ZMP). (Freezing the admittance
-    outright, theta_o' = 0, or cutting its EMG input were tried: both step the reference the
-    PD tracks and throw the ZMP over the heel edge in the ankle-push scenario.)"""
+    """The default primary law, nominal and inhibited ([0117]: near the limits, bind the
+    patient by stiffening the admittance). Inhibited, the admittance is
+    ``INHIBITED_STIFFNESS_FACTOR`` stiffer: the patient's offset theta_o shrinks to a third
+    of what the same EMG would give, continuously, as the inhibitor's smooth level blends the
+    two laws (``ControllerRunner.set_inhibition``, ``InhibitorSettings.ramp_s``); the postural
+    loop sees the same theta_o (it corrects the commanded posture theta_ref + theta_o +
+    delta), so the knee and hip give back their compensation as the ankle returns. The EMG
+    cancellation -y_o stays live, so the patient's torque still does not reach the ankle
+    torque (the ZMP).
+
+    What was measured in the ankle-push scenario (postural loop on, keyframe references): a
+    switch in one sample (freezing theta_o, cutting the EMG input, or the 3x stiffness) loses
+    equilibrium backward 30 ms later; a 0.1 s ramp too; the 0.3 s ramp keeps it (ZMP min
+    -36 mm against -38 mm without the inhibitor; at 40 N m -46 mm, where without it the run
+    is lost, over four seeds). A "frozen" offset (a large viscosity, theta_o
+    decaying with a 0.5-1 s time constant) fails: stopping the returning ankle accelerates
+    the body forward, which moves the ZMP behind the heel."""
     k, beta = problem.stiffness_nm_rad, problem.viscosity_nms_rad
     factor = INHIBITED_STIFFNESS_FACTOR
     nominal = design_admittance_controller(problem.robot, k, beta, settings.admittance)
@@ -119,7 +130,7 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     dt, n_steps, n = ref.dt_s, ref.n_samples, robot.nq
     if controller is None:
         controller, inhibited_controller = build_controllers(problem, settings)
-    # With an inhibited variant, the variant binds the patient; without one, the inhibitor
+    # With an inhibited variant, the inhibitor's level blends the two laws; without one, it
     # ramps the EMG input of the controller down instead.
     has_variant = inhibited_controller is not None
     if abs(controller.dt_s - dt) > 1e-12:
@@ -131,7 +142,6 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     external = bell_profile(problem.disturbances, robot.joint_names, ref.time_s)
     patient = PatientModel(settings.muscle, problem.intention, pushes, dt, rng)
     runner = ControllerRunner(controller, inhibited_controller)
-    feedforward = ReferenceFeedforward(robot)
     estimator = CartTableEstimator(settings.estimator)
     posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt)
     inhibitor = Inhibitor(settings.inhibition, problem.support_m, dt)
@@ -139,15 +149,19 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     noise_v = rng.normal(0.0, settings.velocity_noise_rad_s, (n_steps, n))
     noise_p = rng.normal(0.0, settings.zmp_noise_m, n_steps)
 
+    # Logs: vectors into preallocated rows, scalars into lists (a list store is ~30 ns).
     angle_log, velocity_log, motor_log = (np.zeros((n_steps, n)) for _ in range(3))
-    patient_log, emg_log, delta_log, offset_log = (np.zeros((n_steps, n)) for _ in range(4))
-    com_log, force_log = np.zeros((n_steps, 2)), np.zeros((n_steps, 2))
-    zmp_log, est_log = np.zeros(n_steps), np.zeros(n_steps)
-    inh_log = np.zeros(n_steps, dtype=bool)
+    delta_log, offset_log = np.zeros((n_steps, n)), np.zeros((n_steps, n))
+    zmp_log, est_log = [0.0] * n_steps, [0.0] * n_steps
+    fx_log, fz_log = [0.0] * n_steps, [0.0] * n_steps
+    cx_log, cz_log = [0.0] * n_steps, [0.0] * n_steps
+    inh_log = [False] * n_steps
 
     model, meas_data = robot.model, robot.model.createData()
+    ff_data, damping = robot.model.createData(), np.array(robot.damping_nms_rad)
     share = (robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg
     fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
+    fixed_x, fixed_z = float(fixed[0]), float(fixed[2])
     lo, hi = problem.support_m
     limit, minus_limit = np.array(robot.max_torque_nm), -np.array(robot.max_torque_nm)
     q = np.array(ref.angle_rad[0])
@@ -155,65 +169,90 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     motor = pin.computeGeneralizedGravity(model, meas_data, q).copy()
     estimator.reset(float(robot.com(q)[0]))
     posture.reset(float(robot.com(q)[0]))
-    ref_q, ref_v, ref_a = ref.angle_rad, ref.velocity_rad_s, ref.acceleration_rad_s2
-    # The feedforward anticipates the motor lag: it uses the reference one lag ahead.
+    ref_q, ref_v = ref.angle_rad, ref.velocity_rad_s
+    # What the joint sensors make of the reference error: theta_ref - (theta + n_theta) =
+    # (theta_ref - n_theta) - theta, the noise folded into the reference once, up front.
+    ref_q_meas, ref_v_meas = ref_q - noise_q, ref_v - noise_v
+    # The feedforward (``ReferenceFeedforward``: RNEA at the commanded posture + the
+    # reference's damping torque) anticipates the motor lag: the reference one lag ahead.
     lead = int(round(problem.motor_time_constant_s / dt))
     ahead = np.minimum(np.arange(n_steps) + lead, n_steps - 1)
-    ff_q, ff_v, ff_a = ref_q[ahead], ref_v[ahead], ref_a[ahead]
-    x_r, xd_r, p_r = ref.com_x_m[:, 0], ref.com_vel_x_m_s[:, 0], ref.zmp_ref_x_m[:, 0]
+    ff_q, ff_v, ff_a = ref_q[ahead], ref_v[ahead], ref.acceleration_rad_s2[ahead]
+    ff_damping = ff_v * damping
+    x_r, xd_r, p_r = (ref.com_x_m[:, 0].tolist(), ref.com_vel_x_m_s[:, 0].tolist(),
+                      ref.zmp_ref_x_m[:, 0].tolist())
+    zmp_noise = noise_p.tolist()
     delta, delta_rate = np.zeros(n), np.zeros(n)
-    offset = np.zeros(n)
+    other, total, theta_m = np.zeros(n), np.zeros(n), np.zeros(n)
+    theta_ff, command = np.zeros(n), np.zeros(n)
     inputs = runner.inputs
     emg_in, angle_in, rate_in = inputs[:n], inputs[n:2 * n], inputs[2 * n:]
+    outputs = runner.outputs  # overwritten in place by every runner.step()
+    runner.reset()
+    motor_cmd, offset = outputs[:n], outputs[n:]
     use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
     stop_on_loss = settings.stop_on_loss
     lost_at, direction = None, None
-    gain, on = 1.0, False
+    gain = 1.0
+    acceleration, ground_reaction, plant_step = (plant.acceleration, plant.ground_reaction,
+                                                 plant.step)
+    patient_step, estimate, posture_step = patient.step, estimator.update, posture.step
+    inhibit, runner_step, set_inhibition = inhibitor.update, runner.step, runner.set_inhibition
+    add, multiply = np.add, np.multiply
+    minimum, maximum = np.minimum, np.maximum
+    center_of_mass, rnea = pin.centerOfMass, pin.rnea
 
     start = time.perf_counter()
     k = 0
     for k in range(n_steps):  # noqa: B007 - k is used after the loop
-        torque_o, emg = patient.step(k, v)
-        other = torque_o + external[k]
-        a = plant.acceleration(q, v, motor + other)
-        zmp, fx, fz, com = plant.ground_reaction(q, v, a, float(motor[0] + other[0]))
+        torque_o, emg = patient_step(k, v)
+        add(torque_o, external[k], out=other)
+        add(motor, other, out=total)
+        a = acceleration(q, v, total)
+        zmp, fx, fz, cx, cz = ground_reaction(q, v, a, float(total[0]))
         angle_log[k] = q
         velocity_log[k] = v
         motor_log[k] = motor
-        patient_log[k] = torque_o
-        emg_log[k] = emg
-        com_log[k, 0], com_log[k, 1] = com[0], com[2]
-        force_log[k, 0], force_log[k, 1] = fx, fz
-        zmp_log[k] = zmp
+        cx_log[k], cz_log[k], fx_log[k], fz_log[k], zmp_log[k] = cx, cz, fx, fz, zmp
         if (zmp < lo or zmp > hi) and stop_on_loss:
             lost_at, direction = float(ref.time_s[k]), "backward" if zmp < lo else "forward"
             est_log[k] = est_log[k - 1] if k else zmp
             break
         # sensors and the estimator
-        theta_m = q + noise_q[k]
-        com_m = pin.centerOfMass(model, meas_data, theta_m)
-        x_hat, _, _, p_hat = estimator.update(share * com_m[0] + fixed[0], zmp + noise_p[k],
-                                              share * com_m[2] + fixed[2])
+        add(q, noise_q[k], out=theta_m)
+        com_x_m, _, com_z_m = center_of_mass(model, meas_data, theta_m).tolist()
+        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, zmp + zmp_noise[k],
+                                      share * com_z_m + fixed_z)
         est_log[k] = p_hat
         if use_inhibitor:
-            on, gain = inhibitor.update(p_hat)
-            gain = 1.0 if has_variant else gain
+            on, level = inhibit(p_hat)
             inh_log[k] = on
-            runner.inhibited = on
+            if has_variant:
+                if level != runner.inhibition:
+                    set_inhibition(level)
+            else:
+                gain = 1.0 - level
         if use_posture:
-            delta, delta_rate = posture.step(x_r[k], xd_r[k], p_r[k], x_hat, p_hat, ref_q[k],
+            delta, delta_rate = posture_step(x_r[k], xd_r[k], p_r[k], x_hat, p_hat, ref_q[k],
                                              ref_v[k], offset)
             delta_log[k] = delta
         offset_log[k] = offset
         # the primary loop
-        np.multiply(emg, gain, out=emg_in)
-        np.subtract(ref_q[k] + delta, theta_m, out=angle_in)
-        np.subtract(ref_v[k] + delta_rate - noise_v[k], v, out=rate_in)
-        out = runner.step()
-        offset = out[n:]
-        command = out[:n] + feedforward(ff_q[k] + delta + offset, ff_v[k], ff_a[k])
-        np.minimum(np.maximum(command, minus_limit, out=command), limit, out=command)
-        q, v, motor = plant.step(q, v, motor, command, other, a)
+        if gain == 1.0:
+            emg_in[:] = emg
+        else:
+            multiply(emg, gain, out=emg_in)
+        add(ref_q_meas[k], delta, out=angle_in)
+        angle_in -= q
+        add(ref_v_meas[k], delta_rate, out=rate_in)
+        rate_in -= v
+        runner_step()  # updates motor_cmd and offset in place
+        add(ff_q[k], delta, out=theta_ff)
+        theta_ff += offset
+        add(motor_cmd, rnea(model, ff_data, theta_ff, ff_v[k], ff_a[k]), out=command)
+        command += ff_damping[k]
+        minimum(maximum(command, minus_limit, out=command), limit, out=command)
+        q, v, motor = plant_step(q, v, motor, command, other, a)
     wall = time.perf_counter() - start
     m = k + 1
     simulated = float(ref.time_s[k]) + (dt if lost_at is None else 0.0)
@@ -222,12 +261,13 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
         joint_names=robot.joint_names, support_m=problem.support_m,
         posture_control=use_posture, inhibitor=use_inhibitor, strategy=problem.strategy,
         time_s=ref.time_s[:m], angle_rad=angle_log[:m], velocity_rad_s=velocity_log[:m],
-        motor_torque_nm=motor_log[:m], patient_torque_nm=patient_log[:m],
-        emg_nm=emg_log[:m], external_torque_nm=external[:m],
+        motor_torque_nm=motor_log[:m], patient_torque_nm=patient.torque_log[:m],
+        emg_nm=patient.emg_log[:m], external_torque_nm=external[:m],
         reference_angle_rad=ref_q[:m], delta_rad=delta_log[:m], offset_rad=offset_log[:m],
-        com_m=com_log[:m], zmp_x_m=zmp_log[:m, None],
-        zmp_est_x_m=est_log[:m, None], zmp_ref_x_m=ref.zmp_ref_x_m[:m],
-        com_ref_x_m=ref.com_x_m[:m], ground_force_n=force_log[:m], inhibitor_on=inh_log[:m],
+        com_m=np.column_stack([cx_log[:m], cz_log[:m]]), zmp_x_m=np.array(zmp_log[:m])[:, None],
+        zmp_est_x_m=np.array(est_log[:m])[:, None], zmp_ref_x_m=ref.zmp_ref_x_m[:m],
+        com_ref_x_m=ref.com_x_m[:m], ground_force_n=np.column_stack([fx_log[:m], fz_log[:m]]),
+        inhibitor_on=np.array(inh_log[:m], dtype=bool),
         lost_at_s=lost_at, lost_direction=direction,
         real_time_factor=simulated / wall if wall > 0 else float("inf"), seed=settings.seed,
     )

@@ -53,11 +53,50 @@ def test_bad_controller_shapes_are_rejected() -> None:
 
 def test_inhibitor_has_hysteresis() -> None:
     inh = Inhibitor(InhibitorSettings(), (-0.05, 0.25), 1e-3)
-    assert inh.update(0.0) == (False, 1.0)
-    assert inh.update(-0.025)[0]            # within 3 cm of the heel edge: on
+    assert inh.update(0.0) == (False, 0.0)
+    assert not inh.update(-0.025)[0]        # one noisy sample does not trip it (low-pass)
+    for _ in range(100):
+        on, _ = inh.update(-0.025)          # held within 3 cm of the heel edge: on
+    assert on
     for _ in range(1000):
         on, _ = inh.update(0.0)             # back 5 cm inside: not yet 6 cm -> stays on
     assert on
-    for _ in range(10):
+    for _ in range(200):
         on, _ = inh.update(0.05)            # 10 cm inside and held long enough: off
     assert not on
+
+
+#: The smoothstep's steepest slope is 1.5 / ramp: the level's largest step per sample [-].
+SMOOTHSTEP_SLOPE = 1.5
+
+
+def test_inhibition_level_ramps_smoothly_both_ways() -> None:
+    """The level never jumps: 0 -> 1 in ramp_s, steps bounded by 1.5 dt / ramp_s, and back."""
+    settings = InhibitorSettings()
+    dt = 1e-3
+    inh = Inhibitor(settings, (-0.05, 0.25), dt)
+    levels = [inh.update(-0.04)[1] for _ in range(1000)]
+    levels += [inh.update(0.1)[1] for _ in range(1500)]
+    steps = np.abs(np.diff([0.0, *levels]))
+    assert np.max(steps) <= SMOOTHSTEP_SLOPE * dt / settings.ramp_s + 1e-12
+    assert levels[999] == 1.0 and levels[-1] == 0.0
+    ramp_samples = int(round(settings.ramp_s / dt))
+    first_full = levels.index(1.0)
+    assert ramp_samples - 1 <= first_full <= ramp_samples + 100  # + the low-pass delay
+
+
+def test_runner_blends_the_nominal_and_inhibited_laws(robots: dict) -> None:
+    robot = robots["sagittal"]
+    soft = design_admittance_controller(robot, np.full(3, 150.0), np.full(3, 15.0))
+    stiff = design_admittance_controller(robot, np.full(3, 450.0), np.full(3, 26.0))
+    w = np.arange(1.0, 10.0)
+    outputs = {}
+    for level in (0.0, 0.5, 1.0):
+        runner = ControllerRunner(soft, stiff)
+        runner.set_inhibition(level)
+        runner.inputs[:] = w
+        runner.step()
+        outputs[level] = runner.state.copy()
+    np.testing.assert_allclose(outputs[0.0], soft.B @ w)
+    np.testing.assert_allclose(outputs[1.0], stiff.B @ w)
+    np.testing.assert_allclose(outputs[0.5], 0.5 * (soft.B + stiff.B) @ w)

@@ -14,6 +14,11 @@ from exotraj.model import Patient
 from exotraj.protocol import load_exercise
 from exotraj.simulation import ScenarioError, build_problem
 
+#: The inhibitor must not cost heel margin in the ankle push; measured it gains 1.8 mm (ZMP min
+#: -36.1 vs -37.9 mm); 1 mm allows for another seed's noise, not for a destabilising switch
+#: (which lost equilibrium outright) [m].
+INHIBITOR_MARGIN_SLACK_M = 1e-3
+
 LOST = [("chair_posture", "backward"), ("wrong_references", "forward"),
         ("ankle_push", "backward")]
 
@@ -38,13 +43,26 @@ def test_kept_with_postural_control(scenario_run, scenario: str) -> None:
     assert result.time_s[-1] == pytest.approx(9.0)
 
 
-@pytest.mark.parametrize("scenario", ["nominal", "chair_posture", "wrong_references"])
+@pytest.mark.parametrize("scenario", ["nominal", "chair_posture", "wrong_references",
+                                      "ankle_push"])
 def test_kept_with_postural_control_and_inhibitor(scenario_run, scenario: str) -> None:
-    """The default configuration. (ankle_push with the inhibitor is a known failure: the
-    switch to the stiffer admittance pulls the ankle back while the knee and hip still
-    compensate the offset, and the ZMP crosses the heel edge at 1.87 s.)"""
+    """The default configuration of ``exotraj check``: postural loop and inhibitor on."""
     result = scenario_run(scenario, posture_control=True, inhibitor=True)
     assert result.equilibrium_kept, result.summary()
+    assert result.zmp_margin_m > 0.0
+
+
+def test_inhibitor_engages_in_the_ankle_push_and_lets_go(scenario_run) -> None:
+    """[0117]: the inhibitor binds the patient near the heel edge during the push (the ZMP is
+    then within its 3 cm band), smoothly enough to keep equilibrium, and releases afterwards;
+    the heel margin is no worse than without it."""
+    with_inhibitor = scenario_run("ankle_push", posture_control=True, inhibitor=True)
+    without = scenario_run("ankle_push", posture_control=True, inhibitor=False)
+    on = with_inhibitor.inhibitor_on
+    t = with_inhibitor.time_s
+    assert on.any() and not on[-1]
+    assert 1.3 < t[np.argmax(on)] < 2.5  # during or right after the push (1.3-1.9 s)
+    assert with_inhibitor.zmp_min_m >= without.zmp_min_m - INHIBITOR_MARGIN_SLACK_M
 
 
 def test_postural_loop_reshapes_the_chair_posture(scenario_run) -> None:

@@ -1,0 +1,337 @@
+"""The ``exotraj simulate`` and ``exotraj check`` commands (sagittal closed loop).
+
+``add_simulate_parser(subparsers)`` and ``add_check_parser(subparsers)`` add the two commands
+to an ``argparse`` sub-parser set; each sets ``run=fn`` with ``fn(args) -> int``, the exit
+code: 0 equilibrium kept and every check passed, 1 equilibrium lost or a check failed (the
+files are still written, to look at), 2 invalid input. Invalid input raises an
+``ExotrajError`` (the CLI prints it and exits 2), never an ``assert``.
+
+- ``simulate``: one exercise + scenario in closed loop; writes simulation.csv/.npz,
+  metadata.json and simulation.png atomically into ``--out`` (``out/<exercise>_<scenario>``).
+- ``check``: every shipped sagittal exercise (or the named ones), with postural control, the
+  three checks of ``exotraj.checks`` each; prints the table, optionally JSON and JUnit XML.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import difflib
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from exotraj.checks.report import ExerciseReport, evaluate_run, format_table, write_junit
+from exotraj.errors import ExotrajError
+from exotraj.model import Exoskeleton, Patient
+from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
+from exotraj.simulation.references import REFERENCE_KINDS
+from exotraj.simulation.result import SimulationResult
+from exotraj.simulation.scenarios import SCENARIOS, ScenarioOptions, build_problem
+from exotraj.simulation.simulator import (
+    INHIBITED_STIFFNESS_FACTOR,
+    SimulationProblem,
+    SimulationSettings,
+    simulate,
+)
+
+__all__ = [
+    "EXIT_FAILED",
+    "EXIT_INVALID",
+    "EXIT_OK",
+    "FrontalNotImplemented",
+    "SimulationInputError",
+    "add_check_parser",
+    "add_simulate_parser",
+    "load_sagittal_exercise",
+    "resolve_scenario",
+    "run_check",
+    "run_simulate",
+    "sagittal_exercises",
+    "simulate_and_check",
+]
+
+EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+FRONTAL_MESSAGE = "the closed loop of the frontal plane is not implemented yet"
+
+
+class SimulationInputError(ExotrajError, ValueError):
+    """An option of ``simulate`` / ``check`` is invalid (the message says what is allowed)."""
+
+
+class FrontalNotImplemented(SimulationInputError):
+    """A frontal exercise was given to the sagittal closed loop."""
+
+
+def resolve_scenario(name: str) -> str:
+    """``name`` if it is a scenario, else SimulationInputError with a did-you-mean."""
+    if name in SCENARIOS:
+        return name
+    close = difflib.get_close_matches(name, list(SCENARIOS), n=1, cutoff=0.5)
+    hint = f' (did you mean "{close[0]}"?)' if close else ""
+    raise SimulationInputError(
+        f'--scenario "{name}" is unknown{hint}; scenarios: {", ".join(SCENARIOS)}'
+    )
+
+
+def load_sagittal_exercise(name: str, exoskeleton: Exoskeleton) -> Protocol:
+    """The shipped exercise ``name`` (ProtocolError with a did-you-mean if there is none);
+    FrontalNotImplemented for a frontal one."""
+    protocol = load_protocol(find_exercise(name), exoskeleton)
+    if protocol.plane != "sagittal":
+        raise FrontalNotImplemented(
+            f'exercise "{name}" is {protocol.plane}: {FRONTAL_MESSAGE}'
+            " (sagittal exercises: "
+            f"{', '.join(sagittal_exercises(exoskeleton))})"
+        )
+    return protocol
+
+
+def sagittal_exercises(exoskeleton: Exoskeleton) -> list[str]:
+    """The names of the shipped sagittal exercises, sorted."""
+    return [
+        name
+        for name, _ in list_exercises()
+        if load_protocol(find_exercise(name), exoskeleton).plane == "sagittal"
+    ]
+
+
+def _patient(protocol: Protocol, args: argparse.Namespace) -> Patient:
+    from exotraj.reference.plan import patient_for
+
+    return patient_for(protocol, args.height_m, args.mass_kg)
+
+
+def _options(args: argparse.Namespace) -> ScenarioOptions:
+    return ScenarioOptions(
+        push_nm=getattr(args, "push_nm", None),
+        push_time_s=getattr(args, "push_time_s", None),
+        push_joint=getattr(args, "push_joint", "ankle_pitch"),
+        intention=getattr(args, "intention", "follow"),
+    )
+
+
+def simulate_and_check(
+    protocol: Protocol,
+    patient: Patient,
+    scenario: str,
+    references: str | None,
+    settings: SimulationSettings,
+    options: ScenarioOptions,
+    exoskeleton: Exoskeleton,
+) -> tuple[SimulationProblem, SimulationResult, ExerciseReport, dict[str, float]]:
+    """Build, simulate and check one run: (problem, result, report, timings [s])."""
+    t0 = time.perf_counter()
+    problem = build_problem(protocol, patient, scenario, references, options, exoskeleton)
+    t1 = time.perf_counter()
+    result = simulate(problem, settings)
+    t2 = time.perf_counter()
+    robot = problem.robot
+    report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm, t2 - t0)
+    return problem, result, report, {"build_s": t1 - t0, "simulate_s": t2 - t1}
+
+
+def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
+    return {
+        "primary": "default admittance law (exotraj.control.design_admittance_controller): "
+        "EMG admittance + EMG cancellation + MIMO PD + inverse-dynamics feedforward",
+        "admittance_design": dataclasses.asdict(settings.admittance),
+        "postural_loop": dataclasses.asdict(settings.posture) if settings.posture_control else None,
+        "estimator": {
+            "jerk_psd": settings.estimator.jerk_psd,
+            "com_noise_m": settings.estimator.com_noise_m,
+            "zmp_noise_m": settings.estimator.zmp_noise_m,
+        },
+        "inhibitor": (
+            dataclasses.asdict(settings.inhibition)
+            | {"stiffness_factor": INHIBITED_STIFFNESS_FACTOR}
+        )
+        if settings.inhibitor
+        else None,
+        "sensor_noise": {
+            "angle_rad": settings.angle_noise_rad,
+            "velocity_rad_s": settings.velocity_noise_rad_s,
+            "zmp_m": settings.zmp_noise_m,
+        },
+    }
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """``exotraj simulate`` (module docstring)."""
+    from exotraj.simulation.output import write_simulation
+
+    exo = Exoskeleton()
+    scenario = resolve_scenario(args.scenario)
+    protocol = load_sagittal_exercise(args.exercise, exo)
+    patient = _patient(protocol, args)
+    settings = SimulationSettings(
+        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
+    )
+    out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    if not args.json:
+        print(
+            f"simulating {protocol.name} / {scenario} for {patient.height_m:g} m / "
+            f"{patient.mass_kg:g} kg ...",
+            file=sys.stderr,
+        )
+    _, result, report, timings = simulate_and_check(
+        protocol, patient, scenario, args.references, settings, _options(args), exo
+    )
+    t0 = time.perf_counter()
+    metadata: dict[str, object] = {
+        "exercise": protocol.name,
+        "scenario": scenario,
+        "seed": args.seed,
+        "options": {
+            "references": result.references,
+            "posture_control": settings.posture_control,
+            "inhibitor": settings.inhibitor,
+        }
+        | dataclasses.asdict(_options(args)),
+        "patient": {
+            "height_m": patient.height_m,
+            "mass_kg": patient.mass_kg,
+            "sex": patient.sex,
+            "table": patient.table,
+        },
+        "controller": _controller_metadata(settings),
+        "checks": report.to_json()["checks"],
+        "timings_s": timings,
+    }
+    write_simulation(result, out, metadata)
+    timings["write_s"] = time.perf_counter() - t0
+    summary = report.to_json() | {"out": str(out), "timings_s": timings}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        kept = (
+            "kept"
+            if result.equilibrium_kept
+            else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s"
+        )
+        print(
+            f"{protocol.name} / {scenario} ({result.references} references): equilibrium "
+            f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
+            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP tracking "
+            f"{result.zmp_rms_tracking_error_m * 1000:.1f} mm; "
+            f"{result.real_time_factor:.1f}x real time"
+        )
+        for check in report.checks:
+            print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+    return EXIT_OK if report.passed else EXIT_FAILED
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """``exotraj check`` (module docstring)."""
+    exo = Exoskeleton()
+    scenario = resolve_scenario(args.scenario)
+    names = args.exercise or sagittal_exercises(exo)
+    protocols = [load_sagittal_exercise(name, exo) for name in names]  # all validated first
+    settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
+    reports: list[ExerciseReport] = []
+    for i, protocol in enumerate(protocols, 1):
+        patient = _patient(protocol, args)
+        _, result, report, timings = simulate_and_check(
+            protocol, patient, scenario, None, settings, ScenarioOptions(), exo
+        )
+        reports.append(report)
+        print(
+            f"[{i}/{len(protocols)}] {protocol.name} / {scenario}: "
+            f"{'PASS' if report.passed else 'FAIL'} (ZMP margin "
+            f"{result.zmp_margin_m * 1000:.1f} mm, {sum(timings.values()):.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    if args.junit:
+        write_junit(reports, args.junit)
+    passed = all(r.passed for r in reports)
+    if args.json:
+        print(json.dumps({"passed": passed, "results": [r.to_json() for r in reports]}))
+    else:
+        print(format_table(reports))
+    return EXIT_OK if passed else EXIT_FAILED
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scenario", default="nominal", help=f"one of {', '.join(SCENARIOS)} (default nominal)"
+    )
+    parser.add_argument(
+        "--no-inhibitor", action="store_true", help="run without the inhibitor of [0117]"
+    )
+    parser.add_argument(
+        "--height-m",
+        type=float,
+        default=None,
+        help="patient height [m] (default: the protocol's, else 1.75)",
+    )
+    parser.add_argument(
+        "--mass-kg",
+        type=float,
+        default=None,
+        help="patient mass [kg] (default: the protocol's, else 75)",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``simulate`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    parser = subparsers.add_parser("simulate", help="simulate one exercise in closed loop")
+    parser.add_argument("--exercise", required=True, help="a shipped sagittal exercise")
+    _add_common(parser)
+    parser.add_argument(
+        "--references",
+        choices=REFERENCE_KINDS,
+        default=None,
+        help="joint references the primary loop follows (default planned; "
+        "keyframe for chair_posture and wrong_references)",
+    )
+    parser.add_argument(
+        "--no-posture-control",
+        action="store_true",
+        help="run without the postural-equilibrium loop",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of every noise generator")
+    parser.add_argument(
+        "--push-nm",
+        type=float,
+        default=None,
+        help="bell amplitude of the push / ankle_push scenarios [N m]",
+    )
+    parser.add_argument(
+        "--push-time-s",
+        type=float,
+        default=None,
+        help="start of that bell [s] (default: 0.3 s into the first motion)",
+    )
+    parser.add_argument(
+        "--push-joint", default="ankle_pitch", help="joint of the push scenario's external torque"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
+    )
+    parser.set_defaults(run=run_simulate)
+    return parser
+
+
+def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``check`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "check",
+        help="simulate every sagittal exercise with "
+        "postural control and check ZMP, joint and torque limits",
+    )
+    parser.add_argument(
+        "--exercise",
+        action="extend",
+        nargs="+",
+        default=None,
+        help="exercises to check (repeatable; default: every shipped sagittal exercise)",
+    )
+    _add_common(parser)
+    parser.add_argument("--junit", type=Path, default=None, help="write JUnit XML here")
+    parser.set_defaults(run=run_check)
+    return parser
