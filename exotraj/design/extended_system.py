@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from exotraj.arrays import read_only
 from exotraj.design.requirements import DesignRequirements
 from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
@@ -49,12 +50,6 @@ from exotraj.model.linear_plant import JointSpacePlant
 __all__ = ["ExtendedSystem", "build_extended_system"]
 
 FORMS = ("admittance", "impedance")
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,7 +81,7 @@ class ExtendedSystem:
 
     def __post_init__(self) -> None:
         for name in ("A", "B", "C", "D", "input_scale"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, read_only(getattr(self, name)))
         n_x, n_in, n_out = self.A.shape[0], self.B.shape[1], self.C.shape[0]
         if self.B.shape[0] != n_x or self.C.shape[1] != n_x or self.D.shape != (n_out, n_in):
             raise DesignError("extended system: inconsistent A, B, C, D shapes")

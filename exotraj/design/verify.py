@@ -15,6 +15,7 @@ import control
 import numpy as np
 from scipy import signal
 
+from exotraj.arrays import read_only
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
 from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
@@ -37,12 +38,6 @@ INERTIA_SCALES = (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3)
 NORM_RTOL = 1e-6
 #: Dense sweep: points per decade, from 1e-3 rad/s to 10 x the fastest closed-loop pole.
 SWEEP_POINTS_PER_DECADE = 200
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 def close_loop(system: ExtendedSystem, a_k: np.ndarray, b_k: np.ndarray, c_k: np.ndarray,
@@ -128,7 +123,7 @@ class DesignResult:
     def __post_init__(self) -> None:
         for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d",
                      "spectral_abscissa_over_spread"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, read_only(getattr(self, name)))
         poles = np.array(self.closed_loop_poles, dtype=complex)
         poles.setflags(write=False)
         object.__setattr__(self, "closed_loop_poles", poles)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from exotraj.arrays import read_only
 from exotraj.errors import ProtocolError
 from exotraj.model.exoskeleton import Footplate
 
@@ -152,6 +153,4 @@ def posture_pairs(problems: list[str], key: str, value: Any) -> tuple[tuple[str,
 
 def frozen_array(values: Iterable[float] | Iterable[Iterable[float]]) -> np.ndarray:
     """A new read-only float array of ``values``."""
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
+    return read_only(values)

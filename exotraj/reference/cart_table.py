@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from exotraj.arrays import read_only
 from exotraj.errors import PatientError
 from exotraj.model.linear_plant import GRAVITY_M_S2
 
@@ -36,12 +37,6 @@ __all__ = [
     "lift_cart_table",
     "simulate_cart_table",
 ]
-
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,9 +63,9 @@ class CartTable:
         A = np.array([[1.0, dt, dt**2 / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
         B = np.array([[dt**3 / 6.0], [dt**2 / 2.0], [dt]])
         C = np.array([[1.0, 0.0, -self.z_c_m / GRAVITY_M_S2]])
-        object.__setattr__(self, "A", _read_only(A))
-        object.__setattr__(self, "B", _read_only(B))
-        object.__setattr__(self, "C", _read_only(C))
+        object.__setattr__(self, "A", read_only(A))
+        object.__setattr__(self, "B", read_only(B))
+        object.__setattr__(self, "C", read_only(C))
 
     @property
     def omega_rad_s(self) -> float:
@@ -101,7 +96,7 @@ class CartTableTrajectory:
 
     def __post_init__(self) -> None:
         for name in ("com_m", "com_vel_m_s", "com_acc_m_s2", "zmp_m", "final_state"):
-            object.__setattr__(self, name, _read_only(getattr(self, name)))
+            object.__setattr__(self, name, read_only(getattr(self, name)))
 
 
 def _check_positive(name: str, value: float) -> None:

@@ -52,6 +52,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from exotraj.arrays import read_only
 from exotraj.errors import PatientError
 from exotraj.reference.cart_table import CartTable, _check_positive, simulate_cart_table
 from exotraj.reference.cog_reference import CogReference, broadcast_bounds
@@ -71,12 +72,6 @@ DEFAULT_PREVIEW_S = 1.6
 DEFAULT_Q_E = 1.0
 #: Weight of the squared jerk increment [s^6/m^2 per sample] (Kajita et al. 2003).
 DEFAULT_R = 1e-6
-
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,7 +142,7 @@ class PreviewGains:
             ("G_p", G_p),
             ("A_closed", A_c),
         ):
-            object.__setattr__(self, name, _read_only(value))
+            object.__setattr__(self, name, read_only(value))
         object.__setattr__(self, "G_i", float(K[0, 0]))
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
+from exotraj.arrays import read_only
 from exotraj.model import Robot
 from exotraj.protocol import Protocol
 from exotraj.reference.cart_table import discretize_cart_table
@@ -31,12 +32,6 @@ from exotraj.reference.preview import compute_preview_gains, plan_preview
 __all__ = ["REFERENCE_KINDS", "SimulationReference", "keyframe_reference", "planned_reference"]
 
 REFERENCE_KINDS = ("keyframe", "planned")
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,7 +54,7 @@ class SimulationReference:
         n = len(self.time_s)
         for name in ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
                      "com_vel_x_m_s", "zmp_ref_x_m"):
-            arr = _frozen(getattr(self, name))
+            arr = read_only(getattr(self, name))
             if arr.shape[0] != n:
                 raise ValueError(f"SimulationReference.{name}: {arr.shape[0]} rows, not {n}")
             object.__setattr__(self, name, arr)
