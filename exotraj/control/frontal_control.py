@@ -26,8 +26,9 @@ y/z Jacobian together with "no change of the passive ankle's static torque" (bal
 **Bumpless hand-over**: at a switch, the difference between the last command and the new
 controller's command decays with ``BUMPLESS_TIME_CONSTANT_S``.
 
-Switching stability: not yet argued in code (dwell-time check still to do); the controller
-already asks for a ``MIN_DWELL_S`` stay after an early touchdown.
+Switching stability: ``frontal_switching.dwell_time`` (per-mode Lyapunov functions and the
+lift-off / impact jump maps): 0.31 s for the default patient on ``weight_shift``; the
+controller asks for a ``MIN_DWELL_S`` stay after an early touchdown before unloading again.
 """
 
 from __future__ import annotations
@@ -73,7 +74,7 @@ CLEARANCE_BLEND_S = 0.5
 UNLOAD_RAMP_S = 0.6
 #: Shortest stay in a stance the controller asks for (the dwell time of the switching
 #: argument, ``frontal_switching``) [s].
-MIN_DWELL_S = 0.3
+MIN_DWELL_S = 0.4
 #: Time constant of the bumpless hand-over of the motor command at a switch [s].
 BUMPLESS_TIME_CONSTANT_S = 0.08
 #: LQR weights: the error scales that cost one unit: joint angle [rad], rate [rad/s], motor
@@ -96,9 +97,12 @@ SET_DOWN_RAMP_S = 0.2
 
 
 class FrontalReference:
-    """The plan sampled at any time by linear interpolation (held past its ends)."""
+    """The plan sampled at any time by linear interpolation (held past its ends).
 
-    def __init__(self, plan: Plan) -> None:
+    ``overrides``: arrays (n_samples, ...) that replace the plan's, by name ("q", "v", "a",
+    "tau", ...): a re-solved reference on the plan's grid (``frontal_balance``)."""
+
+    def __init__(self, plan: Plan, overrides: dict[str, np.ndarray] | None = None) -> None:
         self.plan = plan
         self.rate_hz = float(plan.protocol.rate_hz)
         self.n = len(plan.time_s)
@@ -112,6 +116,10 @@ class FrontalReference:
             "com": np.asarray(plan.com_m),
             "zmp": np.asarray(plan.zmp_m),
         }
+        for name, arr in (overrides or {}).items():
+            if name not in self._arrays or np.shape(arr) != self._arrays[name].shape:
+                raise DesignError(f"FrontalReference override {name!r}: unknown or misshapen")
+            self._arrays[name] = np.asarray(arr, dtype=float)
         self.double = np.asarray(plan.double_stance, dtype=bool)
         changes = np.flatnonzero(self.double[1:] != self.double[:-1]) + 1
         self.change_times_s = plan.time_s[changes]
@@ -121,6 +129,10 @@ class FrontalReference:
     @property
     def duration_s(self) -> float:
         return float(self.plan.time_s[-1])
+
+    def samples(self, name: str) -> np.ndarray:
+        """The whole array ``name`` on the plan's grid, (n_samples, ...)."""
+        return self._arrays[name]
 
     def sample(self, name: str, t: float) -> np.ndarray:
         x = min(max(t * self.rate_hz, 0.0), self.n - 1.0)
@@ -248,15 +260,13 @@ def schedule_single_stance(
     """LQR designs along the plan's single-stance postures, one per ``spacing_s`` (the
     schedule within single stance; the controller uses the nearest in time)."""
     plan = reference.plan
+    angles = reference.samples("q")
     single = np.flatnonzero(~reference.double)
     if single.size == 0:
-        return [(0.0, design_single_stance(dyn, plan.angle_rad[0], actuated))]
+        return [(0.0, design_single_stance(dyn, angles[0], actuated))]
     step = max(int(round(spacing_s * reference.rate_hz)), 1)
     picks = single[::step]
-    return [
-        (float(plan.time_s[k]), design_single_stance(dyn, plan.angle_rad[k], actuated))
-        for k in picks
-    ]
+    return [(float(plan.time_s[k]), design_single_stance(dyn, angles[k], actuated)) for k in picks]
 
 
 def _foot_gain(dyn: FrontalDynamics, q0: np.ndarray) -> np.ndarray:

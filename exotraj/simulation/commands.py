@@ -1,4 +1,5 @@
-"""The ``exotraj simulate`` and ``exotraj check`` commands (sagittal closed loop).
+"""The ``exotraj simulate`` and ``exotraj check`` commands (sagittal and frontal closed loops;
+the frontal runs go through ``frontal_commands``).
 
 ``add_simulate_parser(subparsers)`` and ``add_check_parser(subparsers)`` add the two commands
 to an ``argparse`` sub-parser set; each sets ``run=fn`` with ``fn(args) -> int``, the exit
@@ -8,8 +9,10 @@ files are still written, to look at), 2 invalid input. Invalid input raises an
 
 - ``simulate``: one exercise + scenario in closed loop; writes simulation.csv/.npz,
   metadata.json and simulation.png atomically into ``--out`` (``out/<exercise>_<scenario>``).
-- ``check``: every shipped sagittal exercise (or the named ones), with postural control, the
-  three checks of ``exotraj.checks`` each; prints the table, optionally JSON and JUnit XML.
+- ``check``: every shipped exercise that has the scenario (or the named ones), with postural
+  control, the three checks of ``exotraj.checks`` each (frontal: equilibrium over the stance
+  foot by COG and capture point, joint ranges, torques); prints the table, optionally JSON and
+  JUnit XML.
 """
 
 from __future__ import annotations
@@ -41,11 +44,10 @@ __all__ = [
     "EXIT_FAILED",
     "EXIT_INVALID",
     "EXIT_OK",
-    "FrontalNotImplemented",
     "SimulationInputError",
     "add_check_parser",
     "add_simulate_parser",
-    "load_sagittal_exercise",
+    "load_exercise_for",
     "resolve_scenario",
     "run_check",
     "run_simulate",
@@ -54,37 +56,50 @@ __all__ = [
 ]
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
-FRONTAL_MESSAGE = "the closed loop of the frontal plane is not implemented yet"
 
 
 class SimulationInputError(ExotrajError, ValueError):
     """An option of ``simulate`` / ``check`` is invalid (the message says what is allowed)."""
 
 
-class FrontalNotImplemented(SimulationInputError):
-    """A frontal exercise was given to the sagittal closed loop."""
+def _all_scenarios() -> list[str]:
+    from exotraj.simulation.frontal_commands import FRONTAL_SCENARIOS
+
+    return list(SCENARIOS) + [s for s in FRONTAL_SCENARIOS if s not in SCENARIOS]
 
 
 def resolve_scenario(name: str) -> str:
-    """``name`` if it is a scenario, else SimulationInputError with a did-you-mean."""
-    if name in SCENARIOS:
+    """``name`` if it is a scenario (of either plane), else SimulationInputError with a
+    did-you-mean."""
+    known = _all_scenarios()
+    if name in known:
         return name
-    close = difflib.get_close_matches(name, list(SCENARIOS), n=1, cutoff=0.5)
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
     hint = f' (did you mean "{close[0]}"?)' if close else ""
     raise SimulationInputError(
-        f'--scenario "{name}" is unknown{hint}; scenarios: {", ".join(SCENARIOS)}'
+        f'--scenario "{name}" is unknown{hint}; sagittal scenarios: {", ".join(SCENARIOS)}; '
+        f'frontal scenarios: {", ".join(_frontal_scenarios())}'
     )
 
 
-def load_sagittal_exercise(name: str, exoskeleton: Exoskeleton) -> Protocol:
-    """The shipped exercise ``name`` (ProtocolError with a did-you-mean if there is none);
-    FrontalNotImplemented for a frontal one."""
+def _frontal_scenarios() -> tuple[str, ...]:
+    from exotraj.simulation.frontal_commands import FRONTAL_SCENARIOS
+
+    return FRONTAL_SCENARIOS
+
+
+def _scenarios_of(plane: str) -> tuple[str, ...]:
+    return _frontal_scenarios() if plane == "frontal" else tuple(SCENARIOS)
+
+
+def load_exercise_for(name: str, scenario: str, exoskeleton: Exoskeleton) -> Protocol:
+    """The shipped exercise ``name``, checked to have ``scenario`` in its plane."""
     protocol = load_protocol(find_exercise(name), exoskeleton)
-    if protocol.plane != "sagittal":
-        raise FrontalNotImplemented(
-            f'exercise "{name}" is {protocol.plane}: {FRONTAL_MESSAGE}'
-            " (sagittal exercises: "
-            f"{', '.join(sagittal_exercises(exoskeleton))})"
+    allowed = _scenarios_of(protocol.plane)
+    if scenario not in allowed:
+        raise SimulationInputError(
+            f'--scenario "{scenario}" is not a scenario of the {protocol.plane} exercise '
+            f'"{name}"; its scenarios: {", ".join(allowed)}'
         )
     return protocol
 
@@ -164,8 +179,10 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)
-    protocol = load_sagittal_exercise(args.exercise, exo)
+    protocol = load_exercise_for(args.exercise, scenario, exo)
     patient = _patient(protocol, args)
+    if protocol.plane == "frontal":
+        return _run_simulate_frontal(args, protocol, patient, scenario, exo)
     settings = SimulationSettings(
         posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
     )
@@ -224,24 +241,81 @@ def run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
+#: The frontal loop runs with a noise-free patient: with EMG noise on the free foot's force the
+#: free foot chatters on the floor at a zero-height single-stance hold (see the issue notes).
+FRONTAL_EMG_NOISE_NOTE = "off (the frontal loop is not yet robust to EMG noise at touchdown)"
+
+
+def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
+                          scenario: str, exo: Exoskeleton) -> int:
+    """``exotraj simulate`` of a frontal exercise."""
+    from exotraj.simulation.frontal_commands import check_frontal, write_frontal_simulation
+
+    if args.no_posture_control or args.references not in (None, "planned"):
+        raise SimulationInputError(
+            "--no-posture-control and --references keyframe are sagittal options: in the "
+            "frontal plane postural control is the dynamics' own stability ([0076])")
+    out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    if not args.json:
+        print(f"simulating {protocol.name} / {scenario} (frontal) for {patient.height_m:g} m / "
+              f"{patient.mass_kg:g} kg ...", file=sys.stderr)
+    result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
+                                   exoskeleton=exo)
+    metadata: dict[str, object] = {
+        "exercise": protocol.name, "scenario": scenario,
+        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,
+                    "emg_noise": FRONTAL_EMG_NOISE_NOTE},
+        "patient": {"height_m": patient.height_m, "mass_kg": patient.mass_kg,
+                    "sex": patient.sex, "table": patient.table},
+        "controller": "frontal: closed-chain inverse dynamics in double stance, gain-scheduled "
+                      "LQR in single stance (exotraj.control.frontal_control)",
+        "checks": report.to_json()["checks"],
+    }
+    write_frontal_simulation(result, out, metadata)
+    summary = report.to_json() | {"out": str(out)}
+    if args.json:
+        print(json.dumps(summary, default=str))
+    else:
+        kept = ("kept" if result.equilibrium_kept
+                else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")
+        print(f"{protocol.name} / {scenario}: equilibrium {kept}; ZMP y "
+              f"{result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m; switches at "
+              f"{', '.join(f'{t:.3f}' for t in result.switch_times_s)} s")
+        for check in report.checks:
+            print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+    return EXIT_OK if report.passed else EXIT_FAILED
+
+
 def run_check(args: argparse.Namespace) -> int:
     """``exotraj check`` (module docstring)."""
+    from exotraj.simulation.frontal_commands import check_frontal
+
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)
-    names = args.exercise or sagittal_exercises(exo)
-    protocols = [load_sagittal_exercise(name, exo) for name in names]  # all validated first
+    if args.exercise:
+        protocols = [load_exercise_for(name, scenario, exo) for name in args.exercise]
+    else:  # every shipped exercise of a plane that has this scenario
+        protocols = [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
+                     if scenario in _scenarios_of(p.plane)]
     settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
     reports: list[ExerciseReport] = []
     for i, protocol in enumerate(protocols, 1):
         patient = _patient(protocol, args)
-        _, result, report, timings = simulate_and_check(
-            protocol, patient, scenario, None, settings, ScenarioOptions(), exo
-        )
+        start = time.perf_counter()
+        if protocol.plane == "frontal":
+            _, report = check_frontal(protocol, patient, scenario,
+                                      inhibitor=not args.no_inhibitor, exoskeleton=exo)
+        else:
+            _, _, report, _ = simulate_and_check(
+                protocol, patient, scenario, None, settings, ScenarioOptions(), exo
+            )
         reports.append(report)
+        margin = report.checks[0].value
         print(
             f"[{i}/{len(protocols)}] {protocol.name} / {scenario}: "
-            f"{'PASS' if report.passed else 'FAIL'} (ZMP margin "
-            f"{result.zmp_margin_m * 1000:.1f} mm, {sum(timings.values()):.1f} s)",
+            f"{'PASS' if report.passed else 'FAIL'} (margin {margin * 1000:.1f} mm, "
+            f"{time.perf_counter() - start:.1f} s)",
             file=sys.stderr,
             flush=True,
         )
@@ -280,7 +354,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``simulate`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
     parser = subparsers.add_parser("simulate", help="simulate one exercise in closed loop")
-    parser.add_argument("--exercise", required=True, help="a shipped sagittal exercise")
+    parser.add_argument("--exercise", required=True, help="a shipped exercise (see `exotraj list`)")
     _add_common(parser)
     parser.add_argument(
         "--references",
@@ -329,7 +403,8 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
         action="extend",
         nargs="+",
         default=None,
-        help="exercises to check (repeatable; default: every shipped sagittal exercise)",
+        help="exercises to check (repeatable; default: every shipped exercise that has the "
+        "scenario)",
     )
     _add_common(parser)
     parser.add_argument("--junit", type=Path, default=None, help="write JUnit XML here")

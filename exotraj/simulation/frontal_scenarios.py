@@ -9,17 +9,32 @@
   outward): through the compliance it moves the ankle reference; without the inhibitor the
   capture point leaves the foot; with it the compliance is frozen and the equilibrium kept.
 
-Single stance here uses the stance ankle's motor (the protocol gives the ankle roll a
-compliance: the device has it); the hips-only, passive-ankle design of [0074] is
-``design_single_stance(..., actuated=[1, 2, 3, 4])`` (controllable: see the tests).
+Options of ``simulate_plan`` / ``simulate_frontal``:
+
+- ``ankle``: ``"actuated"`` (default; the stance ankle roll motor in the single-stance LQR and
+  its feedforward: the device has the motor, the protocol gives it a compliance) or
+  ``"passive"`` ([0074]: zero ankle motor command in single stance, hips-only LQR). Measured
+  with the balanced reference (``python -m`` runs in the report of issue 6): passive fails on
+  ``weight_shift`` for all three patients: the 1 s lift starts by pushing the foot DOWN (the
+  right-half-plane zero of the free-foot outputs), the foot touches down 0.1 s after the lift
+  starts and the next lift-off ends in a fall (lost at 5.01 s, 1.75 m / 75 kg); stretching the
+  lift to 3 s does not help (touchdown 0.28 s into the lift, lost at 5.08 s). So the default
+  stays actuated.
+- ``reference``: ``"balanced"`` (default; ``frontal_balance.balance_reference``: the roll
+  joints re-solved for zero static ankle torque, so the actuated ankle only carries the
+  dynamic remainder: 6-14 N m feedforward instead of the plan's 25-48 N m, and the 1.95 m /
+  110 kg patient keeps his balance) or ``"plan"`` (the plan's joint trajectory as it is).
+- ``seed``: the patient's EMG noise (``EMG_NOISE_NM``, ``EMG_FOOT_NOISE_N``): reproducible.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 
 import numpy as np
 
+from exotraj.control.frontal_balance import balance_reference
 from exotraj.control.frontal_control import (
     FootAdmittance,
     FrontalController,
@@ -34,9 +49,26 @@ from exotraj.reference.plan import Plan, plan_protocol
 from exotraj.simulation.frontal_dynamics import FrontalDynamics, build_frontal_dynamics
 from exotraj.simulation.frontal_simulator import FrontalInputs, FrontalResult, run_frontal
 
-__all__ = ["BELL_PEAK_NM", "SCENARIOS", "bell", "simulate_frontal", "simulate_plan"]
+__all__ = [
+    "ANKLE_MODES",
+    "BELL_PEAK_NM",
+    "REFERENCES",
+    "SCENARIOS",
+    "FrontalScenarioError",
+    "bell",
+    "simulate_frontal",
+    "simulate_plan",
+]
 
 SCENARIOS = ("nominal", "foot_move_push", "lift_push", "erroneous_patient")
+ANKLE_MODES = ("actuated", "passive")
+REFERENCES = ("balanced", "plan")
+#: The patient's EMG noise on the intended stance-ankle torque [N m] and free-foot force [N]
+#: (std, low-passed at ``EMG_NOISE_CUTOFF_HZ``): a resting muscle's tone, ~1 % of the action.
+EMG_NOISE_NM = 0.5
+EMG_FOOT_NOISE_N = 1.0
+EMG_NOISE_CUTOFF_HZ = 2.0
+_NOISE_RATE_HZ = 100.0
 #: Peak of the bell-shaped ankle disturbance [N m] ([0084]) and its width (std) [s].
 BELL_PEAK_NM = 10.0
 BELL_WIDTH_S = 0.15
@@ -47,6 +79,35 @@ FOOT_MOVE_Y_M = 0.04
 #: The erroneous patient's ankle-roll torque intention [N m] (through the 300 N m/rad ankle
 #: compliance: 0.13 rad, the body tilted ~12 cm at the hip: far past the 5 cm half foot).
 ERRONEOUS_ANKLE_NM = 40.0
+
+
+class FrontalScenarioError(ExotrajError, ValueError):
+    """An unknown frontal scenario or option value."""
+
+
+def _choose(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value in allowed:
+        return
+    close = difflib.get_close_matches(value, allowed, n=1, cutoff=0.5)
+    hint = f' (did you mean "{close[0]}"?)' if close else ""
+    raise FrontalScenarioError(f"{name} = {value!r}{hint}: expected one of {', '.join(allowed)}")
+
+
+def _noise(rng: np.random.Generator, duration_s: float, std: float, dims: int):
+    """Low-passed Gaussian noise of standard deviation ``std`` as a function of time [s]."""
+    n = int(duration_s * _NOISE_RATE_HZ) + 2
+    white = rng.normal(0.0, 1.0, (n, dims))
+    alpha = 1.0 - math.exp(-2.0 * math.pi * EMG_NOISE_CUTOFF_HZ / _NOISE_RATE_HZ)
+    out = np.zeros_like(white)
+    for k in range(1, n):
+        out[k] = out[k - 1] + alpha * (white[k] - out[k - 1])
+    out *= std / max(float(out.std()), 1e-12)
+    grid = np.arange(n) / _NOISE_RATE_HZ
+
+    def sample(t: float) -> np.ndarray:
+        return np.array([np.interp(t, grid, out[:, i]) for i in range(dims)])
+
+    return sample
 
 
 def bell(t: float, centre_s: float, peak: float, width_s: float = BELL_WIDTH_S) -> float:
@@ -74,19 +135,28 @@ def simulate_plan(
     binding: str = "free",
     exo: Exoskeleton | None = None,
     duration_s: float | None = None,
+    ankle: str = "actuated",
+    reference: str = "balanced",
+    seed: int | None = None,
 ) -> FrontalResult:
-    """Run ``scenario`` on an already computed frontal ``plan``."""
-    if scenario not in SCENARIOS:
-        raise ExotrajError(f"scenario = {scenario!r}: expected one of {', '.join(SCENARIOS)}")
+    """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
+    options; ``seed`` None: no EMG noise)."""
+    _choose("scenario", scenario, SCENARIOS)
+    _choose("ankle", ankle, ANKLE_MODES)
+    _choose("reference", reference, REFERENCES)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
     ref = FrontalReference(plan)
+    if reference == "balanced":
+        ref = balance_reference(dyn, ref)
     adm = _admittance(plan, dyn)
+    actuated = np.arange(dyn.model.nv) if ankle == "actuated" else np.arange(1, dyn.model.nv)
     ctrl = FrontalController(
         dyn,
         ref,
-        schedule_single_stance(dyn, ref, np.arange(5)),
+        schedule_single_stance(dyn, ref, actuated),
         adm,
+        ankle_feedforward=ankle == "actuated",
         ankle_compliance=(
             float(plan.protocol.stiffness_nm_rad[0]),
             float(plan.protocol.viscosity_nms_rad[0]),
@@ -109,6 +179,17 @@ def simulate_plan(
             patient_ankle_nm=lambda t: (
                 ERRONEOUS_ANKLE_NM * (_smooth(t, 5.0, 0.5) - _smooth(t, 6.5, 0.5))
             )
+        )
+    if seed is not None:
+        rng = np.random.default_rng(seed)
+        span = (duration_s or ref.duration_s) + 1.0
+        ankle_noise = _noise(rng, span, EMG_NOISE_NM, 1)
+        foot_noise = _noise(rng, span, EMG_FOOT_NOISE_N, 2)
+        base = inputs
+        inputs = FrontalInputs(
+            ankle_disturbance_nm=base.ankle_disturbance_nm,
+            patient_ankle_nm=lambda t: base.patient_ankle_nm(t) + float(ankle_noise(t)[0]),
+            patient_foot_force_n=lambda t: base.patient_foot_force_n(t) + foot_noise(t),
         )
     inhib = (
         FrontalInhibitor(
@@ -138,14 +219,30 @@ def simulate_frontal(
     patient: Patient | None = None,
     *,
     inhibitor: bool = True,
-    seed: int = 0,
+    seed: int | None = 0,
     binding: str = "free",
     exo: Exoskeleton | None = None,
+    ankle: str = "actuated",
+    reference: str = "balanced",
 ) -> FrontalResult:
-    """Plan ``exercise_name`` for ``patient`` and run ``scenario`` (deterministic: ``seed`` is
-    accepted for the CLI's signature; no random input is used)."""
+    """Plan ``exercise_name`` for ``patient`` and run ``scenario``; ``seed`` seeds the
+    patient's EMG noise (None: none). The options are checked before the (seconds-long) plan."""
+    _choose("scenario", scenario, SCENARIOS)
+    _choose("ankle", ankle, ANKLE_MODES)
+    _choose("reference", reference, REFERENCES)
     protocol = load_exercise(exercise_name)
     if protocol.plane != "frontal":
-        raise ExotrajError(f"exercise {exercise_name!r} is {protocol.plane}: expected frontal")
+        raise FrontalScenarioError(
+            f"exercise {exercise_name!r} is {protocol.plane}: expected a frontal one"
+        )
     plan = plan_protocol(protocol, patient or Patient(), exo)
-    return simulate_plan(plan, scenario, inhibitor=inhibitor, binding=binding, exo=exo)
+    return simulate_plan(
+        plan,
+        scenario,
+        inhibitor=inhibitor,
+        binding=binding,
+        exo=exo,
+        ankle=ankle,
+        reference=reference,
+        seed=seed,
+    )

@@ -15,6 +15,7 @@ run (the fall) and is reported as ``lost_at_s`` and ``lost_direction`` ("left"/"
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -24,7 +25,22 @@ from exotraj.control.frontal_control import FrontalController
 from exotraj.control.frontal_inhibitor import FrontalInhibitor
 from exotraj.simulation.frontal_dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
 
-__all__ = ["TOUCHDOWN_DEPTH_M", "FrontalInputs", "FrontalResult", "run_frontal"]
+__all__ = [
+    "LIFT_HOLD_FRACTION",
+    "STANCE_CODES",
+    "TOUCHDOWN_DEPTH_M",
+    "FrontalInputs",
+    "FrontalResult",
+    "run_frontal",
+]
+
+#: The ``stance`` CSV column: 0 double stance, 1 on the right foot, 2 on the left foot.
+STANCE_CODES = {"double": 0.0, "right": 1.0, "left": 2.0}
+#: The lift error is measured where the foot's reference is at least this fraction of its
+#: highest (the hold at the top, not the moving ramps) [-].
+LIFT_HOLD_FRACTION = 0.95
+#: A run lifts the foot if its reference rises at least this high [m].
+_MIN_LIFT_M = 1e-3
 
 #: The free foot touches down when its sole is this far below the floor [m]: the compliance of
 #: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
@@ -62,7 +78,9 @@ class FrontalResult:
     (n, 3), zmp_m (n, 2) (whole ground reaction), stance_zmp_m (n, 2), capture_point_y_m (n,),
     foot_m / foot_ref_m (n, 3) [m]; contact_force_n (n, 3) on the free foot; stance_fz_n,
     free_fz_n (n,) [N]; disturbance_nm (n,); inhibited (n,) bool; switch_times_s and
-    switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked.
+    switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked;
+    zmp_ref_m (n, 2) the plan's ZMP [m]; wall_time_s the run's wall-clock time [s].
+    ``summary()`` and ``columns()`` are the command line's report and CSV.
     """
 
     exercise: str
@@ -94,6 +112,8 @@ class FrontalResult:
     equilibrium_kept: bool
     lost_at_s: float | None
     lost_direction: str | None
+    zmp_ref_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    wall_time_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
@@ -115,6 +135,7 @@ class FrontalResult:
             "disturbance_nm",
             "inhibited",
             "support_y_m",
+            "zmp_ref_m",
         ):
             arr = np.array(getattr(self, name))
             arr.setflags(write=False)
@@ -141,6 +162,67 @@ class FrontalResult:
     def single_stance(self) -> np.ndarray:
         return np.array([s != "double" for s in self.stance])
 
+    @property
+    def foot_lift_error_m(self) -> float | None:
+        """Largest |foot z - reference z| [m] while the reference is within
+        ``LIFT_HOLD_FRACTION`` of its top (None if the foot is not lifted)."""
+        z_ref = self.foot_ref_m[:, 2]
+        top = float(z_ref.max()) if len(z_ref) else 0.0
+        if top < _MIN_LIFT_M:
+            return None
+        hold = z_ref >= LIFT_HOLD_FRACTION * top
+        return float(np.abs(self.foot_m[hold, 2] - z_ref[hold]).max())
+
+    def summary(self) -> dict[str, object]:
+        """The run's figures as plain Python values (JSON-ready): lengths [m], times [s];
+        ``real_time_factor`` simulated / wall-clock time [-]."""
+        simulated = float(self.time_s[-1]) if self.n_samples else 0.0
+        return {
+            "exercise": self.exercise,
+            "scenario": self.scenario,
+            "binding": self.binding,
+            "inhibitor": self.inhibitor,
+            "duration_s": simulated,
+            "zmp_min_m": self.zmp_min_m,
+            "zmp_max_m": self.zmp_max_m,
+            "equilibrium_kept": self.equilibrium_kept,
+            "lost_at_s": self.lost_at_s,
+            "lost_direction": self.lost_direction,
+            "capture_point_min_m": float(self.capture_point_y_m.min()),
+            "capture_point_max_m": float(self.capture_point_y_m.max()),
+            "com_y_min_m": float(self.com_m[:, 1].min()),
+            "com_y_max_m": float(self.com_m[:, 1].max()),
+            "stance_ankle_y_m": self.stance_ankle_y_m,
+            "foot_lift_error_m": self.foot_lift_error_m,
+            "switch_times_s": list(self.switch_times_s),
+            "switch_kinds": list(self.switch_kinds),
+            "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
+            "real_time_factor": simulated / self.wall_time_s if self.wall_time_s > 0 else None,
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """CSV columns, each (n_samples,): time_s; per joint <joint>_rad, <joint>_rad_s,
+        <joint>_motor_nm; com_x/y/z_m; zmp_x/y_m (stance foot's CoP in single stance, the
+        whole reaction's in double); zmp_ref_y_m (plan); foot_x/y/z_m; stance (float code,
+        ``STANCE_CODES``: 0 double, 1 right, 2 left); inhibitor_on (0/1)."""
+        single = self.single_stance[:, None]
+        zmp = np.where(single, self.stance_zmp_m, self.zmp_m)
+        cols: dict[str, np.ndarray] = {"time_s": self.time_s}
+        for j, name in enumerate(self.joint_names):
+            cols[f"{name}_rad"] = self.angle_rad[:, j]
+            cols[f"{name}_rad_s"] = self.velocity_rad_s[:, j]
+            cols[f"{name}_motor_nm"] = self.torque_nm[:, j]
+        for i, axis in enumerate("xyz"):
+            cols[f"com_{axis}_m"] = self.com_m[:, i]
+        cols["zmp_x_m"], cols["zmp_y_m"] = zmp[:, 0], zmp[:, 1]
+        ref = self.zmp_ref_m if len(self.zmp_ref_m) == self.n_samples else np.full_like(zmp, np.nan)
+        cols["zmp_ref_y_m"] = ref[:, 1]
+        for i, axis in enumerate("xyz"):
+            cols[f"foot_{axis}_m"] = self.foot_m[:, i]
+        cols["stance"] = np.array([STANCE_CODES[s] for s in self.stance])
+        cols["inhibitor_on"] = self.inhibited.astype(float)
+        return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+
 
 def _capture_point(dyn: FrontalDynamics, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
     com = dyn.com(q)
@@ -161,6 +243,7 @@ def run_frontal(
     ankle_stiffness_nm_rad: float | None = None,
 ) -> FrontalResult:
     """Simulate the closed loop from the plan's first sample (module docstring)."""
+    wall_start = time.perf_counter()
     ref = controller.ref
     duration = ref.duration_s if duration_s is None else duration_s
     n_steps = int(round(duration / STEP_S))
@@ -192,6 +275,7 @@ def run_frontal(
             "dist",
             "inh",
             "support",
+            "zmp_ref",
         )
     }
     switches: list[tuple[float, str]] = []
@@ -239,6 +323,7 @@ def run_frontal(
         rows["dist"].append(inputs.ankle_disturbance_nm(t))
         rows["inh"].append(active)
         rows["support"].append((lo, hi))
+        rows["zmp_ref"].append(ref.sample("zmp", t)[:2])
         for value in (com[1], cp, zmp_y):
             if not lo <= value <= hi:
                 lost_at, lost_dir = t, "left" if value > hi else "right"
@@ -288,6 +373,8 @@ def run_frontal(
         equilibrium_kept=lost_at is None,
         lost_at_s=lost_at,
         lost_direction=lost_dir,
+        zmp_ref_m=np.array(rows["zmp_ref"]),
+        wall_time_s=time.perf_counter() - wall_start,
     )
 
 

@@ -15,7 +15,6 @@ from exotraj.errors import ExotrajError, ProtocolError
 from exotraj.simulation.commands import (
     EXIT_FAILED,
     EXIT_OK,
-    FrontalNotImplemented,
     SimulationInputError,
     add_check_parser,
     add_simulate_parser,
@@ -128,9 +127,9 @@ def test_simulate_exits_1_when_equilibrium_is_lost_and_still_writes(
             'did you mean "ankle_push"',
         ),
         (
-            ["--exercise", "weight_shift"],
-            FrontalNotImplemented,
-            "closed loop of the frontal plane is not implemented yet",
+            ["--exercise", "weight_shift", "--no-posture-control"],
+            SimulationInputError,
+            "are sagittal options",
         ),
         (
             ["--exercise", "quiet_standing", "--scenario", "chair_posture"],
@@ -182,5 +181,6 @@ def test_the_cli_dispatches_to_the_commands(tmp_path: Path) -> None:
 
     if "add_simulate_parser" not in Path(cli.__file__).read_text():
         pytest.skip("exotraj.cli does not wire the simulate command yet")
-    assert cli.main(["simulate", "--exercise", "weight_shift"]) == cli.EXIT_INVALID
+    assert cli.main(["simulate", "--exercise", "weight_shift", "--scenario", "chair_posture"]
+                    ) == cli.EXIT_INVALID
     assert cli.main(["check", "--exercise", "nope"]) == cli.EXIT_INVALID
