@@ -13,6 +13,10 @@ files are still written, to look at), 2 invalid input. Invalid input raises an
   control, the three checks of ``exotraj.checks`` each (frontal: equilibrium over the stance
   foot by COG and capture point, joint ranges, torques); prints the table, optionally JSON and
   JUnit XML.
+- ``--controller DIR`` (both): the sagittal runs use the controller ``exotraj design`` wrote in
+  DIR (``exotraj.control.designed.load_designed_controller``) instead of the default law, with
+  the design's compliance; frontal runs keep their own controllers (naming a frontal exercise
+  with it is invalid input). A bad file is invalid input (exit 2).
 """
 
 from __future__ import annotations
@@ -26,7 +30,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from exotraj.checks.report import ExerciseReport, evaluate_run, format_table, write_junit
+from exotraj.control import DiscreteController
 from exotraj.errors import ExotrajError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
@@ -136,16 +143,66 @@ def simulate_and_check(
     settings: SimulationSettings,
     options: ScenarioOptions,
     exoskeleton: Exoskeleton,
+    controller: DiscreteController | None = None,
 ) -> tuple[SimulationProblem, SimulationResult, ExerciseReport, dict[str, float]]:
-    """Build, simulate and check one run: (problem, result, report, timings [s])."""
+    """Build, simulate and check one run: (problem, result, report, timings [s]).
+    ``controller`` replaces the default primary law (e.g. ``load_designed_controller``)."""
     t0 = time.perf_counter()
     problem = build_problem(protocol, patient, scenario, references, options, exoskeleton)
     t1 = time.perf_counter()
-    result = simulate(problem, settings)
+    result = simulate(problem, settings, controller=controller)
     t2 = time.perf_counter()
     robot = problem.robot
     report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm, t2 - t0)
     return problem, result, report, {"build_s": t1 - t0, "simulate_s": t2 - t1}
+
+
+def _load_controller(args: argparse.Namespace) -> tuple[DiscreteController, Any] | None:
+    """(the adapted controller, what was read) of ``--controller``, or None without it."""
+    path = getattr(args, "controller", None)
+    if path is None:
+        return None
+    from exotraj.control.designed import adapt_design, read_design
+
+    design = read_design(path)
+    return adapt_design(design), design
+
+
+def _designed_metadata(design: Any, protocol: Protocol) -> dict[str, object]:
+    same = bool(
+        np.allclose(design.stiffness_nm_rad, protocol.stiffness_nm_rad)
+        and np.allclose(design.viscosity_nms_rad, protocol.viscosity_nms_rad)
+    )
+    return {
+        "primary": f"designed H-infinity controller from {design.source} "
+        "(exotraj.control.designed: EMG + joint feedback, theta_o = y_o / (k_o + beta_o s)) "
+        "+ inverse-dynamics feedforward; the inhibitor ramps its EMG input (no stiff variant)",
+        "design": {
+            "form": design.form,
+            "hinf_norm": design.hinf_norm,
+            "states": design.n_states,
+            "stiffness_nm_rad": design.stiffness_nm_rad.tolist(),
+            "viscosity_nms_rad": design.viscosity_nms_rad.tolist(),
+            "dc_admittance_rad_per_nm": design.dc_admittance_rad_per_nm.tolist(),
+            "protocol_compliance_replaced": not same,
+        },
+    }
+
+
+def _compliance_note(design: Any, protocol: Protocol) -> None:
+    if not (
+        np.allclose(design.stiffness_nm_rad, protocol.stiffness_nm_rad)
+        and np.allclose(design.viscosity_nms_rad, protocol.viscosity_nms_rad)
+    ):
+        print(
+            f"note: {protocol.name}: the designed controller's compliance (k_o "
+            f"{design.stiffness_nm_rad.tolist()} N m/rad, beta_o "
+            f"{design.viscosity_nms_rad.tolist()} N m s/rad) replaces the protocol's (k_o "
+            f"{np.asarray(protocol.stiffness_nm_rad).tolist()}, beta_o "
+            f"{np.asarray(protocol.viscosity_nms_rad).tolist()}); "
+            "re-run `exotraj design` with --stiffness-nm-rad/--viscosity-nms-rad to match",
+            file=sys.stderr,
+        )
 
 
 def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
@@ -182,7 +239,15 @@ def run_simulate(args: argparse.Namespace) -> int:
     protocol = load_exercise_for(args.exercise, scenario, exo)
     patient = _patient(protocol, args)
     if protocol.plane == "frontal":
+        if getattr(args, "controller", None) is not None:
+            raise SimulationInputError(
+                f"--controller {args.controller}: a designed sagittal controller cannot run "
+                f'the frontal exercise "{protocol.name}"'
+            )
         return _run_simulate_frontal(args, protocol, patient, scenario, exo)
+    loaded = _load_controller(args)
+    if loaded is not None:
+        _compliance_note(loaded[1], protocol)
     settings = SimulationSettings(
         posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
     )
@@ -194,7 +259,14 @@ def run_simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     _, result, report, timings = simulate_and_check(
-        protocol, patient, scenario, args.references, settings, _options(args), exo
+        protocol,
+        patient,
+        scenario,
+        args.references,
+        settings,
+        _options(args),
+        exo,
+        None if loaded is None else loaded[0],
     )
     t0 = time.perf_counter()
     metadata: dict[str, object] = {
@@ -213,7 +285,8 @@ def run_simulate(args: argparse.Namespace) -> int:
             "sex": patient.sex,
             "table": patient.table,
         },
-        "controller": _controller_metadata(settings),
+        "controller": _controller_metadata(settings)
+        | ({} if loaded is None else _designed_metadata(loaded[1], protocol)),
         "checks": report.to_json()["checks"],
         "timings_s": timings,
     }
@@ -299,6 +372,14 @@ def run_check(args: argparse.Namespace) -> int:
         protocols = [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
                      if scenario in _scenarios_of(p.plane)]
     settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
+    loaded = _load_controller(args)
+    if loaded is not None and args.exercise:
+        frontal = [p.name for p in protocols if p.plane == "frontal"]
+        if frontal:
+            raise SimulationInputError(
+                f"--controller {args.controller}: a designed sagittal controller cannot run "
+                f"the frontal exercises {', '.join(frontal)}"
+            )
     reports: list[ExerciseReport] = []
     for i, protocol in enumerate(protocols, 1):
         patient = _patient(protocol, args)
@@ -307,8 +388,17 @@ def run_check(args: argparse.Namespace) -> int:
             _, report = check_frontal(protocol, patient, scenario,
                                       inhibitor=not args.no_inhibitor, exoskeleton=exo)
         else:
+            if loaded is not None:
+                _compliance_note(loaded[1], protocol)
             _, _, report, _ = simulate_and_check(
-                protocol, patient, scenario, None, settings, ScenarioOptions(), exo
+                protocol,
+                patient,
+                scenario,
+                None,
+                settings,
+                ScenarioOptions(),
+                exo,
+                None if loaded is None else loaded[0],
             )
         reports.append(report)
         margin = report.checks[0].value
@@ -349,6 +439,13 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         help="patient mass [kg] (default: the protocol's, else 75)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--controller",
+        type=Path,
+        default=None,
+        help="primary law: the folder (or controller.npz/.json) written by `exotraj design` "
+        "(default: the built-in admittance law; sagittal exercises only)",
+    )
 
 
 def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
