@@ -57,6 +57,15 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--height-m", type=float, default=1.75, help="patient height [m]")
     p.add_argument("--mass-kg", type=float, default=75.0, help="patient mass [kg]")
+    p.add_argument(
+        "--posture-deg",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("ANKLE", "KNEE", "HIP"),
+        help="design posture: ankle_pitch, knee_pitch, hip_pitch [deg] (default standing, 0 0 "
+        "0; e.g. 25 -100 120, the seated squat, for the sit-stand exercises)",
+    )
     p.add_argument("--order", type=int, default=12, help="controller order (<= 12 for 1 kHz)")
     p.add_argument(
         "--nlp",
@@ -126,7 +135,8 @@ def run_design(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
-        problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form)
+        posture = None if args.posture_deg is None else np.radians(args.posture_deg)
+        problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
         system = build_system(problem, args.form)
         nlp = SynthesisOptions(order=args.order) if args.nlp else None
         result, tried = design_controller(system, args.order, nlp, _say)

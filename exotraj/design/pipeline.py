@@ -54,14 +54,20 @@ def prepare_sagittal(
     stiffness_nm_rad: np.ndarray | float = 150.0,
     viscosity_nms_rad: np.ndarray | float = 30.0,
     form: str = "admittance",
+    posture_rad: np.ndarray | None = None,
 ) -> SagittalProblem:
     """The sagittal plant of a patient of ``height_m`` [m], ``mass_kg`` [kg] in the default
-    exoskeleton, and its requirements (k_o [N m/rad], beta_o [N m s/rad]: one or per joint)."""
+    exoskeleton, linearized at ``posture_rad`` (default standing, all 0) [rad], and its
+    requirements (k_o [N m/rad], beta_o [N m s/rad]: one or per joint).
+
+    The design holds near its posture only: a standing design loses the seated squat (its
+    mass matrix there is 0.36-22.5 x the standing one, far outside the verified 0.7-1.3
+    spread); design at the exercise's posture, e.g. the seated squat for sit-to-stand."""
     from exotraj.model import Exoskeleton, Patient, build_urdf, linearize, robot_from_xml
 
     patient = Patient(height_m, mass_kg)
     robot = robot_from_xml(build_urdf("sagittal", patient, Exoskeleton()).xml, "sagittal")
-    plant = linearize(robot)
+    plant = linearize(robot, posture_rad)
     req = requirements_for(
         plant, mass_kg, robot.max_torque_nm, stiffness_nm_rad, viscosity_nms_rad, form
     )

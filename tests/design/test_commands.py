@@ -89,9 +89,21 @@ def test_redesign_is_fast(json_run):
         (["--plane", "frontal"], "not implemented yet"),
         (["--order", "13"], "--order 13"),
         (["--mass-kg", "500"], "mass_kg"),
+        (["--posture-deg", "25", "20", "120"], "knee_pitch = 20.00 deg is outside its range"),
     ],
 )
 def test_bad_input_exits_2_with_a_message(argv, match, capsys, tmp_path):
     assert run(["design", "--out", str(tmp_path / "x"), *argv]) == EXIT_INVALID
     assert match in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_design_at_the_seated_squat_linearizes_there(tmp_path):
+    """--posture-deg linearizes the plant at that posture (the mass matrix of a squat differs
+    from the standing one: the design is written for the posture it holds near)."""
+    out = tmp_path / "squat"
+    assert run(["design", "--posture-deg", "25", "-100", "120", "--out", str(out)]) == EXIT_OK
+    plant = json.loads((out / "controller.json").read_text())["plant"]
+    np.testing.assert_allclose(plant["plant_posture_rad"], np.radians([25.0, -100.0, 120.0]))
+    summary = json.loads((out / "controller.json").read_text())
+    assert summary["closed_loop_stable"] and summary["stable_over_inertia_spread"]
