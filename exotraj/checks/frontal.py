@@ -4,8 +4,8 @@ motor torques.
 With a passive (or weak) stance ankle the ZMP cannot leave the foot, so the fall shows first in
 the COG and the capture point ([0076]): the frontal simulator stops a run the moment the COG,
 the capture point or the stance foot's centre of pressure leaves the stance footplate. The
-equilibrium check's value is the smallest distance of the capture point to an edge of the
-stance footplate's width in single stance [m].
+equilibrium check's value is the smallest distance of the COG, the capture point or the stance
+foot's centre of pressure to an edge of the stance footplate's width in single stance [m].
 """
 
 from __future__ import annotations
@@ -30,14 +30,16 @@ def check_frontal_equilibrium(result: FrontalResult, half_width_m: float) -> Che
     """Equilibrium kept, with the capture point's margin to the stance foot's edges."""
     single = np.array([s != "double" for s in result.stance])
     if np.any(single):
-        offset = np.abs(result.capture_point_y_m[single] - result.stance_ankle_y_m)
-        margin = float(half_width_m - offset.max())
+        watched = (result.com_m[single, 1], result.capture_point_y_m[single],
+                   result.stance_zmp_m[single, 1])
+        offset = max(float(np.abs(y - result.stance_ankle_y_m).max()) for y in watched)
+        margin = half_width_m - offset
     else:
         margin = float("nan")
     detail = (f"COG y {result.com_m[:, 1].min():+.4f}..{result.com_m[:, 1].max():+.4f} m, "
               f"capture point {result.capture_point_y_m.min():+.4f}.."
               f"{result.capture_point_y_m.max():+.4f} m, stance ankle at "
-              f"{result.stance_ankle_y_m:+.3f} m; single-stance margin of the capture point "
+              f"{result.stance_ankle_y_m:+.3f} m; single-stance margin (COG, capture point, CoP) "
               f"{margin * 1000:.1f} mm")
     if not result.equilibrium_kept:
         detail += f"; equilibrium lost {result.lost_direction} at {result.lost_at_s:.3f} s"

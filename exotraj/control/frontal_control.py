@@ -23,8 +23,29 @@ k_f = k_hip / L^2 and b_f = beta_hip / L^2 (the protocol's hip-roll compliance s
 at leg length L). The offset enters the joint reference through dq = G dyz, G solving the foot
 y/z Jacobian together with "no change of the passive ankle's static torque" (balance).
 
+**Free-foot clearance**: in single stance, until the foot is set down, its height reference
+(plan + admittance offset) has a smooth floor at ``CLEARANCE_M`` above the ground
+(``floor_lift_m``): the shipped protocols hold the free foot "unloaded at lift 0" for 1 s right
+after the lift-off, and with the patient's EMG noise on the admittance such a foot would
+scrape the floor and chatter on it. The floor is blended in over ``CLEARANCE_BLEND_S`` after
+the lift-off and out over the same time before the planned touchdown; it has no effect on a
+lift above 2 ``CLEARANCE_M`` (the plan's lifts are reached unchanged).
+
+**Set-down**: whenever single stance lasts into a planned double stance (outside the unloading
+ramp before a planned lift-off), the foot's height reference is ramped over ``SET_DOWN_RAMP_S``
+from the planned touchdown to ``SET_DOWN_DEPTH_M`` below the floor, whatever the admittance
+offset: the foot is set down however the contact got there (a foot that bounced off at its
+touchdown is set down again).
+
 **Bumpless hand-over**: at a switch, the difference between the last command and the new
-controller's command decays with ``BUMPLESS_TIME_CONSTANT_S``.
+controller's command decays with ``BUMPLESS_TIME_CONSTANT_S``. At a touchdown its part that
+only loads the new contact (J^T lambda, no acceleration on the contact manifold) is dropped:
+the hand-over stays bumpless in the motion and the foot's vertical force starts at its
+commanded value instead of carrying the single-stance controller's pull (a foot landing while
+its velocity feedback brakes the descent would otherwise be pulled off the floor again).
+
+The simulator asks ``unloading`` (the double-stance force is being ramped through zero: a
+lift-off is meant) and ``setting_down`` (a touchdown is meant) for its switching hysteresis.
 
 Switching stability: ``frontal_switching.dwell_time`` (per-mode Lyapunov functions and the
 lift-off / impact jump maps): 0.31 s for the default patient on ``weight_shift``; the
@@ -46,13 +67,17 @@ from exotraj.simulation.frontal_dynamics import FrontalDynamics
 
 __all__ = [
     "BUMPLESS_TIME_CONSTANT_S",
+    "CLEARANCE_BLEND_S",
+    "CLEARANCE_M",
     "DOUBLE_STANCE_BANDWIDTH_RAD_S",
+    "MIN_DWELL_S",
     "UNLOAD_PULL_N",
     "UNLOAD_RAMP_S",
     "FrontalController",
     "FrontalReference",
     "SingleStanceDesign",
     "design_single_stance",
+    "floor_lift_m",
     "schedule_single_stance",
     "single_stance_controllability",
 ]
@@ -65,10 +90,12 @@ UNLOAD_PULL_N = 8.0
 #: Until the unloading ramp, the free foot keeps at least this vertical force [N] (about 2 %
 #: of body weight), so that the contact does not open before it is meant to.
 PRELOAD_N = 20.0
-#: In single stance the foot is held this far above its planned height, blended in over
-#: ``CLEARANCE_BLEND_S`` after the lift-off [m]: a foot planned "unloaded on the floor" would
-#: otherwise chatter on it under feedback.
-CLEARANCE_M = 0.0
+#: In single stance the foot's height reference is kept at least this far above the floor
+#: (a smooth floor, module docstring), blended in over ``CLEARANCE_BLEND_S`` after the lift-off
+#: [m]: 4 mm, above the foot's noise-driven excursion about its reference (measured <= 1.5
+#: mm with the EMG noise on) and small beside the plan's 4 cm and 10 cm lifts, so a foot
+#: planned "unloaded at lift 0" does not scrape the floor.
+CLEARANCE_M = 0.004
 CLEARANCE_BLEND_S = 0.5
 #: The pull ramps in over the last part of double stance before a planned single stance [s].
 UNLOAD_RAMP_S = 0.6
@@ -160,10 +187,26 @@ class FrontalReference:
         s = s * s * (3.0 - 2.0 * s)
         return (1.0 - s) * planned - s * UNLOAD_PULL_N
 
-    def set_down_due(self, t: float, single_since_s: float) -> bool:
-        """Whether a planned touchdown lies in (single_since_s, t]: time to set the foot down."""
-        down = self.touchdown_times_s
-        return bool(np.any((down > single_since_s) & (down <= t + 1e-9)))
+    def in_unload_ramp(self, t: float) -> bool:
+        """Whether ``t`` lies within ``UNLOAD_RAMP_S`` before a planned lift-off (the double
+        stance force is being ramped through zero)."""
+        ahead = self.liftoff_times_s[self.liftoff_times_s >= t - 1e-9]
+        return bool(ahead.size and ahead[0] - t < UNLOAD_RAMP_S)
+
+    def set_down_due(self, t: float) -> bool:
+        """Whether the plan is in double stance outside an unloading ramp: a foot still in the
+        air must be set down."""
+        return self.is_double(t) and not self.in_unload_ramp(t)
+
+    def until_touchdown_s(self, t: float) -> float:
+        """Time to the next planned touchdown after ``t`` [s] (inf if none)."""
+        ahead = self.touchdown_times_s[self.touchdown_times_s > t + 1e-9]
+        return float(ahead.min()) - t if ahead.size else math.inf
+
+    def since_touchdown_s(self, t: float) -> float:
+        """Time since the last planned touchdown at or before ``t`` [s] (inf if none)."""
+        past = self.touchdown_times_s[self.touchdown_times_s <= t + 1e-9]
+        return t - float(past.max()) if past.size else math.inf
 
 
 @dataclass(frozen=True, slots=True)
@@ -280,6 +323,23 @@ def _foot_gain(dyn: FrontalDynamics, q0: np.ndarray) -> np.ndarray:
     return gain
 
 
+def _smoothstep(x: float) -> float:
+    s = min(max(x, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def floor_lift_m(height_m: float, clearance_m: float) -> float:
+    """What to add to a foot height reference ``height_m`` [m] to give it a smooth floor at
+    ``clearance_m`` [m]: h = c for z <= 0, c + z^2 / (4 c) up to 2 c, then z (continuous in
+    value and slope, never below c, unchanged above 2 c). Returns h(z) - z [m]."""
+    c = clearance_m
+    if c <= 0.0 or height_m >= 2.0 * c:
+        return 0.0
+    if height_m <= 0.0:
+        return c - height_m
+    return c + height_m * height_m / (4.0 * c) - height_m
+
+
 @dataclass(frozen=True, slots=True)
 class FootAdmittance:
     """diag(1/(k_f + b_f s)) from the intended foot force [N] to the foot offset [m]."""
@@ -343,6 +403,31 @@ class FrontalController:
         q_ref[0] += self.ankle_offset_rad
         return q_ref, self.ref.sample("v", t)
 
+    def unloading(self, t: float) -> bool:
+        """Whether, in double stance at ``t``, the free foot's force is being ramped through
+        zero (a lift-off is meant): before a planned lift-off or while the plan is in single
+        stance, and at least ``MIN_DWELL_S`` after the last touchdown."""
+        wanted = self.ref.in_unload_ramp(t) or not self.ref.is_double(t)
+        return wanted and t - self._switch_t >= MIN_DWELL_S
+
+    def setting_down(self, t: float) -> bool:
+        """Whether, in single stance at ``t``, the foot is being set down (a touchdown is
+        meant)."""
+        return self.ref.set_down_due(t)
+
+    def foot_lift_m(self, t: float) -> float:
+        """The single-stance correction of the foot's height reference at ``t`` [m]: the
+        clearance floor, or the set-down depth (module docstring); 0 in double stance."""
+        if self._double is not False:
+            return 0.0
+        z = float(self.ref.sample("foot", t)[2]) + float(self.foot_offset_m[1])
+        if self.setting_down(t):  # the clearance has faded out at the planned touchdown
+            ramp = min(self.ref.since_touchdown_s(t) / SET_DOWN_RAMP_S, 1.0)
+            return ramp * (-z - SET_DOWN_DEPTH_M)
+        fade = _smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
+        fade *= _smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
+        return floor_lift_m(z, CLEARANCE_M * fade)
+
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
         """The motor torque command [N m] for the measured state and contact mode."""
         switched = self._double is not None and double != self._double
@@ -352,9 +437,21 @@ class FrontalController:
         u = self._double_stance(t, q, v) if double else self._single_stance(t, q, v)
         if switched:
             self._bump = self._last_u - u
+            if double:
+                self._bump = self._motion_part(q, self._bump)
         u = u + self._bump * math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
         self._last_u = u
         return u
+
+    def _motion_part(self, q: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """``torque`` without its part J^T lambda that only loads the contact [N m]:
+        b - J^T (J M^-1 J^T)^-1 J M^-1 b, so that J M^-1 b = 0 (no change of the force)."""
+        mass = pin.crba(self.dyn.model, self.dyn.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        jac = self.dyn.foot_jacobian(q)
+        minv_b = np.linalg.solve(mass, torque)
+        minv_jt = np.linalg.solve(mass, jac.T)
+        return torque - jac.T @ np.linalg.solve(jac @ minv_jt, jac @ minv_b)
 
     def _double_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         model, data, dyn = self.dyn.model, self.dyn.data, self.dyn
@@ -370,27 +467,22 @@ class FrontalController:
         ).linear
         minv_jt = np.linalg.solve(mass, jac.T)
         a_c = a_des - minv_jt @ np.linalg.solve(jac @ minv_jt, jac @ a_des + gamma)
+        # After a touchdown the foot keeps PRELOAD_N for MIN_DWELL_S, then is unloaded again
+        # if the plan wants it (an early touchdown, or one within the unloading ramp).
+        s = _smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
+        after_dwell = (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
         fz = self.ref.unload_force_n(t)
-        if not self.ref.is_double(t):  # an early touchdown: unload again after the dwell
-            s = min(max((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S, 0.0), 1.0)
-            s = s * s * (3.0 - 2.0 * s)
-            fz = (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
+        if not self.ref.is_double(t):
+            fz = after_dwell
+        elif self.ref.in_unload_ramp(t):
+            fz = max(fz, after_dwell)
         force = np.array([0.0, 0.0, fz])
         return mass @ a_c + h + dyn.damping * v - jac.T @ force
 
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         self.design = self.designs[int(np.argmin(np.abs(self._design_times - t)))][1]
         q_ref, v_ref = self.references(t)
-        due = self.ref.set_down_due(t, self._switch_t)
-        if due:
-            since = t - float(
-                self.ref.touchdown_times_s[self.ref.touchdown_times_s <= t + 1e-9].max()
-            )
-            lift = -SET_DOWN_DEPTH_M * min(since / SET_DOWN_RAMP_S, 1.0)
-        else:
-            s = min(max((t - self._switch_t) / CLEARANCE_BLEND_S, 0.0), 1.0)
-            lift = CLEARANCE_M * s * s * (3.0 - 2.0 * s)
-        q_ref = q_ref + self.design.foot_gain[:, 1] * lift
+        q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
         x = np.concatenate([q - q_ref, v - v_ref])
         u = np.zeros(self.dyn.model.nv)
         act = self.design.actuated

@@ -314,11 +314,6 @@ def run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
-#: The frontal loop runs with a noise-free patient: with EMG noise on the free foot's force the
-#: free foot chatters on the floor at a zero-height single-stance hold (see the issue notes).
-FRONTAL_EMG_NOISE_NOTE = "off (the frontal loop is not yet robust to EMG noise at touchdown)"
-
-
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton) -> int:
     """``exotraj simulate`` of a frontal exercise."""
@@ -333,11 +328,10 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         print(f"simulating {protocol.name} / {scenario} (frontal) for {patient.height_m:g} m / "
               f"{patient.mass_kg:g} kg ...", file=sys.stderr)
     result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
-                                   exoskeleton=exo)
+                                   exoskeleton=exo, seed=args.seed)
     metadata: dict[str, object] = {
-        "exercise": protocol.name, "scenario": scenario,
-        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,
-                    "emg_noise": FRONTAL_EMG_NOISE_NOTE},
+        "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
+        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding},
         "patient": {"height_m": patient.height_m, "mass_kg": patient.mass_kg,
                     "sex": patient.sex, "table": patient.table},
         "controller": "frontal: closed-chain inverse dynamics in double stance, gain-scheduled "
@@ -386,7 +380,7 @@ def run_check(args: argparse.Namespace) -> int:
         start = time.perf_counter()
         if protocol.plane == "frontal":
             _, report = check_frontal(protocol, patient, scenario,
-                                      inhibitor=not args.no_inhibitor, exoskeleton=exo)
+                                      inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0)
         else:
             if loaded is not None:
                 _compliance_note(loaded[1], protocol)

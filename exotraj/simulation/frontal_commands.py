@@ -26,8 +26,8 @@ __all__ = ["FRONTAL_SCENARIOS", "check_frontal", "write_frontal_simulation"]
 def check_frontal(protocol: Protocol, patient: Patient, scenario: str, *, inhibitor: bool,
                   exoskeleton: Exoskeleton, seed: int | None = None
                   ) -> tuple[FrontalResult, ExerciseReport]:
-    """Simulate ``scenario`` of a frontal protocol and check it (``seed`` None: a patient
-    without EMG noise, the default: see ``FRONTAL_EMG_NOISE_NOTE`` in ``commands``)."""
+    """Simulate ``scenario`` of a frontal protocol and check it (``seed``: the patient's EMG
+    noise; None: none)."""
     start = time.perf_counter()
     result = simulate_frontal(protocol.name, scenario, patient, inhibitor=inhibitor, seed=seed,
                               exo=exoskeleton)

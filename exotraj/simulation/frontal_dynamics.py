@@ -266,17 +266,24 @@ class FrontalDynamics:
         weight = np.array([0.0, 0.0, self.robot.fixed_mass_kg * GRAVITY_M_S2])
         wrench = data.oMi[1].act(data.f[1])
         force = wrench.linear + weight
-        moment = wrench.angular + np.cross(self.robot.fixed_com_m, weight)
+        moment = wrench.angular + _cross(self.robot.fixed_com_m, weight)
         zmp = np.array([-moment[1] / force[2], moment[0] / force[2]])
         pin.updateFramePlacement(model, data, self.foot_frame)
         point = np.array(data.oMf[self.foot_frame].translation)
         stance_force = force - contact_n
-        stance_moment = moment - np.cross(point, contact_n)
+        stance_moment = moment - _cross(point, contact_n)
         fz = stance_force[2] if abs(stance_force[2]) > 1e-9 else 1e-9
         stance_zmp = np.array([-stance_moment[1] / fz, stance_moment[0] / fz])
         return GroundReaction(
             zmp, stance_zmp, float(stance_force[2]), float(contact_n[2]), np.array(contact_n)
         )
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (``np.cross`` costs ~20 % of a closed-loop run)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def build_frontal_dynamics(

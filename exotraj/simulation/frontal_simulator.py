@@ -1,11 +1,24 @@
 """The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
 
 One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
-one RK4 step of the plant. After each step the contact is checked on the MEASURED state:
+one RK4 step of the plant. After each step the contact is checked on the MEASURED state, with
+hysteresis so that the patient's EMG noise cannot make the foot chatter on the floor:
 
-- double stance, vertical reaction on the free foot <= 0: the contact opens (single stance);
-- single stance, free foot at or below the floor while moving down: touchdown (plastic impact,
-  ``FrontalDynamics.touchdown``), double stance.
+- double stance: the contact opens (single stance) when the vertical reaction on the free foot
+  reaches <= 0 while the controller unloads it (``FrontalController.unloading``: the planned
+  lift-off, detected at the sample where the force reaches zero), or when it stays <= 0 for
+  ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
+  motors catching up after an impact, two motor time constants, does not);
+- single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
+  the free foot is ``TOUCHDOWN_DEPTH_M`` below the floor while moving down, and either the
+  controller is setting it down (``FrontalController.setting_down``), or it lands: moving down
+  faster than ``TOUCHDOWN_SPEED_M_S`` or pressed ``TOUCHDOWN_PRESS_M`` into the floor. A
+  slower, shallower graze is the sole's compliance brushing the floor, not a landing.
+
+The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
+floor in single stance, so that a graze does not happen in the shipped protocols; with the
+hold of ``MIN_DWELL_S`` after an early touchdown, every stay outlasts the dwell-time bound of
+``frontal_switching`` unless the foot truly lands.
 
 Equilibrium ([0076]): in single stance the COG, the capture point y_c + y_c'/omega
 (omega = sqrt(g/z_c)) and the stance foot's centre of pressure must stay within the stance
@@ -26,9 +39,12 @@ from exotraj.control.frontal_inhibitor import FrontalInhibitor
 from exotraj.simulation.frontal_dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
 
 __all__ = [
+    "LIFTOFF_HOLD_S",
     "LIFT_HOLD_FRACTION",
     "STANCE_CODES",
     "TOUCHDOWN_DEPTH_M",
+    "TOUCHDOWN_PRESS_M",
+    "TOUCHDOWN_SPEED_M_S",
     "FrontalInputs",
     "FrontalResult",
     "run_frontal",
@@ -46,6 +62,16 @@ _MIN_LIFT_M = 1e-3
 #: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
 #: round-off, every step).
 TOUCHDOWN_DEPTH_M = 5e-4
+#: Outside a planned set-down, the foot lands when it comes down faster than this [m/s]
+#: (its slow noise-driven motion about the clearance is a few mm/s) ...
+TOUCHDOWN_SPEED_M_S = 0.02
+#: ... or is pressed this far into the floor [m] (twice the sole's compliance
+#: ``TOUCHDOWN_DEPTH_M``: the foot cannot go through the floor).
+TOUCHDOWN_PRESS_M = 1e-3
+#: Outside the controller's unloading, the contact opens when the vertical reaction stays
+#: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
+#: single-stance torque over to the double-stance one after an impact.
+LIFTOFF_HOLD_S = 0.02
 
 
 def _zero(t: float) -> float:
@@ -282,6 +308,7 @@ def run_frontal(
     stance_y = dyn.stance_ankle_y_m
     free_y = -stance_y
     lost_at, lost_dir = None, None
+    pull_since: float | None = None
     for k in range(n_steps + 1):
         t = k * STEP_S
         a, force = dyn.acceleration(q, v, tau_m + _external(inputs, t, nq), double)
@@ -316,7 +343,11 @@ def run_frontal(
         rows["szmp"].append(reaction.stance_zmp_m)
         rows["cp"].append(cp)
         rows["foot"].append(foot)
-        rows["foot_ref"].append(ref.sample("foot", t) + np.r_[0.0, controller.foot_offset_m])
+        rows["foot_ref"].append(
+            ref.sample("foot", t)
+            + np.r_[0.0, controller.foot_offset_m]
+            + np.r_[0.0, 0.0, controller.foot_lift_m(t)]
+        )
         rows["force"].append(force)
         rows["sfz"].append(reaction.stance_fz_n)
         rows["ffz"].append(reaction.free_fz_n)
@@ -332,17 +363,32 @@ def run_frontal(
             break
         u = controller.command(t, q, v, double)
         q, v, tau_m = dyn.step(q, v, tau_m, u, _external(inputs, t, nq), double)
+        t_end = t + STEP_S
         if double:
-            _, f_end = dyn.acceleration(q, v, tau_m + _external(inputs, t + STEP_S, nq), True)
-            if f_end[2] <= 0.0:
-                double = False
-                switches.append((t + STEP_S, "double->single"))
+            _, f_end = dyn.acceleration(q, v, tau_m + _external(inputs, t_end, nq), True)
+            pull_since = (
+                (pull_since if pull_since is not None else t_end) if f_end[2] <= 0.0 else None
+            )
+            if pull_since is not None and (
+                controller.unloading(t_end) or t_end - pull_since >= LIFTOFF_HOLD_S - 1e-9
+            ):
+                double, pull_since = False, None
+                switches.append((t_end, "double->single"))
         else:
-            foot_end = dyn.foot_position(q)
-            if foot_end[2] <= -TOUCHDOWN_DEPTH_M and (dyn.foot_velocity(q, v)[2] < 0.0):
+            height = dyn.foot_position(q)[2]
+            speed = dyn.foot_velocity(q, v)[2]
+            if (
+                height <= -TOUCHDOWN_DEPTH_M
+                and speed < 0.0
+                and (
+                    controller.setting_down(t_end)
+                    or speed <= -TOUCHDOWN_SPEED_M_S
+                    or height <= -TOUCHDOWN_PRESS_M
+                )
+            ):
                 v = dyn.touchdown(q, v)
                 double = True
-                switches.append((t + STEP_S, "single->double"))
+                switches.append((t_end, "single->double"))
     return FrontalResult(
         exercise=exercise,
         scenario=scenario,

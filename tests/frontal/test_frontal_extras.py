@@ -12,7 +12,7 @@ from exotraj.control.frontal_switching import cycle_growth, dwell_time, switched
 from exotraj.model import Patient
 from exotraj.plots.frontal_plot import plot_frontal
 from exotraj.protocol import load_exercise
-from exotraj.reference.plan import patient_for, plan_protocol
+from exotraj.reference.plan import plan_protocol
 from exotraj.simulation.frontal_dynamics import STEP_S, build_frontal_dynamics
 from exotraj.simulation.frontal_scenarios import (
     BELL_FOOT_MOVE_S,
@@ -44,12 +44,6 @@ def other_patient_run(request):
     height, mass = request.param
     plan = plan_protocol(load_exercise("weight_shift"), Patient(height, mass))
     return simulate_plan(plan, "nominal")
-
-
-@pytest.fixture(scope="module")
-def weight_shift_plan():
-    protocol = load_exercise("weight_shift")
-    return plan_protocol(protocol, patient_for(protocol))
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,6 @@ from exotraj.control.frontal_control import (
     single_stance_controllability,
 )
 from exotraj.model import Patient
-from exotraj.protocol import load_exercise
-from exotraj.reference.plan import patient_for, plan_protocol
 from exotraj.simulation.frontal_dynamics import STEP_S, build_frontal_dynamics
 from exotraj.simulation.frontal_scenarios import simulate_plan
 
@@ -22,18 +20,6 @@ KKT_AGREEMENT = 1e-8
 LIFT_ERROR_M = 3e-3
 #: Half the footplate width [m]: COG, ZMP and capture point must stay within it of the ankle.
 HALF_WIDTH_M = 0.05
-
-
-@pytest.fixture(scope="module")
-def weight_shift_plan():
-    protocol = load_exercise("weight_shift")
-    return plan_protocol(protocol, patient_for(protocol))
-
-
-@pytest.fixture(scope="module")
-def step_machine_plan():
-    protocol = load_exercise("step_machine")
-    return plan_protocol(protocol, patient_for(protocol))
 
 
 def test_constrained_dynamics_match_exact_kkt() -> None:
