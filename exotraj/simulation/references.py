@@ -16,6 +16,7 @@ the sit-stand cycle), and a postural loop driven toward the cart-table ZMP fight
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +63,15 @@ class SimulationReference:
     @property
     def dt_s(self) -> float:
         return float(self.time_s[1] - self.time_s[0])
+
+    def truncated(self, duration_s: float) -> SimulationReference:
+        """The first ``duration_s`` [s] of this reference (itself if it is not longer)."""
+        if self.time_s[-1] <= duration_s:
+            return self
+        m = int(round(duration_s / self.dt_s)) + 1
+        fields = ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
+                  "com_vel_x_m_s", "zmp_ref_x_m")
+        return dataclasses.replace(self, **{name: getattr(self, name)[:m] for name in fields})
 
     @property
     def n_samples(self) -> int:

@@ -26,23 +26,7 @@ CYCLE_RMS_TRACKING_M = 5e-3
 
 
 def _cut(problem, duration_s: float):  # type: ignore[no-untyped-def]
-    ref = problem.reference
-    if ref.time_s[-1] <= duration_s:
-        return problem
-    m = int(round(duration_s / ref.dt_s)) + 1
-    cut = {
-        name: getattr(ref, name)[:m]
-        for name in (
-            "time_s",
-            "angle_rad",
-            "velocity_rad_s",
-            "acceleration_rad_s2",
-            "com_x_m",
-            "com_vel_x_m_s",
-            "zmp_ref_x_m",
-        )
-    }
-    return dataclasses.replace(problem, reference=dataclasses.replace(ref, **cut))
+    return dataclasses.replace(problem, reference=problem.reference.truncated(duration_s))
 
 
 @functools.cache
