@@ -66,9 +66,9 @@ def test_reduced_controller_meets_the_implementation_limits(reduced):
     assert reduced.gamma == pytest.approx(reduced.hinf_norm, rel=SWEEP_RTOL)
 
 
-@pytest.mark.xfail(reason="open: on the synthetic plant the 12-state reduction costs 35 % "
-                   "(1.94 vs 1.44); the NLP that should close the gap does not converge yet",
-                   strict=False)
+@pytest.mark.xfail(reason="open: the 12-state reduction costs more than 8 % on both plants "
+                   "(synthetic 1.94 vs 1.44); the NLP that should close the gap does not "
+                   "converge yet", strict=True)
 def test_reduced_controller_is_close_to_the_full_order_optimum(reduced):
     """Residualization + balanced truncation to 12 states costs less than 8 % of gamma."""
     assert reduced.hinf_norm <= 1.08 * reduced.reference_gamma
@@ -79,11 +79,14 @@ def test_discrete_loop_is_stable_and_within_five_percent(reduced):
     assert abs(reduced.hinf_norm_discrete / reduced.hinf_norm - 1) <= DISCRETE_RTOL
 
 
-@pytest.mark.xfail(reason="open: with the default requirements gamma is 1.4-1.9 > 1, so the "
-                   "DC admittance error reaches gamma x tolerance (4-8 dB stiffer than asked); "
-                   "the weights must be re-balanced", strict=False)
-def test_achieved_admittance_follows_desired_below_lambda(system, reduced):
-    """|C_o -> theta| within 3 dB of 1 / |k_o + beta_o s| per joint, over the inertia spread."""
+def test_achieved_admittance_follows_desired_below_lambda(system, reduced, request):
+    """|C_o -> theta| within 3 dB of 1 / |k_o + beta_o s| per joint, over the inertia spread.
+    Met on the realistic (synthetic) plant; not on the patent's case study, whose gamma is
+    above 1 with the default weights, so its DC error reaches gamma x tolerance."""
+    if request.node.callspec.params.get("plant") == "case_study":
+        request.applymarker(pytest.mark.xfail(
+            reason="open: on the case-study plant gamma > 1 makes the DC admittance 4-8 dB "
+                   "stiffer than asked", strict=True))
     req = system.requirements
     omega = np.logspace(-2, np.log10(req.weight_bandwidth_rad_s), 15)
     desired = np.abs(req.desired_admittance(1j * omega))
