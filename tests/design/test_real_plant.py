@@ -96,7 +96,7 @@ def test_reduced_design_is_implementable_at_1khz(reduced):
     reason="open: the 12-state reduction verifies at 1.21 x the full-order "
     "gamma (1.178 vs 0.974) and its DC admittance is 3.0-3.1 dB stiffer than "
     "asked; the NLP does not improve on it yet",
-    strict=False,
+    strict=True,
 )
 def test_reduced_design_reaches_the_issue_targets(system, reduced):
     assert reduced.hinf_norm <= ORDER_RATIO_TARGET * reduced.reference_gamma
