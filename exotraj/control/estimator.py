@@ -137,8 +137,10 @@ class CartTableEstimator:
 
     def update(self, com_x_m: float, zmp_x_m: float,
                com_z_m: float) -> tuple[float, float, float, float]:
+        i = int((com_z_m - self._grid0) / self._step + 0.5)  # ``_index``, inlined
+        last = self._n - 1
         a00, a01, a02, k00, k01, a10, a11, a12, k10, k11, a20, a21, a22, k20, k21 = \
-            self._coefficients[self._index(com_z_m)]
+            self._coefficients[0 if i < 0 else (i if i < last else last)]
         x0, x1, x2 = self._x
         x = a00 * x0 + a01 * x1 + a02 * x2 + k00 * com_x_m + k01 * zmp_x_m
         xd = a10 * x0 + a11 * x1 + a12 * x2 + k10 * com_x_m + k11 * zmp_x_m

@@ -39,13 +39,15 @@ performance evaluation" of [0112].
 
 from __future__ import annotations
 
+import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from exotraj.errors import DesignError
-from exotraj.model import GRAVITY_M_S2, Robot
+from exotraj.model import GRAVITY_M_S2, FastFunction, Robot, SymbolicModel
 
 __all__ = [
     "STRATEGY_WEIGHTS",
@@ -122,12 +124,56 @@ def weighted_pseudo_inverse(row: np.ndarray, weights: np.ndarray, damping: float
     return scaled / (float(scaled.dot(row)) + damping)
 
 
+def _build_clik_step(robot: Robot, gains: PostureGains, inverse_weights: np.ndarray,
+                     dt_s: float) -> ca.Function:
+    """The joint-space half of a postural step (2. of the module docstring) as one CasADi
+    function ``clik_step(u) -> y``, so that the 1 kHz loop makes one call for it.
+
+    u = [theta_ref, theta_o, theta'_ref, delta, free, x'_des, x_des] (5 n + 2): the
+    reference [rad], the compliant offset [rad], the reference rate [rad/s], the current
+    delta [rad], per joint 1 (0 for a joint held at a range edge), the desired COG velocity
+    [m/s] and position [m]. y = [delta+, delta', free+, COG_x(theta_c)] (3 n + 1): the next
+    delta [rad], clamped so that theta_c stays inside the joint ranges by the margin, its rate
+    [rad/s], the next free flags and the commanded COG [m].
+    """
+    n = robot.nq
+    symbolic = SymbolicModel(robot)
+    u = ca.SX.sym("u", 5 * n + 2)
+    theta_ref, offset, rate_ref = u[:n], u[n:2 * n], u[2 * n:3 * n]
+    delta, free = u[3 * n:4 * n], u[4 * n:5 * n]
+    xd_des, x_des = u[5 * n], u[5 * n + 1]
+    base = theta_ref + offset
+    theta_c = base + delta
+    com_x = symbolic.com(theta_c)[0]
+    row = symbolic.com_jacobian(theta_c)[0, :].T  # J = d COG_x / d theta at theta_c
+    # W^-1 J^T, a joint held at a range edge weighing infinitely (it leaves the correction
+    # to the others)
+    scaled = row * ca.DM(inverse_weights) * free
+    k_n = gains.null_space_gain_1_s
+    v_cmd = gains.feedforward_gain * (xd_des - ca.dot(row, rate_ref)) + \
+        gains.clik_gain_1_s * (x_des - com_x)
+    # delta' = J_W^+ v_cmd - k_n (I - J_W^+ J) delta
+    coefficient = (v_cmd + k_n * ca.dot(row, delta)) / (ca.dot(scaled, row)
+                                                        + gains.damping_m2_rad2)
+    value = delta + dt_s * (coefficient * scaled - k_n * delta)
+    # keep theta_c inside the joint ranges (margin): clamp delta
+    low = ca.DM(robot.lower_rad + gains.joint_margin_rad) - base
+    high = ca.DM(robot.upper_rad - gains.joint_margin_rad) - base
+    at_low, at_high = value <= low, value >= high
+    new = ca.if_else(at_low, low, ca.if_else(at_high, high, value))
+    free_next = ca.if_else(ca.logic_or(at_low, at_high), 0.0, 1.0)
+    return ca.Function("clik_step", [u], [ca.vertcat(new, (new - delta) / dt_s, free_next,
+                                                     com_x)], ["u"], ["y"])
+
+
 class PostureLoop:
     """The postural loop for ``robot`` at sample time ``dt_s`` (module docstring).
 
     ``step`` returns (delta [rad], delta' [rad/s]) as views of internal buffers, overwritten
-    by the next step. The n-joint arithmetic of a step runs on Python floats (n = 3 here: a
-    NumPy operation on three elements costs ~0.5 us, the same arithmetic in floats ~50 ns).
+    by the next step. ``advance`` is the same step on sequences of floats, for the 1 kHz
+    loop: the velocity law on Python floats, the joint-space part in one call of a buffered
+    CasADi function (``_build_clik_step``: ~1 us, where the same n-joint arithmetic costs
+    ~0.3 us an operation in NumPy and ~2 us in Python floats).
     """
 
     def __init__(self, robot: Robot, gains: PostureGains, strategy: str,
@@ -139,25 +185,24 @@ class PostureLoop:
         if weights.shape != (robot.nq,):
             raise DesignError(f"strategy weights {weights} do not fit {robot.nq} joints")
         self.gains = gains
-        self._inverse_weights = (1.0 / weights).tolist()
-        self._model = robot.model
-        self._data = robot.model.createData()
-        pin.centerOfMass(self._model, self._data, np.zeros(robot.nq))
-        self._com = self._data.com[0]  # a live view of Pinocchio's COG, updated in place
-        total = robot.total_mass_kg
-        self._moving_share = (total - robot.fixed_mass_kg) / total
-        self._fixed_x = robot.fixed_mass_kg * float(robot.fixed_com_m[0]) / total
-        self._lower = (robot.lower_rad + gains.joint_margin_rad).tolist()
-        self._upper = (robot.upper_rad - gains.joint_margin_rad).tolist()
+        n = robot.nq
         lo, hi = support_m
-        self._x_lo, self._x_hi = lo + gains.support_margin_m, hi - gains.support_margin_m
-        self._dt = dt_s
-        self._n = robot.nq
-        self.delta = np.zeros(robot.nq)
-        self.delta_rate = np.zeros(robot.nq)
-        self._theta_c = np.zeros(robot.nq)
-        self._free = [1.0] * robot.nq
-        self._delta = [0.0] * robot.nq
+        # what the velocity law reads, unpacked at once (one attribute lookup instead of six)
+        self._constants = (float(dt_s), float(gains.k_x_1_s), float(gains.k_z_1_s),
+                           float(gains.x_des_window_m), lo + gains.support_margin_m,
+                           hi - gains.support_margin_m)
+        clik = FastFunction(_build_clik_step(robot, gains, 1.0 / weights, dt_s))
+        self._evaluate = clik.evaluate
+        # floats go into the input buffer through ``_write`` (memoryview: NumPy's stubs
+        # declare ndarray a Buffer only for Python >= 3.12)
+        self._u = memoryview(clik.inputs[0])  # type: ignore[arg-type]
+        self._y = clik.outputs()[0]
+        self._write = struct.Struct(f"{5 * n + 2}d").pack_into
+        self._n = n
+        self.delta = np.zeros(n)
+        self.delta_rate = np.zeros(n)
+        self._delta = [0.0] * n
+        self._free = [1.0] * n
         self.x_des = 0.0
         self.com_x_commanded = 0.0
 
@@ -177,58 +222,38 @@ class PostureLoop:
     def step(self, x_r: float, xd_r: float, p_r: float, x_hat: float, p_hat: float,
              theta_ref: np.ndarray, theta_ref_rate: np.ndarray,
              theta_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        g, dt = self.gains, self._dt
-        xd_des = xd_r + g.k_x_1_s * (x_r - x_hat) - g.k_z_1_s * (p_r - p_hat)
-        x_new = self.x_des + dt * xd_des
-        lo = max(self._x_lo, x_hat - g.x_des_window_m)
-        hi = min(self._x_hi, x_hat + g.x_des_window_m)
-        if x_new < lo or x_new > hi:  # anti-windup: stop integrating at the bounds
-            x_new = min(max(x_new, min(lo, hi)), max(lo, hi))
-            xd_des = (x_new - self.x_des) / dt
-        self.x_des = x_new
-        base = (theta_ref + theta_offset).tolist()
-        delta = self._delta
-        theta_c = self._theta_c
-        theta_c[:] = base
-        theta_c += self.delta
-        share = self._moving_share
-        jac_x = pin.jacobianCenterOfMass(self._model, self._data, theta_c)[0].tolist()
-        com_x = share * float(self._com[0]) + self._fixed_x
-        self.com_x_commanded = com_x
-        row, scaled = [], []
-        j_rate = j_delta = denominator = 0.0
-        for j_i, w_i, f_i, v_i, d_i in zip(jac_x, self._inverse_weights, self._free,  # noqa: B905
-                                           theta_ref_rate.tolist(), delta):
-            r = share * j_i
-            s_i = r * w_i * f_i
-            row.append(r)
-            scaled.append(s_i)
-            denominator += s_i * r
-            j_rate += r * v_i
-            j_delta += r * d_i
-        k_n = g.null_space_gain_1_s
-        v_cmd = g.feedforward_gain * (xd_des - j_rate) + g.clik_gain_1_s * (x_new - com_x)
-        # delta' = J^+ v_cmd - k_n (I - J^+ J) delta
-        coefficient = (v_cmd + k_n * j_delta) / (denominator + g.damping_m2_rad2)
-        new, rate, free = [], [], []
-        for d_i, s_i, b, low, high in zip(delta, scaled, base, self._lower,  # noqa: B905
-                                          self._upper):
-            # keep theta_c inside the joint ranges (margin): clamp delta; a joint held at a
-            # range edge leaves the correction to the others (its weight -> infinity)
-            value = d_i + dt * (coefficient * s_i - k_n * d_i)
-            low -= b
-            high -= b
-            if value <= low:
-                value = low
-                free.append(0.0)
-            elif value >= high:
-                value = high
-                free.append(0.0)
-            else:
-                free.append(1.0)
-            new.append(value)
-            rate.append((value - d_i) / dt)
-        self._delta, self._free = new, free
-        self.delta[:] = new
+        """One sample: (delta [rad], delta' [rad/s]) from the preview reference (x_r [m],
+        x'_r [m/s], p_r [m]), the estimates (x^, p^) [m], theta_ref [rad], theta'_ref [rad/s]
+        and the compliant offset theta_o [rad] (``advance`` on arrays)."""
+        delta, rate = self.advance(x_r, xd_r, p_r, x_hat, p_hat, theta_ref.tolist(),
+                                   theta_ref_rate.tolist(), theta_offset.tolist())
+        self.delta[:] = delta
         self.delta_rate[:] = rate
         return self.delta, self.delta_rate
+
+    def advance(self, x_r: float, xd_r: float, p_r: float, x_hat: float, p_hat: float,
+                theta_ref: Sequence[float], theta_ref_rate: Sequence[float],
+                theta_offset: Sequence[float]) -> tuple[list[float], list[float]]:
+        """``step`` on sequences of floats; returns (delta [rad], delta' [rad/s]) as new lists
+        (the arrays ``delta`` and ``delta_rate`` are not updated)."""
+        dt, k_x, k_z, window, x_lo, x_hi = self._constants
+        xd_des = xd_r + k_x * (x_r - x_hat) - k_z * (p_r - p_hat)
+        x_old = self.x_des
+        x_new = x_old + dt * xd_des
+        lo, hi = x_hat - window, x_hat + window
+        if not lo > x_lo:  # lo = max(x_lo, x^ - window)
+            lo = x_lo
+        if not hi < x_hi:
+            hi = x_hi
+        if x_new < lo or x_new > hi:  # anti-windup: stop integrating at the bounds
+            x_new = min(max(x_new, min(lo, hi)), max(lo, hi))
+            xd_des = (x_new - x_old) / dt
+        self.x_des = x_new
+        self._write(self._u, 0, *theta_ref, *theta_offset, *theta_ref_rate, *self._delta,
+                    *self._free, xd_des, x_new)
+        self._evaluate()
+        y = self._y.tolist()
+        n = self._n
+        delta, rate = y[:n], y[n:2 * n]
+        self._delta, self._free, self.com_x_commanded = delta, y[2 * n:3 * n], y[3 * n]
+        return delta, rate

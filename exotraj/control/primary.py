@@ -34,12 +34,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import scipy.signal
 
 from exotraj.errors import DesignError
-from exotraj.model import Robot, linearize
+from exotraj.model import FastFunction, Robot, SymbolicModel, linearize
 
 __all__ = [
     "AdmittanceDesign",
@@ -129,6 +130,7 @@ class ControllerRunner:
         self._result = np.zeros(self._g.shape[0])
         self.outputs = self._result[ns:]
         self.inputs = self._xw[ns:]
+        self._state, self._next_state = self._xw[:ns], self._result[:ns]
         self.inhibition = 0.0
 
     def reset(self) -> None:
@@ -156,7 +158,7 @@ class ControllerRunner:
 
     def step(self) -> np.ndarray:
         np.dot(self._g, self._xw, out=self._result)
-        self._xw[: self._ns] = self._result[: self._ns]
+        self._state[...] = self._next_state
         return self.outputs
 
 
@@ -227,16 +229,55 @@ def design_admittance_controller(
     return DiscreteController(ad, bd, cd, dd, design.dt_s, inputs, outputs)
 
 
+def _build_motor_command(robot: Robot) -> ca.Function:
+    """``motor_command(w) -> u`` [N m]: the motor command of a sample, the primary law's u_m
+    plus the feedforward tau_ff at the commanded posture theta_c = theta_ref + delta +
+    theta_o, saturated at the motor limits, u = sat(u_m + RNEA(theta_c, theta'_ref,
+    theta''_ref) + D theta'_ref), with w = [theta_ref [rad], theta'_ref [rad/s], theta''_ref
+    [rad/s^2], delta [rad], u_m [N m], theta_o [rad]] (6 n; the last 2 n are the primary
+    law's outputs y = [u_m, theta_o] as they come)."""
+    n = robot.nq
+    symbolic = SymbolicModel(robot)
+    w = ca.SX.sym("w", 6 * n)
+    theta_ref, velocity, acceleration = w[:n], w[n:2 * n], w[2 * n:3 * n]
+    delta, motor_cmd, offset = w[3 * n:4 * n], w[4 * n:5 * n], w[5 * n:]
+    velocity_sym, acceleration_sym = ca.SX.sym("v", n), ca.SX.sym("a", n)
+    rnea = ca.Function("rnea", [symbolic.q, velocity_sym, acceleration_sym],
+                       [symbolic.rnea_expr(velocity_sym, acceleration_sym)[0]])
+    tau_ff = rnea((theta_ref + delta) + offset, velocity, acceleration)
+    command = motor_cmd + tau_ff + ca.DM(robot.damping_nms_rad) * velocity
+    limit = ca.DM(robot.max_torque_nm)
+    return ca.Function("motor_command", [w], [ca.fmin(ca.fmax(command, -limit), limit)],
+                       ["w"], ["u_nm"])
+
+
 class ReferenceFeedforward:
     """tau_ff = RNEA(theta_c, theta'_ref, theta''_ref) + D theta'_ref [N m]: gravity at the
-    commanded posture theta_c plus the reference's inertia, Coriolis and damping torques."""
+    commanded posture theta_c plus the reference's inertia, Coriolis and damping torques.
+
+    ``__call__`` gives tau_ff (Pinocchio). For the 1 kHz loop, ``command`` gives the sample's
+    saturated motor command with it (``_build_motor_command``) in one buffered CasADi call:
+    write [theta_ref, theta'_ref, theta''_ref, delta, u_m, theta_o] into ``inputs``, call
+    ``evaluate()``, read ``output`` (a view, overwritten by the next call).
+    """
 
     def __init__(self, robot: Robot) -> None:
         self._model = robot.model
         self._data = robot.model.createData()
         self._damping = np.array(robot.damping_nms_rad)
+        fast = FastFunction(_build_motor_command(robot))
+        self.inputs, self.output = fast.inputs[0], fast.outputs()[0]
+        self.evaluate = fast.evaluate
 
     def __call__(self, theta_c: np.ndarray, velocity: np.ndarray,
                  acceleration: np.ndarray) -> np.ndarray:
         return pin.rnea(self._model, self._data, theta_c, velocity, acceleration) + \
             self._damping * velocity
+
+    def command(self, theta_ref: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
+                delta: np.ndarray, motor_cmd: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        """sat(u_m + tau_ff(theta_ref + delta + theta_o)) [N m] (a view of ``output``)."""
+        self.inputs[:] = np.concatenate([theta_ref, velocity, acceleration, delta, motor_cmd,
+                                         offset])
+        self.evaluate()
+        return self.output

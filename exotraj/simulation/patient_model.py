@@ -137,6 +137,12 @@ class PatientModel:
         self.torque_log = np.zeros((n_steps, n))
         self.emg_log = self._absolute.copy() if self._idle else np.zeros((n_steps, n))
 
+    @property
+    def idle(self) -> bool:
+        """True when C_o = 0 throughout (follows, never pushes): ``step`` then only reads
+        ``emg_log``."""
+        return self._idle
+
     def step(self, k: int, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self._idle:
             return self._zero, self.emg_log[k]

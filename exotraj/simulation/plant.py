@@ -51,6 +51,11 @@ class MultibodyPlant:
         fixed_com = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / self._total
         self._fixed_com_x, self._fixed_com_z = float(fixed_com[0]), float(fixed_com[2])
         self._ankle_damping = float(self._damping[0])
+        # what ``ground_reaction`` reads, unpacked at once
+        self._reaction_constants = (
+            self._m_moving, self._m_moving / self._total, self.ankle_x_m, self.ankle_z_m,
+            self._feet_weight, self._feet_moment, self._ankle_damping, self._fixed_com_x,
+            self._fixed_com_z)
         zero = np.zeros(robot.nq)
         pin.centerOfMass(self._model, self._data, zero, zero, zero)
         self._com, self._acom = self._data.com[0], self._data.acom[0]
@@ -64,16 +69,17 @@ class MultibodyPlant:
         """(ZMP x [m], F_x [N], F_z [N], whole-body COG x, z [m]) at the state (q, v, a);
         ``ankle_torque_nm`` = C_m1 + C_o1 + t_1 (before damping)."""
         pin.centerOfMass(self._model, self._data, q, v, a)
-        com, acc = self._com, self._acom  # live views of Pinocchio's data, updated in place
-        m = self._m_moving
-        fx = m * float(acc[0])
-        fz_moving = m * (float(acc[2]) + GRAVITY_M_S2)
-        fz = fz_moving + self._feet_weight
-        tau_1 = ankle_torque_nm - self._ankle_damping * float(v[0])
-        n_y = tau_1 + self.ankle_z_m * fx - self.ankle_x_m * fz_moving - self._feet_moment
-        share = m / self._total
-        return (-n_y / fz, fx, fz, float(com[0]) * share + self._fixed_com_x,
-                float(com[2]) * share + self._fixed_com_z)
+        # live views of Pinocchio's data, updated in place
+        com_x, _, com_z = self._com.tolist()
+        acc_x, _, acc_z = self._acom.tolist()
+        m, share, ankle_x, ankle_z, feet_weight, feet_moment, ankle_damping, fixed_x, fixed_z = \
+            self._reaction_constants
+        fx = m * acc_x
+        fz_moving = m * (acc_z + GRAVITY_M_S2)
+        fz = fz_moving + feet_weight
+        tau_1 = ankle_torque_nm - ankle_damping * v.item(0)
+        n_y = tau_1 + ankle_z * fx - ankle_x * fz_moving - feet_moment
+        return (-n_y / fz, fx, fz, com_x * share + fixed_x, com_z * share + fixed_z)
 
     def step(self, q: np.ndarray, v: np.ndarray, motor: np.ndarray, command: np.ndarray,
              other: np.ndarray, a1: np.ndarray

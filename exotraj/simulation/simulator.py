@@ -16,13 +16,18 @@ Each control sample (1 kHz by default) of ``simulate``:
    commanded posture theta_ref + delta + theta_o; the command is saturated at the motor limits;
 6. the plant is integrated over the sample (RK4, motor lag exact, command held).
 
-No CasADi call and no allocation beyond small NumPy temporaries happen in the loop.
+The loop makes no unbuffered CasADi call (``f(numpy)`` costs ~20 us): the postural loop's
+joint-space step and the feedforward with the saturated command are buffered CasADi
+functions, one call each; the n-joint arithmetic around them runs on Python floats.
 """
 
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass, field
+from operator import add as fadd
+from operator import sub as fsub
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +42,7 @@ from exotraj.control import (
     InhibitorSettings,
     PostureGains,
     PostureLoop,
+    ReferenceFeedforward,
     design_admittance_controller,
 )
 from exotraj.errors import ExotrajError
@@ -145,71 +151,94 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     estimator = CartTableEstimator(settings.estimator)
     posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt)
     inhibitor = Inhibitor(settings.inhibition, problem.support_m, dt)
+    feedforward = ReferenceFeedforward(robot)
     noise_q = rng.normal(0.0, settings.angle_noise_rad, (n_steps, n))
     noise_v = rng.normal(0.0, settings.velocity_noise_rad_s, (n_steps, n))
     noise_p = rng.normal(0.0, settings.zmp_noise_m, n_steps)
 
-    # Logs: vectors into preallocated rows, scalars into lists (a list store is ~30 ns).
-    angle_log, velocity_log, motor_log = (np.zeros((n_steps, n)) for _ in range(3))
-    delta_log, offset_log = np.zeros((n_steps, n)), np.zeros((n_steps, n))
-    zmp_log, est_log = [0.0] * n_steps, [0.0] * n_steps
-    fx_log, fz_log = [0.0] * n_steps, [0.0] * n_steps
-    cx_log, cz_log = [0.0] * n_steps, [0.0] * n_steps
-    inh_log = [False] * n_steps
-
     model, meas_data = robot.model, robot.model.createData()
-    ff_data, damping = robot.model.createData(), np.array(robot.damping_nms_rad)
     share = (robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg
     fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
     fixed_x, fixed_z = float(fixed[0]), float(fixed[2])
     lo, hi = problem.support_m
-    limit, minus_limit = np.array(robot.max_torque_nm), -np.array(robot.max_torque_nm)
     q = np.array(ref.angle_rad[0])
     v = np.array(ref.velocity_rad_s[0])
     motor = pin.computeGeneralizedGravity(model, meas_data, q).copy()
     estimator.reset(float(robot.com(q)[0]))
     posture.reset(float(robot.com(q)[0]))
+    runner.reset()
     ref_q, ref_v = ref.angle_rad, ref.velocity_rad_s
-    # What the joint sensors make of the reference error: theta_ref - (theta + n_theta) =
-    # (theta_ref - n_theta) - theta, the noise folded into the reference once, up front.
-    ref_q_meas, ref_v_meas = ref_q - noise_q, ref_v - noise_v
+    use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
+    stop_on_loss = settings.stop_on_loss
+    idle = patient.idle
+
+    start = time.perf_counter()  # the per-run preparation below is timed with the loop
     # The feedforward (``ReferenceFeedforward``: RNEA at the commanded posture + the
     # reference's damping torque) anticipates the motor lag: the reference one lag ahead.
     lead = int(round(problem.motor_time_constant_s / dt))
     ahead = np.minimum(np.arange(n_steps) + lead, n_steps - 1)
-    ff_q, ff_v, ff_a = ref_q[ahead], ref_v[ahead], ref.acceleration_rad_s2[ahead]
-    ff_damping = ff_v * damping
-    x_r, xd_r, p_r = (ref.com_x_m[:, 0].tolist(), ref.com_vel_x_m_s[:, 0].tolist(),
-                      ref.zmp_ref_x_m[:, 0].tolist())
-    zmp_noise = noise_p.tolist()
-    delta, delta_rate = np.zeros(n), np.zeros(n)
+    # Everything a sample reads that is known in advance, one row per sample, read as one
+    # list of floats: the n-joint arithmetic of a sample runs on Python floats (a NumPy
+    # operation on three elements costs ~0.3 us, the same float arithmetic ~30 ns, reading a
+    # row as a list ~0.2 us). The row: [x_r, x'_r, p_r, ZMP noise | theta_ref | theta'_ref |
+    # theta_ref - n_theta, theta'_ref - n_theta' (what the joint sensors make of the
+    # reference error: theta_ref - (theta + n_theta) = (theta_ref - n_theta) - theta) |
+    # theta_ref, theta'_ref, theta''_ref one lag ahead | y_o of a patient who never acts
+    # (C_o = 0: his EMG is the noise, known in advance)].
+    emg_known = patient.emg_log if idle else np.zeros((n_steps, n))
+    rows = np.hstack([ref.com_x_m[:, :1], ref.com_vel_x_m_s[:, :1], ref.zmp_ref_x_m[:, :1],
+                      noise_p[:, None], ref_q, ref_v, ref_q - noise_q, ref_v - noise_v,
+                      ref_q[ahead], ref_v[ahead], ref.acceleration_rad_s2[ahead], emg_known])
+    i_q, i_v, i_meas, i_ff, i_emg = 4, 4 + n, 4 + 2 * n, 4 + 4 * n, 4 + 7 * n
+    inputs = runner.inputs  # [y_o, angle errors, velocity errors], read by runner.step()
+    outputs = runner.outputs  # [u_m, theta_o], overwritten in place by every runner.step()
+    # [theta_ref, theta'_ref, theta''_ref (ahead), delta, u_m, theta_o] -> the saturated
+    # motor command, overwritten in place by every feedforward_command()
+    # (memoryview: NumPy's stubs declare ndarray a Buffer only for Python >= 3.12)
+    feedforward_inputs = memoryview(feedforward.inputs)  # type: ignore[arg-type]
+    command = feedforward.output
+    # Floats are written into the NumPy buffers the controller and the feedforward read
+    # through the buffer protocol (``struct.pack_into``: ~0.2 us, assigning a list ~0.4 us).
+    write_inputs = struct.Struct(f"{inputs.size}d").pack_into
+    inputs_buffer = memoryview(inputs)  # type: ignore[arg-type]
+    write_feedforward = struct.Struct(f"{feedforward.inputs.size}d").pack_into
+    # Logs: references to each sample's (new) arrays, delta and theta_o appended flat, all
+    # stacked after the loop; scalars into lists (a list store is ~30 ns).
+    angle_log: list[np.ndarray | None] = [None] * n_steps
+    velocity_log: list[np.ndarray | None] = [None] * n_steps
+    motor_log: list[np.ndarray | None] = [None] * n_steps
+    delta_log: list[float] = []
+    offset_log: list[float] = []
+    log_delta, log_offset = delta_log.extend, offset_log.extend
+    zmp_log, est_log = [0.0] * n_steps, [0.0] * n_steps
+    fx_log, fz_log = [0.0] * n_steps, [0.0] * n_steps
+    cx_log, cz_log = [0.0] * n_steps, [0.0] * n_steps
+    inh_log = [False] * n_steps
+    zeros = [0.0] * n
+    delta, delta_rate = zeros, zeros
     other, total, theta_m = np.zeros(n), np.zeros(n), np.zeros(n)
-    theta_ff, command = np.zeros(n), np.zeros(n)
-    inputs = runner.inputs
-    emg_in, angle_in, rate_in = inputs[:n], inputs[n:2 * n], inputs[2 * n:]
-    outputs = runner.outputs  # overwritten in place by every runner.step()
-    runner.reset()
-    motor_cmd, offset = outputs[:n], outputs[n:]
-    use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
-    stop_on_loss = settings.stop_on_loss
+    offset = outputs[n:].tolist()
     lost_at, direction = None, None
     gain = 1.0
     acceleration, ground_reaction, plant_step = (plant.acceleration, plant.ground_reaction,
                                                  plant.step)
-    patient_step, estimate, posture_step = patient.step, estimator.update, posture.step
+    patient_step, estimate, posture_advance = patient.step, estimator.update, posture.advance
     inhibit, runner_step, set_inhibition = inhibitor.update, runner.step, runner.set_inhibition
-    add, multiply = np.add, np.multiply
-    minimum, maximum = np.minimum, np.maximum
-    center_of_mass, rnea = pin.centerOfMass, pin.rnea
-
-    start = time.perf_counter()
+    feedforward_command, add, center_of_mass = feedforward.evaluate, np.add, pin.centerOfMass
     k = 0
     for k in range(n_steps):  # noqa: B007 - k is used after the loop
-        torque_o, emg = patient_step(k, v)
-        add(torque_o, external[k], out=other)
+        row = rows[k].tolist()
+        if idle:
+            other = external[k]
+            emg = row[i_emg:]
+        else:
+            torque_o, emg_now = patient_step(k, v)
+            add(torque_o, external[k], out=other)
+            emg = emg_now.tolist()
         add(motor, other, out=total)
         a = acceleration(q, v, total)
-        zmp, fx, fz, cx, cz = ground_reaction(q, v, a, float(total[0]))
+        zmp, fx, fz, cx, cz = ground_reaction(q, v, a, total.item(0))
+        # q, v and motor are new arrays every sample (``MultibodyPlant.step``)
         angle_log[k] = q
         velocity_log[k] = v
         motor_log[k] = motor
@@ -217,11 +246,13 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
         if (zmp < lo or zmp > hi) and stop_on_loss:
             lost_at, direction = float(ref.time_s[k]), "backward" if zmp < lo else "forward"
             est_log[k] = est_log[k - 1] if k else zmp
+            log_delta(zeros)
+            log_offset(zeros)
             break
         # sensors and the estimator
         add(q, noise_q[k], out=theta_m)
         com_x_m, _, com_z_m = center_of_mass(model, meas_data, theta_m).tolist()
-        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, zmp + zmp_noise[k],
+        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, zmp + row[3],
                                       share * com_z_m + fixed_z)
         est_log[k] = p_hat
         if use_inhibitor:
@@ -233,37 +264,40 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
             else:
                 gain = 1.0 - level
         if use_posture:
-            delta, delta_rate = posture_step(x_r[k], xd_r[k], p_r[k], x_hat, p_hat, ref_q[k],
-                                             ref_v[k], offset)
-            delta_log[k] = delta
-        offset_log[k] = offset
-        # the primary loop
-        if gain == 1.0:
-            emg_in[:] = emg
-        else:
-            multiply(emg, gain, out=emg_in)
-        add(ref_q_meas[k], delta, out=angle_in)
-        angle_in -= q
-        add(ref_v_meas[k], delta_rate, out=rate_in)
-        rate_in -= v
-        runner_step()  # updates motor_cmd and offset in place
-        add(ff_q[k], delta, out=theta_ff)
-        theta_ff += offset
-        add(motor_cmd, rnea(model, ff_data, theta_ff, ff_v[k], ff_a[k]), out=command)
-        command += ff_damping[k]
-        minimum(maximum(command, minus_limit, out=command), limit, out=command)
+            delta, delta_rate = posture_advance(row[0], row[1], row[2], x_hat, p_hat,
+                                                row[i_q:i_v], row[i_v:i_meas], offset)
+        log_delta(delta)
+        log_offset(offset)
+        # the primary loop: inputs [gain y_o, theta_ref + delta - theta, theta'_ref + delta'
+        # - theta'] (the sensor noise is in the reference part of the row)
+        if gain != 1.0:
+            emg = [gain * e for e in emg]
+        errors = map(fsub, map(fadd, row[i_meas:i_ff], delta + delta_rate),
+                     q.tolist() + v.tolist())
+        write_inputs(inputs_buffer, 0, *emg, *errors)
+        runner_step()  # updates the outputs y = [u_m, theta_o] in place
+        y = outputs.tolist()
+        offset = y[n:]  # what the next postural step sees
+        # u = sat(u_m + tau_ff + D theta'_ref), the feedforward at the commanded posture
+        # theta_ref + delta + theta_o with the controller's new theta_o, into ``command``
+        write_feedforward(feedforward_inputs, 0, *row[i_ff:i_emg], *delta, *y)
+        feedforward_command()
         q, v, motor = plant_step(q, v, motor, command, other, a)
-    wall = time.perf_counter() - start
     m = k + 1
+    angle_arr, velocity_arr, motor_arr = (np.array(log[:m]) for log in (angle_log, velocity_log,
+                                                                          motor_log))
+    delta_arr = np.array(delta_log).reshape(m, n)
+    offset_arr = np.array(offset_log).reshape(m, n)
+    wall = time.perf_counter() - start
     simulated = float(ref.time_s[k]) + (dt if lost_at is None else 0.0)
     return SimulationResult(
         exercise=problem.exercise, scenario=problem.scenario, references=ref.kind,
         joint_names=robot.joint_names, support_m=problem.support_m,
         posture_control=use_posture, inhibitor=use_inhibitor, strategy=problem.strategy,
-        time_s=ref.time_s[:m], angle_rad=angle_log[:m], velocity_rad_s=velocity_log[:m],
-        motor_torque_nm=motor_log[:m], patient_torque_nm=patient.torque_log[:m],
+        time_s=ref.time_s[:m], angle_rad=angle_arr, velocity_rad_s=velocity_arr,
+        motor_torque_nm=motor_arr, patient_torque_nm=patient.torque_log[:m],
         emg_nm=patient.emg_log[:m], external_torque_nm=external[:m],
-        reference_angle_rad=ref_q[:m], delta_rad=delta_log[:m], offset_rad=offset_log[:m],
+        reference_angle_rad=ref_q[:m], delta_rad=delta_arr, offset_rad=offset_arr,
         com_m=np.column_stack([cx_log[:m], cz_log[:m]]), zmp_x_m=np.array(zmp_log[:m])[:, None],
         zmp_est_x_m=np.array(est_log[:m])[:, None], zmp_ref_x_m=ref.zmp_ref_x_m[:m],
         com_ref_x_m=ref.com_x_m[:m], ground_force_n=np.column_stack([fx_log[:m], fz_log[:m]]),
