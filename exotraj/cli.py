@@ -177,13 +177,10 @@ def _parser() -> argparse.ArgumentParser:
     from exotraj.design.commands import add_design_parser
 
     add_design_parser(sub)
-    try:
-        from exotraj.simulation.commands import add_check_parser, add_simulate_parser
-    except ImportError:  # pragma: no cover - the simulation commands are not installed
-        pass
-    else:
-        add_simulate_parser(sub)
-        add_check_parser(sub)
+    from exotraj.simulation.commands import add_check_parser, add_simulate_parser
+
+    add_simulate_parser(sub)
+    add_check_parser(sub)
     return parser
 
 

@@ -10,7 +10,6 @@ foot's centre of pressure to an edge of the stance footplate's width in single s
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -50,12 +49,10 @@ def evaluate_frontal_run(result: FrontalResult, lower_rad: np.ndarray, upper_rad
                          max_torque_nm: np.ndarray, half_width_m: float,
                          wall_time_s: float = 0.0) -> ExerciseReport:
     """The three checks of one frontal run (ranges [rad], motor limits [N m], foot [m])."""
-    view = SimpleNamespace(angle_rad=result.angle_rad, joint_names=result.joint_names,
-                           time_s=result.time_s, motor_torque_nm=result.torque_nm)
     checks = (
         check_frontal_equilibrium(result, half_width_m),
-        check_joint_limits(view, lower_rad, upper_rad),  # type: ignore[arg-type]
-        check_torque_limits(view, max_torque_nm),  # type: ignore[arg-type]
+        check_joint_limits(result, lower_rad, upper_rad),
+        check_torque_limits(result, max_torque_nm),
     )
     summary = result.summary()
     summary["zmp_margin_m"] = checks[0].value

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exotraj.checks.result import CheckResult
-from exotraj.simulation.result import SimulationResult
+from exotraj.checks.result import CheckResult, RunArrays
 
 __all__ = ["ANGLE_TOLERANCE_RAD", "check_joint_limits"]
 
@@ -19,7 +18,7 @@ ANGLE_TOLERANCE_RAD = 1e-3
 
 
 def check_joint_limits(
-    result: SimulationResult,
+    result: RunArrays,
     lower_rad: np.ndarray,
     upper_rad: np.ndarray,
     tolerance_rad: float = ANGLE_TOLERANCE_RAD,

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
-__all__ = ["CheckResult"]
+import numpy as np
+
+__all__ = ["CheckResult", "RunArrays"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,3 +29,13 @@ class CheckResult:
         object.__setattr__(self, "limit", float(self.limit))
         if not self.name or math.isnan(self.value):
             raise ValueError(f"CheckResult({self.name!r}): a name and a value are required")
+
+
+class RunArrays(Protocol):
+    """What the joint and torque checks read of a run (sagittal ``SimulationResult`` and
+    frontal ``FrontalResult`` alike): (n_samples, n_joints) arrays and the sample times."""
+
+    joint_names: tuple[str, ...]
+    time_s: np.ndarray
+    angle_rad: np.ndarray
+    motor_torque_nm: np.ndarray

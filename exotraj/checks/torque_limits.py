@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exotraj.checks.result import CheckResult
-from exotraj.simulation.result import SimulationResult
+from exotraj.checks.result import CheckResult, RunArrays
 
 __all__ = ["SATURATION_TOLERANCE", "check_torque_limits"]
 
@@ -21,7 +20,7 @@ SATURATION_TOLERANCE = 1e-3
 
 
 def check_torque_limits(
-    result: SimulationResult,
+    result: RunArrays,
     max_torque_nm: np.ndarray,
     max_ratio: float = 1.0 - SATURATION_TOLERANCE,
 ) -> CheckResult:

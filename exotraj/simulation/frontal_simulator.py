@@ -99,7 +99,7 @@ class FrontalInputs:
 class FrontalResult:
     """A frontal closed-loop run, one row per control period; arrays (n_samples, ...).
 
-    angle_rad, velocity_rad_s, torque_nm: joints (n, n_joints) [rad], [rad/s], [N m] (motor);
+    angle_rad, velocity_rad_s, motor_torque_nm: joints (n, n_joints) [rad], [rad/s], [N m] (motor);
     reference_rad: joint references; stance: "double" or the stance side per sample; com_m
     (n, 3), zmp_m (n, 2) (whole ground reaction), stance_zmp_m (n, 2), capture_point_y_m (n,),
     foot_m / foot_ref_m (n, 3) [m]; contact_force_n (n, 3) on the free foot; stance_fz_n,
@@ -117,7 +117,7 @@ class FrontalResult:
     joint_names: tuple[str, ...]
     angle_rad: np.ndarray
     velocity_rad_s: np.ndarray
-    torque_nm: np.ndarray
+    motor_torque_nm: np.ndarray
     reference_rad: np.ndarray
     stance: tuple[str, ...]
     com_m: np.ndarray
@@ -147,7 +147,7 @@ class FrontalResult:
             "time_s",
             "angle_rad",
             "velocity_rad_s",
-            "torque_nm",
+            "motor_torque_nm",
             "reference_rad",
             "com_m",
             "zmp_m",
@@ -237,7 +237,7 @@ class FrontalResult:
         for j, name in enumerate(self.joint_names):
             cols[f"{name}_rad"] = self.angle_rad[:, j]
             cols[f"{name}_rad_s"] = self.velocity_rad_s[:, j]
-            cols[f"{name}_motor_nm"] = self.torque_nm[:, j]
+            cols[f"{name}_motor_nm"] = self.motor_torque_nm[:, j]
         for i, axis in enumerate("xyz"):
             cols[f"com_{axis}_m"] = self.com_m[:, i]
         cols["zmp_x_m"], cols["zmp_y_m"] = zmp[:, 0], zmp[:, 1]
@@ -398,7 +398,7 @@ def run_frontal(
         joint_names=dyn.robot.joint_names,
         angle_rad=np.array(rows["q"]),
         velocity_rad_s=np.array(rows["v"]),
-        torque_nm=np.array(rows["tau"]),
+        motor_torque_nm=np.array(rows["tau"]),
         reference_rad=np.array(rows["ref"]),
         stance=tuple(rows["stance"]),
         com_m=np.array(rows["com"]),
