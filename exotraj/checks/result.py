@@ -35,7 +35,14 @@ class RunArrays(Protocol):
     """What the joint and torque checks read of a run (sagittal ``SimulationResult`` and
     frontal ``FrontalResult`` alike): (n_samples, n_joints) arrays and the sample times."""
 
-    joint_names: tuple[str, ...]
-    time_s: np.ndarray
-    angle_rad: np.ndarray
-    motor_torque_nm: np.ndarray
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def time_s(self) -> np.ndarray: ...
+
+    @property
+    def angle_rad(self) -> np.ndarray: ...
+
+    @property
+    def motor_torque_nm(self) -> np.ndarray: ...
