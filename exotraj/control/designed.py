@@ -6,7 +6,9 @@ patient in the device about ``plant_posture_rad`` (standing), discretised at 1 k
 The simulator (``exotraj.control.primary``) runs a ``DiscreteController`` with inputs
 w = [y_o, theta_ref - theta, theta'_ref - theta'] and outputs [u_m, theta_o].
 ``read_design`` reads and validates the two files; ``adapt_design`` turns what it read into
-that interface; ``load_designed_controller`` does both.
+that interface; ``load_designed_controller`` does both. ``read_design(..., stem=
+"controller_inhibited")`` reads the inhibited design written beside them
+(``exotraj.control.inhibited_pair``).
 
 How the design's signals are read in the nonlinear loop (documented choices):
 
@@ -47,6 +49,7 @@ from exotraj.errors import DesignError
 
 __all__ = [
     "CONTROLLER_FILES",
+    "INHIBITED_FILES",
     "SAMPLE_TIME_S",
     "ControllerFileError",
     "DesignedController",
@@ -58,6 +61,8 @@ __all__ = [
 
 #: The two files ``exotraj design`` writes in its output folder.
 CONTROLLER_FILES = ("controller.npz", "controller.json")
+#: The inhibited ([0117], stiff admittance) design it writes beside them.
+INHIBITED_FILES = ("controller_inhibited.npz", "controller_inhibited.json")
 #: The simulator's control period [s] (1 kHz), which the design must have been discretised at.
 SAMPLE_TIME_S = 1e-3
 #: The sagittal model's joints, in its order.
@@ -125,24 +130,24 @@ class DesignedController:
         return int(self.A_d.shape[0])
 
 
-def _files(path: Path) -> tuple[Path, Path]:
+def _files(path: Path, stem: str = "controller") -> tuple[Path, Path]:
     if not path.exists():
         raise ControllerFileError(
             path, "path", "missing", "the --out folder of `exotraj design` (or a file in it)"
         )
     folder = path if path.is_dir() else path.parent
-    if not path.is_dir() and path.name not in CONTROLLER_FILES:
+    if not path.is_dir() and path.name not in CONTROLLER_FILES + INHIBITED_FILES:
         raise ControllerFileError(
             path, "file name", path.name, f"a design folder or one of {', '.join(CONTROLLER_FILES)}"
         )
-    npz, doc = (folder / name for name in CONTROLLER_FILES)
+    npz, doc = folder / f"{stem}.npz", folder / f"{stem}.json"
     for file in (npz, doc):
         if not file.is_file():
             raise ControllerFileError(
                 file,
                 "file",
                 "missing",
-                "the controller.npz and controller.json that `exotraj design --out DIR` writes",
+                f"the {stem}.npz and {stem}.json that `exotraj design --out DIR` writes",
             )
     return npz, doc
 
@@ -183,12 +188,14 @@ def read_design(
     path: Path | str,
     joint_names: tuple[str, ...] = SAGITTAL_JOINT_NAMES,
     sample_time_s: float = SAMPLE_TIME_S,
+    stem: str = "controller",
 ) -> DesignedController:
     """Read and validate the design in ``path`` (the ``--out`` folder of ``exotraj design`` or
     either of its two controller files) for a model with ``joint_names`` run every
-    ``sample_time_s`` [s]. Every problem raises ``ControllerFileError`` naming the file, the
-    field, the value and what was expected."""
-    npz_path, json_path = _files(Path(path))
+    ``sample_time_s`` [s]; ``stem="controller_inhibited"`` reads the inhibited design beside
+    it. Every problem raises ``ControllerFileError`` naming the file, the field, the value and
+    what was expected."""
+    npz_path, json_path = _files(Path(path), stem)
     try:
         with np.load(npz_path, allow_pickle=False) as archive:
             data = {key: archive[key] for key in archive.files}

@@ -7,7 +7,11 @@ input (the message names the option, the value and what is allowed). Progress go
 
 Files, written atomically in ``--out`` (default ``out/design_<form>``): ``controller.npz`` and
 ``controller.json`` (continuous and 1 kHz discrete A, B, C, D; input and output names; the
-plant and the requirements; gamma and the verified norms), Fig. 8-11 as PNG, ``report.md``.
+plant and the requirements; gamma and the verified norms), Fig. 8-11 as PNG, ``report.md``;
+beside them the inhibited design of [0117] (``controller_inhibited.npz`` / ``.json``: k_o x
+``--inhibited-stiffness-factor`` (3), beta_o x its square root, designed and verified the same
+way; a failed verification of it exits 1 too; ``--no-inhibited-design`` skips it).
+``--schedule-exercise NAME`` designs a posture schedule instead (``schedule_command``).
 """
 
 from __future__ import annotations
@@ -64,7 +68,31 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         metavar=("ANKLE", "KNEE", "HIP"),
         help="design posture: ankle_pitch, knee_pitch, hip_pitch [deg] (default standing, 0 0 "
-        "0; e.g. 25 -100 120, the seated squat, for the sit-stand exercises)",
+        "0; e.g. 25 -100 120, the seated squat, for the sit-stand exercises); --plane frontal: "
+        "stance ankle roll, stance hip roll, free hip roll [deg], the start of the balanced "
+        "single-stance posture (default weight_shift's, 8 -8 8)",
+    )
+    p.add_argument(
+        "--inhibited-stiffness-factor",
+        type=float,
+        default=3.0,
+        metavar="F",
+        help="the inhibited design of [0117], written beside the nominal one as "
+        "controller_inhibited.npz/.json: k_o x F, beta_o x sqrt(F) (F > 1; default 3)",
+    )
+    p.add_argument(
+        "--no-inhibited-design",
+        action="store_true",
+        help="do not design the inhibited variant (the inhibitor then ramps the EMG input)",
+    )
+    p.add_argument(
+        "--schedule-exercise",
+        default=None,
+        metavar="EXERCISE",
+        help="design at every distinct keyframe posture of this shipped sagittal exercise, "
+        "with its compliance and patient, measure the schedule's coverage along its planned "
+        "reference, and write the posture-scheduled controller (schedule.json + one folder "
+        "per posture) for `exotraj simulate|check --controller DIR`",
     )
     p.add_argument("--order", type=int, default=12, help="controller order (<= 12 for 1 kHz)")
     p.add_argument(
@@ -103,16 +131,21 @@ def _say(message: str) -> None:
 def run_design(args: argparse.Namespace) -> int:
     """The ``design`` command; see the module docstring for the exit codes."""
     if args.plane == "frontal":
-        print(
-            "exotraj design: error: --plane frontal is not implemented yet (the Fig. 12 "
-            "extended system); use --plane sagittal",
-            file=sys.stderr,
-        )
-        return EXIT_INVALID
+        from exotraj.design.frontal_commands import run_frontal_design
+
+        return run_frontal_design(args)
     n = 3
     k = _per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", n)
     b = _per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", n)
     if k is None or b is None:
+        return EXIT_INVALID
+    factor = args.inhibited_stiffness_factor
+    if not args.no_inhibited_design and not (np.isfinite(factor) and factor > 1):
+        print(
+            f"exotraj design: error: --inhibited-stiffness-factor {factor:g}: expected a "
+            "factor > 1 (the inhibited admittance is stiffer), or --no-inhibited-design",
+            file=sys.stderr,
+        )
         return EXIT_INVALID
     if not 2 <= args.order <= 12 or args.order % 2:
         print(
@@ -121,6 +154,10 @@ def run_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
+    if args.schedule_exercise is not None:
+        from exotraj.design.schedule_command import run_schedule
+
+        return run_schedule(args)
     from exotraj.design.pipeline import (
         build_system,
         check_design,
@@ -140,6 +177,16 @@ def run_design(args: argparse.Namespace) -> int:
         system = build_system(problem, args.form)
         nlp = SynthesisOptions(order=args.order) if args.nlp else None
         result, tried = design_controller(system, args.order, nlp, _say)
+        stiff = None
+        if not args.no_inhibited_design:
+            _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
+            t_stiff = time.perf_counter()
+            s_problem = prepare_sagittal(
+                args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
+            )
+            s_system = build_system(s_problem, args.form)
+            s_result, _ = design_controller(s_system, args.order, nlp, _say)
+            stiff = (s_system, s_result, time.perf_counter() - t_stiff)
     except ExotrajError as err:
         print(f"exotraj design: error: {err}", file=sys.stderr)
         return EXIT_INVALID
@@ -147,12 +194,43 @@ def run_design(args: argparse.Namespace) -> int:
     dc = dc_admittance(system, controller)
     problems = check_design(result)
     summary = _summary(system, result, dc, problems, time.perf_counter() - t0)
+    stiff_summary = None
+    if stiff is not None:
+        s_system, s_result, s_time = stiff
+        s_dc = dc_admittance(s_system, (s_result.A, s_result.B, s_result.C, s_result.D))
+        s_problems = check_design(s_result)
+        stiff_summary = _summary(s_system, s_result, s_dc, s_problems, s_time) | {
+            "inhibited": {
+                "stiffness_factor": factor,
+                "viscosity_factor": float(np.sqrt(factor)),
+                "nominal_stiffness_nm_rad": k.tolist(),
+                "nominal_viscosity_nms_rad": b.tolist(),
+            }
+        }
+        summary["inhibited_design"] = {
+            key: stiff_summary[key]
+            for key in (
+                "hinf_norm",
+                "hinf_norm_discrete",
+                "reference_gamma",
+                "dc_admittance_rad_per_nm",
+                "desired_dc_admittance_rad_per_nm",
+                "stable_over_inertia_spread",
+                "design_time_s",
+                "verification_problems",
+            )
+        } | {"stiffness_factor": factor, "files": list(_INHIBITED_FILES)}
+        problems = problems + [f"inhibited design: {line}" for line in s_problems]
     out = args.out or Path("out") / f"design_{args.form}"
     _say(f"writing {out}")
     with atomic_directory(out) as tmp:
         _write_controller(tmp, system, result, summary)
         plot_design(system, controller, tmp)
-        (tmp / "report.md").write_text(_report(system, result, dc, problems, tried, summary))
+        report = _report(system, result, dc, problems, tried, summary)
+        if stiff is not None and stiff_summary is not None:
+            _write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
+            report += _inhibited_report(stiff_summary)
+        (tmp / "report.md").write_text(report)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -197,7 +275,40 @@ def _requirements_dict(req) -> dict:
     return {f.name: np.asarray(getattr(req, f.name)).tolist() for f in fields(req)}
 
 
-def _write_controller(tmp: Path, system, result, summary: dict) -> None:
+def _inhibited_report(s: dict) -> str:
+    f = s["inhibited"]["stiffness_factor"]
+    rows = "\n".join(
+        f"| {name} | {k:g} | {1 / k:.6f} | {a:.6f} | {20 * np.log10(a * k):+.2f} |"
+        for name, k, a in zip(
+            s["joint_names"],
+            1.0 / np.array(s["desired_dc_admittance_rad_per_nm"]),
+            s["dc_admittance_rad_per_nm"],
+            strict=True,
+        )
+    )
+    status = (
+        "passes"
+        if not s["verification_problems"]
+        else "FAILS: " + "; ".join(s["verification_problems"])
+    )
+    return f"""
+## Inhibited design ([0117]): controller_inhibited.npz / .json
+
+The stiff admittance the inhibitor blends in near the equilibrium limits: k_o x {f:g},
+beta_o x {np.sqrt(f):.4g}, designed and verified like the nominal one. Verification: {status}.
+Verified norm {s["hinf_norm"]:.4f} (full order {s["reference_gamma"]:.4f}), 1 kHz
+{s["hinf_norm_discrete"]:.4f}, design time {s["design_time_s"]:.2f} s.
+
+| joint | k_o [N m/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | error [dB] |
+| --- | --- | --- | --- | --- |
+{rows}
+"""
+
+
+_INHIBITED_FILES = ("controller_inhibited.npz", "controller_inhibited.json")
+
+
+def _write_controller(tmp: Path, system, result, summary: dict, stem: str = "controller") -> None:
     nz, nw = system.n_z, system.n_w
     names = {
         "input_names": list(system.output_names[nz:]),
@@ -215,7 +326,7 @@ def _write_controller(tmp: Path, system, result, summary: dict) -> None:
         "plant_posture_rad": plant.posture_rad,
     }
     np.savez(
-        tmp / "controller.npz",
+        tmp / f"{stem}.npz",
         sample_time_s=result.sample_time_s,
         **mats,
         **plant_mats,
@@ -237,7 +348,7 @@ def _write_controller(tmp: Path, system, result, summary: dict) -> None:
         "requirements": _requirements_dict(system.requirements),
         **summary,
     }
-    (tmp / "controller.json").write_text(json.dumps(doc, indent=1))
+    (tmp / f"{stem}.json").write_text(json.dumps(doc, indent=1))
 
 
 def _report(system, result, dc, problems, tried, summary) -> str:

@@ -94,7 +94,7 @@ def loop_sensitivities(
     c_p[:, :n] = np.eye(n)
     p = frequency_response(a_p, b_p, c_p, np.zeros((n, n)), omega)
     th, thd = system.group("theta_error"), system.group("theta_dot_meas")
-    k_cols = np.r_[np.arange(th.start, th.stop), np.arange(thd.start, thd.stop)] - system.n_z
+    k_cols = np.r_[np.arange(th.start, th.stop), np.arange(thd.start, thd.stop)]  # within y
     k = (
         frequency_response(a_k, b_k[:, k_cols], c_k, d_k[:, k_cols], omega)
         if a_k.size

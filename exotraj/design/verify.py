@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import control
@@ -80,8 +81,18 @@ def _hinf_norm(a, b, c, d, dt: float | None = None) -> float:
 
 
 def _scaled_plant(plant: JointSpacePlant, scale: float) -> JointSpacePlant:
-    return JointSpacePlant(plant.joint_names, plant.posture_rad, scale * plant.mass_matrix,
-                           plant.damping, plant.gravity_stiffness, plant.motor_time_constant_s)
+    # dataclasses.replace keeps the plant's type (e.g. the frontal plant's foot Jacobian).
+    return dataclasses.replace(plant, mass_matrix=scale * plant.mass_matrix)
+
+
+def _scaled_system(system: ExtendedSystem, scale: float) -> ExtendedSystem:
+    """``system`` rebuilt with the mass matrix scaled by ``scale`` (any form)."""
+    plant = _scaled_plant(system.plant, scale)
+    if system.form == "frontal":
+        from exotraj.design.frontal_system import build_frontal_system
+
+        return build_frontal_system(plant, system.requirements)
+    return build_extended_system(plant, system.requirements, system.form)
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,8 +174,7 @@ def verify_design(system: ExtendedSystem, controller: tuple[np.ndarray, ...], ga
 
     abscissa = []
     for scale in INERTIA_SCALES:
-        spread = build_extended_system(_scaled_plant(system.plant, scale), system.requirements,
-                                       system.form)
+        spread = _scaled_system(system, scale)
         abscissa.append(np.linalg.eigvals(close_loop(spread, a_k, b_k, c_k, d_k)[0]).real.max())
 
     dt = SAMPLE_TIME_S

@@ -14,9 +14,12 @@ files are still written, to look at), 2 invalid input. Invalid input raises an
   foot by COG and capture point, joint ranges, torques); prints the table, optionally JSON and
   JUnit XML.
 - ``--controller DIR`` (both): the sagittal runs use the controller ``exotraj design`` wrote in
-  DIR (``exotraj.control.designed.load_designed_controller``) instead of the default law, with
-  the design's compliance; frontal runs keep their own controllers (naming a frontal exercise
-  with it is invalid input). A bad file is invalid input (exit 2).
+  DIR (``exotraj.control.inhibited_pair.load_designed_pair``: with the inhibited design beside it,
+  both run in parallel and the inhibitor's level blends their outputs) instead of the default
+  law, with the design's compliance; a folder with ``schedule.json`` (``exotraj design
+  --schedule-exercise``) runs as the posture-scheduled controller
+  (``exotraj.control.scheduled``). Frontal runs keep their own controllers (naming a frontal
+  exercise with it is invalid input). A bad file is invalid input (exit 2).
 """
 
 from __future__ import annotations
@@ -143,40 +146,78 @@ def simulate_and_check(
     settings: SimulationSettings,
     options: ScenarioOptions,
     exoskeleton: Exoskeleton,
-    controller: DiscreteController | None = None,
+    controller: DiscreteController | Any | None = None,
+    inhibited_controller: DiscreteController | None = None,
 ) -> tuple[SimulationProblem, SimulationResult, ExerciseReport, dict[str, float]]:
     """Build, simulate and check one run: (problem, result, report, timings [s]).
-    ``controller`` replaces the default primary law (e.g. ``load_designed_controller``)."""
+    ``controller`` replaces the default primary law (e.g. ``load_designed_pair``'s nominal,
+    with its ``inhibited_controller``, or a ``ScheduledController``)."""
     t0 = time.perf_counter()
     problem = build_problem(protocol, patient, scenario, references, options, exoskeleton)
     t1 = time.perf_counter()
-    result = simulate(problem, settings, controller=controller)
+    result = simulate(problem, settings, controller=controller,
+                      inhibited_controller=inhibited_controller)
     t2 = time.perf_counter()
     robot = problem.robot
     report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm, t2 - t0)
     return problem, result, report, {"build_s": t1 - t0, "simulate_s": t2 - t1}
 
 
-def _load_controller(args: argparse.Namespace) -> tuple[DiscreteController, Any] | None:
-    """(the adapted controller, what was read) of ``--controller``, or None without it."""
+def _load_controller(args: argparse.Namespace) -> tuple[Any, Any, Any] | None:
+    """(the controller, what was read, the inhibited variant or None) of ``--controller``, or
+    None without it: a posture schedule (``schedule.json`` in the folder) as a
+    ``ScheduledController`` (what was read: itself), else the design with its inhibited
+    design if the folder has one (``load_designed_pair``)."""
     path = getattr(args, "controller", None)
     if path is None:
         return None
-    from exotraj.control.designed import adapt_design, read_design
+    from exotraj.control.designed import read_design
+    from exotraj.control.inhibited_pair import load_designed_pair
+    from exotraj.control.scheduled import is_schedule_folder, load_scheduled_controller
 
-    design = read_design(path)
-    return adapt_design(design), design
+    if is_schedule_folder(path):
+        scheduled = load_scheduled_controller(path)
+        return scheduled, scheduled, None
+    nominal, inhibited = load_designed_pair(path)
+    return nominal, read_design(path), inhibited
 
 
-def _designed_metadata(design: Any, protocol: Protocol) -> dict[str, object]:
+def _nominal_design(loaded: Any) -> Any:
+    """The (first) design of what ``_load_controller`` read: its compliance is the run's."""
+    return loaded.designs[0] if hasattr(loaded, "designs") else loaded
+
+
+def _inhibition_text(loaded: Any) -> str:
+    if hasattr(loaded, "designs"):
+        return (
+            f"posture schedule of {len(loaded.designs)} designs from {loaded.source} "
+            "(exotraj.control.scheduled: run in parallel, outputs blended by the measured "
+            f"{SAGITTAL_SCHEDULING_NAMES[loaded.joint_index]} angle); the inhibitor "
+            + ("blends each with its inhibited design" if loaded.inhibited
+               else "ramps the EMG input (no inhibited designs)")
+        )
+    return ""
+
+
+#: The sagittal model's joints (the scheduling joint is one of them).
+SAGITTAL_SCHEDULING_NAMES = ("ankle_pitch", "knee_pitch", "hip_pitch")
+
+
+def _designed_metadata(loaded: Any, protocol: Protocol, inhibited: bool = False
+                       ) -> dict[str, object]:
+    design = _nominal_design(loaded)
     same = bool(
         np.allclose(design.stiffness_nm_rad, protocol.stiffness_nm_rad)
         and np.allclose(design.viscosity_nms_rad, protocol.viscosity_nms_rad)
     )
+    inhibition = (
+        "the inhibitor blends it with the inhibited design beside it (controller_inhibited, "
+        "run in parallel)" if inhibited else "the inhibitor ramps its EMG input (no stiff variant)"
+    )
     return {
-        "primary": f"designed H-infinity controller from {design.source} "
-        "(exotraj.control.designed: EMG + joint feedback, theta_o = y_o / (k_o + beta_o s)) "
-        "+ inverse-dynamics feedforward; the inhibitor ramps its EMG input (no stiff variant)",
+        "primary": _inhibition_text(loaded) or f"designed H-infinity controller from "
+        f"{design.source} (exotraj.control.designed: EMG + joint feedback, theta_o = y_o / "
+        f"(k_o + beta_o s)) + inverse-dynamics feedforward; {inhibition}",
         "design": {
             "form": design.form,
             "hinf_norm": design.hinf_norm,
@@ -185,11 +226,24 @@ def _designed_metadata(design: Any, protocol: Protocol) -> dict[str, object]:
             "viscosity_nms_rad": design.viscosity_nms_rad.tolist(),
             "dc_admittance_rad_per_nm": design.dc_admittance_rad_per_nm.tolist(),
             "protocol_compliance_replaced": not same,
-        },
+        }
+        | (
+            {
+                "schedule": {
+                    "scheduling_joint": SAGITTAL_SCHEDULING_NAMES[loaded.joint_index],
+                    "node_angles_rad": loaded.node_rad.tolist(),
+                    "postures_rad": [d.posture_rad.tolist() for d in loaded.designs],
+                    "inhibited_designs": bool(loaded.inhibited),
+                }
+            }
+            if hasattr(loaded, "designs")
+            else {"inhibited_design": inhibited}
+        ),
     }
 
 
-def _compliance_note(design: Any, protocol: Protocol) -> None:
+def _compliance_note(loaded: Any, protocol: Protocol) -> None:
+    design = _nominal_design(loaded)
     if not (
         np.allclose(design.stiffness_nm_rad, protocol.stiffness_nm_rad)
         and np.allclose(design.viscosity_nms_rad, protocol.viscosity_nms_rad)
@@ -267,6 +321,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         _options(args),
         exo,
         None if loaded is None else loaded[0],
+        None if loaded is None else loaded[2],
     )
     t0 = time.perf_counter()
     metadata: dict[str, object] = {
@@ -286,7 +341,8 @@ def run_simulate(args: argparse.Namespace) -> int:
             "table": patient.table,
         },
         "controller": _controller_metadata(settings)
-        | ({} if loaded is None else _designed_metadata(loaded[1], protocol)),
+        | ({} if loaded is None
+           else _designed_metadata(loaded[1], protocol, loaded[2] is not None)),
         "checks": report.to_json()["checks"],
         "timings_s": timings,
     }
@@ -393,6 +449,7 @@ def run_check(args: argparse.Namespace) -> int:
                 ScenarioOptions(),
                 exo,
                 None if loaded is None else loaded[0],
+                None if loaded is None else loaded[2],
             )
         reports.append(report)
         margin = report.checks[0].value

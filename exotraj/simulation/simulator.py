@@ -10,7 +10,8 @@ Each control sample (1 kHz by default) of ``simulate``:
 3. the sensors: joint angles and velocities (encoder noise), the ZMP (force-sensor noise), the
    COG from the kinematics of the measured angles;
 4. the Kalman filter estimates the COG state and the ZMP; the inhibitor watches p^; the
-   postural loop (when on) gives delta theta_ref from the preview reference;
+   postural loop (when on) gives delta theta_ref from the preview reference; a posture-scheduled
+   controller (``exotraj.control.scheduled``) sets its blend weights from the measured angles;
 5. the primary controller (``DiscreteController``) gets [inhibitor gain x y_o, theta_ref +
    delta - theta, theta'_ref + delta' - theta'] and adds the reference feedforward at the
    commanded posture theta_ref + delta + theta_o; the command is saturated at the motor limits;
@@ -45,6 +46,7 @@ from exotraj.control import (
     ReferenceFeedforward,
     design_admittance_controller,
 )
+from exotraj.control.scheduled import ScheduledController, ScheduledRunner
 from exotraj.errors import ExotrajError
 from exotraj.model import Robot
 from exotraj.simulation.patient_model import BellTorque, MuscleSettings, PatientModel, bell_profile
@@ -127,10 +129,12 @@ def build_controllers(problem: SimulationProblem, settings: SimulationSettings
 
 
 def simulate(problem: SimulationProblem, settings: SimulationSettings | None = None,
-             controller: DiscreteController | None = None,
+             controller: DiscreteController | ScheduledController | None = None,
              inhibited_controller: DiscreteController | None = None) -> SimulationResult:
     """Run the closed loop (module docstring). ``controller`` replaces the default primary law
-    (e.g. the designed H-infinity controller); it must be sampled at the reference's rate."""
+    (e.g. the designed H-infinity controller, or a ``ScheduledController``: its weights are set
+    every sample from the measured joint angles, before the primary step); it must be sampled
+    at the reference's rate."""
     settings = settings or SimulationSettings()
     robot, ref = problem.robot, problem.reference
     dt, n_steps, n = ref.dt_s, ref.n_samples, robot.nq
@@ -138,7 +142,9 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
         controller, inhibited_controller = build_controllers(problem, settings)
     # With an inhibited variant, the inhibitor's level blends the two laws; without one, it
     # ramps the EMG input of the controller down instead.
-    has_variant = inhibited_controller is not None
+    scheduled = isinstance(controller, ScheduledController)
+    has_variant = inhibited_controller is not None or (
+        isinstance(controller, ScheduledController) and bool(controller.inhibited))
     if abs(controller.dt_s - dt) > 1e-12:
         raise ExotrajError(f"controller sampled every {controller.dt_s} s, the references "
                            f"every {dt} s: they must agree")
@@ -147,7 +153,8 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     pushes = bell_profile(problem.patient_pushes, robot.joint_names, ref.time_s)
     external = bell_profile(problem.disturbances, robot.joint_names, ref.time_s)
     patient = PatientModel(settings.muscle, problem.intention, pushes, dt, rng)
-    runner = ControllerRunner(controller, inhibited_controller)
+    runner = (controller.make_runner() if isinstance(controller, ScheduledController)
+              else ControllerRunner(controller, inhibited_controller))
     estimator = CartTableEstimator(settings.estimator)
     posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt)
     inhibitor = Inhibitor(settings.inhibition, problem.support_m, dt)
@@ -224,6 +231,7 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
                                                  plant.step)
     patient_step, estimate, posture_advance = patient.step, estimator.update, posture.advance
     inhibit, runner_step, set_inhibition = inhibitor.update, runner.step, runner.set_inhibition
+    schedule = runner.schedule if isinstance(runner, ScheduledRunner) else None
     feedforward_command, add, center_of_mass = feedforward.evaluate, np.add, pin.centerOfMass
     k = 0
     for k in range(n_steps):  # noqa: B007 - k is used after the loop
@@ -255,6 +263,8 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
         x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, zmp + row[3],
                                       share * com_z_m + fixed_z)
         est_log[k] = p_hat
+        if scheduled:  # the posture schedule's weights from the measured angles
+            schedule(theta_m)  # type: ignore[misc]
         if use_inhibitor:
             on, level = inhibit(p_hat)
             inh_log[k] = on

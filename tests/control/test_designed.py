@@ -7,12 +7,19 @@ by the command's own file writer. Numbers measured when these tests were written
 75 kg / 1.75 m patient, k_o 150 N m/rad, beta_o 30 N m s/rad on every joint):
 
 - quiet_standing, standing design: ZMP -0.0051..+0.0144 m (default law -0.0029..+0.0116).
-- sit_stand_cycle, standing design: equilibrium LOST backward at 4.644 s (ZMP -0.052 m). The
-  frozen linearization along the reference says why: the standing design's closed loop has a
-  pole with real part > 0 from t ~ 2.1 s (q ~ [0.24, -0.73, 1.2] rad) on, +3.15 rad/s at
-  15.8 rad/s at the squat, where the mass matrix is 0.36..22.5 x the design's (generalized
-  eigenvalues), far outside the verified 0.7..1.3 spread. A design at the squat is stable at
-  every posture of the exercise and keeps the ZMP in -0.035..+0.123 m.
+- sit_stand_cycle, standing design (with its inhibited pair): equilibrium LOST backward
+  (4.644 s with the EMG ramp alone). The frozen linearization along the reference says why:
+  the standing design's closed loop has a pole with real part > 0 from t ~ 2.1 s (q ~ [0.24,
+  -0.73, 1.2] rad) on, +3.15 rad/s at 15.8 rad/s at the squat, where the mass matrix is
+  0.36..22.5 x the design's (generalized eigenvalues), far outside the verified 0.7..1.3
+  spread. A design at the squat is stable at every posture of the exercise and keeps the ZMP
+  in -0.035..+0.123 m; so does the posture schedule (tests/control/test_scheduled.py).
+- the inhibited pair ([0117]): ``exotraj design`` writes controller_inhibited.* (k_o x 3,
+  beta_o x sqrt 3; DC admittance -1.93, -1.95, -1.50 dB from 1 / (3 k_o)). Patient ankle push
+  -20 N m (bell 1 s at 2 s) in limits_of_equilibrium: the pair keeps the ZMP (min -0.0385 m,
+  inhibitor on 7.5 % of the run); the same run without the inhibitor is lost backward at
+  3.097 s (seeds 0-3). At -30 N m the pair is lost (2.728 s) where the EMG ramp alone keeps it
+  (-0.045 m): the stiffening returns the ankle, which moves the ZMP back.
 - static admittance, -10 N m knee step in quiet standing (postural loop on): knee deflection
   theta - theta_ref - delta / C_o = 4.647e-3 rad/(N m) against the design's DC admittance
   4.649e-3 in controller.json and 1 / k_o = 6.667e-3 (-3.1 dB); without the gravity-offset
@@ -243,19 +250,31 @@ def test_quiet_standing_keeps_the_zmp_with_the_designed_controller(standing, exo
     _zmp_in_support(result)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the standing design is unstable at the seated squat: "
-    "frozen-linearization pole +3.15 rad/s at 15.8 rad/s, inertia 0.36..22.5 x "
-    "the design's; equilibrium lost backward at 4.644 s (ZMP -0.052 m)",
-)
-def test_sit_stand_cycle_keeps_the_zmp_with_the_standing_design(standing, exo) -> None:
-    result = simulate(
-        _problem("sit_stand_cycle", exo),
-        SimulationSettings(),
-        controller=load_designed_controller(standing),
-    )
-    _zmp_in_support(result)
+def test_standing_design_alone_loses_the_sit_stand_cycle_where_its_loop_is_unstable(
+    standing, exo
+) -> None:
+    """Physics says the standing design alone cannot hold the seated squat: along the
+    reference its frozen-linearization loop turns unstable (the standing design's mass matrix
+    is left far behind), and the nonlinear loop is lost backward after that, not before.
+    (What holds the exercise: a design at the squat, below, or the posture schedule,
+    tests/control/test_scheduled.py.)"""
+    from exotraj.control.inhibited_pair import load_designed_pair
+    from exotraj.design.coverage import loop_abscissa
+
+    problem = _problem("sit_stand_cycle", exo)
+    nominal, inhibited = load_designed_pair(standing)
+    result = simulate(problem, SimulationSettings(), nominal, inhibited)
+    assert result.lost_at_s is not None and result.lost_direction == "backward"
+    doc = json.loads((standing / "controller.json").read_text())
+    controller = tuple(np.array(doc[k]) for k in ("A", "B", "C", "D"))
+    ref = problem.reference
+    unstable = [
+        ref.time_s[i]
+        for i in range(0, ref.n_samples, 20)
+        if loop_abscissa(linearize(problem.robot, ref.angle_rad[i]), controller) > 0
+    ]
+    assert unstable, "the standing design was expected to lose the squat"
+    assert unstable[0] < result.lost_at_s  # measured 2.1 s then 4.6 s
 
 
 def _max_real_pole(design_dir: Path, robot, posture: np.ndarray) -> float:
@@ -335,3 +354,108 @@ def test_static_knee_admittance_is_the_designs(standing, exo) -> None:
         problem, load_designed_controller(standing, feedforward_offset_correction=False)
     )
     assert abs(raw / designed - 1) > CORRECTION_EFFECT  # the feedforward's K theta_o counts
+
+
+# --- the inhibited design ([0117]) -----------------------------------------------------------
+
+#: The inhibited design's DC admittance must be 1 / (factor k_o) within this (the brief).
+INHIBITED_DC_TOLERANCE_DB = 3.0
+#: The patient's ankle push that brings the ZMP to the inhibitor's threshold in the lean of
+#: limits_of_equilibrium [N m] (a backward push: the ZMP goes toward the heel) and its bell.
+ANKLE_PUSH_NM, ANKLE_PUSH_START_S, ANKLE_PUSH_S = -20.0, 2.0, 1.0
+
+
+def test_design_writes_the_inhibited_design_beside_the_nominal(standing) -> None:
+    from exotraj.control.inhibited_pair import read_inhibited_design
+
+    nominal = read_design(standing)
+    stiff = read_inhibited_design(standing, nominal)
+    doc = json.loads((standing / "controller_inhibited.json").read_text())
+    factor = doc["inhibited"]["stiffness_factor"]
+    assert factor == 3.0 and not doc["verification_problems"]
+    np.testing.assert_allclose(stiff.stiffness_nm_rad, factor * nominal.stiffness_nm_rad)
+    np.testing.assert_allclose(stiff.viscosity_nms_rad, np.sqrt(factor) * nominal.viscosity_nms_rad)
+    error_db = 20 * np.log10(stiff.dc_admittance_rad_per_nm * stiff.stiffness_nm_rad)
+    assert np.all(np.abs(error_db) < INHIBITED_DC_TOLERANCE_DB), error_db
+    summary = json.loads((standing / "controller.json").read_text())
+    assert summary["inhibited_design"]["files"] == [
+        "controller_inhibited.npz",
+        "controller_inhibited.json",
+    ]
+    assert "## Inhibited design ([0117])" in (standing / "report.md").read_text()
+
+
+def test_parallel_pair_blends_the_outputs_of_both_designs(standing) -> None:
+    """ControllerRunner on the pair at level s gives (1 - s) y_0 + s y_1 of the two designs,
+    each stepped alone on the same inputs: both states run whatever s is."""
+    from exotraj.control import ControllerRunner
+    from exotraj.control.inhibited_pair import load_designed_pair, read_inhibited_design
+
+    nominal, inhibited = load_designed_pair(standing)
+    alone = (
+        adapt_design(read_design(standing)),
+        adapt_design(read_inhibited_design(standing, read_design(standing))),
+    )
+    runner = ControllerRunner(nominal, inhibited)
+    runner.reset()
+    rng = np.random.default_rng(3)
+    states = [np.zeros(c.n_states) for c in alone]
+    for k in range(300):
+        s = 0.5 - 0.5 * np.cos(np.pi * k / 299)  # a smooth ramp 0 -> 1
+        runner.set_inhibition(s)
+        w = rng.normal(size=9)
+        runner.inputs[:] = w
+        y = runner.step().copy()
+        ys = []
+        for i, c in enumerate(alone):
+            ys.append(c.C @ states[i] + c.D @ w)
+            states[i] = c.A @ states[i] + c.B @ w
+        np.testing.assert_allclose(y, (1 - s) * ys[0] + s * ys[1], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("how", "match"),
+    [
+        ("flag", r"controller_inhibited.json: inhibited = None: expected \{'stiffness_factor'"),
+        ("softer", r"requirements.stiffness_nm_rad = \[100.0, 450.0, 450.0\]: expected stiffer"),
+    ],
+)
+def test_bad_inhibited_designs_are_refused(standing, tmp_path, how, match) -> None:
+    from exotraj.control.inhibited_pair import load_designed_pair
+
+    dst = tmp_path / "pair"
+    shutil.copytree(standing, dst)
+    doc_path = dst / "controller_inhibited.json"
+    doc = json.loads(doc_path.read_text())
+    if how == "flag":
+        del doc["inhibited"]
+    else:
+        doc["requirements"]["stiffness_nm_rad"][0] = 100.0
+    doc_path.write_text(json.dumps(doc))
+    with pytest.raises(ControllerFileError, match=match):
+        load_designed_pair(dst)
+
+
+def test_inhibitor_fires_with_the_designed_pair_and_keeps_the_zmp(standing, exo) -> None:
+    """A patient ankle push during the forward lean of limits_of_equilibrium brings the ZMP to
+    the inhibitor's threshold: with the designed pair blended by the inhibitor's level the ZMP
+    is kept; the same run without the inhibitor is lost backward."""
+    from exotraj.control.inhibited_pair import load_designed_pair
+
+    design = read_design(standing)
+    problem = _problem(
+        "limits_of_equilibrium",
+        exo,
+        stiffness_nm_rad=design.stiffness_nm_rad,
+        viscosity_nms_rad=design.viscosity_nms_rad,
+        patient_pushes=(
+            BellTorque("ankle_pitch", ANKLE_PUSH_NM, ANKLE_PUSH_START_S, ANKLE_PUSH_S),
+        ),
+    )
+    nominal, inhibited = load_designed_pair(standing)
+    assert inhibited is not None
+    kept = simulate(problem, SimulationSettings(), nominal, inhibited)
+    _zmp_in_support(kept)
+    assert kept.inhibitor_on.any()
+    lost = simulate(problem, SimulationSettings(inhibitor=False), nominal, inhibited)
+    assert lost.lost_at_s is not None and lost.lost_direction == "backward"

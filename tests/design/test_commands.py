@@ -86,7 +86,22 @@ def test_redesign_is_fast(json_run):
             "--stiffness-nm-rad 100 200: got 2 values, expected 1",
         ),
         (["--viscosity-nms-rad", "-3"], "--viscosity-nms-rad -3: expected values > 0"),
-        (["--plane", "frontal"], "not implemented yet"),
+        (
+            ["--plane", "frontal", "--form", "impedance"],
+            "--form impedance with --plane frontal: only the admittance form",
+        ),
+        (
+            ["--plane", "frontal", "--stiffness-nm-rad", "1", "2", "3"],
+            "got 3 values, expected 1 (all joints) or 2 (one per joint)",
+        ),
+        (
+            ["--plane", "frontal", "--schedule-exercise", "sit_stand_cycle"],
+            "--schedule-exercise sit_stand_cycle with --plane frontal",
+        ),
+        (
+            ["--plane", "frontal", "--posture-deg", "40", "0", "0"],
+            "start posture: right_ankle_roll = 40.00 deg is outside its range",
+        ),
         (["--order", "13"], "--order 13"),
         (["--mass-kg", "500"], "mass_kg"),
         (["--posture-deg", "25", "20", "120"], "knee_pitch = 20.00 deg is outside its range"),
@@ -107,3 +122,50 @@ def test_design_at_the_seated_squat_linearizes_there(tmp_path):
     np.testing.assert_allclose(plant["plant_posture_rad"], np.radians([25.0, -100.0, 120.0]))
     summary = json.loads((out / "controller.json").read_text())
     assert summary["closed_loop_stable"] and summary["stable_over_inertia_spread"]
+
+
+FRONTAL_KEYS = (
+    "dc_foot_admittance_m_per_nm",
+    "desired_dc_foot_admittance_m_per_nm",
+    "actuated_joint_names",
+    "posture_deg",
+    "controllability",
+)
+
+
+@pytest.fixture(scope="module")
+def frontal_run(tmp_path_factory):
+    import contextlib
+    import io
+
+    out = tmp_path_factory.mktemp("frontal") / "d"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = run(["design", "--plane", "frontal", "--out", str(out), "--json"])
+    return code, json.loads(buf.getvalue()), out
+
+
+def test_frontal_design_writes_the_files_with_the_same_keys(frontal_run):
+    """--plane frontal: exit 0, the sagittal JSON keys (hip admittances) plus the foot's, the
+    frontal Fig. 8-11, and a controller from y = [EMG of 2 hips, 3 angles, 3 rates] to the 2
+    hip velocity commands."""
+    from exotraj.plots.frontal_design_plots import FRONTAL_FIGURE_FILES
+
+    code, summary, out = frontal_run
+    assert code == EXIT_OK
+    for key in JSON_KEYS + FRONTAL_KEYS:
+        assert key in summary, key
+    for name in ("controller.npz", "controller.json", "report.md", *FRONTAL_FIGURE_FILES):
+        assert (out / name).is_file(), name
+    doc = json.loads((out / "controller.json").read_text())
+    assert len(doc["input_names"]) == 8 and doc["input_names"][0].startswith("y_o")
+    assert doc["output_names"] == ["u_0", "u_1"]
+    data = np.load(out / "controller.npz")
+    order = summary["controller_order"]
+    assert data["A_d"].shape == (order, order) and data["B"].shape == (order, 8)
+    assert data["plant_foot_jacobian_m_rad"].shape == (2, 3)
+    assert summary["closed_loop_stable"] and summary["stable_over_inertia_spread"]
+    assert summary["max_controller_pole_rad_s"] < 2 * np.pi * 100
+    assert summary["hinf_norm"] <= 1.05 * summary["reference_gamma"]
+    assert len(summary["dc_admittance_rad_per_nm"]) == 2
+    assert summary["total_time_s"] < REDESIGN_BUDGET_S

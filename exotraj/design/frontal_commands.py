@@ -1,0 +1,266 @@
+"""``exotraj design --plane frontal``: the Fig. 12 single-stance controller, verified, as files.
+
+Called by ``commands.run_design``; the same exit codes (0 verified, 1 a verification fails,
+2 bad input), the same files in ``--out`` (default ``out/design_frontal``): controller.npz and
+controller.json (continuous and 1 kHz discrete A, B, C, D, the channel names, the plant, the
+requirements, the norms), the frontal Fig. 8-11 as PNG, report.md; and the same ``--json``
+keys, ``dc_admittance_rad_per_nm`` being the hips' (C_o -> hip angle at DC, desired 1 / k_o),
+with the free foot's ``dc_foot_admittance_m_per_nm`` beside it.
+
+Only the admittance form exists in the frontal plane ([0077]-[0082] describe no impedance
+variant): ``--form impedance`` is refused (exit 2), so is ``--schedule-exercise`` (sagittal
+exercises). No inhibited ([0117]) frontal design is written: the frontal inhibitor of the
+run-time loop freezes the compliance itself. ``--posture-deg`` gives the three roll angles
+(stance ankle, stance hip, free hip) [deg] from which the balanced posture is sought.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from exotraj.design.commands import (
+    EXIT_FAILED,
+    EXIT_INVALID,
+    EXIT_OK,
+    _per_joint,
+    _requirements_dict,
+    _say,
+)
+from exotraj.errors import ExotrajError
+
+__all__ = ["run_frontal_design"]
+
+
+def run_frontal_design(args: argparse.Namespace) -> int:
+    """The frontal ``design`` command; see the module docstring."""
+    if args.form != "admittance":
+        print(
+            f"exotraj design: error: --form {args.form} with --plane frontal: only the "
+            "admittance form (Fig. 12) is implemented in the frontal plane; use --form "
+            "admittance",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if getattr(args, "schedule_exercise", None) is not None:
+        print(
+            f"exotraj design: error: --schedule-exercise {args.schedule_exercise} with "
+            "--plane frontal: posture schedules are designed for the sagittal exercises "
+            "only; drop one of the two options",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    k = _per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 2)
+    b = _per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 2)
+    if k is None or b is None:
+        return EXIT_INVALID
+    if not 2 <= args.order <= 12 or args.order % 2:
+        print(
+            f"exotraj design: error: --order {args.order}: expected an even order 2..12 "
+            "(2x2 blocks; at most 12 states run at 1 kHz)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    from exotraj.design.frontal_pipeline import design_frontal, prepare_frontal
+    from exotraj.design.frontal_responses import dc_foot_admittance, dc_hip_admittance
+    from exotraj.design.frontal_system import balance_foot_map
+    from exotraj.design.pipeline import check_design
+    from exotraj.design.synthesis import SynthesisOptions
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.plots.frontal_design_plots import plot_frontal_design
+
+    t0 = time.perf_counter()
+    try:
+        _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
+        posture = None if args.posture_deg is None else np.radians(args.posture_deg)
+        problem = prepare_frontal(args.height_m, args.mass_kg, k, b, posture)
+        nlp = SynthesisOptions(order=args.order) if args.nlp else None
+        system, result, tried = design_frontal(problem, args.order, nlp, _say)
+    except ExotrajError as err:
+        print(f"exotraj design: error: {err}", file=sys.stderr)
+        return EXIT_INVALID
+    controller = (result.A, result.B, result.C, result.D)
+    dc = dc_hip_admittance(system, controller)
+    foot = dc_foot_admittance(system, controller)
+    desired_foot = balance_foot_map(problem.plant) / problem.requirements.stiffness_nm_rad
+    problems = check_design(result)
+    summary = {
+        "plane": "frontal",
+        "form": "admittance",
+        "joint_names": list(problem.plant.joint_names),
+        "actuated_joint_names": [problem.plant.joint_names[i] for i in problem.plant.actuated],
+        "posture_deg": np.degrees(problem.posture_rad).tolist(),
+        "gamma": result.gamma,
+        "hinf_norm": result.hinf_norm,
+        "hinf_norm_sweep": result.hinf_norm_sweep,
+        "hinf_norm_discrete": result.hinf_norm_discrete,
+        "reference_gamma": result.reference_gamma,
+        "controller_order": result.controller_order,
+        "max_controller_pole_rad_s": result.max_controller_pole_rad_s,
+        "closed_loop_stable": result.closed_loop_stable,
+        "stable_over_inertia_spread": result.stable_over_inertia_spread,
+        "discrete_stable": result.discrete_stable,
+        "dc_admittance_rad_per_nm": dc.tolist(),
+        "desired_dc_admittance_rad_per_nm": (1.0 / problem.requirements.stiffness_nm_rad).tolist(),
+        "dc_foot_admittance_m_per_nm": foot.tolist(),
+        "desired_dc_foot_admittance_m_per_nm": desired_foot.tolist(),
+        "controllability": asdict(problem.controllability),
+        "solve_time_s": result.solve_time_s,
+        "design_time_s": time.perf_counter() - t0,
+        "verification_problems": problems,
+    }
+    out = args.out or Path("out") / "design_frontal"
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        _write_controller(tmp, system, result, summary)
+        plot_frontal_design(system, controller, tmp)
+        (tmp / "report.md").write_text(_report(problem, result, tried, summary))
+    summary["total_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"design frontal: verified norm {result.hinf_norm:.4f} (full order "
+            f"{result.reference_gamma:.4f}), {result.controller_order} states, fastest pole "
+            f"{result.max_controller_pole_rad_s:.1f} rad/s, {summary['total_time_s']:.2f} s "
+            f"-> {out}"
+        )
+    for line in problems:
+        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
+    return EXIT_FAILED if problems else EXIT_OK
+
+
+def _write_controller(tmp: Path, system, result, summary: dict) -> None:
+    nz, nw = system.n_z, system.n_w
+    names = {
+        "input_names": list(system.output_names[nz:]),
+        "output_names": list(system.input_names[nw:]),
+    }
+    plant, req = system.plant, system.requirements
+    mats = {
+        name: np.asarray(getattr(result, name))
+        for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d")
+    }
+    plant_mats = {
+        "plant_mass_matrix": plant.mass_matrix,
+        "plant_damping": plant.damping,
+        "plant_gravity_stiffness": plant.gravity_stiffness,
+        "plant_posture_rad": plant.posture_rad,
+        "plant_foot_jacobian_m_rad": plant.foot_jacobian_m_rad,
+        "plant_gravity_torque_nm": plant.gravity_torque_nm,
+    }
+    np.savez(
+        tmp / "controller.npz",
+        sample_time_s=result.sample_time_s,
+        **mats,
+        **plant_mats,
+        input_names=np.array(names["input_names"]),
+        output_names=np.array(names["output_names"]),
+    )
+    doc = {
+        "units": "SI: inputs y = [EMG hip torques [N m], theta - theta_ref [rad] (stance ankle, "
+        "stance hip, free hip), theta' [rad/s]], outputs u = hip velocity commands [rad/s] "
+        "of the local velocity loop, torque = K_v (u - hip velocity)",
+        "sample_time_s": result.sample_time_s,
+        "discretisation": "Tustin (bilinear)",
+        **names,
+        **{key: value.tolist() for key, value in mats.items()},
+        "plant": {
+            "joint_names": list(plant.joint_names),
+            "actuated": list(plant.actuated),
+            "held_joint_names": list(plant.held_joint_names),
+            "held_posture_rad": plant.held_posture_rad.tolist(),
+            "motor_time_constant_s": plant.motor_time_constant_s,
+            **{key: np.asarray(value).tolist() for key, value in plant_mats.items()},
+        },
+        "requirements": _requirements_dict(req),
+        **summary,
+    }
+    (tmp / "controller.json").write_text(json.dumps(doc, indent=1))
+
+
+def _report(problem, result, tried, summary) -> str:
+    req, plant = problem.requirements, problem.plant
+    hips = [plant.joint_names[i] for i in plant.actuated]
+    dc, foot, desired = (
+        summary["dc_admittance_rad_per_nm"],
+        np.array(summary["dc_foot_admittance_m_per_nm"]),
+        np.array(summary["desired_dc_foot_admittance_m_per_nm"]),
+    )
+    rows = "\n".join(
+        f"| {name} | {req.stiffness_nm_rad[j]:g} | {req.viscosity_nms_rad[j]:g} | "
+        f"{1 / req.stiffness_nm_rad[j]:.5f} | {dc[j]:.5f} | "
+        f"{20 * np.log10(abs(dc[j]) * req.stiffness_nm_rad[j]):+.2f} |"
+        for j, name in enumerate(hips)
+    )
+    foot_rows = "\n".join(
+        f"| {axis} | {hip} | {desired[i, j]:.5f} | {foot[i, j]:.5f} | "
+        f"{20 * np.log10(abs(foot[i, j] / desired[i, j])):+.2f} |"
+        for i, axis in enumerate(("y", "z"))
+        for j, hip in enumerate(hips)
+    )
+    attempts = "\n".join(
+        f"- {r.notes[0] if r.notes else 'design'}: verified norm "
+        f"{r.hinf_norm:.4f}, order {r.controller_order}"
+        for r in tried
+    )
+    problems = summary["verification_problems"]
+    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
+    ctrb = problem.controllability
+    return f"""# exotraj design (frontal, single stance, Fig. 12)
+
+Verification: {status}.
+
+Posture {np.round(summary["posture_deg"], 3).tolist()} deg
+({", ".join(problem.robot_joint_names)}), balanced on the passive {plant.joint_names[0]}
+(gravity torque {plant.gravity_torque_nm[0]:.2e} N m);
+{", ".join(plant.held_joint_names)} held. Controllable by the hips alone: rank {ctrb.rank} of
+{ctrb.n_states}, Gramian eigenvalues {ctrb.gramian_min_eig:.3g}..{ctrb.gramian_max_eig:.3g}
+over {ctrb.horizon_s:g} s (inputs per unit budget).
+
+| quantity | value |
+| --- | --- |
+| full-order gamma_opt (reference) | {result.reference_gamma:.4f} |
+| synthesis gamma | {result.gamma:.4f} |
+| verified H-infinity norm (linfnorm) | {result.hinf_norm:.4f} |
+| dense-sweep norm | {result.hinf_norm_sweep:.4f} at {result.peak_frequency_rad_s:.2f} rad/s |
+| 1 kHz discrete norm (Tustin) | {result.hinf_norm_discrete:.4f} |
+| ratio to the full order | {result.hinf_norm / result.reference_gamma:.3f} |
+| controller order | {result.controller_order} |
+| fastest controller pole | {result.max_controller_pole_rad_s:.1f} rad/s |
+| stable over inertia x {result.inertia_scales[0]}..{result.inertia_scales[-1]} | \
+{result.stable_over_inertia_spread} |
+| solve time | {result.solve_time_s:.2f} s |
+
+## DC admittance of the hips
+
+| hip | k_o [N m/rad] | beta_o [N m s/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | \
+error [dB] |
+| --- | --- | --- | --- | --- | --- |
+{rows}
+
+## DC admittance of the free foot (C_o -> yz)
+
+| foot | hip torque | desired [m/(N m)] | achieved [m/(N m)] | error [dB] |
+| --- | --- | --- | --- | --- |
+{foot_rows}
+
+## Scalings (from the patient and the device)
+
+hip torque range {np.round(req.patient_torque_nm, 2).tolist()} N m, actuator budget
+{np.round(req.actuator_budget_nm, 1).tolist()} N m (limits minus the posture's gravity torque),
+velocity gain K_v {np.round(req.velocity_gain_nms_rad, 1).tolist()} N m s/rad, torque
+disturbance {np.round(req.torque_disturbance_nm, 2).tolist()} N m, D-scales tau_D
+{req.uncertainty_torque_nm:.2f} N m, tau_G {req.gain_uncertainty_torque_nm:.2f} N m, lambda
+{req.weight_bandwidth_rad_s:g} rad/s, tolerance {req.admittance_tolerance:g}.
+
+## Designs tried
+
+{attempts}
+"""
