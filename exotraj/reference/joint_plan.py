@@ -16,7 +16,11 @@ Pinocchio-derived CasADi model:
   J_foot^T lambda);
 - the keyframe angles the protocol states, the start at rest, the end at rest;
 - the free foot's position where the protocol binds it (on its footplate in double stance,
-  at its lift height above it in single stance).
+  at its lift height above it in single stance);
+- the torque of a PASSIVE joint (``JointProblem.passive``: frontal single stance, the stance
+  ankle roll, [0074]) within +-``passive_torque_band_nm`` of zero: the same RNEA (+ damping)
+  row as the motor limit, so the plan is dynamically feasible without that motor and contains
+  the non-minimum-phase preparation of the free-foot lift itself.
 
 It minimises, each term scaled to order one: the COG's deviation from the preview COG
 reference along the plane's axis (``com_tracking_m``), each joint's deviation from the
@@ -53,7 +57,10 @@ class JointPlanSettings:
     centre of pressure must stay at the nodes [m]; com_tracking_m: COG deviation from its
     reference that costs one unit [m]; strategy_tight_rad / strategy_loose_rad: the same for
     the joints the strategy holds / frees [rad]; foot_tracking_m: the free foot's unbound
-    deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3]; tolerance,
+    deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
+    passive_torque_band_nm: the torque a passive joint may carry at the nodes [N m] (0.05:
+    below the 0.5 N m EMG tone of the simulated patient and the joints' Coulomb-free
+    damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); tolerance,
     max_iterations and print_level (0 silent .. 5 every iteration): Ipopt's.
     """
 
@@ -64,6 +71,7 @@ class JointPlanSettings:
     strategy_loose_rad: float = 0.5
     foot_tracking_m: float = 0.02
     jerk_scale_rad_s3: float = 30.0
+    passive_torque_band_nm: float = 0.05
     tolerance: float = 1e-8
     max_iterations: int = 500
     print_level: int = 0
@@ -71,7 +79,7 @@ class JointPlanSettings:
     def __post_init__(self) -> None:
         for name in ("interval_s", "com_tracking_m", "strategy_tight_rad",
                      "strategy_loose_rad", "foot_tracking_m", "jerk_scale_rad_s3",
-                     "tolerance"):
+                     "passive_torque_band_nm", "tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise PatientError(f"JointPlanSettings.{name}", value, "a number > 0")
@@ -107,7 +115,9 @@ class JointProblem:
     (``None`` = not constrained along y); loose: (n,) True for the strategy's joints;
     foot: the free foot binding, if any; fixed: (n_nodes, n) True where a joint is held at its
     path angle (as a variable bound: e.g. the bound free leg's sagittal joints in double
-    stance, where a position constraint would be singular at the straight knee).
+    stance, where a position constraint would be singular at the straight knee); passive:
+    (n_nodes, n) True where a joint has no motor torque (its RNEA torque is bound to
+    +-``JointPlanSettings.passive_torque_band_nm``).
     """
 
     duration_s: float
@@ -122,6 +132,7 @@ class JointProblem:
     loose: np.ndarray
     foot: FootBinding | None = field(default=None)
     fixed: np.ndarray | None = None
+    passive: np.ndarray | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -254,10 +265,18 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     constraints += [ca.vec(margins), ca.vec(tau)]
     g = ca.vertcat(*constraints)
     n_margin = margins.numel()
+    tau_lb, tau_ub = -np.ones((n_nodes, n)), np.ones((n_nodes, n))
+    if problem.passive is not None:
+        held = np.asarray(problem.passive, dtype=bool)
+        if held.shape != (n_nodes, n):
+            raise ValueError(f"passive must be (n_nodes, n_joints) = ({n_nodes}, {n})")
+        band = np.broadcast_to(settings.passive_torque_band_nm / robot.max_torque_nm,
+                               (n_nodes, n))
+        tau_lb[held], tau_ub[held] = -band[held], band[held]
     lbg = np.concatenate([np.zeros(n_eq), np.zeros(n_friction), np.zeros(n_margin),
-                          -np.ones(n * n_nodes)])
+                          tau_lb.ravel()])
     ubg = np.concatenate([np.zeros(n_eq), np.full(n_friction, np.inf), np.full(n_margin, np.inf),
-                          np.ones(n * n_nodes)])
+                          tau_ub.ravel()])
 
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])

@@ -64,11 +64,15 @@ class PlanSettings:
     ``frontal_interval_s``: the NLP grid of the frontal exercises [s] (coarser than the
     sagittal one: 5 joints and a contact force per node; 0.04 s gave the same ZMP margin to
     0.2 mm as 0.02 s on weight_shift, in a third of the time). Either grid is refined, if
-    needed, so that every keyframe falls on a node."""
+    needed, so that every keyframe falls on a node. ``passive_stance_ankle``: frontal single
+    stance with a passive stance ankle roll ([0074]): its torque bound to zero at the NLP's
+    single-stance nodes (``JointPlanSettings.passive_torque_band_nm``) and the free foot
+    unloaded at the lift-off node (off by default: the actuated-ankle loop is the default)."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
     frontal_interval_s: float = 0.04
+    passive_stance_ankle: bool = False
 
 
 #: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).
@@ -308,7 +312,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     joint_settings = dataclasses.replace(settings.joint, interval_s=h)
     n_nodes = int(round(duration / h)) + 1
     t_nodes = np.arange(n_nodes) * h
-    foot, fixed = None, None
+    foot, fixed, passive = None, None, None
     if layout.free_foot is not None:
         lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
         double_nodes = _per_sample(layout.double, phase_starts, t_nodes)
@@ -317,9 +321,16 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
         # x is held through the free leg's sagittal joints (fixed below), y and z bound.
         bound = np.column_stack([np.zeros(n_nodes, bool), np.ones(n_nodes, bool),
                                  np.ones(n_nodes, bool)])
-        foot = FootBinding(layout.free_foot, target, bound, double_nodes)
         sagittal = np.array(["pitch" in j for j in joints])
         fixed = double_nodes[:, None] & sagittal[None, :]
+        contact = double_nodes.copy()
+        if settings.passive_stance_ankle:  # joints[0]: the stance ankle roll
+            # The lift-off node too: the foot is unloaded there (no contact force), so the
+            # ankle torque is continuous into single stance.
+            liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
+            contact &= ~liftoff
+            passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
+        foot = FootBinding(layout.free_foot, target, bound, contact)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     problem = JointProblem(
@@ -328,7 +339,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
         com_ref_m=np.interp(t_nodes, time_s, cog.com_m[:, 0]),
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
-        fixed=fixed)
+        fixed=fixed, passive=passive)
     nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
     timings.append(("joint_nlp_build_s", nodes.build_time_s))
     timings.append(("joint_nlp_solve_s", nodes.solve_time_s))

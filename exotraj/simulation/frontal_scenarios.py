@@ -13,17 +13,28 @@ Options of ``simulate_plan`` / ``simulate_frontal``:
 
 - ``ankle``: ``"actuated"`` (default; the stance ankle roll motor in the single-stance LQR and
   its feedforward: the device has the motor, the protocol gives it a compliance) or
-  ``"passive"`` ([0074]: zero ankle motor command in single stance, hips-only LQR). Measured
-  with the balanced reference (``python -m`` runs in the report of issue 6): passive fails on
-  ``weight_shift`` for all three patients: the 1 s lift starts by pushing the foot DOWN (the
-  right-half-plane zero of the free-foot outputs), the foot touches down 0.1 s after the lift
-  starts and the next lift-off ends in a fall (lost at 5.01 s, 1.75 m / 75 kg); stretching the
-  lift to 3 s does not help (touchdown 0.28 s into the lift, lost at 5.08 s). So the default
-  stays actuated.
-- ``reference``: ``"balanced"`` (default; ``frontal_balance.balance_reference``: the roll
-  joints re-solved for zero static ankle torque, so the actuated ankle only carries the
-  dynamic remainder: 6-14 N m feedforward instead of the plan's 25-48 N m, and the 1.95 m /
-  110 kg patient keeps his balance) or ``"plan"`` (the plan's joint trajectory as it is).
+  ``"passive"`` ([0074]: zero ankle motor command in single stance, the hips-only cascade of
+  ``frontal_design`` with the local velocity loops of [0080], on the plan's own reference,
+  whose single stance needs no ankle torque: ``PlanSettings(passive_stance_ankle=True)``,
+  which ``simulate_frontal`` uses and ``simulate_plan`` checks; the
+  inhibitor may engage the ankle motor, its torque clipped to keep the stance CoP
+  ``INHIBIT_COP_MARGIN_M`` inside the foot). Measured with EMG noise seed 0 (as ``exotraj
+  check``) for 1.55 m / 50 kg, 1.75 m / 75 kg, 1.95 m / 110 kg: passive passes the checks of
+  weight_shift (nominal, foot_move_push, lift_push, erroneous_patient; the erroneous patient
+  falls without the inhibitor) and of step_machine nominal, lift_push (5-DOF binding) and
+  erroneous_patient, for all three; lift-off within 2 ms of the planned one (38 ms early
+  for 1.95 m / 110 kg), touchdown 0.16-0.2 s before the planned one, lift error 2.7-4.2 mm,
+  stance-hip torque 96-194 N m. It does NOT
+  pass: lift_push with the 3-DOF (vertical) binding (1.55 m / 50 kg: hip torque at its
+  200 N m limit; 1.75 m / 75 kg: falls at 6.64 s, the bell saturates the free hip and the
+  stance CoP leaves the foot; 1.95 m / 110 kg: falls at 9.27 s after the touchdown), and
+  step_machine foot_move_push for 1.95 m / 110 kg (stance hip at its 200 N m limit; with
+  seed 2 it and the nominal run fall at 9.23 s in the set-down). So the default stays
+  actuated.
+- ``reference``: the mode's own when ``None`` (passive: ``"plan"``; actuated:
+  ``"balanced"``, ``frontal_balance.balance_reference``: the roll joints re-solved for zero
+  static ankle torque, so the actuated ankle only carries the dynamic remainder), or either
+  of ``"balanced"`` / ``"plan"`` (the plan's joint trajectory as it is).
 - ``seed``: the patient's EMG noise (``EMG_NOISE_NM``, ``EMG_FOOT_NOISE_N``): reproducible.
 """
 
@@ -33,6 +44,7 @@ import difflib
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from exotraj.control.frontal_balance import balance_reference
 from exotraj.control.frontal_control import (
@@ -41,11 +53,11 @@ from exotraj.control.frontal_control import (
     FrontalReference,
     schedule_single_stance,
 )
-from exotraj.control.frontal_inhibitor import FrontalInhibitor
+from exotraj.control.frontal_inhibitor import INHIBIT_MARGIN_M, FrontalInhibitor
 from exotraj.errors import ExotrajError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import load_exercise
-from exotraj.reference.plan import Plan, plan_protocol
+from exotraj.reference.plan import Plan, PlanSettings, plan_protocol
 from exotraj.simulation.frontal_dynamics import FrontalDynamics, build_frontal_dynamics
 from exotraj.simulation.frontal_simulator import FrontalInputs, FrontalResult, run_frontal
 
@@ -79,6 +91,15 @@ FOOT_MOVE_Y_M = 0.04
 #: The erroneous patient's ankle-roll torque intention [N m] (through the 300 N m/rad ankle
 #: compliance: 0.13 rad, the body tilted ~12 cm at the hip: far past the 5 cm half foot).
 ERRONEOUS_ANKLE_NM = 40.0
+#: Passive ankle: the plan's stance-ankle torque in single stance may be at most this [N m]
+#: (the patient's EMG tone; a passive-ankle plan measures <= 0.08 N m at the output rate).
+PASSIVE_PLAN_TORQUE_NM = 0.5
+#: Passive ankle: the inhibitor's ankle torque keeps the stance CoP this far inside the foot [m].
+INHIBIT_COP_MARGIN_M = 0.01
+#: Passive ankle: the inhibitor triggers this far inside the foot's edge [m] (2 cm: the
+#: hips-only loop has to catch a lean while the capture point is still 3 cm from the ankle;
+#: the nominal and pushed runs stay within 0.7 cm, the 110 kg patient's lift-off 2.7 cm).
+PASSIVE_INHIBIT_MARGIN_M = 0.02
 
 
 class FrontalScenarioError(ExotrajError, ValueError):
@@ -91,6 +112,31 @@ def _choose(name: str, value: str, allowed: tuple[str, ...]) -> None:
     close = difflib.get_close_matches(value, allowed, n=1, cutoff=0.5)
     hint = f' (did you mean "{close[0]}"?)' if close else ""
     raise FrontalScenarioError(f"{name} = {value!r}{hint}: expected one of {', '.join(allowed)}")
+
+
+def _reference_for(ankle: str, reference: str | None) -> str:
+    """The reference of ``ankle`` mode: the given one, checked, or the mode's own (passive:
+    the plan, dynamically feasible without the ankle motor; actuated: balanced)."""
+    _choose("ankle", ankle, ANKLE_MODES)
+    if reference is None:
+        return "plan" if ankle == "passive" else "balanced"
+    _choose("reference", reference, REFERENCES)
+    return reference
+
+
+def _check_passive_plan(plan: Plan) -> None:
+    """A passive ankle tracks the plan's own reference: its single stance must need no
+    stance-ankle torque (``PASSIVE_PLAN_TORQUE_NM``)."""
+    single = ~np.asarray(plan.double_stance)
+    if not single.any():
+        return
+    worst = float(np.abs(np.asarray(plan.torque_nm)[single, 0]).max())
+    if worst > PASSIVE_PLAN_TORQUE_NM:
+        raise FrontalScenarioError(
+            f'ankle = "passive": the plan needs {worst:.1f} N m at the stance ankle in single '
+            f"stance (at most {PASSIVE_PLAN_TORQUE_NM} N m allowed): plan it with "
+            "PlanSettings(passive_stance_ankle=True)"
+        )
 
 
 def _noise(rng: np.random.Generator, duration_s: float, std: float, dims: int):
@@ -136,17 +182,19 @@ def simulate_plan(
     exo: Exoskeleton | None = None,
     duration_s: float | None = None,
     ankle: str = "actuated",
-    reference: str = "balanced",
+    reference: str | None = None,
     seed: int | None = None,
 ) -> FrontalResult:
     """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
     options; ``seed`` None: no EMG noise)."""
     _choose("scenario", scenario, SCENARIOS)
     _choose("ankle", ankle, ANKLE_MODES)
-    _choose("reference", reference, REFERENCES)
+    reference = _reference_for(ankle, reference)
+    if ankle == "passive" and reference == "plan":
+        _check_passive_plan(plan)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
-    ref = FrontalReference(plan)
+    ref = FrontalReference(plan, unload_at_liftoff=ankle == "passive")
     if reference == "balanced":
         ref = balance_reference(dyn, ref)
     adm = _admittance(plan, dyn)
@@ -157,11 +205,20 @@ def simulate_plan(
         schedule_single_stance(dyn, ref, actuated),
         adm,
         ankle_feedforward=ankle == "actuated",
+        passive_ankle=ankle == "passive",
+        inhibited_designs=(
+            schedule_single_stance(dyn, ref, np.arange(dyn.model.nv))
+            if ankle == "passive" and inhibitor
+            else None
+        ),
         ankle_compliance=(
             float(plan.protocol.stiffness_nm_rad[0]),
             float(plan.protocol.viscosity_nms_rad[0]),
         ),
     )
+    if ankle == "passive":  # the inhibitor's ankle torque: CoP within the foot (1 cm margin)
+        weight = float(pin.computeTotalMass(dyn.model)) * 9.81
+        ctrl.ankle_limit_nm = weight * (exo.footplate.frontal_half_width_m - INHIBIT_COP_MARGIN_M)
     inputs = FrontalInputs()
     ankle_k = float(plan.protocol.stiffness_nm_rad[0])
     if scenario == "foot_move_push":
@@ -197,6 +254,7 @@ def simulate_plan(
             exo.footplate.frontal_half_width_m,
             ankle_k,
             float(plan.protocol.viscosity_nms_rad[0]),
+            PASSIVE_INHIBIT_MARGIN_M if ankle == "passive" else INHIBIT_MARGIN_M,
         )
         if inhibitor
         else None
@@ -223,19 +281,20 @@ def simulate_frontal(
     binding: str = "free",
     exo: Exoskeleton | None = None,
     ankle: str = "actuated",
-    reference: str = "balanced",
+    reference: str | None = None,
 ) -> FrontalResult:
     """Plan ``exercise_name`` for ``patient`` and run ``scenario``; ``seed`` seeds the
     patient's EMG noise (None: none). The options are checked before the (seconds-long) plan."""
     _choose("scenario", scenario, SCENARIOS)
     _choose("ankle", ankle, ANKLE_MODES)
-    _choose("reference", reference, REFERENCES)
+    _reference_for(ankle, reference)
     protocol = load_exercise(exercise_name)
     if protocol.plane != "frontal":
         raise FrontalScenarioError(
             f"exercise {exercise_name!r} is {protocol.plane}: expected a frontal one"
         )
-    plan = plan_protocol(protocol, patient or Patient(), exo)
+    settings = PlanSettings(passive_stance_ankle=ankle == "passive")
+    plan = plan_protocol(protocol, patient or Patient(), exo, settings)
     return simulate_plan(
         plan,
         scenario,

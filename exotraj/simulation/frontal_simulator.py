@@ -317,7 +317,12 @@ def run_frontal(
         foot = dyn.foot_position(q)
         active = False
         if inhibitor is not None:
-            active = inhibitor.update(t, com[1], cp, double, reaction.stance_zmp_m[1])
+            # A passive ankle's CoP only shows the motor's lag at the lift-off, not a patient's
+            # action: the inhibitor watches the lean the patient asks for instead.
+            passive = controller.passive_ankle
+            zmp_y = None if passive else reaction.stance_zmp_m[1]
+            lean = controller.ankle_offset_rad if passive else None
+            active = inhibitor.update(t, com[1], cp, double, zmp_y, lean)
         controller.ankle_override = inhibitor.ankle_gains if active else None
         controller.update_admittance(
             inputs.patient_foot_force_n(t),

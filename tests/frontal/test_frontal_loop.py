@@ -39,8 +39,7 @@ def test_single_stance_controllable_by_the_hips_alone(weight_shift_plan) -> None
     """[0074]: with the stance ankle passive the linearization is controllable by the hips."""
     dyn = build_frontal_dynamics(weight_shift_plan.patient)
     q0 = weight_shift_plan.angle_rad[int(6.0 * weight_shift_plan.protocol.rate_hz)]
-    rank, n, _ = single_stance_controllability(dyn, q0, np.array([1, 2]))
-    assert rank == n
+    assert single_stance_controllability(dyn, q0, np.array([1, 2])).full_rank
     design = design_single_stance(dyn, q0, np.array([1, 2, 3, 4]))
     assert np.all(design.closed_loop_poles.real < 0)
 
@@ -73,8 +72,9 @@ def test_weight_shift_nominal_switches_where_the_force_is_zero(weight_shift_plan
 
 
 def test_foot_move_push_rejects_the_bell(weight_shift_plan) -> None:
-    """Fig. 14-16: foot moved 4 cm in y and z; the 10 N m bell moves the COG < 1 cm."""
-    r = simulate_plan(weight_shift_plan, "foot_move_push")
+    """Fig. 14-16, actuated ankle: foot moved 4 cm in y and z; the 10 N m bell moves the COG
+    < 1 cm. (The passive ankle's numbers: ``test_frontal_passive``.)"""
+    r = simulate_plan(weight_shift_plan, "foot_move_push", ankle="actuated")
     assert r.equilibrium_kept
     _check_single_stance_within_foot(r)
     i = np.searchsorted(r.time_s, 6.9)
@@ -86,8 +86,9 @@ def test_foot_move_push_rejects_the_bell(weight_shift_plan) -> None:
 
 @pytest.mark.parametrize("binding", ["free", "vertical"])
 def test_lift_push_both_bindings(step_machine_plan, binding) -> None:
-    """Fig. 18: the foot reaches ~0.1 m; the bell at 6 s is rejected; equilibrium kept."""
-    r = simulate_plan(step_machine_plan, "lift_push", binding=binding)
+    """Fig. 18, actuated ankle: the foot reaches ~0.1 m; the bell at 6 s is rejected;
+    equilibrium kept. (The passive ankle's numbers: ``test_frontal_passive``.)"""
+    r = simulate_plan(step_machine_plan, "lift_push", binding=binding, ankle="actuated")
     assert r.equilibrium_kept
     _check_single_stance_within_foot(r)
     assert r.foot_m[:, 2].max() == pytest.approx(0.10, abs=LIFT_ERROR_M * 2)

@@ -1,0 +1,131 @@
+"""The frontal plan as the run-time loops see it: sampled at any time, its stance changes, and
+the vertical force to command on the free foot in double stance ([0067]-[0069]).
+
+**Unloading**: until a planned lift-off, the free foot keeps at least ``PRELOAD_N`` (the
+contact does not open before it is meant to); over ``UNLOAD_RAMP_S`` before the planned lift-off
+the commanded force is blended (smoothstep) to -``UNLOAD_PULL_N``, so the contact opens where
+the measured reaction reaches zero. With ``unload_at_liftoff`` (the passive stance ankle) the
+blend reaches exactly zero AT the planned lift-off, and the pull comes after it (the
+controller's single-stance side): the plan's passive-ankle single stance starts from the
+state at the planned lift-off, and a contact opening 0.2 s early would leave the ankle-less
+loop that far behind its reference (measured: a touchdown 0.08 s later).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from exotraj.errors import DesignError
+from exotraj.reference.plan import Plan
+
+__all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "smoothstep"]
+
+#: The vertical force commanded on the unloading foot ends this far below zero [N] (about 1 %
+#: of body weight: the foot lifts off cleanly, without a torque jump).
+UNLOAD_PULL_N = 8.0
+#: Until the unloading ramp, the free foot keeps at least this vertical force [N] (about 2 %
+#: of body weight), so that the contact does not open before it is meant to.
+PRELOAD_N = 20.0
+#: The pull ramps in over the last part of double stance before a planned single stance [s].
+UNLOAD_RAMP_S = 0.6
+
+
+def smoothstep(x: float) -> float:
+    """3 s^2 - 2 s^3 of s = x clipped to 0..1."""
+    s = min(max(x, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+class FrontalReference:
+    """The plan sampled at any time by linear interpolation (held past its ends).
+
+    ``overrides``: arrays (n_samples, ...) that replace the plan's, by name ("q", "v", "a",
+    "tau", ...): a re-solved reference on the plan's grid (``frontal_balance``);
+    ``unload_at_liftoff``: the unloading force reaches zero at the planned lift-off (module
+    docstring)."""
+
+    def __init__(
+        self,
+        plan: Plan,
+        overrides: dict[str, np.ndarray] | None = None,
+        unload_at_liftoff: bool = False,
+    ) -> None:
+        self.plan = plan
+        self.unload_at_liftoff = unload_at_liftoff
+        self.rate_hz = float(plan.protocol.rate_hz)
+        self.n = len(plan.time_s)
+        self._arrays = {
+            "q": np.asarray(plan.angle_rad),
+            "v": np.asarray(plan.velocity_rad_s),
+            "a": np.asarray(plan.acceleration_rad_s2),
+            "tau": np.asarray(plan.torque_nm),
+            "force": np.asarray(plan.contact_force_n),
+            "foot": np.asarray(plan.foot_m),
+            "com": np.asarray(plan.com_m),
+            "zmp": np.asarray(plan.zmp_m),
+        }
+        for name, arr in (overrides or {}).items():
+            if name not in self._arrays or np.shape(arr) != self._arrays[name].shape:
+                raise DesignError(f"FrontalReference override {name!r}: unknown or misshapen")
+            self._arrays[name] = np.asarray(arr, dtype=float)
+        self.double = np.asarray(plan.double_stance, dtype=bool)
+        changes = np.flatnonzero(self.double[1:] != self.double[:-1]) + 1
+        self.change_times_s = plan.time_s[changes]
+        self.liftoff_times_s = plan.time_s[changes[~self.double[changes]]]
+        self.touchdown_times_s = plan.time_s[changes[self.double[changes]]]
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.plan.time_s[-1])
+
+    def samples(self, name: str) -> np.ndarray:
+        """The whole array ``name`` on the plan's grid, (n_samples, ...)."""
+        return self._arrays[name]
+
+    def sample(self, name: str, t: float) -> np.ndarray:
+        x = min(max(t * self.rate_hz, 0.0), self.n - 1.0)
+        k = min(int(x), self.n - 2)
+        w = x - k
+        arr = self._arrays[name]
+        return (1.0 - w) * arr[k] + w * arr[k + 1]
+
+    def is_double(self, t: float) -> bool:
+        k = min(max(int(round(t * self.rate_hz)), 0), self.n - 1)
+        return bool(self.double[k])
+
+    def unload_force_n(self, t: float) -> float:
+        """The vertical force commanded on the free foot in double stance [N]: the plan's, at
+        least ``PRELOAD_N``, blended (smoothstep over ``UNLOAD_RAMP_S``) to -``UNLOAD_PULL_N``
+        at the planned lift-off; it crosses zero where the contact then opens."""
+        planned = max(float(self.sample("force", t)[2]), PRELOAD_N)
+        ahead = self.liftoff_times_s[self.liftoff_times_s >= t - 1e-9]
+        if ahead.size == 0:
+            return planned
+        s = 1.0 - (ahead[0] - t) / UNLOAD_RAMP_S
+        if s <= 0.0:
+            return planned
+        s = smoothstep(s)
+        return (1.0 - s) * planned - (0.0 if self.unload_at_liftoff else s * UNLOAD_PULL_N)
+
+    def in_unload_ramp(self, t: float) -> bool:
+        """Whether ``t`` lies within ``UNLOAD_RAMP_S`` before a planned lift-off (the double
+        stance force is being ramped through zero)."""
+        ahead = self.liftoff_times_s[self.liftoff_times_s >= t - 1e-9]
+        return bool(ahead.size and ahead[0] - t < UNLOAD_RAMP_S)
+
+    def set_down_due(self, t: float) -> bool:
+        """Whether the plan is in double stance outside an unloading ramp: a foot still in the
+        air must be set down."""
+        return self.is_double(t) and not self.in_unload_ramp(t)
+
+    def until_touchdown_s(self, t: float) -> float:
+        """Time to the next planned touchdown after ``t`` [s] (inf if none)."""
+        ahead = self.touchdown_times_s[self.touchdown_times_s > t + 1e-9]
+        return float(ahead.min()) - t if ahead.size else math.inf
+
+    def since_touchdown_s(self, t: float) -> float:
+        """Time since the last planned touchdown at or before ``t`` [s] (inf if none)."""
+        past = self.touchdown_times_s[self.touchdown_times_s <= t + 1e-9]
+        return t - float(past.max()) if past.size else math.inf
