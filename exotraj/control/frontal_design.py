@@ -24,6 +24,18 @@ cascade realises the torque-optimal LQR: its total gain K_v (K_o + S) equals the
 directly on the torques (tested). Why 30 rad/s: a decade above the slowest closed-loop poles
 that carry the balance (a few rad/s, the passive-ankle pendulum sqrt(g/z_c) ~ 3.4 rad/s), and
 a factor 3.3 below the motors' 100 rad/s lag (17 deg of phase lag at the loop's crossover).
+
+**Passive ankle on the vertical guide** (step machine, 3-DOF binding): the guide holds the
+free foot sideways only 2.4-4.0 cm above the stance ankle's roll axis (J_y of the foot w.r.t.
+the ankle roll at the 0.1 m lift: -0.040 / -0.032 / -0.024 m for 1.55 m / 50 kg, 1.75 m /
+75 kg, 1.95 m / 110 kg). Holding the posture against a torque d on the passive ankle through
+the guide's sideways force costs the free hip |J_y,free hip / J_y,ankle| d: 18 / 26 / 38 N m
+per N m, so 181 / 255 / 378 N m for the 10 N m bell of Fig. 18 (motor limit 200 N m). The
+route within the limits is gravity: a lean moving the COG 15 / 11 / 8 mm balances 10 N m.
+So on this binding with the ankle passive the LQR's angle scale is
+``GUIDED_LQR_ANGLE_SCALE_RAD`` (the lean is allowed) and its torque scale
+``GUIDED_LQR_TORQUE_SCALE_NM`` (torque costs more): measured on lift_push, peak hip torque
+135-180 N m, no fall, for the three patients (``_bryson_weights``).
 """
 
 from __future__ import annotations
@@ -40,6 +52,8 @@ from exotraj.simulation.frontal_dynamics import FrontalDynamics
 
 __all__ = [
     "GRAMIAN_HORIZON_S",
+    "GUIDED_LQR_ANGLE_SCALE_RAD",
+    "GUIDED_LQR_TORQUE_SCALE_NM",
     "LQR_ANGLE_SCALE_RAD",
     "LQR_FOOT_SCALE_M",
     "LQR_RATE_SCALE_RAD_S",
@@ -50,6 +64,7 @@ __all__ = [
     "Controllability",
     "SingleStanceDesign",
     "ankle_gain",
+    "bryson_scales",
     "controllability_gramian",
     "design_single_stance",
     "foot_gain",
@@ -63,6 +78,10 @@ __all__ = [
 LQR_ANGLE_SCALE_RAD = 0.02
 LQR_RATE_SCALE_RAD_S = 0.3
 LQR_TORQUE_SCALE_NM = 40.0
+#: Passive stance ankle on the vertical guide: angle [rad] and torque [N m] scales (module
+#: docstring: the hips cannot hold the posture against the bell through the guide).
+GUIDED_LQR_ANGLE_SCALE_RAD = 0.05
+GUIDED_LQR_TORQUE_SCALE_NM = 30.0
 #: ... and the free foot's y, z position error [m] (the admittance outputs of [0078]).
 LQR_FOOT_SCALE_M = 0.005
 #: A controllability matrix is of full rank when its smallest singular value, relative to the
@@ -188,6 +207,14 @@ def single_stance_controllability(
     return Controllability(rank, n, np.linalg.svd(gram, compute_uv=False))
 
 
+def bryson_scales(dyn: FrontalDynamics, actuated: np.ndarray) -> tuple[float, float, float]:
+    """(angle [rad], rate [rad/s], torque [N m]) scales of the LQR: the ``GUIDED_*`` ones for
+    the vertical binding with the stance ankle (joint 0) passive, else the ``LQR_*`` ones."""
+    if dyn.binding == "vertical" and 0 not in np.asarray(actuated):
+        return GUIDED_LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, GUIDED_LQR_TORQUE_SCALE_NM
+    return LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, LQR_TORQUE_SCALE_NM
+
+
 def _velocity_gains(dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray) -> np.ndarray:
     mass = pin.crba(dyn.model, dyn.data, q0)
     return VELOCITY_LOOP_BANDWIDTH_RAD_S * np.diag(mass)[actuated]
@@ -201,10 +228,11 @@ def design_single_stance(
     act = np.arange(1, dyn.model.nv) if actuated is None else np.asarray(actuated)
     a, b, basis = linear_single_stance(dyn, q0, act)
     nz = basis.shape[1]
-    q_w = np.diag([1.0 / LQR_ANGLE_SCALE_RAD**2] * nz + [1.0 / LQR_RATE_SCALE_RAD_S**2] * nz)
+    angle, rate, torque = bryson_scales(dyn, act)
+    q_w = np.diag([1.0 / angle**2] * nz + [1.0 / rate**2] * nz)
     c_foot = dyn.foot_jacobian(q0)[1:3] @ basis
     q_w[:nz, :nz] += c_foot.T @ c_foot / LQR_FOOT_SCALE_M**2
-    r_w = np.eye(len(act)) / LQR_TORQUE_SCALE_NM**2
+    r_w = np.eye(len(act)) / torque**2
     # The local loops closed: u = K_v (w - S x), S picks the actuated joints' velocities.
     k_v = _velocity_gains(dyn, q0, act)
     s_v = np.zeros((len(act), 2 * nz))

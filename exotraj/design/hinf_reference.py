@@ -28,7 +28,13 @@ from scipy import linalg
 from exotraj.design.extended_system import ExtendedSystem
 from exotraj.errors import DesignError
 
-__all__ = ["GAMMA_BACKOFF", "FullOrderResult", "riccati_controller", "synthesize_full_order"]
+__all__ = [
+    "GAMMA_BACKOFF",
+    "FullOrderResult",
+    "riccati_controller",
+    "state_feedback_gain",
+    "synthesize_full_order",
+]
 
 #: The controller is computed at this multiple of the bisected gamma_opt (see module doc).
 GAMMA_BACKOFF = 1.02
@@ -84,7 +90,7 @@ def _stabilizing_solution(h: np.ndarray) -> np.ndarray | None:
     x = 0.5 * (x + x.T)
     a, r, q = h[:n, :n], h[:n, n:], -h[n:, :n]
     residual = a.T @ x + x @ a + x @ r @ x + q
-    size = (2 * np.linalg.norm(a.T @ x) + np.linalg.norm(x @ r @ x) + np.linalg.norm(q) + 1e-300)
+    size = 2 * np.linalg.norm(a.T @ x) + np.linalg.norm(x @ r @ x) + np.linalg.norm(q) + 1e-300
     if np.linalg.norm(residual) > RESIDUAL_RTOL * size:
         return None
     return x
@@ -95,26 +101,46 @@ def _psd(x: np.ndarray) -> bool:
     return bool(ev.min() >= -PSD_RTOL * max(1.0, np.abs(ev).max()))
 
 
-def riccati_controller(system: ExtendedSystem, gamma: float
-                       ) -> tuple[np.ndarray, ...] | None:
+def _control_riccati(system: ExtendedSystem, gamma: float) -> np.ndarray | None:
+    """X of the control Riccati equation at ``gamma`` (stabilizing, PSD), or None."""
+    a, b1, b2, c1, _, d11, d12, _, d22 = system.partition()
+    if np.any(d11) or np.any(d22):
+        raise DesignError(
+            "the Riccati test needs D11 = 0 and D22 = 0; build the extended "
+            "system with exotraj.design.build_extended_system"
+        )
+    r1i = np.linalg.inv(d12.T @ d12)
+    ax = a - b2 @ r1i @ d12.T @ c1
+    qx = c1.T @ (np.eye(c1.shape[0]) - d12 @ r1i @ d12.T) @ c1
+    x = _stabilizing_solution(
+        np.block([[ax, gamma**-2 * b1 @ b1.T - b2 @ r1i @ b2.T], [-qx, -ax.T]])
+    )
+    return x if x is not None and _psd(x) else None
+
+
+def state_feedback_gain(system: ExtendedSystem, gamma: float) -> np.ndarray | None:
+    """The H-infinity state-feedback gain F (u = F x, every state measured) at ``gamma``:
+    F = -(D12^T D12)^-1 (B2^T X + D12^T C1), the control half of the central controller
+    (Zhou, Doyle and Glover 1996, sec. 16.8); None if the control Riccati test fails."""
+    x = _control_riccati(system, gamma)
+    if x is None:
+        return None
+    _, _, b2, c1, _, _, d12, _, _ = system.partition()
+    return -np.linalg.solve(d12.T @ d12, b2.T @ x + d12.T @ c1)
+
+
+def riccati_controller(system: ExtendedSystem, gamma: float) -> tuple[np.ndarray, ...] | None:
     """The central controller (A_k, B_k, C_k, D_k) at ``gamma``, or None if gamma < gamma_opt."""
     a, b1, b2, c1, c2, d11, d12, d21, d22 = system.partition()
-    if np.any(d11) or np.any(d22):
-        raise DesignError("the Riccati test needs D11 = 0 and D22 = 0; build the extended "
-                          "system with exotraj.design.build_extended_system")
+    x = _control_riccati(system, gamma)
+    if x is None:
+        return None
     g2 = gamma**-2
     r1, r2 = d12.T @ d12, d21 @ d21.T
     r1i, r2i = np.linalg.inv(r1), np.linalg.inv(r2)
-    ax = a - b2 @ r1i @ d12.T @ c1
-    qx = c1.T @ (np.eye(c1.shape[0]) - d12 @ r1i @ d12.T) @ c1
-    x = _stabilizing_solution(np.block([[ax, g2 * b1 @ b1.T - b2 @ r1i @ b2.T],
-                                        [-qx, -ax.T]]))
-    if x is None or not _psd(x):
-        return None
     ay = a - b1 @ d21.T @ r2i @ c2
     qy = b1 @ (np.eye(b1.shape[1]) - d21.T @ r2i @ d21) @ b1.T
-    y = _stabilizing_solution(np.block([[ay.T, g2 * c1.T @ c1 - c2.T @ r2i @ c2],
-                                        [-qy, -ay]]))
+    y = _stabilizing_solution(np.block([[ay.T, g2 * c1.T @ c1 - c2.T @ r2i @ c2], [-qy, -ay]]))
     if y is None or not _psd(y):
         return None
     if np.max(np.abs(np.linalg.eigvals(x @ y))) >= gamma**2:
@@ -135,8 +161,19 @@ def _slycot_accepts(system: ExtendedSystem, gamma: float, extra_columns: int) ->
     b = np.hstack([system.B[:, :nw], pad_b, system.B[:, nw:]])
     d = np.hstack([system.D[:, :nw], pad_d, system.D[:, nw:]])
     try:
-        sb10ad(nx, b.shape[1], d.shape[0], system.n_u, system.n_y, gamma, system.A, b,
-               system.C, d, job=4)
+        sb10ad(
+            nx,
+            b.shape[1],
+            d.shape[0],
+            system.n_u,
+            system.n_y,
+            gamma,
+            system.A,
+            b,
+            system.C,
+            d,
+            job=4,
+        )
     except Exception:  # slycot raises its own error classes for every refusal
         return False
     return True
@@ -150,9 +187,12 @@ def _bisect(accepts, lo: float, hi: float) -> float:
     return hi
 
 
-def synthesize_full_order(system: ExtendedSystem, gamma_max: float = 1e4,
-                          cross_check_slycot: bool = True, slycot_extra_columns: int = 3
-                          ) -> FullOrderResult:
+def synthesize_full_order(
+    system: ExtendedSystem,
+    gamma_max: float = 1e4,
+    cross_check_slycot: bool = True,
+    slycot_extra_columns: int = 3,
+) -> FullOrderResult:
     """Bisect gamma_opt with the Riccati test, return the central controller just above it."""
     start = time.perf_counter()
 
@@ -160,20 +200,33 @@ def synthesize_full_order(system: ExtendedSystem, gamma_max: float = 1e4,
         return riccati_controller(system, gamma) is not None
 
     if not accepts(gamma_max):
-        raise DesignError(f"no stabilizing H-infinity controller with gamma <= {gamma_max:g}: "
-                          "check the plant's stabilizability and the weights")
+        raise DesignError(
+            f"no stabilizing H-infinity controller with gamma <= {gamma_max:g}: "
+            "check the plant's stabilizability and the weights"
+        )
     # The open-loop D11 = 0, so any lower bound > 0 works; bracket from 1e-3.
     gamma_opt = _bisect(accepts, 1e-3, gamma_max)
     gamma = GAMMA_BACKOFF * gamma_opt
     controller = riccati_controller(system, gamma)
     if controller is None:
-        raise DesignError(f"gamma bisection ended at {gamma_opt:.4g} but the Riccati test "
-                          f"rejects {gamma:.4g}: a numerically ill-posed extended system")
+        raise DesignError(
+            f"gamma bisection ended at {gamma_opt:.4g} but the Riccati test "
+            f"rejects {gamma:.4g}: a numerically ill-posed extended system"
+        )
     elapsed = time.perf_counter() - start
     slycot_gamma = float("nan")
     if cross_check_slycot and _slycot_accepts(system, gamma_max, slycot_extra_columns):
-        slycot_gamma = _bisect(lambda g: _slycot_accepts(system, g, slycot_extra_columns),
-                               1e-3, gamma_max)
+        slycot_gamma = _bisect(
+            lambda g: _slycot_accepts(system, g, slycot_extra_columns), 1e-3, gamma_max
+        )
     a_k, b_k, c_k, d_k = controller
-    return FullOrderResult(A=a_k, B=b_k, C=c_k, D=d_k, gamma_opt=gamma_opt, gamma=gamma,
-                           slycot_gamma=slycot_gamma, solve_time_s=elapsed)
+    return FullOrderResult(
+        A=a_k,
+        B=b_k,
+        C=c_k,
+        D=d_k,
+        gamma_opt=gamma_opt,
+        gamma=gamma,
+        slycot_gamma=slycot_gamma,
+        solve_time_s=elapsed,
+    )

@@ -2,8 +2,8 @@
 
 ``prepare_sagittal`` builds the Pinocchio linearization of the patient in the exoskeleton and
 the requirements derived from both (``exotraj.design.scalings``); ``design_controller`` runs
-the reduced full-order design and, if asked, the fixed-structure NLP from it, and keeps the
-controller that verifies best; ``check_design`` lists what a design fails.
+the reduced full-order design and the fixed-structure NLP, and keeps the controller that
+verifies best; ``check_design`` lists what a design fails.
 """
 
 from __future__ import annotations
@@ -14,10 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
+from exotraj.design.hinf_reference import synthesize_full_order
 from exotraj.design.requirements import DesignRequirements
 from exotraj.design.scalings import requirements_for
 from exotraj.design.synthesis import SynthesisOptions, synthesize_controller, synthesize_reduced
 from exotraj.design.verify import DesignResult
+from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
 
 __all__ = [
@@ -106,22 +108,46 @@ def design_controller(
     nlp: SynthesisOptions | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> tuple[DesignResult, list[DesignResult]]:
-    """(best, all tried): the reduced design, then the NLP from it if ``nlp`` is given.
+    """(best, all tried): the reduced full-order design and the fixed-structure NLP
+    (``synthesize_controller``, options ``nlp`` or the defaults at ``order``), both verified.
 
     The best is the one with the smallest verified norm among those ``check_design`` passes
-    (or the reduced design if none does); the NLP never replaces a better warm start.
+    (or the first that verified if none does). The full-order optimum is computed once and is
+    the reference of both. A design that cannot be posed (the reduction does not stabilize,
+    the copy structure does not fit ``order``) is reported through ``progress`` and skipped.
     """
     say = progress or (lambda message: None)
-    say(f"full-order H-infinity + reduction to {order} states")
-    tried = [synthesize_reduced(system, order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S)]
-    say(
-        f"reduced: verified norm {tried[0].hinf_norm:.4g} (full order "
-        f"{tried[0].reference_gamma:.4g})"
+    say("full-order H-infinity (gamma bisection)")
+    full = synthesize_full_order(system, cross_check_slycot=False)
+    options = nlp or SynthesisOptions(order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S)
+    tried, skipped = [], []
+    steps = (
+        (
+            f"reduction to {order} states",
+            lambda: synthesize_reduced(
+                system, order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S, full=full
+            ),
+        ),
+        (
+            "fixed-structure NLP (CasADi/Ipopt)",
+            lambda: synthesize_controller(system, options, full=full),
+        ),
     )
-    if nlp is not None:
-        say("fixed-structure NLP (CasADi/Ipopt)")
-        tried.append(synthesize_controller(system, nlp))
-        say(f"NLP: verified norm {tried[1].hinf_norm:.4g}")
+    for name, step in steps:
+        say(name)
+        try:
+            result = step()
+        except DesignError as err:
+            say(f"{name}: skipped ({err})")
+            skipped.append(f"{name}: {err}")
+            continue
+        say(
+            f"{name}: verified norm {result.hinf_norm:.4g} (full order {full.gamma_opt:.4g}), "
+            f"{result.controller_order} states, {result.solve_time_s:.1f} s"
+        )
+        tried.append(result)
+    if not tried:
+        raise DesignError("no design could be posed: " + "; ".join(skipped))
     passing = [r for r in tried if not check_design(r)]
     best = min(passing or tried[:1], key=lambda r: r.hinf_norm)
     return best, tried

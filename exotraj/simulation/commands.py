@@ -18,8 +18,10 @@ files are still written, to look at), 2 invalid input. Invalid input raises an
   both run in parallel and the inhibitor's level blends their outputs) instead of the default
   law, with the design's compliance; a folder with ``schedule.json`` (``exotraj design
   --schedule-exercise``) runs as the posture-scheduled controller
-  (``exotraj.control.scheduled``). Frontal runs keep their own controllers (naming a frontal
-  exercise with it is invalid input). A bad file is invalid input (exit 2).
+  (``exotraj.control.scheduled``). A folder of ``exotraj design --plane frontal`` runs the
+  frontal exercises with that design in single stance and the passive stance ankle
+  (``exotraj.control.frontal_designed``); a design of the other plane than the exercise's is
+  invalid input. A bad file is invalid input (exit 2).
 """
 
 from __future__ import annotations
@@ -292,13 +294,12 @@ def run_simulate(args: argparse.Namespace) -> int:
     scenario = resolve_scenario(args.scenario)
     protocol = load_exercise_for(args.exercise, scenario, exo)
     patient = _patient(protocol, args)
+    if protocol.plane != "frontal":
+        _reject_ankle(args, [protocol.name])
     if protocol.plane == "frontal":
-        if getattr(args, "controller", None) is not None:
-            raise SimulationInputError(
-                f"--controller {args.controller}: a designed sagittal controller cannot run "
-                f'the frontal exercise "{protocol.name}"'
-            )
-        return _run_simulate_frontal(args, protocol, patient, scenario, exo)
+        designed = _frontal_design(args, [protocol.name])
+        return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
+    _frontal_design(args, [], [protocol.name])
     loaded = _load_controller(args)
     if loaded is not None:
         _compliance_note(loaded[1], protocol)
@@ -371,8 +372,8 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
-                          scenario: str, exo: Exoskeleton) -> int:
-    """``exotraj simulate`` of a frontal exercise."""
+                          scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
+    """``exotraj simulate`` of a frontal exercise (``designed``: ``_frontal_design``'s)."""
     from exotraj.simulation.frontal_commands import check_frontal, write_frontal_simulation
 
     if args.no_posture_control or args.references not in (None, "planned"):
@@ -383,15 +384,21 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     if not args.json:
         print(f"simulating {protocol.name} / {scenario} (frontal) for {patient.height_m:g} m / "
               f"{patient.mass_kg:g} kg ...", file=sys.stderr)
+    ankle = "passive" if designed is not None else _ankle(args)
     result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
-                                   exoskeleton=exo, seed=args.seed)
+                                   exoskeleton=exo, seed=args.seed, ankle=ankle,
+                                   designed=designed)
     metadata: dict[str, object] = {
         "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
-        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding},
+        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,
+                    "ankle": ankle},
         "patient": {"height_m": patient.height_m, "mass_kg": patient.mass_kg,
                     "sex": patient.sex, "table": patient.table},
         "controller": "frontal: closed-chain inverse dynamics in double stance, gain-scheduled "
-                      "LQR in single stance (exotraj.control.frontal_control)",
+                      "LQR in single stance (exotraj.control.frontal_control; stance ankle "
+                      f"{ankle} in single stance)" + ("" if designed is None else
+                      f"; single stance: the frontal H-infinity design from "
+                      f"{designed.design.source} (exotraj.control.frontal_designed)"),
         "checks": report.to_json()["checks"],
     }
     write_frontal_simulation(result, out, metadata)
@@ -421,22 +428,30 @@ def run_check(args: argparse.Namespace) -> int:
     else:  # every shipped exercise of a plane that has this scenario
         protocols = [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
                      if scenario in _scenarios_of(p.plane)]
+    if args.exercise:
+        _reject_ankle(args, [p.name for p in protocols if p.plane != "frontal"])
     settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
-    loaded = _load_controller(args)
-    if loaded is not None and args.exercise:
-        frontal = [p.name for p in protocols if p.plane == "frontal"]
-        if frontal:
-            raise SimulationInputError(
-                f"--controller {args.controller}: a designed sagittal controller cannot run "
-                f"the frontal exercises {', '.join(frontal)}"
-            )
+    frontal = [p.name for p in protocols if p.plane == "frontal"]
+    sagittal = [p.name for p in protocols if p.plane != "frontal"]
+    designed = _frontal_design(args, frontal if args.exercise else [],
+                               sagittal if args.exercise else [])
+    if designed is not None:  # a frontal design: the frontal exercises only
+        protocols = [p for p in protocols if p.plane == "frontal"]
+    loaded = None if designed is not None else _load_controller(args)
+    if loaded is not None and args.exercise and frontal:
+        raise SimulationInputError(
+            f"--controller {args.controller}: a designed sagittal controller cannot run "
+            f"the frontal exercises {', '.join(frontal)}"
+        )
     reports: list[ExerciseReport] = []
     for i, protocol in enumerate(protocols, 1):
         patient = _patient(protocol, args)
         start = time.perf_counter()
         if protocol.plane == "frontal":
             _, report = check_frontal(protocol, patient, scenario,
-                                      inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0)
+                                      inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0,
+                                      ankle="passive" if designed else _ankle(args),
+                                      designed=designed)
         else:
             if loaded is not None:
                 _compliance_note(loaded[1], protocol)
@@ -470,6 +485,58 @@ def run_check(args: argparse.Namespace) -> int:
     return EXIT_OK if passed else EXIT_FAILED
 
 
+def _frontal_design(args: argparse.Namespace, frontal: list[str],
+                    sagittal: list[str] = ()) -> Any:
+    """The frontal design of ``--controller`` (``frontal_designed.DesignedFrontal``), or None
+    without it or for a sagittal design; invalid input: a sagittal design for the ``frontal``
+    exercises, a frontal one for the ``sagittal`` exercises, or with ``--ankle actuated``."""
+    path = getattr(args, "controller", None)
+    if path is None:
+        return None
+    from exotraj.control.frontal_designed import (
+        DesignedFrontal,
+        design_plane,
+        read_frontal_design,
+    )
+
+    plane = design_plane(path)
+    if plane != "frontal":
+        if frontal:
+            raise SimulationInputError(
+                f"--controller {path}: a designed {plane} controller cannot run the frontal "
+                f"exercise(s) {', '.join(frontal)}: give the --out folder of `exotraj design "
+                "--plane frontal`"
+            )
+        return None
+    if sagittal:
+        raise SimulationInputError(
+            f"--controller {path}: a designed frontal controller (`exotraj design --plane "
+            f"frontal`) cannot run the sagittal exercise(s) {', '.join(sagittal)}"
+        )
+    if getattr(args, "ankle", None) == "actuated":
+        raise SimulationInputError(
+            f"--controller {path} --ankle actuated: the frontal design runs with the passive "
+            "stance ankle (it has no ankle motor); drop --ankle or give --ankle passive"
+        )
+    return DesignedFrontal(read_frontal_design(path))
+
+
+def _ankle(args: argparse.Namespace) -> str:
+    """The frontal stance ankle of ``--ankle`` (its default when not given)."""
+    from exotraj.simulation.frontal_commands import DEFAULT_ANKLE
+
+    return getattr(args, "ankle", None) or DEFAULT_ANKLE
+
+
+def _reject_ankle(args: argparse.Namespace, sagittal: list[str]) -> None:
+    """``--ankle`` names the frontal single stance's ankle: an error for sagittal exercises."""
+    if getattr(args, "ankle", None) is not None and sagittal:
+        raise SimulationInputError(
+            f"--ankle {args.ankle}: the stance ankle option is for the frontal exercises "
+            f"(weight_shift, step_machine), not the sagittal {', '.join(sagittal)}"
+        )
+
+
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario", default="nominal", help=f"one of {', '.join(SCENARIOS)} (default nominal)"
@@ -490,6 +557,13 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         help="patient mass [kg] (default: the protocol's, else 75)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--ankle",
+        choices=("actuated", "passive"),
+        default=None,
+        help="frontal exercises: the stance ankle roll in single stance, passive ([0074]: "
+        "only the hips act) or actuated (default: actuated)",
+    )
     parser.add_argument(
         "--controller",
         type=Path,

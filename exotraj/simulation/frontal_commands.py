@@ -16,26 +16,36 @@ from exotraj.checks.report import ExerciseReport
 from exotraj.export.atomic import atomic_directory
 from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.simulation.frontal_scenarios import ANKLE_MODES, DEFAULT_ANKLE, simulate_frontal
 from exotraj.simulation.frontal_scenarios import SCENARIOS as FRONTAL_SCENARIOS
-from exotraj.simulation.frontal_scenarios import simulate_frontal
 from exotraj.simulation.frontal_simulator import FrontalResult
 
-__all__ = ["FRONTAL_SCENARIOS", "check_frontal", "write_frontal_simulation"]
+__all__ = [
+    "ANKLE_MODES",
+    "DEFAULT_ANKLE",
+    "FRONTAL_SCENARIOS",
+    "check_frontal",
+    "write_frontal_simulation",
+]
 
 
 def check_frontal(protocol: Protocol, patient: Patient, scenario: str, *, inhibitor: bool,
-                  exoskeleton: Exoskeleton, seed: int | None = None
+                  exoskeleton: Exoskeleton, seed: int | None = None,
+                  ankle: str = DEFAULT_ANKLE, designed=None
                   ) -> tuple[FrontalResult, ExerciseReport]:
     """Simulate ``scenario`` of a frontal protocol and check it (``seed``: the patient's EMG
-    noise; None: none)."""
+    noise; None: none; ``ankle``: the stance ankle in single stance, one of ``ANKLE_MODES``,
+    recorded in the report's ``ankle`` field; ``designed``: the frontal H-infinity design of
+    ``exotraj.control.frontal_designed`` in single stance, with the passive ankle)."""
     start = time.perf_counter()
     result = simulate_frontal(protocol.name, scenario, patient, inhibitor=inhibitor, seed=seed,
-                              exo=exoskeleton)
+                              exo=exoskeleton, ankle=ankle, designed=designed)
     robot = robot_from_xml(build_urdf(f"frontal_{protocol.stance or 'right'}", patient,
                                       exoskeleton).xml, "frontal")
     report = evaluate_frontal_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm,
                                   exoskeleton.footplate.frontal_half_width_m,
                                   time.perf_counter() - start)
+    report.summary["ankle"] = ankle
     return result, report
 
 

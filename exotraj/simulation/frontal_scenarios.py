@@ -19,18 +19,21 @@ Options of ``simulate_plan`` / ``simulate_frontal``:
   which ``simulate_frontal`` uses and ``simulate_plan`` checks; the
   inhibitor may engage the ankle motor, its torque clipped to keep the stance CoP
   ``INHIBIT_COP_MARGIN_M`` inside the foot). Measured with EMG noise seed 0 (as ``exotraj
-  check``) for 1.55 m / 50 kg, 1.75 m / 75 kg, 1.95 m / 110 kg: passive passes the checks of
-  weight_shift (nominal, foot_move_push, lift_push, erroneous_patient; the erroneous patient
-  falls without the inhibitor) and of step_machine nominal, lift_push (5-DOF binding) and
-  erroneous_patient, for all three; lift-off within 2 ms of the planned one (38 ms early
-  for 1.95 m / 110 kg), touchdown 0.16-0.2 s before the planned one, lift error 2.7-4.2 mm,
-  stance-hip torque 96-194 N m. It does NOT
-  pass: lift_push with the 3-DOF (vertical) binding (1.55 m / 50 kg: hip torque at its
-  200 N m limit; 1.75 m / 75 kg: falls at 6.64 s, the bell saturates the free hip and the
-  stance CoP leaves the foot; 1.95 m / 110 kg: falls at 9.27 s after the touchdown), and
-  step_machine foot_move_push for 1.95 m / 110 kg (stance hip at its 200 N m limit; with
-  seed 2 it and the nominal run fall at 9.23 s in the set-down). So the default stays
-  actuated.
+  check``) for 1.55 m / 50 kg, 1.75 m / 75 kg, 1.95 m / 110 kg (each run
+  ``simulate_plan(plan, scenario, ankle="passive", seed=0, binding=...)`` on the plan with
+  ``passive_stance_ankle=True``): passive passes the checks of weight_shift nominal,
+  foot_move_push, lift_push (free binding) and erroneous_patient (which falls without the
+  inhibitor), and of step_machine nominal (also seed 2), lift_push in both bindings and
+  erroneous_patient, for all three;
+  peak hip torque 96-194 N m. The vertical (3-DOF) binding needs the guided LQR weights of
+  ``frontal_design`` (the guide cannot hold the posture against the bell within 200 N m).
+  It does NOT pass: step_machine foot_move_push for 1.95 m / 110 kg (the foot moved 4 cm
+  outward raises the stance hip's static torque from 156 to 172 N m; with the EMG noise the
+  loop reaches the 200 N m limit at 6.49-6.65 s; equilibrium kept), and weight_shift
+  lift_push with the vertical binding for 1.55 m / 50 kg and 1.75 m / 75 kg (falls at 6.49 s
+  and 7.99 s: at the 4 cm lift the guide acts 2-3 cm from the ankle's roll axis, holding
+  against the bell would cost the free hip 330-400 N m, and the guided LQR's lean does not
+  catch it). So the default stays actuated.
 - ``reference``: the mode's own when ``None`` (passive: ``"plan"``; actuated:
   ``"balanced"``, ``frontal_balance.balance_reference``: the roll joints re-solved for zero
   static ankle torque, so the actuated ankle only carries the dynamic remainder), or either
@@ -64,6 +67,7 @@ from exotraj.simulation.frontal_simulator import FrontalInputs, FrontalResult, r
 __all__ = [
     "ANKLE_MODES",
     "BELL_PEAK_NM",
+    "DEFAULT_ANKLE",
     "REFERENCES",
     "SCENARIOS",
     "FrontalScenarioError",
@@ -74,6 +78,9 @@ __all__ = [
 
 SCENARIOS = ("nominal", "foot_move_push", "lift_push", "erroneous_patient")
 ANKLE_MODES = ("actuated", "passive")
+#: The stance ankle of ``simulate_frontal`` / ``simulate_plan`` and of ``exotraj simulate|check
+#: --ankle`` when none is named (module docstring: why not yet "passive").
+DEFAULT_ANKLE = "actuated"
 REFERENCES = ("balanced", "plan")
 #: The patient's EMG noise on the intended stance-ankle torque [N m] and free-foot force [N]
 #: (std, low-passed at ``EMG_NOISE_CUTOFF_HZ``): a resting muscle's tone, ~1 % of the action.
@@ -181,14 +188,21 @@ def simulate_plan(
     binding: str = "free",
     exo: Exoskeleton | None = None,
     duration_s: float | None = None,
-    ankle: str = "actuated",
+    ankle: str = DEFAULT_ANKLE,
     reference: str | None = None,
     seed: int | None = None,
+    designed=None,
 ) -> FrontalResult:
     """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
-    options; ``seed`` None: no EMG noise)."""
+    options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
+    the H-infinity design in single stance, which needs ``ankle="passive"``)."""
     _choose("scenario", scenario, SCENARIOS)
     _choose("ankle", ankle, ANKLE_MODES)
+    if designed is not None and ankle != "passive":
+        raise FrontalScenarioError(
+            f'ankle = "{ankle}" with a frontal design: expected "passive" (the design\'s '
+            "stance ankle has no motor)"
+        )
     reference = _reference_for(ankle, reference)
     if ankle == "passive" and reference == "plan":
         _check_passive_plan(plan)
@@ -237,6 +251,7 @@ def simulate_plan(
                 ERRONEOUS_ANKLE_NM * (_smooth(t, 5.0, 0.5) - _smooth(t, 6.5, 0.5))
             )
         )
+    clean = inputs  # the patient's actions without the EMG noise (``designed``)
     if seed is not None:
         rng = np.random.default_rng(seed)
         span = (duration_s or ref.duration_s) + 1.0
@@ -259,6 +274,9 @@ def simulate_plan(
         if inhibitor
         else None
     )
+    if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
+        span = (duration_s or ref.duration_s) + 1.0
+        ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
     return run_frontal(
         dyn,
         ctrl,
@@ -280,12 +298,15 @@ def simulate_frontal(
     seed: int | None = 0,
     binding: str = "free",
     exo: Exoskeleton | None = None,
-    ankle: str = "actuated",
+    ankle: str = DEFAULT_ANKLE,
     reference: str | None = None,
+    designed=None,
 ) -> FrontalResult:
-    """Plan ``exercise_name`` for ``patient`` and run ``scenario``; ``seed`` seeds the
+    """Plan ``exercise_name`` for ``patient`` and run ``scenario``; ``designed``: as
+    ``simulate_plan`` (it implies ``ankle="passive"``); ``seed`` seeds the
     patient's EMG noise (None: none). The options are checked before the (seconds-long) plan."""
     _choose("scenario", scenario, SCENARIOS)
+    ankle = "passive" if designed is not None else ankle
     _choose("ankle", ankle, ANKLE_MODES)
     _reference_for(ankle, reference)
     protocol = load_exercise(exercise_name)
@@ -304,4 +325,5 @@ def simulate_frontal(
         ankle=ankle,
         reference=reference,
         seed=seed,
+        designed=designed,
     )

@@ -10,10 +10,11 @@ hysteresis so that the patient's EMG noise cannot make the foot chatter on the f
   ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
   motors catching up after an impact, two motor time constants, does not);
 - single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
-  the free foot is ``TOUCHDOWN_DEPTH_M`` below the floor while moving down, and either the
-  controller is setting it down (``FrontalController.setting_down``), or it lands: moving down
-  faster than ``TOUCHDOWN_SPEED_M_S`` or pressed ``TOUCHDOWN_PRESS_M`` into the floor. A
-  slower, shallower graze is the sole's compliance brushing the floor, not a landing.
+  the controller is setting the free foot down (``FrontalController.setting_down``) and it is
+  within ``TOUCHDOWN_DEPTH_M`` of the floor (above or below, however it moves), or when it
+  lands: ``TOUCHDOWN_DEPTH_M`` below the floor and moving down faster than
+  ``TOUCHDOWN_SPEED_M_S``, or pressed ``TOUCHDOWN_PRESS_M`` into it. A slower, shallower
+  graze is the sole's compliance brushing the floor, not a landing.
 
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
@@ -88,11 +89,14 @@ class FrontalInputs:
     ankle_disturbance_nm: external torque on the stance ankle roll [N m]; patient_ankle_nm:
     the patient's stance-ankle roll torque intention from EMG [N m], input of the ankle's
     compliance (it moves the ankle reference); patient_foot_force_n: the
-    patient's intended free-foot force (y, z) from EMG [N], input of the admittance."""
+    patient's intended free-foot force (y, z) from EMG [N], input of the admittance;
+    patient_joint_nm: the patient's muscle torque acting on the joints [N m] (nq,) or 0 (the
+    frontal H-infinity design's patient, ``frontal_designed``)."""
 
     ankle_disturbance_nm: Callable[[float], float] = _zero
     patient_ankle_nm: Callable[[float], float] = _zero
     patient_foot_force_n: Callable[[float], np.ndarray] = _zero2
+    patient_joint_nm: Callable[[float], np.ndarray | float] = _zero
 
 
 @dataclass(frozen=True, slots=True)
@@ -382,14 +386,14 @@ def run_frontal(
         else:
             height = dyn.foot_position(q)[2]
             speed = dyn.foot_velocity(q, v)[2]
-            if (
+            # In a set-down, a foot within the sole's compliance of the floor is put down
+            # whichever way it moves (waiting for it to press in and move down lets the
+            # single-stance loop chase the plan's double stance, which leans on the foot's
+            # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall).
+            if (controller.setting_down(t_end) and height <= TOUCHDOWN_DEPTH_M) or (
                 height <= -TOUCHDOWN_DEPTH_M
                 and speed < 0.0
-                and (
-                    controller.setting_down(t_end)
-                    or speed <= -TOUCHDOWN_SPEED_M_S
-                    or height <= -TOUCHDOWN_PRESS_M
-                )
+                and (speed <= -TOUCHDOWN_SPEED_M_S or height <= -TOUCHDOWN_PRESS_M)
             ):
                 v = dyn.touchdown(q, v)
                 double = True
@@ -432,4 +436,4 @@ def run_frontal(
 def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:
     ext = np.zeros(nq)
     ext[0] = inputs.ankle_disturbance_nm(t)
-    return ext
+    return ext + inputs.patient_joint_nm(t)

@@ -8,6 +8,8 @@ import pytest
 from exotraj.design import (
     DesignRequirements,
     build_extended_system,
+    check_design,
+    design_controller,
     synthesize_full_order,
     synthesize_reduced,
     verify_design,
@@ -27,6 +29,14 @@ SWEEP_RTOL = 1e-3
 DISCRETE_RTOL = 0.05
 #: The achieved admittance must follow the desired one within 3 dB below lambda.
 ADMITTANCE_DB = 3.0
+#: The issue's target for the <= 12-state controller: <= 1.05 x the full-order gamma_opt.
+ORDER_RATIO_TARGET = 1.05
+#: No controller of any order beats gamma_opt; the bisection brackets it within 1e-3.
+BISECTION_RTOL = 1e-3
+#: The NLP's gamma bounds sigma_max on its grid from above by <= 0.43 % (Schatten p = 256,
+#: 9 outputs); the grid holds the dense sweep's peaks, so the verified norm can exceed it only
+#: between grid points: 1 % covers both.
+NLP_GAMMA_RTOL = 1e-2
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +52,12 @@ def full(system):
 @pytest.fixture(scope="module")
 def reduced(system):
     return synthesize_reduced(system, order=12)
+
+
+@pytest.fixture(scope="module")
+def design(system):
+    """(best, tried) of the default ``exotraj design`` pipeline: reduction, then the NLP."""
+    return design_controller(system)
 
 
 def test_full_order_norm_matches_gamma(system, full):
@@ -66,12 +82,36 @@ def test_reduced_controller_meets_the_implementation_limits(reduced):
     assert reduced.gamma == pytest.approx(reduced.hinf_norm, rel=SWEEP_RTOL)
 
 
-@pytest.mark.xfail(reason="open: the 12-state reduction costs more than 8 % on both plants "
-                   "(synthetic 1.94 vs 1.44); the NLP that should close the gap does not "
-                   "converge yet", strict=True)
+@pytest.mark.xfail(
+    reason="open for balanced truncation alone: the 12-state reduction costs "
+    "more than 8 % on both plants (synthetic 1.94 vs 1.44); the default design "
+    "(copy structure + NLP) meets 5 %, see the test below",
+    strict=True,
+)
 def test_reduced_controller_is_close_to_the_full_order_optimum(reduced):
     """Residualization + balanced truncation to 12 states costs less than 8 % of gamma."""
     assert reduced.hinf_norm <= 1.08 * reduced.reference_gamma
+
+
+def test_default_design_meets_the_issue_targets(design):
+    """The default design: <= 12 states, verified norm <= 1.05 x gamma_opt, every check of
+    ``check_design`` (poles < 2 pi 100 rad/s, 1 kHz loop within 5 %, inertia spread)."""
+    best, _ = design
+    assert best.controller_order <= 12
+    assert check_design(best) == []
+    assert best.hinf_norm <= ORDER_RATIO_TARGET * best.reference_gamma
+    assert best.hinf_norm >= best.reference_gamma * (1 - BISECTION_RTOL)
+
+
+def test_nlp_gamma_is_its_verified_norm_and_beats_the_reduction(design):
+    """The NLP (the second design tried) is the one kept; its gamma matches the norm routine
+    and the dense sweep, and it improves on balanced truncation at the same order."""
+    best, tried = design
+    reduced, nlp = tried
+    assert best is nlp and nlp.iterations > 0
+    assert nlp.hinf_norm == pytest.approx(nlp.gamma, rel=NLP_GAMMA_RTOL)
+    assert nlp.hinf_norm_sweep == pytest.approx(nlp.hinf_norm, rel=SWEEP_RTOL)
+    assert nlp.hinf_norm < reduced.hinf_norm
 
 
 def test_discrete_loop_is_stable_and_within_five_percent(reduced):
@@ -84,9 +124,13 @@ def test_achieved_admittance_follows_desired_below_lambda(system, reduced, reque
     Met on the realistic (synthetic) plant; not on the patent's case study, whose gamma is
     above 1 with the default weights, so its DC error reaches gamma x tolerance."""
     if request.node.callspec.params.get("plant") == "case_study":
-        request.applymarker(pytest.mark.xfail(
-            reason="open: on the case-study plant gamma > 1 makes the DC admittance 4-8 dB "
-                   "stiffer than asked", strict=True))
+        request.applymarker(
+            pytest.mark.xfail(
+                reason="open: on the case-study plant gamma > 1 makes the DC admittance 4-8 dB "
+                "stiffer than asked",
+                strict=True,
+            )
+        )
     req = system.requirements
     omega = np.logspace(-2, np.log10(req.weight_bandwidth_rad_s), 15)
     desired = np.abs(req.desired_admittance(1j * omega))
@@ -96,8 +140,9 @@ def test_achieved_admittance_follows_desired_below_lambda(system, reduced, reque
         theta = np.zeros((3, a.shape[0]))
         theta[:, es.state_group("theta")] = np.eye(3)
         cols = es.group("C_o")
-        g = frequency_response(a, b[:, cols] / req.patient_torque_nm, theta,
-                               np.zeros((3, 3)), omega)
+        g = frequency_response(
+            a, b[:, cols] / req.patient_torque_nm, theta, np.zeros((3, 3)), omega
+        )
         achieved = np.abs(np.diagonal(g, axis1=1, axis2=2))
         err_db = 20 * np.log10(achieved / desired)
         assert np.max(np.abs(err_db)) <= ADMITTANCE_DB, (scale, err_db.max(), err_db.min())

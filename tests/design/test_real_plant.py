@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from exotraj.design import build_extended_system, synthesize_full_order, synthesize_reduced
-from exotraj.design.pipeline import check_design, prepare_sagittal
+from exotraj.design.pipeline import check_design, design_controller, prepare_sagittal
 from exotraj.design.responses import admittance_response, dc_admittance, spread_systems
 from exotraj.design.scalings import (
     HEALTHY_PEAK_TORQUE_NM_KG,
@@ -45,6 +45,12 @@ def full(system):
 @pytest.fixture(scope="module")
 def reduced(system):
     return synthesize_reduced(system, order=12)
+
+
+@pytest.fixture(scope="module")
+def design(system):
+    """The default ``exotraj design`` result (reduction, then the NLP; the best verified)."""
+    return design_controller(system)[0]
 
 
 def test_scalings_come_from_the_patient_and_the_device(problem):
@@ -93,15 +99,35 @@ def test_reduced_design_is_implementable_at_1khz(reduced):
 
 
 @pytest.mark.xfail(
-    reason="open: the 12-state reduction verifies at 1.21 x the full-order "
-    "gamma (1.178 vs 0.974) and its DC admittance is 3.0-3.1 dB stiffer than "
-    "asked; the NLP does not improve on it yet",
+    reason="open for balanced truncation alone: the 12-state reduction verifies at 1.21 x "
+    "the full-order gamma (1.178 vs 0.974) and its DC admittance is 3.0-3.1 dB stiffer "
+    "than asked; the default design meets both (test below)",
     strict=True,
 )
 def test_reduced_design_reaches_the_issue_targets(system, reduced):
     assert reduced.hinf_norm <= ORDER_RATIO_TARGET * reduced.reference_gamma
     dc = dc_admittance(system, (reduced.A, reduced.B, reduced.C, reduced.D))
     assert np.all(np.abs(20 * np.log10(dc * system.requirements.stiffness_nm_rad)) <= ADMITTANCE_DB)
+
+
+def test_default_design_reaches_the_issue_targets(system, design):
+    """<= 12 states, <= 1.05 x gamma_opt, every check passed, DC admittance within 3 dB of
+    1 / k_o per joint."""
+    assert design.controller_order <= 12
+    assert check_design(design) == []
+    assert design.hinf_norm <= ORDER_RATIO_TARGET * design.reference_gamma
+    dc = dc_admittance(system, (design.A, design.B, design.C, design.D))
+    assert np.all(np.abs(20 * np.log10(dc * system.requirements.stiffness_nm_rad)) <= ADMITTANCE_DB)
+
+
+def test_default_design_of_the_impedance_form_reaches_the_issue_targets():
+    """Fig. 7 on the same patient: 9 states (no theta_o copy), <= 1.05 x its gamma_opt."""
+    problem = prepare_sagittal(form="impedance")
+    es = build_extended_system(problem.plant, problem.requirements, "impedance")
+    best, _ = design_controller(es)
+    assert best.controller_order <= 12
+    assert check_design(best) == []
+    assert best.hinf_norm <= ORDER_RATIO_TARGET * best.reference_gamma
 
 
 def test_stiffer_ankle_gives_a_smaller_dc_admittance_there():

@@ -13,6 +13,8 @@ import scipy.linalg
 
 from exotraj.control.frontal_control import CLEARANCE_BLEND_S, CLEARANCE_M
 from exotraj.control.frontal_design import (
+    GUIDED_LQR_ANGLE_SCALE_RAD,
+    GUIDED_LQR_TORQUE_SCALE_NM,
     LQR_ANGLE_SCALE_RAD,
     LQR_FOOT_SCALE_M,
     LQR_RATE_SCALE_RAD_S,
@@ -24,10 +26,15 @@ from exotraj.control.frontal_design import (
     single_stance_controllability,
 )
 from exotraj.control.frontal_reference import FrontalReference
-from exotraj.model import robot_from_xml
+from exotraj.model import Exoskeleton, robot_from_xml
 from exotraj.reference.plan import PlanSettings
-from exotraj.simulation.frontal_dynamics import build_frontal_dynamics
-from exotraj.simulation.frontal_scenarios import BELL_LIFT_S, FrontalScenarioError, simulate_plan
+from exotraj.simulation.frontal_dynamics import STEP_S, build_frontal_dynamics
+from exotraj.simulation.frontal_scenarios import (
+    BELL_LIFT_S,
+    BELL_PEAK_NM,
+    FrontalScenarioError,
+    simulate_plan,
+)
 from exotraj.simulation.frontal_simulator import TOUCHDOWN_DEPTH_M
 
 #: Ipopt's constraint tolerance on the node-wise torque band (constr_viol_tol 1e-9 on the
@@ -151,10 +158,16 @@ def test_velocity_loop_cascade_is_the_torque_lqr_and_tolerates_the_motor_lag(
     q0 = _posture(weight_shift_passive_plan)
     d = design_single_stance(dyn, q0)
     nz = d.basis.shape[1]
-    q_w = np.diag([1 / LQR_ANGLE_SCALE_RAD**2] * nz + [1 / LQR_RATE_SCALE_RAD_S**2] * nz)
+    # The guided (vertical) binding with the ankle passive weighs the lean and torque apart.
+    angle, torque = (
+        (GUIDED_LQR_ANGLE_SCALE_RAD, GUIDED_LQR_TORQUE_SCALE_NM)
+        if binding == "vertical"
+        else (LQR_ANGLE_SCALE_RAD, LQR_TORQUE_SCALE_NM)
+    )
+    q_w = np.diag([1 / angle**2] * nz + [1 / LQR_RATE_SCALE_RAD_S**2] * nz)
     c_foot = dyn.foot_jacobian(q0)[1:3] @ d.basis
     q_w[:nz, :nz] += c_foot.T @ c_foot / LQR_FOOT_SCALE_M**2
-    r_w = np.eye(len(d.actuated)) / LQR_TORQUE_SCALE_NM**2
+    r_w = np.eye(len(d.actuated)) / torque**2
     p = scipy.linalg.solve_continuous_are(d.a, d.b, q_w, r_w)
     direct = np.linalg.solve(r_w, d.b.T @ p)
     to_reduced = scipy.linalg.block_diag(d.basis, d.basis)
@@ -249,15 +262,49 @@ def test_passive_lift_push_free_binding(step_machine_passive_plan) -> None:
     assert r.foot_m[r.single_stance, 2].min() > -TOUCHDOWN_DEPTH_M
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="passive ankle, vertical guide (3-DOF): the bell "
-    "saturates the free hip at 200 N m and the stance CoP leaves the foot at "
-    "6.64 s (1.75 m / 75 kg, seed 0)",
-)
+def test_the_guide_cannot_hold_the_posture_against_the_bell(step_machine_passive_plan) -> None:
+    """Why the vertical binding's passive-ankle LQR lets the body lean (``frontal_design``
+    module docstring): at the 0.1 m lift the guide's sideways force acts about 3 cm from the
+    stance ankle's roll axis, so holding the posture against the 10 N m bell through it costs
+    the free hip more than its motor limit (quasi-static: the ankle row of
+    g(q) + d e_0 = J^T lambda + tau with tau_0 = 0 fixes lambda_y), while a COG lean within the
+    foot's half width balances it by gravity."""
+    plan = step_machine_passive_plan
+    dyn = build_frontal_dynamics(plan.patient, binding="vertical")
+    q = plan.angle_rad[int(BELL_LIFT_S * plan.protocol.rate_hz)]
+    jac = dyn.foot_jacobian(q)
+    gravity = pin.computeGeneralizedGravity(dyn.model, dyn.data, q)
+    lam_y = (gravity[0] + BELL_PEAK_NM) / jac[1, 0]  # lambda_x: J_x0 = 0 (a roll axis along x)
+    assert abs(jac[0, 0]) < 1e-9
+    free_hip = gravity[2] - jac[1, 2] * lam_y
+    assert abs(free_hip) > dyn.tau_max[2]
+    weight = float(pin.computeTotalMass(dyn.model)) * 9.81
+    assert BELL_PEAK_NM / weight < 0.5 * Exoskeleton().footplate.frontal_half_width_m
+
+
 def test_passive_lift_push_vertical_binding(step_machine_passive_plan) -> None:
-    """Target: Fig. 18 with the 3-DOF binding on the passive ankle keeps the equilibrium."""
+    """Fig. 18 with the 3-DOF binding on the passive ankle: the equilibrium kept, the hips
+    within their motor limits (the guided LQR leans instead of pushing on the guide), one
+    lift-off and one touchdown."""
     r = simulate_plan(
         step_machine_passive_plan, "lift_push", ankle="passive", seed=0, binding="vertical"
     )
     assert r.equilibrium_kept
+    assert r.switch_kinds == ("double->single", "single->double")
+    dyn = build_frontal_dynamics(step_machine_passive_plan.patient, binding="vertical")
+    assert np.all(np.abs(r.motor_torque_nm[:, 1:3]) < dyn.tau_max[1:3])
+
+
+@pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
+def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
+    """Without noise the passive loop brings the foot to the floor at the planned touchdown
+    (within the sole's compliance, above or below): the contact closes there, within one
+    control period of the planned instant or before it, and the equilibrium is kept (a loop
+    waiting for the foot to press in chased the plan's double stance and fell: 1.95 m / 110
+    kg step_machine)."""
+    plan = request.getfixturevalue(f"{name}_passive_plan")
+    r = simulate_plan(plan, "nominal", ankle="passive", seed=None)
+    assert r.equilibrium_kept
+    assert r.switch_kinds == ("double->single", "single->double")
+    planned = float(FrontalReference(plan).touchdown_times_s[0])
+    assert r.switch_times_s[1] <= planned + STEP_S + 1e-9
