@@ -43,3 +43,12 @@ def test_missing_urdf_file_is_invalid_input(tmp_path: Path, capsys: pytest.Captu
     assert main(["urdf", "--from-urdf", str(tmp_path / "nope.urdf"), "--out",
                  str(tmp_path / "o")]) == EXIT_INVALID
     assert "nope.urdf" in capsys.readouterr().err
+
+
+def test_scenario_help_names_every_frontal_scenario() -> None:
+    """``--help`` lists the frontal scenarios without importing the frontal simulator: the
+    text must stay equal to the simulator's own list."""
+    from exotraj.simulation.command_arguments import FRONTAL_HELP
+    from exotraj.simulation.frontal_scenarios import SCENARIOS
+
+    assert FRONTAL_HELP.split(": ", 1)[1].split(", ") == list(SCENARIOS)

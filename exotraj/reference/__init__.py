@@ -2,7 +2,8 @@
 
 Model-independent: it takes a COG height and ZMP targets, not a robot. ``cart_table`` is the
 linear inverted pendulum of [0101]; ``preview`` the Kajita preview controller of [0103];
-``cog_qp`` the whole-trajectory QP with the support region as hard bounds.
+``cog_qp`` the whole-trajectory QP with the support region as hard bounds, whose plans
+``cog_qp_scoring`` scores by re-simulation.
 """
 
 from exotraj.reference.cart_table import (
@@ -18,11 +19,10 @@ from exotraj.reference.cog_qp import (
     DEFAULT_MARGIN_M,
     SAGITTAL_LOWER_M,
     SAGITTAL_UPPER_M,
-    TERMINAL_TOLERANCE,
-    ZMP_BOUND_TOLERANCE_M,
     CogQP,
     build_cog_qp,
 )
+from exotraj.reference.cog_qp_scoring import TERMINAL_TOLERANCE, ZMP_BOUND_TOLERANCE_M
 from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 from exotraj.reference.preview import (
     DEFAULT_PREVIEW_S,

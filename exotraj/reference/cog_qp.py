@@ -27,9 +27,10 @@ Formulation, chosen for solve speed (measured by ``benchmarks/bench_cog.py``):
   re-simulation misses, the solve is repeated once, warm, at eps = 1e-7 with more refinement.
 
 Every result is scored by re-simulating its jerk through the cart-table from the fixed initial
-state, never by the solver's states: a ZMP outside the shrunk bounds by more than
-``ZMP_BOUND_TOLERANCE_M``, an end state off rest on target by more than ``TERMINAL_TOLERANCE``,
-or an OSQP infeasibility report raise ``InfeasiblePlan`` saying where, which bound, how much.
+state, never by the solver's states (``cog_qp_scoring``): a ZMP outside the shrunk bounds by
+more than ``ZMP_BOUND_TOLERANCE_M``, an end state off rest on target by more than
+``TERMINAL_TOLERANCE``, or an OSQP infeasibility report raise ``InfeasiblePlan`` saying where,
+which bound, how much.
 Build once per (n_samples, dt, z_c, weights) with ``build_cog_qp``; ``CogQP.solve`` then only
 updates OSQP's vectors (q, l, u).
 """
@@ -38,7 +39,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 import osqp
@@ -46,11 +46,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from exotraj.errors import InfeasiblePlan, PatientError
-from exotraj.model.linear_plant import GRAVITY_M_S2
 from exotraj.reference.cart_table import (
     CartTable,
     _check_positive,
     simulate_cart_table,
+)
+from exotraj.reference.cog_qp_scoring import (
+    TERMINAL_TOLERANCE,
+    ZMP_BOUND_TOLERANCE_M,
+    check_targets,
+    compute_plan_zmp,
+    describe_bound_excess,
+    explain_infeasible,
+    find_axis_problem,
 )
 from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 from exotraj.reference.condensed import assemble_condensed
@@ -79,13 +87,6 @@ DEFAULT_MARGIN_M = 0.01
 DEFAULT_JERK_WEIGHT_S6 = 1e-8
 #: Default number of samples per condensed block (see the module docstring).
 DEFAULT_CONDENSING_SAMPLES = 8
-#: Largest accepted excess of the re-simulated ZMP over the shrunk bounds [m]: 1 um, far below
-#: any physical effect (the margin is 1 cm) but above the polished solution's ~1e-10 m, so it
-#: only catches a solver that did not converge.
-ZMP_BOUND_TOLERANCE_M = 1e-6
-#: Largest accepted end-state error of the re-simulated COG, for x [m], x' [m/s] and x''
-#: [m/s^2]: 10 um / 10 um/s / 10 um/s^2 is at rest on target for any practical purpose.
-TERMINAL_TOLERANCE = 1e-5
 
 _OSQP_DEFAULTS: dict[str, object] = {
     "eps_abs": 1e-5,
@@ -227,7 +228,7 @@ class CogQP:
                 "lower_m <= upper_m",
             )
         lo, hi = lower + self.margin_m, upper - self.margin_m
-        self._check_targets(ref, lo, hi)
+        check_targets(ref, lo, hi, self.margin_m, self.dt_s)
         statuses = []
         jerk = np.zeros(ref.shape)  # the last sample's jerk acts after the end: 0 keeps rest
         n_wp = len(self.waypoint_samples)
@@ -242,7 +243,7 @@ class CogQP:
             statuses.append(status)
         state0 = np.stack([ref[0], np.zeros(ref.shape[1]), np.zeros(ref.shape[1])])
         sim = simulate_cart_table(self.model, jerk, state0)
-        zmp = self._zmp(sim.com_m, sim.com_acc_m_s2, sim.zmp_m)
+        zmp = compute_plan_zmp(sim, self.z_profile_m)
         return CogReference(
             time_s=np.arange(n) * self.dt_s,
             com_m=sim.com_m,
@@ -258,29 +259,12 @@ class CogQP:
             solve_time_s=time.perf_counter() - start,
         )
 
-    def _check_targets(self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Empty shrunk regions and start/end targets outside them are infeasible by physics."""
-        empty = np.argwhere(lo > hi)
-        if empty.size:
-            k, a = empty[0]
-            raise InfeasiblePlan(
-                f"axis {a}: the support region shrunk by margin_m = {self.margin_m} m is empty at "
-                f"t = {k * self.dt_s:.3f} s (sample {k}): {lo[k, a]:+.4f} > {hi[k, a]:+.4f} m"
-            )
-        for k, when in ((0, "start"), (self.n_samples - 1, "end")):
-            for a in range(ref.shape[1]):
-                if not lo[k, a] <= ref[k, a] <= hi[k, a]:
-                    raise InfeasiblePlan(
-                        f"axis {a}: the COG must {when} at rest over zmp_ref_m[{k}] = "
-                        f"{ref[k, a]:+.4f} m, outside the shrunk region [{lo[k, a]:+.4f}, "
-                        f"{hi[k, a]:+.4f}] m at t = {k * self.dt_s:.3f} s"
-                    )
-
     def _solve_axis(
         self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, axis: int,
         waypoints: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
-        """Jerk (n,) of one axis, accepted only once its re-simulation passes ``_problem``."""
+        """Jerk (n,) of one axis, accepted only once its re-simulation passes
+        ``find_axis_problem``."""
         q = -2.0 * (self._E_T @ ref)
         b_eq = np.zeros(self._n_eq)
         n_wp = len(self.waypoint_samples)
@@ -298,16 +282,18 @@ class CogQP:
         for attempt in range(2):
             info = result.info
             if info.status_val in _INFEASIBLE:
-                raise self._infeasible(lo, hi, x_eq, result, axis)
+                raise explain_infeasible(result, self._n_eq, self._E @ x_eq, lo, hi,
+                                         self.dt_s, axis)
             problem = (
                 f"OSQP did not solve the COG plan: status '{info.status}' after {info.iter} "
                 "iterations. "
-                + _excess_text(self._E @ x_eq, lo, hi, self.dt_s, "Without the bounds, the plan")
+                + describe_bound_excess(self._E @ x_eq, lo, hi, self.dt_s,
+                                        "Without the bounds, the plan")
             )
             if info.status_val in _SOLVED:
                 jerk = np.zeros(self.n_samples)
                 jerk[:-1] = result.x[self._jerk_index]
-                found = self._problem(ref, lo, hi, jerk)
+                found = find_axis_problem(self.model, self.z_profile_m, ref, lo, hi, jerk)
                 polished = info.status_polish == 1
                 if found is None and (polished or attempt == 1):
                     return jerk, info.status + (" (polished)" if polished else "")
@@ -318,68 +304,6 @@ class CogQP:
                 result = solver.solve(raise_error=False)
                 solver.update_settings(**saved)
         raise InfeasiblePlan(f"axis {axis}: {problem}")
-
-    def _zmp(self, com: np.ndarray, acc: np.ndarray, zmp_constant: np.ndarray) -> np.ndarray:
-        """The ZMP (n, n_axes) of a re-simulated plan, with the COG-height profile if any."""
-        if self.z_profile_m is None:
-            return zmp_constant
-        return com - (self.z_profile_m / GRAVITY_M_S2)[:, None] * acc
-
-    def _problem(
-        self, ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, jerk: np.ndarray
-    ) -> str | None:
-        """What is wrong with the re-simulated jerk of one axis, or None."""
-        sim = simulate_cart_table(self.model, jerk[:, None], np.array([[ref[0]], [0.0], [0.0]]))
-        zmp = self._zmp(sim.com_m, sim.com_acc_m_s2, sim.zmp_m)[:, 0]
-        if np.max(np.maximum(zmp - hi, lo - zmp)) > ZMP_BOUND_TOLERANCE_M:
-            text = _excess_text(zmp, lo, hi, self.dt_s, "the re-simulated plan")
-            return f"{text} (tolerance {ZMP_BOUND_TOLERANCE_M:g} m)"
-        end = np.array(
-            [sim.com_m[-1, 0] - ref[-1], sim.com_vel_m_s[-1, 0], sim.com_acc_m_s2[-1, 0]]
-        )
-        if np.max(np.abs(end)) > TERMINAL_TOLERANCE:
-            i = int(np.argmax(np.abs(end)))
-            what = ("COG - final ZMP target [m]", "COG velocity [m/s]", "COG acceleration [m/s^2]")
-            t_end = (self.n_samples - 1) * self.dt_s
-            return (
-                f"the re-simulated plan does not end at rest on target: {what[i]} = {end[i]:+.3e} "
-                f"at t = {t_end:.3f} s (tolerance {TERMINAL_TOLERANCE:g})"
-            )
-        return None
-
-    def _infeasible(
-        self, lo: np.ndarray, hi: np.ndarray, x_eq: np.ndarray, result: Any, axis: int
-    ) -> InfeasiblePlan:
-        """The error for an OSQP infeasibility report: the certificate's time span, and where
-        and by how much the plan without the bounds (the warm start) crosses them."""
-        cert = np.abs(np.asarray(result.prim_inf_cert)[self._n_eq :])
-        involved = np.flatnonzero(cert > 1e-3 * cert.max())
-        span = ""
-        if involved.size:
-            span = (
-                f" OSQP's certificate involves the ZMP bounds over t = "
-                f"{involved[0] * self.dt_s:.3f}..{involved[-1] * self.dt_s:.3f} s."
-            )
-        free = _excess_text(self._E @ x_eq, lo, hi, self.dt_s, "Without the bounds, the best plan")
-        return InfeasiblePlan(
-            f"axis {axis}: no COG trajectory keeps the ZMP inside the shrunk support region "
-            f"(OSQP: {result.info.status}).{span} {free}"
-        )
-
-
-def _excess_text(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, dt: float, who: str) -> str:
-    """Where and by how much a 1-D ZMP trajectory leaves [lo, hi] the most."""
-    above, below = zmp - hi, lo - zmp
-    k = int(np.argmax(np.maximum(above, below)))
-    side, bound, excess = (
-        ("upper", hi[k], above[k]) if above[k] >= below[k] else ("lower", lo[k], below[k])
-    )
-    if excess <= 0.0:
-        return f"{who} stays inside the bounds (closest: {-excess:.3e} m at t = {k * dt:.3f} s)"
-    return (
-        f"{who} crosses the {side} bound {bound:+.4f} m by {excess:.3e} m at t = {k * dt:.3f} s "
-        f"(sample {k}, ZMP {zmp[k]:+.4f} m)"
-    )
 
 
 def build_cog_qp(

@@ -163,7 +163,7 @@ def test_check_fails_when_an_exercise_fails(
 ) -> None:
     """The gate can fail: with the postural loop forced off, the chair keyframes lose
     equilibrium backward (Fig. 22-23): the table says FAIL and the exit code is 1."""
-    import exotraj.simulation.commands as commands
+    import exotraj.simulation.check_command as commands
 
     original = commands.SimulationSettings
     monkeypatch.setattr(
