@@ -94,13 +94,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     path = find_exercise(args.exercise) if args.exercise else args.protocol
     protocol = load_protocol(path, exo)
     patient = patient_for(protocol, args.height_m, args.mass_kg)
+    controller = None
+    if args.controller is not None:  # validated before the (seconds-long) plan
+        from exotraj.export.plan_controller import read_plan_controller
+
+        controller = read_plan_controller(args.controller, protocol)
     out = args.out or Path("out") / protocol.name
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo)
-    write_plan(plan, out)
+    write_plan(plan, out, controller)
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
+    if controller is not None:
+        summary["controller"] = str(out / controller.metadata["folder"])
     if args.json:
         print(json.dumps(summary))
         return EXIT_OK
@@ -112,7 +119,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     for note in plan.notes:
         print(f"note: {note}")
     print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
-          "model.urdf, plan.png)")
+          "model.urdf, plan.png" + (", controller/" if controller else "") + ")")
     return EXIT_OK
 
 
@@ -163,6 +170,10 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--mass-kg", type=float, default=None,
                       help="patient mass [kg] (default: the protocol's, else 75)")
     plan.add_argument("--out", type=Path, default=None, help="output folder (out/NAME)")
+    plan.add_argument("--controller", type=Path, default=None,
+                      help="a folder of `exotraj design` (sagittal, posture schedule or "
+                      "--plane frontal) to validate for this exercise and copy into the plan "
+                      "folder as controller/, recorded in metadata.json")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.set_defaults(run=_cmd_plan)
 

@@ -18,6 +18,7 @@ import numpy as np
 from exotraj import __version__
 from exotraj.export.atomic import atomic_directory
 from exotraj.export.opensim import write_opensim_table
+from exotraj.export.plan_controller import PlanController
 from exotraj.reference.plan import Plan
 
 __all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan"]
@@ -150,8 +151,11 @@ def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
     return cols
 
 
-def write_plan(plan: Plan, out_dir: str | Path) -> Path:
-    """Write every output file of a plan into ``out_dir`` atomically; returns ``out_dir``."""
+def write_plan(plan: Plan, out_dir: str | Path, controller: PlanController | None = None
+               ) -> Path:
+    """Write every output file of a plan into ``out_dir`` atomically; returns ``out_dir``.
+    ``controller``: a validated design folder copied in as ``controller/`` and recorded in
+    ``metadata.json`` (``exotraj.export.plan_controller``)."""
     from exotraj.plots.plan_plot import plot_plan
 
     cols = plan_columns(plan)
@@ -167,6 +171,10 @@ def write_plan(plan: Plan, out_dir: str | Path) -> Path:
                             _mot_columns(plan), in_degrees=True,
                             comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
         (tmp / "model.urdf").write_text(plan.urdf_xml)
-        (tmp / "metadata.json").write_text(json.dumps(_metadata(plan, names), indent=2) + "\n")
+        metadata = _metadata(plan, names)
+        if controller is not None:
+            controller.copy_into(tmp)
+            metadata["controller"] = controller.metadata
+        (tmp / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")
         plot_plan(plan, tmp / "plan.png")
     return Path(out_dir)

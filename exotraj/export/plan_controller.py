@@ -1,0 +1,80 @@
+"""A designed controller bundled with a plan (``exotraj plan --controller DIR``).
+
+The folder ``exotraj design`` wrote (a sagittal design with its inhibited variant, a posture
+schedule of ``--schedule-exercise``, or a frontal design of ``--plane frontal``) is read and
+validated exactly as ``exotraj simulate --controller`` reads it, before anything is planned:
+a bad file or a design of the other plane is invalid input (exit 2) and nothing is written.
+The plan folder then holds a copy of it as ``controller/`` (written in the same atomic step as
+the plan's other files) and ``metadata.json`` records what it is and whether its compliance is
+the protocol's, so that the plan and the controller it is meant to run with travel together:
+``exotraj simulate --exercise NAME --controller out/NAME/controller``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from exotraj.protocol import Protocol
+
+__all__ = ["PLAN_CONTROLLER_FOLDER", "PlanController", "read_plan_controller"]
+
+#: The copy's folder inside the plan folder.
+PLAN_CONTROLLER_FOLDER = "controller"
+
+
+@dataclass(frozen=True, slots=True)
+class PlanController:
+    """A validated design folder for a plan: ``folder`` the design's folder, ``metadata`` the
+    plan's ``metadata.json`` ``controller`` entry."""
+
+    folder: Path
+    metadata: dict[str, Any]
+
+    def copy_into(self, plan_dir: Path) -> Path:
+        """Copy the design folder into ``plan_dir`` as ``PLAN_CONTROLLER_FOLDER``."""
+        target = plan_dir / PLAN_CONTROLLER_FOLDER
+        shutil.copytree(self.folder, target)
+        return target
+
+
+def read_plan_controller(path: Path, protocol: Protocol) -> PlanController:
+    """Read and validate the design in ``path`` for ``protocol`` (the checks of ``exotraj
+    simulate --controller``: ``ControllerFileError`` for a bad file, ``SimulationInputError``
+    for a design of the other plane); prints a note when its compliance replaces the
+    protocol's."""
+    from exotraj.simulation.controller_options import (
+        describe_designed_controller,
+        load_controller,
+        load_frontal_design,
+        note_compliance,
+    )
+
+    args = argparse.Namespace(controller=Path(path), ankle=None)
+    name = [protocol.name]
+    frontal = protocol.plane == "frontal"
+    folder = Path(path) if Path(path).is_dir() else Path(path).parent
+    design = load_frontal_design(args, name if frontal else [], [] if frontal else name)
+    if design is not None:
+        metadata: dict[str, Any] = {
+            "plane": "frontal",
+            "primary": "the frontal H-infinity design in single stance with the passive stance "
+            "ankle (exotraj.control.frontal_designed)",
+            "source": str(folder),
+        }
+    else:
+        loaded = load_controller(args)
+        assert loaded is not None  # args.controller is set
+        note_compliance(loaded[1], protocol)
+        metadata = {"plane": "sagittal", "source": str(folder)} | describe_designed_controller(
+            loaded[1], protocol, inhibited=loaded[2] is not None
+        )
+    metadata["folder"] = PLAN_CONTROLLER_FOLDER
+    metadata["simulate"] = (
+        f"exotraj simulate --exercise {protocol.name} --controller <plan folder>/"
+        f"{PLAN_CONTROLLER_FOLDER}"
+    )
+    return PlanController(folder, metadata)

@@ -1,0 +1,63 @@
+"""``exotraj plan --controller DIR``: the design is validated before planning, copied into the
+plan folder and recorded in its metadata; bad input writes nothing."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exotraj.cli import EXIT_INVALID, EXIT_OK, main
+from exotraj.control.designed import read_design
+
+
+@pytest.fixture(scope="module")
+def design(tmp_path_factory) -> Path:
+    """The default sagittal design (no inhibited variant, to keep it short)."""
+    out = tmp_path_factory.mktemp("design") / "standing"
+    assert main(["design", "--no-inhibited-design", "--out", str(out)]) == 0
+    return out
+
+
+def test_plan_copies_the_design_and_records_its_compliance(design, tmp_path, capsys) -> None:
+    out = tmp_path / "plan"
+    assert main(["plan", "--exercise", "sit_to_stand", "--controller", str(design),
+                 "--out", str(out), "--json"]) == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["controller"] == str(out / "controller")
+    copy = out / "controller"
+    same, differ, missing = filecmp.cmpfiles(design, copy, ["controller.npz", "controller.json"],
+                                             shallow=False)
+    assert same == ["controller.npz", "controller.json"] and not differ and not missing
+    original, copied = read_design(design), read_design(copy)
+    np.testing.assert_array_equal(copied.A_d, original.A_d)
+    np.testing.assert_array_equal(copied.D_d, original.D_d)
+    entry = json.loads((out / "metadata.json").read_text())["controller"]
+    assert entry["plane"] == "sagittal" and entry["folder"] == "controller"
+    assert entry["design"]["stiffness_nm_rad"] == original.stiffness_nm_rad.tolist()
+    # sit_to_stand asks k_o 500/400/400 N m/rad; the default design has 150 per joint.
+    assert entry["design"]["protocol_compliance_replaced"] is True
+
+
+def test_a_missing_design_is_invalid_input_and_keeps_the_earlier_plan(tmp_path, capsys) -> None:
+    out = tmp_path / "plan"
+    assert main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    missing = tmp_path / "no_such_design"
+    assert main(["plan", "--exercise", "sit_to_stand", "--controller", str(missing),
+                 "--out", str(out)]) == EXIT_INVALID
+    err = capsys.readouterr().err
+    assert str(missing) in err and "exotraj design" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_path,
+                                                                   capsys) -> None:
+    out = tmp_path / "plan"
+    assert main(["plan", "--exercise", "weight_shift", "--controller", str(design),
+                 "--out", str(out)]) == EXIT_INVALID
+    assert "frontal" in capsys.readouterr().err
+    assert not out.exists()
