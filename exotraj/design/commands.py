@@ -12,6 +12,9 @@ beside them the inhibited design of [0117] (``controller_inhibited.npz`` / ``.js
 ``--inhibited-stiffness-factor`` (3), beta_o x its square root, designed and verified the same
 way; a failed verification of it exits 1 too; ``--no-inhibited-design`` skips it).
 ``--schedule-exercise NAME`` designs a posture schedule instead (``schedule_command``).
+Every design runs the balanced truncation of the full-order controller and the fixed-structure
+NLP and keeps the verified one with the smaller norm; ``--no-nlp`` keeps the truncation only
+(seconds, ~1.2 x gamma_opt). The files are written by ``design_files``.
 """
 
 from __future__ import annotations
@@ -24,6 +27,16 @@ from pathlib import Path
 
 import numpy as np
 
+from exotraj.design.design_files import (
+    INHIBITED_FILES,
+    design_report,
+    inhibited_report,
+    summarize_design,
+    write_controller,
+)
+from exotraj.design.design_files import (  # noqa: F401  (frontal_commands imports it)
+    requirements_dict as _requirements_dict,
+)
 from exotraj.errors import ExotrajError
 
 __all__ = ["EXIT_FAILED", "EXIT_INVALID", "EXIT_OK", "add_design_parser", "run_design"]
@@ -96,16 +109,18 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--order", type=int, default=12, help="controller order (<= 12 for 1 kHz)")
     p.add_argument(
-        "--nlp",
+        "--no-nlp",
         action="store_true",
-        help="also run the fixed-structure CasADi/Ipopt NLP from the reduced "
-        "design (slow; kept only if it verifies better)",
+        help="skip the fixed-structure CasADi/Ipopt NLP: balanced truncation of the full-order "
+        "controller only (fast, ~1.2 x gamma_opt; sagittal only). By default both run and the "
+        "verified one with the smaller norm is kept",
     )
     p.add_argument(
         "--out", type=Path, default=None, help="output folder (default out/design_<form>)"
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.set_defaults(run=run_design)
+    # frontal_commands still reads args.nlp (false: its NLP runs with the default options).
+    p.set_defaults(run=run_design, nlp=False)
     return p
 
 
@@ -131,6 +146,13 @@ def _say(message: str) -> None:
 def run_design(args: argparse.Namespace) -> int:
     """The ``design`` command; see the module docstring for the exit codes."""
     if args.plane == "frontal":
+        if args.no_nlp:
+            print(
+                "exotraj design: error: --no-nlp with --plane frontal: the frontal design "
+                "always runs the NLP; drop --no-nlp",
+                file=sys.stderr,
+            )
+            return EXIT_INVALID
         from exotraj.design.frontal_commands import run_frontal_design
 
         return run_frontal_design(args)
@@ -165,7 +187,6 @@ def run_design(args: argparse.Namespace) -> int:
         prepare_sagittal,
     )
     from exotraj.design.responses import dc_admittance
-    from exotraj.design.synthesis import SynthesisOptions
     from exotraj.export.atomic import atomic_directory
     from exotraj.plots.design_plots import plot_design
 
@@ -175,8 +196,8 @@ def run_design(args: argparse.Namespace) -> int:
         posture = None if args.posture_deg is None else np.radians(args.posture_deg)
         problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
         system = build_system(problem, args.form)
-        nlp = SynthesisOptions(order=args.order) if args.nlp else None
-        result, tried = design_controller(system, args.order, nlp, _say)
+        with_nlp = not args.no_nlp
+        result, tried = design_controller(system, args.order, None, _say, with_nlp)
         stiff = None
         if not args.no_inhibited_design:
             _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
@@ -185,7 +206,7 @@ def run_design(args: argparse.Namespace) -> int:
                 args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
             )
             s_system = build_system(s_problem, args.form)
-            s_result, _ = design_controller(s_system, args.order, nlp, _say)
+            s_result, _ = design_controller(s_system, args.order, None, _say, with_nlp)
             stiff = (s_system, s_result, time.perf_counter() - t_stiff)
     except ExotrajError as err:
         print(f"exotraj design: error: {err}", file=sys.stderr)
@@ -193,13 +214,13 @@ def run_design(args: argparse.Namespace) -> int:
     controller = (result.A, result.B, result.C, result.D)
     dc = dc_admittance(system, controller)
     problems = check_design(result)
-    summary = _summary(system, result, dc, problems, time.perf_counter() - t0)
+    summary = summarize_design(system, result, dc, problems, time.perf_counter() - t0)
     stiff_summary = None
     if stiff is not None:
         s_system, s_result, s_time = stiff
         s_dc = dc_admittance(s_system, (s_result.A, s_result.B, s_result.C, s_result.D))
         s_problems = check_design(s_result)
-        stiff_summary = _summary(s_system, s_result, s_dc, s_problems, s_time) | {
+        stiff_summary = summarize_design(s_system, s_result, s_dc, s_problems, s_time) | {
             "inhibited": {
                 "stiffness_factor": factor,
                 "viscosity_factor": float(np.sqrt(factor)),
@@ -219,17 +240,17 @@ def run_design(args: argparse.Namespace) -> int:
                 "design_time_s",
                 "verification_problems",
             )
-        } | {"stiffness_factor": factor, "files": list(_INHIBITED_FILES)}
+        } | {"stiffness_factor": factor, "files": list(INHIBITED_FILES)}
         problems = problems + [f"inhibited design: {line}" for line in s_problems]
     out = args.out or Path("out") / f"design_{args.form}"
     _say(f"writing {out}")
     with atomic_directory(out) as tmp:
-        _write_controller(tmp, system, result, summary)
+        write_controller(tmp, system, result, summary)
         plot_design(system, controller, tmp)
-        report = _report(system, result, dc, problems, tried, summary)
+        report = design_report(system, result, dc, problems, tried, summary)
         if stiff is not None and stiff_summary is not None:
-            _write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
-            report += _inhibited_report(stiff_summary)
+            write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
+            report += inhibited_report(stiff_summary)
         (tmp / "report.md").write_text(report)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
@@ -244,163 +265,3 @@ def run_design(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"exotraj design: verification failed: {line}", file=sys.stderr)
     return EXIT_FAILED if problems else EXIT_OK
-
-
-def _summary(system, result, dc, problems, elapsed) -> dict:
-    req = system.requirements
-    return {
-        "form": system.form,
-        "joint_names": list(system.plant.joint_names),
-        "gamma": result.gamma,
-        "hinf_norm": result.hinf_norm,
-        "hinf_norm_sweep": result.hinf_norm_sweep,
-        "hinf_norm_discrete": result.hinf_norm_discrete,
-        "reference_gamma": result.reference_gamma,
-        "controller_order": result.controller_order,
-        "max_controller_pole_rad_s": result.max_controller_pole_rad_s,
-        "closed_loop_stable": result.closed_loop_stable,
-        "stable_over_inertia_spread": result.stable_over_inertia_spread,
-        "discrete_stable": result.discrete_stable,
-        "dc_admittance_rad_per_nm": dc.tolist(),
-        "desired_dc_admittance_rad_per_nm": (1.0 / req.stiffness_nm_rad).tolist(),
-        "solve_time_s": result.solve_time_s,
-        "design_time_s": elapsed,
-        "verification_problems": problems,
-    }
-
-
-def _requirements_dict(req) -> dict:
-    from dataclasses import fields
-
-    return {f.name: np.asarray(getattr(req, f.name)).tolist() for f in fields(req)}
-
-
-def _inhibited_report(s: dict) -> str:
-    f = s["inhibited"]["stiffness_factor"]
-    rows = "\n".join(
-        f"| {name} | {k:g} | {1 / k:.6f} | {a:.6f} | {20 * np.log10(a * k):+.2f} |"
-        for name, k, a in zip(
-            s["joint_names"],
-            1.0 / np.array(s["desired_dc_admittance_rad_per_nm"]),
-            s["dc_admittance_rad_per_nm"],
-            strict=True,
-        )
-    )
-    status = (
-        "passes"
-        if not s["verification_problems"]
-        else "FAILS: " + "; ".join(s["verification_problems"])
-    )
-    return f"""
-## Inhibited design ([0117]): controller_inhibited.npz / .json
-
-The stiff admittance the inhibitor blends in near the equilibrium limits: k_o x {f:g},
-beta_o x {np.sqrt(f):.4g}, designed and verified like the nominal one. Verification: {status}.
-Verified norm {s["hinf_norm"]:.4f} (full order {s["reference_gamma"]:.4f}), 1 kHz
-{s["hinf_norm_discrete"]:.4f}, design time {s["design_time_s"]:.2f} s.
-
-| joint | k_o [N m/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | error [dB] |
-| --- | --- | --- | --- | --- |
-{rows}
-"""
-
-
-_INHIBITED_FILES = ("controller_inhibited.npz", "controller_inhibited.json")
-
-
-def _write_controller(tmp: Path, system, result, summary: dict, stem: str = "controller") -> None:
-    nz, nw = system.n_z, system.n_w
-    names = {
-        "input_names": list(system.output_names[nz:]),
-        "output_names": list(system.input_names[nw:]),
-    }
-    plant = system.plant
-    mats = {
-        name: np.asarray(getattr(result, name))
-        for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d")
-    }
-    plant_mats = {
-        "plant_mass_matrix": plant.mass_matrix,
-        "plant_damping": plant.damping,
-        "plant_gravity_stiffness": plant.gravity_stiffness,
-        "plant_posture_rad": plant.posture_rad,
-    }
-    np.savez(
-        tmp / f"{stem}.npz",
-        sample_time_s=result.sample_time_s,
-        **mats,
-        **plant_mats,
-        input_names=np.array(names["input_names"]),
-        output_names=np.array(names["output_names"]),
-    )
-    doc = {
-        "units": "SI: inputs y = [EMG torque [N m], theta - theta_ref [rad], theta' "
-        "[rad/s]], outputs u = motor torque commands [N m]",
-        "sample_time_s": result.sample_time_s,
-        "discretisation": "Tustin (bilinear)",
-        **names,
-        **{k: v.tolist() for k, v in mats.items()},
-        "plant": {
-            "joint_names": list(plant.joint_names),
-            "motor_time_constant_s": plant.motor_time_constant_s,
-            **{k: np.asarray(v).tolist() for k, v in plant_mats.items()},
-        },
-        "requirements": _requirements_dict(system.requirements),
-        **summary,
-    }
-    (tmp / f"{stem}.json").write_text(json.dumps(doc, indent=1))
-
-
-def _report(system, result, dc, problems, tried, summary) -> str:
-    req = system.requirements
-    rows = "\n".join(
-        f"| {name} | {req.stiffness_nm_rad[j]:g} | {req.viscosity_nms_rad[j]:g} | "
-        f"{1 / req.stiffness_nm_rad[j]:.5f} | {dc[j]:.5f} | "
-        f"{20 * np.log10(dc[j] * req.stiffness_nm_rad[j]):+.2f} |"
-        for j, name in enumerate(system.plant.joint_names)
-    )
-    attempts = "\n".join(
-        f"- {r.notes[0] if r.notes else 'design'}: verified norm "
-        f"{r.hinf_norm:.4f}, order {r.controller_order}"
-        for r in tried
-    )
-    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
-    return f"""# exotraj design ({system.form} form, sagittal)
-
-Verification: {status}.
-
-| quantity | value |
-| --- | --- |
-| full-order gamma_opt (reference) | {result.reference_gamma:.4f} |
-| synthesis gamma | {result.gamma:.4f} |
-| verified H-infinity norm (linfnorm) | {result.hinf_norm:.4f} |
-| dense-sweep norm | {result.hinf_norm_sweep:.4f} at {result.peak_frequency_rad_s:.2f} rad/s |
-| 1 kHz discrete norm (Tustin) | {result.hinf_norm_discrete:.4f} |
-| ratio to the full order | {result.hinf_norm / result.reference_gamma:.3f} |
-| controller order | {result.controller_order} |
-| fastest controller pole | {result.max_controller_pole_rad_s:.1f} rad/s |
-| stable over inertia x {result.inertia_scales[0]}..{result.inertia_scales[-1]} | \
-{result.stable_over_inertia_spread} |
-| solve time | {result.solve_time_s:.2f} s |
-| design time (plant to verified controller) | {summary["design_time_s"]:.2f} s |
-
-## DC admittance per joint
-
-| joint | k_o [N m/rad] | beta_o [N m s/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | \
-error [dB] |
-| --- | --- | --- | --- | --- | --- |
-{rows}
-
-## Scalings (from the patient and the device)
-
-patient torque range {np.round(req.patient_torque_nm, 2).tolist()} N m, actuator budget
-{np.round(req.actuator_budget_nm, 1).tolist()} N m (the motor limits), EMG noise
-{np.round(req.emg_noise_nm, 2).tolist()} N m, torque disturbance
-{np.round(req.torque_disturbance_nm, 2).tolist()} N m, uncertainty D-scale
-{req.uncertainty_torque_nm:.1f} N m, lambda {req.weight_bandwidth_rad_s:g} rad/s, tolerance
-{req.admittance_tolerance:g}.
-
-## Designs tried
-
-{attempts}
-"""

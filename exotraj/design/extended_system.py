@@ -24,7 +24,18 @@ same plant multiplied by M^T, see ``exotraj.model.linear_plant``):
   J(Delta)^-1 = (I + J_d Delta)^-1 J_0^-1 with J_d w_1 entering before J_0^-1, as drawn, with
   J_d = delta M_0 split as (tau_D) (delta M_0 / tau_D), a D-scaling that commutes with the
   scalar Delta (see ``DesignRequirements``).
-- z_u = u / actuator budget: the control activity caused by the noises (z_u1..3 of [0048]).
+- z_u = W_u(s) u = u / B + tau_m' / R: the control activity caused by the noises (z_u1..3 of
+  [0048]), the command against the actuator budget B (the motor limits) and the motor torque
+  rate tau_m' = (u - tau_m) / T_m against the rate budget R (``DesignRequirements.
+  torque_rate_budget_nm_s``). From the motor state this needs no new state:
+  W_u(s) = 1 / B + s / (R (T_m s + 1)), i.e. B [N m] below R / B (~37 rad/s at the ankle of
+  the default patient, R = 11 kN m/s), R T_m (~110 N m) above the motor bandwidth 1 / T_m.
+  Why: a torque tau at the ankle moves the ZMP by tau / (m g) at once, so the high-frequency
+  torque a stiff feedback puts on the encoder noise and on fast errors shakes the ZMP, while
+  B = 300 N m, the motor limit, priced it as if it were free (the NLP then reached ankle
+  gains of -3.7e4 N m/rad and -5.1e3 N m s/rad, and lost 6-15 mm of ZMP margin over the
+  standing and sit-stand exercises against the balanced truncation; measured in
+  ``exotraj.design.synthesis``). R = inf gives back z_u = u / B.
 - measurements: y = [y_o (EMG, [N m]), theta - theta_ref + n_theta [rad], theta' + n_v
   [rad/s]]; the feedback block of Fig. 4 sees the tracking error, the feedforward the EMG.
 
@@ -221,6 +232,10 @@ def build_extended_system(plant: JointSpacePlant, requirements: DesignRequiremen
             bld.add("weight", "theta_ref", h_t @ k_o @ ref)
     bld.add("z_e", "weight", eye)
     bld.add("z_u", "u", np.diag(1.0 / req.actuator_budget_nm))
+    # The motor torque rate tau_m' = (u - tau_m) / T_m against its budget (W_u(s), see above).
+    rate = 1.0 / (req.torque_rate_budget_nm_s * plant.motor_time_constant_s)
+    bld.add("z_u", "u", np.diag(rate))
+    bld.add("z_u", "motor", -np.diag(rate))
     # Measurements.
     bld.add("y_o", "C_o", c_max)
     bld.add("y_o", "n_o", np.diag(req.emg_noise_nm))

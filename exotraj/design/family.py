@@ -120,9 +120,11 @@ def design_point(
     viscosity_nms_rad: np.ndarray | float = 30.0,
     form: str = "admittance",
     order: int = 12,
+    with_nlp: bool = True,
 ) -> DesignPoint:
     """The design for the patient of ``mass_kg`` [kg] in ``robot`` linearized at
-    ``posture_rad`` [rad] (default standing), timed from the linearization on."""
+    ``posture_rad`` [rad] (default standing), timed from the linearization on;
+    ``with_nlp=False``: the balanced truncation only (``design_controller``)."""
     n = robot.nq
     k = _per_joint(stiffness_nm_rad, "stiffness_nm_rad", n)
     beta = _per_joint(viscosity_nms_rad, "viscosity_nms_rad", n)
@@ -130,7 +132,7 @@ def design_point(
     plant = linearize(robot, posture_rad)
     req = requirements_for(plant, mass_kg, robot.max_torque_nm, k, beta, form)
     system = build_extended_system(plant, req, form)
-    result, _ = design_controller(system, order)
+    result, _ = design_controller(system, order, with_nlp=with_nlp)
     dc = dc_admittance(system, (result.A, result.B, result.C, result.D))
     problems = check_design(result)
     if np.max(np.linalg.eigvals(result.A).real) >= 0:
@@ -143,7 +145,11 @@ def design_point(
 
 
 def design_inhibited(
-    robot: Robot, mass_kg: float, nominal: DesignPoint, factor: float = INHIBITED_STIFFNESS_FACTOR
+    robot: Robot,
+    mass_kg: float,
+    nominal: DesignPoint,
+    factor: float = INHIBITED_STIFFNESS_FACTOR,
+    with_nlp: bool = True,
 ) -> DesignPoint:
     """The inhibited design of [0117] beside ``nominal``: same patient, posture and form,
     k_o x ``factor``, beta_o x sqrt(``factor``)."""
@@ -157,6 +163,7 @@ def design_inhibited(
         nominal.viscosity_nms_rad * np.sqrt(factor),
         nominal.system.form,
         nominal.result.controller_order,
+        with_nlp,
     )
 
 
@@ -317,6 +324,7 @@ def design_posture_schedule(
     form: str = "admittance",
     order: int = 12,
     inhibited_factor: float | None = None,
+    with_nlp: bool = True,
 ) -> PostureSchedule:
     """One design per distinct posture of ``postures_rad`` (n, n_joints) [rad], e.g. the
     protocol's keyframes, scheduled by ``scheduling_joint``; with ``inhibited_factor`` a stiff
@@ -326,12 +334,12 @@ def design_posture_schedule(
     j = scheduling_joint(postures)
     postures = postures[np.argsort(postures[:, j])]
     points = tuple(
-        design_point(robot, mass_kg, q, stiffness_nm_rad, viscosity_nms_rad, form, order)
+        design_point(robot, mass_kg, q, stiffness_nm_rad, viscosity_nms_rad, form, order, with_nlp)
         for q in postures
     )
     stiff = (
         ()
         if inhibited_factor is None
-        else tuple(design_inhibited(robot, mass_kg, p, inhibited_factor) for p in points)
+        else tuple(design_inhibited(robot, mass_kg, p, inhibited_factor, with_nlp) for p in points)
     )
     return PostureSchedule(j, robot.joint_names[j], points, stiff, time.perf_counter() - start)

@@ -107,9 +107,11 @@ def design_controller(
     order: int = 12,
     nlp: SynthesisOptions | None = None,
     progress: Callable[[str], None] | None = None,
+    with_nlp: bool = True,
 ) -> tuple[DesignResult, list[DesignResult]]:
     """(best, all tried): the reduced full-order design and the fixed-structure NLP
-    (``synthesize_controller``, options ``nlp`` or the defaults at ``order``), both verified.
+    (``synthesize_controller``, options ``nlp`` or the defaults at ``order``), both verified;
+    ``with_nlp=False``: the reduced design only (balanced truncation, a few seconds).
 
     The best is the one with the smallest verified norm among those ``check_design`` passes
     (or the first that verified if none does). The full-order optimum is computed once and is
@@ -121,18 +123,21 @@ def design_controller(
     full = synthesize_full_order(system, cross_check_slycot=False)
     options = nlp or SynthesisOptions(order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S)
     tried, skipped = [], []
-    steps = (
+    steps = [
         (
             f"reduction to {order} states",
             lambda: synthesize_reduced(
                 system, order=order, pole_limit_rad_s=POLE_LIMIT_RAD_S, full=full
             ),
-        ),
-        (
-            "fixed-structure NLP (CasADi/Ipopt)",
-            lambda: synthesize_controller(system, options, full=full),
-        ),
-    )
+        )
+    ]
+    if with_nlp:
+        steps.append(
+            (
+                "fixed-structure NLP (CasADi/Ipopt)",
+                lambda: synthesize_controller(system, options, full=full),
+            )
+        )
     for name, step in steps:
         say(name)
         try:

@@ -17,6 +17,14 @@ W = diag(h / (s + lambda)) of [0051]. Every factor is the size of one physical s
   deflection C_max / k_o of a standing patient against gravity (a toppling stiffness of
   800-1200 N m/rad) takes ~100 N m at the ankle: the earlier 200 N m on every joint left too
   little for the rest (gamma 1.75 on the real plant).
+- ``torque_rate_budget_nm_s`` R: the motor torque rate budget, z_u = u / budget + tau_m' / R
+  (``exotraj.design.extended_system``): the budget of u falls from the motor limit at low
+  frequency to R T_m above the motor bandwidth. An ankle torque tau moves the ZMP by
+  tau / (m g) at once, so a fast torque is a ZMP excursion: ``exotraj.design.scalings`` sets
+  (admittance form) R = m g (L / 2) / T_m, the rate that moves the ZMP by half the foot
+  plate's length L in one motor time constant (11 kN m/s, R T_m = 110 N m for the default
+  patient and device).
+  Default inf: no rate objective (z_u = u / budget, the earlier design).
 - ``reference_range_rad``: the size of the joint-reference deviations the loop must track
   within its bandwidth. Default 0: the design is linearized about the reference posture, whose
   gravity torque the reference generator supplies; the controller of Fig. 4 only sees
@@ -65,6 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from exotraj.arrays import read_only
 from exotraj.errors import DesignError
 
 __all__ = ["DesignRequirements"]
@@ -87,7 +96,8 @@ class DesignRequirements:
     stiffness_nm_rad k_o [N m/rad] and viscosity_nms_rad beta_o [N m s/rad]: the desired
     reaction per joint; weight_bandwidth_rad_s lambda [rad/s]; muscle_time_constant_s [s];
     the scalings are described in the module docstring. Per-joint fields are arrays of
-    length n_joints (patient_torque_nm, torque_disturbance_nm, actuator_budget_nm).
+    length n_joints (patient_torque_nm, torque_disturbance_nm, actuator_budget_nm,
+    torque_rate_budget_nm_s [N m/s], inf for none).
     """
 
     stiffness_nm_rad: np.ndarray
@@ -105,6 +115,7 @@ class DesignRequirements:
     inertia_uncertainty: float = 0.3
     uncertainty_torque_nm: float = 120.0
     uncertainty_bandwidth_rad_s: float = 300.0
+    torque_rate_budget_nm_s: np.ndarray | float = np.inf
 
     def __post_init__(self) -> None:
         k = _per_joint(self.stiffness_nm_rad, "stiffness_nm_rad", None)
@@ -118,6 +129,11 @@ class DesignRequirements:
             if np.ndim(value) == 0:
                 value = np.full(n, float(value))
             object.__setattr__(self, name, _per_joint(value, name, n))
+        rate = np.broadcast_to(np.asarray(self.torque_rate_budget_nm_s, dtype=float), (n,))
+        if rate.shape != (n,) or np.any(np.isnan(rate)) or np.any(rate <= 0):
+            raise DesignError(f"torque_rate_budget_nm_s = {self.torque_rate_budget_nm_s!r}: "
+                              "expected one value or one per joint, > 0 (inf: no bound)")
+        object.__setattr__(self, "torque_rate_budget_nm_s", read_only(rate))
         for name in ("weight_bandwidth_rad_s", "admittance_tolerance", "muscle_time_constant_s",
                      "position_noise_rad", "velocity_noise_rad_s", "uncertainty_torque_nm",
                      "uncertainty_bandwidth_rad_s"):

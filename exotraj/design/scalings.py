@@ -16,6 +16,12 @@ exoskeleton, never from a hand-tuned constant:
   ``max_torque_nm``, 300, 400, 400 N m). The design is linearized at standing, where the
   reference's gravity torque is balanced, so the whole limit is available to the primary loop;
   z_u = u / limit <= 1 keeps the motors unsaturated for unit-size disturbances.
+- torque rate budget [N m/s] (``torque_rate_budget_nm_s``, admittance form): m g (L / 2) / T_m,
+  the rate of a motor torque that moves the ZMP (by tau / (m g)) over half the foot plate's
+  length L within one motor time constant T_m; the high-frequency budget of u is then
+  m g L / 2 (110 N m for 75 kg), a third of the ankle limit. Without it the NLP's ankle gains
+  grew to -3.7e4 N m/rad and the designs lost ZMP margin in the nonlinear loop
+  (``exotraj.design.synthesis``).
 - EMG noise: ``EMG_NOISE_FRACTION`` = 0.1 of the patient torque range (an EMG-to-torque
   estimate calibrated on the patient).
 - reference range: 0 (see ``DesignRequirements``: the reference generator supplies the
@@ -40,16 +46,21 @@ from exotraj.design.extended_system import build_extended_system
 from exotraj.design.hinf_reference import BISECTION_RTOL, riccati_controller
 from exotraj.design.requirements import DesignRequirements
 from exotraj.errors import DesignError
+from exotraj.model.exoskeleton import Footplate
 from exotraj.model.linear_plant import JointSpacePlant
 
 __all__ = [
     "EMG_NOISE_FRACTION",
+    "GRAVITY_M_S2",
     "HEALTHY_PEAK_TORQUE_NM_KG",
     "PATIENT_EFFORT_FRACTION",
+    "RATE_BUDGET_FORMS",
+    "ZMP_SHIFT_PER_MOTOR_LAG_M",
     "choose_uncertainty_scale",
     "full_order_gamma",
     "patient_torque_range_nm",
     "requirements_for",
+    "torque_rate_budget_nm_s",
 ]
 
 #: Peak isometric torque of one healthy leg per body mass [N m/kg]: ankle, knee, hip (sagittal).
@@ -58,6 +69,15 @@ HEALTHY_PEAK_TORQUE_NM_KG = (1.6, 2.4, 2.4)
 PATIENT_EFFORT_FRACTION = 0.1
 #: EMG-to-torque estimation error relative to the patient torque range.
 EMG_NOISE_FRACTION = 0.1
+#: Gravity [m/s^2], for the ZMP shift tau / (m g) of an ankle torque tau.
+GRAVITY_M_S2 = 9.81
+#: The ZMP shift [m] a motor torque may cause within one motor time constant: half the length
+#: of the default foot plate's support region (-0.05..0.25 m), ``torque_rate_budget_nm_s``.
+ZMP_SHIFT_PER_MOTOR_LAG_M = 0.5 * (Footplate().toe_m + Footplate().heel_m)
+#: The forms whose requirements carry the torque-rate budget. Not the impedance form (Fig. 7)
+#: yet: with it, its 9-state copy NLP stalls at 1.18 x gamma_opt (the 1 kHz loop binds from the
+#: warm start on; 1.13 x after 6 rounds of 50 iterations, 74 s), outside the issue's 5 %.
+RATE_BUDGET_FORMS = ("admittance",)
 #: Search interval of the D-scale tau_D [N m] and the golden-section steps.
 UNCERTAINTY_SCALE_RANGE_NM = (5.0, 2000.0)
 UNCERTAINTY_SCALE_STEPS = 14
@@ -75,6 +95,18 @@ def patient_torque_range_nm(mass_kg: float, n_joints: int = 3) -> np.ndarray:
             "joints (ankle, knee, hip)"
         )
     return PATIENT_EFFORT_FRACTION * mass_kg * np.array(HEALTHY_PEAK_TORQUE_NM_KG)
+
+
+def torque_rate_budget_nm_s(mass_kg: float, motor_time_constant_s: float) -> float:
+    """The motor torque rate budget [N m/s] of a patient of ``mass_kg`` [kg]: the rate of a
+    torque that moves the ZMP by ``ZMP_SHIFT_PER_MOTOR_LAG_M`` (tau / (m g)) within one motor
+    time constant ``motor_time_constant_s`` [s]: m g ZMP_SHIFT_PER_MOTOR_LAG_M / T_m."""
+    if not (np.isfinite(mass_kg) and mass_kg > 0) or not motor_time_constant_s > 0:
+        raise DesignError(
+            f"mass_kg = {mass_kg!r}, motor_time_constant_s = {motor_time_constant_s!r}: "
+            "expected both > 0"
+        )
+    return mass_kg * GRAVITY_M_S2 * ZMP_SHIFT_PER_MOTOR_LAG_M / motor_time_constant_s
 
 
 def full_order_gamma(
@@ -152,6 +184,10 @@ def requirements_for(
         "emg_noise_nm": EMG_NOISE_FRACTION * torque,
         "actuator_budget_nm": budget,
     }
+    if form in RATE_BUDGET_FORMS:
+        fields["torque_rate_budget_nm_s"] = torque_rate_budget_nm_s(
+            mass_kg, plant.motor_time_constant_s
+        )
     unknown = set(overrides) - {f.name for f in dataclasses.fields(DesignRequirements)}
     if unknown:
         raise DesignError(f"unknown requirement fields {sorted(unknown)}")

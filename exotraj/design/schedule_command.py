@@ -77,7 +77,15 @@ def run_schedule(args: argparse.Namespace) -> int:
             f"{np.asarray(beta).tolist()} N m s/rad"
         )
         schedule = design_posture_schedule(
-            robot, patient.mass_kg, protocol.keyframes_rad, k, beta, args.form, args.order, factor
+            robot,
+            patient.mass_kg,
+            protocol.keyframes_rad,
+            k,
+            beta,
+            args.form,
+            args.order,
+            factor,
+            not args.no_nlp,
         )
         _say(f"{len(schedule.points)} designs in {schedule.total_time_s:.2f} s; coverage")
         plan = plan_protocol(protocol, patient, exo)
@@ -174,8 +182,8 @@ def _summary(name, schedule, coverage, problems, elapsed) -> dict:
 
 
 def _write(out: Path, schedule, summary: dict) -> None:
-    from exotraj.design.commands import _summary as design_summary
-    from exotraj.design.commands import _write_controller
+    from exotraj.design.design_files import summarize_design as design_summary
+    from exotraj.design.design_files import write_controller as _write_controller
     from exotraj.export.atomic import atomic_directory
 
     _say(f"writing {out}")

@@ -17,8 +17,18 @@ then verified in full (``verify_design``: norm routine, inertia spread) and must
 continuous and the discrete loop (of the candidate where it is stable) find the peaks of
 sigma_max, they join the grids, and the NLP is re-solved.
 
-On the default patient (admittance form) this reaches 1.038 x gamma_opt with 12 states
-(balanced truncation of the full-order controller: 1.21 x at 12 states).
+On the default patient (admittance form, with the torque-rate budget of
+``exotraj.design.scalings``) this reaches 1.041 x gamma_opt (1.0747 vs 1.0323) with 12 states,
+poles <= 240 rad/s, 1 kHz within 1.1 % (balanced truncation of the full-order controller:
+1.23 x at 12 states); ankle feedthrough -1.07e4 N m/rad, -1.57e3 N m s/rad.
+
+Closed-loop cost of the gains (``exotraj check --controller DIR``, ZMP margin [mm], measured):
+without the rate budget (z_u = u / 300 N m) the NLP reached ankle gains of -3.7e4 N m/rad and
+-5.1e3 N m s/rad and lost margin against the balanced truncation: quiet_standing 39.3 vs 44.9,
+limits_of_equilibrium 36.1 vs 43.7 (standing designs); sit_stand_cycle 3.5 vs 15.2 (squat
+design), -0.1 (lost) vs 7.2 (posture schedule). With it: 46.4, 42.9; 17.8; 17.4 (the default
+law 47.1, 45.0, 17.4). The loss was not the sensor noise (the same margins with the noise off)
+but the stiffness of the loop away from its linearization.
 """
 
 from __future__ import annotations
@@ -64,7 +74,9 @@ __all__ = ["SynthesisOptions", "synthesize_controller", "synthesize_reduced"]
 #: ankle torque they put on the sensor noise: designed at the seated squat and run over the
 #: sit-to-stand cycle (tests/control/test_designed.py), the ZMP margin was -4 mm (equilibrium
 #: lost) from 1.01 x, +9 mm from 1.05 x, +17 mm from 1.1 x (measured). 1.05 x starts the NLP
-#: within the issue's 5 %.
+#: within the issue's 5 %. (Measured before the torque-rate budget of the extended system,
+#: which lowered the gains 3-4 x: see the module docstring.) A backoff whose copy controller has
+#: a pole beyond the limit is skipped (the NLP's screen rejects every step from it).
 WARM_START_BACKOFFS = (1.05, 1.1, 1.2, 1.5, 2.0)
 #: Fractions of the NLP's step tried in turn until one passes the screen and improves.
 BACKTRACK_STEPS = (1.0, 0.5, 0.25)
@@ -124,18 +136,30 @@ def _entry_scale(gain: np.ndarray) -> np.ndarray:
 
 
 def _warm_start(
-    system: ExtendedSystem, structure: CopyStructure, full: FullOrderResult
+    system: ExtendedSystem,
+    structure: CopyStructure,
+    full: FullOrderResult,
+    pole_limit_rad_s: float = np.inf,
 ) -> tuple[np.ndarray, float, float]:
     """(gain, sweep norm, backoff) of the state feedback at the first of WARM_START_BACKOFFS x
-    gamma_opt that stabilizes the loop when read on the copy structure."""
+    gamma_opt that stabilizes the loop when read on the copy structure with every controller
+    pole within ``pole_limit_rad_s`` [rad/s] (the NLP's screen cannot move a pole back
+    inside); the first that stabilizes if none has its poles inside."""
+    first = None
     for backoff in WARM_START_BACKOFFS:
         feedback = state_feedback_gain(system, backoff * full.gamma_opt)
         if feedback is None:
             continue
         gain = gain_from_state_feedback(system, structure, feedback)
-        loop = close_loop(system, *structure.controller(gain))
+        controller = structure.controller(gain)
+        loop = close_loop(system, *controller)
         if np.linalg.eigvals(loop[0]).real.max() < 0:
-            return gain, sweep_norm(*loop)[0], backoff
+            found = (gain, sweep_norm(*loop)[0], backoff)
+            if np.abs(np.linalg.eigvals(controller[0])).max() <= pole_limit_rad_s:
+                return found
+            first = first or found
+    if first is not None:
+        return first
     raise DesignError(
         "no H-infinity state feedback read on the copy structure stabilizes "
         f"the loop (backoffs {WARM_START_BACKOFFS} x gamma_opt)"
@@ -162,7 +186,7 @@ def synthesize_controller(
             f"the copy structure of {structure.groups} has {structure.order} "
             f"states, more than the order {opt.order} asked"
         )
-    gain, norm_ws, backoff = _warm_start(system, structure, full)
+    gain, norm_ws, backoff = _warm_start(system, structure, full, opt.pole_limit_rad_s)
     scale = _entry_scale(gain)
     problem = GainProblem(system, structure)
 

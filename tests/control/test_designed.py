@@ -96,7 +96,7 @@ def standing(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def squat(tmp_path_factory, exo) -> Path:
     """The same design on the plant linearized at the seated squat of sit_stand_cycle."""
-    from exotraj.design.commands import _summary, _write_controller
+    from exotraj.design.design_files import summarize_design, write_controller
     from exotraj.design.extended_system import build_extended_system
     from exotraj.design.pipeline import check_design, design_controller
     from exotraj.design.responses import dc_admittance
@@ -112,7 +112,7 @@ def squat(tmp_path_factory, exo) -> Path:
     dc = dc_admittance(system, (result.A, result.B, result.C, result.D))
     out = tmp_path_factory.mktemp("design") / "squat"
     out.mkdir()
-    _write_controller(out, system, result, _summary(system, result, dc, [], 0.0))
+    write_controller(out, system, result, summarize_design(system, result, dc, [], 0.0))
     return out
 
 

@@ -2,10 +2,12 @@
 
 The schedule is written once per module by ``exotraj design --schedule-exercise
 sit_stand_cycle --no-inhibited-design`` (the inhibited variants of this exercise's stiff
-compliance, k_o 1500/1200/1200, fail the 1 kHz discrete-norm check today: see
-tests/design/test_family.py and the report). Measured when written: ``exotraj check
---exercise sit_stand_cycle --controller DIR`` passes, ZMP -0.0365..+0.1240 m, margin 13.5 mm
-(the default law: see tests/simulation/test_exercises.py).
+compliance, k_o 1500/1200/1200, failed the 1 kHz discrete-norm check before the torque-rate
+budget of the extended system and the warm start's pole screen; with both, the command with
+them exits 0: measured on sit_stand_cycle nominal 17.4 mm with them, 17.5 mm without).
+Measured when written: ``exotraj check --exercise sit_stand_cycle --controller DIR`` passes,
+ZMP -0.0365..+0.1240 m, margin 13.5 mm (the default law: see
+tests/simulation/test_exercises.py); with the torque-rate budget 17.5 mm.
 """
 
 from __future__ import annotations
@@ -150,6 +152,33 @@ def test_check_passes_with_the_schedule(schedule_dir, capsys) -> None:
     (result,) = summary["results"]
     zmp = next(c for c in result["checks"] if c["name"] == "zmp_region")
     assert zmp["passed"] and zmp["value"] > 0  # the margin to the footplate [m]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="open: with the ankle_push scenario (35 N m ankle push at 1.3 s, soft ankle) "
+    "every designed controller loses sit_stand_cycle: this schedule backward at 1.69 s, ZMP "
+    "margin -2.5 mm (with its inhibited designs -2.8 mm, -2.3 mm before the torque-rate "
+    "budget; the squat design -5.4 mm, forward, also -6.4 mm designed with the scenario's "
+    "soft ankle); the default law keeps it (+14.6 mm)",
+)
+def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) -> None:
+    """`exotraj check --exercise sit_stand_cycle --scenario ankle_push --controller DIR`."""
+    code = main(
+        [
+            "check",
+            "--exercise",
+            "sit_stand_cycle",
+            "--scenario",
+            "ankle_push",
+            "--controller",
+            str(schedule_dir),
+            "--json",
+        ]
+    )
+    (result,) = json.loads(capsys.readouterr().out)["results"]
+    assert result["equilibrium_kept"], f"lost {result['lost_direction']} at {result['lost_at_s']} s"
+    assert code == 0 and result["zmp_margin_m"] > 0
 
 
 def test_simulate_records_the_schedule(schedule_dir, tmp_path) -> None:

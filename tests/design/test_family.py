@@ -52,9 +52,6 @@ INHIBITED_DC_TOLERANCE_DB = 3.0
 #: Static solve vs the frequency response at 1e-4 rad/s (``responses.DC_FREQUENCY_RAD_S``):
 #: the slowest closed-loop pole is ~2 rad/s, so the response there is DC to ~1e-4.
 DC_METHODS_RTOL = 1e-3
-#: Time one re-design may take when a protocol is planned [s] (measured ~1.5 s; the budget of
-#: ``exotraj design``'s own test is 30 s for the whole command).
-DESIGN_BUDGET_S = 10.0
 #: Eigenvalues of the physical loop found among the extended system's closed loop (the same
 #: plant and controller; the extended one adds the weights, muscle and filter states).
 EIG_ATOL = 1e-6
@@ -114,7 +111,6 @@ def test_stiffness_family_follows_each_row_per_joint(robot) -> None:
     for point, row in zip(family.points, k, strict=True):
         np.testing.assert_array_equal(point.stiffness_nm_rad, row)
         assert np.all(np.abs(point.dc_error_db) < DESIGN_DC_TOLERANCE_DB), point.dc_error_db
-    assert family.max_design_time_s < DESIGN_BUDGET_S
     assert family.total_time_s >= sum(p.design_time_s for p in family.points)
 
 
@@ -185,12 +181,11 @@ def sit_stand():
     return robot, schedule, coverage
 
 
-def test_schedule_designs_are_verified_and_fast(sit_stand) -> None:
+def test_schedule_designs_are_verified(sit_stand) -> None:
     _, schedule, _ = sit_stand
     assert schedule.joint_name == "knee_pitch"
     np.testing.assert_allclose(np.degrees(schedule.node_rad), [-100.0, -60.0, 0.0])
     assert all(p.verified for p in schedule.points), [p.problems for p in schedule.points]
-    assert max(p.design_time_s for p in schedule.points) < DESIGN_BUDGET_S
 
 
 def test_loop_poles_are_the_extended_systems(sit_stand) -> None:

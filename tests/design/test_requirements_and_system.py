@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,55 @@ def test_requirements_must_match_the_plant():
     with pytest.raises(DesignError, match="joints"):
         build_extended_system(case_study_plant().to_joint_space(),
                               DesignRequirements.therapist_default(n_joints=2))
+
+
+#: Closed form vs the extended system's own response: double precision on a 21-state solve.
+WEIGHT_RTOL = 1e-9
+
+
+def test_actuator_weight_adds_the_motor_torque_rate(plant):
+    """u -> z_u of P is W_u(s) = 1 / B + s / (R (T_m s + 1)) per joint (the command against
+    the budget B plus the motor torque rate tau_m' = s / (T_m s + 1) u against R): B at DC,
+    R T_m above the motor bandwidth; R = inf gives back 1 / B."""
+    from exotraj.design.verify import frequency_response
+
+    budget, rate = np.array([300.0, 400.0, 400.0]), np.array([1.1e4, 2e4, 5e3])
+    req = DesignRequirements(stiffness_nm_rad=np.full(3, 150.0), viscosity_nms_rad=30.0,
+                             torque_rate_budget_nm_s=rate)
+    es = build_extended_system(plant, req)
+    zu, u = es.group("z_u"), slice(es.n_w, es.n_w + es.n_u)
+    omega = np.array([1e-3, 3.0, 37.0, 100.0, 1e4])
+    resp = frequency_response(es.A, es.B[:, u], es.C[zu], es.D[zu, u], omega)
+    t_m = plant.motor_time_constant_s
+    for k, w in enumerate(omega):
+        s = 1j * w
+        expected = 1 / budget + s / (rate * (t_m * s + 1))
+        np.testing.assert_allclose(resp[k], np.diag(expected), rtol=WEIGHT_RTOL, atol=1e-15)
+    plain = build_extended_system(plant, dataclasses.replace(req, torque_rate_budget_nm_s=np.inf))
+    np.testing.assert_allclose(plain.D[zu, u], np.diag(1 / budget), rtol=1e-15)
+    assert not plain.C[zu].any()
+
+
+def test_torque_rate_budget_moves_the_zmp_half_a_foot_plate_per_motor_lag(plant):
+    """R T_m / (m g) is half the support region's length (0.30 m): 0.15 m of ZMP; the
+    admittance form's requirements carry it, the impedance form's do not (RATE_BUDGET_FORMS)."""
+    from exotraj.design.scalings import requirements_for, torque_rate_budget_nm_s
+    from exotraj.model import Exoskeleton
+
+    heel, toe = Exoskeleton().footplate.sagittal_support_m
+    for mass_kg, t_m in ((75.0, 0.01), (50.0, 0.02)):
+        shift = torque_rate_budget_nm_s(mass_kg, t_m) * t_m / (mass_kg * 9.81)
+        assert shift == pytest.approx((toe - heel) / 2, rel=1e-12)
+    adm = requirements_for(plant, 75.0, np.array([300.0, 400.0, 400.0]),
+                           uncertainty_torque_nm=120.0)
+    imp = requirements_for(plant, 75.0, np.array([300.0, 400.0, 400.0]), form="impedance",
+                           uncertainty_torque_nm=120.0)
+    expected = torque_rate_budget_nm_s(75.0, plant.motor_time_constant_s)
+    np.testing.assert_allclose(adm.torque_rate_budget_nm_s, expected, rtol=1e-12)
+    assert np.isinf(imp.torque_rate_budget_nm_s).all()
+
+
+def test_bad_torque_rate_budget_is_rejected():
+    with pytest.raises(DesignError, match="torque_rate_budget_nm_s"):
+        DesignRequirements(stiffness_nm_rad=[150.0] * 3, viscosity_nms_rad=30.0,
+                           torque_rate_budget_nm_s=[1e4, 0.0, 1e4])
