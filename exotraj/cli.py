@@ -86,7 +86,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from exotraj.export.plan_files import plan_summary, write_plan
     from exotraj.model import Exoskeleton
     from exotraj.protocol import find_exercise, load_protocol
-    from exotraj.reference.plan import patient_for, plan_protocol
+    from exotraj.reference.plan import PlanSettings, patient_for, plan_protocol
 
     exo = Exoskeleton()
     if (args.exercise is None) == (args.protocol is None):
@@ -94,6 +94,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     path = find_exercise(args.exercise) if args.exercise else args.protocol
     protocol = load_protocol(path, exo)
     patient = patient_for(protocol, args.height_m, args.mass_kg)
+    settings = PlanSettings()
+    if args.ankle is not None:
+        if protocol.plane != "frontal":
+            raise ExotrajUsageError(f"--ankle {args.ankle}: the stance ankle option is for the "
+                                    f"frontal exercises, not the {protocol.plane} "
+                                    f"{protocol.name}")
+        settings = PlanSettings(passive_stance_ankle=args.ankle == "passive")
     controller = None
     if args.controller is not None:  # validated before the (seconds-long) plan
         from exotraj.export.plan_controller import read_plan_controller
@@ -103,9 +110,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
-    plan = plan_protocol(protocol, patient, exo)
+    plan = plan_protocol(protocol, patient, exo, settings)
     write_plan(plan, out, controller)
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
+    if protocol.plane == "frontal":
+        summary["stance_ankle"] = "passive" if settings.passive_stance_ankle else "actuated"
     if controller is not None:
         summary["controller"] = str(out / controller.metadata["folder"])
     if args.json:
@@ -170,6 +179,9 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--mass-kg", type=float, default=None,
                       help="patient mass [kg] (default: the protocol's, else 75)")
     plan.add_argument("--out", type=Path, default=None, help="output folder (out/NAME)")
+    plan.add_argument("--ankle", choices=("actuated", "passive"), default=None,
+                      help="frontal exercises: plan single stance for a passive stance ankle "
+                      "roll (no torque there, [0074]; the default) or an actuated one")
     plan.add_argument("--controller", type=Path, default=None,
                       help="a folder of `exotraj design` (sagittal, posture schedule or "
                       "--plane frontal) to validate for this exercise and copy into the plan "

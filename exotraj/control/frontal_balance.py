@@ -1,10 +1,10 @@
 """A balanced single-stance reference: the plan re-solved for zero static stance-ankle torque.
 
-The shipped frontal plans (``PlanSettings()``: actuated stance ankle) lift the free foot by
-tilting the pelvis and keep the body up with the stance ankle's motor: 20-25 N m for the
-default patient, 48 N m for 1.95 m / 110 kg, whose ZMP then runs to within a few millimetres
-of the footplate edge. With a passive ankle ([0074]) no such torque exists (a passive-ankle
-plan, ``PlanSettings(passive_stance_ankle=True)``, binds it to zero dynamically and needs no
+The actuated ankle's frontal plans (``PlanSettings(passive_stance_ankle=False)``) lift the
+free foot by tilting the pelvis and keep the body up with the stance ankle's motor: 20-25 N m
+for the default patient, 48 N m for 1.95 m / 110 kg, whose ZMP then runs to within a few
+millimetres of the footplate edge. With a passive ankle ([0074]) no such torque exists (the
+default plan, ``PlanSettings()``, passive, binds it to zero dynamically and needs no
 re-solve). ``balance_reference`` re-solves, at every plan sample, the three roll
 joints (stance ankle, both hips; the free hip pitch and knee are kept) so that
 

@@ -25,17 +25,28 @@ directly on the torques (tested). Why 30 rad/s: a decade above the slowest close
 that carry the balance (a few rad/s, the passive-ankle pendulum sqrt(g/z_c) ~ 3.4 rad/s), and
 a factor 3.3 below the motors' 100 rad/s lag (17 deg of phase lag at the loop's crossover).
 
-**Passive ankle on the vertical guide** (step machine, 3-DOF binding): the guide holds the
-free foot sideways only 2.4-4.0 cm above the stance ankle's roll axis (J_y of the foot w.r.t.
-the ankle roll at the 0.1 m lift: -0.040 / -0.032 / -0.024 m for 1.55 m / 50 kg, 1.75 m /
-75 kg, 1.95 m / 110 kg). Holding the posture against a torque d on the passive ankle through
-the guide's sideways force costs the free hip |J_y,free hip / J_y,ankle| d: 18 / 26 / 38 N m
-per N m, so 181 / 255 / 378 N m for the 10 N m bell of Fig. 18 (motor limit 200 N m). The
-route within the limits is gravity: a lean moving the COG 15 / 11 / 8 mm balances 10 N m.
-So on this binding with the ankle passive the LQR's angle scale is
-``GUIDED_LQR_ANGLE_SCALE_RAD`` (the lean is allowed) and its torque scale
-``GUIDED_LQR_TORQUE_SCALE_NM`` (torque costs more): measured on lift_push, peak hip torque
-135-180 N m, no fall, for the three patients (``_bryson_weights``).
+**Passive ankle: hold or lean** ([0074]): a torque d on the passive stance ankle (the
+patient's EMG, the bell of Fig. 14-18) is balanced either by the hips holding the posture,
+paying d through the body's reactions, or by a lean, gravity paying it (a COG moved by
+d / (m g): 15 / 11 / 8 mm for the 10 N m bell and 1.55 m / 50 kg, 1.75 m / 75 kg, 1.95 m /
+110 kg). Holding needs torque beyond what the hips statically carry; leaning needs joint
+range (leaning everywhere, 1.55 m / 50 kg weight_shift lift_push and foot_move_push left a
+joint's range after the bell).
+- On the vertical guide of the step machine (3-DOF binding) holding is out of reach: the
+  guide holds the free foot sideways only 2.4-4.0 cm above the stance ankle's roll axis (J_y
+  of the foot w.r.t. the ankle roll at the 0.1 m lift: -0.040 / -0.032 / -0.024 m), so
+  holding against d costs the free hip |J_y,free hip / J_y,ankle| d: 18 / 26 / 38 N m per
+  N m, 181 / 255 / 378 N m for the bell (motor limit 200 N m): the LQR always leans.
+- On the free binding it leans where the hips have little reserve left: the 1.95 m / 110 kg
+  stance hip carries 172 N m static with the foot moved 4 cm outward at the 0.1 m lift
+  (step_machine foot_move_push), and the holding LQR took it to the 200 N m limit with the
+  EMG noise (its bell and noise response take 25-30 N m). ``lean_fraction``: from holding
+  below a static load of 0.6 of the motor limit (a reserve of 80 N m, over twice that
+  response) to leaning above 0.85 (30 N m), smoothstep between (``PASSIVE_LEAN_LOAD_RANGE``;
+  the 110 kg step_machine hold: 156 N m, 0.78, lean 0.8; the default patient's holds: 0).
+Leaning: angle scale ``PASSIVE_LQR_ANGLE_SCALE_RAD`` (the lean is allowed), torque scale
+``PASSIVE_LQR_TORQUE_SCALE_NM`` (torque costs more); measured in the module docstring of
+``frontal_scenarios`` (``bryson_scales``).
 """
 
 from __future__ import annotations
@@ -52,12 +63,13 @@ from exotraj.simulation.frontal_dynamics import FrontalDynamics
 
 __all__ = [
     "GRAMIAN_HORIZON_S",
-    "GUIDED_LQR_ANGLE_SCALE_RAD",
-    "GUIDED_LQR_TORQUE_SCALE_NM",
     "LQR_ANGLE_SCALE_RAD",
     "LQR_FOOT_SCALE_M",
     "LQR_RATE_SCALE_RAD_S",
     "LQR_TORQUE_SCALE_NM",
+    "PASSIVE_LEAN_LOAD_RANGE",
+    "PASSIVE_LQR_ANGLE_SCALE_RAD",
+    "PASSIVE_LQR_TORQUE_SCALE_NM",
     "RANK_TOLERANCE",
     "SCHEDULE_SPACING_S",
     "VELOCITY_LOOP_BANDWIDTH_RAD_S",
@@ -68,6 +80,7 @@ __all__ = [
     "controllability_gramian",
     "design_single_stance",
     "foot_gain",
+    "lean_fraction",
     "linear_single_stance",
     "schedule_single_stance",
     "single_stance_controllability",
@@ -78,10 +91,13 @@ __all__ = [
 LQR_ANGLE_SCALE_RAD = 0.02
 LQR_RATE_SCALE_RAD_S = 0.3
 LQR_TORQUE_SCALE_NM = 40.0
-#: Passive stance ankle on the vertical guide: angle [rad] and torque [N m] scales (module
-#: docstring: the hips cannot hold the posture against the bell through the guide).
-GUIDED_LQR_ANGLE_SCALE_RAD = 0.05
-GUIDED_LQR_TORQUE_SCALE_NM = 30.0
+#: Passive stance ankle: angle [rad] and torque [N m] scales (module docstring: lean rather
+#: than hold the posture against a torque on the ankle).
+PASSIVE_LQR_ANGLE_SCALE_RAD = 0.05
+PASSIVE_LQR_TORQUE_SCALE_NM = 30.0
+#: Free binding: the hips' static load |g_i| / tau_max,i over which the passive-ankle LQR goes
+#: from holding (``LQR_*``) to leaning (``PASSIVE_LQR_*``) [-] (module docstring).
+PASSIVE_LEAN_LOAD_RANGE = (0.6, 0.85)
 #: ... and the free foot's y, z position error [m] (the admittance outputs of [0078]).
 LQR_FOOT_SCALE_M = 0.005
 #: A controllability matrix is of full rank when its smallest singular value, relative to the
@@ -207,12 +223,31 @@ def single_stance_controllability(
     return Controllability(rank, n, np.linalg.svd(gram, compute_uv=False))
 
 
-def bryson_scales(dyn: FrontalDynamics, actuated: np.ndarray) -> tuple[float, float, float]:
-    """(angle [rad], rate [rad/s], torque [N m]) scales of the LQR: the ``GUIDED_*`` ones for
-    the vertical binding with the stance ankle (joint 0) passive, else the ``LQR_*`` ones."""
-    if dyn.binding == "vertical" and 0 not in np.asarray(actuated):
-        return GUIDED_LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, GUIDED_LQR_TORQUE_SCALE_NM
-    return LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, LQR_TORQUE_SCALE_NM
+def lean_fraction(dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray) -> float:
+    """How far the passive-ankle LQR leans rather than holds at ``q0`` [0..1] (module
+    docstring): 1 on the vertical guide; on the free binding 0 while the hips' largest static
+    load |g_i(q0)| / tau_max,i is below ``PASSIVE_LEAN_LOAD_RANGE[0]``, 1 above its second
+    value, smoothstep between; 0 with the ankle actuated."""
+    if 0 in np.asarray(actuated):
+        return 0.0
+    if dyn.binding == "vertical":
+        return 1.0
+    gravity = pin.computeGeneralizedGravity(dyn.model, dyn.data, q0)
+    load = float(np.max(np.abs(gravity[1:3]) / np.asarray(dyn.tau_max)[1:3]))
+    lo, hi = PASSIVE_LEAN_LOAD_RANGE
+    x = min(max((load - lo) / (hi - lo), 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def bryson_scales(
+    dyn: FrontalDynamics, actuated: np.ndarray, q0: np.ndarray
+) -> tuple[float, float, float]:
+    """(angle [rad], rate [rad/s], torque [N m]) scales of the LQR at ``q0``: the ``LQR_*``
+    ones blended towards the ``PASSIVE_LQR_*`` ones by ``lean_fraction``."""
+    lean = lean_fraction(dyn, q0, actuated)
+    angle = LQR_ANGLE_SCALE_RAD + lean * (PASSIVE_LQR_ANGLE_SCALE_RAD - LQR_ANGLE_SCALE_RAD)
+    torque = LQR_TORQUE_SCALE_NM + lean * (PASSIVE_LQR_TORQUE_SCALE_NM - LQR_TORQUE_SCALE_NM)
+    return angle, LQR_RATE_SCALE_RAD_S, torque
 
 
 def _velocity_gains(dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray) -> np.ndarray:
@@ -228,7 +263,7 @@ def design_single_stance(
     act = np.arange(1, dyn.model.nv) if actuated is None else np.asarray(actuated)
     a, b, basis = linear_single_stance(dyn, q0, act)
     nz = basis.shape[1]
-    angle, rate, torque = bryson_scales(dyn, act)
+    angle, rate, torque = bryson_scales(dyn, act, q0)
     q_w = np.diag([1.0 / angle**2] * nz + [1.0 / rate**2] * nz)
     c_foot = dyn.foot_jacobian(q0)[1:3] @ basis
     q_w[:nz, :nz] += c_foot.T @ c_foot / LQR_FOOT_SCALE_M**2

@@ -67,12 +67,13 @@ class PlanSettings:
     needed, so that every keyframe falls on a node. ``passive_stance_ankle``: frontal single
     stance with a passive stance ankle roll ([0074]): its torque bound to zero at the NLP's
     single-stance nodes (``JointPlanSettings.passive_torque_band_nm``) and the free foot
-    unloaded at the lift-off node (off by default: the actuated-ankle loop is the default)."""
+    unloaded at the lift-off node; on by default, as the frontal loop's default passive ankle
+    (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
     frontal_interval_s: float = 0.04
-    passive_stance_ankle: bool = False
+    passive_stance_ankle: bool = True
 
 
 #: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).

@@ -43,7 +43,8 @@ EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 #: The ``--ankle`` help; ``{default}`` becomes ``frontal_scenarios.DEFAULT_ANKLE`` when printed.
 _ANKLE_HELP = (
     "frontal exercises: the stance ankle roll in single stance, passive ([0074]: only the hips "
-    "act) or actuated (default: {default})"
+    "act, on the plan that needs no ankle torque) or actuated (its motor in the loop, on the "
+    "plan that leans on it) (default: {default})"
 )
 
 

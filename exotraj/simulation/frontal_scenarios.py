@@ -11,29 +11,33 @@
 
 Options of ``simulate_plan`` / ``simulate_frontal``:
 
-- ``ankle``: ``"actuated"`` (default; the stance ankle roll motor in the single-stance LQR and
-  its feedforward: the device has the motor, the protocol gives it a compliance) or
-  ``"passive"`` ([0074]: zero ankle motor command in single stance, the hips-only cascade of
-  ``frontal_design`` with the local velocity loops of [0080], on the plan's own reference,
-  whose single stance needs no ankle torque: ``PlanSettings(passive_stance_ankle=True)``,
-  which ``simulate_frontal`` uses and ``simulate_plan`` checks; the
-  inhibitor may engage the ankle motor, its torque clipped to keep the stance CoP
-  ``INHIBIT_COP_MARGIN_M`` inside the foot). Measured with EMG noise seed 0 (as ``exotraj
-  check``) for 1.55 m / 50 kg, 1.75 m / 75 kg, 1.95 m / 110 kg (each run
-  ``simulate_plan(plan, scenario, ankle="passive", seed=0, binding=...)`` on the plan with
-  ``passive_stance_ankle=True``): passive passes the checks of weight_shift nominal,
-  foot_move_push, lift_push (free binding) and erroneous_patient (which falls without the
-  inhibitor), and of step_machine nominal (also seed 2), lift_push in both bindings and
-  erroneous_patient, for all three;
-  peak hip torque 96-194 N m. The vertical (3-DOF) binding needs the guided LQR weights of
-  ``frontal_design`` (the guide cannot hold the posture against the bell within 200 N m).
-  It does NOT pass: step_machine foot_move_push for 1.95 m / 110 kg (the foot moved 4 cm
-  outward raises the stance hip's static torque from 156 to 172 N m; with the EMG noise the
-  loop reaches the 200 N m limit at 6.49-6.65 s; equilibrium kept), and weight_shift
-  lift_push with the vertical binding for 1.55 m / 50 kg and 1.75 m / 75 kg (falls at 6.49 s
-  and 7.99 s: at the 4 cm lift the guide acts 2-3 cm from the ankle's roll axis, holding
-  against the bell would cost the free hip 330-400 N m, and the guided LQR's lean does not
-  catch it). So the default stays actuated.
+- ``ankle``: ``"passive"`` (the default, ``DEFAULT_ANKLE``; [0074]: zero ankle motor
+  command in single stance, only the hips (and, step machine, the free hip pitch and knee)
+  act: the cascade of ``frontal_design`` with the local velocity loops of [0080] and its
+  leaning LQR weights ``PASSIVE_LQR_*``, on the plan's own reference, whose single stance
+  needs no ankle torque: ``PlanSettings(passive_stance_ankle=True)``, the default plan, which
+  ``simulate_frontal`` and ``exotraj plan`` use and ``simulate_plan`` checks; the inhibitor
+  may engage the ankle motor, its torque clipped to keep the stance CoP
+  ``INHIBIT_COP_MARGIN_M`` inside the foot) or ``"actuated"`` (the stance ankle roll motor in
+  the single-stance LQR and its feedforward, on the plan with
+  ``passive_stance_ankle=False``, which leans on the ankle motor).
+  Measured with EMG noise seed 0 (as ``exotraj check``; ``simulate_frontal(exercise,
+  scenario, Patient(h, m), seed=0)``, free binding) for 1.55 m / 50 kg, 1.75 m / 75 kg,
+  1.95 m / 110 kg: passive passes the checks of weight_shift and step_machine nominal,
+  foot_move_push, lift_push and erroneous_patient (which falls without the inhibitor, at
+  5.48-6.46 s) for all three; equilibrium margin 25.3-29.2 / 30.3-36.3 / 5.1-6.6 mm (the
+  110 kg patient's in double stance), peak stance hip torque 95.8-98.3 / 116-140 /
+  157-189 N m. The 1.95 m / 110 kg step_machine foot_move_push: the foot moved 4 cm outward
+  at the 0.1 m lift raises the stance hip's static torque from 156 to 172 N m; the
+  posture-holding LQR reached the 200 N m limit at 6.49-6.65 s, the loop that leans where the
+  hips carry such a load (``frontal_design.lean_fraction``) peaks at 188.5 N m (6.54 s),
+  margin 5.1 mm. Not passing: the same run WITHOUT noise loses the equilibrium at 9.23 s
+  (at the planned touchdown the foot hangs 1 mm above the floor with -8 N m of gravity on
+  the passive ankle; the stance hip saturates), and weight_shift lift_push with the vertical
+  binding for 1.55 m / 50 kg and 1.75 m / 75 kg (falls at 6.49 s and 7.99 s: at the 4 cm
+  lift the guide acts 2-3 cm from the ankle's roll axis, holding against the bell would cost
+  the free hip 330-400 N m, and the leaning LQR does not catch it; the 3-DOF binding is the
+  step machine's, Fig. 18, where lift_push passes for all three).
 - ``reference``: the mode's own when ``None`` (passive: ``"plan"``; actuated:
   ``"balanced"``, ``frontal_balance.balance_reference``: the roll joints re-solved for zero
   static ankle torque, so the actuated ankle only carries the dynamic remainder), or either
@@ -79,8 +83,8 @@ __all__ = [
 SCENARIOS = ("nominal", "foot_move_push", "lift_push", "erroneous_patient")
 ANKLE_MODES = ("actuated", "passive")
 #: The stance ankle of ``simulate_frontal`` / ``simulate_plan`` and of ``exotraj simulate|check
-#: --ankle`` when none is named (module docstring: why not yet "passive").
-DEFAULT_ANKLE = "actuated"
+#: --ankle`` when none is named: the patent's passive ankle ([0074]; module docstring).
+DEFAULT_ANKLE = "passive"
 REFERENCES = ("balanced", "plan")
 #: The patient's EMG noise on the intended stance-ankle torque [N m] and free-foot force [N]
 #: (std, low-passed at ``EMG_NOISE_CUTOFF_HZ``): a resting muscle's tone, ~1 % of the action.
@@ -142,7 +146,7 @@ def _check_passive_plan(plan: Plan) -> None:
         raise FrontalScenarioError(
             f'ankle = "passive": the plan needs {worst:.1f} N m at the stance ankle in single '
             f"stance (at most {PASSIVE_PLAN_TORQUE_NM} N m allowed): plan it with "
-            "PlanSettings(passive_stance_ankle=True)"
+            'PlanSettings(passive_stance_ankle=True) (the default) or run it with ankle="actuated"'
         )
 
 

@@ -61,3 +61,33 @@ def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_p
                  "--out", str(out)]) == EXIT_INVALID
     assert "frontal" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_plan_ankle_option_is_for_frontal_exercises(tmp_path, capsys) -> None:
+    """``--ankle`` on a sagittal exercise is invalid input, before anything is planned."""
+    out = tmp_path / "plan"
+    assert main(["plan", "--exercise", "quiet_standing", "--ankle", "passive",
+                 "--out", str(out)]) == EXIT_INVALID
+    err = capsys.readouterr().err
+    assert "--ankle passive" in err and "frontal" in err and "planning" not in err
+    assert not out.exists()
+
+
+def test_frontal_plan_defaults_to_the_passive_ankle(tmp_path, capsys) -> None:
+    """[0074]: the default frontal plan needs no stance-ankle roll torque in single stance; the
+    actuated plan leans on it (its stance-ankle torque column is far from zero there)."""
+    torque = {}
+    for ankle in (None, "actuated"):
+        out = tmp_path / str(ankle)
+        argv = ["plan", "--exercise", "weight_shift", "--out", str(out), "--json"]
+        assert main(argv + ([] if ankle is None else ["--ankle", ankle])) == EXIT_OK
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["stance_ankle"] == (ankle or "passive")
+        data = np.load(out / "reference.npz")
+        single = data["double_stance"] < 0.5
+        name = next(k for k in data.files if k.endswith("ankle_roll_nm"))
+        torque[ankle] = np.abs(data[name][single]).max()
+    # the passive plan's bound is +-0.05 N m (PlanSettings.passive_stance_ankle), rechecked
+    # by RNEA within 0.10 N m; the actuated plan uses the ankle to shift the weight
+    assert torque[None] <= 0.10
+    assert torque["actuated"] > 10 * torque[None]

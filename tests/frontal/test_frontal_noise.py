@@ -2,9 +2,10 @@
 switching's hysteresis and the free foot's clearance keep the foot from chattering on the
 floor. Nominal runs switch exactly twice (lift-off, touchdown), the lift-off where the
 reaction reaches zero; the disturbed scenarios keep the equilibrium, the erroneous patient
-only with the inhibitor. (All 24 exercise x scenario x seed runs are in the report of
-issue 6; here every nominal run and one seed per disturbed scenario, to stay within the
-test-time budget.)"""
+only with the inhibitor. The default stance ankle (passive, on the default plan) runs every
+nominal seed and one seed per disturbed scenario; the actuated ankle one nominal seed per
+exercise, with the clearance it holds (the passive ankle's foot dips into it:
+``test_frontal_passive``), to stay within the test-time budget."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from exotraj.control.frontal_control import (
 )
 from exotraj.simulation.frontal_dynamics import STEP_S
 from exotraj.simulation.frontal_scenarios import simulate_plan
+from exotraj.simulation.frontal_simulator import TOUCHDOWN_DEPTH_M
 
 SEEDS = (0, 1, 2)
 EXERCISES = ("weight_shift", "step_machine")
@@ -45,6 +47,11 @@ def plans(weight_shift_plan, step_machine_plan):
     return {"weight_shift": weight_shift_plan, "step_machine": step_machine_plan}
 
 
+@pytest.fixture(scope="module")
+def actuated_plans(weight_shift_actuated_plan, step_machine_actuated_plan):
+    return {"weight_shift": weight_shift_actuated_plan, "step_machine": step_machine_actuated_plan}
+
+
 def _check_kept_on_the_stance_foot(r) -> None:
     assert r.equilibrium_kept, (r.lost_at_s, r.lost_direction, r.switch_times_s)
     s = r.single_stance
@@ -52,17 +59,13 @@ def _check_kept_on_the_stance_foot(r) -> None:
         assert np.abs(y - r.stance_ankle_y_m).max() < HALF_WIDTH_M
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("exercise", EXERCISES)
-def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise, seed) -> None:
-    """With EMG noise: exactly one lift-off, within one control period of the unloading
-    foot's reaction reaching zero, and one touchdown; every stay outlasts the dwell the
-    controller asks for; the foot stays clear of the floor in single stance; equilibrium kept."""
-    plan = plans[exercise]
-    r = simulate_plan(plan, "nominal", seed=seed)
+def _check_nominal_switching(r, plan) -> np.ndarray:
+    """Exactly one lift-off, within one control period of the unloading foot's reaction
+    reaching zero, and one touchdown; every stay outlasts the dwell the controller asks for;
+    single stance from the clearance's blend-in to its blend-out. Returns that window."""
     _check_kept_on_the_stance_foot(r)
     assert r.switch_kinds == NOMINAL_SWITCHES, r.switch_times_s
-    lift_off, touchdown = r.switch_times_s
+    lift_off, _ = r.switch_times_s
     crossing = r.time_s[int(np.flatnonzero(r.free_fz_n <= 0.0)[0])]
     assert abs(lift_off - crossing) <= STEP_S + 1e-9
     stays = np.diff(np.r_[0.0, r.switch_times_s, r.time_s[-1]])
@@ -71,14 +74,36 @@ def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise,
     t = r.time_s
     clear = (t > lift_off + CLEARANCE_BLEND_S) & (t < planned_touchdown - CLEARANCE_BLEND_S)
     assert r.single_stance[clear].all()
+    return clear
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise, seed) -> None:
+    """Default (passive) ankle with EMG noise: the switching of ``_check_nominal_switching``;
+    from the clearance's blend-in to its blend-out the foot never presses into the floor
+    beyond the sole's compliance (at the set-down it does, by design: seed 2 measured
+    0.78-0.89 mm the sample before the touchdown); equilibrium kept."""
+    r = simulate_plan(plans[exercise], "nominal", seed=seed)
+    clear = _check_nominal_switching(r, plans[exercise])
+    assert r.foot_m[clear, 2].min() > -TOUCHDOWN_DEPTH_M
+
+
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_noisy_actuated_run_holds_the_clearance(actuated_plans, exercise) -> None:
+    """Actuated ankle with EMG noise (seed 1): the same switching, and the foot stays above
+    half the clearance from its blend-in to its blend-out."""
+    r = simulate_plan(actuated_plans[exercise], "nominal", seed=1, ankle="actuated")
+    clear = _check_nominal_switching(r, actuated_plans[exercise])
     assert r.foot_m[clear, 2].min() > MIN_FOOT_HEIGHT_M
 
 
 @pytest.mark.parametrize(("exercise", "scenario", "seed"), DISTURBED)
 def test_noisy_disturbed_runs_keep_the_equilibrium(plans, exercise, scenario, seed) -> None:
-    """With EMG noise, the bell pushes and the patient's foot move are rejected and the
-    erroneous patient is held by the inhibitor: equilibrium kept, still exactly one lift-off
-    and one touchdown. Without the inhibitor the erroneous patient still falls."""
+    """Default (passive) ankle with EMG noise, the bell pushes and the patient's foot move are
+    rejected and the erroneous patient is held by the inhibitor: equilibrium kept, still
+    exactly one lift-off and one touchdown. Without the inhibitor the erroneous patient still
+    falls."""
     r = simulate_plan(plans[exercise], scenario, seed=seed)
     _check_kept_on_the_stance_foot(r)
     assert r.switch_kinds == NOMINAL_SWITCHES, r.switch_times_s

@@ -13,13 +13,14 @@ import scipy.linalg
 
 from exotraj.control.frontal_control import CLEARANCE_BLEND_S, CLEARANCE_M
 from exotraj.control.frontal_design import (
-    GUIDED_LQR_ANGLE_SCALE_RAD,
-    GUIDED_LQR_TORQUE_SCALE_NM,
     LQR_ANGLE_SCALE_RAD,
     LQR_FOOT_SCALE_M,
     LQR_RATE_SCALE_RAD_S,
     LQR_TORQUE_SCALE_NM,
+    PASSIVE_LQR_ANGLE_SCALE_RAD,
+    PASSIVE_LQR_TORQUE_SCALE_NM,
     VELOCITY_LOOP_BANDWIDTH_RAD_S,
+    bryson_scales,
     controllability_gramian,
     design_single_stance,
     linear_single_stance,
@@ -32,6 +33,7 @@ from exotraj.simulation.frontal_dynamics import STEP_S, build_frontal_dynamics
 from exotraj.simulation.frontal_scenarios import (
     BELL_LIFT_S,
     BELL_PEAK_NM,
+    DEFAULT_ANKLE,
     FrontalScenarioError,
     simulate_plan,
 )
@@ -54,9 +56,9 @@ GRAMIAN_AGREEMENT = 1e-8
 #: leg's sagittal joints alone 1.1e-9 (at a straight leg they barely move the rolls).
 CONTROLLABLE_SV = 1e-5
 UNCONTROLLABLE_SV = 1e-7
-#: Lift error of the passive-ankle loop [m]: measured 2.7-4.2 mm (seed 0, three patients, both
-#: exercises; the right-half-plane zero of the foot outputs lets the EMG noise through; the
-#: actuated ankle: < 1 mm); 5 mm, an eighth of the 4 cm lift.
+#: Lift error of the passive-ankle loop [m]: measured 2.2-4.2 mm (nominal, seed 0, three
+#: patients, both exercises; the right-half-plane zero of the foot outputs lets the EMG noise
+#: through; the actuated ankle: < 1 mm); 5 mm, an eighth of the 4 cm lift.
 PASSIVE_LIFT_ERROR_M = 5e-3
 #: The lift-off happens within this of the planned one [s] (the unloading force reaches zero
 #: at the planned lift-off, ``FrontalReference.unload_at_liftoff``; measured 1 ms early).
@@ -103,14 +105,17 @@ def test_planned_single_stance_needs_no_stance_ankle_torque(name, request) -> No
     assert np.abs(plan.contact_force_n[k_lift]).max() < 1e-6
 
 
-def test_without_the_constraint_the_plan_leans_on_the_ankle_motor(weight_shift_plan) -> None:
-    """The default plan (actuated ankle) puts several N m on the stance ankle in single
-    stance, and ``ankle="passive"`` refuses it: the constraint is what makes a plan feasible
-    for a passive ankle."""
-    _, tau = _single_stance_rnea(weight_shift_plan)
+def test_without_the_constraint_the_plan_leans_on_the_ankle_motor(
+    weight_shift_actuated_plan,
+) -> None:
+    """The actuated ankle's plan (``passive_stance_ankle=False``) puts several N m on the
+    stance ankle in single stance, and the default ankle (passive) refuses it: the constraint
+    is what makes a plan feasible for a passive ankle."""
+    _, tau = _single_stance_rnea(weight_shift_actuated_plan)
     assert np.abs(tau).max() > 100 * PlanSettings().joint.passive_torque_band_nm
+    assert DEFAULT_ANKLE == "passive" and PlanSettings().passive_stance_ankle
     with pytest.raises(FrontalScenarioError, match="passive_stance_ankle=True"):
-        simulate_plan(weight_shift_plan, "nominal", ankle="passive")
+        simulate_plan(weight_shift_actuated_plan, "nominal")
 
 
 def _posture(plan) -> np.ndarray:
@@ -158,13 +163,16 @@ def test_velocity_loop_cascade_is_the_torque_lqr_and_tolerates_the_motor_lag(
     q0 = _posture(weight_shift_passive_plan)
     d = design_single_stance(dyn, q0)
     nz = d.basis.shape[1]
-    # The guided (vertical) binding with the ankle passive weighs the lean and torque apart.
-    angle, torque = (
-        (GUIDED_LQR_ANGLE_SCALE_RAD, GUIDED_LQR_TORQUE_SCALE_NM)
+    # The vertical guide leans (``lean_fraction`` 1); the free binding at the default
+    # patient's hold posture holds (static hip load below PASSIVE_LEAN_LOAD_RANGE).
+    angle, rate, torque = bryson_scales(dyn, d.actuated, q0)
+    expected = (
+        (PASSIVE_LQR_ANGLE_SCALE_RAD, PASSIVE_LQR_TORQUE_SCALE_NM)
         if binding == "vertical"
         else (LQR_ANGLE_SCALE_RAD, LQR_TORQUE_SCALE_NM)
     )
-    q_w = np.diag([1 / angle**2] * nz + [1 / LQR_RATE_SCALE_RAD_S**2] * nz)
+    assert (angle, torque) == pytest.approx(expected) and rate == LQR_RATE_SCALE_RAD_S
+    q_w = np.diag([1 / angle**2] * nz + [1 / rate**2] * nz)
     c_foot = dyn.foot_jacobian(q0)[1:3] @ d.basis
     q_w[:nz, :nz] += c_foot.T @ c_foot / LQR_FOOT_SCALE_M**2
     r_w = np.eye(len(d.actuated)) / torque**2
@@ -308,3 +316,4 @@ def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
     assert r.switch_kinds == ("double->single", "single->double")
     planned = float(FrontalReference(plan).touchdown_times_s[0])
     assert r.switch_times_s[1] <= planned + STEP_S + 1e-9
+

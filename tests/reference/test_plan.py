@@ -198,3 +198,21 @@ def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict
     ankle, hip = 0, 2
     assert deviation["ankle"][hip] < deviation["hip"][hip]
     assert deviation["ankle"][ankle] > deviation["hip"][ankle]
+
+
+@pytest.mark.parametrize("who", list(PATIENTS))
+@pytest.mark.parametrize("exercise", ["weight_shift", "step_machine"])
+def test_frontal_plans_default_to_the_passive_stance_ankle(exercise: str, who: str,
+                                                           plans: dict) -> None:
+    """``PlanSettings()`` (what ``exotraj plan`` uses) plans a frontal single stance for the
+    passive stance ankle, the frontal closed loop's default: its roll torque (Pinocchio's
+    RNEA, ``Plan.torque_nm``) within ``PASSIVE_PLAN_TORQUE_NM`` in single stance, the free
+    foot unloaded at the lift-off (zero contact force on the last double-stance sample)."""
+    from exotraj.simulation.frontal_scenarios import DEFAULT_ANKLE, PASSIVE_PLAN_TORQUE_NM
+
+    assert DEFAULT_ANKLE == "passive"
+    plan = _plan(plans, exercise, who)
+    single = ~plan.double_stance
+    assert np.abs(plan.torque_nm[single, 0]).max() <= PASSIVE_PLAN_TORQUE_NM
+    k_lift = int(np.flatnonzero(single)[0]) - 1
+    assert np.abs(plan.contact_force_n[k_lift]).max() < 1e-6

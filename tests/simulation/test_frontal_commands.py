@@ -10,28 +10,48 @@ import pytest
 
 from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
 
+#: ``exotraj check``'s equilibrium margin with the inhibitor [m]: measured 32.5 mm for
+#: the default patient; 1 cm: the capture point stays a fifth of the 5 cm half foot inside.
+MIN_MARGIN_M = 0.01
+#: The actuated ankle's motor in single stance [N m]: more than the passive plan's band
+#: (0.5 N m) and the EMG tone, i.e. it acts (measured 17.2 N m, seed 0).
+ACTUATED_ANKLE_MIN_NM = 1.0
+#: The passive loop's lift error with the EMG noise [m]: measured 2.2-4.2 mm (seed 0, three
+#: patients, both exercises: ``test_frontal_passive``); the actuated ankle's is below 2 mm.
+PASSIVE_LIFT_ERROR_M = 5e-3
+
 
 @pytest.mark.parametrize("inhibitor, expected", [(False, EXIT_FAILED), (True, EXIT_OK)])
 def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
                                                capsys: pytest.CaptureFixture) -> None:
-    """Issue 6: the erroneous patient action drives the state past the equilibrium limits
-    without the inhibitor (exit 1), and the same command with it passes."""
+    """Issue 6, default (passive) stance ankle: the erroneous patient action drives the state
+    past the equilibrium limits without the inhibitor (exit 1: the capture point leaves the
+    foot, a negative margin), and the same command with it passes (a positive margin)."""
     args = ["check", "--exercise", "step_machine", "--scenario", "erroneous_patient", "--json"]
     if not inhibitor:
         args.append("--no-inhibitor")
     assert main(args) == expected
     result = json.loads(capsys.readouterr().out)["results"][0]
     assert result["equilibrium_kept"] is inhibitor
+    assert result["ankle"] == "passive"
+    margin = result["checks"][0]["value"]
     if not inhibitor:
-        assert result["lost_direction"] in ("left", "right") and result["lost_at_s"] > 4.0
+        # The lean starts at 5 s (ERRONEOUS_ANKLE_NM ramped in over 0.5 s).
+        assert result["lost_direction"] in ("left", "right") and result["lost_at_s"] > 5.0
+        assert margin < 0.0
+    else:
+        assert margin > MIN_MARGIN_M
 
 
 def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
                                                           capsys: pytest.CaptureFixture) -> None:
+    """The default stance ankle is the passive one, recorded in the summary and metadata."""
     out = tmp_path / "ws"
     assert main(["simulate", "--exercise", "weight_shift", "--out", str(out), "--json"]) == EXIT_OK
     summary = json.loads(capsys.readouterr().out)
     assert summary["equilibrium_kept"] is True
+    assert summary["ankle"] == "passive"
+    assert json.loads((out / "metadata.json").read_text())["options"]["ankle"] == "passive"
     # COG and capture point end up over the stance (right) ankle at y = -0.10 m.
     assert summary["com_y_min_m"] == pytest.approx(-0.10, abs=0.01)
     assert summary["capture_point_min_m"] > -0.15
@@ -39,7 +59,8 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     for name in ("time_s", "com_y_m", "zmp_y_m", "zmp_ref_y_m", "foot_x_m", "foot_y_m",
                  "foot_z_m", "stance", "right_hip_roll_motor_nm", "inhibitor_on"):
         assert name in table.dtype.names
-    assert table["foot_z_m"].max() == pytest.approx(0.04, abs=2e-3)  # the 4 cm lift
+    # The 4 cm lift, within the passive loop's lift error (seed 0: 2.8 mm above it).
+    assert table["foot_z_m"].max() == pytest.approx(0.04, abs=PASSIVE_LIFT_ERROR_M)
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
     assert sorted(p.name for p in out.iterdir()) == ["metadata.json", "simulation.csv",
                                                     "simulation.npz", "simulation.png"]
@@ -50,3 +71,20 @@ def test_a_sagittal_scenario_on_a_frontal_exercise_is_invalid(capsys: pytest.Cap
     assert main(["simulate", "--exercise", "weight_shift", "--scenario", "chair_posture"]) \
         == EXIT_INVALID
     assert "not a scenario of the frontal exercise" in capsys.readouterr().err
+
+
+def test_simulate_actuated_ankle_still_runs_and_uses_the_ankle_motor(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """``--ankle actuated``: recorded, the equilibrium kept, the 4 cm lift reached, and the
+    stance ankle's motor works in single stance (the passive one only decays to zero there)."""
+    out = tmp_path / "ws_actuated"
+    code = main(["simulate", "--exercise", "weight_shift", "--ankle", "actuated", "--out",
+                 str(out), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == EXIT_OK and summary["ankle"] == "actuated"
+    assert summary["equilibrium_kept"] is True
+    table = np.genfromtxt(out / "simulation.csv", delimiter=",", names=True)
+    assert table["foot_z_m"].max() == pytest.approx(0.04, abs=2e-3)
+    single = table["stance"] != 0.0
+    assert np.abs(table["right_ankle_roll_motor_nm"][single]).max() > ACTUATED_ANKLE_MIN_NM
