@@ -32,11 +32,18 @@ from exotraj.design.frontal_system import FrontalPlant, balance_foot_map
 __all__ = [
     "INPUT_NAMES",
     "OUTPUT_NAMES",
+    "SCHEDULE_JOINT",
     "FrontalDesign",
     "design_plane",
     "linear_dc_foot_admittance",
     "read_frontal_design",
+    "schedule_of",
 ]
+
+#: The design joint whose angle schedules the designs of a folder: the free hip roll (it
+#: sweeps ~0.3 rad from the lift-off to the lifted hold of weight_shift; the stance hip moves
+#: with it, the ankle little).
+SCHEDULE_JOINT = 2
 
 #: The design's input channels (EMG of the two hips, three roll errors and rates) and outputs.
 INPUT_NAMES = tuple(
@@ -45,6 +52,8 @@ INPUT_NAMES = tuple(
     + [f"theta_dot_meas_{i}" for i in range(3)]
 )
 OUTPUT_NAMES = ("u_0", "u_1")
+#: Scheduled designs closer than this in their free hip roll [rad] would blend as one.
+MIN_NODE_GAP_RAD = 0.02
 
 
 def design_plane(path: Path | str) -> str:
@@ -67,7 +76,8 @@ class FrontalDesign:
     u = K [y_o; theta - theta_ref; theta'] (u hip velocity commands [rad/s]); A, B, C, D the
     continuous one; plant: the design's single-stance model; velocity_gain_nms_rad K_v,
     stiffness_nm_rad k_o, viscosity_nms_rad beta_o per hip; muscle_time_constant_s [s];
-    dc_foot_admittance_m_per_nm: the design's C_o -> foot y, z at DC [m/(N m)] (2, 2)."""
+    dc_foot_admittance_m_per_nm: the design's C_o -> foot y, z at DC [m/(N m)] (2, 2);
+    scheduled: the designs at the other postures of the folder's schedule (``schedule_of``)."""
 
     A_d: np.ndarray
     B_d: np.ndarray
@@ -86,6 +96,7 @@ class FrontalDesign:
     dc_foot_admittance_m_per_nm: np.ndarray
     hinf_norm: float
     source: str
+    scheduled: tuple[FrontalDesign, ...] = ()
 
     def __post_init__(self) -> None:
         for name in (
@@ -103,10 +114,16 @@ class FrontalDesign:
             "dc_foot_admittance_m_per_nm",
         ):
             object.__setattr__(self, name, read_only(getattr(self, name)))
+        object.__setattr__(self, "scheduled", tuple(self.scheduled))
 
     @property
     def joint_names(self) -> tuple[str, ...]:
         return self.plant.joint_names
+
+    @property
+    def schedule_angle_rad(self) -> float:
+        """The design posture's free hip roll [rad]: its node in the schedule."""
+        return float(self.plant.posture_rad[SCHEDULE_JOINT])
 
     @property
     def foot_map(self) -> np.ndarray:
@@ -246,6 +263,22 @@ def read_frontal_design(
         "dc_foot_admittance_m_per_nm",
         (2, 2),
     )
+    scheduled = []
+    for k, sub in enumerate(doc.get("schedule", [])):
+        if not isinstance(sub, str) or _sub_doc(npz_path.parent / sub).get("schedule"):
+            raise ControllerFileError(
+                json_path, f"schedule[{k}]", sub, "a subfolder holding one design (no schedule)"
+            )
+        scheduled.append(read_frontal_design(npz_path.parent / sub, names, held, sample_time_s))
+    nodes = [float(_get(data, "plant_posture_rad", npz_path)[SCHEDULE_JOINT])]
+    nodes += [d.schedule_angle_rad for d in scheduled]
+    if min(np.diff(np.sort(nodes)), default=1.0) < MIN_NODE_GAP_RAD:
+        raise ControllerFileError(
+            json_path,
+            "schedule",
+            doc.get("schedule"),
+            f"designs whose free hip roll postures differ by >= {MIN_NODE_GAP_RAD} rad",
+        )
     return FrontalDesign(
         **mats,
         sample_time_s=dt,
@@ -257,7 +290,27 @@ def read_frontal_design(
         dc_foot_admittance_m_per_nm=dc,
         hinf_norm=float(doc.get("hinf_norm", np.nan)),
         source=str(npz_path.parent),
+        scheduled=tuple(scheduled),
     )
+
+
+def _sub_doc(folder: Path) -> dict:
+    """The controller.json of a scheduled design's ``folder``."""
+    _, doc_path = _files(folder)
+    try:
+        doc = json.loads(doc_path.read_text())
+    except (OSError, ValueError) as err:
+        raise ControllerFileError(doc_path, "file", "unreadable", "a JSON object") from err
+    if not isinstance(doc, dict):
+        raise ControllerFileError(doc_path, "file", type(doc).__name__, "a JSON object")
+    return doc
+
+
+def schedule_of(design: FrontalDesign) -> tuple[tuple[FrontalDesign, ...], list[float]]:
+    """(designs, nodes): ``design`` and its scheduled ones, sorted by their nodes (the free hip
+    roll of their postures [rad], strictly increasing)."""
+    designs = sorted((design, *design.scheduled), key=lambda d: d.schedule_angle_rad)
+    return tuple(designs), [d.schedule_angle_rad for d in designs]
 
 
 def linear_dc_foot_admittance(design: FrontalDesign) -> np.ndarray:

@@ -35,13 +35,38 @@ single-stance law replaced by the design. How the design's signals are read in t
   hand-over: its state is the loop's at the lift-off); the torque difference to the last
   double-stance command decays through ``FrontalController.command`` (the ankle's part
   dropped: it is passive); at the set-down the existing double-stance law takes over the same
-  way (its contact-loading part dropped). While the inhibitor engages the ankle motor
+  way (its contact-loading part dropped), its reference starting at the measured posture and
+  velocity and joining the plan over ``SET_DOWN_BLEND_S`` (a cubic Hermite of the offset):
+  a foot set down while the swing of a push is not over (weight_shift foot_move_push: the
+  hips 4 deg off, 0.7 rad/s) would otherwise be snapped to the plan by the 10 rad/s
+  double-stance law, which on a 20 N loaded free foot tips the ZMP off the stance foot 50 ms
+  after the touchdown (measured). While the inhibitor engages the ankle motor
   the existing inhibited LQR runs and the design's state is reset when it releases.
-- **No clearance floor.** The base's 4 mm floor under the foot's height reference is a
-  reference the design was not made for (its ``reference_range_m`` is 0: no feedforward) and
-  it answers it through the right-half-plane zero: blended in over 0.5 s it dips the foot 5.7
-  mm (linear model at the design posture; in the run a touchdown 0.16 s after the lift-off).
-  Without it the foot tracks the plan's own (feasible) lift.
+- **Schedule.** A folder of ``exotraj design --plane frontal --schedule-exercise NAME``
+  holds the design at the lift-off posture and one at the lifted hold (``hold/``,
+  ``frontal_design_files``; a folder without one runs its single design). They run
+  IN PARALLEL on the same inputs (each keeps its own state), their hip torques
+  K_v,i (v_ref + u_i - v) blended by weights of the MEASURED free hip roll on the designs'
+  nodes (``frontal_designed_loop.plateau_weights``: each design alone within 3 deg of its
+  node, linear between), as ``scheduled`` blends the sagittal ones by a measured angle:
+  weighed by the plan's angle instead, the bell of lift_push (a 0.4 rad swing of the hips)
+  drives the hold design alone into postures where it is unstable (the hold design alone at
+  the lift-off posture: +3.9 +- 11.4j rad/s; measured: lost at 6.84 s), weighed by the
+  measured one the equilibrium is kept. The frozen loop (``linear_closed_loop``) at the hold
+  has its slowest poles at -1.70 and -1.76 +- 2.75j rad/s (one design: -0.34 +- 2.30j).
+- **Range guard.** The hips' blended velocity command is clipped to at most
+  ``RANGE_RATE_1_S`` x the distance to ``RANGE_MARGIN_RAD`` inside their range: the bell of
+  weight_shift lift_push swings the stance hip 23 deg from the hold's 8.4 deg, 1.5 deg past
+  its 30 deg end (measured without the guard). The guard acts only near the range ends.
+- **Clearance by the free leg's pitch.** The base's 4 mm floor under the foot's height
+  reference is a reference the design was not made for (its ``reference_range_m`` is 0: no
+  feedforward) and it answers it through the right-half-plane zero: blended in over 0.5 s it
+  dips the foot 5.7 mm. So the hip rolls track the plan's own lift, and the floor is made by
+  the held joints, which lift the foot without that zero (``frontal_designed_clearance``: a
+  fold hip +phi, knee -2 phi, whose rise is the smooth 1 cm floor under the larger of the
+  planned height and the height the MEASURED rolls give; the fold is the held joints'
+  reference, its gravity torque their feedforward). The measured floor also keeps the
+  swing of a push from putting the foot down before the plan does.
 - **Record.** ``foot_offset_m`` is the design's desired displacement yz_0 = J_bal theta_o
   (the run's foot reference shows it); it does not enter q_ref.
 """
@@ -57,10 +82,18 @@ import numpy as np
 from exotraj.control.designed import ControllerFileError, desired_admittance_filter
 from exotraj.control.frontal_control import FrontalController
 from exotraj.control.frontal_design_files import (
+    SCHEDULE_JOINT,
     FrontalDesign,
     design_plane,
     linear_dc_foot_admittance,
     read_frontal_design,
+)
+from exotraj.control.frontal_designed_clearance import FOLD_JOINTS, LegClearance
+from exotraj.control.frontal_designed_loop import (
+    HIPS,
+    ROLL_JOINTS,
+    blend_weights,
+    linear_closed_loop,
 )
 
 __all__ = [
@@ -74,10 +107,13 @@ __all__ = [
     "read_frontal_design",
 ]
 
-#: Indices of the design's joints in the frontal model (stance ankle roll, stance hip roll,
-#: free hip roll); the hips among them.
-ROLL_JOINTS = (0, 1, 2)
-HIPS = (1, 2)
+#: After a touchdown the double-stance law's reference starts at the measured posture and
+#: joins the plan over this [s] (module docstring).
+SET_DOWN_BLEND_S = 1.0
+#: The hips' range guard: no velocity command towards a range end closer than the margin
+#: [rad], at most the rate [1/s] x the distance to it (module docstring).
+RANGE_MARGIN_RAD = math.radians(2.0)
+RANGE_RATE_1_S = 5.0
 #: The random stream of the hips' EMG noise, beside the scenario's (same seed).
 HIP_NOISE_STREAM = 1
 
@@ -208,7 +244,15 @@ class DesignedFrontalController(FrontalController):
             setattr(self, name, value)
         self.frontal_design = design
         self.patient = patient
-        self._xk = np.zeros(design.A_d.shape[0])
+        self.schedule, _ = blend_weights(design, 0.0)
+        self._xks = [np.zeros(d.A_d.shape[0]) for d in self.schedule]
+        self.weights = [1.0 / len(self.schedule)] * len(self.schedule)
+        self.clearance = LegClearance(base.dyn, base.ref.sample("q", 0.0))
+        self.fold_rad = 0.0
+        #: (q - q_ref [rad], v - v_ref [rad/s]) at the last touchdown
+        self._landing: tuple[np.ndarray, np.ndarray] | None = None
+        self._lower_rad = np.asarray(base.dyn.robot.lower_rad, dtype=float)
+        self._upper_rad = np.asarray(base.dyn.robot.upper_rad, dtype=float)
         self._theta_o = np.zeros(2)
         self._ao, self._bo = desired_admittance_filter(
             design.stiffness_nm_rad, design.viscosity_nms_rad, design.sample_time_s
@@ -229,39 +273,99 @@ class DesignedFrontalController(FrontalController):
         self.foot_offset_m = self.frontal_design.foot_map @ self._theta_o
 
     def references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The plan (+ the ankle compliance's lean); after a touchdown, in double stance, plus
+        the measured posture's offset to the plan at the touchdown, fading out over
+        ``SET_DOWN_BLEND_S`` (module docstring)."""
         q_ref = self.ref.sample("q", t) + self.design.ankle_gain * self.ankle_lean_rad
-        return q_ref, self.ref.sample("v", t)
+        v_ref = self.ref.sample("v", t)
+        if self._double and self._landing is not None:
+            s = (t - self._switch_t) / SET_DOWN_BLEND_S
+            if s < 1.0:  # cubic Hermite from (e_0, e_0') to (0, 0) over SET_DOWN_BLEND_S
+                e0, rate0 = self._landing
+                span = SET_DOWN_BLEND_S
+                q_ref = (
+                    q_ref + (2 * s**3 - 3 * s**2 + 1) * e0 + (s**3 - 2 * s**2 + s) * span * rate0
+                )
+                v_ref = v_ref + (6 * s**2 - 6 * s) / span * e0 + (3 * s**2 - 4 * s + 1) * rate0
+        return q_ref, v_ref
 
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
-        if double:  # the design's state tracks the measured errors (module docstring)
+        if double and self._double is False:  # a touchdown: the posture's offset to the plan
+            self._landing = None
+            q_ref, v_ref = self.references(t)
+            self._landing = (q - q_ref, v - v_ref)
+        if double:  # the designs' states track the measured errors (module docstring)
             q_ref, v_ref = self.references(t)
             roll = list(ROLL_JOINTS)
             y = np.concatenate([np.zeros(2), q[roll] - q_ref[roll], v[roll] - v_ref[roll]])
-            self._xk = self.frontal_design.A_d @ self._xk + self.frontal_design.B_d @ y
+            for i, d in enumerate(self.schedule):
+                self._xks[i] = d.A_d @ self._xks[i] + d.B_d @ y
+            self.fold_rad = 0.0
         return super().command(t, q, v, double)
 
+    def _within_range(self, q: np.ndarray, command: np.ndarray, joints: list[int]) -> np.ndarray:
+        """The hips' velocity command [rad/s], kept from driving a hip within
+        ``RANGE_MARGIN_RAD`` of its range: at most ``RANGE_RATE_1_S`` x the distance to that
+        margin towards it (module docstring)."""
+        lo = np.asarray(self._lower_rad)[joints] + RANGE_MARGIN_RAD
+        hi = np.asarray(self._upper_rad)[joints] - RANGE_MARGIN_RAD
+        return np.clip(command, RANGE_RATE_1_S * (lo - q), RANGE_RATE_1_S * (hi - q))
+
+    def _fold(self, t: float, q: np.ndarray, q_plan: np.ndarray) -> float:
+        """The free leg's clearance fold at ``t`` [rad] (``frontal_designed_clearance``): the
+        floor under the planned height, and under the measured one."""
+        if self.setting_down(t):
+            return 0.0
+        z = float(self.ref.sample("foot", t)[2]) + float(self.foot_offset_m[1])
+        since, until = t - self._switch_t, self.ref.until_touchdown_s(t)
+        z_meas = self.clearance.unfolded_height_m(q, q_plan)
+        return max(
+            self.clearance.fold_rad(z, since, until),
+            self.clearance.fold_rad(z_meas, since, until),
+        )
+
     def foot_lift_m(self, t: float) -> float:
-        """The base's set-down ramp; no clearance floor (module docstring)."""
+        """The base's set-down ramp; no clearance floor on the rolls (the free leg's fold makes
+        it: module docstring)."""
         if self._double is False and not self.setting_down(t):
             return 0.0
         return super().foot_lift_m(t)
 
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self.ankle_override is not None and self.inhibited_designs is not None:
-            self._xk = np.zeros_like(self._xk)  # the inhibited LQR drives; restart after it
+            self._xks = [np.zeros_like(x) for x in self._xks]  # the inhibited LQR drives
+            self.fold_rad = 0.0
             return super()._single_stance(t, q, v)
         self.design = self.designs[int(np.argmin(np.abs(self._design_times - t)))][1]
         q_ref, v_ref = self.references(t)
+        _, self.weights = blend_weights(self.frontal_design, q[SCHEDULE_JOINT])
         q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
-        d = self.frontal_design
         roll, hips = list(ROLL_JOINTS), list(HIPS)
         emg = np.zeros(2) if self._frozen else self.patient.emg_nm
         y = np.concatenate([emg, q[roll] - q_ref[roll], v[roll] - v_ref[roll]])
-        u_vel = d.C_d @ self._xk + d.D_d @ y
-        self._xk = d.A_d @ self._xk + d.B_d @ y
         tau_ff = self.ref.sample("tau", t)
         u = np.zeros(self.dyn.model.nv)
-        u[hips] = tau_ff[hips] + d.velocity_gain_nms_rad * (v_ref[hips] + u_vel - v[hips])
+        gain, command = np.zeros(2), np.zeros(2)  # sum w_i K_v,i and sum w_i K_v,i v_cmd,i
+        for i, (w, d) in enumerate(zip(self.weights, self.schedule, strict=True)):
+            u_vel = d.C_d @ self._xks[i] + d.D_d @ y
+            self._xks[i] = d.A_d @ self._xks[i] + d.B_d @ y
+            gain += w * d.velocity_gain_nms_rad
+            command += w * d.velocity_gain_nms_rad * (v_ref[hips] + u_vel)
+        command = self._within_range(q[hips], command / gain, hips)
+        u[hips] = tau_ff[hips] + gain * (command - v[hips])
+        # The held joints: their own loops, about the plan folded by the clearance.
+        q_plan = self.ref.sample("q", t)
+        fold = self._fold(t, q, q_plan)
+        dt = self.frontal_design.sample_time_s
+        fold_rate = (fold - self.fold_rad) / dt
+        self.fold_rad = fold
+        if fold > 0.0:
+            q_fold = q_plan + self.clearance.offset(fold)
+            gravity = self.clearance.gravity_nm(q_fold) - self.clearance.gravity_nm(q_plan)
+        else:
+            gravity = np.zeros_like(tau_ff)
+        q_ref = q_ref + self.clearance.offset(fold)
+        v_ref = v_ref + self.clearance.offset(fold_rate)
         n = self.dyn.model.nv
         act = list(self.design.actuated)
         for j in range(n):
@@ -270,53 +374,6 @@ class DesignedFrontalController(FrontalController):
             row = act.index(j)
             k_o = self.design.outer_gain[row]
             command = v_ref[j] - k_o[j] * (q[j] - q_ref[j]) - k_o[n + j] * (v[j] - v_ref[j])
-            u[j] = tau_ff[j] + self.design.velocity_gain[row] * (command - v[j])
+            ff = tau_ff[j] + (gravity[j] if j in FOLD_JOINTS else 0.0)
+            u[j] = ff + self.design.velocity_gain[row] * (command - v[j])
         return u
-
-
-def linear_closed_loop(
-    design: FrontalDesign, dyn, posture_rad: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, C) of the loop ``DesignedFrontalController`` closes, linearized at the balanced
-    single-stance ``posture_rad`` of ``dyn``'s model (``frontal_design.linear_single_stance``):
-    states (dq, dv, the four motors, the muscles c_p, the design's continuous controller),
-    input the patient's hip intention C_o [N m] (EMG and, through the muscle lag, on the
-    hips), output the free foot's (y, z) [m]; the held joints with the LQR's diagonal loop."""
-    from exotraj.control.frontal_design import design_single_stance, linear_single_stance
-
-    q0 = np.asarray(posture_rad, dtype=float)
-    n = dyn.model.nv
-    act = np.arange(1, n)
-    a_p, b_p, _ = linear_single_stance(dyn, q0, act)
-    lqr = design_single_stance(dyn, q0, act)
-    na, nc = len(act), design.A.shape[0]
-    k_v = np.r_[design.velocity_gain_nms_rad, lqr.velocity_gain[len(HIPS) :]]
-    roll = list(ROLL_JOINTS)
-    meas = np.zeros((6, 2 * n))  # the design's theta_error and theta_dot_meas
-    meas[:3, roll] = np.eye(3)
-    meas[3:, [n + j for j in roll]] = np.eye(3)
-    # Velocity commands: hips from the controller, held joints from their own errors.
-    cmd_x, cmd_c, cmd_u = np.zeros((na, 2 * n)), np.zeros((na, nc)), np.zeros((na, 2))
-    cmd_x[:2], cmd_c[:2], cmd_u[:2] = design.D[:, 2:] @ meas, design.C, design.D[:, :2]
-    for row, j in enumerate(act):
-        if j not in ROLL_JOINTS:
-            cmd_x[row, j] = -lqr.outer_gain[row, j]
-            cmd_x[row, n + j] = -lqr.outer_gain[row, n + j]
-    speed = np.zeros((na, 2 * n))
-    speed[np.arange(na), n + act] = 1.0
-    t_m, t_c = dyn.motor_time_constant_s, design.muscle_time_constant_s
-    sizes = (2 * n, na, 2, nc)
-    edges = np.cumsum((0,) + sizes)
-    x, m, c, k = (slice(edges[i], edges[i + 1]) for i in range(4))
-    a = np.zeros((edges[-1], edges[-1]))
-    b = np.zeros((edges[-1], 2))
-    a[x, x], a[x, m], a[x, c] = a_p, b_p, b_p[:, :2]
-    a[m, x] = k_v[:, None] * (cmd_x - speed) / t_m
-    a[m, m] = -np.eye(na) / t_m
-    a[m, k] = k_v[:, None] * cmd_c / t_m
-    b[m] = k_v[:, None] * cmd_u / t_m
-    a[c, c], b[c] = -np.eye(2) / t_c, np.eye(2) / t_c
-    a[k, x], a[k, k], b[k] = design.B[:, 2:] @ meas, design.A, design.B[:, :2]
-    out = np.zeros((2, edges[-1]))
-    out[:, x] = np.hstack([dyn.foot_jacobian(q0)[1:3], np.zeros((2, n))])
-    return a, b, out

@@ -119,8 +119,7 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
         "--out", type=Path, default=None, help="output folder (default out/design_<form>)"
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    # frontal_commands still reads args.nlp (false: its NLP runs with the default options).
-    p.set_defaults(run=run_design, nlp=False)
+    p.set_defaults(run=run_design)
     return p
 
 

@@ -8,10 +8,19 @@ keys, ``dc_admittance_rad_per_nm`` being the hips' (C_o -> hip angle at DC, desi
 with the free foot's ``dc_foot_admittance_m_per_nm`` beside it.
 
 Only the admittance form exists in the frontal plane ([0077]-[0082] describe no impedance
-variant): ``--form impedance`` is refused (exit 2), so is ``--schedule-exercise`` (sagittal
-exercises). No inhibited ([0117]) frontal design is written: the frontal inhibitor of the
+variant): ``--form impedance`` is refused (exit 2), so is ``--schedule-exercise`` with a
+sagittal exercise. No inhibited ([0117]) frontal design is written: the frontal inhibitor of the
 run-time loop freezes the compliance itself. ``--posture-deg`` gives the three roll angles
 (stance ankle, stance hip, free hip) [deg] from which the balanced posture is sought.
+
+``--schedule-exercise NAME`` with a frontal exercise writes a posture schedule of its single
+stance: the design at the lift-off posture (controller.npz / .json, as above, its ``--json``
+summary) and, in ``hold/``, the same design at the exercise's lifted hold
+(``frontal_pipeline.lifted_hold_posture``; weight_shift: the hips 0.3 rad away, where the
+lift-off design leaves the loop 0.14 damping); controller.json's ``schedule`` names the
+subfolder and the run-time loop blends the two by the free hip roll
+(``exotraj.control.frontal_designed``). It takes two designs' time (~45 s), so it is not the
+default (one design, within the re-design budget of claim 20).
 """
 
 from __future__ import annotations
@@ -35,7 +44,10 @@ from exotraj.design.commands import (
 )
 from exotraj.errors import ExotrajError
 
-__all__ = ["run_frontal_design"]
+__all__ = ["SCHEDULE_FOLDERS", "run_frontal_design"]
+
+#: The subfolders of the scheduled designs (after the lift-off one in the folder itself).
+SCHEDULE_FOLDERS = ("hold",)
 
 
 def run_frontal_design(args: argparse.Namespace) -> int:
@@ -48,11 +60,19 @@ def run_frontal_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    if getattr(args, "schedule_exercise", None) is not None:
+    schedule = getattr(args, "schedule_exercise", None)
+    if schedule is not None and _plane_of(schedule) != "frontal":
         print(
-            f"exotraj design: error: --schedule-exercise {args.schedule_exercise} with "
-            "--plane frontal: posture schedules are designed for the sagittal exercises "
-            "only; drop one of the two options",
+            f"exotraj design: error: --schedule-exercise {schedule} with --plane frontal: "
+            "a frontal posture schedule is designed over a frontal exercise's single stance "
+            "(weight_shift, step_machine); drop --plane frontal for a sagittal schedule",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if schedule is not None and args.posture_deg is not None:
+        print(
+            f"exotraj design: error: --posture-deg with --schedule-exercise {schedule}: the "
+            "schedule designs at the exercise's own single-stance postures; give one of the two",
             file=sys.stderr,
         )
         return EXIT_INVALID
@@ -67,29 +87,84 @@ def run_frontal_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    from exotraj.design.frontal_pipeline import design_frontal, prepare_frontal
-    from exotraj.design.frontal_responses import dc_foot_admittance, dc_hip_admittance
-    from exotraj.design.frontal_system import balance_foot_map
-    from exotraj.design.pipeline import check_design
-    from exotraj.design.synthesis import SynthesisOptions
     from exotraj.export.atomic import atomic_directory
     from exotraj.plots.frontal_design_plots import plot_frontal_design
 
     t0 = time.perf_counter()
     try:
         _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
-        posture = None if args.posture_deg is None else np.radians(args.posture_deg)
-        problem = prepare_frontal(args.height_m, args.mass_kg, k, b, posture)
-        nlp = SynthesisOptions(order=args.order) if args.nlp else None
-        system, result, tried = design_frontal(problem, args.order, nlp, _say)
+        postures = [None if args.posture_deg is None else np.radians(args.posture_deg)]
+        if schedule is not None:
+            from exotraj.design.frontal_pipeline import lifted_hold_posture
+
+            postures.append(lifted_hold_posture(args.height_m, args.mass_kg, schedule))
+        designs = [_design_at(args, posture, k, b) for posture in postures]
     except ExotrajError as err:
         print(f"exotraj design: error: {err}", file=sys.stderr)
         return EXIT_INVALID
+
+    problems = [line for *_, summary in designs for line in summary["verification_problems"]]
+    summary = designs[0][-1]
+    if schedule is not None:
+        summary["schedule"] = [SCHEDULE_FOLDERS[i] for i in range(len(designs) - 1)]
+        summary["schedule_exercise"] = schedule
+        summary["schedule_posture_deg"] = [d[-1]["posture_deg"] for d in designs[1:]]
+    summary["design_time_s"] = time.perf_counter() - t0
+    out = args.out or Path("out") / "design_frontal"
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        for i, (problem, system, result, tried, doc) in enumerate(designs):
+            folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
+            folder.mkdir(exist_ok=True)
+            _write_controller(folder, system, result, summary if i == 0 else doc)
+            if i == 0:
+                plot_frontal_design(system, (result.A, result.B, result.C, result.D), folder)
+            (folder / "report.md").write_text(_report(problem, result, tried, doc))
+    summary["total_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for i, (_, _, result, _, doc) in enumerate(designs):
+            where = out if i == 0 else Path(out) / SCHEDULE_FOLDERS[i - 1]
+            print(
+                f"design frontal: verified norm {result.hinf_norm:.4f} (full order "
+                f"{result.reference_gamma:.4f}), {result.controller_order} states, fastest pole "
+                f"{result.max_controller_pole_rad_s:.1f} rad/s, posture "
+                f"{np.round(doc['posture_deg'][:3], 2).tolist()} deg, "
+                f"{summary['total_time_s']:.2f} s -> {where}"
+            )
+    for line in problems:
+        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
+    return EXIT_FAILED if problems else EXIT_OK
+
+
+def _plane_of(name: str) -> str | None:
+    """The plane of the shipped exercise ``name`` (None if there is none)."""
+    from exotraj.protocol import load_exercise
+
+    try:
+        return load_exercise(name).plane
+    except ExotrajError:
+        return None
+
+
+def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
+    """(problem, system, result, tried, summary) of the design at ``posture`` [rad] (None:
+    the default lift-off posture)."""
+    from exotraj.design.frontal_pipeline import design_frontal, prepare_frontal
+    from exotraj.design.frontal_responses import dc_foot_admittance, dc_hip_admittance
+    from exotraj.design.frontal_system import balance_foot_map
+    from exotraj.design.pipeline import check_design
+
+    t0 = time.perf_counter()
+    problem = prepare_frontal(args.height_m, args.mass_kg, k, b, posture)
+    _say(f"posture {np.round(np.degrees(problem.posture_rad[:3]), 2).tolist()} deg")
+    # The reduction and the copy-structure NLP (default options), the best verified.
+    system, result, tried = design_frontal(problem, args.order, None, _say)
     controller = (result.A, result.B, result.C, result.D)
     dc = dc_hip_admittance(system, controller)
     foot = dc_foot_admittance(system, controller)
     desired_foot = balance_foot_map(problem.plant) / problem.requirements.stiffness_nm_rad
-    problems = check_design(result)
     summary = {
         "plane": "frontal",
         "form": "admittance",
@@ -113,27 +188,9 @@ def run_frontal_design(args: argparse.Namespace) -> int:
         "controllability": asdict(problem.controllability),
         "solve_time_s": result.solve_time_s,
         "design_time_s": time.perf_counter() - t0,
-        "verification_problems": problems,
+        "verification_problems": check_design(result),
     }
-    out = args.out or Path("out") / "design_frontal"
-    _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
-        _write_controller(tmp, system, result, summary)
-        plot_frontal_design(system, controller, tmp)
-        (tmp / "report.md").write_text(_report(problem, result, tried, summary))
-    summary["total_time_s"] = time.perf_counter() - t0
-    if args.json:
-        print(json.dumps(summary, indent=2))
-    else:
-        print(
-            f"design frontal: verified norm {result.hinf_norm:.4f} (full order "
-            f"{result.reference_gamma:.4f}), {result.controller_order} states, fastest pole "
-            f"{result.max_controller_pole_rad_s:.1f} rad/s, {summary['total_time_s']:.2f} s "
-            f"-> {out}"
-        )
-    for line in problems:
-        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
-    return EXIT_FAILED if problems else EXIT_OK
+    return problem, system, result, tried, summary
 
 
 def _write_controller(tmp: Path, system, result, summary: dict) -> None:

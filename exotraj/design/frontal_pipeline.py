@@ -63,6 +63,7 @@ __all__ = [
     "design_frontal",
     "frontal_full_order_gamma",
     "frontal_requirements_for",
+    "lifted_hold_posture",
     "prepare_frontal",
 ]
 
@@ -76,6 +77,8 @@ FRONTAL_WEIGHT_BANDWIDTH_RAD_S = 1.0
 SCALE_RANGE_NM = (0.5, 500.0)
 SCALE_STEPS = 10
 SCALE_PASSES = 2
+#: ``lifted_hold_posture``: the hold is where the foot is within this of its top [m].
+HOLD_LIFT_BAND_M = 0.001
 #: Upper end of the gamma bisection while scanning the D-scales.
 GAMMA_SCAN_MAX = 1e3
 
@@ -252,3 +255,24 @@ def design_frontal(
     system = build_frontal_system(problem.plant, problem.requirements)
     best, tried = design_controller(system, order, nlp, progress)
     return system, best, tried
+
+
+def lifted_hold_posture(
+    height_m: float = 1.75, mass_kg: float = 75.0, exercise: str = "weight_shift"
+) -> np.ndarray:
+    """The posture [rad] (all five joints: the step machine folds the free leg) of
+    ``exercise``'s passive-ankle plan (``PlanSettings(passive_stance_ankle=True)``) for the
+    patient, at the middle of its lifted hold: the single-stance samples whose foot is within
+    ``HOLD_LIFT_BAND_M`` of its highest lift."""
+    from exotraj.model import Patient
+    from exotraj.protocol import load_exercise
+    from exotraj.reference.plan import PlanSettings, plan_protocol
+
+    settings = PlanSettings(passive_stance_ankle=True)
+    plan = plan_protocol(load_exercise(exercise), Patient(height_m, mass_kg), None, settings)
+    single = ~np.asarray(plan.double_stance)
+    lift = np.where(single, np.asarray(plan.foot_m)[:, 2], -np.inf)
+    held = np.flatnonzero(lift >= lift.max() - HOLD_LIFT_BAND_M)
+    if not single.any() or held.size == 0:
+        raise DesignError(f"exercise {exercise!r} has no single stance to hold a lift in")
+    return np.asarray(plan.angle_rad)[held[held.size // 2]].copy()

@@ -1,8 +1,9 @@
 """The frontal H-infinity design (Fig. 12) in the frontal closed loop (``frontal_designed``).
 
-One design folder (``exotraj design --plane frontal``) and one passive-ankle plan of
-weight_shift for the default patient are shared by the module. The runs are without the
-patient's EMG noise unless a test says otherwise (with it, see the xfail below).
+One design folder (``exotraj design --plane frontal --schedule-exercise weight_shift``: the
+lift-off design and the lifted hold's) and one passive-ankle plan of weight_shift for the
+default patient are shared by the module. The runs are without the patient's EMG noise unless
+a test says otherwise.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ import scipy.signal
 
 from exotraj.cli import main
 from exotraj.control.designed import ControllerFileError
+from exotraj.control.frontal_control import floor_lift_m
 from exotraj.control.frontal_designed import (
     DesignedFrontal,
     linear_closed_loop,
     linear_dc_foot_admittance,
     read_frontal_design,
 )
+from exotraj.control.frontal_designed_clearance import CLEARANCE_M, LegClearance
+from exotraj.control.frontal_designed_loop import blend_weights
 from exotraj.model import Patient
 from exotraj.protocol import load_exercise
 from exotraj.reference.plan import PlanSettings, plan_protocol
@@ -55,8 +59,18 @@ TANGENT_RTOL = 0.02
 #: measured 2e-6).
 HELD_DC_RTOL = 1e-4
 #: The lift should not cost the loop its damping: its slowest pole at the hold posture should
-#: stay left of this [rad/s] (the design posture's is -2.45 rad/s).
+#: stay left of this [rad/s] (with the hold's design: -1.70 and -1.76 +- 2.75j; the lift-off
+#: design alone there: -0.34 +- 2.30j; at the lift-off posture -2.77 +- 5.35j).
 HOLD_DECAY_RAD_S = -1.0
+#: The plan lowers the foot from here [s]; a pushed foot should not land before it.
+SET_DOWN_FROM_S = 8.0
+#: The scheduled design's hold node is the plan's hold posture, balanced again by the design
+#: (``single_stance_posture``; the plan balances it to its own tolerance) [rad].
+HOLD_NODE_TOL_RAD = np.radians(0.1)
+#: The fold's rise follows the floor it is asked for within this [m]: rise = L (1 - cos phi)
+#: with L measured once at the plan's lift-off posture; at the hold the free leg's roll
+#: (-8.5 deg against +9.5) changes the vertical projection by cos: ~1e-3 of 1 cm.
+FOLD_RISE_TOL_M = 2e-4
 
 
 def _smooth(x: float) -> float:
@@ -67,7 +81,8 @@ def _smooth(x: float) -> float:
 @pytest.fixture(scope="module")
 def design_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("frontal_design") / "design"
-    assert main(["design", "--plane", "frontal", "--out", str(out)]) == 0
+    argv = ["design", "--plane", "frontal", "--schedule-exercise", "weight_shift"]
+    assert main([*argv, "--out", str(out)]) == 0
     return out
 
 
@@ -227,7 +242,8 @@ def _hold_loop(design, plan, nominal):
 def test_measured_foot_admittance_follows_the_linear_loop(plan, design, nominal):
     """A slow 2 N m patient torque on the stance hip in the lifted hold moves the free foot as
     the linear closed loop at the hold posture predicts (the nonlinear run against the
-    nominal one; the loop has not settled at DC by then: see the xfail below)."""
+    nominal one; the loop has not settled at DC by then: its slowest pole at the hold is
+    -1.70 rad/s)."""
 
     def step(t: float) -> np.ndarray:
         return np.array([STEP_NM * _smooth((t - STEP_START_S) / STEP_RAMP_S), 0.0])
@@ -244,39 +260,108 @@ def test_measured_foot_admittance_follows_the_linear_loop(plan, design, nominal)
     assert np.linalg.norm(measured - linear[-1]) <= TANGENT_RTOL * np.linalg.norm(linear[-1])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="one design for the whole single stance: at the lifted hold (hips 0.3 rad from the "
-    "design posture) the loop's slowest poles are -0.34 +- 2.30j rad/s (damping 0.14; -2.45 "
-    "rad/s at the design posture): the bell's swing and the admittance settle over ~10 s; a "
-    "design at the hold posture alone reaches -0.97 +- 1.97j",
-)
 def test_the_loop_keeps_its_damping_at_the_lifted_hold(design, plan, nominal):
+    """The schedule's hold design at the hold posture (the lift-off design alone there:
+    -0.34 +- 2.30j rad/s, damping 0.14)."""
     a, _, _ = _hold_loop(design, plan, nominal)
     assert np.linalg.eigvals(a).real.max() <= HOLD_DECAY_RAD_S
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the 10 N m bell at 7 s swings the roll joints by 0.12 / 0.49 / 0.47 rad (ankle, "
-    "stance hip, free hip) and the foot 4.8 cm in z while the capture point stays within "
-    "-32..+15 mm of the ankle; the swing is not over when the plan lowers the foot (8 s): it "
-    "lands at 8.35 s and the capture point leaves the stance foot at 8.39 s (no EMG noise)",
-)
+def test_the_schedule_holds_the_lift_off_and_the_hold_designs(design, plan):
+    """Two nodes: the lift-off design's posture and the plan's lifted hold (the free hip roll
+    0.3 rad apart); the hat weights give each its own design at its node."""
+    (hold,) = design.scheduled
+    k = int(np.searchsorted(plan.time_s, 0.5 * (5.0 + 8.0)))  # the plan holds 5..8 s
+    np.testing.assert_allclose(
+        hold.plant.posture_rad, plan.angle_rad[k, :3], atol=HOLD_NODE_TOL_RAD
+    )
+    assert design.schedule_angle_rad - hold.schedule_angle_rad > 0.25
+    for d in (design, hold):
+        designs, weights = blend_weights(design, d.schedule_angle_rad)
+        assert weights[[x is d for x in designs].index(True)] == 1.0
+
+
+def test_the_blended_loop_is_stable_along_the_single_stance(design, plan):
+    """The frozen loop at every 0.1 s of the plan's single stance (the lift blends the two
+    designs) is stable."""
+    dyn = build_frontal_dynamics(plan.patient)
+    single = np.flatnonzero(~np.asarray(plan.double_stance))
+    for k in single[:: max(1, int(round(0.1 / (plan.time_s[1] - plan.time_s[0]))))]:
+        a, _, _ = linear_closed_loop(design, dyn, plan.angle_rad[k])
+        assert np.linalg.eigvals(a).real.max() < 0, plan.time_s[k]
+
+
+def test_a_schedule_entry_without_a_design_is_named(design_dir, tmp_path):
+    folder = tmp_path / "bad_schedule"
+    shutil.copytree(design_dir, folder)
+    _mutate_json(folder, "schedule", ["nowhere"])
+    with pytest.raises(ControllerFileError, match=r"nowhere: path = 'missing'"):
+        read_frontal_design(folder, ROLL, HELD)
+    _mutate_json(folder, "schedule", ["."])  # the folder itself: a schedule in a schedule
+    with pytest.raises(ControllerFileError, match=r"schedule\[0\] = '.': expected a subfolder"):
+        read_frontal_design(folder, ROLL, HELD)
+
+
+def test_a_frontal_schedule_refuses_a_posture(tmp_path, capsys):
+    """``--schedule-exercise`` designs at the exercise's own postures: exit 2 with a posture."""
+    argv = ["design", "--plane", "frontal", "--schedule-exercise", "weight_shift"]
+    argv += ["--posture-deg", "8", "-8", "8", "--out", str(tmp_path / "x")]
+    assert main(argv) == 2
+    assert "--posture-deg with --schedule-exercise weight_shift" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("height_m", [0.0, 0.004, 0.012, 0.03])
+def test_the_fold_lifts_the_foot_by_the_clearance_floor(plan, height_m):
+    """The free leg's fold (hip +phi, knee -2 phi) for a planned foot height raises the
+    Pinocchio foot by the smooth floor ``floor_lift_m`` (the fold fully blended in, at the
+    lift-off and at the hold postures); none above twice the clearance."""
+    dyn = build_frontal_dynamics(plan.patient)
+    clearance = LegClearance(dyn, plan.angle_rad[0])
+    for k in (int(np.searchsorted(plan.time_s, 3.5)), int(np.searchsorted(plan.time_s, 6.5))):
+        q = plan.angle_rad[k]
+        fold = clearance.fold_rad(height_m, np.inf, np.inf)
+        rise = dyn.foot_position(q + clearance.offset(fold))[2] - dyn.foot_position(q)[2]
+        assert abs(rise - floor_lift_m(height_m, CLEARANCE_M)) <= FOLD_RISE_TOL_M
+
+
 def test_foot_move_push_keeps_equilibrium(plan, design):
-    r = _run(plan, design, "foot_move_push", duration_s=8.45)
+    """The 10 N m bell at 7 s in the lifted hold, through the set-down (no EMG noise). With
+    one design the swing was not over when the plan lowers the foot (8 s): it landed at
+    8.35 s and the capture point left the stance foot at 8.39 s; with the schedule, the
+    measured clearance floor and the set-down hand-over the foot lands at the plan's
+    set-down (~9.27 s) and the equilibrium is kept."""
+    r = _run(plan, design, "foot_move_push")
     assert r.equilibrium_kept
+    assert r.switch_kinds == ("double->single", "single->double")
+    assert r.switch_times_s[1] > SET_DOWN_FROM_S
+
+
+def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
+    """``exotraj check --exercise weight_shift --controller DIR`` (the EMG noise seed 0): with
+    the free leg's clearance fold the foot no longer touches down in the 1 s it is held at
+    lift 0 after the lift-off (without it: touchdown at 3.58 s, lost at 4.39 s)."""
+    assert main(["check", "--exercise", "weight_shift", "--controller", str(design_dir)]) == 0
+
+
+def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir):
+    """The 10 N m bell at 6 s in the lifted hold (EMG noise seed 0): the swing takes the
+    stance hip to its range (8.4 deg + 23 deg against 30 deg without the range guard: the
+    check failed on joint_limits with the equilibrium kept, 23.8 mm margin)."""
+    argv = ["check", "--exercise", "weight_shift", "--scenario", "lift_push"]
+    assert main([*argv, "--controller", str(design_dir)]) == 0
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="with the check's EMG noise (seed 0) the foot, held at lift 0 for 1 s after the "
-    "lift-off, is pushed 0.5 mm into the floor: touchdown at 3.58 s, lift-off again at 4.37 s, "
-    "lost at 4.39 s; the hips' tone (0.5 N m through the design's admittance) or the ankle's "
-    "(its lean reference) alone is enough (touchdowns at 3.68 / 3.57 s); the base's 4 mm "
-    "clearance floor does not help (the right-half-plane zero: touchdown at 3.29 / 3.40 s with "
-    "it blended over 1 / 2 s)",
+    reason="step_machine with the weight_shift schedule (its hold design is for the straight "
+    "free leg; the step machine folds it 30 / -55 deg to lift the foot 10 cm, where the "
+    "free hip roll (12.7 deg) selects the lift-off design alone): lift_push loses the "
+    "equilibrium at 7.26 s (the stance hip at its 200 N m limit, the inhibitor engaged), "
+    "foot_move_push at 6.19 s (the same limit while the foot is moved out); a schedule of "
+    "step_machine's own hold (--schedule-exercise step_machine) fails lift_push by 0.9 mm too; "
+    "nominal and erroneous_patient pass (18.8 / 19.4 mm)",
 )
-def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
-    """``exotraj check --exercise weight_shift --controller DIR`` (the EMG noise seed 0)."""
-    assert main(["check", "--exercise", "weight_shift", "--controller", str(design_dir)]) == 0
+@pytest.mark.parametrize("scenario", ["lift_push", "foot_move_push"])
+def test_exotraj_check_passes_step_machine_pushes_with_the_design(design_dir, scenario):
+    argv = ["check", "--exercise", "step_machine", "--scenario", scenario]
+    assert main([*argv, "--controller", str(design_dir)]) == 0
