@@ -23,11 +23,9 @@ __all__ = [
 ]
 
 
-def summarize_design(system, result, dc, problems, elapsed) -> dict:
-    req = system.requirements
+def result_summary(result) -> dict:
+    """The ``--json`` / controller.json keys of a verified ``DesignResult`` (both planes)."""
     return {
-        "form": system.form,
-        "joint_names": list(system.plant.joint_names),
         "gamma": result.gamma,
         "hinf_norm": result.hinf_norm,
         "hinf_norm_sweep": result.hinf_norm_sweep,
@@ -38,6 +36,15 @@ def summarize_design(system, result, dc, problems, elapsed) -> dict:
         "closed_loop_stable": result.closed_loop_stable,
         "stable_over_inertia_spread": result.stable_over_inertia_spread,
         "discrete_stable": result.discrete_stable,
+    }
+
+
+def summarize_design(system, result, dc, problems, elapsed) -> dict:
+    req = system.requirements
+    return {
+        "form": system.form,
+        "joint_names": list(system.plant.joint_names),
+        **result_summary(result),
         "dc_admittance_rad_per_nm": dc.tolist(),
         "desired_dc_admittance_rad_per_nm": (1.0 / req.stiffness_nm_rad).tolist(),
         "solve_time_s": result.solve_time_s,
@@ -86,6 +93,21 @@ Verified norm {s["hinf_norm"]:.4f} (full order {s["reference_gamma"]:.4f}), 1 kH
 INHIBITED_FILES = ("controller_inhibited.npz", "controller_inhibited.json")
 
 
+def controller_arrays(plant, result) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(controller, plant) matrices of controller.npz / .json for both planes: the continuous
+    and 1 kHz controller, and the plant's linearization it was designed on."""
+    controller = {
+        name: np.asarray(getattr(result, name))
+        for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d")
+    }
+    return controller, {
+        "plant_mass_matrix": plant.mass_matrix,
+        "plant_damping": plant.damping,
+        "plant_gravity_stiffness": plant.gravity_stiffness,
+        "plant_posture_rad": plant.posture_rad,
+    }
+
+
 def write_controller(tmp: Path, system, result, summary: dict, stem: str = "controller") -> None:
     nz, nw = system.n_z, system.n_w
     names = {
@@ -93,16 +115,7 @@ def write_controller(tmp: Path, system, result, summary: dict, stem: str = "cont
         "output_names": list(system.input_names[nw:]),
     }
     plant = system.plant
-    mats = {
-        name: np.asarray(getattr(result, name))
-        for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d")
-    }
-    plant_mats = {
-        "plant_mass_matrix": plant.mass_matrix,
-        "plant_damping": plant.damping,
-        "plant_gravity_stiffness": plant.gravity_stiffness,
-        "plant_posture_rad": plant.posture_rad,
-    }
+    mats, plant_mats = controller_arrays(plant, result)
     np.savez(
         tmp / f"{stem}.npz",
         sample_time_s=result.sample_time_s,
@@ -129,25 +142,9 @@ def write_controller(tmp: Path, system, result, summary: dict, stem: str = "cont
     (tmp / f"{stem}.json").write_text(json.dumps(doc, indent=1))
 
 
-def design_report(system, result, dc, problems, tried, summary) -> str:
-    req = system.requirements
-    rows = "\n".join(
-        f"| {name} | {req.stiffness_nm_rad[j]:g} | {req.viscosity_nms_rad[j]:g} | "
-        f"{1 / req.stiffness_nm_rad[j]:.5f} | {dc[j]:.5f} | "
-        f"{20 * np.log10(dc[j] * req.stiffness_nm_rad[j]):+.2f} |"
-        for j, name in enumerate(system.plant.joint_names)
-    )
-    attempts = "\n".join(
-        f"- {r.notes[0] if r.notes else 'design'}: verified norm "
-        f"{r.hinf_norm:.4f}, order {r.controller_order}"
-        for r in tried
-    )
-    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
-    return f"""# exotraj design ({system.form} form, sagittal)
-
-Verification: {status}.
-
-| quantity | value |
+def verification_table(result) -> str:
+    """The report's "| quantity | value |" rows of a verified ``DesignResult`` (both planes)."""
+    return f"""| quantity | value |
 | --- | --- |
 | full-order gamma_opt (reference) | {result.reference_gamma:.4f} |
 | synthesis gamma | {result.gamma:.4f} |
@@ -159,7 +156,38 @@ Verification: {status}.
 | fastest controller pole | {result.max_controller_pole_rad_s:.1f} rad/s |
 | stable over inertia x {result.inertia_scales[0]}..{result.inertia_scales[-1]} | \
 {result.stable_over_inertia_spread} |
-| solve time | {result.solve_time_s:.2f} s |
+| solve time | {result.solve_time_s:.2f} s |"""
+
+
+def compliance_rows(req, dc, names) -> str:
+    """Rows (name, k_o, beta_o, desired 1/k_o, achieved DC admittance, error dB) per joint."""
+    return "\n".join(
+        f"| {name} | {req.stiffness_nm_rad[j]:g} | {req.viscosity_nms_rad[j]:g} | "
+        f"{1 / req.stiffness_nm_rad[j]:.5f} | {dc[j]:.5f} | "
+        f"{20 * np.log10(abs(dc[j]) * req.stiffness_nm_rad[j]):+.2f} |"
+        for j, name in enumerate(names)
+    )
+
+
+def attempts_list(tried) -> str:
+    """The report's "Designs tried" list: each design's first note, norm and order."""
+    return "\n".join(
+        f"- {r.notes[0] if r.notes else 'design'}: verified norm "
+        f"{r.hinf_norm:.4f}, order {r.controller_order}"
+        for r in tried
+    )
+
+
+def design_report(system, result, dc, problems, tried, summary) -> str:
+    req = system.requirements
+    rows = compliance_rows(req, dc, system.plant.joint_names)
+    attempts = attempts_list(tried)
+    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
+    return f"""# exotraj design ({system.form} form, sagittal)
+
+Verification: {status}.
+
+{verification_table(result)}
 | design time (plant to verified controller) | {summary["design_time_s"]:.2f} s |
 
 ## DC admittance per joint

@@ -42,6 +42,13 @@ from exotraj.design.commands import (
     _requirements_dict,
     _say,
 )
+from exotraj.design.design_files import (
+    attempts_list,
+    compliance_rows,
+    controller_arrays,
+    result_summary,
+    verification_table,
+)
 from exotraj.errors import ExotrajError
 
 __all__ = ["SCHEDULE_FOLDERS", "run_frontal_design"]
@@ -171,16 +178,7 @@ def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
         "joint_names": list(problem.plant.joint_names),
         "actuated_joint_names": [problem.plant.joint_names[i] for i in problem.plant.actuated],
         "posture_deg": np.degrees(problem.posture_rad).tolist(),
-        "gamma": result.gamma,
-        "hinf_norm": result.hinf_norm,
-        "hinf_norm_sweep": result.hinf_norm_sweep,
-        "hinf_norm_discrete": result.hinf_norm_discrete,
-        "reference_gamma": result.reference_gamma,
-        "controller_order": result.controller_order,
-        "max_controller_pole_rad_s": result.max_controller_pole_rad_s,
-        "closed_loop_stable": result.closed_loop_stable,
-        "stable_over_inertia_spread": result.stable_over_inertia_spread,
-        "discrete_stable": result.discrete_stable,
+        **result_summary(result),
         "dc_admittance_rad_per_nm": dc.tolist(),
         "desired_dc_admittance_rad_per_nm": (1.0 / problem.requirements.stiffness_nm_rad).tolist(),
         "dc_foot_admittance_m_per_nm": foot.tolist(),
@@ -200,15 +198,8 @@ def _write_controller(tmp: Path, system, result, summary: dict) -> None:
         "output_names": list(system.input_names[nw:]),
     }
     plant, req = system.plant, system.requirements
-    mats = {
-        name: np.asarray(getattr(result, name))
-        for name in ("A", "B", "C", "D", "A_d", "B_d", "C_d", "D_d")
-    }
-    plant_mats = {
-        "plant_mass_matrix": plant.mass_matrix,
-        "plant_damping": plant.damping,
-        "plant_gravity_stiffness": plant.gravity_stiffness,
-        "plant_posture_rad": plant.posture_rad,
+    mats, plant_mats = controller_arrays(plant, result)
+    plant_mats |= {
         "plant_foot_jacobian_m_rad": plant.foot_jacobian_m_rad,
         "plant_gravity_torque_nm": plant.gravity_torque_nm,
     }
@@ -250,23 +241,14 @@ def _report(problem, result, tried, summary) -> str:
         np.array(summary["dc_foot_admittance_m_per_nm"]),
         np.array(summary["desired_dc_foot_admittance_m_per_nm"]),
     )
-    rows = "\n".join(
-        f"| {name} | {req.stiffness_nm_rad[j]:g} | {req.viscosity_nms_rad[j]:g} | "
-        f"{1 / req.stiffness_nm_rad[j]:.5f} | {dc[j]:.5f} | "
-        f"{20 * np.log10(abs(dc[j]) * req.stiffness_nm_rad[j]):+.2f} |"
-        for j, name in enumerate(hips)
-    )
+    rows = compliance_rows(req, dc, hips)
     foot_rows = "\n".join(
         f"| {axis} | {hip} | {desired[i, j]:.5f} | {foot[i, j]:.5f} | "
         f"{20 * np.log10(abs(foot[i, j] / desired[i, j])):+.2f} |"
         for i, axis in enumerate(("y", "z"))
         for j, hip in enumerate(hips)
     )
-    attempts = "\n".join(
-        f"- {r.notes[0] if r.notes else 'design'}: verified norm "
-        f"{r.hinf_norm:.4f}, order {r.controller_order}"
-        for r in tried
-    )
+    attempts = attempts_list(tried)
     problems = summary["verification_problems"]
     status = "passes" if not problems else "FAILS: " + "; ".join(problems)
     ctrb = problem.controllability
@@ -281,19 +263,7 @@ Posture {np.round(summary["posture_deg"], 3).tolist()} deg
 {ctrb.n_states}, Gramian eigenvalues {ctrb.gramian_min_eig:.3g}..{ctrb.gramian_max_eig:.3g}
 over {ctrb.horizon_s:g} s (inputs per unit budget).
 
-| quantity | value |
-| --- | --- |
-| full-order gamma_opt (reference) | {result.reference_gamma:.4f} |
-| synthesis gamma | {result.gamma:.4f} |
-| verified H-infinity norm (linfnorm) | {result.hinf_norm:.4f} |
-| dense-sweep norm | {result.hinf_norm_sweep:.4f} at {result.peak_frequency_rad_s:.2f} rad/s |
-| 1 kHz discrete norm (Tustin) | {result.hinf_norm_discrete:.4f} |
-| ratio to the full order | {result.hinf_norm / result.reference_gamma:.3f} |
-| controller order | {result.controller_order} |
-| fastest controller pole | {result.max_controller_pole_rad_s:.1f} rad/s |
-| stable over inertia x {result.inertia_scales[0]}..{result.inertia_scales[-1]} | \
-{result.stable_over_inertia_spread} |
-| solve time | {result.solve_time_s:.2f} s |
+{verification_table(result)}
 
 ## DC admittance of the hips
 
