@@ -10,7 +10,7 @@ Jacobian pseudo-inverse, and the perturbation delta theta_ref of the joint refer
    theta_c = theta_ref + theta_o + delta (theta_o: the compliant offset the primary loop lets
    the patient make, so the loop corrects what the patient did, [0126]-[0128]):
 
-       delta' = J_W^+ [k_d (x'_des - J theta'_ref) + k_p (x_des - COG_x(theta_c))]
+       delta' = J_W^+ [k_d (x'_des - J (theta'_ref + theta'_o)) + k_p (x_des - COG_x(theta_c))]
                 - k_n (I - J_W^+ J) delta,
 
    with J = d COG_x / d theta at theta_c (corrections reach 25-35 degrees: the Jacobian must
@@ -20,6 +20,21 @@ Jacobian pseudo-inverse, and the perturbation delta theta_ref of the joint refer
    The literal reading (the absolute x_des through J^+) is a linearization about the
    reference and only works for small, slow corrections; this form converges to
    COG_x(theta_c) = x_des at the rate k_p whatever the size of the correction.
+   The feedforward cancels the COG velocity of the whole base motion theta_ref + theta_o,
+   the patient's offset rate theta'_o (a backward difference of the offset the primary loop
+   returned, 1 ms old) included: without it the patient's own motion was corrected only by
+   the k_p term, so the commanded COG lagged it by J theta'_o / k_p (4 mm for the 0.5 rad/s
+   at which the 35 N m push turns the soft ankle, ``test_posture``) and the correction
+   delta' reached the primary loop's velocity error late. Measured in the ankle push while
+   standing (quiet_standing, 35 N m, soft ankle): the ZMP swung from +84 to -85 mm about
+   the ankle without it (lost behind the heel, 35 mm beyond the -0.05 m edge), from +48 to
+   -48 mm with it. The feedforward needs theta_o to be the offset the primary loop tracks
+   (the default law's PD acts on the error to theta_ref + theta_o + delta, its velocity
+   theta'_o included); a designed H-infinity law's theta_o is a side model of the desired
+   admittance (``exotraj.control.designed``: its achieved admittance is ~3 dB off and its
+   velocity input does not carry theta'_o), so ``offset_feedforward=False`` leaves it out
+   there (measured with the designed pair, a -20 N m ankle push in the lean of
+   limits_of_equilibrium: ZMP min -45 mm without, -64 mm, lost, with it).
 
 How the gains were chosen ([0112]). With the primary loop tracking theta_c (x = x_des) and the
 cart-table p = x - (z_c/g) x'', the COG error e = x - x_r obeys
@@ -129,8 +144,9 @@ def _build_clik_step(robot: Robot, gains: PostureGains, inverse_weights: np.ndar
     """The joint-space half of a postural step (2. of the module docstring) as one CasADi
     function ``clik_step(u) -> y``, so that the 1 kHz loop makes one call for it.
 
-    u = [theta_ref, theta_o, theta'_ref, delta, free, x'_des, x_des] (5 n + 2): the
-    reference [rad], the compliant offset [rad], the reference rate [rad/s], the current
+    u = [theta_ref, theta_o, theta'_b, delta, free, x'_des, x_des] (5 n + 2): the
+    reference [rad], the compliant offset [rad], the rate of the base posture theta_ref +
+    theta_o [rad/s] (``PostureLoop.advance`` adds the offset's rate), the current
     delta [rad], per joint 1 (0 for a joint held at a range edge), the desired COG velocity
     [m/s] and position [m]. y = [delta+, delta', free+, COG_x(theta_c)] (3 n + 1): the next
     delta [rad], clamped so that theta_c stays inside the joint ranges by the margin, its rate
@@ -167,7 +183,9 @@ def _build_clik_step(robot: Robot, gains: PostureGains, inverse_weights: np.ndar
 
 
 class PostureLoop:
-    """The postural loop for ``robot`` at sample time ``dt_s`` (module docstring).
+    """The postural loop for ``robot`` at sample time ``dt_s`` (module docstring);
+    ``offset_feedforward``: the patient's offset rate theta'_o in the CLIK's feedforward (for
+    a primary law whose PD tracks theta_ref + theta_o + delta, module docstring 2.).
 
     ``step`` returns (delta [rad], delta' [rad/s]) as views of internal buffers, overwritten
     by the next step. ``advance`` is the same step on sequences of floats, for the 1 kHz
@@ -177,7 +195,8 @@ class PostureLoop:
     """
 
     def __init__(self, robot: Robot, gains: PostureGains, strategy: str,
-                 support_m: tuple[float, float], dt_s: float) -> None:
+                 support_m: tuple[float, float], dt_s: float,
+                 offset_feedforward: bool = True) -> None:
         if strategy not in STRATEGY_WEIGHTS:
             raise DesignError(f"strategy = {strategy!r}: expected one of "
                               f"{sorted(STRATEGY_WEIGHTS)}")
@@ -205,6 +224,8 @@ class PostureLoop:
         self._free = [1.0] * n
         self.x_des = 0.0
         self.com_x_commanded = 0.0
+        self._offset: list[float] | None = None  # theta_o of the previous step [rad]
+        self._offset_feedforward = offset_feedforward
 
     def reset(self, x_des_m: float) -> None:
         self.delta[:] = 0.0
@@ -212,6 +233,7 @@ class PostureLoop:
         self._delta = [0.0] * self._n
         self._free = [1.0] * self._n
         self.x_des = x_des_m
+        self._offset = None
 
     def desired_velocity(self, x_r: float, xd_r: float, p_r: float, x_hat: float,
                          p_hat: float) -> float:
@@ -249,6 +271,11 @@ class PostureLoop:
             x_new = min(max(x_new, min(lo, hi)), max(lo, hi))
             xd_des = (x_new - x_old) / dt
         self.x_des = x_new
+        # the base posture's rate theta'_ref + theta'_o (module docstring, 2.)
+        previous, self._offset = self._offset, list(theta_offset)
+        if previous is not None and self._offset_feedforward:
+            theta_ref_rate = [r + (o - p) / dt for r, o, p in
+                              zip(theta_ref_rate, theta_offset, previous, strict=True)]
         self._write(self._u, 0, *theta_ref, *theta_offset, *theta_ref_rate, *self._delta,
                     *self._free, xd_des, x_new)
         self._evaluate()

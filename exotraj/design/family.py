@@ -7,10 +7,12 @@ choose the scalings, synthesize, verify).
 
 - ``design_point``: one design at a posture for one per-joint compliance (k_o, beta_o).
 - ``design_inhibited``: the stiff admittance of the inhibitor ([0117]): the same patient and
-  posture with k_o x ``INHIBITED_STIFFNESS_FACTOR`` and beta_o x its square root (the factor
-  and the viscosity rule of the default law's inhibited variant,
-  ``exotraj.simulation.simulator.INHIBITED_STIFFNESS_FACTOR``), designed and verified like the
-  nominal one; its DC admittance is about 1 / (3 k_o).
+  posture with k_o x ``INHIBITED_STIFFNESS_FACTOR`` (the default law's factor,
+  ``exotraj.simulation.simulator.INHIBITED_STIFFNESS_FACTOR``) and beta_o x its square root,
+  designed and verified like the nominal one; its DC admittance is about 1 / (3 k_o). (The
+  default law now scales its viscosity by the factor itself, ``INHIBITED_VISCOSITY_FACTOR``,
+  so that its stiff admittance is not faster than the nominal one; the designed pair keeps the
+  square root, with which its closed-loop tests were measured.)
 - ``design_stiffness_family``: one design per row of a stiffness (and viscosity) grid, for a
   protocol that schedules compliance.
 - ``design_posture_schedule``: designs at the postures an exercise passes through (the
@@ -49,7 +51,7 @@ __all__ = [
 ]
 
 #: How much stiffer the inhibited admittance is [-] ([0117]); its viscosity grows by the
-#: square root (the default law's rule, ``exotraj.simulation.simulator``).
+#: square root (module docstring).
 INHIBITED_STIFFNESS_FACTOR = 3.0
 #: Two keyframes closer than this in every joint are one design posture [rad] (1 degree).
 SAME_POSTURE_RAD = np.radians(1.0)

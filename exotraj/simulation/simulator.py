@@ -96,16 +96,26 @@ class SimulationSettings:
     stop_on_loss: bool = True
 
 
-#: How much stiffer the admittance is while the inhibitor is on [-] ([0117]); its viscosity
-#: grows by the square root, so the (virtual-inertia) admittance stays critically damped.
+#: How much stiffer the admittance is while the inhibitor is on [-] ([0117]).
 INHIBITED_STIFFNESS_FACTOR = 3.0
+#: How much more viscous it is then [-]: by the same factor, so the admittance's time
+#: constant beta_o / k_o (how fast theta_o follows the EMG) is unchanged and the inhibition
+#: only scales theta_o down. It grew by the square root of the stiffness factor before (to
+#: keep a virtual-inertia admittance critically damped), which made the inhibited admittance
+#: sqrt(3) faster (0.058 instead of 0.1 s with the soft ankle): the inhibitor, tripped
+#: near the heel edge while the patient releases an ankle push, then pulled the returning
+#: ankle back faster, and the body's backward acceleration cost the heel margin (measured,
+#: ankle push in quiet standing: ZMP min -48.1 mm with the square root, -42.6 mm without
+#: the inhibitor, -43.1 mm with this factor).
+INHIBITED_VISCOSITY_FACTOR = INHIBITED_STIFFNESS_FACTOR
 
 
 def build_controllers(problem: SimulationProblem, settings: SimulationSettings
                       ) -> tuple[DiscreteController, DiscreteController]:
     """The default primary law, nominal and inhibited ([0117]: near the limits, bind the
     patient by stiffening the admittance). Inhibited, the admittance is
-    ``INHIBITED_STIFFNESS_FACTOR`` stiffer: the patient's offset theta_o shrinks to a third
+    ``INHIBITED_STIFFNESS_FACTOR`` stiffer and ``INHIBITED_VISCOSITY_FACTOR`` more viscous
+    (the same time constant): the patient's offset theta_o shrinks to a third
     of what the same EMG would give, continuously, as the inhibitor's smooth level blends the
     two laws (``ControllerRunner.set_inhibition``, ``InhibitorSettings.ramp_s``); the postural
     loop sees the same theta_o (it corrects the commanded posture theta_ref + theta_o +
@@ -119,12 +129,16 @@ def build_controllers(problem: SimulationProblem, settings: SimulationSettings
     -36 mm against -38 mm without the inhibitor; at 40 N m -46 mm, where without it the run
     is lost, over four seeds). A "frozen" offset (a large viscosity, theta_o
     decaying with a 0.5-1 s time constant) fails: stopping the returning ankle accelerates
-    the body forward, which moves the ZMP behind the heel."""
+    the body forward, which moves the ZMP behind the heel. (These numbers predate the
+    postural loop's offset-rate feedforward: with it the 35 N m push in the keyframe cycle
+    no longer reaches the inhibitor's band, ZMP min -20 mm during the push; at 45 N m it
+    trips it at 1.85 s, ZMP min -36.8 mm against -36.6 mm without the inhibitor.)"""
     k, beta = problem.stiffness_nm_rad, problem.viscosity_nms_rad
     factor = INHIBITED_STIFFNESS_FACTOR
     nominal = design_admittance_controller(problem.robot, k, beta, settings.admittance)
     stiff = design_admittance_controller(problem.robot, np.asarray(k) * factor,
-                                         np.asarray(beta) * np.sqrt(factor), settings.admittance)
+                                         np.asarray(beta) * INHIBITED_VISCOSITY_FACTOR,
+                                         settings.admittance)
     return nominal, stiff
 
 
@@ -138,6 +152,9 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     settings = settings or SimulationSettings()
     robot, ref = problem.robot, problem.reference
     dt, n_steps, n = ref.dt_s, ref.n_samples, robot.nq
+    # the postural loop's offset-rate feedforward is for the default law, whose PD tracks
+    # theta_ref + theta_o + delta (``exotraj.control.posture``, 2.)
+    default_law = controller is None
     if controller is None:
         controller, inhibited_controller = build_controllers(problem, settings)
     # With an inhibited variant, the inhibitor's level blends the two laws; without one, it
@@ -156,7 +173,8 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     runner = (controller.make_runner() if isinstance(controller, ScheduledController)
               else ControllerRunner(controller, inhibited_controller))
     estimator = CartTableEstimator(settings.estimator)
-    posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt)
+    posture = PostureLoop(robot, settings.posture, problem.strategy, problem.support_m, dt,
+                          offset_feedforward=default_law)
     inhibitor = Inhibitor(settings.inhibition, problem.support_m, dt)
     feedforward = ReferenceFeedforward(robot)
     noise_q = rng.normal(0.0, settings.angle_noise_rad, (n_steps, n))

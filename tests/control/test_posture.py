@@ -62,3 +62,49 @@ def test_default_gains_are_stable_and_pass_the_small_gain_test(z_c_m: float) -> 
     gains = PostureGains()
     assert np.all(postural_poles(gains, z_c_m).real < 0)
     assert small_gain_margin(gains, z_c_m, 12.0, 0.9, 25.0) < 1.0
+
+
+#: The patient's ankle offset rate of the unit test below [rad/s]: about what the 35 N m
+#: ankle push gives the soft ankle (11.4 deg in ~0.35 s).
+OFFSET_RATE_RAD_S = 0.5
+#: The commanded COG's lag behind x_des while the offset ramps, with the offset rate in the
+#: feedforward [m]: the backward difference is exact on a ramp; what is left after 50 ms
+#: (e^-5 of the first sample's k_p transient) is the Jacobian's curvature over a sample.
+OFFSET_LAG_TOL_M = 1e-4
+#: Without the feedforward the lag is J theta'_o / k_p to first order (4.41 mm with J at the
+#: upright posture); measured 3.97 mm, J changing along the 0.15 rad ramp [-].
+OFFSET_LAG_RTOL = 0.15
+
+
+def _offset_ramp_errors(robot, offset_feedforward: bool) -> list[float]:  # type: ignore[no-untyped-def]
+    """|COG_x(theta_c) - x_des| [m] per sample while the ankle offset ramps at
+    ``OFFSET_RATE_RAD_S``, upright, hip strategy, x_des held."""
+    dt = 1e-3
+    loop = PostureLoop(robot, PostureGains(), "hip", (-0.05, 0.25), dt,
+                       offset_feedforward=offset_feedforward)
+    upright = np.zeros(3)
+    target = robot.com(upright)[0]
+    loop.reset(target)
+    zero = np.zeros(3)
+    errors = []
+    for k in range(300):
+        offset = np.array([OFFSET_RATE_RAD_S * k * dt, 0.0, 0.0])
+        # the posture the primary loop is commanded at this sample: this offset, the last delta
+        errors.append(abs(robot.com(upright + offset + loop.delta)[0] - target))
+        loop.step(target, 0.0, target, target, target, upright, zero, offset)
+    assert abs(loop.delta[1]) > 3 * abs(loop.delta[0])  # the knee corrects, not the ankle
+    return errors
+
+
+def test_clik_feedforward_cancels_the_patients_offset_rate(robots: dict) -> None:
+    """The patient's compliant motion theta_o (an ankle ramp) is cancelled by the knee and hip
+    at once: the commanded COG stays on x_des to 0.1 mm. Corrected by the k_p term alone (the
+    loop before the offset-rate feedforward, the root cause of the standing ankle-push
+    losses: ``exotraj.control.posture``, 2.) it lags by J theta'_o / k_p: measured 3.97 mm."""
+    robot = robots["sagittal"]
+    lag_bound = abs(robot.com_jacobian(np.zeros(3))[0, 0]) * OFFSET_RATE_RAD_S / \
+        PostureGains().clik_gain_1_s
+    with_feedforward = _offset_ramp_errors(robot, True)
+    without = _offset_ramp_errors(robot, False)
+    assert max(with_feedforward[50:]) < OFFSET_LAG_TOL_M < 0.1 * lag_bound  # after e^-5
+    assert max(without[50:]) == pytest.approx(lag_bound, rel=OFFSET_LAG_RTOL)

@@ -12,12 +12,20 @@ import pytest
 
 from exotraj.model import Patient
 from exotraj.protocol import load_exercise
-from exotraj.simulation import ScenarioError, build_problem
+from exotraj.simulation import (
+    ScenarioError,
+    ScenarioOptions,
+    SimulationSettings,
+    build_problem,
+    simulate,
+)
 
-#: The inhibitor must not cost heel margin in the ankle push; measured it gains 1.8 mm (ZMP min
-#: -36.1 vs -37.9 mm); 1 mm allows for another seed's noise, not for a destabilising switch
-#: (which lost equilibrium outright) [m].
+#: The inhibitor must not cost heel margin in the ankle push; measured at 45 N m it costs
+#: 0.2 mm (ZMP min -36.8 vs -36.6 mm); 1 mm allows for another seed's noise, not for a
+#: destabilising switch (which lost equilibrium outright) [m].
 INHIBITOR_MARGIN_SLACK_M = 1e-3
+#: The ankle push that brings the ZMP into the inhibitor's 3 cm heel band [N m].
+INHIBITOR_PUSH_NM = 45.0
 
 LOST = [("chair_posture", "backward"), ("wrong_references", "forward"),
         ("ankle_push", "backward")]
@@ -52,12 +60,17 @@ def test_kept_with_postural_control_and_inhibitor(scenario_run, scenario: str) -
     assert result.zmp_margin_m > 0.0
 
 
-def test_inhibitor_engages_in_the_ankle_push_and_lets_go(scenario_run) -> None:
+def test_inhibitor_engages_in_the_ankle_push_and_lets_go() -> None:
     """[0117]: the inhibitor binds the patient near the heel edge during the push (the ZMP is
     then within its 3 cm band), smoothly enough to keep equilibrium, and releases afterwards;
-    the heel margin is no worse than without it."""
-    with_inhibitor = scenario_run("ankle_push", posture_control=True, inhibitor=True)
-    without = scenario_run("ankle_push", posture_control=True, inhibitor=False)
+    the heel margin is no worse than without it. With a 45 N m push: since the postural loop
+    feeds the patient's ankle rate forward, the default 35 N m push only brings the ZMP to
+    -20 mm, outside the band (the inhibitor first trips at 4.26 s, seated); at 45 N m it trips
+    at 1.85 s (ZMP min -36.8 mm, -36.6 mm without it)."""
+    problem = build_problem(load_exercise("sit_stand_cycle"), Patient(), "ankle_push",
+                            "keyframe", ScenarioOptions(push_nm=INHIBITOR_PUSH_NM))
+    with_inhibitor = simulate(problem, SimulationSettings(posture_control=True, inhibitor=True))
+    without = simulate(problem, SimulationSettings(posture_control=True, inhibitor=False))
     on = with_inhibitor.inhibitor_on
     t = with_inhibitor.time_s
     assert on.any() and not on[-1]
