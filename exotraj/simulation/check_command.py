@@ -42,7 +42,7 @@ from exotraj.simulation.controller_options import (
     reject_ankle,
     resolve_ankle,
 )
-from exotraj.simulation.scenarios import ScenarioOptions
+from exotraj.simulation.scenarios import ScenarioOptions, scenario_applies
 from exotraj.simulation.simulate_command import simulate_and_check
 from exotraj.simulation.simulator import SimulationSettings
 
@@ -60,9 +60,10 @@ def run_check(args: argparse.Namespace) -> int:
     scenario = resolve_scenario(args.scenario)
     if args.exercise:
         protocols = [load_exercise_for(name, scenario, exo) for name in args.exercise]
-    else:  # every shipped exercise of a plane that has this scenario
+    else:  # every shipped exercise of a plane that has this scenario, where it applies
         protocols = [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
-                     if scenario in list_scenarios_of(p.plane)]
+                     if scenario in list_scenarios_of(p.plane)
+                     and (p.plane == "frontal" or scenario_applies(scenario, p))]
     if args.exercise:
         reject_ankle(args, [p.name for p in protocols if p.plane != "frontal"])
     settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)

@@ -128,6 +128,19 @@ def _lean_forward(protocol: Protocol, robot: Robot) -> Protocol:
                         f"to a static COG of {WRONG_REFERENCE_COM_X_M} m within the joint ranges")
 
 
+def _seated_keyframes(protocol: Protocol) -> list[int]:
+    knee = protocol.joint_names.index("knee_pitch")
+    keys = protocol.keyframes_rad
+    return [i for i in _explicit_keyframes(protocol) if keys[i][knee] <= SEATED_KNEE_RAD]
+
+
+def scenario_applies(name: str, protocol: Protocol) -> bool:
+    """Whether scenario ``name`` can program the sagittal ``protocol`` (``chair_posture``
+    needs a seated keyframe: knee flexed beyond 80 deg); ``exotraj check`` without
+    ``--exercise`` runs a scenario on the exercises it applies to."""
+    return name != "chair_posture" or bool(_seated_keyframes(protocol))
+
+
 def prepare_protocol(name: str, protocol: Protocol, robot: Robot) -> Protocol:
     """The exercise as the scenario programs it (module docstring)."""
     if name not in SCENARIOS:
@@ -138,7 +151,7 @@ def prepare_protocol(name: str, protocol: Protocol, robot: Robot) -> Protocol:
     keys = protocol.keyframes_rad
     if name == "chair_posture":
         knee = protocol.joint_names.index("knee_pitch")
-        seated = [i for i in _explicit_keyframes(protocol) if keys[i][knee] <= SEATED_KNEE_RAD]
+        seated = _seated_keyframes(protocol)
         if not seated:
             raise ScenarioError(f"scenario chair_posture: {protocol.name} has no seated keyframe "
                                 "(knee flexed beyond 80 deg); try sit_stand_cycle or "

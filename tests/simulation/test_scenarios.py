@@ -111,3 +111,22 @@ def test_erroneous_keyframes_cannot_be_planned() -> None:
 def test_chair_scenario_needs_a_seated_keyframe() -> None:
     with pytest.raises(ScenarioError, match="no seated keyframe"):
         build_problem(load_exercise("quiet_standing"), Patient(), "chair_posture", "keyframe")
+
+
+def test_chair_posture_applies_to_the_exercises_with_a_seated_keyframe() -> None:
+    """``exotraj check --scenario chair_posture`` without ``--exercise`` runs the exercises
+    with a written keyframe (a phase's posture, not the start nor a hold) of knee flexion
+    beyond 80 deg, not the standing ones nor sit_to_stand, seated only at its start and in its
+    hold (invalid input there)."""
+    from exotraj.protocol import list_exercises
+    from exotraj.simulation.scenarios import SCENARIOS, scenario_applies
+
+    sagittal = [load_exercise(n) for n, _ in list_exercises()]
+    sagittal = [p for p in sagittal if p.plane == "sagittal"]
+    applies = {p.name for p in sagittal if scenario_applies("chair_posture", p)}
+    assert applies == {"sit_stand_cycle", "stand_to_sit"}
+    for protocol in sagittal:
+        knee = np.array(protocol.keyframes_rad)[:, protocol.joint_names.index("knee_pitch")]
+        written = [i + 1 for i, phase in enumerate(protocol.phases) if phase.posture_rad]
+        assert (protocol.name in applies) == bool(np.any(knee[written] <= -np.radians(80.0)))
+        assert all(scenario_applies(s, protocol) for s in SCENARIOS if s != "chair_posture")
