@@ -164,7 +164,9 @@ def write_plan(plan: Plan, out_dir: str | Path, controller: PlanController | Non
         data = np.column_stack([cols[c] for c in names])
         np.savetxt(tmp / "reference.csv", data, delimiter=",", header=",".join(names),
                    comments="", fmt="%.9g")
-        np.savez_compressed(tmp / "reference.npz", **{k: np.asarray(v) for k, v in cols.items()},
+        # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
+        np.savez_compressed(tmp / "reference.npz",
+                            **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]
                             joint_names=np.array(plan.joint_names),
                             cog_com_ref_m=plan.cog.com_m, cog_zmp_m=plan.cog.zmp_m)
         write_opensim_table(tmp / "reference.mot", "Coordinates", plan.time_s,

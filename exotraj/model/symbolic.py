@@ -56,6 +56,16 @@ class _Kinematics:
     positions: list[ca.SX]  # world position of each joint frame origin [m]
 
 
+def _densified(function: ca.Function) -> ca.Function:
+    """``function`` with dense outputs, built from the same kind of symbols (SX or MX)."""
+    name = f"{function.name()}_dense"
+    if function.is_a("SXFunction"):
+        sx_inputs = function.sx_in()
+        return ca.Function(name, sx_inputs, [ca.densify(e) for e in function.call(sx_inputs)])
+    mx_inputs = function.mx_in()
+    return ca.Function(name, mx_inputs, [ca.densify(e) for e in function.call(mx_inputs)])
+
+
 class FastFunction:
     """A ``casadi.Function`` called through its pre-allocated buffer (no per-call allocation).
 
@@ -65,18 +75,17 @@ class FastFunction:
     """
 
     def __init__(self, function: ca.Function) -> None:
-        inputs = function.sx_in() if function.is_a("SXFunction") else function.mx_in()
-        dense = ca.Function(f"{function.name()}_dense", inputs,
-                            [ca.densify(e) for e in function.call(inputs)])
+        dense = _densified(function)
         self.function = function
         self._buffer, self._eval = dense.buffer()
         self._inputs = [np.zeros(dense.nnz_in(i)) for i in range(dense.n_in())]
         self._outputs = [np.zeros(dense.nnz_out(i)) for i in range(dense.n_out())]
         self._shapes = [(dense.size1_out(i), dense.size2_out(i)) for i in range(dense.n_out())]
+        # casadi's stub lists the byte size as an argument; the binding takes it from the buffer.
         for i, arr in enumerate(self._inputs):
-            self._buffer.set_arg(i, memoryview(arr))
+            self._buffer.set_arg(i, arr.data)  # type: ignore[call-arg]
         for i, arr in enumerate(self._outputs):
-            self._buffer.set_res(i, memoryview(arr))
+            self._buffer.set_res(i, arr.data)  # type: ignore[call-arg]
         self._result = self._view(0)
 
     def _view(self, i: int) -> np.ndarray:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from exotraj.errors import ModelError
 from exotraj.model.exoskeleton import Exoskeleton, FrameSegment
@@ -74,7 +75,7 @@ def _frame_inertia(frame: FrameSegment, length_m: float, axis: int = 2) -> pin.I
     return pin.Inertia(frame.mass_kg, com, np.diag(diag))
 
 
-def _shifted(inertia: pin.Inertia, offset: np.ndarray) -> pin.Inertia:
+def _shifted(inertia: pin.Inertia, offset: ArrayLike) -> pin.Inertia:
     return pin.SE3(np.eye(3), np.asarray(offset, dtype=float)).act(inertia)
 
 
@@ -255,11 +256,12 @@ def write_urdfs(body: BodySegments | Patient, exo: Exoskeleton, out_dir: str | P
     staged: list[tuple[Path, Path]] = []
     try:
         for model in models:
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{model.file_name}.", suffix=".tmp")
+            fd, tmp_name = tempfile.mkstemp(dir=out, prefix=f".{model.file_name}.",
+                                            suffix=".tmp")
             with os.fdopen(fd, "w") as fh:
                 fh.write(model.xml)
-            check_urdf(Path(tmp), expected_mass_kg=model.total_mass_kg)
-            staged.append((Path(tmp), out / model.file_name))
+            check_urdf(Path(tmp_name), expected_mass_kg=model.total_mass_kg)
+            staged.append((Path(tmp_name), out / model.file_name))
     except BaseException:
         for tmp, _ in staged:
             tmp.unlink(missing_ok=True)

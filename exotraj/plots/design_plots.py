@@ -74,7 +74,8 @@ def _figure(
 def plot_design(system: ExtendedSystem, controller, out_dir: str | Path) -> list[Path]:
     """Write Fig. 8-11 for ``controller`` = (A, B, C, D) on ``system``; return the paths."""
     out = Path(out_dir)
-    omega = np.logspace(*np.log10(OMEGA_RANGE_RAD_S), OMEGA_POINTS)
+    low, high = OMEGA_RANGE_RAD_S
+    omega = np.logspace(np.log10(low), np.log10(high), OMEGA_POINTS)
     req = system.requirements
     spread = list(zip(PLOT_INERTIA_SCALES, spread_systems(system), strict=True))
     desired = req.desired_admittance(1j * omega)

@@ -40,20 +40,17 @@ from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf
 from exotraj.protocol import Protocol
 from exotraj.protocol.rules import support_region_m
 from exotraj.reference.cog_plan import plan_cog_reference
-from exotraj.reference.cog_reference import CogReference
 from exotraj.reference.joint_plan import (
     FootBinding,
-    JointNodes,
     JointPlanSettings,
     JointProblem,
     solve_joint_nlp,
 )
 from exotraj.reference.minimum_jerk import minimum_jerk, minimum_jerk_peak_speed_factor
+from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
 
 __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol"]
 
-#: The re-sampled plan may cross the NLP's node-wise bounds between nodes by this much [m].
-ZMP_SAMPLING_SLACK_M = 2e-3
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
 
@@ -87,71 +84,6 @@ def _grid_interval(preferred_s: float, keyframe_times_s: np.ndarray, rate_hz: fl
         if np.all(np.abs(ratios - np.round(ratios)) < 1e-6):
             return h
     return 1.0 / rate_hz
-
-
-@dataclass(frozen=True, slots=True)
-class Plan:
-    """A planned exercise, sampled at the protocol's rate; arrays (n_samples, ...).
-
-    angle_rad, velocity_rad_s, acceleration_rad_s2: joint references; torque_nm: the motor
-    torques that realise them (inverse dynamics + joint damping - the free foot's contact
-    force); com_m: whole-body COG (x, y, z) [m] and zmp_m: ZMP of the whole ground reaction on
-    the floor (x, y) [m], both from Pinocchio; hip_position_m: the hip centre (frontal: the
-    stance hip) [m]; pelvis_attitude_rad: the trunk/pelvis pitch about +y and roll about +x;
-    foot_m: the free foot's sole (frontal; zeros otherwise) [m]; double_stance: (n,) bool;
-    cog: the cart-table COG/ZMP reference along the plane's axis; support_lower_m /
-    support_upper_m: the ZMP region along x and y at each sample [m].
-    """
-
-    protocol: Protocol
-    patient: Patient
-    urdf_xml: str
-    robot_name: str
-    time_s: np.ndarray
-    joint_names: tuple[str, ...]
-    angle_rad: np.ndarray
-    velocity_rad_s: np.ndarray
-    acceleration_rad_s2: np.ndarray
-    torque_nm: np.ndarray
-    com_m: np.ndarray
-    zmp_m: np.ndarray
-    hip_position_m: np.ndarray
-    pelvis_attitude_rad: np.ndarray
-    foot_m: np.ndarray
-    contact_force_n: np.ndarray
-    double_stance: np.ndarray
-    cog: CogReference
-    support_lower_m: np.ndarray
-    support_upper_m: np.ndarray
-    nodes: JointNodes
-    timings_s: tuple[tuple[str, float], ...]
-    notes: tuple[str, ...] = ()
-
-    @property
-    def axis(self) -> int:
-        """0 (x) for sagittal exercises, 1 (y) for frontal ones."""
-        return 1 if self.protocol.plane == "frontal" else 0
-
-    @property
-    def support_m(self) -> tuple[float, float]:
-        """The widest ZMP region along the plane's axis over the plan [m]."""
-        return (float(self.support_lower_m[:, self.axis].min()),
-                float(self.support_upper_m[:, self.axis].max()))
-
-    @property
-    def zmp_margin_m(self) -> float:
-        """Smallest distance of the ZMP to the edge of its region, x and y [m] (< 0: out)."""
-        lo = self.zmp_m - self.support_lower_m
-        hi = self.support_upper_m - self.zmp_m
-        return float(min(np.min(lo), np.min(hi)))
-
-    @property
-    def feasible(self) -> bool:
-        return self.zmp_margin_m >= -ZMP_SAMPLING_SLACK_M
-
-    @property
-    def duration_s(self) -> float:
-        return float(self.time_s[-1])
 
 
 def patient_for(protocol: Protocol, height_m: float | None = None,
