@@ -117,10 +117,16 @@ def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_mach
 
 @pytest.mark.xfail(
     strict=True,
-    reason="1.95 m / 110 kg step_machine foot_move_push WITHOUT noise: at the planned "
-    "touchdown (9.0 s) the foot hangs 1 mm above the floor with -8 N m of gravity on the "
-    "passive ankle; the stance hip saturates at 200 N m from 9.1 s and the equilibrium is lost "
-    "at 9.23 s (both LQR weightings)",
+    reason="1.95 m / 110 kg step_machine foot_move_push WITHOUT noise: the bell's lean tilts "
+    "the pelvis (stance / free hip 223 / -220 mrad off their reference at 7.4 s), recovered "
+    "through the loop's slowest poles (-2.85 rad/s, double); the 7.6 / -6.7 mrad left at the "
+    "planned touchdown (9.0 s) hold the straight free leg's foot 1.37 mm above the floor "
+    "(nominal: 0.30 mm), beyond the 0.5 mm set-down rule, and the rolls cannot lower it in "
+    "time (its height is a non-minimum-phase output: zero at +3.13 rad/s, a step of its "
+    "reference first moves it 40 % the wrong way). The plan's state there (COG -6.2 mm, "
+    "capture point -9.8 mm off the ankle, caught by -48 N m of planned double-stance ankle "
+    "torque) is no single-stance equilibrium: the stance hip reaches 200 N m at 9.05 s, lost "
+    "at 9.23 s (also with the reference held at the touchdown: 200 N m within 50 ms)",
 )
 def test_large_patient_foot_move_push_without_noise(large_step_machine_plan) -> None:
     r = simulate_plan(large_step_machine_plan, "foot_move_push", seed=None)
