@@ -47,9 +47,13 @@ flipping the sign of k_z diverges within tens of milliseconds). k_x = 4, k_z = 1
 poles near 4 rad/s (zeta ~0.85 at z_c = 0.9 m); the interaction with the primary loop, whose
 tracking is the unmodelled dynamics Delta = T - 1 of this argument, is bounded by the small
 gain theorem (``small_gain_margin``: sup |Delta| |L / (1 - L)| < 1), which holds because the
-primary loop (12 rad/s), the CLIK (k_p = 100 /s) and the estimator (~25 rad/s) are several
-times faster than the postural poles; the simulations are the "experimental tracking
-performance evaluation" of [0112].
+primary loop (error poles >= 6.5 rad/s, zeta >= 0.63 over the sit-stand postures,
+``exotraj.control.primary``), the CLIK (k_p = 100 /s) and the estimator (~25 rad/s) are
+several times faster than the postural poles; the simulations are the "experimental tracking
+performance evaluation" of [0112]. (A primary PD designed standing only left a crouched mode
+at 3.8 rad/s, zeta 0.13: the test fails there, 1.22 at the seated squat's z_c = 0.63 m, and
+in the chair_posture scenario the joints strayed up to 14 deg from theta_c, the ankle past
+its range.)
 """
 
 from __future__ import annotations

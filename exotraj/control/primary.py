@@ -21,9 +21,24 @@ through this same interface (same inputs, same outputs, same sample time). The d
   reference, which at the ankle is violent);
 - EMG cancellation -y_o (the patient's torque is measured, so the motors need not fight it);
 - a stiff MIMO PD on the error to theta_ref + theta_o: u = K_p (e + theta_o) + K_d (e' +
-  theta_o'), K_p = M_0 omega^2 - K_0, K_d = 2 zeta omega M_0 - D_0 from the plant linearized
-  at ``design_posture_rad`` (M_0 the mass matrix, K_0 the gravity stiffness, D_0 the damping),
-  placing the error poles of the linear plant at omega, zeta;
+  theta_o'), K_p = M_0 omega^2 - K_0, K_d = 2 zeta omega M_0 - D_0 (M_0 the mass matrix, K_0
+  the gravity stiffness, D_0 the damping), placing the error poles of the linear plant at
+  omega, zeta where M_0, K_0 are taken: at ``design_posture_rad`` (standing by default), or
+  the MEAN of the plants linearized at ``design_postures_rad``; the simulation designs it
+  over standing and the exercise's most crouched keyframe (the seated squat (25, -100, 120)
+  deg of the sit-stand exercises; the standing exercises keep the standing design). Why the
+  mean: M(theta) and the gravity stiffness change much from standing to crouching: a PD
+  designed standing leaves the crouched "sink" mode (ankle, knee, hip ~ -0.45 : 1 : -0.7,
+  the hips going down with the trunk kept) at 3.8 rad/s with zeta = 0.13 in the seated
+  squat, 3.9 rad/s / 0.16 in the chair-corrected posture (28, -88, 91) deg: inside the
+  postural loop's band (~4 rad/s), where the small-gain test of ``exotraj.control.posture``
+  fails (1.22 at the seated squat's z_c = 0.63 m). In the chair_posture scenario that mode
+  took the joints 6 / 14 / 10 deg (ankle / knee / hip) away from the commanded posture, the
+  ankle 4.9 deg past its +30 deg range end, while the same loop fed that commanded
+  trajectory as a reference tracked it within 0.15 deg. The mean design keeps every error
+  pole at zeta >= 0.63 (the least damped: 8.9 rad/s, seated squat) and >= 6.5 rad/s (a real
+  one, standing) over standing, the lean (20, -60, 100), the seated squat and the
+  chair-corrected postures (``tests/control/test_primary.py``);
 - outside the LTI part, ``ReferenceFeedforward``: the inverse dynamics of the commanded posture
   (gravity and the reference's inertia and damping torques), the reference's degree of freedom.
 
@@ -168,16 +183,25 @@ class AdmittanceDesign:
 
     bandwidth_rad_s: omega of the error poles [rad/s] (well below the 100 rad/s of the 10 ms
     motor lag, well above the postural loop's ~4 rad/s); damping_ratio: zeta;
-    design_posture_rad: where M_0, K_0 are taken (None: standing, the largest inertia and
-    toppling stiffness of the sit-stand exercises); dt_s: sample time [s].
+    design_posture_rad: the posture where M_0, K_0 are taken [rad] (None: standing);
+    design_postures_rad: if given, M_0, K_0 are the MEAN of the plants at these postures
+    [rad] (module docstring; ``exotraj.simulation`` passes standing and the exercise's most
+    crouched keyframe); dt_s: sample time [s].
     """
 
     bandwidth_rad_s: float = 12.0
     damping_ratio: float = 0.9
     design_posture_rad: tuple[float, ...] | None = None
     dt_s: float = 1e-3
+    design_postures_rad: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
+        postures = tuple(tuple(float(a) for a in p) for p in self.design_postures_rad)
+        if postures and (len({len(p) for p in postures}) != 1
+                         or not np.all(np.isfinite(postures))):
+            raise DesignError("AdmittanceDesign.design_postures_rad: expected finite postures "
+                              f"of one length, got {self.design_postures_rad!r}")
+        object.__setattr__(self, "design_postures_rad", postures)
         for name in ("bandwidth_rad_s", "damping_ratio", "dt_s"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -194,11 +218,18 @@ def _names(robot: Robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 def pd_gains(robot: Robot, design: AdmittanceDesign) -> tuple[np.ndarray, np.ndarray]:
     """K_p [N m/rad] and K_d [N m s/rad] placing the linear error poles at omega, zeta."""
-    posture = None if design.design_posture_rad is None else np.array(design.design_posture_rad)
-    plant = linearize(robot, posture)
+    postures: list[np.ndarray | None]
+    if design.design_postures_rad:
+        postures = [np.array(p) for p in design.design_postures_rad]
+    else:
+        postures = [None if design.design_posture_rad is None
+                    else np.array(design.design_posture_rad, dtype=float)]
+    plants = [linearize(robot, posture) for posture in postures]
+    mass = np.mean([plant.mass_matrix for plant in plants], axis=0)
+    stiffness = np.mean([plant.gravity_stiffness for plant in plants], axis=0)
     w, z = design.bandwidth_rad_s, design.damping_ratio
-    kp = plant.mass_matrix * w**2 - plant.gravity_stiffness
-    kd = 2.0 * z * w * plant.mass_matrix - plant.damping
+    kp = mass * w**2 - stiffness
+    kd = 2.0 * z * w * mass - plants[0].damping
     return kp, kd
 
 

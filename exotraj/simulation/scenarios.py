@@ -51,6 +51,7 @@ __all__ = [
     "ScenarioError",
     "ScenarioOptions",
     "build_problem",
+    "design_postures",
     "prepare_protocol",
     "simulate_exercise",
 ]
@@ -174,6 +175,16 @@ def prepare_protocol(name: str, protocol: Protocol, robot: Robot) -> Protocol:
     return protocol
 
 
+def design_postures(protocol: Protocol) -> tuple[tuple[float, ...], ...]:
+    """Where the default primary PD is designed for ``protocol`` [rad]: standing and its
+    most crouched keyframe (knee most flexed; the exercise as the therapist wrote it, before
+    a scenario's errors), averaged (``exotraj.control.primary``: a PD designed standing
+    only leaves the crouched postures a 3.8 rad/s mode with zeta 0.13)."""
+    keys = np.asarray(protocol.keyframes_rad)
+    crouched = keys[int(np.argmin(keys[:, protocol.joint_names.index("knee_pitch")]))]
+    return (tuple(0.0 for _ in protocol.joint_names), tuple(map(float, crouched)))
+
+
 def _push_time(protocol: Protocol) -> float:
     """Default push time: 0.3 s into the first phase that moves, else 1 s."""
     for start, phase in zip(protocol.phase_start_times_s, protocol.phases, strict=True):
@@ -222,7 +233,7 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
         support_m=exo.footplate.sagittal_support_m, strategy=strategy,
         motor_time_constant_s=exo.motor_time_constant_s, intention=options.intention,
         patient_pushes=pushes, disturbances=disturbances, exercise=protocol.name,
-        scenario=scenario)
+        scenario=scenario, design_postures_rad=design_postures(protocol))
 
 
 def simulate_exercise(protocol: Protocol, patient: Patient, scenario: str = "nominal",

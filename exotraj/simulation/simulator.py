@@ -24,6 +24,7 @@ functions, one call each; the n-joint arithmetic around them runs on Python floa
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 import time
 from dataclasses import dataclass, field
@@ -60,7 +61,9 @@ __all__ = ["SimulationProblem", "SimulationSettings", "build_controllers", "simu
 @dataclass(frozen=True, slots=True)
 class SimulationProblem:
     """What to simulate: the model, the references, the compliance the therapist set, the
-    patient's intention and pushes, external torque disturbances, the support region."""
+    patient's intention and pushes, external torque disturbances, the support region;
+    design_postures_rad: where the default primary PD is designed (averaged; [rad] each,
+    ``AdmittanceDesign.design_postures_rad``; empty: the settings' own design posture)."""
 
     robot: Robot
     reference: SimulationReference
@@ -74,6 +77,7 @@ class SimulationProblem:
     disturbances: tuple[BellTorque, ...] = ()
     exercise: str = ""
     scenario: str = "nominal"
+    design_postures_rad: tuple[tuple[float, ...], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,10 +139,14 @@ def build_controllers(problem: SimulationProblem, settings: SimulationSettings
     trips it at 1.85 s, ZMP min -36.8 mm against -36.6 mm without the inhibitor.)"""
     k, beta = problem.stiffness_nm_rad, problem.viscosity_nms_rad
     factor = INHIBITED_STIFFNESS_FACTOR
-    nominal = design_admittance_controller(problem.robot, k, beta, settings.admittance)
+    design = settings.admittance
+    if (problem.design_postures_rad and not design.design_postures_rad
+            and design.design_posture_rad is None):
+        design = dataclasses.replace(design, design_postures_rad=problem.design_postures_rad)
+    nominal = design_admittance_controller(problem.robot, k, beta, design)
     stiff = design_admittance_controller(problem.robot, np.asarray(k) * factor,
                                          np.asarray(beta) * INHIBITED_VISCOSITY_FACTOR,
-                                         settings.admittance)
+                                         design)
     return nominal, stiff
 
 

@@ -64,6 +64,24 @@ def test_default_gains_are_stable_and_pass_the_small_gain_test(z_c_m: float) -> 
     assert small_gain_margin(gains, z_c_m, 12.0, 0.9, 25.0) < 1.0
 
 
+#: The default primary PD's slowest, least damped error pole over the sit-stand postures
+#: (seated squat, ``tests/control/test_primary.py``): 8.9 rad/s, zeta 0.63; a PD designed
+#: standing only: 3.8 rad/s, zeta 0.13 there [rad/s, -].
+CROUCHED_PRIMARY_POLE = (8.9, 0.63)
+STANDING_DESIGN_CROUCHED_POLE = (3.8, 0.13)
+#: The seated squat's COG height, 0.626 m (``Robot.com`` at 25, -100, 120 deg) [m].
+CROUCHED_Z_C_M = 0.626
+
+
+def test_small_gain_holds_with_the_crouched_primary_loop() -> None:
+    """The postural loop's small-gain test with the primary loop's crouched poles: it holds
+    for the default PD (averaged over standing and the seated squat) and fails for a PD
+    designed standing only, whose crouched mode sits in the postural band."""
+    gains = PostureGains()
+    assert small_gain_margin(gains, CROUCHED_Z_C_M, *CROUCHED_PRIMARY_POLE, 25.0) < 1.0
+    assert small_gain_margin(gains, CROUCHED_Z_C_M, *STANDING_DESIGN_CROUCHED_POLE, 25.0) > 1.0
+
+
 #: The patient's ankle offset rate of the unit test below [rad/s]: about what the 35 N m
 #: ankle push gives the soft ankle (11.4 deg in ~0.35 s).
 OFFSET_RATE_RAD_S = 0.5

@@ -6,13 +6,16 @@ import numpy as np
 import pytest
 
 from exotraj.control import (
+    AdmittanceDesign,
     ControllerRunner,
     DiscreteController,
     Inhibitor,
     InhibitorSettings,
     design_admittance_controller,
+    pd_gains,
 )
 from exotraj.errors import DesignError
+from exotraj.model import Robot, linearize
 
 #: DC gains from a discretized exact model: round-off only.
 DC_TOL = 1e-9
@@ -100,3 +103,74 @@ def test_runner_blends_the_nominal_and_inhibited_laws(robots: dict) -> None:
     np.testing.assert_allclose(outputs[0.0], soft.B @ w)
     np.testing.assert_allclose(outputs[1.0], stiff.B @ w)
     np.testing.assert_allclose(outputs[0.5], 0.5 * (soft.B + stiff.B) @ w)
+
+
+#: The postures the sit-stand exercises pass through [deg] (ankle, knee, hip): standing, the
+#: forward lean, the seated squat, and the chair_posture scenario's corrected chair posture
+#: and lift-off (the postural loop holds the ankle near its +30 deg range end there).
+SIT_STAND_POSTURES_DEG = [(0.0, 0.0, 0.0), (20.0, -60.0, 100.0), (25.0, -100.0, 120.0),
+                          (28.0, -88.0, 91.0), (28.0, -60.0, 40.0)]
+#: Worst damping ratio of the default PD's error poles over those postures: 0.63 measured
+#: (seated squat, 8.9 rad/s); 0.6 leaves room for another patient, not for the 0.13 of a
+#: PD designed standing only [-].
+MIN_DAMPING_RATIO = 0.6
+#: Slowest error pole then: 6.5 rad/s measured (a real one, standing); above the postural
+#: loop's ~4 rad/s, which the small-gain test of ``exotraj.control.posture`` needs (the
+#: standing-only design's crouched 3.8 rad/s fails it) [rad/s].
+MIN_ERROR_POLE_RAD_S = 6.0
+
+
+#: The design postures ``exotraj.simulation`` uses for the sit-stand exercises: standing and
+#: their most crouched keyframe, the seated squat [rad].
+SIT_STAND_DESIGN = AdmittanceDesign(design_postures_rad=(
+    (0.0, 0.0, 0.0), tuple(np.radians([25.0, -100.0, 120.0]))))
+
+
+def _error_poles(robot: Robot, kp: np.ndarray, kd: np.ndarray,
+                 posture_deg: tuple[float, ...]) -> np.ndarray:
+    """Poles of M e'' + (K_d + D) e' + (K_p + dG/dtheta) e = 0 at the posture [rad/s]."""
+    plant = linearize(robot, np.radians(posture_deg))
+    n = robot.nq
+    mass = plant.mass_matrix
+    a = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(mass, kp + plant.gravity_stiffness),
+                   -np.linalg.solve(mass, kd + plant.damping)]])
+    return np.linalg.eigvals(a)
+
+
+def test_an_explicit_design_posture_places_the_poles_exactly(robots: dict) -> None:
+    """At ``design_posture_rad`` the linear error poles are omega = 12 rad/s, zeta = 0.9."""
+    robot = robots["sagittal"]
+    kp, kd = pd_gains(robot, AdmittanceDesign(design_posture_rad=(0.0, 0.0, 0.0)))
+    poles = _error_poles(robot, kp, kd, (0.0, 0.0, 0.0))
+    np.testing.assert_allclose(np.abs(poles), 12.0, rtol=1e-9)
+    np.testing.assert_allclose(-poles.real / np.abs(poles), 0.9, rtol=1e-9)
+
+
+@pytest.mark.parametrize("posture_deg", SIT_STAND_POSTURES_DEG)
+def test_default_pd_is_well_damped_in_every_sit_stand_posture(robots: dict,
+                                                              posture_deg: tuple) -> None:
+    """Designed over standing and the seated squat (averaged plants), the crouched "sink" mode
+    (ankle : knee : hip ~ -0.45 : 1 : -0.7) stays fast and damped (module docstring of
+    ``exotraj.control.primary``)."""
+    robot = robots["sagittal"]
+    kp, kd = pd_gains(robot, SIT_STAND_DESIGN)
+    poles = _error_poles(robot, kp, kd, posture_deg)
+    assert np.min(-poles.real / np.abs(poles)) >= MIN_DAMPING_RATIO
+    assert np.min(np.abs(poles)) >= MIN_ERROR_POLE_RAD_S
+
+
+def test_a_pd_designed_standing_leaves_the_crouched_mode_lightly_damped(robots: dict) -> None:
+    """Why the sit-stand design averages: designed standing only, the seated squat's sink mode is at
+    3.8 rad/s with zeta 0.13, inside the postural loop's band."""
+    robot = robots["sagittal"]
+    kp, kd = pd_gains(robot, AdmittanceDesign())
+    poles = _error_poles(robot, kp, kd, (25.0, -100.0, 120.0))
+    slowest = poles[np.argmin(-poles.real / np.abs(poles))]
+    assert -slowest.real / abs(slowest) < 0.2
+    assert abs(slowest) < 5.0
+
+
+def test_bad_design_postures_are_rejected() -> None:
+    with pytest.raises(DesignError, match="design_postures_rad"):
+        AdmittanceDesign(design_postures_rad=((0.0, 0.0, 0.0), (0.0, 0.0)))

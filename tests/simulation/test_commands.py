@@ -53,6 +53,8 @@ def test_simulate_writes_the_files_and_the_json(
             "sit_stand_cycle",
             "--scenario",
             "ankle_push",
+            "--push-nm",
+            "45",  # the default 35 N m no longer reaches the inhibitor's 3 cm heel band
             "--references",
             "keyframe",
             "--out",
@@ -88,7 +90,7 @@ def test_simulate_writes_the_files_and_the_json(
         assert column in header
     data = np.loadtxt(out / "simulation.csv", delimiter=",", skiprows=1)
     assert data[:, header.index("zmp_x_m")].min() == pytest.approx(summary["zmp_min_m"])
-    assert data[:, header.index("inhibitor_on")].max() == 1.0  # the push trips it
+    assert data[:, header.index("inhibitor_on")].max() == 1.0  # the 45 N m push trips it
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["scenario"] == "ankle_push" and meta["options"]["inhibitor"] is True
     assert meta["patient"]["mass_kg"] == 75.0 and "controller" in meta and "timings_s" in meta

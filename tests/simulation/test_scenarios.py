@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from exotraj.checks.joint_limits import check_joint_limits
 from exotraj.model import Patient
 from exotraj.protocol import load_exercise
 from exotraj.simulation import (
@@ -26,6 +27,21 @@ from exotraj.simulation import (
 INHIBITOR_MARGIN_SLACK_M = 1e-3
 #: The ankle push that brings the ZMP into the inhibitor's 3 cm heel band [N m].
 INHIBITOR_PUSH_NM = 45.0
+#: How far the joints may stray from the commanded posture theta_ref + delta + theta_o in the
+#: chair_posture runs: measured 0.82 deg at most (knee, sit_stand_cycle); 1.5 deg is well
+#: below the 14 deg of a primary PD designed standing only (its crouched mode at 3.8 rad/s,
+#: zeta 0.13, ``exotraj.control.primary``), which took the ankle 4.9 deg past its range [rad].
+CHAIR_TRACKING_TOL_RAD = np.radians(1.5)
+#: Closest distance to a joint range end in the chair_posture runs, measured: the ankle at
+#: +29.6 deg (5.49 s, lift-off, sit_stand_cycle) and +29.3 deg (2.55 s, the forward lean,
+#: stand_to_sit) against +30 deg, with the postural loop commanding it 1.15 deg inside
+#: (``PostureGains.joint_margin_rad``); before the primary PD was designed over the crouched
+#: postures: -85.2 and -14.9 mrad (+34.9 and +30.9 deg) [rad].
+SIT_STAND_SLACK_RAD = 6.80e-3
+STAND_TO_SIT_SLACK_RAD = 12.49e-3
+#: The runs are seeded: this allows for floating-point differences between platforms, not
+#: for a change of the loop [rad].
+SLACK_REPRODUCTION_TOL_RAD = 1e-3
 
 LOST = [("chair_posture", "backward"), ("wrong_references", "forward"),
         ("ankle_push", "backward")]
@@ -65,8 +81,9 @@ def test_inhibitor_engages_in_the_ankle_push_and_lets_go() -> None:
     then within its 3 cm band), smoothly enough to keep equilibrium, and releases afterwards;
     the heel margin is no worse than without it. With a 45 N m push: since the postural loop
     feeds the patient's ankle rate forward, the default 35 N m push only brings the ZMP to
-    -20 mm, outside the band (the inhibitor first trips at 4.26 s, seated); at 45 N m it trips
-    at 1.85 s (ZMP min -36.8 mm, -36.6 mm without it)."""
+    -22 mm, outside the band, and nothing else trips it (with a primary PD designed standing
+    only it tripped at 4.26 s, seated, where that PD's crouched mode shook the ZMP); at 45 N m
+    it trips at 1.88 s (ZMP min -31.2 mm)."""
     problem = build_problem(load_exercise("sit_stand_cycle"), Patient(), "ankle_push",
                             "keyframe", ScenarioOptions(push_nm=INHIBITOR_PUSH_NM))
     with_inhibitor = simulate(problem, SimulationSettings(posture_control=True, inhibitor=True))
@@ -84,6 +101,26 @@ def test_postural_loop_reshapes_the_chair_posture(scenario_run) -> None:
     peak = np.degrees(np.max(np.abs(result.delta_rad), axis=0))
     assert peak[0] > 15.0
     assert peak[0] > peak[1] and peak[0] > peak[2]
+
+
+@pytest.mark.parametrize(("exercise", "measured_slack_rad"),
+                         [("sit_stand_cycle", SIT_STAND_SLACK_RAD),
+                          ("stand_to_sit", STAND_TO_SIT_SLACK_RAD)])
+def test_chair_posture_keeps_the_joint_ranges(exercise: str,
+                                              measured_slack_rad: float) -> None:
+    """As ``exotraj check --scenario chair_posture`` runs it (postural loop and inhibitor on):
+    the postural loop holds the ankle near its +30 deg range end (commanded 1.15 deg inside)
+    and the joints follow the command, so every joint stays inside its range, strictly (not
+    only within the check's 1 mrad encoder tolerance), with equilibrium kept."""
+    problem = build_problem(load_exercise(exercise), Patient(), "chair_posture", "keyframe")
+    result = simulate(problem, SimulationSettings(posture_control=True, inhibitor=True))
+    robot = problem.robot
+    assert result.equilibrium_kept, result.summary()
+    limits = check_joint_limits(result, robot.lower_rad, robot.upper_rad)
+    assert limits.value >= 0.0, limits.detail
+    assert limits.value == pytest.approx(measured_slack_rad, abs=SLACK_REPRODUCTION_TOL_RAD)
+    commanded = result.reference_angle_rad + result.delta_rad + result.offset_rad
+    assert np.max(np.abs(result.angle_rad - commanded)) < CHAIR_TRACKING_TOL_RAD
 
 
 def test_ankle_push_is_corrected_by_knee_and_hip(scenario_run) -> None:
@@ -130,3 +167,15 @@ def test_chair_posture_applies_to_the_exercises_with_a_seated_keyframe() -> None
         written = [i + 1 for i, phase in enumerate(protocol.phases) if phase.posture_rad]
         assert (protocol.name in applies) == bool(np.any(knee[written] <= -np.radians(80.0)))
         assert all(scenario_applies(s, protocol) for s in SCENARIOS if s != "chair_posture")
+
+
+def test_the_primary_pd_is_designed_over_the_exercise_postures() -> None:
+    """Standing and the most crouched keyframe as written (the seated squat for the sit-stand
+    exercises, even under chair_posture; standing only for quiet_standing)."""
+    squat = tuple(np.radians([25.0, -100.0, 120.0]))
+    for exercise in ("sit_stand_cycle", "stand_to_sit", "sit_to_stand"):
+        problem = build_problem(load_exercise(exercise), Patient(), "chair_posture"
+                                if exercise != "sit_to_stand" else "nominal", "keyframe")
+        np.testing.assert_allclose(problem.design_postures_rad, [(0.0, 0.0, 0.0), squat])
+    standing = build_problem(load_exercise("quiet_standing"), Patient(), "nominal", "keyframe")
+    np.testing.assert_allclose(standing.design_postures_rad, np.zeros((2, 3)))
