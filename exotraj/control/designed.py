@@ -152,6 +152,29 @@ def _files(path: Path, stem: str = "controller") -> tuple[Path, Path]:
     return npz, doc
 
 
+def _read_json(json_path: Path) -> dict:
+    """The JSON object in ``json_path`` (``ControllerFileError`` if unreadable or not one)."""
+    try:
+        doc = json.loads(json_path.read_text())
+    except (OSError, ValueError) as err:
+        raise ControllerFileError(json_path, "file", "unreadable", "a JSON object") from err
+    if not isinstance(doc, dict):
+        raise ControllerFileError(json_path, "file", type(doc).__name__, "a JSON object")
+    return doc
+
+
+def _read_files(path: Path, stem: str = "controller") -> tuple[Path, Path, dict, dict]:
+    """(npz path, json path, the npz arrays, the json object) of the design ``stem`` in
+    ``path``; every problem is a ``ControllerFileError`` naming the file."""
+    npz_path, json_path = _files(path, stem)
+    try:
+        with np.load(npz_path, allow_pickle=False) as archive:
+            data = {key: archive[key] for key in archive.files}
+    except (OSError, ValueError) as err:
+        raise ControllerFileError(npz_path, "file", "unreadable", "a NumPy .npz archive") from err
+    return npz_path, json_path, data, _read_json(json_path)
+
+
 def _get(source: Any, key: str, where: Path, prefix: str = "") -> Any:
     if not isinstance(source, dict) or key not in source:
         raise ControllerFileError(
@@ -195,18 +218,7 @@ def read_design(
     ``sample_time_s`` [s]; ``stem="controller_inhibited"`` reads the inhibited design beside
     it. Every problem raises ``ControllerFileError`` naming the file, the field, the value and
     what was expected."""
-    npz_path, json_path = _files(Path(path), stem)
-    try:
-        with np.load(npz_path, allow_pickle=False) as archive:
-            data = {key: archive[key] for key in archive.files}
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(npz_path, "file", "unreadable", "a NumPy .npz archive") from err
-    try:
-        doc = json.loads(json_path.read_text())
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(json_path, "file", "unreadable", "a JSON object") from err
-    if not isinstance(doc, dict):
-        raise ControllerFileError(json_path, "file", type(doc).__name__, "a JSON object")
+    npz_path, json_path, data, doc = _read_files(Path(path), stem)
 
     plant = _get(doc, "plant", json_path)
     names = tuple(_get(plant, "joint_names", json_path, "plant."))

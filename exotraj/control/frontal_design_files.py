@@ -10,7 +10,6 @@ the design's extended system).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +24,8 @@ from exotraj.control.designed import (
     _get,
     _matrix,
     _per_joint,
+    _read_files,
+    _read_json,
 )
 from exotraj.control.scheduled import is_schedule_folder
 from exotraj.design.frontal_system import FrontalPlant, balance_foot_map
@@ -62,12 +63,7 @@ def design_plane(path: Path | str) -> str:
     ``schedule.json``, is sagittal). Missing files raise ``ControllerFileError``."""
     if is_schedule_folder(Path(path)):
         return "sagittal"
-    _, doc_path = _files(Path(path))
-    try:
-        doc = json.loads(doc_path.read_text())
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(doc_path, "file", "unreadable", "a JSON object") from err
-    return str(doc.get("plane", "sagittal")) if isinstance(doc, dict) else "sagittal"
+    return str(_read_json(_files(Path(path))[1]).get("plane", "sagittal"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,18 +138,7 @@ def read_frontal_design(
     whose held joints are ``held_joint_names`` (None: checked by ``DesignedFrontal.attach``
     against the simulated model), run every ``sample_time_s`` [s]. Every problem raises
     ``ControllerFileError`` (file, field, value, expected)."""
-    npz_path, json_path = _files(Path(path))
-    try:
-        with np.load(npz_path, allow_pickle=False) as archive:
-            data = {key: archive[key] for key in archive.files}
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(npz_path, "file", "unreadable", "a NumPy .npz archive") from err
-    try:
-        doc = json.loads(json_path.read_text())
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(json_path, "file", "unreadable", "a JSON object") from err
-    if not isinstance(doc, dict):
-        raise ControllerFileError(json_path, "file", type(doc).__name__, "a JSON object")
+    npz_path, json_path, data, doc = _read_files(Path(path))
     plane = doc.get("plane", "sagittal")
     if plane != "frontal":
         raise ControllerFileError(
@@ -296,14 +281,7 @@ def read_frontal_design(
 
 def _sub_doc(folder: Path) -> dict:
     """The controller.json of a scheduled design's ``folder``."""
-    _, doc_path = _files(folder)
-    try:
-        doc = json.loads(doc_path.read_text())
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(doc_path, "file", "unreadable", "a JSON object") from err
-    if not isinstance(doc, dict):
-        raise ControllerFileError(doc_path, "file", type(doc).__name__, "a JSON object")
-    return doc
+    return _read_json(_files(folder)[1])
 
 
 def schedule_of(design: FrontalDesign) -> tuple[tuple[FrontalDesign, ...], list[float]]:
