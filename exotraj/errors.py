@@ -13,6 +13,7 @@ __all__ = [
     "ModelError",
     "PatientError",
     "ProtocolError",
+    "SimulationInputError",
 ]
 
 
@@ -60,3 +61,7 @@ class EquilibriumLost(ExotrajError):
         super().__init__(
             f"equilibrium lost {direction} at t = {time_s:.3f} s (ZMP = {zmp_m:+.4f} m)"
         )
+
+
+class SimulationInputError(ExotrajError, ValueError):
+    """An option of ``simulate`` / ``check`` is invalid (the message says what is allowed)."""

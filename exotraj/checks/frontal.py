@@ -22,7 +22,7 @@ from exotraj.checks.result import CheckResult
 from exotraj.checks.torque_limits import check_torque_limits
 
 if TYPE_CHECKING:
-    from exotraj.simulation.frontal_simulator import FrontalResult
+    from exotraj.simulation.frontal.simulator import FrontalResult
 
 __all__ = ["check_frontal_equilibrium", "evaluate_frontal_run"]
 

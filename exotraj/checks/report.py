@@ -19,7 +19,7 @@ from exotraj.checks.joint_limits import check_joint_limits
 from exotraj.checks.result import CheckResult
 from exotraj.checks.torque_limits import check_torque_limits
 from exotraj.checks.zmp_region import check_zmp_region
-from exotraj.simulation.result import SimulationResult
+from exotraj.simulation.sagittal.result import SimulationResult
 
 __all__ = ["ExerciseReport", "evaluate_run", "format_table", "write_junit"]
 

@@ -9,7 +9,7 @@ loss of equilibrium.
 from __future__ import annotations
 
 from exotraj.checks.result import CheckResult
-from exotraj.simulation.result import SimulationResult
+from exotraj.simulation.sagittal.result import SimulationResult
 
 __all__ = ["check_zmp_region"]
 

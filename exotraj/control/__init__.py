@@ -2,9 +2,13 @@
 the postural loop (velocity law, weighted COG-Jacobian pseudo-inverse, delta theta_ref) and the
 inhibitor of the EMG feedforward (Fig. 19)."""
 
-from exotraj.control.estimator import CartTableEstimator, EstimatorSettings, make_kalman_filter
-from exotraj.control.inhibitor import Inhibitor, InhibitorSettings
-from exotraj.control.posture import (
+from exotraj.control.sagittal.estimator import (
+    CartTableEstimator,
+    EstimatorSettings,
+    make_kalman_filter,
+)
+from exotraj.control.sagittal.inhibitor import Inhibitor, InhibitorSettings
+from exotraj.control.sagittal.posture import (
     STRATEGY_WEIGHTS,
     PostureGains,
     PostureLoop,
@@ -12,7 +16,7 @@ from exotraj.control.posture import (
     small_gain_margin,
     weighted_pseudo_inverse,
 )
-from exotraj.control.primary import (
+from exotraj.control.sagittal.primary import (
     AdmittanceDesign,
     ControllerRunner,
     DiscreteController,

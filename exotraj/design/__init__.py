@@ -11,8 +11,8 @@ single-stance system of Fig. 12 (``build_frontal_system``, ``prepare_frontal``,
 """
 
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
-from exotraj.design.frontal_pipeline import FrontalProblem, design_frontal, prepare_frontal
-from exotraj.design.frontal_system import (
+from exotraj.design.frontal.pipeline import FrontalProblem, design_frontal, prepare_frontal
+from exotraj.design.frontal.system import (
     FrontalPlant,
     FrontalRequirements,
     build_frontal_system,
@@ -25,7 +25,7 @@ from exotraj.design.pipeline import (
     prepare_sagittal,
 )
 from exotraj.design.requirements import DesignRequirements
-from exotraj.design.responses import (
+from exotraj.design.sagittal.responses import (
     admittance_response,
     dc_admittance,
     disturbance_response,

@@ -18,7 +18,7 @@ from exotraj.design.hinf_reference import synthesize_full_order
 from exotraj.design.requirements import DesignRequirements
 from exotraj.design.scalings import requirements_for
 from exotraj.design.synthesis import SynthesisOptions, synthesize_controller, synthesize_reduced
-from exotraj.design.verify import DesignResult
+from exotraj.design.verify import DISCRETE_RTOL, POLE_LIMIT_RAD_S, DesignResult, check_design
 from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
 
@@ -32,10 +32,6 @@ __all__ = [
     "prepare_sagittal",
 ]
 
-#: Every controller pole must be slower than this [rad/s]: a tenth of the 1 kHz sampling rate.
-POLE_LIMIT_RAD_S = 2 * np.pi * 100
-#: The 1 kHz discrete closed-loop norm must be within this of the continuous one (issue 4).
-DISCRETE_RTOL = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,32 +70,6 @@ def prepare_sagittal(
         plant, mass_kg, robot.max_torque_nm, stiffness_nm_rad, viscosity_nms_rad, form
     )
     return SagittalProblem(plant, req, np.array(robot.max_torque_nm, dtype=float))
-
-
-def check_design(result: DesignResult, pole_limit_rad_s: float = POLE_LIMIT_RAD_S) -> list[str]:
-    """One line per verification the design fails (empty: it passes)."""
-    problems = []
-    if not result.closed_loop_stable:
-        problems.append("the nominal closed loop is unstable")
-    if not result.stable_over_inertia_spread:
-        problems.append(
-            f"the closed loop is unstable for part of the inertia spread {result.inertia_scales}"
-        )
-    if not result.discrete_stable:
-        problems.append(
-            f"the 1 kHz loop is unstable (spectral radius {result.discrete_spectral_radius:.4f})"
-        )
-    elif abs(result.hinf_norm_discrete / result.hinf_norm - 1) > DISCRETE_RTOL:
-        problems.append(
-            f"the 1 kHz norm {result.hinf_norm_discrete:.4g} differs from the "
-            f"continuous {result.hinf_norm:.4g} by more than {DISCRETE_RTOL:.0%}"
-        )
-    if result.max_controller_pole_rad_s > pole_limit_rad_s:
-        problems.append(
-            f"a controller pole at {result.max_controller_pole_rad_s:.1f} rad/s "
-            f"exceeds the limit {pole_limit_rad_s:.1f} rad/s"
-        )
-    return problems
 
 
 def design_controller(

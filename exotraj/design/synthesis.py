@@ -58,8 +58,10 @@ from exotraj.design.structured import (
     gain_from_state_feedback,
 )
 from exotraj.design.verify import (
+    DISCRETE_RTOL,
     SAMPLE_TIME_S,
     DesignResult,
+    check_design,
     close_loop,
     sweep_norm,
     verify_design,
@@ -175,7 +177,6 @@ def synthesize_controller(
     the H-infinity state feedback; screen every round (``_screen``), verify the best candidate
     and return it if it passes ``check_design`` (else the next best, else the warm start).
     ``full``: the full-order result, if already known."""
-    from exotraj.design.pipeline import check_design  # pipeline imports this module
 
     opt = options or SynthesisOptions()
     t0 = time.perf_counter()
@@ -258,7 +259,6 @@ def _screen(
     """(continuous sweep norm, problems, continuous peaks, discrete peaks) of a candidate: the
     checks of ``check_design`` but the inertia spread, on dense sweeps instead of the norm
     routine (``verify_design`` runs both on the chosen design)."""
-    from exotraj.design.pipeline import DISCRETE_RTOL  # pipeline imports this module
 
     controller = structure.controller(gain)
     none = np.zeros(0)

@@ -22,14 +22,22 @@ from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
 
 __all__ = [
-    "INERTIA_SCALES",
-    "SAMPLE_TIME_S",
+    "DISCRETE_RTOL",
     "DesignResult",
+    "INERTIA_SCALES",
+    "POLE_LIMIT_RAD_S",
+    "SAMPLE_TIME_S",
+    "check_design",
     "close_loop",
     "frequency_response",
     "sweep_norm",
     "verify_design",
 ]
+
+#: Every controller pole must be slower than this [rad/s]: a tenth of the 1 kHz sampling rate.
+POLE_LIMIT_RAD_S = 2 * np.pi * 100
+#: The 1 kHz discrete closed-loop norm must be within this of the continuous one (issue 4).
+DISCRETE_RTOL = 0.05
 
 #: The control unit's period [s] (1 kHz).
 SAMPLE_TIME_S = 1e-3
@@ -89,7 +97,7 @@ def _scaled_system(system: ExtendedSystem, scale: float) -> ExtendedSystem:
     """``system`` rebuilt with the mass matrix scaled by ``scale`` (any form)."""
     plant = _scaled_plant(system.plant, scale)
     if system.form == "frontal":
-        from exotraj.design.frontal_system import build_frontal_system
+        from exotraj.design.frontal.system import build_frontal_system
 
         return build_frontal_system(plant, system.requirements)
     return build_extended_system(plant, system.requirements, system.form)
@@ -201,3 +209,29 @@ def verify_design(system: ExtendedSystem, controller: tuple[np.ndarray, ...], ga
         spectral_abscissa_over_spread=np.array(abscissa),
         max_controller_pole_rad_s=float(np.abs(np.linalg.eigvals(a_k)).max()) if n_k else 0.0,
         solve_time_s=float(solve_time_s), iterations=int(iterations), notes=tuple(notes))
+
+
+def check_design(result: DesignResult, pole_limit_rad_s: float = POLE_LIMIT_RAD_S) -> list[str]:
+    """One line per verification the design fails (empty: it passes)."""
+    problems = []
+    if not result.closed_loop_stable:
+        problems.append("the nominal closed loop is unstable")
+    if not result.stable_over_inertia_spread:
+        problems.append(
+            f"the closed loop is unstable for part of the inertia spread {result.inertia_scales}"
+        )
+    if not result.discrete_stable:
+        problems.append(
+            f"the 1 kHz loop is unstable (spectral radius {result.discrete_spectral_radius:.4f})"
+        )
+    elif abs(result.hinf_norm_discrete / result.hinf_norm - 1) > DISCRETE_RTOL:
+        problems.append(
+            f"the 1 kHz norm {result.hinf_norm_discrete:.4g} differs from the "
+            f"continuous {result.hinf_norm:.4g} by more than {DISCRETE_RTOL:.0%}"
+        )
+    if result.max_controller_pole_rad_s > pole_limit_rad_s:
+        problems.append(
+            f"a controller pole at {result.max_controller_pole_rad_s:.1f} rad/s "
+            f"exceeds the limit {pole_limit_rad_s:.1f} rad/s"
+        )
+    return problems

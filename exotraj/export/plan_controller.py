@@ -12,7 +12,6 @@ the protocol's, so that the plan and the controller it is meant to run with trav
 
 from __future__ import annotations
 
-import argparse
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,10 +28,11 @@ PLAN_CONTROLLER_FOLDER = "controller"
 @dataclass(frozen=True, slots=True)
 class PlanController:
     """A validated design folder for a plan: ``folder`` the design's folder, ``metadata`` the
-    plan's ``metadata.json`` ``controller`` entry."""
+    plan's ``metadata.json`` ``controller`` entry, ``note`` the compliance note or None."""
 
     folder: Path
     metadata: dict[str, Any]
+    note: str | None = None
 
     def copy_into(self, plan_dir: Path) -> Path:
         """Copy the design folder into ``plan_dir`` as ``PLAN_CONTROLLER_FOLDER``."""
@@ -44,37 +44,37 @@ class PlanController:
 def read_plan_controller(path: Path, protocol: Protocol) -> PlanController:
     """Read and validate the design in ``path`` for ``protocol`` (the checks of ``exotraj
     simulate --controller``: ``ControllerFileError`` for a bad file, ``SimulationInputError``
-    for a design of the other plane); prints a note when its compliance replaces the
-    protocol's."""
-    from exotraj.simulation.controller_options import (
+    for a design of the other plane); ``PlanController.note`` says when its compliance
+    replaces the protocol's."""
+    from exotraj.control.load import (
+        compliance_note,
         describe_designed_controller,
         load_controller,
         load_frontal_design,
-        note_compliance,
     )
 
-    args = argparse.Namespace(controller=Path(path), ankle=None)
     name = [protocol.name]
     frontal = protocol.plane == "frontal"
     folder = Path(path) if Path(path).is_dir() else Path(path).parent
-    design = load_frontal_design(args, name if frontal else [], [] if frontal else name)
+    design = load_frontal_design(path, name if frontal else [], [] if frontal else name)
+    note = None
     if design is not None:
         metadata: dict[str, Any] = {
             "plane": "frontal",
             "primary": "the frontal H-infinity design in single stance with the passive stance "
-            "ankle (exotraj.control.frontal_designed)",
+            "ankle (exotraj.control.frontal.designed)",
             "source": str(folder),
         }
     else:
-        loaded = load_controller(args)
-        assert loaded is not None  # args.controller is set
-        note_compliance(loaded[1], protocol)
+        loaded = load_controller(path)
+        assert loaded is not None  # path is set
+        note = compliance_note(loaded.design, protocol)
         metadata = {"plane": "sagittal", "source": str(folder)} | describe_designed_controller(
-            loaded[1], protocol, inhibited=loaded[2] is not None
+            loaded.design, protocol, inhibited=loaded.inhibited is not None
         )
     metadata["folder"] = PLAN_CONTROLLER_FOLDER
     metadata["simulate"] = (
         f"exotraj simulate --exercise {protocol.name} --controller <plan folder>/"
         f"{PLAN_CONTROLLER_FOLDER}"
     )
-    return PlanController(folder, metadata)
+    return PlanController(folder, metadata, note)

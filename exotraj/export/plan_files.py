@@ -15,13 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from exotraj import __version__
-from exotraj.export.atomic import atomic_directory
+from exotraj._version import __version__
 from exotraj.export.opensim import write_opensim_table
 from exotraj.export.plan_controller import PlanController
 from exotraj.reference.plan import Plan
 
-__all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan"]
+__all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan_files"]
 
 #: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
 #: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
@@ -151,32 +150,29 @@ def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
     return cols
 
 
-def write_plan(plan: Plan, out_dir: str | Path, controller: PlanController | None = None
-               ) -> Path:
-    """Write every output file of a plan into ``out_dir`` atomically; returns ``out_dir``.
+def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None
+                     ) -> None:
+    """Write the plan's data files into ``folder`` (which the caller owns, see
+    ``exotraj.export.atomic``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
     ``metadata.json`` (``exotraj.export.plan_controller``)."""
-    from exotraj.plots.plan_plot import plot_plan
-
     cols = plan_columns(plan)
     names = list(cols)
-    with atomic_directory(out_dir) as tmp:
-        data = np.column_stack([cols[c] for c in names])
-        np.savetxt(tmp / "reference.csv", data, delimiter=",", header=",".join(names),
-                   comments="", fmt="%.9g")
-        # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
-        np.savez_compressed(tmp / "reference.npz",
-                            **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]
-                            joint_names=np.array(plan.joint_names),
-                            cog_com_ref_m=plan.cog.com_m, cog_zmp_m=plan.cog.zmp_m)
-        write_opensim_table(tmp / "reference.mot", "Coordinates", plan.time_s,
-                            _mot_columns(plan), in_degrees=True,
-                            comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
-        (tmp / "model.urdf").write_text(plan.urdf_xml)
-        metadata = _metadata(plan, names)
-        if controller is not None:
-            controller.copy_into(tmp)
-            metadata["controller"] = controller.metadata
-        (tmp / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")
-        plot_plan(plan, tmp / "plan.png")
-    return Path(out_dir)
+    tmp = Path(folder)
+    data = np.column_stack([cols[c] for c in names])
+    np.savetxt(tmp / "reference.csv", data, delimiter=",", header=",".join(names),
+               comments="", fmt="%.9g")
+    # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
+    np.savez_compressed(tmp / "reference.npz",
+                        **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]
+                        joint_names=np.array(plan.joint_names),
+                        cog_com_ref_m=plan.cog.com_m, cog_zmp_m=plan.cog.zmp_m)
+    write_opensim_table(tmp / "reference.mot", "Coordinates", plan.time_s,
+                        _mot_columns(plan), in_degrees=True,
+                        comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
+    (tmp / "model.urdf").write_text(plan.urdf_xml)
+    metadata = _metadata(plan, names)
+    if controller is not None:
+        controller.copy_into(tmp)
+        metadata["controller"] = controller.metadata
+    (tmp / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")

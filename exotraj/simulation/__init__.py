@@ -1,22 +1,22 @@
 """Closed-loop simulation: Pinocchio forward dynamics + patient (EMG) model + disturbances,
 with the run-time loops of ``exotraj.control``; the scenarios of the patent's Fig. 20-29."""
 
-from exotraj.simulation.patient_model import (
+from exotraj.simulation.sagittal.patient_model import (
     INTENTIONS,
     BellTorque,
     MuscleSettings,
     PatientModel,
     bell_profile,
 )
-from exotraj.simulation.plant import MultibodyPlant
-from exotraj.simulation.references import (
+from exotraj.simulation.sagittal.plant import MultibodyPlant
+from exotraj.simulation.sagittal.references import (
     REFERENCE_KINDS,
     SimulationReference,
     keyframe_reference,
     planned_reference,
 )
-from exotraj.simulation.result import SimulationResult
-from exotraj.simulation.scenarios import (
+from exotraj.simulation.sagittal.result import SimulationResult
+from exotraj.simulation.sagittal.scenarios import (
     CHAIR_POSTURE_RAD,
     SCENARIOS,
     ScenarioError,
@@ -25,7 +25,7 @@ from exotraj.simulation.scenarios import (
     prepare_protocol,
     simulate_exercise,
 )
-from exotraj.simulation.simulator import (
+from exotraj.simulation.sagittal.simulator import (
     SimulationProblem,
     SimulationSettings,
     build_controllers,

@@ -9,7 +9,7 @@ import pytest
 
 from exotraj.design import build_extended_system, synthesize_full_order, synthesize_reduced
 from exotraj.design.pipeline import check_design, design_controller, prepare_sagittal
-from exotraj.design.responses import admittance_response, dc_admittance, spread_systems
+from exotraj.design.sagittal.responses import admittance_response, dc_admittance, spread_systems
 from exotraj.design.scalings import (
     HEALTHY_PEAK_TORQUE_NM_KG,
     PATIENT_EFFORT_FRACTION,

@@ -208,7 +208,7 @@ def test_frontal_plans_default_to_the_passive_stance_ankle(exercise: str, who: s
     passive stance ankle, the frontal closed loop's default: its roll torque (Pinocchio's
     RNEA, ``Plan.torque_nm``) within ``PASSIVE_PLAN_TORQUE_NM`` in single stance, the free
     foot unloaded at the lift-off (zero contact force on the last double-stance sample)."""
-    from exotraj.simulation.frontal_scenarios import DEFAULT_ANKLE, PASSIVE_PLAN_TORQUE_NM
+    from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE, PASSIVE_PLAN_TORQUE_NM
 
     assert DEFAULT_ANKLE == "passive"
     plan = _plan(plans, exercise, who)

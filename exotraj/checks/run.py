@@ -1,0 +1,70 @@
+"""One run and its checks: the simulation of a protocol for a patient, scored by the checks of
+this package. ``simulate_and_check`` is the sagittal run, ``check_frontal`` the frontal one; both
+``exotraj simulate`` and ``exotraj check`` (and the cohort runner to come) call them."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from exotraj.checks.frontal import evaluate_frontal_run
+from exotraj.checks.report import ExerciseReport, evaluate_run
+from exotraj.control import DiscreteController
+from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
+from exotraj.protocol import Protocol
+from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE, simulate_frontal
+from exotraj.simulation.frontal.simulator import FrontalResult
+from exotraj.simulation.sagittal.result import SimulationResult
+from exotraj.simulation.sagittal.scenarios import ScenarioOptions, build_problem
+from exotraj.simulation.sagittal.simulator import (
+    SimulationProblem,
+    SimulationSettings,
+    simulate,
+)
+
+__all__ = ["check_frontal", "simulate_and_check"]
+
+
+def simulate_and_check(
+    protocol: Protocol,
+    patient: Patient,
+    scenario: str,
+    references: str | None,
+    settings: SimulationSettings,
+    options: ScenarioOptions,
+    exoskeleton: Exoskeleton,
+    controller: DiscreteController | Any | None = None,
+    inhibited_controller: DiscreteController | None = None,
+) -> tuple[SimulationProblem, SimulationResult, ExerciseReport, dict[str, float]]:
+    """Build, simulate and check one run: (problem, result, report, timings [s]).
+    ``controller`` replaces the default primary law (e.g. ``load_designed_pair``'s nominal,
+    with its ``inhibited_controller``, or a ``ScheduledController``)."""
+    t0 = time.perf_counter()
+    problem = build_problem(protocol, patient, scenario, references, options, exoskeleton)
+    t1 = time.perf_counter()
+    result = simulate(problem, settings, controller=controller,
+                      inhibited_controller=inhibited_controller)
+    t2 = time.perf_counter()
+    robot = problem.robot
+    report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm, t2 - t0)
+    return problem, result, report, {"build_s": t1 - t0, "simulate_s": t2 - t1}
+
+
+def check_frontal(protocol: Protocol, patient: Patient, scenario: str, *, inhibitor: bool,
+                  exoskeleton: Exoskeleton, seed: int | None = None,
+                  ankle: str = DEFAULT_ANKLE, designed=None
+                  ) -> tuple[FrontalResult, ExerciseReport]:
+    """Simulate ``scenario`` of a frontal protocol and check it (``seed``: the patient's EMG
+    noise; None: none; ``ankle``: the stance ankle in single stance, one of ``ANKLE_MODES``,
+    recorded in the report's ``ankle`` field; ``designed``: the frontal H-infinity design of
+    ``exotraj.control.frontal.designed`` in single stance, with the passive ankle)."""
+    start = time.perf_counter()
+    result = simulate_frontal(protocol.name, scenario, patient, inhibitor=inhibitor, seed=seed,
+                              exo=exoskeleton, ankle=ankle, designed=designed)
+    robot = robot_from_xml(build_urdf(f"frontal_{protocol.stance or 'right'}", patient,
+                                      exoskeleton).xml, "frontal")
+    report = evaluate_frontal_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm,
+                                  exoskeleton.footplate.frontal_half_width_m,
+                                  time.perf_counter() - start)
+    report.summary["ankle"] = ankle
+    return result, report

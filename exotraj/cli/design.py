@@ -1,0 +1,248 @@
+"""``exotraj design``: the robust primary-loop controller of one patient, verified, as files.
+
+``add_design_parser(subparsers)`` adds the command; the lead's ``exotraj/cli.py`` wires it.
+Exit codes: 0 the design verifies; 1 it was computed but fails a verification (unstable over
+the inertia spread, a pole too fast for 1 kHz, the discrete loop off by more than 5 %); 2 bad
+input (the message names the option, the value and what is allowed). Progress goes to stderr.
+
+Files, written atomically in ``--out`` (default ``out/design_<form>``): ``controller.npz`` and
+``controller.json`` (continuous and 1 kHz discrete A, B, C, D; input and output names; the
+plant and the requirements; gamma and the verified norms), Fig. 8-11 as PNG, ``report.md``;
+beside them the inhibited design of [0117] (``controller_inhibited.npz`` / ``.json``: k_o x
+``--inhibited-stiffness-factor`` (3), beta_o x its square root, designed and verified the same
+way; a failed verification of it exits 1 too; ``--no-inhibited-design`` skips it).
+``--schedule-exercise NAME`` designs a posture schedule instead (``schedule_command``).
+Every design runs the balanced truncation of the full-order controller and the fixed-structure
+NLP and keeps the verified one with the smaller norm; ``--no-nlp`` keeps the truncation only
+(seconds, ~1.2 x gamma_opt). The files are written by ``design_files``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
+from exotraj.design.folder import (
+    INHIBITED_FILES,
+    design_report,
+    inhibited_report,
+    summarize_design,
+    write_controller,
+)
+from exotraj.design.folder import (  # noqa: F401  (frontal_commands imports it)
+    requirements_dict as _requirements_dict,
+)
+from exotraj.errors import ExotrajError
+
+__all__ = ["add_design_parser", "run_design"]
+
+_say = partial(say, "design")
+
+PLANES = ("sagittal", "frontal")
+FORMS = ("admittance", "impedance")
+
+
+def add_design_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``design`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    p = subparsers.add_parser(
+        "design", help="design and verify the robust primary-loop controller (H-infinity, 1 kHz)"
+    )
+    p.add_argument("--plane", choices=PLANES, default="sagittal")
+    p.add_argument(
+        "--form",
+        choices=FORMS,
+        default="admittance",
+        help="Fig. 6 admittance or Fig. 7 impedance extended system",
+    )
+    p.add_argument(
+        "--stiffness-nm-rad",
+        type=float,
+        nargs="+",
+        default=[150.0],
+        help="desired stiffness k_o [N m/rad]: one value or one per joint",
+    )
+    p.add_argument(
+        "--viscosity-nms-rad",
+        type=float,
+        nargs="+",
+        default=[30.0],
+        help="desired viscosity beta_o [N m s/rad]: one value or one per joint",
+    )
+    p.add_argument("--height-m", type=float, default=1.75, help="patient height [m]")
+    p.add_argument("--mass-kg", type=float, default=75.0, help="patient mass [kg]")
+    p.add_argument(
+        "--posture-deg",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("ANKLE", "KNEE", "HIP"),
+        help="design posture: ankle_pitch, knee_pitch, hip_pitch [deg] (default standing, 0 0 "
+        "0; e.g. 25 -100 120, the seated squat, for the sit-stand exercises); --plane frontal: "
+        "stance ankle roll, stance hip roll, free hip roll [deg], the start of the balanced "
+        "single-stance posture (default weight_shift's, 8 -8 8)",
+    )
+    p.add_argument(
+        "--inhibited-stiffness-factor",
+        type=float,
+        default=3.0,
+        metavar="F",
+        help="the inhibited design of [0117], written beside the nominal one as "
+        "controller_inhibited.npz/.json: k_o x F, beta_o x sqrt(F) (F > 1; default 3)",
+    )
+    p.add_argument(
+        "--no-inhibited-design",
+        action="store_true",
+        help="do not design the inhibited variant (the inhibitor then ramps the EMG input)",
+    )
+    p.add_argument(
+        "--schedule-exercise",
+        default=None,
+        metavar="EXERCISE",
+        help="design at every distinct keyframe posture of this shipped sagittal exercise, "
+        "with its compliance and patient, measure the schedule's coverage along its planned "
+        "reference, and write the posture-scheduled controller (schedule.json + one folder "
+        "per posture) for `exotraj simulate|check --controller DIR`",
+    )
+    p.add_argument("--order", type=int, default=12, help="controller order (<= 12 for 1 kHz)")
+    p.add_argument(
+        "--no-nlp",
+        action="store_true",
+        help="skip the fixed-structure CasADi/Ipopt NLP: balanced truncation of the full-order "
+        "controller only (fast, ~1.2 x gamma_opt; sagittal only). By default both run and the "
+        "verified one with the smaller norm is kept",
+    )
+    p.add_argument(
+        "--out", type=Path, default=None, help="output folder (default out/design_<form>)"
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(run=run_design)
+    return p
+
+
+def run_design(args: argparse.Namespace) -> int:
+    """The ``design`` command; see the module docstring for the exit codes."""
+    if args.plane == "frontal":
+        if args.no_nlp:
+            print(
+                "exotraj design: error: --no-nlp with --plane frontal: the frontal design "
+                "always runs the NLP; drop --no-nlp",
+                file=sys.stderr,
+            )
+            return EXIT_INVALID
+        from exotraj.cli.design_frontal import run_frontal_design
+
+        return run_frontal_design(args)
+    n = 3
+    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", n)
+    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", n)
+    factor = args.inhibited_stiffness_factor
+    if not args.no_inhibited_design and not (np.isfinite(factor) and factor > 1):
+        print(
+            f"exotraj design: error: --inhibited-stiffness-factor {factor:g}: expected a "
+            "factor > 1 (the inhibited admittance is stiffer), or --no-inhibited-design",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if not 2 <= args.order <= 12 or args.order % 2:
+        print(
+            f"exotraj design: error: --order {args.order}: expected an even order 2..12 "
+            "(2x2 blocks; at most 12 states run at 1 kHz)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if args.schedule_exercise is not None:
+        from exotraj.cli.design_schedule import run_schedule
+
+        return run_schedule(args)
+    from exotraj.design.pipeline import (
+        build_system,
+        check_design,
+        design_controller,
+        prepare_sagittal,
+    )
+    from exotraj.design.sagittal.responses import dc_admittance
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.plots.sagittal.design import plot_design
+
+    t0 = time.perf_counter()
+    try:
+        _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
+        posture = None if args.posture_deg is None else np.radians(args.posture_deg)
+        problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
+        system = build_system(problem, args.form)
+        with_nlp = not args.no_nlp
+        result, tried = design_controller(system, args.order, None, _say, with_nlp)
+        stiff = None
+        if not args.no_inhibited_design:
+            _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
+            t_stiff = time.perf_counter()
+            s_problem = prepare_sagittal(
+                args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
+            )
+            s_system = build_system(s_problem, args.form)
+            s_result, _ = design_controller(s_system, args.order, None, _say, with_nlp)
+            stiff = (s_system, s_result, time.perf_counter() - t_stiff)
+    except ExotrajError as err:
+        print(f"exotraj design: error: {err}", file=sys.stderr)
+        return EXIT_INVALID
+    controller = (result.A, result.B, result.C, result.D)
+    dc = dc_admittance(system, controller)
+    problems = check_design(result)
+    summary = summarize_design(system, result, dc, problems, time.perf_counter() - t0)
+    stiff_summary = None
+    if stiff is not None:
+        s_system, s_result, s_time = stiff
+        s_dc = dc_admittance(s_system, (s_result.A, s_result.B, s_result.C, s_result.D))
+        s_problems = check_design(s_result)
+        stiff_summary = summarize_design(s_system, s_result, s_dc, s_problems, s_time) | {
+            "inhibited": {
+                "stiffness_factor": factor,
+                "viscosity_factor": float(np.sqrt(factor)),
+                "nominal_stiffness_nm_rad": k.tolist(),
+                "nominal_viscosity_nms_rad": b.tolist(),
+            }
+        }
+        summary["inhibited_design"] = {
+            key: stiff_summary[key]
+            for key in (
+                "hinf_norm",
+                "hinf_norm_discrete",
+                "reference_gamma",
+                "dc_admittance_rad_per_nm",
+                "desired_dc_admittance_rad_per_nm",
+                "stable_over_inertia_spread",
+                "design_time_s",
+                "verification_problems",
+            )
+        } | {"stiffness_factor": factor, "files": list(INHIBITED_FILES)}
+        problems = problems + [f"inhibited design: {line}" for line in s_problems]
+    out = args.out or Path("out") / f"design_{args.form}"
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        write_controller(tmp, system, result, summary)
+        plot_design(system, controller, tmp)
+        report = design_report(system, result, dc, problems, tried, summary)
+        if stiff is not None and stiff_summary is not None:
+            write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
+            report += inhibited_report(stiff_summary)
+        (tmp / "report.md").write_text(report)
+    summary["total_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"design {args.form}: verified norm {result.hinf_norm:.4f} (full order "
+            f"{result.reference_gamma:.4f}), {result.controller_order} states, fastest pole "
+            f"{result.max_controller_pole_rad_s:.1f} rad/s, {summary['total_time_s']:.2f} s "
+            f"-> {out}"
+        )
+    for line in problems:
+        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
+    return EXIT_FAILED if problems else EXIT_OK

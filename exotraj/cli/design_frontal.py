@@ -1,0 +1,288 @@
+"""``exotraj design --plane frontal``: the Fig. 12 single-stance controller, verified, as files.
+
+Called by ``commands.run_design``; the same exit codes (0 verified, 1 a verification fails,
+2 bad input), the same files in ``--out`` (default ``out/design_frontal``): controller.npz and
+controller.json (continuous and 1 kHz discrete A, B, C, D, the channel names, the plant, the
+requirements, the norms), the frontal Fig. 8-11 as PNG, report.md; and the same ``--json``
+keys, ``dc_admittance_rad_per_nm`` being the hips' (C_o -> hip angle at DC, desired 1 / k_o),
+with the free foot's ``dc_foot_admittance_m_per_nm`` beside it.
+
+Only the admittance form exists in the frontal plane ([0077]-[0082] describe no impedance
+variant): ``--form impedance`` is refused (exit 2), so is ``--schedule-exercise`` with a
+sagittal exercise. No inhibited ([0117]) frontal design is written: the frontal inhibitor of the
+run-time loop freezes the compliance itself. ``--posture-deg`` gives the three roll angles
+(stance ankle, stance hip, free hip) [deg] from which the balanced posture is sought.
+
+``--schedule-exercise NAME`` with a frontal exercise writes a posture schedule of its single
+stance: the design at the lift-off posture (controller.npz / .json, as above, its ``--json``
+summary) and, in ``hold/``, the same design at the exercise's lifted hold
+(``frontal_pipeline.lifted_hold_posture``; weight_shift: the hips 0.3 rad away, where the
+lift-off design leaves the loop 0.14 damping); controller.json's ``schedule`` names the
+subfolder and the run-time loop blends the two by the free hip roll
+(``exotraj.control.frontal.designed``). It takes two designs' time (~45 s), so it is not the
+default (one design, within the re-design budget of claim 20).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
+from exotraj.design.folder import (
+    attempts_list,
+    compliance_rows,
+    controller_arrays,
+    result_summary,
+    verification_table,
+)
+from exotraj.design.folder import requirements_dict as _requirements_dict
+from exotraj.errors import ExotrajError
+
+__all__ = ["SCHEDULE_FOLDERS", "run_frontal_design"]
+
+_say = partial(say, "design")
+
+#: The subfolders of the scheduled designs (after the lift-off one in the folder itself).
+SCHEDULE_FOLDERS = ("hold",)
+
+
+def run_frontal_design(args: argparse.Namespace) -> int:
+    """The frontal ``design`` command; see the module docstring."""
+    if args.form != "admittance":
+        print(
+            f"exotraj design: error: --form {args.form} with --plane frontal: only the "
+            "admittance form (Fig. 12) is implemented in the frontal plane; use --form "
+            "admittance",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    schedule = getattr(args, "schedule_exercise", None)
+    if schedule is not None and _plane_of(schedule) != "frontal":
+        print(
+            f"exotraj design: error: --schedule-exercise {schedule} with --plane frontal: "
+            "a frontal posture schedule is designed over a frontal exercise's single stance "
+            "(weight_shift, step_machine); drop --plane frontal for a sagittal schedule",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if schedule is not None and args.posture_deg is not None:
+        print(
+            f"exotraj design: error: --posture-deg with --schedule-exercise {schedule}: the "
+            "schedule designs at the exercise's own single-stance postures; give one of the two",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 2)
+    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 2)
+    if not 2 <= args.order <= 12 or args.order % 2:
+        print(
+            f"exotraj design: error: --order {args.order}: expected an even order 2..12 "
+            "(2x2 blocks; at most 12 states run at 1 kHz)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.plots.frontal.design import plot_frontal_design
+
+    t0 = time.perf_counter()
+    try:
+        _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
+        postures = [None if args.posture_deg is None else np.radians(args.posture_deg)]
+        if schedule is not None:
+            from exotraj.design.frontal.pipeline import lifted_hold_posture
+
+            postures.append(lifted_hold_posture(args.height_m, args.mass_kg, schedule))
+        designs = [_design_at(args, posture, k, b) for posture in postures]
+    except ExotrajError as err:
+        print(f"exotraj design: error: {err}", file=sys.stderr)
+        return EXIT_INVALID
+
+    problems = [line for *_, summary in designs for line in summary["verification_problems"]]
+    summary = designs[0][-1]
+    if schedule is not None:
+        summary["schedule"] = [SCHEDULE_FOLDERS[i] for i in range(len(designs) - 1)]
+        summary["schedule_exercise"] = schedule
+        summary["schedule_posture_deg"] = [d[-1]["posture_deg"] for d in designs[1:]]
+    summary["design_time_s"] = time.perf_counter() - t0
+    out = args.out or Path("out") / "design_frontal"
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        for i, (problem, system, result, tried, doc) in enumerate(designs):
+            folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
+            folder.mkdir(exist_ok=True)
+            _write_controller(folder, system, result, summary if i == 0 else doc)
+            if i == 0:
+                plot_frontal_design(system, (result.A, result.B, result.C, result.D), folder)
+            (folder / "report.md").write_text(_report(problem, result, tried, doc))
+    summary["total_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for i, (_, _, result, _, doc) in enumerate(designs):
+            where = out if i == 0 else Path(out) / SCHEDULE_FOLDERS[i - 1]
+            print(
+                f"design frontal: verified norm {result.hinf_norm:.4f} (full order "
+                f"{result.reference_gamma:.4f}), {result.controller_order} states, fastest pole "
+                f"{result.max_controller_pole_rad_s:.1f} rad/s, posture "
+                f"{np.round(doc['posture_deg'][:3], 2).tolist()} deg, "
+                f"{summary['total_time_s']:.2f} s -> {where}"
+            )
+    for line in problems:
+        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
+    return EXIT_FAILED if problems else EXIT_OK
+
+
+def _plane_of(name: str) -> str | None:
+    """The plane of the shipped exercise ``name`` (None if there is none)."""
+    from exotraj.protocol import load_exercise
+
+    try:
+        return load_exercise(name).plane
+    except ExotrajError:
+        return None
+
+
+def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
+    """(problem, system, result, tried, summary) of the design at ``posture`` [rad] (None:
+    the default lift-off posture)."""
+    from exotraj.design.frontal.pipeline import design_frontal, prepare_frontal
+    from exotraj.design.frontal.responses import dc_foot_admittance, dc_hip_admittance
+    from exotraj.design.frontal.system import balance_foot_map
+    from exotraj.design.pipeline import check_design
+
+    t0 = time.perf_counter()
+    problem = prepare_frontal(args.height_m, args.mass_kg, k, b, posture)
+    _say(f"posture {np.round(np.degrees(problem.posture_rad[:3]), 2).tolist()} deg")
+    # The reduction and the copy-structure NLP (default options), the best verified.
+    system, result, tried = design_frontal(problem, args.order, None, _say)
+    controller = (result.A, result.B, result.C, result.D)
+    dc = dc_hip_admittance(system, controller)
+    foot = dc_foot_admittance(system, controller)
+    desired_foot = balance_foot_map(problem.plant) / problem.requirements.stiffness_nm_rad
+    summary = {
+        "plane": "frontal",
+        "form": "admittance",
+        "joint_names": list(problem.plant.joint_names),
+        "actuated_joint_names": [problem.plant.joint_names[i] for i in problem.plant.actuated],
+        "posture_deg": np.degrees(problem.posture_rad).tolist(),
+        **result_summary(result),
+        "dc_admittance_rad_per_nm": dc.tolist(),
+        "desired_dc_admittance_rad_per_nm": (1.0 / problem.requirements.stiffness_nm_rad).tolist(),
+        "dc_foot_admittance_m_per_nm": foot.tolist(),
+        "desired_dc_foot_admittance_m_per_nm": desired_foot.tolist(),
+        "controllability": asdict(problem.controllability),
+        "solve_time_s": result.solve_time_s,
+        "design_time_s": time.perf_counter() - t0,
+        "verification_problems": check_design(result),
+    }
+    return problem, system, result, tried, summary
+
+
+def _write_controller(tmp: Path, system, result, summary: dict) -> None:
+    nz, nw = system.n_z, system.n_w
+    names = {
+        "input_names": list(system.output_names[nz:]),
+        "output_names": list(system.input_names[nw:]),
+    }
+    plant, req = system.plant, system.requirements
+    mats, plant_mats = controller_arrays(plant, result)
+    plant_mats |= {
+        "plant_foot_jacobian_m_rad": plant.foot_jacobian_m_rad,
+        "plant_gravity_torque_nm": plant.gravity_torque_nm,
+    }
+    np.savez(
+        tmp / "controller.npz",
+        sample_time_s=result.sample_time_s,
+        **mats,
+        **plant_mats,
+        input_names=np.array(names["input_names"]),
+        output_names=np.array(names["output_names"]),
+    )
+    doc = {
+        "units": "SI: inputs y = [EMG hip torques [N m], theta - theta_ref [rad] (stance ankle, "
+        "stance hip, free hip), theta' [rad/s]], outputs u = hip velocity commands [rad/s] "
+        "of the local velocity loop, torque = K_v (u - hip velocity)",
+        "sample_time_s": result.sample_time_s,
+        "discretisation": "Tustin (bilinear)",
+        **names,
+        **{key: value.tolist() for key, value in mats.items()},
+        "plant": {
+            "joint_names": list(plant.joint_names),
+            "actuated": list(plant.actuated),
+            "held_joint_names": list(plant.held_joint_names),
+            "held_posture_rad": plant.held_posture_rad.tolist(),
+            "motor_time_constant_s": plant.motor_time_constant_s,
+            **{key: np.asarray(value).tolist() for key, value in plant_mats.items()},
+        },
+        "requirements": _requirements_dict(req),
+        **summary,
+    }
+    (tmp / "controller.json").write_text(json.dumps(doc, indent=1))
+
+
+def _report(problem, result, tried, summary) -> str:
+    req, plant = problem.requirements, problem.plant
+    hips = [plant.joint_names[i] for i in plant.actuated]
+    dc, foot, desired = (
+        summary["dc_admittance_rad_per_nm"],
+        np.array(summary["dc_foot_admittance_m_per_nm"]),
+        np.array(summary["desired_dc_foot_admittance_m_per_nm"]),
+    )
+    rows = compliance_rows(req, dc, hips)
+    foot_rows = "\n".join(
+        f"| {axis} | {hip} | {desired[i, j]:.5f} | {foot[i, j]:.5f} | "
+        f"{20 * np.log10(abs(foot[i, j] / desired[i, j])):+.2f} |"
+        for i, axis in enumerate(("y", "z"))
+        for j, hip in enumerate(hips)
+    )
+    attempts = attempts_list(tried)
+    problems = summary["verification_problems"]
+    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
+    ctrb = problem.controllability
+    return f"""# exotraj design (frontal, single stance, Fig. 12)
+
+Verification: {status}.
+
+Posture {np.round(summary["posture_deg"], 3).tolist()} deg
+({", ".join(problem.robot_joint_names)}), balanced on the passive {plant.joint_names[0]}
+(gravity torque {plant.gravity_torque_nm[0]:.2e} N m);
+{", ".join(plant.held_joint_names)} held. Controllable by the hips alone: rank {ctrb.rank} of
+{ctrb.n_states}, Gramian eigenvalues {ctrb.gramian_min_eig:.3g}..{ctrb.gramian_max_eig:.3g}
+over {ctrb.horizon_s:g} s (inputs per unit budget).
+
+{verification_table(result)}
+
+## DC admittance of the hips
+
+| hip | k_o [N m/rad] | beta_o [N m s/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | \
+error [dB] |
+| --- | --- | --- | --- | --- | --- |
+{rows}
+
+## DC admittance of the free foot (C_o -> yz)
+
+| foot | hip torque | desired [m/(N m)] | achieved [m/(N m)] | error [dB] |
+| --- | --- | --- | --- | --- |
+{foot_rows}
+
+## Scalings (from the patient and the device)
+
+hip torque range {np.round(req.patient_torque_nm, 2).tolist()} N m, actuator budget
+{np.round(req.actuator_budget_nm, 1).tolist()} N m (limits minus the posture's gravity torque),
+velocity gain K_v {np.round(req.velocity_gain_nms_rad, 1).tolist()} N m s/rad, torque
+disturbance {np.round(req.torque_disturbance_nm, 2).tolist()} N m, D-scales tau_D
+{req.uncertainty_torque_nm:.2f} N m, tau_G {req.gain_uncertainty_torque_nm:.2f} N m, lambda
+{req.weight_bandwidth_rad_s:g} rad/s, tolerance {req.admittance_tolerance:g}.
+
+## Designs tried
+
+{attempts}
+"""

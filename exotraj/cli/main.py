@@ -1,0 +1,227 @@
+"""The ``exotraj`` command line: thin; every command is a few calls into the stages.
+
+Exit codes: 0 success, 1 the job ran but its result failed (infeasible, a check failed),
+2 invalid input (the message names the file or option, the value and what is allowed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from exotraj._version import __version__
+from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, ExotrajUsageError
+from exotraj.errors import ExotrajError, InfeasiblePlan
+
+__all__ = ["main"]
+
+
+
+def _add_patient_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--height-m", type=float, default=1.75, help="patient height [m]")
+    parser.add_argument("--mass-kg", type=float, default=75.0, help="patient mass [kg]")
+    parser.add_argument("--sex", default="male", choices=("male", "female"),
+                        help="selects the de Leva rows (Winter's table is for both)")
+    parser.add_argument("--table", default="winter", choices=("winter", "deleva"),
+                        help="anthropometric table (never mixed within one model)")
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from exotraj.model import (
+        Exoskeleton,
+        Patient,
+        compare_with_table,
+        read_urdf_patient,
+        write_urdfs,
+    )
+    from exotraj.model.from_urdf import standing_com_height_m
+
+    exo = Exoskeleton()
+    comparison = None
+    if args.from_urdf:
+        source = read_urdf_patient(args.from_urdf)
+        body = source.body
+        comparison = compare_with_table(source, table=args.table)
+        who = (f"{source.source.name}: {source.mass_kg:.2f} kg, stature estimated "
+               f"{source.estimated_height_m:.3f} m")
+    else:
+        patient = Patient(args.height_m, args.mass_kg, sex=args.sex, table=args.table)
+        body = patient.segments()
+        who = f"patient {patient.height_m} m, {patient.mass_kg} kg ({patient.table}, {patient.sex})"
+    paths = write_urdfs(body, exo, args.out)
+    summary = {
+        "patient": who,
+        "patient_mass_kg": body.total_mass_kg,
+        "exoskeleton_mass_kg": exo.total_mass_kg,
+        "standing_com_height_m": standing_com_height_m(body),
+        "urdf": {name: str(path) for name, path in paths.items()},
+    }
+    if comparison is not None:
+        summary["comparison_with_" + comparison.table] = {
+            name: {"urdf": a, "table": b, "difference": a - b} for name, a, b in comparison.rows
+        }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return EXIT_OK
+    print(who)
+    print(f"patient {body.total_mass_kg:.2f} kg + exoskeleton {exo.total_mass_kg:.2f} kg; "
+          f"standing COG height of the patient {summary['standing_com_height_m']:.3f} m")
+    print(f"{'segment':<8}{'length m':>10}{'mass kg':>10}{'COM z m':>10}{'I_yy kg m2':>12}")
+    for seg in (body.foot, body.shank, body.thigh, body.hat):
+        print(f"{seg.name:<8}{seg.length_m:>10.3f}{seg.mass_kg:>10.2f}{seg.com_m[2]:>10.3f}"
+              f"{seg.inertia_kg_m2[1, 1]:>12.4f}")
+    if comparison is not None:
+        print(f"\ncross-check against {comparison.table} at {comparison.height_m:.3f} m, "
+              f"{comparison.mass_kg:.2f} kg:")
+        print(comparison.format())
+    for name, path in paths.items():
+        print(f"wrote {path}  ({name})")
+    return EXIT_OK
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.export.plan_files import plan_summary, write_plan_files
+    from exotraj.model import Exoskeleton
+    from exotraj.plots.plan import plot_plan
+    from exotraj.protocol import find_exercise, load_protocol
+    from exotraj.reference.plan import PlanSettings, patient_for, plan_protocol
+
+    exo = Exoskeleton()
+    if (args.exercise is None) == (args.protocol is None):
+        raise ExotrajUsageError("give exactly one of --exercise NAME or --protocol FILE")
+    path = find_exercise(args.exercise) if args.exercise else args.protocol
+    protocol = load_protocol(path, exo)
+    patient = patient_for(protocol, args.height_m, args.mass_kg)
+    settings = PlanSettings()
+    if args.ankle is not None:
+        if protocol.plane != "frontal":
+            raise ExotrajUsageError(f"--ankle {args.ankle}: the stance ankle option is for the "
+                                    f"frontal exercises, not the {protocol.plane} "
+                                    f"{protocol.name}")
+        settings = PlanSettings(passive_stance_ankle=args.ankle == "passive")
+    controller = None
+    if args.controller is not None:  # validated before the (seconds-long) plan
+        from exotraj.export.plan_controller import read_plan_controller
+
+        controller = read_plan_controller(args.controller, protocol)
+        if controller.note is not None:
+            print(controller.note, file=sys.stderr)
+    out = args.out or Path("out") / protocol.name
+    if not args.json:
+        print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
+              f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
+    plan = plan_protocol(protocol, patient, exo, settings)
+    with atomic_directory(out) as folder:
+        write_plan_files(plan, folder, controller)
+        plot_plan(plan, folder / "plan.png")
+    summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
+    if protocol.plane == "frontal":
+        summary["stance_ankle"] = "passive" if settings.passive_stance_ankle else "actuated"
+    if controller is not None:
+        summary["controller"] = str(out / controller.metadata["folder"])
+    if args.json:
+        print(json.dumps(summary))
+        return EXIT_OK
+    print(f"{protocol.name}: {summary['n_samples']} samples at {protocol.rate_hz:g} Hz; "
+          f"ZMP {summary['zmp_min_m']:+.3f}..{summary['zmp_max_m']:+.3f} m in the support "
+          f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m along "
+          f"{summary['zmp_axis']} (margin "
+          f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
+    for note in plan.notes:
+        print(f"note: {note}")
+    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
+          "model.urdf, plan.png" + (", controller/" if controller else "") + ")")
+    return EXIT_OK
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from exotraj.protocol import list_exercises
+
+    rows = list_exercises()
+    width = max(len(name) for name, _ in rows)
+    for name, description in rows:
+        print(f"{name:<{width}}  {description}")
+    return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from exotraj.protocol import validate_protocol_file
+
+    problems = validate_protocol_file(args.file)
+    if problems:
+        for line in problems:
+            print(line, file=sys.stderr)
+        return EXIT_INVALID
+    print(f"{args.file}: valid")
+    return EXIT_OK
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="exotraj", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"exotraj {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    urdf = sub.add_parser("urdf", help="write the patient + exoskeleton URDFs")
+    _add_patient_options(urdf)
+    urdf.add_argument("--from-urdf", type=Path, default=None,
+                      help="read the segments from a full-body URDF instead of a table")
+    urdf.add_argument("--out", type=Path, default=Path("out/urdf"), help="output folder")
+    urdf.add_argument("--json", action="store_true", help="print one JSON object")
+    urdf.set_defaults(run=_cmd_urdf)
+
+    plan = sub.add_parser("plan", help="plan the references of one exercise")
+    plan.add_argument("--exercise", help="a shipped exercise (see `exotraj list`)")
+    plan.add_argument("--protocol", type=Path, help="a protocol TOML file")
+    plan.add_argument("--height-m", type=float, default=None,
+                      help="patient height [m] (default: the protocol's, else 1.75)")
+    plan.add_argument("--mass-kg", type=float, default=None,
+                      help="patient mass [kg] (default: the protocol's, else 75)")
+    plan.add_argument("--out", type=Path, default=None, help="output folder (out/NAME)")
+    plan.add_argument("--ankle", choices=("actuated", "passive"), default=None,
+                      help="frontal exercises: plan single stance for a passive stance ankle "
+                      "roll (no torque there, [0074]; the default) or an actuated one")
+    plan.add_argument("--controller", type=Path, default=None,
+                      help="a folder of `exotraj design` (sagittal, posture schedule or "
+                      "--plane frontal) to validate for this exercise and copy into the plan "
+                      "folder as controller/, recorded in metadata.json")
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+    plan.set_defaults(run=_cmd_plan)
+
+    listing = sub.add_parser("list", help="list the shipped exercises")
+    listing.set_defaults(run=_cmd_list)
+
+    validate = sub.add_parser("validate", help="check a protocol file without planning")
+    validate.add_argument("file", type=Path)
+    validate.set_defaults(run=_cmd_validate)
+
+    # The stages' own commands, each defined next to its stage.
+    from exotraj.cli.design import add_design_parser
+
+    add_design_parser(sub)
+    from exotraj.cli.check import add_check_parser
+    from exotraj.cli.simulate import add_simulate_parser
+
+    add_simulate_parser(sub)
+    add_check_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args))
+    except InfeasiblePlan as err:
+        print(f"exotraj {args.command}: infeasible: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    except ExotrajError as err:
+        print(f"exotraj {args.command}: error: {err}", file=sys.stderr)
+        return EXIT_INVALID
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

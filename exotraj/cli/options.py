@@ -1,0 +1,180 @@
+"""What ``exotraj simulate`` and ``exotraj check`` share: their exit codes, their input error,
+the options both take, and resolving ``--scenario`` / ``--exercise``.
+
+Exit codes (``fn(args) -> int`` of each command): ``EXIT_OK`` (0) equilibrium kept and every
+check passed, ``EXIT_FAILED`` (1) equilibrium lost or a check failed (the files are still
+written, to look at), ``EXIT_INVALID`` (2) invalid input. Invalid input raises an
+``ExotrajError`` (``SimulationInputError`` for a bad option; the CLI prints it and exits 2),
+never an ``assert``.
+
+``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
+either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
+``--json``, ``--ankle`` and ``--controller`` (resolved by ``controller_options``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from exotraj.errors import SimulationInputError
+from exotraj.model import Exoskeleton, Patient
+from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
+from exotraj.simulation.sagittal.scenarios import SCENARIOS
+
+__all__ = [
+    "EXIT_FAILED",
+    "EXIT_INVALID",
+    "EXIT_OK",
+    "SimulationInputError",
+    "add_common_arguments",
+    "list_scenarios_of",
+    "load_exercise_for",
+    "resolve_patient",
+    "resolve_scenario",
+    "sagittal_exercises",
+]
+
+from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK  # noqa: E402  (re-exported)
+
+#: The ``--ankle`` help; ``{default}`` becomes ``frontal_scenarios.DEFAULT_ANKLE`` when printed.
+_ANKLE_HELP = (
+    "frontal exercises: the stance ankle roll in single stance, passive ([0074]: only the hips "
+    "act, on the plan that needs no ankle torque) or actuated (its motor in the loop, on the "
+    "plan that leans on it) (default: {default})"
+)
+
+
+def _frontal_scenarios() -> tuple[str, ...]:
+    from exotraj.simulation.frontal.scenarios import SCENARIOS as FRONTAL_SCENARIOS
+
+    return FRONTAL_SCENARIOS
+
+
+def _all_scenarios() -> list[str]:
+    return list(SCENARIOS) + [s for s in _frontal_scenarios() if s not in SCENARIOS]
+
+
+def resolve_scenario(name: str) -> str:
+    """``name`` if it is a scenario (of either plane), else SimulationInputError with a
+    did-you-mean."""
+    known = _all_scenarios()
+    if name in known:
+        return name
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+    hint = f' (did you mean "{close[0]}"?)' if close else ""
+    raise SimulationInputError(
+        f'--scenario "{name}" is unknown{hint}; sagittal scenarios: {", ".join(SCENARIOS)}; '
+        f'frontal scenarios: {", ".join(_frontal_scenarios())}'
+    )
+
+
+def list_scenarios_of(plane: str) -> tuple[str, ...]:
+    """The scenarios of the exercises of ``plane`` (``"sagittal"`` or ``"frontal"``)."""
+    return _frontal_scenarios() if plane == "frontal" else tuple(SCENARIOS)
+
+
+def load_exercise_for(name: str, scenario: str, exoskeleton: Exoskeleton) -> Protocol:
+    """The shipped exercise ``name``, checked to have ``scenario`` in its plane."""
+    protocol = load_protocol(find_exercise(name), exoskeleton)
+    allowed = list_scenarios_of(protocol.plane)
+    if scenario not in allowed:
+        raise SimulationInputError(
+            f'--scenario "{scenario}" is not a scenario of the {protocol.plane} exercise '
+            f'"{name}"; its scenarios: {", ".join(allowed)}'
+        )
+    return protocol
+
+
+#: The frontal scenarios for ``--help`` without importing the frontal simulator (a test holds
+#: it equal to ``frontal_scenarios.SCENARIOS``).
+FRONTAL_HELP = "weight_shift, step_machine: nominal, foot_move_push, lift_push, erroneous_patient"
+
+
+def sagittal_exercises(exoskeleton: Exoskeleton) -> list[str]:
+    """The names of the shipped sagittal exercises, sorted."""
+    return [
+        name
+        for name, _ in list_exercises()
+        if load_protocol(find_exercise(name), exoskeleton).plane == "sagittal"
+    ]
+
+
+def resolve_patient(protocol: Protocol, args: argparse.Namespace) -> Patient:
+    """The patient of ``--height-m`` / ``--mass-kg`` (default: the protocol's, else 1.75 m /
+    75 kg)."""
+    from exotraj.reference.plan import patient_for
+
+    return patient_for(protocol, args.height_m, args.mass_kg)
+
+
+class _AnkleAction(argparse.Action):
+    """``--ankle``: stores the choice like ``store``; its help is a template whose
+    ``{default}`` is filled with ``frontal_scenarios.DEFAULT_ANKLE`` only when the help is
+    formatted, so building the parser (as every ``exotraj`` command does) does not import the
+    frontal scenarios."""
+
+    @property
+    def help(self) -> str | None:
+        if self._help_template is None:
+            return None
+        from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE
+
+        return self._help_template.format(default=DEFAULT_ANKLE)
+
+    @help.setter
+    def help(self, template: str | None) -> None:
+        self._help_template = template
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[Any] | None,
+        option_string: str | None = None,
+    ) -> None:
+        setattr(namespace, self.dest, values)
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of both ``simulate`` and ``check`` (module docstring) to ``parser``."""
+    parser.add_argument(
+        "--scenario",
+        default="nominal",
+        help=f"sagittal exercises: one of {', '.join(SCENARIOS)}; frontal ({FRONTAL_HELP}) "
+        "(default nominal)",
+    )
+    parser.add_argument(
+        "--no-inhibitor", action="store_true", help="run without the inhibitor of [0117]"
+    )
+    parser.add_argument(
+        "--height-m",
+        type=float,
+        default=None,
+        help="patient height [m] (default: the protocol's, else 1.75)",
+    )
+    parser.add_argument(
+        "--mass-kg",
+        type=float,
+        default=None,
+        help="patient mass [kg] (default: the protocol's, else 75)",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--ankle",
+        action=_AnkleAction,
+        choices=("actuated", "passive"),
+        default=None,
+        help=_ANKLE_HELP,
+    )
+    parser.add_argument(
+        "--controller",
+        type=Path,
+        default=None,
+        help="primary law: the folder (or controller.npz/.json) written by `exotraj design` "
+        "(default: the built-in admittance law; a frontal design, `--plane frontal`, runs the "
+        "frontal exercises' single stance)",
+    )

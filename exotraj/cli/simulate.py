@@ -1,0 +1,271 @@
+"""The ``exotraj simulate`` command: one exercise + scenario in closed loop (sagittal or
+frontal).
+
+``add_simulate_parser(subparsers)`` adds it to an ``argparse`` sub-parser set with
+``run=run_simulate``; ``run_simulate(args)`` returns the exit code of ``command_arguments``
+(0 equilibrium kept and every check passed, 1 equilibrium lost or a check failed, the files
+still written, 2 invalid input). It writes simulation.csv/.npz, metadata.json and
+simulation.png atomically into ``--out`` (``out/<exercise>_<scenario>``) and prints a summary
+with the three checks of ``exotraj.checks`` (or one JSON object with ``--json``).
+
+Besides the options of both commands (``command_arguments``; ``--controller`` and ``--ankle``
+in ``controller_options``): ``--exercise``, ``--references`` (sagittal), ``--no-posture-control``
+(sagittal), ``--seed``, ``--push-nm`` / ``--push-time-s`` / ``--push-joint`` (the push
+scenarios) and ``--out``. ``simulate_and_check`` is the sagittal run both commands share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from exotraj.checks.run import check_frontal, simulate_and_check
+from exotraj.cli.controller_options import (
+    describe_designed_controller,
+    load_controller,
+    load_frontal_design,
+    note_compliance,
+    reject_ankle,
+    resolve_ankle,
+)
+from exotraj.cli.options import (
+    EXIT_FAILED,
+    EXIT_OK,
+    SimulationInputError,
+    add_common_arguments,
+    load_exercise_for,
+    resolve_patient,
+    resolve_scenario,
+)
+from exotraj.model import Exoskeleton, Patient
+from exotraj.protocol import Protocol
+from exotraj.simulation.sagittal.references import REFERENCE_KINDS
+from exotraj.simulation.sagittal.scenarios import ScenarioOptions
+from exotraj.simulation.sagittal.simulator import (
+    INHIBITED_STIFFNESS_FACTOR,
+    SimulationSettings,
+)
+
+__all__ = [
+    "add_simulate_parser",
+    "run_simulate",
+]
+
+
+def _options(args: argparse.Namespace) -> ScenarioOptions:
+    return ScenarioOptions(
+        push_nm=getattr(args, "push_nm", None),
+        push_time_s=getattr(args, "push_time_s", None),
+        push_joint=getattr(args, "push_joint", "ankle_pitch"),
+        intention=getattr(args, "intention", "follow"),
+    )
+
+
+def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
+    return {
+        "primary": "default admittance law (exotraj.control.design_admittance_controller): "
+        "EMG admittance + EMG cancellation + MIMO PD + inverse-dynamics feedforward",
+        "admittance_design": dataclasses.asdict(settings.admittance),
+        "postural_loop": dataclasses.asdict(settings.posture) if settings.posture_control else None,
+        "estimator": {
+            "jerk_psd": settings.estimator.jerk_psd,
+            "com_noise_m": settings.estimator.com_noise_m,
+            "zmp_noise_m": settings.estimator.zmp_noise_m,
+        },
+        "inhibitor": (
+            dataclasses.asdict(settings.inhibition)
+            | {"stiffness_factor": INHIBITED_STIFFNESS_FACTOR}
+        )
+        if settings.inhibitor
+        else None,
+        "sensor_noise": {
+            "angle_rad": settings.angle_noise_rad,
+            "velocity_rad_s": settings.velocity_noise_rad_s,
+            "zmp_m": settings.zmp_noise_m,
+        },
+    }
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """``exotraj simulate`` (module docstring)."""
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.export.simulation_files import write_simulation_files
+    from exotraj.plots.sagittal.simulation import plot_simulation
+
+    exo = Exoskeleton()
+    scenario = resolve_scenario(args.scenario)
+    protocol = load_exercise_for(args.exercise, scenario, exo)
+    patient = resolve_patient(protocol, args)
+    if protocol.plane != "frontal":
+        reject_ankle(args, [protocol.name])
+    if protocol.plane == "frontal":
+        designed = load_frontal_design(args, [protocol.name])
+        return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
+    load_frontal_design(args, [], [protocol.name])
+    loaded = load_controller(args)
+    if loaded is not None:
+        note_compliance(loaded.design, protocol)
+    settings = SimulationSettings(
+        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
+    )
+    out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    if not args.json:
+        print(
+            f"simulating {protocol.name} / {scenario} for {patient.height_m:g} m / "
+            f"{patient.mass_kg:g} kg ...",
+            file=sys.stderr,
+        )
+    _, result, report, timings = simulate_and_check(
+        protocol,
+        patient,
+        scenario,
+        args.references,
+        settings,
+        _options(args),
+        exo,
+        None if loaded is None else loaded.runner,
+        None if loaded is None else loaded.inhibited,
+    )
+    t0 = time.perf_counter()
+    metadata: dict[str, object] = {
+        "exercise": protocol.name,
+        "scenario": scenario,
+        "seed": args.seed,
+        "options": {
+            "references": result.references,
+            "posture_control": settings.posture_control,
+            "inhibitor": settings.inhibitor,
+        }
+        | dataclasses.asdict(_options(args)),
+        "patient": {
+            "height_m": patient.height_m,
+            "mass_kg": patient.mass_kg,
+            "sex": patient.sex,
+            "table": patient.table,
+        },
+        "controller": _controller_metadata(settings)
+        | ({} if loaded is None
+           else describe_designed_controller(
+               loaded.design, protocol, loaded.inhibited is not None)),
+        "checks": report.to_json()["checks"],
+        "timings_s": timings,
+    }
+    with atomic_directory(out) as folder:
+        write_simulation_files(result, folder, metadata)
+        plot_simulation(result, folder / "simulation.png")
+    timings["write_s"] = time.perf_counter() - t0
+    summary = report.to_json() | {"out": str(out), "timings_s": timings}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        kept = (
+            "kept"
+            if result.equilibrium_kept
+            else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s"
+        )
+        print(
+            f"{protocol.name} / {scenario} ({result.references} references): equilibrium "
+            f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
+            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP tracking "
+            f"{result.zmp_rms_tracking_error_m * 1000:.1f} mm; "
+            f"{result.real_time_factor:.1f}x real time"
+        )
+        for check in report.checks:
+            print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+    return EXIT_OK if report.passed else EXIT_FAILED
+
+
+def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
+                          scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
+    """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.export.simulation_files import write_frontal_simulation_files
+    from exotraj.plots.frontal.simulation import plot_frontal
+
+    if args.no_posture_control or args.references not in (None, "planned"):
+        raise SimulationInputError(
+            "--no-posture-control and --references keyframe are sagittal options: in the "
+            "frontal plane postural control is the dynamics' own stability ([0076])")
+    out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    if not args.json:
+        print(f"simulating {protocol.name} / {scenario} (frontal) for {patient.height_m:g} m / "
+              f"{patient.mass_kg:g} kg ...", file=sys.stderr)
+    ankle = "passive" if designed is not None else resolve_ankle(args)
+    result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
+                                   exoskeleton=exo, seed=args.seed, ankle=ankle,
+                                   designed=designed)
+    metadata: dict[str, object] = {
+        "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
+        "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,
+                    "ankle": ankle},
+        "patient": {"height_m": patient.height_m, "mass_kg": patient.mass_kg,
+                    "sex": patient.sex, "table": patient.table},
+        "controller": "frontal: closed-chain inverse dynamics in double stance, gain-scheduled "
+                      "LQR in single stance (exotraj.control.frontal.controller; stance ankle "
+                      f"{ankle} in single stance)" + ("" if designed is None else
+                      f"; single stance: the frontal H-infinity design from "
+                      f"{designed.design.source} (exotraj.control.frontal.designed)"),
+        "checks": report.to_json()["checks"],
+    }
+    with atomic_directory(out) as folder:
+        write_frontal_simulation_files(result, folder, metadata)
+        plot_frontal(result, folder / "simulation.png")
+    summary = report.to_json() | {"out": str(out)}
+    if args.json:
+        print(json.dumps(summary, default=str))
+    else:
+        kept = ("kept" if result.equilibrium_kept
+                else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")
+        print(f"{protocol.name} / {scenario}: equilibrium {kept}; ZMP y "
+              f"{result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m; switches at "
+              f"{', '.join(f'{t:.3f}' for t in result.switch_times_s)} s")
+        for check in report.checks:
+            print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+    return EXIT_OK if report.passed else EXIT_FAILED
+
+
+def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``simulate`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    parser = subparsers.add_parser("simulate", help="simulate one exercise in closed loop")
+    parser.add_argument("--exercise", required=True, help="a shipped exercise (see `exotraj list`)")
+    add_common_arguments(parser)
+    parser.add_argument(
+        "--references",
+        choices=REFERENCE_KINDS,
+        default=None,
+        help="joint references the primary loop follows (default planned; "
+        "keyframe for chair_posture and wrong_references)",
+    )
+    parser.add_argument(
+        "--no-posture-control",
+        action="store_true",
+        help="run without the postural-equilibrium loop",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of every noise generator")
+    parser.add_argument(
+        "--push-nm",
+        type=float,
+        default=None,
+        help="bell amplitude of the push / ankle_push scenarios [N m]",
+    )
+    parser.add_argument(
+        "--push-time-s",
+        type=float,
+        default=None,
+        help="start of that bell [s] (default: 0.3 s into the first motion)",
+    )
+    parser.add_argument(
+        "--push-joint", default="ankle_pitch", help="joint of the push scenario's external torque"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
+    )
+    parser.set_defaults(run=run_simulate)
+    return parser

@@ -1,0 +1,1 @@
+"""Sagittal design: responses, stiffness families and posture schedules."""

@@ -1,0 +1,1 @@
+"""The switched frontal dynamics (contacts, impact, constraint) and the single-stance plant."""

@@ -1,0 +1,1 @@
+"""Frontal closed loop: constrained double stance and single stance on the step machine."""
