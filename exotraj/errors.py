@@ -11,8 +11,11 @@ __all__ = [
     "ExotrajError",
     "InfeasiblePlan",
     "ModelError",
+    "OutputFolderError",
+    "OutputInUse",
     "PatientError",
     "ProtocolError",
+    "Terminated",
 ]
 
 
@@ -60,3 +63,45 @@ class EquilibriumLost(ExotrajError):
         super().__init__(
             f"equilibrium lost {direction} at t = {time_s:.3f} s (ZMP = {zmp_m:+.4f} m)"
         )
+
+
+class OutputFolderError(ExotrajError):
+    """An output folder (``--out``) cannot be written, found before anything is computed.
+
+    ``path`` is the folder as exotraj resolved it, ``reason`` what is wrong with it and ``hint``
+    what the user can do; the message is the one line ``path: reason; hint``. The command line
+    maps it to exit code 2 (a usage error: nothing was written, nothing was computed).
+    """
+
+    def __init__(self, path: str, reason: str, hint: str) -> None:
+        self.path = path
+        self.reason = reason
+        self.hint = hint
+        super().__init__(f"{path}: {reason}; {hint}")
+
+
+class OutputInUse(OutputFolderError):
+    """Another exotraj process holds the lock of the same output folder."""
+
+    def __init__(self, path: str, pid: int | None, lock_path: str) -> None:
+        self.pid = pid
+        self.lock_path = lock_path
+        holder = f"process {pid}" if pid is not None else "another process"
+        super().__init__(
+            path,
+            f"in use by {holder} (lock {lock_path})",
+            "wait for that run to finish or choose another --out",
+        )
+
+
+class Terminated(BaseException):
+    """A termination signal (SIGTERM, SIGHUP) turned into an exception while exotraj writes.
+
+    Like ``KeyboardInterrupt`` it is a ``BaseException``, so ``except Exception`` does not
+    swallow it and every ``finally`` on the way out runs (this is how temporaries are removed).
+    ``signum`` is the signal's number; the command line exits with ``128 + signum``.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(f"terminated by signal {signum}")
