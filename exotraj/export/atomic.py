@@ -3,6 +3,10 @@
 ``with atomic_directory(out) as tmp:`` writes into a hidden sibling folder; only when the block
 finishes without an exception does it replace ``out`` (an earlier result is moved aside first
 and deleted after the swap). A failure leaves ``out`` exactly as it was and no partial files.
+
+Deprecated: it replaces whatever ``out`` is (a user's folder, the current directory). New code
+uses ``exotraj.export.output_folder`` (``prepare_output`` before computing, then
+``target.write()``), which replaces only exotraj's own unmodified outputs; callers move to it.
 """
 
 from __future__ import annotations

@@ -100,48 +100,48 @@ def earlier(tmp_path: Path) -> Path:
     return out
 
 
+EDITS = {  # kind -> (file written into the target, its bytes)
+    "user_file": ("notes.txt", b"the user's notes"),
+    "modified": ("old.txt", b"edited"),
+    "added": ("sub/extra.txt", b"the user's"),
+    "nan_marker": (MARKER, b'{"exotraj_output": NaN}'),
+}
+PATHS = {"root": "/", "empty": "", "mount": "/proc", "parent_file": "user.txt/out",
+         "unwritable": "/sys/exotraj-test-out"}  # fmt: skip
+
+
 def _setup(kind: str, tmp: Path, mp: pytest.MonkeyPatch) -> str:
     """Build the situation ``kind`` under ``tmp`` and return the ``--out`` to refuse."""
     (tmp / "user.txt").write_text("the user's")
     (tmp / "a" / "b").mkdir(parents=True)
     mp.chdir(tmp)
     out = tmp / "out"
-    if kind in ("modified", "added", "added_dir", "nan_marker"):
+    if kind == "user_file":
+        out.mkdir()
+    elif kind in EDITS or kind == "added_dir":
         write_output(out, EARLIER)
-    match kind:
-        case "user_file":
-            out.mkdir()
-            (out / "notes.txt").write_text("the user's notes")
-        case "file":
-            out.write_text("not a folder")
-        case "dot" | "cwd":
-            mp.chdir(tmp / "a")
-            return "." if kind == "dot" else str(tmp / "a")
-        case "cwd_ancestor" | "dotdot":
-            mp.chdir(tmp / "a" / "b")
-            return ".." if kind == "dotdot" else str(tmp / "a")
-        case "root" | "empty" | "mount" | "unwritable":
-            return {"root": "/", "empty": "", "mount": "/proc"}.get(kind, "/sys/exotraj-test-out")
-        case "symlink_dir":
-            out.symlink_to(tmp / "a")
-        case "symlink_dangling":
-            out.symlink_to(tmp / "nowhere")
-        case "parent_file":
-            return "user.txt/out"
-        case "home":
-            mp.setenv("HOME", str(tmp / "a" / "b"))
-            return str(tmp / "a" / "b")
-        case "modified":
-            (out / "old.txt").write_bytes(b"edited")
-        case "added":
-            (out / "sub" / "extra.txt").write_bytes(b"mine")
-        case "added_dir":
-            (out / "mine").mkdir()
-        case "nan_marker":
-            (out / MARKER).write_text('{"exotraj_output": NaN}')
-    return "out"
+    if kind in EDITS:
+        relative, data = EDITS[kind]
+        (out / relative).write_bytes(data)
+    elif kind == "added_dir":
+        (out / "mine").mkdir()
+    elif kind == "file":
+        out.write_text("not a folder")
+    elif kind.startswith("symlink"):
+        out.symlink_to(tmp / ("a" if kind == "symlink_dir" else "nowhere"))
+    elif kind in ("dot", "cwd", "dotdot", "cwd_ancestor"):
+        inside = kind in ("dot", "cwd")
+        mp.chdir(tmp / "a" if inside else tmp / "a" / "b")
+        return str(tmp / "a") if kind.startswith("cwd") else ("." if inside else "..")
+    elif kind == "no_access":  # what a non-root user sees in a folder of mode 0o555
+        mp.setattr(os, "access", lambda *args, **kwargs: False)
+    elif kind == "home":
+        mp.setenv("HOME", str(tmp / "a" / "b"))
+        return str(tmp / "a" / "b")
+    return PATHS.get(kind, "out")
 
 
+HAVE_PROC_AND_SYS = os.path.ismount("/proc") and os.path.isdir("/sys")
 REFUSALS = [
     ("user_file", r"out: is not an exotraj output: notes.txt was not written by exotraj"),
     ("file", r"out: is a regular file, not a folder"),
@@ -155,6 +155,7 @@ REFUSALS = [
     ("symlink_dangling", r"is a symbolic link"),
     ("parent_file", r"its parent .*user.txt is not a folder"),
     ("unwritable", r"^/sys/exotraj-test-out: its parent /sys is not writable"),
+    ("no_access", r"out: its parent .* is not writable \(permission denied\)"),
     ("no_space", r"MB are free on .*exotraj needs"),
     ("home", r"is your home directory"),
     ("mount", r"^/proc: is a mount point"),
@@ -168,6 +169,8 @@ REFUSALS = [
 @pytest.mark.parametrize(("kind", "message"), REFUSALS, ids=[k for k, _ in REFUSALS])
 def test_refused_before_anything_and_nothing_changes(kind, message, tmp_path, monkeypatch) -> None:
     """Each refusal is one line naming the path, what is wrong and what to do; no byte changes."""
+    if kind in ("unwritable", "mount") and not HAVE_PROC_AND_SYS:
+        pytest.skip("needs Linux's /proc and /sys")
     out = _setup(kind, tmp_path, monkeypatch)
     before = snapshot(tmp_path)
     min_free_bytes = 2**62 if kind == "no_space" else 0
@@ -250,32 +253,31 @@ def _raise(error: BaseException) -> None:
     raise error
 
 
+def _full_disk(*args: object) -> None:
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
 FAILURES: list[tuple[str, type[BaseException], Callable[[Path], None]]] = [
     ("exception", ValueError, lambda tmp: _raise(ValueError("bad"))),
     ("ctrl_c", KeyboardInterrupt, lambda tmp: _raise(KeyboardInterrupt())),
     ("enospc_in_command", OSError, lambda tmp: _raise(OSError(errno.ENOSPC, "disk full", tmp))),
+    ("enospc_in_marker", OSError, lambda tmp: None),
 ]
 
 
 @pytest.mark.parametrize(("name", "error", "fail"), FAILURES, ids=[f[0] for f in FAILURES])
-def test_failure_inside_keeps_the_earlier_output(name, error, fail, earlier, tmp_path) -> None:
+def test_failure_keeps_the_earlier_output(
+    name, error, fail, earlier, tmp_path, monkeypatch
+) -> None:
+    """An exception, Ctrl-C or a full disk (in the command or in exotraj's own marker write)."""
+    if name == "enospc_in_marker":
+        monkeypatch.setattr(of, "write_manifest", _full_disk)
     before = snapshot(tmp_path)
-    with pytest.raises(error):
+    with pytest.raises(error) as caught:
         with output_folder(earlier, command="plan") as tmp:
             (tmp / "half.txt").write_bytes(b"half")
             fail(tmp)
-    assert snapshot(tmp_path) == before and leftovers(tmp_path) == []
-
-
-def test_enospc_writing_the_marker_keeps_the_earlier_output(earlier, tmp_path, monkeypatch) -> None:
-    def full_disk(*args: object) -> None:
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr(of, "write_manifest", full_disk)
-    before = snapshot(tmp_path)
-    with pytest.raises(OSError) as caught:
-        write_output(earlier, {"new.txt": b"new"})
-    assert caught.value.errno == errno.ENOSPC
+    assert name.startswith("enospc") is (getattr(caught.value, "errno", 0) == errno.ENOSPC)
     assert snapshot(tmp_path) == before and leftovers(tmp_path) == []
 
 
@@ -340,7 +342,7 @@ def test_second_run_gets_output_in_use(earlier, tmp_path) -> None:
     with prepare_output(earlier, command="plan"):
         with pytest.raises(OutputInUse, match=rf"in use by process {os.getpid()}") as caught:
             prepare_output(earlier, command="plan")
-        assert caught.value.pid == os.getpid()
+        assert caught.value.pid == os.getpid() and isinstance(caught.value, OutputFolderError)
     before = snapshot(tmp_path)
     child = start_child(earlier, "compute")
     try:
@@ -395,7 +397,7 @@ def test_temporary_of_a_killed_run_is_removed_by_the_next_run(earlier, tmp_path)
     assert snapshot(tmp_path) == before and leftovers(tmp_path) == []
 
 
-def test_growing_folder_adds_files_and_keeps_the_marker_current(tmp_path) -> None:
+def test_growing_folder_adds_files_and_keeps_the_marker_current(tmp_path, monkeypatch) -> None:
     source = tmp_path / "summary.csv"
     source.write_bytes(b"a,b\n")
     with open_growing_folder(tmp_path / "cohort", command="cohort") as folder:
@@ -412,10 +414,17 @@ def test_growing_folder_adds_files_and_keeps_the_marker_current(tmp_path) -> Non
         folder.add_file("p01/plan.json", b'{"v": 2}')
         folder.add_file("p02/plan.json", b"{}")
         (folder.path / "notes.txt").write_text("the user's")
-        with pytest.raises(OutputFolderError, match="marker changed|not written by exotraj"):
+        with pytest.raises(OutputFolderError, match="notes.txt: was not written by exotraj"):
             folder.add_file("notes.txt", b"overwrite")
+        with monkeypatch.context() as full:
+            full.setattr(of, "write_manifest", _full_disk)
+            with pytest.raises(OSError, match="No space left"):
+                folder.add_file("p03/plan.json", b"{}")
+        assert "p03/plan.json" not in folder.files and not (folder.path / "p03").exists()
     expected = {"p01/plan.json": b'{"v": 2}', "p02/plan.json": b"{}", "summary.csv": b"a,b\n"}
     assert read_tree(tmp_path / "cohort") == {**expected, "notes.txt": b"the user's"}
+    (tmp_path / "cohort" / "notes.txt").unlink()
+    assert_valid_output(tmp_path / "cohort", expected)
     assert leftovers(tmp_path) == []
 
 
@@ -437,9 +446,3 @@ def test_is_exotraj_output(earlier, tmp_path) -> None:
     assert not is_exotraj_output(tmp_path) and not is_exotraj_output(tmp_path / "user.txt")
     (earlier / "sub" / "deep.txt").write_bytes(b"changed")
     assert not is_exotraj_output(earlier)
-
-
-def test_output_in_use_is_an_output_folder_error() -> None:
-    error = OutputInUse("/data/out", 1234, "/data/.out.exotraj-lock")
-    assert isinstance(error, OutputFolderError) and error.pid == 1234
-    assert str(error).startswith("/data/out: in use by process 1234 (lock /data/.out.exotraj-lock)")
