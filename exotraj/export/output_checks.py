@@ -1,13 +1,14 @@
 """The checks an output folder passes before exotraj computes anything (see ``output_folder``).
 
 Each check raises ``OutputFolderError`` with one line: the path, what is wrong, what to do.
-They are cheap (no hashing except of an existing earlier output) and change nothing on disk,
-except ``make_parents`` which creates the missing parents it is asked to (and ``remove_created``
-which takes them away again).
+They are cheap (no hashing except of an existing earlier output) and change nothing on disk
+(the write probe is an unnamed temporary file), except ``make_parents`` which creates the
+missing parents it is asked to and ``remove_created`` which takes them away again.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
 import stat
@@ -43,9 +44,12 @@ def resolve_target(raw: str | os.PathLike[str]) -> Path:
     if not isinstance(text, str) or text.strip() == "":
         raise _refuse(repr(text), "is an empty path", "give the folder to write, e.g. --out plan")
     given = Path(text)
-    if given.name in ("", ".", ".."):
-        return given.resolve()
-    target = given.parent.resolve() / given.name
+    try:
+        if given.name in ("", ".", ".."):
+            return given.resolve()
+        target = given.parent.resolve() / given.name
+    except (OSError, RuntimeError) as err:  # RuntimeError: a loop of symbolic links
+        raise _refuse(text, f"cannot be resolved ({err})", "give a plain folder path") from err
     if len(os.fsencode(target.name)) > _MAX_NAME_BYTES:
         raise _refuse(
             target, f"has a name longer than {_MAX_NAME_BYTES} bytes", "use a shorter name"
@@ -138,9 +142,19 @@ def check_parent(target: Path, min_free_bytes: int) -> list[Path]:
 
 
 def _probe_writable(folder: Path) -> str | None:
-    """Why ``folder`` is not writable, or ``None``; tried for real (root passes ``os.access``)."""
+    """Why ``folder`` is not writable, or ``None``; tried for real (root passes ``os.access``).
+
+    The probe is an unnamed ``O_TMPFILE`` (it cannot outlive the process); on file systems
+    without it, a hidden folder created and removed at once.
+    """
     if not os.access(folder, os.W_OK | os.X_OK):
         return "permission denied"
+    try:
+        os.close(os.open(folder, os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, 0o600))
+        return None
+    except OSError as err:
+        if err.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL):
+            return err.strerror or type(err).__name__
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".exotraj-probe-", dir=folder))
     except OSError as err:
