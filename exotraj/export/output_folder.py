@@ -11,10 +11,11 @@ A command calls ``prepare_output`` first, before it computes anything: that is w
             write_plan_files(result, tmp)         # the marker is added, then an atomic swap
 
 The rules: a new folder is written into a hidden temporary sibling and renamed into place. An
-existing folder is replaced only if it is exotraj's own, unmodified output (see
-``output_manifest``) or empty, and never by delete-then-write (``output_guard``). Refused
-outright: ``""``, ``/``, the current directory and its ancestors, the home directory, a mount
-point, a symbolic link, a file, a parent that is a file or not writable, too little free space.
+existing folder is replaced only if it is exotraj's own, unmodified output (its marker, see
+``output_manifest``) or empty, and never by delete-then-write (the swap, lock, signals and
+temporaries live in ``output_guard``). Refused outright (``output_checks``): ``""``, ``/``,
+the current directory and its ancestors, the home directory, a mount point, a symbolic link, a
+file, a parent that is a file or not writable, too little free space.
 Nothing exotraj creates (temporary, lock file, missing parents) survives success, failure,
 Ctrl-C or SIGTERM, and nothing it did not create is ever removed.
 
