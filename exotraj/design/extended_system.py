@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.arrays import read_only
-from exotraj.design.requirements import DesignRequirements
+from exotraj.design.requirements import DesignRequirements, Requirements
 from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
 
@@ -76,7 +76,7 @@ class ExtendedSystem:
 
     form: str
     plant: JointSpacePlant
-    requirements: DesignRequirements
+    requirements: Requirements
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray

@@ -25,6 +25,7 @@ for 60 frequencies, against 30 ms this way).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -35,6 +36,7 @@ from exotraj.design.structured import CopyStructure, augmented_plant
 from exotraj.design.verify import (
     SAMPLE_TIME_S,
     SWEEP_POINTS_PER_DECADE,
+    StateSpace,
     close_loop,
     frequency_response,
 )
@@ -64,7 +66,9 @@ DISCRETE_BAND = (0.01, 0.999)
 PEAKS_PER_ROUND = 6
 
 
-def bound_functions(n_z: int, n_w: int, n_u: int, n_m: int) -> tuple[ca.Function, ...]:
+def bound_functions(
+    n_z: int, n_w: int, n_u: int, n_m: int
+) -> tuple[ca.Function, ca.Function]:
     """(bound, gradient) of log sigma_max^2 (Schatten-p) at one frequency, of the gain k
     (column-major n_u x n_m) and of the Re/Im parts of P11, P12, P21, P22 there."""
     kv = ca.SX.sym("k", n_u * n_m)
@@ -138,9 +142,7 @@ def split_blocks(resp: np.ndarray, n_z: int, n_w: int) -> list[np.ndarray]:
     return [resp[:, :n_z, :n_w], resp[:, :n_z, n_w:], resp[:, n_z:, :n_w], resp[:, n_z:, n_w:]]
 
 
-def discrete_loop(
-    system: ExtendedSystem, controller: tuple[np.ndarray, ...]
-) -> tuple[np.ndarray, ...]:
+def discrete_loop(system: ExtendedSystem, controller: tuple[np.ndarray, ...]) -> StateSpace:
     """The 1 kHz closed loop as ``verify_design`` builds it: ZOH plant, Tustin controller."""
     dt = SAMPLE_TIME_S
     a_kd, b_kd, c_kd, d_kd, _ = signal.cont2discrete(controller, dt, "bilinear")
@@ -163,7 +165,7 @@ def discrete_loop(
 
 
 def sweep_peaks(
-    loop: tuple[np.ndarray, ...], dt: float | None, n_peaks: int = PEAKS_PER_ROUND
+    loop: StateSpace, dt: float | None, n_peaks: int = PEAKS_PER_ROUND
 ) -> tuple[float, np.ndarray]:
     """(largest sigma_max, frequencies [rad/s] of its n_peaks largest local maxima) of a stable
     ``loop`` on a dense sweep: SWEEP_POINTS_PER_DECADE from 1e-3 rad/s to 10 x its fastest
@@ -193,9 +195,10 @@ class GainProblem:
         self.n_m = system.n_y + structure.order
         self.aug = augmented_plant(system, structure)
         self.functions = bound_functions(system.n_z, system.n_w, system.n_u, self.n_m)
-        self.plant_d = signal.cont2discrete(
+        a_d, b_d, c_d, d_d, _ = signal.cont2discrete(
             (system.A, system.B, system.C, system.D), SAMPLE_TIME_S, "zoh"
-        )[:4]
+        )
+        self.plant_d: StateSpace = (a_d, b_d, c_d, d_d)
 
     def continuous_blocks(self, omega: np.ndarray) -> list[np.ndarray]:
         return split_blocks(frequency_response(*self.aug, omega), self.system.n_z, self.system.n_w)
@@ -237,7 +240,9 @@ class GainProblem:
         k0, sc = gain0.ravel(order="F"), scale.ravel(order="F")
         g = bounds(k0 + sc * xi) - lg - shift
         lg0 = float(np.max(np.array(bounds(k0)).ravel() - shift))
-        opts = {
+        # A solver's own options, passed through unchanged (ipopt_options: any values; CasADi
+        # checks each one at run time).
+        opts: dict[str, Any] = {
             "ipopt.max_iter": max_iter,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",  # no banner on stdout: `exotraj design --json` prints JSON only

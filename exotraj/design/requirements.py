@@ -69,14 +69,47 @@ patient torque (1 N m, the patent's plots are per N m) and scales the other inpu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from exotraj.arrays import read_only
 from exotraj.errors import DesignError
 
-__all__ = ["DesignRequirements"]
+__all__ = ["DesignRequirements", "Requirements"]
+
+
+class Requirements(Protocol):
+    """What the code shared by both planes reads of a design's requirements.
+
+    ``ExtendedSystem.requirements`` holds a ``DesignRequirements`` (sagittal) or an
+    ``exotraj.design.frontal.system.FrontalRequirements`` (frontal); the plane's own code narrows
+    it with ``isinstance``. Per compliant joint: stiffness_nm_rad k_o [N m/rad],
+    viscosity_nms_rad beta_o [N m s/rad]; the input scalings patient_torque_nm C_max and
+    torque_disturbance_nm t_max [N m] (arrays once validated; typed as the fields accept them);
+    weight_bandwidth_rad_s lambda [rad/s].
+    """
+
+    @property
+    def stiffness_nm_rad(self) -> np.ndarray: ...
+
+    @property
+    def viscosity_nms_rad(self) -> np.ndarray: ...
+
+    @property
+    def patient_torque_nm(self) -> np.ndarray | float: ...
+
+    @property
+    def torque_disturbance_nm(self) -> np.ndarray | float: ...
+
+    @property
+    def weight_bandwidth_rad_s(self) -> float: ...
+
+    @property
+    def n_joints(self) -> int: ...
+
+    def desired_admittance(self, s: complex | np.ndarray) -> np.ndarray: ...
 
 
 def _per_joint(value: object, name: str, n: int | None) -> np.ndarray:
@@ -105,11 +138,19 @@ class DesignRequirements:
     weight_bandwidth_rad_s: float = 3.0
     admittance_tolerance: float = 0.3
     muscle_time_constant_s: float = 0.05
-    patient_torque_nm: np.ndarray | float = (12.0, 18.0, 18.0)
+    # The per-joint defaults are factories: a dataclass refuses an array default (mutable), and
+    # a tuple is not an "np.ndarray | float"; __post_init__ makes every one a read-only array.
+    patient_torque_nm: np.ndarray | float = field(
+        default_factory=lambda: np.array([12.0, 18.0, 18.0])
+    )
     torque_disturbance_nm: np.ndarray | float = 10.0
-    actuator_budget_nm: np.ndarray | float = (300.0, 400.0, 400.0)
+    actuator_budget_nm: np.ndarray | float = field(
+        default_factory=lambda: np.array([300.0, 400.0, 400.0])
+    )
     reference_range_rad: float = 0.0
-    emg_noise_nm: np.ndarray | float = (1.2, 1.8, 1.8)
+    emg_noise_nm: np.ndarray | float = field(
+        default_factory=lambda: np.array([1.2, 1.8, 1.8])
+    )
     position_noise_rad: float = 5e-4
     velocity_noise_rad_s: float = 0.02
     inertia_uncertainty: float = 0.3

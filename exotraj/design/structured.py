@@ -34,6 +34,7 @@ import numpy as np
 
 from exotraj.arrays import read_only
 from exotraj.design.extended_system import ExtendedSystem
+from exotraj.design.verify import StateSpace
 from exotraj.errors import DesignError
 
 __all__ = [
@@ -110,7 +111,7 @@ def copy_structure(system: ExtendedSystem) -> CopyStructure:
     lhs = np.hstack([c2[:, other], d21[:, drive]])  # (n_y, columns)
     rhs = np.hstack([a[np.ix_(idx, other)], b1[np.ix_(idx, drive)]])
     b_cy = np.linalg.lstsq(lhs.T, rhs.T, rcond=None)[0].T
-    residual = float(np.linalg.norm(b_cy @ lhs - rhs) / max(np.linalg.norm(rhs), 1e-300))
+    residual = float(np.linalg.norm(b_cy @ lhs - rhs) / max(float(np.linalg.norm(rhs)), 1e-300))
     return CopyStructure(
         A_c=a[np.ix_(idx, idx)].copy(),
         B_cy=b_cy,
@@ -121,7 +122,7 @@ def copy_structure(system: ExtendedSystem) -> CopyStructure:
     )
 
 
-def augmented_plant(system: ExtendedSystem, structure: CopyStructure) -> tuple[np.ndarray, ...]:
+def augmented_plant(system: ExtendedSystem, structure: CopyStructure) -> StateSpace:
     """(A, B, C, D) of the plant with the copies appended: inputs [w; u], outputs
     [z; y; x_c]; the controller is then the static gain u = K [y; x_c] (D22 = 0)."""
     a, b1, b2, c1, c2, d11, d12, d21, _ = system.partition()

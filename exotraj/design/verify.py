@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import TypeAlias, TypeVar
 
 import control
 import numpy as np
@@ -18,6 +19,7 @@ from scipy import signal
 
 from exotraj.arrays import read_only
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
+from exotraj.design.requirements import DesignRequirements
 from exotraj.errors import DesignError
 from exotraj.model.linear_plant import JointSpacePlant
 
@@ -27,6 +29,7 @@ __all__ = [
     "INERTIA_SCALES",
     "POLE_LIMIT_RAD_S",
     "SAMPLE_TIME_S",
+    "StateSpace",
     "check_design",
     "close_loop",
     "frequency_response",
@@ -48,10 +51,14 @@ NORM_RTOL = 1e-6
 #: Dense sweep: points per decade, from 1e-3 rad/s to 10 x the fastest closed-loop pole.
 SWEEP_POINTS_PER_DECADE = 200
 
+#: (A, B, C, D) of a state-space system.
+StateSpace: TypeAlias = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+_Plant = TypeVar("_Plant", bound=JointSpacePlant)
+
 
 def close_loop(system: ExtendedSystem, a_k: np.ndarray, b_k: np.ndarray, c_k: np.ndarray,
                d_k: np.ndarray, p: tuple[np.ndarray, ...] | None = None
-               ) -> tuple[np.ndarray, ...]:
+               ) -> StateSpace:
     """(A, B, C, D) of w -> z with u = K y (D22 = 0); ``p`` overrides the partition."""
     a, b1, b2, c1, c2, d11, d12, d21, _ = p if p is not None else system.partition()
     acl = np.block([[a + b2 @ d_k @ c2, b2 @ c_k], [b_k @ c2, a_k]])
@@ -88,19 +95,27 @@ def _hinf_norm(a, b, c, d, dt: float | None = None) -> float:
     return float(value)
 
 
-def _scaled_plant(plant: JointSpacePlant, scale: float) -> JointSpacePlant:
+def _scaled_plant(plant: _Plant, scale: float) -> _Plant:
     # dataclasses.replace keeps the plant's type (e.g. the frontal plant's foot Jacobian).
     return dataclasses.replace(plant, mass_matrix=scale * plant.mass_matrix)
 
 
 def _scaled_system(system: ExtendedSystem, scale: float) -> ExtendedSystem:
     """``system`` rebuilt with the mass matrix scaled by ``scale`` (any form)."""
-    plant = _scaled_plant(system.plant, scale)
+    plant, req = _scaled_plant(system.plant, scale), system.requirements
     if system.form == "frontal":
-        from exotraj.design.frontal.system import build_frontal_system
+        from exotraj.design.frontal.system import (
+            FrontalPlant,
+            FrontalRequirements,
+            build_frontal_system,
+        )
 
-        return build_frontal_system(plant, system.requirements)
-    return build_extended_system(plant, system.requirements, system.form)
+        if isinstance(plant, FrontalPlant) and isinstance(req, FrontalRequirements):
+            return build_frontal_system(plant, req)
+    elif isinstance(req, DesignRequirements):
+        return build_extended_system(plant, req, system.form)
+    raise DesignError(f"system.form = {system.form!r} does not match its plant "
+                      f"({type(system.plant).__name__}) and requirements ({type(req).__name__})")
 
 
 @dataclass(frozen=True, slots=True)

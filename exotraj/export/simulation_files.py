@@ -119,7 +119,8 @@ def write_frontal_simulation_files(result: FrontalResult, folder: Path,
     tmp = Path(folder)
     np.savetxt(tmp / "simulation.csv", np.column_stack([cols[c] for c in names]),
                delimiter=",", header=",".join(names), comments="", fmt="%.9g")
-    np.savez_compressed(tmp / "simulation.npz", **cols)
+    # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
+    np.savez_compressed(tmp / "simulation.npz", **cols)  # type: ignore[arg-type]
     meta = {"exotraj_version": __version__, "columns": names,
             "stance_codes": "0 double, 1 right, 2 left"} | metadata
     (tmp / "metadata.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")

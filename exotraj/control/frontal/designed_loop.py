@@ -89,7 +89,9 @@ def linear_closed_loop(
     # Torque commands about the reference: hips sum_i w_i K_v,i (u_i - v), held joints
     # k_v (-K_o x - v).
     tq_x, tq_c, tq_u = np.zeros((na, 2 * n)), np.zeros((na, nc)), np.zeros((na, 2))
-    k_bar = sum(w * d.velocity_gain_nms_rad for w, d in zip(weights, designs, strict=True))
+    k_bar = np.sum(
+        [w * d.velocity_gain_nms_rad for w, d in zip(weights, designs, strict=True)], axis=0
+    )
     tq_x[:nh] = -k_bar[:, None] * speed[:nh]
     start = 0
     for w, d, size in zip(weights, designs, sizes_c, strict=True):

@@ -129,6 +129,15 @@ def _golden(cost: Callable[[float], float], lo: float, hi: float) -> tuple[float
     return (a, fa) if fa <= fb else (b, fb)
 
 
+def _with_scale(req: FrontalRequirements, field: str, tau_nm: float) -> FrontalRequirements:
+    """``req`` with the D-scale ``field`` (tau_D or tau_G) set to ``tau_nm`` [N m]."""
+    if field == "uncertainty_torque_nm":
+        return dataclasses.replace(req, uncertainty_torque_nm=tau_nm)
+    if field == "gain_uncertainty_torque_nm":
+        return dataclasses.replace(req, gain_uncertainty_torque_nm=tau_nm)
+    raise DesignError(f"{field!r} is not a D-scale of FrontalRequirements")
+
+
 def choose_frontal_scales(
     plant: FrontalPlant, requirements: FrontalRequirements
 ) -> FrontalRequirements:
@@ -140,13 +149,13 @@ def choose_frontal_scales(
         for field in ("uncertainty_torque_nm", "gain_uncertainty_torque_nm"):
 
             def cost(log_tau: float, field: str = field, start: FrontalRequirements = req) -> float:
-                trial = dataclasses.replace(start, **{field: float(np.exp(log_tau))})
+                trial = _with_scale(start, field, float(np.exp(log_tau)))
                 return frontal_full_order_gamma(plant, trial)
 
             log_tau, value = _golden(cost, lo, hi)
             if value <= best:
                 best = value
-                req = dataclasses.replace(req, **{field: float(np.exp(log_tau))})
+                req = _with_scale(req, field, float(np.exp(log_tau)))
     if not np.isfinite(best):
         raise DesignError(
             f"no stabilizing H-infinity controller with gamma <= "

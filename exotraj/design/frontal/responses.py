@@ -64,7 +64,7 @@ def _response(
     controller,
     group: str,
     out: np.ndarray,
-    scale: np.ndarray,
+    scale: np.ndarray | float,
     omega: np.ndarray,
 ) -> np.ndarray:
     a, b, _, _ = close_loop(system, *controller)

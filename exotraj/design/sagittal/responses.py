@@ -19,12 +19,14 @@ from __future__ import annotations
 import numpy as np
 
 from exotraj.design.extended_system import ExtendedSystem, build_extended_system
+from exotraj.design.requirements import DesignRequirements
 from exotraj.design.verify import (
     INERTIA_SCALES,
     _scaled_plant,
     close_loop,
     frequency_response,
 )
+from exotraj.errors import DesignError
 
 __all__ = [
     "DC_FREQUENCY_RAD_S",
@@ -44,14 +46,19 @@ DC_FREQUENCY_RAD_S = 1e-4
 
 def spread_systems(system: ExtendedSystem, scales=PLOT_INERTIA_SCALES) -> list[ExtendedSystem]:
     """The extended system rebuilt with the mass matrix scaled by each of ``scales``."""
+    req = system.requirements
+    if not isinstance(req, DesignRequirements):
+        raise DesignError(
+            f"system.form = {system.form!r}: expected a sagittal extended system "
+            "(build_extended_system)"
+        )
     return [
-        build_extended_system(_scaled_plant(system.plant, s), system.requirements, system.form)
-        for s in scales
+        build_extended_system(_scaled_plant(system.plant, s), req, system.form) for s in scales
     ]
 
 
 def _theta_response(
-    system: ExtendedSystem, controller, group: str, scale: np.ndarray, omega: np.ndarray
+    system: ExtendedSystem, controller, group: str, scale: np.ndarray | float, omega: np.ndarray
 ) -> np.ndarray:
     a, b, _, _ = close_loop(system, *controller)
     n = system.plant.n_joints

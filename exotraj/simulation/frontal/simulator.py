@@ -327,7 +327,10 @@ def run_frontal(
             zmp_y = None if passive else reaction.stance_zmp_m[1]
             lean = controller.ankle_offset_rad if passive else None
             active = inhibitor.update(t, com[1], cp, double, zmp_y, lean)
-        controller.ankle_override = inhibitor.ankle_gains if active else None
+        # active implies an inhibitor; the test says so to the type checker.
+        controller.ankle_override = (
+            inhibitor.ankle_gains if active and inhibitor is not None else None
+        )
         controller.update_admittance(
             inputs.patient_foot_force_n(t),
             STEP_S,
