@@ -12,7 +12,7 @@ import pytest
 
 from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
 from exotraj.export.opensim import read_opensim_table
-from exotraj.export.plan_files import write_plan
+from exotraj.export.plan_files import write_plan_files
 from exotraj.model import Exoskeleton, Patient, load_robot
 from exotraj.protocol import list_exercises, load_exercise
 from exotraj.reference.plan import ZMP_SAMPLING_SLACK_M, Plan, plan_protocol
@@ -80,7 +80,9 @@ def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None
     """com_* columns = Pinocchio's COG of the URDF named in metadata.json, at the planned
     angles; the .mot is the same motion in degrees."""
     plan = _plan(plans, "sit_to_stand", "default")
-    out = write_plan(plan, tmp_path / "sts")
+    out = tmp_path / "sts"
+    out.mkdir()
+    write_plan_files(plan, out)
     meta = json.loads((out / "metadata.json").read_text())
     robot = load_robot(out / meta["urdf"]["file"])
     table = np.genfromtxt(out / "reference.csv", delimiter=",", names=True)
