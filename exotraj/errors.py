@@ -5,6 +5,8 @@ Every message names what was wrong (the field or file), the value, and what is a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 __all__ = [
     "DesignError",
     "EquilibriumLost",
@@ -35,15 +37,28 @@ class ModelError(ExotrajError, ValueError):
 
 
 class ProtocolError(ExotrajError, ValueError):
-    """A protocol file is invalid; ``problems`` holds one line per problem found."""
+    """A protocol file is invalid; ``problems`` holds one line per problem found, ``details``
+    the same problems as data where the raiser has them (``exotraj.protocol.Problem``)."""
 
-    def __init__(self, problems: list[str]) -> None:
+    def __init__(self, problems: list[str], details: Sequence[object] = ()) -> None:
         self.problems = list(problems)
+        self.details = tuple(details)
         super().__init__("\n".join(self.problems))
 
 
 class InfeasiblePlan(ExotrajError):
-    """A protocol cannot be planned within the support region and the device limits."""
+    """A protocol cannot be planned within the support region and the device limits.
+
+    The message says, in the protocol's words, which phase and what to change; ``detail`` keeps
+    the solver's own words (for ``--verbose``), "" if none; ``problems`` the problems as data
+    where the raiser has them (``exotraj.reference.precheck.PrecheckProblem``).
+    """
+
+    def __init__(self, message: str, *, detail: str = "",
+                 problems: Sequence[object] = ()) -> None:
+        self.detail = detail
+        self.problems = tuple(problems)
+        super().__init__(message)
 
 
 class DesignError(ExotrajError):

@@ -17,13 +17,35 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from exotraj.errors import PatientError
 
-__all__ = ["JOINT_KINDS", "Exoskeleton", "FrameSegment", "Footplate", "JointSpec"]
+__all__ = ["JOINT_KINDS", "JOINT_RANGE_TOLERANCE_RAD", "Exoskeleton", "FrameSegment",
+           "Footplate", "JointSpec", "within_joint_range"]
 
 #: The kinds of joint the device has; URDF joint names are these, prefixed by the side
 #: (``right_``/``left_``) in the frontal models and unprefixed in the paired sagittal model.
 JOINT_KINDS = ("ankle_pitch", "ankle_roll", "knee_pitch", "hip_pitch", "hip_roll")
+
+
+#: Joint ranges are CLOSED: an angle AT a limit is inside, everywhere (protocol validation,
+#: planning, linearization, simulation). The device's limits are its end stops, which the
+#: joint can reach, and therapists write round limits ("knee_pitch = -120"). The tolerance
+#: [rad] absorbs the round-off between a limit written in degrees and the same limit after
+#: degree -> radian conversion and the URDF's 10 significant digits (<= 5e-10 rad for
+#: |angle| < 2.4 rad), and is far below the encoders' 1e-3 rad.
+JOINT_RANGE_TOLERANCE_RAD = 1e-9
+
+
+def within_joint_range(angle_rad: float | np.ndarray, lower_rad: float | np.ndarray,
+                       upper_rad: float | np.ndarray) -> bool | np.ndarray:
+    """True where ``lower_rad <= angle_rad <= upper_rad`` [rad], within
+    ``JOINT_RANGE_TOLERANCE_RAD``: the one joint-range rule of exotraj (a bool for scalars,
+    else an array of bools)."""
+    inside = ((np.asarray(lower_rad) - JOINT_RANGE_TOLERANCE_RAD <= np.asarray(angle_rad))
+              & (np.asarray(angle_rad) <= np.asarray(upper_rad) + JOINT_RANGE_TOLERANCE_RAD))
+    return bool(inside) if np.ndim(inside) == 0 else inside
 
 
 def _check_positive(field_name: str, value: float, *, allow_zero: bool = False) -> None:

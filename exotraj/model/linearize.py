@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from exotraj.errors import ModelError
+from exotraj.model.exoskeleton import within_joint_range
 from exotraj.model.linear_plant import JointSpacePlant
 from exotraj.model.robot import Robot
 
@@ -23,7 +24,8 @@ __all__ = ["check_within_limits", "forward_dynamics", "linearize"]
 
 
 def check_within_limits(robot: Robot, posture_rad: np.ndarray, what: str = "posture") -> None:
-    """Raise ``ModelError`` naming every joint of ``posture_rad`` outside its range."""
+    """Raise ``ModelError`` naming every joint of ``posture_rad`` outside its range (closed:
+    ``within_joint_range``, so an angle at a limit is inside, as in protocol validation)."""
     q = np.asarray(posture_rad, dtype=float)
     if q.shape != (robot.nq,) or not np.all(np.isfinite(q)):
         raise ModelError(f"{what}: expected {robot.nq} finite joint angles "
@@ -33,7 +35,7 @@ def check_within_limits(robot: Robot, posture_rad: np.ndarray, what: str = "post
         f"{np.degrees(lo):.1f}..{np.degrees(hi):.1f} deg"
         for name, value, lo, hi in zip(robot.joint_names, q, robot.lower_rad, robot.upper_rad,
                                        strict=True)
-        if not lo <= value <= hi
+        if not within_joint_range(value, lo, hi)
     ]
     if problems:
         raise ModelError("\n".join(problems))

@@ -16,6 +16,7 @@ from exotraj.errors import ProtocolError
 from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.protocol.load import load_protocol
 from exotraj.protocol.protocol import Protocol
+from exotraj.protocol.rules import name_stem_problem
 
 __all__ = ["find_exercise", "list_exercises", "load_exercise", "shipped_problems_dir"]
 
@@ -62,9 +63,8 @@ def list_exercises(problems_dir: str | os.PathLike[str] | None = None) -> list[t
             problems.append(f"{path}: cannot be read: {err}")
             continue
         name, description = mapping.get("name"), mapping.get("description")
-        if name != path.stem:
-            problems.append(f'{path}: name = {name!r} is not allowed: expected "{path.stem}", '
-                            "the file stem")
+        if (text := name_stem_problem(name, path.stem)) is not None:
+            problems.append(f"{path}: name {text}")
         if not isinstance(description, str):
             problems.append(f"{path}: description is missing: a one-line summary")
         if name == path.stem and isinstance(description, str):

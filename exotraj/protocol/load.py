@@ -17,15 +17,17 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from exotraj.errors import ProtocolError
 from exotraj.model.exoskeleton import Exoskeleton
+from exotraj.protocol.problem import Problem
 from exotraj.protocol.protocol import Compliance, PatientOverrides, Phase, Protocol
 from exotraj.protocol.rules import DEFAULT_RATE_HZ
 from exotraj.protocol.validate import CheckedFile, check_mapping
 
-__all__ = ["load_protocol", "parse_protocol", "validate_protocol_file"]
+__all__ = ["check_protocol_file", "load_protocol", "parse_protocol", "validate_protocol_file"]
 
 #: The device a protocol is checked against when the caller names none (frozen, so shared).
 _DEFAULT_EXOSKELETON = Exoskeleton()
@@ -35,35 +37,54 @@ def load_protocol(path: str | os.PathLike[str],
                   exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> Protocol:
     """Read, validate and build the protocol in the TOML file ``path``.
 
-    Raises ProtocolError listing every problem, each line starting with ``path`` as given.
+    Raises ProtocolError listing every problem, each line starting with ``path`` as given (its
+    ``details``: the same as `Problem`s). The ``name`` must be the file's stem.
     """
-    return parse_protocol(_read(path), os.fspath(path), exoskeleton)
+    return parse_protocol(_read(path), os.fspath(path), exoskeleton, stem=Path(path).stem)
+
+
+def check_protocol_file(path: str | os.PathLike[str],
+                        exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON
+                        ) -> tuple[Protocol | None, tuple[Problem, ...]]:
+    """The protocol of the file ``path`` and its problems: (protocol, ()) if it is valid, else
+    (None, every problem as a `Problem`)."""
+    try:
+        return load_protocol(path, exoskeleton), ()
+    except ProtocolError as err:
+        details = tuple(d for d in err.details if isinstance(d, Problem))
+        if len(details) != len(err.problems):  # a raiser without details: the lines alone
+            details = tuple(Problem(os.fspath(path), "", None, "", line) for line in err.problems)
+        return None, details
 
 
 def validate_protocol_file(path: str | os.PathLike[str],
                            exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> list[str]:
     """Every problem of the protocol file ``path``, one line each; empty if it is valid."""
-    try:
-        load_protocol(path, exoskeleton)
-    except ProtocolError as err:
-        return err.problems
-    return []
+    return [problem.message for problem in check_protocol_file(path, exoskeleton)[1]]
 
 
 def parse_protocol(mapping: Mapping[str, Any], source: str,
-                   exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON) -> Protocol:
+                   exoskeleton: Exoskeleton = _DEFAULT_EXOSKELETON, *,
+                   stem: str | None = None) -> Protocol:
     """Validate the parsed TOML ``mapping`` of one exercise and build its `Protocol`.
 
-    ``source`` names it in messages (a file path, or e.g. "<test>"). Raises ProtocolError
-    listing every problem.
+    ``source`` names it in messages (a file path, or e.g. "<test>"); ``stem``, for a mapping
+    read from a file, is the file's stem, which the ``name`` must equal (None: no file, no
+    stem to match). Raises ProtocolError listing every problem.
     """
-    checked, problems = check_mapping(mapping, source, exoskeleton)
+    checked, problems = check_mapping(mapping, source, exoskeleton, stem)
     if problems or checked is None:
-        raise ProtocolError(problems)
+        raise ProtocolError([problem.message for problem in problems], problems)
     try:
         return _build(checked, source)
     except ProtocolError as err:  # the mapping passed every check: a gap between the two
-        raise ProtocolError([f"{source}: {line}" for line in err.problems]) from err
+        gaps = [Problem(source, "", None, "", line) for line in err.problems]
+        raise ProtocolError([gap.message for gap in gaps], gaps) from err
+
+
+def _unreadable(source: str, text: str) -> ProtocolError:
+    problem = Problem(source, "", None, "a UTF-8 TOML file", text)
+    return ProtocolError([problem.message], [problem])
 
 
 def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -72,12 +93,12 @@ def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
         with open(path, "rb") as file:
             return tomllib.load(file)
     except tomllib.TOMLDecodeError as err:
-        raise ProtocolError([f"{source}: TOML syntax error: {err}"]) from err
+        raise _unreadable(source, f"TOML syntax error: {err}") from err
     except UnicodeDecodeError as err:
-        raise ProtocolError([f"{source}: is not UTF-8 text ({err.reason} at byte {err.start})"]
-                            ) from err
+        raise _unreadable(source, f"is not UTF-8 text ({err.reason} at byte {err.start})"
+                          ) from err
     except OSError as err:
-        raise ProtocolError([f"{source}: cannot be read: {err.strerror or err}"]) from err
+        raise _unreadable(source, f"cannot be read: {err.strerror or err}") from err
 
 
 def _radians(posture_deg: Mapping[str, float]) -> tuple[tuple[str, float], ...]:

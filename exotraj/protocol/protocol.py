@@ -36,12 +36,15 @@ from exotraj.protocol.rules import (
     RATE_RANGE_HZ,
     SEXES,
     STANCES,
+    STIFFNESS_RANGE_NM_RAD,
     STRATEGIES,
     SUPPORTS,
     TABLES,
+    VISCOSITY_RANGE_NMS_RAD,
     check_choice,
     check_number,
     check_one_line,
+    duration_problem,
     frozen_array,
     plane_joint_names,
     posture_pairs,
@@ -55,9 +58,10 @@ class Compliance:
     """The visco-elastic reaction a patient feels at one joint ([0044]).
 
     beta_o theta_o' + k_o theta_o = C_o: ``stiffness_nm_rad`` k_o [N m/rad] and
-    ``viscosity_nms_rad`` beta_o [N m s/rad], both > 0, of the URDF joint ``joint``. Set per
-    joint ("vectorial" compliance, [0026], [0037]): stiff to block a joint, soft to let the
-    patient move it.
+    ``viscosity_nms_rad`` beta_o [N m s/rad] of the URDF joint ``joint``, inside the
+    therapist's ranges ``STIFFNESS_RANGE_NM_RAD`` (1..1e5) and ``VISCOSITY_RANGE_NMS_RAD``
+    (0.1..1e4). Set per joint ("vectorial" compliance, [0026], [0037]): stiff to block a joint,
+    soft to let the patient move it.
     """
 
     joint: str
@@ -68,10 +72,11 @@ class Compliance:
         problems: list[str] = []
         if not isinstance(self.joint, str) or not self.joint:
             problems.append(f"Compliance.joint = {self.joint!r} is invalid: expected a joint name")
-        check_number(problems, "Compliance.stiffness_nm_rad", self.stiffness_nm_rad,
-                     positive=True, unit="[N m/rad]")
-        check_number(problems, "Compliance.viscosity_nms_rad", self.viscosity_nms_rad,
-                     positive=True, unit="[N m s/rad]")
+        for name, (low, high), unit in (
+                ("stiffness_nm_rad", STIFFNESS_RANGE_NM_RAD, "[N m/rad]"),
+                ("viscosity_nms_rad", VISCOSITY_RANGE_NMS_RAD, "[N m s/rad]")):
+            check_number(problems, f"Compliance.{name}", getattr(self, name), positive=True,
+                         low=low, high=high, unit=unit)
         if problems:
             raise ProtocolError(problems)
         object.__setattr__(self, "stiffness_nm_rad", float(self.stiffness_nm_rad))
@@ -234,6 +239,8 @@ class Protocol:
                        for index, phase in enumerate(phases))
         if problems:
             raise ProtocolError(problems)
+        if (text := duration_problem(sum(phase.duration_s for phase in phases))) is not None:
+            problems.append(f"Protocol.phases {text}")
         lift = 0.0
         for index, phase in enumerate(phases):
             if phase.support == "double" and lift != 0:

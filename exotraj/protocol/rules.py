@@ -15,27 +15,34 @@ import numpy as np
 
 from exotraj.arrays import read_only
 from exotraj.errors import ProtocolError
-from exotraj.model.exoskeleton import Footplate
+from exotraj.model.exoskeleton import Exoskeleton, Footplate, within_joint_range
 
 __all__ = [
     "DEFAULT_RATE_HZ",
     "FOOT_LIFT_RANGE_M",
     "HEIGHT_RANGE_M",
     "MASS_RANGE_KG",
+    "MAX_DURATION_S",
     "NAME_PATTERN",
+    "PLANNING_MEMORY_MB_PER_S",
     "PLANES",
     "RATE_RANGE_HZ",
     "SAGITTAL_JOINTS",
     "SEXES",
     "STANCES",
+    "STIFFNESS_RANGE_NM_RAD",
     "STRATEGIES",
     "SUPPORTS",
     "TABLES",
+    "VISCOSITY_RANGE_NMS_RAD",
     "check_choice",
     "check_number",
     "check_one_line",
+    "duration_problem",
     "frozen_array",
+    "in_joint_range",
     "is_number",
+    "name_stem_problem",
     "plane_joint_names",
     "posture_pairs",
     "support_region_m",
@@ -62,6 +69,25 @@ FOOT_LIFT_RANGE_M = (0.0, 0.25)
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 #: The paired-leg joints of the sagittal model, from the ground up ([0024]).
 SAGITTAL_JOINTS = ("ankle_pitch", "knee_pitch", "hip_pitch")
+#: The therapist's range of a joint's stiffness k_o [N m/rad], from the device: above 1e5, the
+#: encoders' 1e-3 rad resolution alone asks 100 N m, half a motor's 200 N m, so a stiffer joint
+#: is a rigid position hold that only feeds sensor noise to the motor; below 1, a patient's
+#: 1 N m (less than a foot's own weight moment) moves the joint 1 rad, half the knee's range:
+#: the reference no longer holds any posture. (At 1e12 or 1e-12 the admittance's states
+#: overflow in simulation.)
+STIFFNESS_RANGE_NM_RAD = (1.0, 1e5)
+#: The therapist's range of a joint's viscosity beta_o [N m s/rad]: above 1e4, moving a joint
+#: at 0.02 rad/s (about 1 deg/s) takes 200 N m, a motor's limit, so the patient could not move
+#: it at all; below 0.1, the viscosity is 25 times under the device's own joint friction
+#: (2.5 N m s/rad, `Exoskeleton.joint_damping_nms_rad`) and cannot be felt.
+VISCOSITY_RANGE_NMS_RAD = (0.1, 1e4)
+#: Planning needs about this much memory per second of exercise [MB/s] (the joint NLP's
+#: grid, its CasADi graph and Ipopt's factorisation all grow with the number of nodes).
+PLANNING_MEMORY_MB_PER_S = 3.0
+#: Longest exercise [s]: 600 s plans in ~1.8 GB at PLANNING_MEMORY_MB_PER_S, within a
+#: workstation's memory (a one-hour protocol took 6 GB), and is longer than any one
+#: rehabilitation exercise (a session is a sequence of exercises: write one file each).
+MAX_DURATION_S = 600.0
 
 
 def plane_joint_names(plane: str, stance: str | None = None) -> tuple[str, ...]:
@@ -102,6 +128,34 @@ def support_region_m(footplate: Footplate, plane: str, stance: str | None = None
     raise ProtocolError([f"support_region_m: plane {plane!r}, stance {stance!r}, support "
                          f"{support!r}: expected 'sagittal', or 'frontal' with a stance in "
                          f"{STANCES} and a support in {SUPPORTS}"])
+
+
+def in_joint_range(exoskeleton: Exoskeleton, joint: str, angle_rad: float) -> bool:
+    """True if ``angle_rad`` is inside the device's range of the URDF joint ``joint``, limits
+    included (`exotraj.model.exoskeleton.within_joint_range`: the one range rule)."""
+    spec = exoskeleton.joint(joint)
+    return bool(within_joint_range(angle_rad, spec.lower_rad, spec.upper_rad))
+
+
+def name_stem_problem(name: object, stem: str) -> str | None:
+    """The problem text if the exercise ``name`` is not its file ``stem`` (problems/README.md:
+    the file name is the exercise's name plus .toml), else None."""
+    if name == stem:
+        return None
+    shown = f'"{name}"' if isinstance(name, str) else repr(name)
+    rename = f"rename the file to {name}.toml or " if isinstance(name, str) else ""
+    return (f'= {shown} is not allowed: expected "{stem}", the file stem ({rename}set '
+            f'name = "{stem}")')
+
+
+def duration_problem(duration_s: float) -> str | None:
+    """The problem text if an exercise of ``duration_s`` [s] is longer than MAX_DURATION_S."""
+    if duration_s <= MAX_DURATION_S:
+        return None
+    return (f"last {duration_s:g} s in all (the sum of their duration_s), above the maximum "
+            f"{MAX_DURATION_S:g} s: planning needs about {PLANNING_MEMORY_MB_PER_S:g} MB per "
+            f"second of exercise ({PLANNING_MEMORY_MB_PER_S * duration_s / 1000:.1f} GB here); "
+            f"split it into exercises of at most {MAX_DURATION_S:g} s")
 
 
 def is_number(value: Any) -> bool:

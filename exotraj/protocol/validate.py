@@ -1,45 +1,49 @@
 """Checking one parsed protocol file against the key tables and a device.
 
-`check_mapping` walks the parsed TOML once and collects one line per problem, naming the file,
-the key path, the value and what is allowed; where a problem hides a value that later checks
-need (e.g. an invalid stance hides the joint names), those checks are skipped rather than
-guessed. What passes is returned as a `CheckedFile`: the file's own values, units as written
-(degrees), ready for `exotraj.protocol.load` to build the `Protocol`.
+`check_mapping` walks the parsed TOML once and collects one `Problem` per problem, naming the
+file, the key path, the value and what is allowed; where a problem hides a value that later
+checks need (e.g. an invalid stance hides the joint names), those checks are skipped rather
+than guessed. What passes is returned as a `CheckedFile`: the file's own values, units as
+written (degrees), ready for `exotraj.protocol.load` to build the `Protocol`. The rules
+themselves (ranges, limits, the joints of a plane) are `exotraj.protocol.rules`'.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from exotraj.model.exoskeleton import Exoskeleton
+from exotraj.protocol.checker import Checker, has_kind
+from exotraj.protocol.problem import Problem
 from exotraj.protocol.rules import (
     FOOT_LIFT_RANGE_M,
     HEIGHT_RANGE_M,
     MASS_RANGE_KG,
+    MAX_DURATION_S,
     NAME_PATTERN,
     PLANES,
     RATE_RANGE_HZ,
     SEXES,
     STANCES,
+    STIFFNESS_RANGE_NM_RAD,
     STRATEGIES,
     SUPPORTS,
     TABLES,
+    VISCOSITY_RANGE_NMS_RAD,
+    duration_problem,
+    in_joint_range,
+    name_stem_problem,
     plane_joint_names,
     support_region_m,
 )
 from exotraj.protocol.schema import (
     COMPLIANCE_KEYS,
-    KINDS,
     PATIENT_KEYS,
     PHASE_KEYS,
     TOP_LEVEL_KEYS,
-    Key,
-    closest,
-    did_you_mean,
-    format_choices,
     format_range,
     kind_of,
     show,
@@ -47,9 +51,9 @@ from exotraj.protocol.schema import (
 
 __all__ = ["CheckedFile", "check_mapping"]
 
-#: Slack on joint-range bounds [rad]: a keyframe written exactly at a limit in degrees must pass
-#: after the degree -> radian conversion of both.
-_RANGE_SLACK_RAD = 1e-9
+#: The compliance keys, their unit and the therapist's range (`exotraj.protocol.rules`).
+_COMPLIANCE_RANGES = (("stiffness_nm_rad", "N m/rad", STIFFNESS_RANGE_NM_RAD),
+                      ("viscosity_nms_rad", "N m s/rad", VISCOSITY_RANGE_NMS_RAD))
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,26 +70,16 @@ class CheckedFile:
     phases: list[dict[str, Any]]
 
 
-def check_mapping(mapping: Mapping[str, Any], source: str,
-                  exoskeleton: Exoskeleton) -> tuple[CheckedFile | None, list[str]]:
-    """Check a parsed protocol file; return its values (None if unusable) and its problems."""
-    checker = _Checker(source, exoskeleton)
-    checked = checker.check_protocol(mapping)
+def check_mapping(mapping: Mapping[str, Any], source: str, exoskeleton: Exoskeleton,
+                  stem: str | None = None) -> tuple[CheckedFile | None, list[Problem]]:
+    """Check a parsed protocol file; return its values (None if unusable) and its problems.
+
+    ``stem``: the file's stem, which the ``name`` must equal (None for a mapping without a
+    file, e.g. from a therapist UI).
+    """
+    checker = _FileChecker(source, exoskeleton)
+    checked = checker.check_protocol(mapping, stem)
     return checked, checker.problems
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-def _has_kind(value: Any, kind: str) -> bool:
-    if kind == "string":
-        return isinstance(value, str)
-    if kind == "number":
-        return isinstance(value, int | float) and not isinstance(value, bool)
-    if kind == "table":
-        return isinstance(value, dict)
-    return isinstance(value, list)  # "array of tables": the items are checked by the caller
 
 
 @dataclass(slots=True)
@@ -99,108 +93,21 @@ class _State:
 
 
 @dataclass(slots=True)
-class _Checker:
-    """Walks one parsed file, collecting one line per problem."""
-
-    source: str
-    exoskeleton: Exoskeleton
-    problems: list[str] = field(default_factory=list)
-    plane: str | None = None
-    stance: str | None = None
-    joints: tuple[str, ...] | None = None
-
-    def add(self, key_path: str, text: str) -> None:
-        self.problems.append(f"{self.source}: {key_path} {text}" if key_path
-                             else f"{self.source}: {text}")
-
-    # -- generic ----------------------------------------------------------------------------
-
-    def typed_table(self, path: str, table: Mapping[str, Any], keys: tuple[Key, ...],
-                    what: str) -> dict[str, Any]:
-        """The entries of ``table`` that are known keys of the right type; report the rest."""
-        by_name = {key.name: key for key in keys}
-        accepted = [key.name for key in keys if self.plane is None or self.plane in key.planes]
-        typed: dict[str, Any] = {}
-        for name, value in table.items():
-            key = by_name.get(name)
-            if key is None or name not in accepted:
-                match = closest(name, accepted)
-                hints = ([f'it is for plane = "{key.planes[0]}"'] if key is not None else []) + (
-                    [f'did you mean "{match}"?'] if match else [])
-                hint = f" ({'; '.join(hints)})" if hints else ""
-                self.add(_join(path, name), f"= {show(value)} is not a key of {what}{hint}; "
-                         f"allowed: {', '.join(accepted)}")
-            elif not _has_kind(value, key.kind):
-                self.add(_join(path, name), f"= {show(value)} has the wrong type: expected "
-                         f"{KINDS[key.kind]}, got {kind_of(value)}")
-            else:
-                typed[name] = value
-        for key in keys:
-            required = (self.plane in key.required_in if self.plane is not None
-                        else set(key.required_in) == set(PLANES))
-            if required and key.name not in table:
-                where = "" if set(key.required_in) == set(PLANES) else \
-                    f' (required with plane = "{self.plane}")'
-                self.add(_join(path, key.name), f"is missing{where}: {key.meaning}")
-        return typed
-
-    def number(self, key_path: str, value: float, *, positive: bool = False,
-               low: float | None = None, high: float | None = None, unit: str = "",
-               what: str = "the allowed range", detail: str = "") -> float | None:
-        """``value`` if finite (> 0 if ``positive``, in low..high if given), else report.
-
-        what names the range in the message, detail explains it (appended in brackets).
-        """
-        if not math.isfinite(value):
-            self.add(key_path, f"= {show(value)} is not allowed: expected a finite number"
-                     + (f" [{unit}]" if unit else ""))
-        elif positive and value <= 0:
-            self.add(key_path, f"= {show(value)} is not allowed: expected a number > 0"
-                     + (f" [{unit}]" if unit else ""))
-        elif low is not None and high is not None and not low <= value <= high:
-            self.add(key_path, f"= {show(value)} is outside {what} {format_range(low, high, unit)}"
-                     + (f" ({detail})" if detail else ""))
-        else:
-            return float(value)
-        return None
-
-    def choice(self, key_path: str, value: str, allowed: tuple[str, ...]) -> str | None:
-        if value in allowed:
-            return value
-        self.add(key_path, f"= {show(value)} is not allowed: expected one of "
-                 f"{format_choices(allowed)}{did_you_mean(value, allowed)}")
-        return None
-
-    def one_line(self, key_path: str, value: str, *, empty_ok: bool) -> None:
-        if "\n" in value or (not empty_ok and not value.strip()):
-            self.add(key_path, f"= {show(value)} is not allowed: expected one line of text"
-                     + ("" if empty_ok else ", not empty"))
-
-    def model_label(self) -> str:
-        if self.plane == "frontal":
-            return f'frontal model with stance = "{self.stance}"'
-        return "sagittal model"
-
-    def known_joint(self, key_path: str, value: object, joint: str) -> bool:
-        if self.joints is None or joint in self.joints:
-            return True
-        self.add(key_path, f"= {show(value)} is not a joint of the {self.model_label()}"
-                 f"{did_you_mean(joint, self.joints)}; allowed: {', '.join(self.joints)}")
-        return False
+class _FileChecker(Checker):
+    """Walks one parsed protocol file (`Checker` for the generic checks)."""
 
     # -- the file ---------------------------------------------------------------------------
 
-    def check_protocol(self, mapping: Mapping[str, Any]) -> CheckedFile | None:
+    def check_protocol(self, mapping: Mapping[str, Any], stem: str | None) -> CheckedFile | None:
         if not isinstance(mapping, Mapping):
-            self.add("", f"is not a TOML table of keys: got {kind_of(mapping)}")
+            self.add("", f"is not a TOML table of keys: got {kind_of(mapping)}", None,
+                     "a TOML table of keys")
             return None
         plane = mapping.get("plane")
         self.plane = plane if plane in PLANES else None
         top = self.typed_table("", mapping, TOP_LEVEL_KEYS, "a protocol file"
                                + (f' with plane = "{self.plane}"' if self.plane else ""))
-        if "name" in top and not NAME_PATTERN.fullmatch(top["name"]):
-            self.add("name", f"= {show(top['name'])} is not allowed: expected lowercase letters, "
-                     "digits and underscores, starting with a letter (the file stem)")
+        self.check_name(top.get("name"), stem)
         if "description" in top:
             self.one_line("description", top["description"], empty_ok=False)
         if "plane" in top:
@@ -218,6 +125,17 @@ class _Checker:
         compliance = self.check_compliance(top.get("compliance"))
         phases = self.check_phases(top.get("phases"))
         return CheckedFile(top, compliance, patient, phases)
+
+    def check_name(self, name: str | None, stem: str | None) -> None:
+        """The name's form, and for a file, that it is the file's stem."""
+        if name is None:
+            return
+        if not NAME_PATTERN.fullmatch(name):
+            allowed = "lowercase letters, digits and underscores, starting with a letter"
+            self.add("name", f"= {show(name)} is not allowed: expected {allowed} (the file "
+                     "stem)", name, allowed)
+        elif stem is not None and (text := name_stem_problem(name, stem)) is not None:
+            self.add("name", text, name, f'"{stem}"')
 
     def check_patient(self, table: dict[str, Any]) -> dict[str, Any]:
         typed = self.typed_table("patient", table, PATIENT_KEYS, "the patient table")
@@ -239,20 +157,22 @@ class _Checker:
             path = f"compliance.{joint}"
             if not self.known_joint(path, entry, joint):
                 continue
+            allowed = "a table { stiffness_nm_rad = ..., viscosity_nms_rad = ... }"
             if not isinstance(entry, dict):
-                self.add(path, f"= {show(entry)} has the wrong type: expected a table "
-                         f"{{ stiffness_nm_rad = ..., viscosity_nms_rad = ... }}, got "
-                         f"{kind_of(entry)}")
+                self.add(path, f"= {show(entry)} has the wrong type: expected {allowed}, got "
+                         f"{kind_of(entry)}", entry, allowed)
                 continue
             typed = self.typed_table(path, entry, COMPLIANCE_KEYS, "a compliance entry")
-            for name, unit in (("stiffness_nm_rad", "N m/rad"), ("viscosity_nms_rad", "N m s/rad")):
+            for name, unit, (low, high) in _COMPLIANCE_RANGES:
                 if name in typed:
-                    self.number(f"{path}.{name}", typed[name], positive=True, unit=unit)
+                    self.number(f"{path}.{name}", typed[name], positive=True, low=low,
+                                high=high, unit=unit, what="the therapist's range")
             checked[joint] = typed
         for joint in self.joints or ():
             if joint not in table:
                 self.add(f"compliance.{joint}", f"is missing: every joint of the "
-                         f"{self.model_label()} needs {{ stiffness_nm_rad, viscosity_nms_rad }}")
+                         f"{self.model_label()} needs {{ stiffness_nm_rad, viscosity_nms_rad }}",
+                         None, "{ stiffness_nm_rad, viscosity_nms_rad }")
         return checked
 
     # -- phases -----------------------------------------------------------------------------
@@ -261,7 +181,8 @@ class _Checker:
         if phases is None:
             return []
         if not phases:
-            self.add("phases", "= [] is empty: expected at least one [[phases]] table")
+            self.add("phases", "= [] is empty: expected at least one [[phases]] table", phases,
+                     "at least one [[phases]] table")
         state = _State(dict.fromkeys(self.joints or (), 0.0))
         checked = []
         for index, raw in enumerate(phases):
@@ -269,10 +190,19 @@ class _Checker:
                 checked.append(self.check_phase(index, raw, state))
                 continue
             self.add(f"phases[{index}]", f"= {show(raw)} has the wrong type: expected a table "
-                     f"([[phases]]), got {kind_of(raw)}")
+                     f"([[phases]]), got {kind_of(raw)}", raw, "a table ([[phases]])")
             state.posture_deg = dict.fromkeys(state.posture_deg)
             state.zmp_m = state.foot_lift_m = None
+        self.check_duration(checked)
         return checked
+
+    def check_duration(self, phases: list[dict[str, Any]]) -> None:
+        """The whole exercise within MAX_DURATION_S (the plan's memory grows with it)."""
+        durations = [phase.get("duration_s") for phase in phases]
+        finite = [d for d in durations if has_kind(d, "number") and math.isfinite(d) and d > 0]
+        total = math.fsum(finite)
+        if (text := duration_problem(total)) is not None:
+            self.add("phases", text, total, f"a total duration_s <= {MAX_DURATION_S:g} s")
 
     def check_phase(self, index: int, raw: dict[str, Any], state: _State) -> dict[str, Any]:
         path = f"phases[{index}]"
@@ -290,8 +220,9 @@ class _Checker:
         zmp_name = "zmp_target_y_m" if self.plane == "frontal" else "zmp_target_m"
         for name in ("start_posture_deg", f"start_{zmp_name}"):
             if index > 0 and name in phase:
-                self.add(f"{path}.{name}", f"= {show(phase.pop(name))} is only allowed in "
-                         "phases[0] (it states the start of the exercise)")
+                value = phase.pop(name)
+                self.add(f"{path}.{name}", f"= {show(value)} is only allowed in phases[0] (it "
+                         "states the start of the exercise)", value, "only in phases[0]")
         if "start_posture_deg" in phase:
             state.posture_deg.update(self.check_posture(f"{path}.start_posture_deg",
                                                         phase["start_posture_deg"]))
@@ -323,18 +254,18 @@ class _Checker:
             if not self.known_joint(key_path, angle, joint):
                 continue
             checked[joint] = None
-            if not _has_kind(angle, "number"):
+            if not has_kind(angle, "number"):
                 self.add(key_path, f"= {show(angle)} has the wrong type: expected a number "
-                         f"[deg], got {kind_of(angle)}")
+                         f"[deg], got {kind_of(angle)}", angle, "a number [deg]")
                 continue
             if self.number(key_path, angle, unit="deg") is None or self.joints is None:
                 continue  # without the model's joints, the range is unknown
-            spec = self.exoskeleton.joint(joint)
-            if not (spec.lower_rad - _RANGE_SLACK_RAD <= math.radians(angle)
-                    <= spec.upper_rad + _RANGE_SLACK_RAD):
-                low, high = math.degrees(spec.lower_rad), math.degrees(spec.upper_rad)
-                self.add(key_path, f"= {show(angle)} is outside the joint's range "
-                         f"{format_range(low, high, 'deg')}")
+            if not in_joint_range(self.exoskeleton, joint, math.radians(angle)):
+                spec = self.exoskeleton.joint(joint)
+                allowed = format_range(math.degrees(spec.lower_rad),
+                                       math.degrees(spec.upper_rad), "deg")
+                self.add(key_path, f"= {show(angle)} is outside the joint's range {allowed} "
+                         "(limits included)", angle, allowed)
                 continue
             checked[joint] = float(angle)
         return checked
@@ -358,7 +289,8 @@ class _Checker:
         checked = self.number(key_path, value, low=low, high=high, unit="m")
         if checked is not None and support == "double" and checked != 0:
             self.add(key_path, f'= {show(value)} is not allowed with support = "double": expected '
-                     '0 (both feet on their footplates; lift the free foot in a "single" phase)')
+                     '0 (both feet on their footplates; lift the free foot in a "single" phase)',
+                     value, "0")
             return None
         return checked
 
@@ -373,14 +305,15 @@ class _Checker:
         if support == "single" and state.zmp_m is not None:
             region = self.support_region("single")
             if region is not None and not region[0] <= state.zmp_m <= region[1]:
+                allowed = format_range(region[0], region[1], "m")
                 self.add(f"{path}.support", f'= "single" starts with the ZMP target at '
                          f"y = {state.zmp_m:g} m, outside the {self.stance} footplate "
-                         f"{format_range(region[0], region[1], 'm')}: shift the weight onto "
-                         f"the {self.stance} foot in a \"double\" phase first")
+                         f"{allowed}: shift the weight onto the {self.stance} foot in a "
+                         "\"double\" phase first", support, f"a ZMP target in {allowed} first")
         if support == "double" and state.foot_lift_m:
             self.add(f"{path}.support", f'= "double" starts with the free foot '
                      f"{state.foot_lift_m:g} m up: lower it (foot_lift_m = 0) in a \"single\" "
-                     "phase first")
+                     "phase first", support, "the free foot down (foot_lift_m = 0) first")
 
     def check_speeds(self, key_path: str, duration_s: float, start: dict[str, float | None],
                      end: dict[str, float | None]) -> None:
@@ -400,4 +333,4 @@ class _Checker:
                 self.add(key_path, f"= {show(duration_s)} is too short: {joint} moves "
                          f"{abs(end_deg - start_deg):g} deg, {move_rad / duration_s:.3g} rad/s on "
                          f"average, above the motor's {max_speed:g} rad/s; allowed: "
-                         f"duration_s >= {shortest:g}")
+                         f"duration_s >= {shortest:g}", duration_s, f">= {shortest:g} s")

@@ -65,8 +65,8 @@ def test_listing_reports_files_whose_name_is_not_their_stem(tmp_path: Path) -> N
     problems = raised.value.problems
     assert len(problems) == 2
     assert re.search(r"broken\.toml: cannot be read: .*line 1", problems[0])
-    assert re.search(r'renamed\.toml: name = \'quiet_standing\' is not allowed: expected '
-                     r'"renamed"', problems[1])
+    assert re.search(r'renamed\.toml: name = "quiet_standing" is not allowed: expected '
+                     r'"renamed", the file stem', problems[1])
 
 
 def test_a_missing_folder_is_reported(tmp_path: Path) -> None:
