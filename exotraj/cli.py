@@ -143,14 +143,16 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from exotraj.protocol import validate_protocol_file
+    from exotraj.reference.validation import validate_protocol
 
-    problems = validate_protocol_file(args.file)
-    if problems:
-        for line in problems:
+    # The protocol's rules, then the plan's static pre-checks for the patient plan would use.
+    report = validate_protocol(args.file, height_m=args.height_m, mass_kg=args.mass_kg)
+    if not report.valid:
+        for line in report.messages:
             print(line, file=sys.stderr)
         return EXIT_INVALID
-    print(f"{args.file}: valid")
+    print(f"{args.file}: valid (pre-checked for {report.patient.height_m:g} m / "
+          f"{report.patient.mass_kg:g} kg)" if report.patient else f"{args.file}: valid")
     return EXIT_OK
 
 
@@ -194,6 +196,11 @@ def _parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check a protocol file without planning")
     validate.add_argument("file", type=Path)
+    validate.add_argument("--height-m", type=float, default=None,
+                          help="patient height [m] for the plan's pre-checks (default: the "
+                          "protocol's, else 1.75)")
+    validate.add_argument("--mass-kg", type=float, default=None,
+                          help="patient mass [kg] (default: the protocol's, else 75)")
     validate.set_defaults(run=_cmd_validate)
 
     # The stages' own commands, each defined next to its stage.

@@ -11,30 +11,44 @@ from exotraj.protocol.catalogue import (
     load_exercise,
     shipped_problems_dir,
 )
-from exotraj.protocol.load import load_protocol, parse_protocol, validate_protocol_file
+from exotraj.protocol.load import (
+    check_protocol_file,
+    load_protocol,
+    parse_protocol,
+    validate_protocol_file,
+)
+from exotraj.protocol.problem import Problem
 from exotraj.protocol.protocol import Compliance, PatientOverrides, Phase, Protocol
 from exotraj.protocol.rules import (
     DEFAULT_RATE_HZ,
+    MAX_DURATION_S,
     PLANES,
     RATE_RANGE_HZ,
     STANCES,
+    STIFFNESS_RANGE_NM_RAD,
     STRATEGIES,
     SUPPORTS,
+    VISCOSITY_RANGE_NMS_RAD,
     plane_joint_names,
     support_region_m,
 )
 
 __all__ = [
     "DEFAULT_RATE_HZ",
+    "MAX_DURATION_S",
     "PLANES",
     "RATE_RANGE_HZ",
     "STANCES",
+    "STIFFNESS_RANGE_NM_RAD",
     "STRATEGIES",
     "SUPPORTS",
+    "VISCOSITY_RANGE_NMS_RAD",
     "Compliance",
     "PatientOverrides",
     "Phase",
+    "Problem",
     "Protocol",
+    "check_protocol_file",
     "find_exercise",
     "list_exercises",
     "load_exercise",

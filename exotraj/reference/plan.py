@@ -35,10 +35,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from exotraj.errors import InfeasiblePlan, ModelError
-from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
+from exotraj.errors import InfeasiblePlan
+from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
-from exotraj.protocol.rules import support_region_m
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.joint_plan import (
     FootBinding,
@@ -46,10 +45,18 @@ from exotraj.reference.joint_plan import (
     JointProblem,
     solve_joint_nlp,
 )
-from exotraj.reference.minimum_jerk import minimum_jerk, minimum_jerk_peak_speed_factor
+from exotraj.reference.layout import PlanLayout, build_plan_robot
+from exotraj.reference.minimum_jerk import minimum_jerk
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
+from exotraj.reference.precheck import (
+    PrecheckProblem,
+    precheck_error,
+    precheck_keyframes,
+    precheck_speeds,
+)
 
-__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol"]
+__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
+           "precheck_plan"]
 
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
@@ -99,72 +106,15 @@ def patient_for(protocol: Protocol, height_m: float | None = None,
     )
 
 
-@dataclass(frozen=True, slots=True)
-class _Layout:
-    """Which model, support and joints a protocol uses."""
-
-    model: str
-    axis: int
-    double: np.ndarray      # per keyframe interval (phase): double stance?
-    regions: np.ndarray     # per phase: (x_lo, x_hi, y_lo, y_hi)
-    stance_region: tuple[float, float, float, float]
-    free_foot: str | None
-    free_ankle_y_m: float
-
-
-def _layout(protocol: Protocol, exo: Exoskeleton) -> _Layout:
-    plate = exo.footplate
-    x_lo, x_hi = plate.sagittal_support_m
-    if protocol.plane == "sagittal":
-        n = len(protocol.phases)
-        return _Layout("sagittal", 0, np.zeros(n, bool), np.tile([x_lo, x_hi, -np.inf, np.inf],
-                       (n, 1)), (x_lo, x_hi, -np.inf, np.inf), None, 0.0)
-    stance = protocol.stance or "right"
-    regions, double = [], []
-    for phase in protocol.phases:
-        lo, hi, _ = support_region_m(plate, "frontal", stance, phase.support)
-        regions.append([x_lo, x_hi, lo, hi])
-        double.append(phase.support == "double")
-    s_lo, s_hi, _ = support_region_m(plate, "frontal", stance, "single")
-    free = "left" if stance == "right" else "right"
-    half = 0.5 * plate.ankle_separation_m
-    return _Layout(f"frontal_{stance}", 1, np.array(double), np.array(regions),
-                   (x_lo, x_hi, s_lo, s_hi), f"{free}_foot", half if free == "left" else -half)
-
-
-def _precheck(protocol: Protocol, robot: Robot, layout: _Layout) -> None:
-    """Infeasibilities that can be named before any solver runs (all at once)."""
-    problems: list[str] = []
-    data = robot.model.createData()
-    times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
-    where = protocol.source or protocol.name
-    for i, key in enumerate(keys):
-        label = "start" if i == 0 else f"phases[{i - 1}]"
-        region = layout.regions[max(i - 1, 0)]
-        com = robot.com(key, data)
-        for axis, name in ((0, "x"), (1, "y")):
-            lo, hi = region[2 * axis], region[2 * axis + 1]
-            if not lo <= com[axis] <= hi:
-                problems.append(f"{where}: {label} posture puts the static COG (= ZMP) at "
-                                f"{name} = {com[axis]:+.3f} m, outside the support region "
-                                f"{lo:+.2f}..{hi:+.2f} m")
-        if layout.free_foot is None:
-            tau = pin.computeGeneralizedGravity(robot.model, data, key)
-            for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
-                if abs(t) > limit:
-                    problems.append(f"{where}: {label} posture needs {abs(t):.0f} N m at {name}"
-                                    f" to hold against gravity; the motors give {limit:.0f} N m")
-    factor = minimum_jerk_peak_speed_factor()
-    for i in range(1, len(keys)):
-        span = times[i] - times[i - 1]
-        speed = factor * np.abs(keys[i] - keys[i - 1]) / span
-        for name, s, limit in zip(robot.joint_names, speed, robot.max_speed_rad_s, strict=True):
-            if s > limit:
-                problems.append(f"{where}: phases[{i - 1}].duration_s = {span:g} is too short "
-                                f"for {name}: needs {s:.2f} rad/s, the motor allows "
-                                f"{limit:.2f} rad/s (at least {span * s / limit:.2f} s)")
-    if problems:
-        raise InfeasiblePlan("\n".join(problems))
+def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
+                  settings: PlanSettings | None = None) -> tuple[PrecheckProblem, ...]:
+    """The static pre-check problems of planning ``protocol`` on ``robot`` (its ``layout``,
+    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``): () if none. No
+    solver runs; `plan_protocol` raises them as one InfeasiblePlan before its solvers."""
+    settings = settings or PlanSettings()
+    return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
+                               zmp_margin_m=settings.joint.zmp_margin_m)
+            + precheck_speeds(protocol, robot))
 
 
 def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
@@ -182,14 +132,11 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     settings = settings or PlanSettings()
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
-    layout = _layout(protocol, exo)
-    urdf = build_urdf(layout.model, patient, exo)
-    robot = robot_from_xml(urdf.xml, layout.model)
-    if robot.joint_names != protocol.joint_names:
-        raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "
-                         f"{protocol.joint_names}")
+    layout, urdf, robot = build_plan_robot(protocol, patient, exo)
+    problems = precheck_plan(protocol, robot, layout, settings)
+    if problems:
+        raise precheck_error(problems)
     sym = SymbolicModel(robot)
-    _precheck(protocol, robot, layout)
     timings.append(("model_s", time.perf_counter() - t0))
 
     rate, duration = protocol.rate_hz, protocol.duration_s

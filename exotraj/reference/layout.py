@@ -1,0 +1,71 @@
+"""Which model, support regions and joints a protocol is planned with, and that model built.
+
+Shared by the plan (``plan``) and its static pre-checks (``precheck``), so that both judge a
+protocol on the same model and the same support regions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from exotraj.errors import ModelError
+from exotraj.model import Exoskeleton, Patient, Robot, UrdfModel, build_urdf, robot_from_xml
+from exotraj.protocol import Protocol
+from exotraj.protocol.rules import support_region_m
+
+__all__ = ["PlanLayout", "build_plan_robot", "plan_layout"]
+
+
+@dataclass(frozen=True, slots=True)
+class PlanLayout:
+    """Which model, support and joints a protocol uses.
+
+    model: the URDF model's name; axis: the COG plan's axis (0 x sagittal, 1 y frontal);
+    double: per phase, double stance?; regions: per phase (x_lo, x_hi, y_lo, y_hi) [m];
+    stance_region: the stance foot's (x_lo, x_hi, y_lo, y_hi) [m]; free_foot: the free foot's
+    frame (frontal) or None; free_ankle_y_m: its ankle's y [m].
+    """
+
+    model: str
+    axis: int
+    double: np.ndarray
+    regions: np.ndarray
+    stance_region: tuple[float, float, float, float]
+    free_foot: str | None
+    free_ankle_y_m: float
+
+
+def plan_layout(protocol: Protocol, exo: Exoskeleton) -> PlanLayout:
+    """The layout of ``protocol`` on the device ``exo``."""
+    plate = exo.footplate
+    x_lo, x_hi = plate.sagittal_support_m
+    if protocol.plane == "sagittal":
+        n = len(protocol.phases)
+        return PlanLayout("sagittal", 0, np.zeros(n, bool),
+                          np.tile([x_lo, x_hi, -np.inf, np.inf], (n, 1)),
+                          (x_lo, x_hi, -np.inf, np.inf), None, 0.0)
+    stance = protocol.stance or "right"
+    regions, double = [], []
+    for phase in protocol.phases:
+        lo, hi, _ = support_region_m(plate, "frontal", stance, phase.support)
+        regions.append([x_lo, x_hi, lo, hi])
+        double.append(phase.support == "double")
+    s_lo, s_hi, _ = support_region_m(plate, "frontal", stance, "single")
+    free = "left" if stance == "right" else "right"
+    half = 0.5 * plate.ankle_separation_m
+    return PlanLayout(f"frontal_{stance}", 1, np.array(double), np.array(regions),
+                      (x_lo, x_hi, s_lo, s_hi), f"{free}_foot", half if free == "left" else -half)
+
+
+def build_plan_robot(protocol: Protocol, patient: Patient, exo: Exoskeleton
+                     ) -> tuple[PlanLayout, UrdfModel, Robot]:
+    """The layout, URDF and Pinocchio model ``protocol`` is planned with for ``patient``."""
+    layout = plan_layout(protocol, exo)
+    urdf = build_urdf(layout.model, patient, exo)
+    robot = robot_from_xml(urdf.xml, layout.model)
+    if robot.joint_names != protocol.joint_names:
+        raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "
+                         f"{protocol.joint_names}")
+    return layout, urdf, robot

@@ -1,0 +1,214 @@
+"""The plan's static pre-checks: what makes a protocol unplannable, found before any solver.
+
+Run by `exotraj.reference.plan.plan_protocol` before the COG QP and the joint NLP, and by
+``exotraj validate`` (`exotraj.reference.validation`), so that a file that validates plans as
+far as statics and motor speeds go. Every keyframe (the start of ``phases[0]``, then the end
+of each phase) is checked on the patient's model:
+
+- each joint inside its range, limits included (`within_joint_range`, the rule the protocol
+  files follow; it only catches protocols built in code, a file never gets this far);
+- its static COG (= the ZMP at rest) inside the phase's support region shrunk by the planning
+  margin: the keyframe path comes to rest at every keyframe (minimum-jerk segments), so there
+  the ZMP is the static COG, and the COG QP keeps the ZMP ``cog_margin_m`` inside the region
+  along its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
+- (sagittal) its gravity torques within the motors;
+
+and each phase long enough for the minimum-jerk move between its keyframes at the motors'
+speeds. A `PrecheckProblem` says which phase, when, what, the bound and what to change.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.errors import InfeasiblePlan
+from exotraj.model import Robot
+from exotraj.model.exoskeleton import within_joint_range
+from exotraj.protocol import Protocol
+from exotraj.reference.layout import PlanLayout
+from exotraj.reference.minimum_jerk import minimum_jerk_peak_speed_factor
+
+__all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds"]
+
+#: What to change when a keyframe's gravity torque exceeds a motor, per joint kind.
+_TORQUE_SUGGESTIONS = {
+    "ankle_pitch": "bring the COG back over the ankle (less ankle_pitch or trunk lean)",
+    "knee_pitch": "bend the knee less (knee_pitch closer to 0)",
+    "hip_pitch": "lean the trunk less (hip_pitch closer to the thigh's tilt)",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class PrecheckProblem:
+    """One pre-check problem of one protocol.
+
+    source: the protocol's file (or name); phase_index / phase_label: the phase (``phases[i]``,
+    counted from 0); time_s: the keyframe's time, or the phase's start for a speed [s];
+    quantity: what is out of bounds (``static COG x``, ``knee_pitch gravity torque``,
+    ``duration_s``, ...); value / bound: its value and the bound it crosses, in ``unit``;
+    key: the key path of the value to change; allowed: what is allowed, in words; what: the
+    problem in words; suggestion: what to change.
+    """
+
+    source: str
+    phase_index: int
+    phase_label: str
+    time_s: float
+    quantity: str
+    value: float
+    bound: float
+    unit: str
+    key: str
+    allowed: str
+    what: str
+    suggestion: str
+
+    @property
+    def phase(self) -> str:
+        """``phases[i] 'label'`` (no label: ``phases[i]``)."""
+        label = f" '{self.phase_label}'" if self.phase_label else ""
+        return f"phases[{self.phase_index}]{label}"
+
+    @property
+    def message(self) -> str:
+        """One line: file, phase, time, the problem and what to change."""
+        return (f"{self.source}: {self.phase} (t = {self.time_s:.2f} s): {self.what}; "
+                f"{self.suggestion}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """``{"key", "value", "allowed", "message"}`` and the structured fields."""
+        return {"key": self.key, "value": self.value, "allowed": self.allowed,
+                "message": self.message, "phase_index": self.phase_index,
+                "phase_label": self.phase_label, "time_s": self.time_s,
+                "quantity": self.quantity, "bound": self.bound, "unit": self.unit,
+                "suggestion": self.suggestion}
+
+
+def precheck_error(problems: tuple[PrecheckProblem, ...]) -> InfeasiblePlan:
+    """The InfeasiblePlan of the pre-check ``problems`` (one line each)."""
+    return InfeasiblePlan("\n".join(p.message for p in problems), problems=problems)
+
+
+def _where(protocol: Protocol) -> str:
+    return protocol.source or protocol.name
+
+
+def _keyframe_phase(protocol: Protocol, i: int) -> tuple[int, str, str]:
+    """Keyframe ``i`` as (phase index, phase label, key path of its posture)."""
+    index = max(i - 1, 0)
+    key = f"phases[{index}].{'start_posture_deg' if i == 0 else 'posture_deg'}"
+    return index, protocol.phases[index].label, key
+
+
+def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
+                       cog_margin_m: float, zmp_margin_m: float) -> tuple[PrecheckProblem, ...]:
+    """The keyframe problems of ``protocol`` on ``robot`` (module docstring); () if none.
+
+    cog_margin_m: the COG QP's margin along the plan's axis [m]; zmp_margin_m: the joint NLP's
+    margin of the stance foot's centre of pressure, along the other axis [m].
+    """
+    problems: list[PrecheckProblem] = []
+    data = robot.model.createData()
+    margins = [zmp_margin_m, zmp_margin_m]
+    margins[layout.axis] = cog_margin_m
+    for i, (time_s, key) in enumerate(zip(protocol.keyframe_times_s, protocol.keyframes_rad,
+                                          strict=True)):
+        phase, label, path = _keyframe_phase(protocol, i)
+        head = (_where(protocol), phase, label, float(time_s))
+        outside = [j for j, name in enumerate(robot.joint_names)
+                   if not within_joint_range(key[j], robot.lower_rad[j], robot.upper_rad[j])]
+        for j in outside:
+            name, lo, hi = robot.joint_names[j], robot.lower_rad[j], robot.upper_rad[j]
+            allowed = f"{math.degrees(lo):g}..{math.degrees(hi):g} deg (limits included)"
+            problems.append(PrecheckProblem(
+                *head, f"{name} angle", math.degrees(key[j]),
+                math.degrees(hi if key[j] > hi else lo), "deg", f"{path}.{name}", allowed,
+                f"{name} = {math.degrees(key[j]):.2f} deg is outside its range {allowed}",
+                f"keep {name} within its range"))
+        if outside:
+            continue  # the model is not evaluated outside its ranges
+        com = robot.com(key, data)
+        region = layout.regions[phase]
+        for axis in (0, 1):
+            low, high = region[2 * axis] + margins[axis], region[2 * axis + 1] - margins[axis]
+            if not low <= com[axis] <= high:
+                problems.append(_cog_problem(head, path, protocol, layout, axis, com[axis],
+                                             (low, high), margins[axis]))
+        if layout.free_foot is None:
+            tau = pin.computeGeneralizedGravity(robot.model, data, key)
+            for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
+                if abs(t) > limit:
+                    problems.append(PrecheckProblem(
+                        *head, f"{name} gravity torque", abs(float(t)), float(limit), "N m",
+                        path, f"|torque| <= {limit:.0f} N m",
+                        f"holding the posture against gravity needs {abs(t):.0f} N m at "
+                        f"{name}, above its motors' {limit:.0f} N m",
+                        _TORQUE_SUGGESTIONS.get(name, f"move {name} less")))
+    return tuple(problems)
+
+
+def _cog_problem(head: tuple[str, int, str, float], path: str, protocol: Protocol,
+                 layout: PlanLayout, axis: int, com_m: float, bounds: tuple[float, float],
+                 margin_m: float) -> PrecheckProblem:
+    """The problem of a static COG ``com_m`` [m] outside ``bounds`` [m] along ``axis``."""
+    low, high = bounds
+    high_side = com_m > high
+    bound = high if high_side else low
+    allowed = f"{100 * low:+.1f}..{100 * high:+.1f} cm"
+    if axis == 0:
+        place = (f"{100 * abs(com_m):.1f} cm {'in front of' if com_m >= 0 else 'behind'} "
+                 f"the ankle{'s' if layout.free_foot else ''}")
+    else:
+        place = (f"at y = {100 * com_m:+.1f} cm ({'left' if com_m >= 0 else 'right'} of the "
+                 "midpoint between the ankles)")
+    what = (f"the static COG is {place}, outside the {100 * margin_m:g} cm planning margin of "
+            f"the support region (allowed {allowed} along {'xy'[axis]})")
+    return PrecheckProblem(*head, f"static COG {'xy'[axis]}", com_m, bound, "m", path,
+                           f"{'xy'[axis]} in {allowed}", what,
+                           _cog_suggestion(protocol, axis, high_side))
+
+
+def _cog_suggestion(protocol: Protocol, axis: int, high_side: bool) -> str:
+    """What moves the static COG back inside, from the joints' signs (problems/README.md)."""
+    if protocol.plane == "sagittal":
+        if high_side:
+            return "lean the trunk back (less hip_pitch) or tilt the shanks back (less ankle_pitch)"
+        return "lean the trunk forward or tilt the shanks forward (more hip_pitch or ankle_pitch)"
+    free, ankle = protocol.free_side, protocol.joint_names[0]
+    if axis == 0:
+        if high_side:
+            return f"swing the free thigh back (less {free}_hip_pitch)"
+        return f"bend the free knee less ({free}_knee_pitch closer to 0)"
+    if high_side:  # too far left: a positive ankle roll tilts the legs to the right (-y)
+        return f"tilt the legs further to the right (more {ankle})"
+    return f"tilt the legs less to the right (less {ankle})"
+
+
+def precheck_speeds(protocol: Protocol, robot: Robot) -> tuple[PrecheckProblem, ...]:
+    """The phases too short for the minimum-jerk move between their keyframes at the motors'
+    speeds (its peak speed is ``minimum_jerk_peak_speed_factor`` times the average)."""
+    problems: list[PrecheckProblem] = []
+    times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
+    factor = minimum_jerk_peak_speed_factor()
+    for i in range(1, len(keys)):
+        span = float(times[i] - times[i - 1])
+        move = np.abs(keys[i] - keys[i - 1])
+        for name, moved, limit in zip(robot.joint_names, move, robot.max_speed_rad_s,
+                                      strict=True):
+            peak = factor * moved / span
+            if peak > limit:
+                needed = math.ceil(100.0 * factor * moved / limit) / 100.0
+                problems.append(PrecheckProblem(
+                    _where(protocol), i - 1, protocol.phases[i - 1].label, float(times[i - 1]),
+                    "duration_s", span, needed, "s", f"phases[{i - 1}].duration_s",
+                    f">= {needed:g} s",
+                    f"{name} moves {math.degrees(moved):.0f} deg in {span:g} s, a peak of "
+                    f"{peak:.2f} rad/s on the minimum-jerk path, above its motor's "
+                    f"{limit:.2f} rad/s", f"make duration_s at least {needed:g} s or move "
+                    f"{name} less"))
+    return tuple(problems)
