@@ -45,7 +45,7 @@ import osqp
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from exotraj.errors import InfeasiblePlan, PatientError
+from exotraj.errors import PatientError
 from exotraj.reference.cart_table import (
     CartTable,
     _check_positive,
@@ -54,11 +54,13 @@ from exotraj.reference.cart_table import (
 from exotraj.reference.cog_qp_scoring import (
     TERMINAL_TOLERANCE,
     ZMP_BOUND_TOLERANCE_M,
+    CogPlanInfeasible,
     check_targets,
     compute_plan_zmp,
     describe_bound_excess,
     explain_infeasible,
     find_axis_problem,
+    worst_bound_excess,
 )
 from exotraj.reference.cog_reference import CogReference, broadcast_bounds
 from exotraj.reference.condensed import assemble_condensed
@@ -303,7 +305,11 @@ class CogQP:
                 solver.update_settings(**_REFINE_SETTINGS)
                 result = solver.solve(raise_error=False)
                 solver.update_settings(**saved)
-        raise InfeasiblePlan(f"axis {axis}: {problem}")
+        free = self._E @ x_eq  # the plan without the bounds: where they bind the most
+        k, _, bound, excess = worst_bound_excess(free, lo, hi)
+        raise CogPlanInfeasible(f"axis {axis}: {problem}", axis=axis, time_s=k * self.dt_s,
+                                bound_m=bound if excess > 0 else None,
+                                value_m=float(free[k]) if excess > 0 else None)
 
 
 def build_cog_qp(

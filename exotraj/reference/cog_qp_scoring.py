@@ -21,6 +21,7 @@ from exotraj.model.linear_plant import GRAVITY_M_S2
 from exotraj.reference.cart_table import CartTable, CartTableTrajectory, simulate_cart_table
 
 __all__ = [
+    "CogPlanInfeasible",
     "TERMINAL_TOLERANCE",
     "ZMP_BOUND_TOLERANCE_M",
     "check_targets",
@@ -28,6 +29,7 @@ __all__ = [
     "describe_bound_excess",
     "explain_infeasible",
     "find_axis_problem",
+    "worst_bound_excess",
 ]
 
 #: Largest accepted excess of the re-simulated ZMP over the shrunk bounds [m]: 1 um, far below
@@ -37,6 +39,34 @@ ZMP_BOUND_TOLERANCE_M = 1e-6
 #: Largest accepted end-state error of the re-simulated COG, for x [m], x' [m/s] and x''
 #: [m/s^2]: 10 um / 10 um/s / 10 um/s^2 is at rest on target for any practical purpose.
 TERMINAL_TOLERANCE = 1e-5
+
+
+class CogPlanInfeasible(InfeasiblePlan):
+    """No COG plan keeps the ZMP inside the shrunk support region, and where.
+
+    axis: 0 (x) or 1 (y); time_s: when the problem is worst or starts [s] (None if unknown);
+    bound_m: the shrunk bound crossed there [m]; value_m: the ZMP there (the reference, or
+    the plan without the bounds) [m]. The message is the solver's view (``detail`` too).
+    """
+
+    def __init__(self, message: str, *, axis: int, time_s: float | None = None,
+                 bound_m: float | None = None, value_m: float | None = None) -> None:
+        super().__init__(message, detail=message)
+        self.axis = axis
+        self.time_s = time_s
+        self.bound_m = bound_m
+        self.value_m = value_m
+
+
+def worst_bound_excess(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                       ) -> tuple[int, str, float, float]:
+    """(sample, "upper"/"lower", bound [m], excess [m]) where the 1-D ZMP trajectory ``zmp``
+    [m] leaves [``lo``, ``hi``] the most (excess <= 0: it stays inside, by -excess)."""
+    above, below = zmp - hi, lo - zmp
+    k = int(np.argmax(np.maximum(above, below)))
+    if above[k] >= below[k]:
+        return k, "upper", float(hi[k]), float(above[k])
+    return k, "lower", float(lo[k]), float(below[k])
 
 
 def compute_plan_zmp(trajectory: CartTableTrajectory, z_profile_m: np.ndarray | None
@@ -55,18 +85,19 @@ def check_targets(ref: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin_m: flo
     empty = np.argwhere(lo > hi)
     if empty.size:
         k, a = empty[0]
-        raise InfeasiblePlan(
+        raise CogPlanInfeasible(
             f"axis {a}: the support region shrunk by margin_m = {margin_m} m is empty at "
-            f"t = {k * dt_s:.3f} s (sample {k}): {lo[k, a]:+.4f} > {hi[k, a]:+.4f} m"
-        )
+            f"t = {k * dt_s:.3f} s (sample {k}): {lo[k, a]:+.4f} > {hi[k, a]:+.4f} m",
+            axis=int(a), time_s=k * dt_s, bound_m=float(lo[k, a]))
     for k, when in ((0, "start"), (ref.shape[0] - 1, "end")):
         for a in range(ref.shape[1]):
             if not lo[k, a] <= ref[k, a] <= hi[k, a]:
-                raise InfeasiblePlan(
+                bound = lo[k, a] if ref[k, a] < lo[k, a] else hi[k, a]
+                raise CogPlanInfeasible(
                     f"axis {a}: the COG must {when} at rest over zmp_ref_m[{k}] = "
                     f"{ref[k, a]:+.4f} m, outside the shrunk region [{lo[k, a]:+.4f}, "
-                    f"{hi[k, a]:+.4f}] m at t = {k * dt_s:.3f} s"
-                )
+                    f"{hi[k, a]:+.4f}] m at t = {k * dt_s:.3f} s",
+                    axis=a, time_s=k * dt_s, bound_m=float(bound), value_m=float(ref[k, a]))
 
 
 def find_axis_problem(
@@ -111,21 +142,21 @@ def explain_infeasible(
             f"{involved[0] * dt_s:.3f}..{involved[-1] * dt_s:.3f} s."
         )
     free = describe_bound_excess(free_zmp, lo, hi, dt_s, "Without the bounds, the best plan")
-    return InfeasiblePlan(
+    k, _, bound, excess = worst_bound_excess(free_zmp, lo, hi)
+    if excess <= 0.0 and involved.size:
+        k = int(involved[0])
+    return CogPlanInfeasible(
         f"axis {axis}: no COG trajectory keeps the ZMP inside the shrunk support region "
-        f"(OSQP: {result.info.status}).{span} {free}"
-    )
+        f"(OSQP: {result.info.status}).{span} {free}",
+        axis=axis, time_s=k * dt_s, bound_m=bound if excess > 0.0 else None,
+        value_m=float(free_zmp[k]) if excess > 0.0 else None)
 
 
 def describe_bound_excess(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray, dt: float,
                           who: str) -> str:
     """Where and by how much a 1-D ZMP trajectory [m] leaves [lo, hi] the most (``who``: the
     sentence's subject; ``dt``: sample time [s])."""
-    above, below = zmp - hi, lo - zmp
-    k = int(np.argmax(np.maximum(above, below)))
-    side, bound, excess = (
-        ("upper", hi[k], above[k]) if above[k] >= below[k] else ("lower", lo[k], below[k])
-    )
+    k, side, bound, excess = worst_bound_excess(zmp, lo, hi)
     if excess <= 0.0:
         return f"{who} stays inside the bounds (closest: {-excess:.3e} m at t = {k * dt:.3f} s)"
     return (

@@ -41,12 +41,50 @@ from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
 
-__all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanSettings",
-           "JointProblem", "solve_joint_nlp"]
+__all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanInfeasible",
+           "JointPlanSettings", "JointProblem", "solve_joint_nlp"]
 
 #: Friction between the free footplate and the ground (rubber on a platform).
 FRICTION_COEFFICIENT = 0.8
 _G = 9.81
+
+
+class JointPlanInfeasible(InfeasiblePlan):
+    """Ipopt found no joint plan; where its last iterate violates an inequality the most.
+
+    time_s: that node's time [s] (None if only equalities are violated); quantity: what it is
+    (``centre of pressure x, toe side``, ``knee_pitch torque``); excess: by how much (metres of
+    the centre of pressure, or a fraction of the motor's torque).
+    """
+
+    def __init__(self, message: str, *, time_s: float | None = None, quantity: str = "",
+                 excess: float = 0.0) -> None:
+        super().__init__(message, detail=message)
+        self.time_s = time_s
+        self.quantity = quantity
+        self.excess = excess
+
+
+#: Violations of the last iterate below this are round-off, not where the plan fails [-].
+_VIOLATION_FLOOR = 1e-6
+
+
+def _worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int,
+                      n_margin: int, n_nodes: int, h: float, joints: tuple[str, ...]
+                      ) -> tuple[float | None, str, float]:
+    """(time [s], quantity, excess) of the most violated CoP margin, else torque, row of ``g``
+    (the margins start at ``start``, then the torques); (None, "", 0) if none is violated."""
+    excess = np.clip(np.maximum(lbg - g, g - ubg), 0.0, None)
+    margins, torques = excess[start:start + n_margin], excess[start + n_margin:]
+    rows = n_margin // n_nodes
+    names = ["x, heel side", "x, toe side", "y, right side", "y, left side"]
+    if margins.size and margins.max() > _VIOLATION_FLOOR:
+        i = int(np.argmax(margins))
+        return (i // rows) * h, f"centre of pressure {names[i % rows]}", float(margins[i])
+    if torques.size and torques.max() > _VIOLATION_FLOOR:
+        i = int(np.argmax(torques))
+        return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", float(torques[i])
+    return None, "", 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -314,8 +352,14 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     if not stats.get("success", False):
-        raise InfeasiblePlan(f"the joint-space NLP did not converge: Ipopt says {status} after "
-                             f"{stats.get('iter_count', '?')} iterations")
+        when, quantity, excess = _worst_inequality(
+            np.array(result["g"]).ravel(), lbg, ubg, n_eq + n_friction, n_margin, n_nodes, h,
+            robot.joint_names)
+        where = (f"; its last iterate violates the {quantity} bound the most, by {excess:.3g} "
+                 f"at t = {when:.2f} s" if when is not None else "")
+        raise JointPlanInfeasible(f"the joint-space NLP did not converge: Ipopt says {status} "
+                                  f"after {stats.get('iter_count', '?')} iterations{where}",
+                                  time_s=when, quantity=quantity, excess=excess)
     sol = np.array(result["x"]).ravel()
     n_x = 3 * n * n_nodes
     xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")

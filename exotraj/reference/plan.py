@@ -39,14 +39,17 @@ from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
 from exotraj.reference.cog_plan import plan_cog_reference
+from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import (
     FootBinding,
+    JointPlanInfeasible,
     JointPlanSettings,
     JointProblem,
     solve_joint_nlp,
 )
 from exotraj.reference.layout import PlanLayout, build_plan_robot
 from exotraj.reference.minimum_jerk import minimum_jerk
+from exotraj.reference.plan_failures import explain_cog_failure, explain_joint_failure
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
 from exotraj.reference.precheck import (
     PrecheckProblem,
@@ -182,8 +185,12 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
     waypoints = tuple(int(round(key_t[i] * rate)) for i in inner)
     com_waypoints = np.array([[robot.com(keys[i], data)[axis]] for i in inner]).reshape(-1, 1)
-    cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
-                             settings.cog_margin_m, waypoints, com_waypoints)
+    try:
+        cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
+                                 settings.cog_margin_m, waypoints, com_waypoints)
+    except CogPlanInfeasible as err:  # the solver's words become its detail
+        raise explain_cog_failure(err, protocol, settings.cog_margin_m, zmp_ref,
+                                  lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
     # The joint NLP on its own grid.
@@ -220,7 +227,10 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
         fixed=fixed, passive=passive)
-    nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
+    try:
+        nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
+    except JointPlanInfeasible as err:
+        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
     timings.append(("joint_nlp_build_s", nodes.build_time_s))
     timings.append(("joint_nlp_solve_s", nodes.solve_time_s))
 

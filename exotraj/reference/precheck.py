@@ -149,7 +149,22 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
                         f"holding the posture against gravity needs {abs(t):.0f} N m at "
                         f"{name}, above its motors' {limit:.0f} N m",
                         _TORQUE_SUGGESTIONS.get(name, f"move {name} less")))
-    return tuple(problems)
+    return tuple(problems) + _end_target(protocol, layout, cog_margin_m)
+
+
+def _end_target(protocol: Protocol, layout: PlanLayout, margin_m: float
+                ) -> tuple[PrecheckProblem, ...]:
+    """If the last phase states no posture, the plan ends at rest over its ZMP target (the
+    plan puts the target of a stated posture at its static COG, checked above)."""
+    axis, index = layout.axis, len(protocol.phases) - 1
+    low = layout.regions[index][2 * axis] + margin_m
+    high = layout.regions[index][2 * axis + 1] - margin_m
+    target = float(protocol.zmp_targets_m[-1])
+    if protocol.phases[index].posture_rad or low <= target <= high:
+        return ()
+    head = (_where(protocol), index, protocol.phases[index].label,
+            float(protocol.keyframe_times_s[-1]))
+    return (_end_target_problem(head, axis, target, (low, high), margin_m),)
 
 
 def _cog_problem(head: tuple[str, int, str, float], path: str, protocol: Protocol,
@@ -171,6 +186,20 @@ def _cog_problem(head: tuple[str, int, str, float], path: str, protocol: Protoco
     return PrecheckProblem(*head, f"static COG {'xy'[axis]}", com_m, bound, "m", path,
                            f"{'xy'[axis]} in {allowed}", what,
                            _cog_suggestion(protocol, axis, high_side))
+
+
+def _end_target_problem(head: tuple[str, int, str, float], axis: int, target_m: float,
+                        bounds: tuple[float, float], margin_m: float) -> PrecheckProblem:
+    """The problem of a final ZMP target ``target_m`` [m] outside ``bounds`` [m]."""
+    low, high = bounds
+    name = "zmp_target_y_m" if axis else "zmp_target_m"
+    allowed = f"{100 * low:+.1f}..{100 * high:+.1f} cm"
+    return PrecheckProblem(
+        *head, f"final ZMP target {'xy'[axis]}", target_m, high if target_m > high else low, "m",
+        f"phases[{head[1]}].{name}", f"{'xy'[axis]} in {allowed}",
+        f"the exercise ends at rest over the ZMP target {100 * target_m:+.1f} cm, outside the "
+        f"{100 * margin_m:g} cm planning margin of the support region (allowed {allowed} "
+        f"along {'xy'[axis]})", f"end with a posture_deg, or bring {name} inside {allowed}")
 
 
 def _cog_suggestion(protocol: Protocol, axis: int, high_side: bool) -> str:

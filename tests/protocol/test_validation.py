@@ -86,6 +86,20 @@ CASES = {
     "missing_stance": r'stance is missing \(required with plane = "frontal"\): .*"right", "left"',
     "missing_support": r'phases\[0\]\.support is missing \(required with plane = "frontal"\): '
                        r'.*"double", "single"',
+    "stiffness_too_high": r"compliance\.knee_pitch\.stiffness_nm_rad = 1000000000000\.0 is "
+                          r"outside the therapist's range 1\.\.100000 N m/rad$",
+    "stiffness_too_low": r"compliance\.knee_pitch\.stiffness_nm_rad = 1e-12 is outside the "
+                         r"therapist's range 1\.\.100000 N m/rad$",
+    "viscosity_too_high": r"compliance\.ankle_pitch\.viscosity_nms_rad = 1000000000000\.0 is "
+                          r"outside the therapist's range 0\.1\.\.10000 N m s/rad$",
+    "viscosity_too_low": r"compliance\.ankle_pitch\.viscosity_nms_rad = 1e-12 is outside the "
+                         r"therapist's range 0\.1\.\.10000 N m s/rad$",
+    "name_not_stem": r'name = "sit_to_stand" is not allowed: expected "name_not_stem", the file '
+                     r"stem \(rename the file to sit_to_stand\.toml or set "
+                     r'name = "name_not_stem"\)$',
+    "too_long": r"phases last 3601 s in all \(the sum of their duration_s\), above the maximum "
+                r"600 s: planning needs about 3 MB per second of exercise \(10\.8 GB here\); "
+                r"split it into exercises of at most 600 s$",
     "stiffness_zero": r"compliance\.knee_pitch\.stiffness_nm_rad = 0\.0 is not allowed: expected "
                       r"a number > 0 \[N m/rad\]",
     "viscosity_negative": r"compliance\.hip_pitch\.viscosity_nms_rad = -5\.0 is not allowed: "
@@ -116,9 +130,14 @@ SEVERAL = [
 ]
 
 
+#: The bad files that follow every rule of the protocol but fail the plan's static pre-checks
+#: (``tests/protocol/test_verdict.py`` checks their messages).
+STATIC = {"cog_outside_margin", "torque_heavy_squat", "too_fast_minimum_jerk"}
+
+
 def test_every_bad_file_has_a_case_and_every_case_a_file() -> None:
     stems = {path.stem for path in BAD.glob("*.toml")}
-    assert stems == set(CASES) | {"several_problems"}
+    assert stems == set(CASES) | {"several_problems"} | STATIC
 
 
 @pytest.mark.parametrize(("stem", "message"), sorted(CASES.items()))

@@ -1,0 +1,92 @@
+"""A solver's failure in the protocol's words: which phase, when, what, the bound, what to do.
+
+`plan_protocol` catches the COG QP's `CogPlanInfeasible` and the joint NLP's
+`JointPlanInfeasible` and re-raises them through `explain_cog_failure` /
+`explain_joint_failure` as an `InfeasiblePlan` whose message names the phase (index and label),
+the time, the quantity and the bound, with a suggestion; the solver's own words are its
+``detail`` (``exotraj plan --verbose``) and the problem as data its ``problems``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from exotraj.errors import InfeasiblePlan
+from exotraj.protocol import Protocol
+from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
+from exotraj.reference.joint_plan import JointPlanInfeasible
+from exotraj.reference.precheck import PrecheckProblem
+
+__all__ = ["explain_cog_failure", "explain_joint_failure", "phase_at"]
+
+_SLOWER = "make the phase slower (a longer duration_s: the COG then needs less acceleration)"
+
+
+def phase_at(protocol: Protocol, time_s: float) -> int:
+    """The index of the phase running at ``time_s`` [s] (a phase owns (start, end]; t = 0 the
+    first)."""
+    ends = np.asarray(protocol.keyframe_times_s)[1:]
+    return int(np.clip(np.searchsorted(ends, time_s - 1e-9, side="left"), 0,
+                       len(protocol.phases) - 1))
+
+
+def _failure(protocol: Protocol, err: InfeasiblePlan, time_s: float, quantity: str,
+             value: float, bound: float, unit: str, allowed: str, what: str,
+             suggestion: str) -> InfeasiblePlan:
+    index = phase_at(protocol, time_s)
+    problem = PrecheckProblem(protocol.source or protocol.name, index,
+                              protocol.phases[index].label, time_s, quantity, value, bound,
+                              unit, f"phases[{index}]", allowed, what, suggestion)
+    return InfeasiblePlan(problem.message, detail=str(err), problems=(problem,))
+
+
+def explain_cog_failure(err: CogPlanInfeasible, protocol: Protocol, margin_m: float,
+                        zmp_ref_m: np.ndarray, lower_m: np.ndarray, upper_m: np.ndarray,
+                        dt_s: float) -> InfeasiblePlan:
+    """The COG QP's failure ``err`` for ``protocol``: its ZMP reference (n, 1) and support
+    region (n, 2) per sample [m] (sample time ``dt_s`` [s]), shrunk by ``margin_m`` [m]."""
+    axis = err.axis if 0 <= err.axis < lower_m.shape[1] else 0
+    lo, hi = lower_m[:, axis] + margin_m, upper_m[:, axis] - margin_m
+    ref = np.asarray(zmp_ref_m)[:, 0]
+    if err.time_s is not None:
+        k = int(np.clip(round(err.time_s / dt_s), 0, len(ref) - 1))
+    else:  # where the reference comes closest to (or crosses) the shrunk bounds
+        k = int(np.argmax(np.maximum(ref - hi, lo - ref)))
+    value = err.value_m if err.value_m is not None else float(ref[k])
+    bound = err.bound_m if err.bound_m is not None else float(
+        hi[k] if value > 0.5 * (lo[k] + hi[k]) else lo[k])
+    name = "xy"[axis]
+    allowed = f"{100 * lo[k]:+.1f}..{100 * hi[k]:+.1f} cm"
+    what = (f"no COG motion keeps the ZMP inside the {100 * margin_m:g} cm planning margin of "
+            f"the support region (allowed {allowed} along {name}): it would reach "
+            f"{100 * value:+.1f} cm")
+    middle = 50 * (lo[k] + hi[k])
+    suggestion = (f"{_SLOWER}, or bring the phase's ZMP target and keyframe COG toward the "
+                  f"middle of the support region ({middle:+.1f} cm)")
+    return _failure(protocol, err, k * dt_s, f"ZMP {name}", value, bound, "m",
+                    f"{name} in {allowed}", what, suggestion)
+
+
+def explain_joint_failure(err: JointPlanInfeasible, protocol: Protocol,
+                          zmp_margin_m: float) -> InfeasiblePlan:
+    """The joint NLP's failure ``err`` for ``protocol`` (centre-of-pressure margin
+    ``zmp_margin_m`` [m])."""
+    if err.time_s is None:  # only equalities: no phase to name
+        return InfeasiblePlan(
+            f"{protocol.source or protocol.name}: no joint motion follows the keyframes and "
+            f"the COG plan with every joint inside its range, motor speed and torque and the "
+            f"centre of pressure {100 * zmp_margin_m:g} cm inside the stance footplate; "
+            f"{_SLOWER.replace('the phase', 'the fastest phases')}", detail=str(err))
+    if err.quantity.endswith("torque"):
+        joint = err.quantity.removesuffix(" torque")
+        what = (f"no joint motion keeps the {joint} torque within its motors (exceeded by "
+                f"{100 * err.excess:.0f} % of their limit)")
+        return _failure(protocol, err, err.time_s, err.quantity, err.excess, 0.0,
+                        "of the motor limit", "|torque| <= the motor limit", what,
+                        f"{_SLOWER}, or move {joint} less in it")
+    what = (f"no joint motion keeps the {err.quantity.removeprefix('centre of pressure ')} "
+            f"centre of pressure {100 * zmp_margin_m:g} cm inside the stance footplate "
+            f"(exceeded by {1000 * err.excess:.1f} mm)")
+    return _failure(protocol, err, err.time_s, err.quantity, err.excess, 0.0, "m",
+                    f"{100 * zmp_margin_m:g} cm inside the footplate", what,
+                    f"{_SLOWER}, or keep its keyframes' static COG nearer mid-foot")
