@@ -160,7 +160,8 @@ def test_infeasible_protocol_exits_1_and_keeps_the_earlier_result(
     bad = _write_bad(tmp_path, UPRIGHT)
     assert main(["plan", "--protocol", str(bad), "--out", str(out)]) == EXIT_FAILED
     err = capsys.readouterr().err
-    assert "phases[0] posture puts the static COG" in err and "outside the support region" in err
+    assert "phases[0] (t = 3.00 s): the static COG is 47.4 cm behind the ankle, outside the 2 cm " \
+        "planning margin" in err and "lean the trunk forward" in err
     assert (out / "reference.csv").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "out"]
 
