@@ -198,9 +198,9 @@ class _FileChecker(Checker):
 
     def check_duration(self, phases: list[dict[str, Any]]) -> None:
         """The whole exercise within MAX_DURATION_S (the plan's memory grows with it)."""
-        durations = [phase.get("duration_s") for phase in phases]
-        finite = [d for d in durations if has_kind(d, "number") and math.isfinite(d) and d > 0]
-        total = math.fsum(finite)
+        durations = [float(phase["duration_s"]) for phase in phases
+                     if has_kind(phase.get("duration_s"), "number")]
+        total = math.fsum(d for d in durations if math.isfinite(d) and d > 0)
         if (text := duration_problem(total)) is not None:
             self.add("phases", text, total, f"a total duration_s <= {MAX_DURATION_S:g} s")
 

@@ -14,7 +14,9 @@ of each phase) is checked on the patient's model:
 - (sagittal) its gravity torques within the motors;
 
 and each phase long enough for the minimum-jerk move between its keyframes at the motors'
-speeds. A `PrecheckProblem` says which phase, when, what, the bound and what to change.
+speeds; and, if the last phase states no posture, its ZMP target (where the plan ends at rest)
+inside the planning margin. A `PrecheckProblem` says which phase, when, what, the bound and
+what to change; `exotraj.reference.plan_failures` uses the same form for the solvers' failures.
 """
 
 from __future__ import annotations

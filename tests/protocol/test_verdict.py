@@ -39,6 +39,7 @@ from exotraj.reference.layout import build_plan_robot
 from exotraj.reference.plan import patient_for, plan_protocol, precheck_plan
 from exotraj.reference.plan_failures import explain_cog_failure, explain_joint_failure
 from exotraj.reference.validation import validate_protocol, validation_data
+from exotraj.simulation import SimulationSettings, build_controllers, build_problem
 
 HERE = Path(__file__).parent
 BAD = HERE / "bad"
@@ -116,8 +117,9 @@ def test_a_precheck_problem_is_data_naming_phase_time_quantity_and_bound() -> No
 
 
 def test_joint_limits_are_included_everywhere() -> None:
-    """A keyframe AT every limit validates, pre-checks and linearizes (the simulation's check);
-    1 mdeg beyond a limit is rejected by validate and by the model alike."""
+    """A keyframe AT every limit validates, pre-checks, linearizes and gets the simulation's
+    default controller (designed there); 1 mdeg beyond a limit is rejected by validate and by
+    the model alike."""
     report = validate_protocol(AT_LIMIT)
     assert report.valid, report.messages
     protocol = report.protocol
@@ -126,6 +128,10 @@ def test_joint_limits_are_included_everywhere() -> None:
     np.testing.assert_allclose(np.degrees(squat), [30.0, -120.0, 135.0])
     check_within_limits(robot, squat)
     linearize(robot, squat)
+    # simulate: the default primary law is designed at the most crouched keyframe
+    problem = build_problem(protocol, report.patient)
+    assert np.allclose(problem.design_postures_rad[-1], squat)
+    build_controllers(problem, SimulationSettings())
     beyond = squat + np.array([0.0, -np.radians(1e-3), 0.0])
     with pytest.raises(ModelError, match=r"knee_pitch = -120\.00 deg is outside its range"):
         check_within_limits(robot, beyond)
