@@ -50,7 +50,7 @@ class InfeasiblePlan(ExotrajError):
     """A protocol cannot be planned within the support region and the device limits.
 
     The message says, in the protocol's words, which phase and what to change; ``detail`` keeps
-    the solver's own words (for ``--verbose``), "" if none; ``problems`` the problems as data
+    the solver's own words (for a CLI ``--verbose``), "" if none; ``problems`` the problems as data
     where the raiser has them (``exotraj.reference.precheck.PrecheckProblem``).
     """
 

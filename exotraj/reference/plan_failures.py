@@ -4,7 +4,7 @@
 `JointPlanInfeasible` and re-raises them through `explain_cog_failure` /
 `explain_joint_failure` as an `InfeasiblePlan` whose message names the phase (index and label),
 the time, the quantity and the bound, with a suggestion; the solver's own words are its
-``detail`` (``exotraj plan --verbose``) and the problem as data its ``problems``.
+``detail`` (for a CLI ``--verbose``; it has none yet), the problem as data its ``problems``.
 """
 
 from __future__ import annotations
