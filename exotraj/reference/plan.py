@@ -49,7 +49,11 @@ from exotraj.reference.joint_plan import (
 )
 from exotraj.reference.layout import PlanLayout, build_plan_robot
 from exotraj.reference.minimum_jerk import minimum_jerk
-from exotraj.reference.plan_failures import explain_cog_failure, explain_joint_failure
+from exotraj.reference.plan_failures import (
+    explain_cog_failure,
+    explain_joint_failure,
+    phase_at,
+)
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
 from exotraj.reference.precheck import (
     PrecheckProblem,
@@ -286,16 +290,24 @@ def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: 
 
 
 def _postcheck(plan: Plan, robot: Robot) -> None:
-    where = plan.protocol.source or plan.protocol.name
+    protocol = plan.protocol
+    where = protocol.source or protocol.name
+
+    def phase(k: int) -> str:  # "phases[i] 'label'" of sample k
+        i = phase_at(protocol, float(plan.time_s[k]))
+        label = protocol.phases[i].label
+        return f"phases[{i}]" + (f" '{label}'" if label else "")
+
     excess = np.maximum(plan.support_lower_m - plan.zmp_m, plan.zmp_m - plan.support_upper_m)
     if excess.max() > ZMP_SAMPLING_SLACK_M:
         k, axis = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        raise InfeasiblePlan(f"{where}: the planned ZMP leaves the support region at "
-                             f"t = {plan.time_s[k]:.3f} s ({'xy'[axis]} = "
-                             f"{plan.zmp_m[k, axis]:+.4f} m)")
+        raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
+                             f"ZMP leaves the support region ({'xy'[axis]} = "
+                             f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
     over = np.abs(plan.torque_nm) > robot.max_torque_nm * (1 + 1e-6)
     if np.any(over):
         k, j = np.argwhere(over)[0]
-        raise InfeasiblePlan(f"{where}: {robot.joint_names[j]} needs "
-                             f"{abs(plan.torque_nm[k, j]):.0f} N m at t = {plan.time_s[k]:.3f} s,"
-                             f" above its {robot.max_torque_nm[j]:.0f} N m")
+        raise InfeasiblePlan(f"{where}: {phase(k)} (t = {plan.time_s[k]:.3f} s): "
+                             f"{robot.joint_names[j]} needs {abs(plan.torque_nm[k, j]):.0f} N m,"
+                             f" above its {robot.max_torque_nm[j]:.0f} N m; make the phase "
+                             "slower")
