@@ -35,21 +35,35 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from exotraj.errors import InfeasiblePlan, ModelError
-from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
+from exotraj.errors import InfeasiblePlan
+from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
-from exotraj.protocol.rules import support_region_m
 from exotraj.reference.cog_plan import plan_cog_reference
+from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import (
     FootBinding,
+    JointPlanInfeasible,
     JointPlanSettings,
     JointProblem,
     solve_joint_nlp,
 )
-from exotraj.reference.minimum_jerk import minimum_jerk, minimum_jerk_peak_speed_factor
+from exotraj.reference.layout import PlanLayout, build_plan_robot
+from exotraj.reference.minimum_jerk import minimum_jerk
+from exotraj.reference.plan_failures import (
+    explain_cog_failure,
+    explain_joint_failure,
+    phase_at,
+)
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
+from exotraj.reference.precheck import (
+    PrecheckProblem,
+    precheck_error,
+    precheck_keyframes,
+    precheck_speeds,
+)
 
-__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol"]
+__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
+           "precheck_plan"]
 
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
@@ -99,72 +113,15 @@ def patient_for(protocol: Protocol, height_m: float | None = None,
     )
 
 
-@dataclass(frozen=True, slots=True)
-class _Layout:
-    """Which model, support and joints a protocol uses."""
-
-    model: str
-    axis: int
-    double: np.ndarray      # per keyframe interval (phase): double stance?
-    regions: np.ndarray     # per phase: (x_lo, x_hi, y_lo, y_hi)
-    stance_region: tuple[float, float, float, float]
-    free_foot: str | None
-    free_ankle_y_m: float
-
-
-def _layout(protocol: Protocol, exo: Exoskeleton) -> _Layout:
-    plate = exo.footplate
-    x_lo, x_hi = plate.sagittal_support_m
-    if protocol.plane == "sagittal":
-        n = len(protocol.phases)
-        return _Layout("sagittal", 0, np.zeros(n, bool), np.tile([x_lo, x_hi, -np.inf, np.inf],
-                       (n, 1)), (x_lo, x_hi, -np.inf, np.inf), None, 0.0)
-    stance = protocol.stance or "right"
-    regions, double = [], []
-    for phase in protocol.phases:
-        lo, hi, _ = support_region_m(plate, "frontal", stance, phase.support)
-        regions.append([x_lo, x_hi, lo, hi])
-        double.append(phase.support == "double")
-    s_lo, s_hi, _ = support_region_m(plate, "frontal", stance, "single")
-    free = "left" if stance == "right" else "right"
-    half = 0.5 * plate.ankle_separation_m
-    return _Layout(f"frontal_{stance}", 1, np.array(double), np.array(regions),
-                   (x_lo, x_hi, s_lo, s_hi), f"{free}_foot", half if free == "left" else -half)
-
-
-def _precheck(protocol: Protocol, robot: Robot, layout: _Layout) -> None:
-    """Infeasibilities that can be named before any solver runs (all at once)."""
-    problems: list[str] = []
-    data = robot.model.createData()
-    times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
-    where = protocol.source or protocol.name
-    for i, key in enumerate(keys):
-        label = "start" if i == 0 else f"phases[{i - 1}]"
-        region = layout.regions[max(i - 1, 0)]
-        com = robot.com(key, data)
-        for axis, name in ((0, "x"), (1, "y")):
-            lo, hi = region[2 * axis], region[2 * axis + 1]
-            if not lo <= com[axis] <= hi:
-                problems.append(f"{where}: {label} posture puts the static COG (= ZMP) at "
-                                f"{name} = {com[axis]:+.3f} m, outside the support region "
-                                f"{lo:+.2f}..{hi:+.2f} m")
-        if layout.free_foot is None:
-            tau = pin.computeGeneralizedGravity(robot.model, data, key)
-            for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
-                if abs(t) > limit:
-                    problems.append(f"{where}: {label} posture needs {abs(t):.0f} N m at {name}"
-                                    f" to hold against gravity; the motors give {limit:.0f} N m")
-    factor = minimum_jerk_peak_speed_factor()
-    for i in range(1, len(keys)):
-        span = times[i] - times[i - 1]
-        speed = factor * np.abs(keys[i] - keys[i - 1]) / span
-        for name, s, limit in zip(robot.joint_names, speed, robot.max_speed_rad_s, strict=True):
-            if s > limit:
-                problems.append(f"{where}: phases[{i - 1}].duration_s = {span:g} is too short "
-                                f"for {name}: needs {s:.2f} rad/s, the motor allows "
-                                f"{limit:.2f} rad/s (at least {span * s / limit:.2f} s)")
-    if problems:
-        raise InfeasiblePlan("\n".join(problems))
+def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
+                  settings: PlanSettings | None = None) -> tuple[PrecheckProblem, ...]:
+    """The static pre-check problems of planning ``protocol`` on ``robot`` (its ``layout``,
+    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``): () if none. No
+    solver runs; `plan_protocol` raises them as one InfeasiblePlan before its solvers."""
+    settings = settings or PlanSettings()
+    return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
+                               zmp_margin_m=settings.joint.zmp_margin_m)
+            + precheck_speeds(protocol, robot))
 
 
 def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
@@ -182,14 +139,11 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     settings = settings or PlanSettings()
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
-    layout = _layout(protocol, exo)
-    urdf = build_urdf(layout.model, patient, exo)
-    robot = robot_from_xml(urdf.xml, layout.model)
-    if robot.joint_names != protocol.joint_names:
-        raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "
-                         f"{protocol.joint_names}")
+    layout, urdf, robot = build_plan_robot(protocol, patient, exo)
+    problems = precheck_plan(protocol, robot, layout, settings)
+    if problems:
+        raise precheck_error(problems)
     sym = SymbolicModel(robot)
-    _precheck(protocol, robot, layout)
     timings.append(("model_s", time.perf_counter() - t0))
 
     rate, duration = protocol.rate_hz, protocol.duration_s
@@ -235,8 +189,12 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
     waypoints = tuple(int(round(key_t[i] * rate)) for i in inner)
     com_waypoints = np.array([[robot.com(keys[i], data)[axis]] for i in inner]).reshape(-1, 1)
-    cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
-                             settings.cog_margin_m, waypoints, com_waypoints)
+    try:
+        cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
+                                 settings.cog_margin_m, waypoints, com_waypoints)
+    except CogPlanInfeasible as err:  # the solver's words become its detail
+        raise explain_cog_failure(err, protocol, settings.cog_margin_m, zmp_ref,
+                                  lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
     # The joint NLP on its own grid.
@@ -273,7 +231,10 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
         fixed=fixed, passive=passive)
-    nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
+    try:
+        nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
+    except JointPlanInfeasible as err:
+        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
     timings.append(("joint_nlp_build_s", nodes.build_time_s))
     timings.append(("joint_nlp_solve_s", nodes.solve_time_s))
 
@@ -329,16 +290,24 @@ def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: 
 
 
 def _postcheck(plan: Plan, robot: Robot) -> None:
-    where = plan.protocol.source or plan.protocol.name
+    protocol = plan.protocol
+    where = protocol.source or protocol.name
+
+    def phase(k: int) -> str:  # "phases[i] 'label'" of sample k
+        i = phase_at(protocol, float(plan.time_s[k]))
+        label = protocol.phases[i].label
+        return f"phases[{i}]" + (f" '{label}'" if label else "")
+
     excess = np.maximum(plan.support_lower_m - plan.zmp_m, plan.zmp_m - plan.support_upper_m)
     if excess.max() > ZMP_SAMPLING_SLACK_M:
         k, axis = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        raise InfeasiblePlan(f"{where}: the planned ZMP leaves the support region at "
-                             f"t = {plan.time_s[k]:.3f} s ({'xy'[axis]} = "
-                             f"{plan.zmp_m[k, axis]:+.4f} m)")
+        raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
+                             f"ZMP leaves the support region ({'xy'[axis]} = "
+                             f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
     over = np.abs(plan.torque_nm) > robot.max_torque_nm * (1 + 1e-6)
     if np.any(over):
         k, j = np.argwhere(over)[0]
-        raise InfeasiblePlan(f"{where}: {robot.joint_names[j]} needs "
-                             f"{abs(plan.torque_nm[k, j]):.0f} N m at t = {plan.time_s[k]:.3f} s,"
-                             f" above its {robot.max_torque_nm[j]:.0f} N m")
+        raise InfeasiblePlan(f"{where}: {phase(k)} (t = {plan.time_s[k]:.3f} s): "
+                             f"{robot.joint_names[j]} needs {abs(plan.torque_nm[k, j]):.0f} N m,"
+                             f" above its {robot.max_torque_nm[j]:.0f} N m; make the phase "
+                             "slower")
