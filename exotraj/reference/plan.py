@@ -153,29 +153,10 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     phase_starts = np.asarray(protocol.keyframe_times_s)
     axis = layout.axis
 
-    # Keyframe masks: what each phase states; in double stance only the stance ankle roll.
     joints = robot.joint_names
-    mask = np.zeros(keys.shape, dtype=bool)
-    mask[0] = True
-    for i, phase in enumerate(protocol.phases):
-        named = {name for name, _ in phase.posture_rad}
-        if layout.double[i]:
-            named &= {joints[0]}
-        mask[i + 1] = [j in named for j in joints]
-
-    # ZMP targets: a fully stated posture at rest fixes the ZMP below its static COG.
+    mask = _keyframe_mask(protocol, layout, joints)
     data = robot.model.createData()
-    targets = np.array(protocol.zmp_targets_m, dtype=float)
-    notes: list[str] = []
-    for i in range(len(keys)):
-        stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
-        if not stated:
-            continue
-        static = robot.com(keys[i], data)[axis]
-        if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
-            notes.append(f"phases[{i - 1}]: the ZMP target {targets[i]:+.3f} m differs from its "
-                         f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
-        targets[i] = static
+    targets, notes = _zmp_targets(protocol, robot, axis)
 
     region = _per_sample(layout.regions, phase_starts, time_s)
     lower = region[:, [0, 2]]
@@ -203,25 +184,8 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     joint_settings = dataclasses.replace(settings.joint, interval_s=h)
     n_nodes = int(round(duration / h)) + 1
     t_nodes = np.arange(n_nodes) * h
-    foot, fixed, passive = None, None, None
-    if layout.free_foot is not None:
-        lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
-        double_nodes = _per_sample(layout.double, phase_starts, t_nodes)
-        target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
-                                  np.where(double_nodes, 0.0, lift)])
-        # x is held through the free leg's sagittal joints (fixed below), y and z bound.
-        bound = np.column_stack([np.zeros(n_nodes, bool), np.ones(n_nodes, bool),
-                                 np.ones(n_nodes, bool)])
-        sagittal = np.array(["pitch" in j for j in joints])
-        fixed = double_nodes[:, None] & sagittal[None, :]
-        contact = double_nodes.copy()
-        if settings.passive_stance_ankle:  # joints[0]: the stance ankle roll
-            # The lift-off node too: the foot is unloaded there (no contact force), so the
-            # ankle torque is continuous into single stance.
-            liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
-            contact &= ~liftoff
-            passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
-        foot = FootBinding(layout.free_foot, target, bound, contact)
+    foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
+                                      settings.passive_stance_ankle)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     problem = JointProblem(
@@ -251,6 +215,68 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                 contact, double, cog, lower, upper, nodes, tuple(timings), tuple(notes))
     _postcheck(plan, robot)
     return plan
+
+
+def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...]) -> np.ndarray:
+    """Which joints each keyframe states, (n_keyframes, n_joints): the start in full, then what
+    each phase's posture names; in double stance only the stance ankle roll (``joints[0]``)."""
+    mask = np.zeros(protocol.keyframes_rad.shape, dtype=bool)
+    mask[0] = True
+    for i, phase in enumerate(protocol.phases):
+        named = {name for name, _ in phase.posture_rad}
+        if layout.double[i]:
+            named &= {joints[0]}
+        mask[i + 1] = [j in named for j in joints]
+    return mask
+
+
+def _zmp_targets(protocol: Protocol, robot: Robot, axis: int) -> tuple[np.ndarray, list[str]]:
+    """The keyframes' ZMP targets [m] along ``axis`` and the notes on them: a fully stated
+    posture at rest fixes the ZMP below its static COG (a differing protocol value is noted)."""
+    data = robot.model.createData()
+    keys = protocol.keyframes_rad
+    targets = np.array(protocol.zmp_targets_m, dtype=float)
+    notes: list[str] = []
+    for i in range(len(keys)):
+        stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
+        if not stated:
+            continue
+        static = robot.com(keys[i], data)[axis]
+        if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
+            notes.append(f"phases[{i - 1}]: the ZMP target {targets[i]:+.3f} m differs from its "
+                         f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
+        targets[i] = static
+    return targets, notes
+
+
+def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], t_nodes: np.ndarray,
+               passive_stance_ankle: bool
+               ) -> tuple[FootBinding | None, np.ndarray | None, np.ndarray | None]:
+    """(foot binding, fixed joints, passive joints) on the NLP's nodes ``t_nodes`` [s]; all
+    None without a free foot (sagittal). The free foot is bound to its footplate in double
+    stance and to its lift height in single stance; its x is held through the free leg's
+    sagittal joints (fixed in double stance), y and z are bound."""
+    if layout.free_foot is None:
+        return None, None, None
+    key_t = protocol.keyframe_times_s
+    n_nodes = len(t_nodes)
+    lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
+    double_nodes = _per_sample(layout.double, np.asarray(key_t), t_nodes)
+    target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
+                              np.where(double_nodes, 0.0, lift)])
+    bound = np.column_stack([np.zeros(n_nodes, bool), np.ones(n_nodes, bool),
+                             np.ones(n_nodes, bool)])
+    sagittal = np.array(["pitch" in j for j in joints])
+    fixed = double_nodes[:, None] & sagittal[None, :]
+    contact = double_nodes.copy()
+    passive = None
+    if passive_stance_ankle:  # joints[0]: the stance ankle roll
+        # The lift-off node too: the foot is unloaded there (no contact force), so the
+        # ankle torque is continuous into single stance.
+        liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
+        contact &= ~liftoff
+        passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
+    return FootBinding(layout.free_foot, target, bound, contact), fixed, passive
 
 
 def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: np.ndarray,
