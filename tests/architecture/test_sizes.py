@@ -38,7 +38,6 @@ FUNCTION_ALLOWANCE = {
     "plots/frontal/simulation.py::plot_frontal": 85,
     "reference/condensed.py::assemble_condensed": 91,
     "reference/joint_plan.py::solve_joint_nlp": 126,
-    "reference/plan.py::plan_protocol": 115,
     "simulation/frontal/scenarios.py::simulate_plan": 107,
     "simulation/frontal/simulator.py::run_frontal": 174,
     "simulation/sagittal/simulator.py::simulate": 191,
