@@ -1,19 +1,24 @@
 """One run and its checks: the simulation of a protocol for a patient, scored by the checks of
 this package. ``simulate_and_check`` is the sagittal run, ``check_frontal`` the frontal one; both
-``exotraj simulate`` and ``exotraj check`` (and the cohort runner to come) call them."""
+``exotraj simulate`` and ``exotraj check`` (and the cohort runner to come) call them.
+``check(simulation)`` scores a ``Simulation`` of ``exotraj.simulate`` (either plane) with the
+same checks, as a ``CheckReport``."""
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 from exotraj.checks.frontal import evaluate_frontal_run
 from exotraj.checks.report import ExerciseReport, evaluate_run
+from exotraj.checks.result import CheckResult
 from exotraj.control import DiscreteController
 from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
 from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE, simulate_frontal
 from exotraj.simulation.frontal.simulator import FrontalResult
+from exotraj.simulation.run import Simulation
 from exotraj.simulation.sagittal.result import SimulationResult
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, build_problem
 from exotraj.simulation.sagittal.simulator import (
@@ -22,7 +27,7 @@ from exotraj.simulation.sagittal.simulator import (
     simulate,
 )
 
-__all__ = ["check_frontal", "simulate_and_check"]
+__all__ = ["CheckReport", "check", "check_frontal", "simulate_and_check"]
 
 
 def simulate_and_check(
@@ -68,3 +73,48 @@ def check_frontal(protocol: Protocol, patient: Patient, scenario: str, *, inhibi
                                   time.perf_counter() - start)
     report.summary["ankle"] = ankle
     return result, report
+
+
+@dataclass(frozen=True, slots=True)
+class CheckReport:
+    """The checks of one ``Simulation``: plane, exercise, scenario; passed: every check
+    passed; checks: each ``CheckResult`` (name, passed, value, limit, detail); margin_m: the
+    equilibrium check's value [m] (sagittal: the ZMP's margin to the footplate's edges;
+    frontal: the COG, capture point and centre of pressure's margin to the stance foot, or to
+    both feet in double stance; < 0: outside); equilibrium_kept; exercise_report: the same as
+    ``exotraj check`` reports it (``to_json``, ``format_table``, ``write_junit``)."""
+
+    plane: str
+    exercise: str
+    scenario: str
+    passed: bool
+    checks: tuple[CheckResult, ...]
+    margin_m: float
+    equilibrium_kept: bool
+    exercise_report: ExerciseReport
+
+    @property
+    def failed(self) -> tuple[str, ...]:
+        """The names of the checks that failed."""
+        return tuple(c.name for c in self.checks if not c.passed)
+
+
+def check(simulation: Simulation) -> CheckReport:
+    """Score ``simulation`` with the checks of its plane (``simulate_and_check``,
+    ``check_frontal``): equilibrium (ZMP region / frontal equilibrium), joint ranges, motor
+    torques, against the limits of the model the plan was made on."""
+    plan, result = simulation.plan, simulation.result
+    model = "sagittal" if simulation.plane == "sagittal" else "frontal"
+    robot = robot_from_xml(plan.urdf_xml, model)
+    if isinstance(result, SimulationResult):
+        report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm,
+                              simulation.wall_time_s)
+    else:
+        report = evaluate_frontal_run(result, robot.lower_rad, robot.upper_rad,
+                                      robot.max_torque_nm,
+                                      simulation.exoskeleton.footplate.frontal_half_width_m,
+                                      simulation.wall_time_s)
+    return CheckReport(
+        plane=simulation.plane, exercise=report.exercise, scenario=report.scenario,
+        passed=report.passed, checks=report.checks, margin_m=report.checks[0].value,
+        equilibrium_kept=simulation.equilibrium_kept, exercise_report=report)

@@ -80,10 +80,13 @@ def layer_of(module: str) -> int:
 
 
 def upward_edges() -> list[Edge]:
-    """Imports of a higher layer than the importer's own (the face counts as the top)."""
+    """Imports of a higher layer than the importer's own (the face counts as the top: it
+    may import every stage, and no stage may import it)."""
     found = []
     for edge in edges():
         source, target = layer_of(edge.source), layer_of(edge.target)
+        if edge.source == "exotraj":
+            source = -1
         if edge.target == "exotraj":
             target = -1
         if target < source:

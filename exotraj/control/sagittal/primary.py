@@ -54,6 +54,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.signal
 
+from exotraj.control.interface import Measurement, Reference
 from exotraj.errors import DesignError
 from exotraj.model import FastFunction, Robot, SymbolicModel, linearize
 
@@ -61,6 +62,7 @@ __all__ = [
     "AdmittanceDesign",
     "ControllerRunner",
     "DiscreteController",
+    "DiscreteLaw",
     "ReferenceFeedforward",
     "design_admittance_controller",
     "pd_gains",
@@ -175,6 +177,47 @@ class ControllerRunner:
         np.dot(self._g, self._xw, out=self._result)
         self._state[...] = self._next_state
         return self.outputs
+
+
+class DiscreteLaw:
+    """A primary-loop ``DiscreteController`` (with its optional inhibited variant) as an
+    ``exotraj.control.interface.Controller``: w = [y_o, theta_ref - theta, theta'_ref -
+    theta'] from the measurement and the reference, u = u_m + the reference's feedforward
+    [N m]. The inhibitor's level blends the inhibited variant in, or without one ramps the
+    EMG input down (as the simulator does for exotraj's laws). The law's compliant offset
+    theta_o (its second output) is not added to the feedforward's posture here: that needs
+    the model (``ReferenceFeedforward``), which the simulator's own path for these laws uses.
+    """
+
+    def __init__(self, nominal: DiscreteController,
+                 inhibited: DiscreteController | None = None) -> None:
+        self._runner = ControllerRunner(nominal, inhibited)
+        self._has_variant = inhibited is not None
+        self._n = len(nominal.output_names) // 2
+        if len(nominal.input_names) != 3 * self._n:
+            raise DesignError(f"DiscreteLaw: {len(nominal.input_names)} inputs and "
+                              f"{len(nominal.output_names)} outputs: expected the primary "
+                              "loop's 3 n inputs and 2 n outputs")
+
+    @property
+    def dt_s(self) -> float:
+        """The sample time the law was discretised at [s]."""
+        return self._runner.nominal.dt_s
+
+    def reset(self) -> None:
+        self._runner.reset()
+
+    def step(self, measurement: Measurement, reference: Reference) -> np.ndarray:
+        n, runner = self._n, self._runner
+        emg = measurement.emg_nm
+        if self._has_variant:
+            runner.set_inhibition(measurement.inhibition)
+        else:
+            emg = emg * (1.0 - measurement.inhibition)
+        runner.inputs[:n] = emg
+        runner.inputs[n:2 * n] = reference.angle_rad - measurement.angle_rad
+        runner.inputs[2 * n:] = reference.velocity_rad_s - measurement.velocity_rad_s
+        return runner.step()[:n] + reference.feedforward_nm
 
 
 @dataclass(frozen=True, slots=True)

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -166,22 +167,9 @@ def _admittance(plan: Plan, dyn: FrontalDynamics) -> FootAdmittance:
     return FootAdmittance(k / leg**2, b / leg**2)
 
 
-def simulate_plan(
-    plan: Plan,
-    scenario: str,
-    *,
-    inhibitor: bool = True,
-    binding: str = "free",
-    exo: Exoskeleton | None = None,
-    duration_s: float | None = None,
-    ankle: str = DEFAULT_ANKLE,
-    reference: str | None = None,
-    seed: int | None = None,
-    designed=None,
-) -> FrontalResult:
-    """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
-    options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
-    the H-infinity design in single stance, which needs ``ankle="passive"``)."""
+def _check_options(plan: Plan, scenario: str, ankle: str, reference: str | None,
+                   designed: object) -> str:
+    """The options checked against each other and the plan; returns the reference to follow."""
     _choose("scenario", scenario, SCENARIOS)
     _choose("ankle", ankle, ANKLE_MODES)
     if designed is not None and ankle != "passive":
@@ -192,18 +180,22 @@ def simulate_plan(
     reference = _reference_for(ankle, reference)
     if ankle == "passive" and reference == "plan":
         _check_passive_plan(plan)
-    exo = exo or Exoskeleton()
-    dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
+    return reference
+
+
+def _build_controller(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle: str,
+                      reference: str, inhibitor: bool) -> FrontalController:
+    """The gain-scheduled frontal law of ``plan`` on ``dyn`` (module docstring: ``ankle``,
+    ``reference``), with the inhibited designs when the inhibitor runs on a passive ankle."""
     ref = FrontalReference(plan, unload_at_liftoff=ankle == "passive")
     if reference == "balanced":
         ref = balance_reference(dyn, ref)
-    adm = _admittance(plan, dyn)
     actuated = np.arange(dyn.model.nv) if ankle == "actuated" else np.arange(1, dyn.model.nv)
     ctrl = FrontalController(
         dyn,
         ref,
         schedule_single_stance(dyn, ref, actuated),
-        adm,
+        _admittance(plan, dyn),
         ankle_feedforward=ankle == "actuated",
         passive_ankle=ankle == "passive",
         inhibited_designs=(
@@ -219,49 +211,86 @@ def simulate_plan(
     if ankle == "passive":  # the inhibitor's ankle torque: CoP within the foot (1 cm margin)
         weight = float(pin.computeTotalMass(dyn.model)) * 9.81
         ctrl.ankle_limit_nm = weight * (exo.footplate.frontal_half_width_m - INHIBIT_COP_MARGIN_M)
-    inputs = FrontalInputs()
-    ankle_k = float(plan.protocol.stiffness_nm_rad[0])
+    return ctrl
+
+
+def _scenario_inputs(scenario: str, admittance: FootAdmittance) -> FrontalInputs:
+    """What the scenario makes act on the loop (module docstring), without EMG noise."""
     if scenario == "foot_move_push":
-        force = adm.stiffness_n_m * FOOT_MOVE_Y_M
-        inputs = FrontalInputs(
+        force = admittance.stiffness_n_m * FOOT_MOVE_Y_M
+        return FrontalInputs(
             ankle_disturbance_nm=lambda t: bell(t, BELL_FOOT_MOVE_S, BELL_PEAK_NM),
             patient_foot_force_n=lambda t: np.array(
                 [force * (_smooth(t, 4.0, 1.0) - _smooth(t, 7.6, 0.4)), 0.0]
             ),
         )
-    elif scenario == "lift_push":
-        inputs = FrontalInputs(ankle_disturbance_nm=lambda t: bell(t, BELL_LIFT_S, BELL_PEAK_NM))
-    elif scenario == "erroneous_patient":
-        inputs = FrontalInputs(
+    if scenario == "lift_push":
+        return FrontalInputs(ankle_disturbance_nm=lambda t: bell(t, BELL_LIFT_S, BELL_PEAK_NM))
+    if scenario == "erroneous_patient":
+        return FrontalInputs(
             patient_ankle_nm=lambda t: (
                 ERRONEOUS_ANKLE_NM * (_smooth(t, 5.0, 0.5) - _smooth(t, 6.5, 0.5))
             )
         )
-    clean = inputs  # the patient's actions without the EMG noise (``designed``)
-    if seed is not None:
-        rng = np.random.default_rng(seed)
-        span = (duration_s or ref.duration_s) + 1.0
-        ankle_noise = emg_noise(rng, span, EMG_NOISE_NM, 1)
-        foot_noise = emg_noise(rng, span, EMG_FOOT_NOISE_N, 2)
-        base = inputs
-        inputs = FrontalInputs(
-            ankle_disturbance_nm=base.ankle_disturbance_nm,
-            patient_ankle_nm=lambda t: base.patient_ankle_nm(t) + float(ankle_noise(t)[0]),
-            patient_foot_force_n=lambda t: base.patient_foot_force_n(t) + foot_noise(t),
-        )
-    inhib = (
-        FrontalInhibitor(
-            dyn.stance_ankle_y_m,
-            exo.footplate.frontal_half_width_m,
-            ankle_k,
-            float(plan.protocol.viscosity_nms_rad[0]),
-            PASSIVE_INHIBIT_MARGIN_M if ankle == "passive" else INHIBIT_MARGIN_M,
-        )
-        if inhibitor
-        else None
+    return FrontalInputs()
+
+
+def _with_emg_noise(inputs: FrontalInputs, seed: int | None, span_s: float) -> FrontalInputs:
+    """``inputs`` with the patient's EMG noise on the ankle torque and the foot force (seed
+    None: none) over ``span_s`` [s]."""
+    if seed is None:
+        return inputs
+    rng = np.random.default_rng(seed)
+    ankle_noise = emg_noise(rng, span_s, EMG_NOISE_NM, 1)
+    foot_noise = emg_noise(rng, span_s, EMG_FOOT_NOISE_N, 2)
+    return FrontalInputs(
+        ankle_disturbance_nm=inputs.ankle_disturbance_nm,
+        patient_ankle_nm=lambda t: inputs.patient_ankle_nm(t) + float(ankle_noise(t)[0]),
+        patient_foot_force_n=lambda t: inputs.patient_foot_force_n(t) + foot_noise(t),
     )
+
+
+def _inhibitor_for(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle: str,
+                   inhibitor: bool) -> FrontalInhibitor | None:
+    """The frontal inhibitor of the run (None when off): its margin is the ankle mode's."""
+    if not inhibitor:
+        return None
+    return FrontalInhibitor(
+        dyn.stance_ankle_y_m,
+        exo.footplate.frontal_half_width_m,
+        float(plan.protocol.stiffness_nm_rad[0]),
+        float(plan.protocol.viscosity_nms_rad[0]),
+        PASSIVE_INHIBIT_MARGIN_M if ankle == "passive" else INHIBIT_MARGIN_M,
+    )
+
+
+def simulate_plan(
+    plan: Plan,
+    scenario: str,
+    *,
+    inhibitor: bool = True,
+    binding: str = "free",
+    exo: Exoskeleton | None = None,
+    duration_s: float | None = None,
+    ankle: str = DEFAULT_ANKLE,
+    reference: str | None = None,
+    seed: int | None = None,
+    designed=None,
+    progress: Callable[[float], None] | None = None,
+) -> FrontalResult:
+    """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
+    options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
+    the H-infinity design in single stance, which needs ``ankle="passive"``; ``progress``:
+    told the fraction of the run done, 0..1)."""
+    reference = _check_options(plan, scenario, ankle, reference, designed)
+    exo = exo or Exoskeleton()
+    dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
+    ctrl = _build_controller(plan, dyn, exo, ankle, reference, inhibitor)
+    clean = _scenario_inputs(scenario, ctrl.admittance)  # without the EMG noise (``designed``)
+    span = (duration_s or ctrl.ref.duration_s) + 1.0
+    inputs = _with_emg_noise(clean, seed, span)
+    inhib = _inhibitor_for(plan, dyn, exo, ankle, inhibitor)
     if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
-        span = (duration_s or ref.duration_s) + 1.0
         ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
     return run_frontal(
         dyn,
@@ -272,6 +301,7 @@ def simulate_plan(
         scenario=scenario,
         duration_s=duration_s,
         half_width_m=exo.footplate.frontal_half_width_m,
+        progress=progress,
     )
 
 

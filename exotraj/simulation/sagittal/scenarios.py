@@ -36,9 +36,11 @@ import numpy as np
 from exotraj.errors import ExotrajError
 from exotraj.model import Exoskeleton, Patient, Robot, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.reference.plan_result import Plan
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.references import (
     REFERENCE_KINDS,
+    SimulationReference,
     keyframe_reference,
     planned_reference,
 )
@@ -53,6 +55,7 @@ __all__ = [
     "build_problem",
     "design_postures",
     "prepare_protocol",
+    "problem_from_plan",
     "simulate_exercise",
 ]
 
@@ -198,14 +201,8 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
                   exoskeleton: Exoskeleton | None = None, dt_s: float = 1e-3
                   ) -> SimulationProblem:
     """The exercise + scenario as a ``SimulationProblem`` (references built here)."""
-    options = options or ScenarioOptions()
     exo = exoskeleton or Exoskeleton()
-    references = references or ("keyframe" if scenario in _KEYFRAME_ONLY else "planned")
-    if references not in REFERENCE_KINDS:
-        raise ScenarioError(f"references = {references!r}: expected one of {REFERENCE_KINDS}")
-    if references == "planned" and scenario in _KEYFRAME_ONLY:
-        raise ScenarioError(f"scenario {scenario} programs erroneous keyframes, which "
-                            "`exotraj plan` refuses: use --references keyframe (as Fig. 20-25)")
+    references = _references_for(scenario, references)
     robot = robot_from_xml(build_urdf("sagittal", patient, exo).xml, "sagittal")
     programmed = prepare_protocol(scenario, protocol, robot)
     if references == "keyframe":
@@ -214,6 +211,50 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
         from exotraj.reference.plan import plan_protocol
 
         ref = planned_reference(plan_protocol(programmed, patient, exo), dt_s)
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+
+
+def problem_from_plan(plan: Plan, scenario: str = "nominal",
+                      options: ScenarioOptions | None = None,
+                      exoskeleton: Exoskeleton | None = None, dt_s: float = 1e-3
+                      ) -> SimulationProblem:
+    """``scenario`` on an already computed sagittal ``plan``, without planning again:
+    ``nominal``, ``push`` and ``ankle_push`` (which changes the compliance only, which the
+    plan does not depend on) follow the plan's references; ``chair_posture`` and
+    ``wrong_references`` program erroneous keyframes that the planner refuses, so they follow
+    the keyframe references of the plan's protocol as the scenario programs it (as
+    ``build_problem`` does). ``exoskeleton``: the device the plan was made for (default)."""
+    exo = exoskeleton or Exoskeleton()
+    protocol = plan.protocol
+    robot = robot_from_xml(build_urdf("sagittal", plan.patient, exo).xml, "sagittal")
+    if robot.joint_names != plan.joint_names:
+        raise ScenarioError(f"plan of {protocol.name}: joints {plan.joint_names}, the sagittal "
+                            f"model {robot.joint_names}")
+    programmed = prepare_protocol(scenario, protocol, robot)
+    if _references_for(scenario, None) == "keyframe":
+        ref = keyframe_reference(programmed, robot, dt_s)
+    else:
+        ref = planned_reference(plan, dt_s)
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+
+
+def _references_for(scenario: str, references: str | None) -> str:
+    """The scenario's references: ``references`` checked, or its default (module docstring)."""
+    references = references or ("keyframe" if scenario in _KEYFRAME_ONLY else "planned")
+    if references not in REFERENCE_KINDS:
+        raise ScenarioError(f"references = {references!r}: expected one of {REFERENCE_KINDS}")
+    if references == "planned" and scenario in _KEYFRAME_ONLY:
+        raise ScenarioError(f"scenario {scenario} programs erroneous keyframes, which "
+                            "`exotraj plan` refuses: use --references keyframe (as Fig. 20-25)")
+    return references
+
+
+def _problem(protocol: Protocol, programmed: Protocol, robot: Robot, ref: SimulationReference,
+             scenario: str, options: ScenarioOptions | None, exo: Exoskeleton
+             ) -> SimulationProblem:
+    """The problem of ``scenario`` on ``ref``: the pushes, the strategy, the compliance of the
+    ``programmed`` protocol; the PD designed on the ``protocol`` as written."""
+    options = options or ScenarioOptions()
     strategy = "hip" if scenario == "ankle_push" else programmed.strategy
     at = options.push_time_s if options.push_time_s is not None else _push_time(programmed)
     pushes: tuple[BellTorque, ...] = ()

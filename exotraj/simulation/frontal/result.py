@@ -1,0 +1,175 @@
+"""``FrontalResult``: one frontal closed-loop run, frozen; trajectories (n_samples, ...), its
+summary (the command line's report) and its CSV columns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from exotraj.model.frontal.dynamics import STEP_S
+
+__all__ = ["LIFT_HOLD_FRACTION", "STANCE_CODES", "FrontalResult"]
+
+#: The ``stance`` CSV column: 0 double stance, 1 on the right foot, 2 on the left foot.
+STANCE_CODES = {"double": 0.0, "right": 1.0, "left": 2.0}
+#: The lift error is measured where the foot's reference is at least this fraction of its
+#: highest (the hold at the top, not the moving ramps) [-].
+LIFT_HOLD_FRACTION = 0.95
+#: A run lifts the foot if its reference rises at least this high [m].
+_MIN_LIFT_M = 1e-3
+
+
+@dataclass(frozen=True, slots=True)
+class FrontalResult:
+    """A frontal closed-loop run, one row per control period; arrays (n_samples, ...).
+
+    angle_rad, velocity_rad_s, motor_torque_nm: joints (n, n_joints) [rad], [rad/s], [N m] (motor);
+    reference_rad: joint references; stance: "double" or the stance side per sample; com_m
+    (n, 3), zmp_m (n, 2) (whole ground reaction), stance_zmp_m (n, 2), capture_point_y_m (n,),
+    foot_m / foot_ref_m (n, 3) [m]; contact_force_n (n, 3) on the free foot; stance_fz_n,
+    free_fz_n (n,) [N]; disturbance_nm (n,); inhibited (n,) bool; switch_times_s and
+    switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked;
+    zmp_ref_m (n, 2) the plan's ZMP [m]; wall_time_s the run's wall-clock time [s].
+    ``summary()`` and ``columns()`` are the command line's report and CSV.
+    """
+
+    exercise: str
+    scenario: str
+    binding: str
+    inhibitor: bool
+    time_s: np.ndarray
+    joint_names: tuple[str, ...]
+    angle_rad: np.ndarray
+    velocity_rad_s: np.ndarray
+    motor_torque_nm: np.ndarray
+    reference_rad: np.ndarray
+    stance: tuple[str, ...]
+    com_m: np.ndarray
+    zmp_m: np.ndarray
+    stance_zmp_m: np.ndarray
+    capture_point_y_m: np.ndarray
+    foot_m: np.ndarray
+    foot_ref_m: np.ndarray
+    contact_force_n: np.ndarray
+    stance_fz_n: np.ndarray
+    free_fz_n: np.ndarray
+    disturbance_nm: np.ndarray
+    inhibited: np.ndarray
+    support_y_m: np.ndarray
+    stance_ankle_y_m: float
+    switch_times_s: tuple[float, ...]
+    switch_kinds: tuple[str, ...]
+    equilibrium_kept: bool
+    lost_at_s: float | None
+    lost_direction: str | None
+    zmp_ref_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    wall_time_s: float = 0.0
+    notes: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        for name in (
+            "time_s",
+            "angle_rad",
+            "velocity_rad_s",
+            "motor_torque_nm",
+            "reference_rad",
+            "com_m",
+            "zmp_m",
+            "stance_zmp_m",
+            "capture_point_y_m",
+            "foot_m",
+            "foot_ref_m",
+            "contact_force_n",
+            "stance_fz_n",
+            "free_fz_n",
+            "disturbance_nm",
+            "inhibited",
+            "support_y_m",
+            "zmp_ref_m",
+        ):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.time_s)
+
+    @property
+    def zmp_min_m(self) -> float:
+        """Smallest ZMP y [m] (stance foot's CoP in single stance, the whole in double)."""
+        return float(self._zmp_y().min())
+
+    @property
+    def zmp_max_m(self) -> float:
+        return float(self._zmp_y().max())
+
+    def _zmp_y(self) -> np.ndarray:
+        single = np.array([s != "double" for s in self.stance])
+        return np.where(single, self.stance_zmp_m[:, 1], self.zmp_m[:, 1])
+
+    @property
+    def single_stance(self) -> np.ndarray:
+        return np.array([s != "double" for s in self.stance])
+
+    @property
+    def foot_lift_error_m(self) -> float | None:
+        """Largest |foot z - reference z| [m] while the reference is within
+        ``LIFT_HOLD_FRACTION`` of its top (None if the foot is not lifted)."""
+        z_ref = self.foot_ref_m[:, 2]
+        top = float(z_ref.max()) if len(z_ref) else 0.0
+        if top < _MIN_LIFT_M:
+            return None
+        hold = z_ref >= LIFT_HOLD_FRACTION * top
+        return float(np.abs(self.foot_m[hold, 2] - z_ref[hold]).max())
+
+    def summary(self) -> dict[str, object]:
+        """The run's figures as plain Python values (JSON-ready): lengths [m], times [s];
+        ``real_time_factor`` simulated / wall-clock time [-]."""
+        simulated = float(self.time_s[-1]) if self.n_samples else 0.0
+        return {
+            "exercise": self.exercise,
+            "scenario": self.scenario,
+            "binding": self.binding,
+            "inhibitor": self.inhibitor,
+            "duration_s": simulated,
+            "zmp_min_m": self.zmp_min_m,
+            "zmp_max_m": self.zmp_max_m,
+            "equilibrium_kept": self.equilibrium_kept,
+            "lost_at_s": self.lost_at_s,
+            "lost_direction": self.lost_direction,
+            "capture_point_min_m": float(self.capture_point_y_m.min()),
+            "capture_point_max_m": float(self.capture_point_y_m.max()),
+            "com_y_min_m": float(self.com_m[:, 1].min()),
+            "com_y_max_m": float(self.com_m[:, 1].max()),
+            "stance_ankle_y_m": self.stance_ankle_y_m,
+            "foot_lift_error_m": self.foot_lift_error_m,
+            "switch_times_s": list(self.switch_times_s),
+            "switch_kinds": list(self.switch_kinds),
+            "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
+            "real_time_factor": simulated / self.wall_time_s if self.wall_time_s > 0 else None,
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """CSV columns, each (n_samples,): time_s; per joint <joint>_rad, <joint>_rad_s,
+        <joint>_motor_nm; com_x/y/z_m; zmp_x/y_m (stance foot's CoP in single stance, the
+        whole reaction's in double); zmp_ref_y_m (plan); foot_x/y/z_m; stance (float code,
+        ``STANCE_CODES``: 0 double, 1 right, 2 left); inhibitor_on (0/1)."""
+        single = self.single_stance[:, None]
+        zmp = np.where(single, self.stance_zmp_m, self.zmp_m)
+        cols: dict[str, np.ndarray] = {"time_s": self.time_s}
+        for j, name in enumerate(self.joint_names):
+            cols[f"{name}_rad"] = self.angle_rad[:, j]
+            cols[f"{name}_rad_s"] = self.velocity_rad_s[:, j]
+            cols[f"{name}_motor_nm"] = self.motor_torque_nm[:, j]
+        for i, axis in enumerate("xyz"):
+            cols[f"com_{axis}_m"] = self.com_m[:, i]
+        cols["zmp_x_m"], cols["zmp_y_m"] = zmp[:, 0], zmp[:, 1]
+        ref = self.zmp_ref_m if len(self.zmp_ref_m) == self.n_samples else np.full_like(zmp, np.nan)
+        cols["zmp_ref_y_m"] = ref[:, 1]
+        for i, axis in enumerate("xyz"):
+            cols[f"foot_{axis}_m"] = self.foot_m[:, i]
+        cols["stance"] = np.array([STANCE_CODES[s] for s in self.stance])
+        cols["inhibitor_on"] = self.inhibited.astype(float)
+        return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
