@@ -71,7 +71,7 @@ def plan() -> exotraj.Plan:
 
 @pytest.fixture(scope="module")
 def pd_run(plan: exotraj.Plan) -> tuple[JointPD, exotraj.Simulation, list[float]]:
-    law, fractions = JointPD(KP_NM_RAD, KD_NMS_RAD), []
+    law, fractions = JointPD(KP_NM_RAD, KD_NMS_RAD), list[float]()
     simulation = exotraj.simulate(plan, controller=law, scenario="push",
                                   progress=fractions.append)
     return law, simulation, fractions

@@ -197,7 +197,7 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: Fro
         zmp_y = None if passive else reaction.stance_zmp_m[1]
         lean = controller.ankle_offset_rad if passive else None
         active = inhibitor.update(t, com[1], cp, double, zmp_y, lean)
-    controller.ankle_override = inhibitor.ankle_gains if active else None
+    controller.ankle_override = inhibitor.ankle_gains if active and inhibitor else None
     controller.update_admittance(
         inputs.patient_foot_force_n(t),
         STEP_S,

@@ -193,7 +193,8 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
             report_at += PROGRESS_SAMPLES
     if progress is not None:
         progress(1.0)
-    return _Run(k, *logs, lost_at_s=lost_at, direction=direction)
+    return _Run(k, angle_log, velocity_log, motor_log, delta_log, offset_log, zmp_log, est_log,
+                fx_log, fz_log, cx_log, cz_log, inh_log, lost_at, direction)
 
 
 def _result(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts, run: _Run,
