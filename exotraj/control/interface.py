@@ -41,10 +41,10 @@ def _vector(value: object, name: str, owner: str, n: int | None = None) -> np.nd
 class Measurement:
     """What the sensors give at ``time_s`` [s]: angle_rad [rad] and velocity_rad_s [rad/s] of
     every joint (encoders, with their noise), emg_nm: the EMG estimate of the patient's torque
-    per joint [N m] (as the loop feeds it: ramped down by the inhibitor for a law without an
-    inhibited variant); com_m and zmp_m: the estimated COG and ZMP along the plane's axis [m]
+    per joint [N m]; com_m and zmp_m: the estimated COG and ZMP along the plane's axis [m]
     (x sagittal; NaN where the loop has no estimate); inhibition: the inhibitor's level in
-    0..1 (0: the patient is free, 1: fully bound; [0117])."""
+    0..1 (0: the patient is free, 1: bind the patient, [0117]; how is the law's own choice:
+    ``DiscreteLaw`` blends in its stiff variant, or ramps its EMG input down by it)."""
 
     time_s: float
     angle_rad: np.ndarray
