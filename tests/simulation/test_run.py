@@ -152,3 +152,20 @@ def test_simulate_refuses_what_it_cannot_run(plan: exotraj.Plan) -> None:
         exotraj.simulate(plan, exoskeleton=exotraj.Exoskeleton(joint_damping_nms_rad=5.0))
     with pytest.raises(SimulationInputError, match="expected a Plan"):
         exotraj.simulate("quiet_standing")  # type: ignore[arg-type]
+
+
+def test_a_frontal_plan_runs_through_the_same_call(weight_shift_plan: exotraj.Plan) -> None:
+    """One call shape for both planes: the frontal plan as planned, with its default law; the
+    ZMP margin is measured against the support the loop checked at each sample."""
+    simulation = exotraj.simulate(weight_shift_plan, seed=0)
+    result = simulation.result
+    assert simulation.plane == "frontal" and simulation.equilibrium_kept
+    single = result.single_stance
+    zmp_y = np.where(single, result.stance_zmp_m[:, 1], result.zmp_m[:, 1])
+    inside = np.minimum(zmp_y - result.support_y_m[:, 0], result.support_y_m[:, 1] - zmp_y)
+    assert simulation.zmp_margin_m == pytest.approx(inside.min()) and inside.min() > 0.0
+    report = exotraj.check(simulation)
+    assert report.plane == "frontal" and report.passed, report.failed
+    assert report.checks[0].name == "frontal_equilibrium" and report.margin_m > 0.0
+    with pytest.raises(SimulationInputError, match="no Controller seam"):
+        exotraj.simulate(weight_shift_plan, controller=NoTorque())
