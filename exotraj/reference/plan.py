@@ -178,43 +178,54 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                                   lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
-    # The joint NLP on its own grid.
+    problem, joint_settings = _joint_problem(protocol, layout, robot, settings, mask, time_s,
+                                             cog.com_m[:, 0])
+    try:
+        nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
+    except JointPlanInfeasible as err:
+        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
+    timings += [("joint_nlp_build_s", nodes.build_time_s),
+                ("joint_nlp_solve_s", nodes.solve_time_s)]
+
+    t2 = time.perf_counter()
+    q, v, a = nodes.sample(time_s)
+    q = np.clip(q, robot.lower_rad, robot.upper_rad)  # round-off at the range edges only
+    contact = nodes.sample_contact_force(time_s)
+    arrays = _verify(robot, q, v, a, contact, layout.free_foot)
+    timings.append(("verify_s", time.perf_counter() - t2))
+    plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
+                arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
+                arrays["pelvis_attitude"], arrays["foot"], contact,
+                _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
+                tuple(timings), tuple(notes))
+    _postcheck(plan, robot)
+    return plan
+
+
+def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, settings: PlanSettings,
+                   mask: np.ndarray, time_s: np.ndarray, com_ref_m: np.ndarray
+                   ) -> tuple[JointProblem, JointPlanSettings]:
+    """The joint NLP on its own grid (``_grid_interval``): keyframes, the minimum-jerk path,
+    the COG reference ``com_ref_m`` [m] on ``time_s`` [s], the support, the equilibrium
+    strategy's loose joints, and the free foot's binding (frontal)."""
+    axis, key_t, keys = layout.axis, protocol.keyframe_times_s, protocol.keyframes_rad
+    joints = robot.joint_names
     preferred = settings.joint.interval_s if axis == 0 else settings.frontal_interval_s
-    h = _grid_interval(preferred, key_t, rate)
-    joint_settings = dataclasses.replace(settings.joint, interval_s=h)
-    n_nodes = int(round(duration / h)) + 1
+    h = _grid_interval(preferred, key_t, protocol.rate_hz)
+    n_nodes = int(round(protocol.duration_s / h)) + 1
     t_nodes = np.arange(n_nodes) * h
     foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
                                       settings.passive_stance_ankle)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     problem = JointProblem(
-        duration_s=duration, key_nodes=np.round(key_t / h).astype(int), key_mask=mask,
-        key_rad=np.asarray(keys), path=minimum_jerk(key_t, keys, t_nodes), com_axis=axis,
-        com_ref_m=np.interp(t_nodes, time_s, cog.com_m[:, 0]),
+        duration_s=protocol.duration_s, key_nodes=np.round(key_t / h).astype(int),
+        key_mask=mask, key_rad=np.asarray(keys), path=minimum_jerk(key_t, keys, t_nodes),
+        com_axis=axis, com_ref_m=np.interp(t_nodes, time_s, com_ref_m),
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
         fixed=fixed, passive=passive)
-    try:
-        nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
-    except JointPlanInfeasible as err:
-        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
-    timings.append(("joint_nlp_build_s", nodes.build_time_s))
-    timings.append(("joint_nlp_solve_s", nodes.solve_time_s))
-
-    t2 = time.perf_counter()
-    q, v, a = nodes.sample(time_s)
-    q = np.clip(q, robot.lower_rad, robot.upper_rad)  # round-off at the range edges only
-    contact = nodes.sample_contact_force(time_s)
-    double = _per_sample(layout.double, phase_starts, time_s)
-    arrays = _verify(robot, q, v, a, contact, layout.free_foot)
-    timings.append(("verify_s", time.perf_counter() - t2))
-    plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
-                arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
-                arrays["pelvis_attitude"], arrays["foot"],
-                contact, double, cog, lower, upper, nodes, tuple(timings), tuple(notes))
-    _postcheck(plan, robot)
-    return plan
+    return problem, dataclasses.replace(settings.joint, interval_s=h)
 
 
 def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...]) -> np.ndarray:

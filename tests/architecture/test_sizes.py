@@ -20,8 +20,6 @@ MAX_FUNCTION_LINES = 80
 
 #: Modules over the limit on 2026-12-23, as ``path relative to exotraj/: lines``.
 MODULE_ALLOWANCE = {
-    "protocol/validate.py": 403,
-    "simulation/frontal/simulator.py": 442,
 }
 
 #: Functions over the limit on 2026-12-23, as ``path relative to exotraj/::qualified name: lines``.
@@ -38,9 +36,6 @@ FUNCTION_ALLOWANCE = {
     "plots/frontal/simulation.py::plot_frontal": 85,
     "reference/condensed.py::assemble_condensed": 91,
     "reference/joint_plan.py::solve_joint_nlp": 126,
-    "simulation/frontal/scenarios.py::simulate_plan": 107,
-    "simulation/frontal/simulator.py::run_frontal": 174,
-    "simulation/sagittal/simulator.py::simulate": 191,
 }
 
 
