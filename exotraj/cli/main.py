@@ -1,7 +1,9 @@
 """The ``exotraj`` command line: thin; every command is a few calls into the stages.
 
-Exit codes: 0 success, 1 the job ran but its result failed (infeasible, a check failed),
-2 invalid input (the message names the file or option, the value and what is allowed).
+Exit codes (``exotraj.cli.common``): 0 success, 1 the job ran but its result failed
+(infeasible, a check failed) or writing its files failed (the earlier output kept), 2 invalid
+input (the message names the file or option, the value and what is allowed; a refused
+``--out``), 130 Ctrl-C, 143 SIGTERM. Every message is ``exotraj COMMAND: ...``, never a traceback.
 """
 
 from __future__ import annotations
@@ -10,15 +12,24 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from contextlib import ExitStack
 from pathlib import Path
 
 from exotraj._version import __version__
-from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, ExotrajUsageError
-from exotraj.errors import ExotrajError, InfeasiblePlan
+from exotraj.cli.common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    EXIT_OK,
+    ExotrajUsageError,
+    OutputWriteError,
+    check_exercise_name,
+    claim_output,
+    writing,
+)
+from exotraj.errors import ExotrajError, InfeasiblePlan, Terminated
 
 __all__ = ["main"]
-
-
 
 def _add_patient_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height-m", type=float, default=1.75, help="patient height [m]")
@@ -51,7 +62,10 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         patient = Patient(args.height_m, args.mass_kg, sex=args.sex, table=args.table)
         body = patient.segments()
         who = f"patient {patient.height_m} m, {patient.mass_kg} kg ({patient.table}, {patient.sex})"
-    paths = write_urdfs(body, exo, args.out)
+    target = claim_output(args, args.out)  # the same rule as every command: see README
+    with writing(target) as folder:
+        written = write_urdfs(body, exo, folder)
+    paths = {name: args.out / path.name for name, path in written.items()}
     summary = {
         "patient": who,
         "patient_mass_kg": body.total_mass_kg,
@@ -83,7 +97,6 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from exotraj.export.atomic import atomic_directory
     from exotraj.export.plan_files import plan_summary, write_plan_files
     from exotraj.model import Exoskeleton
     from exotraj.plots.plan import plot_plan
@@ -93,7 +106,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     exo = Exoskeleton()
     if (args.exercise is None) == (args.protocol is None):
         raise ExotrajUsageError("give exactly one of --exercise NAME or --protocol FILE")
-    path = find_exercise(args.exercise) if args.exercise else args.protocol
+    path = (find_exercise(check_exercise_name(args.exercise)) if args.exercise
+            else args.protocol)
     protocol = load_protocol(path, exo)
     patient = patient_for(protocol, args.height_m, args.mass_kg)
     settings = PlanSettings()
@@ -111,11 +125,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if controller.note is not None:
             print(controller.note, file=sys.stderr)
     out = args.out or Path("out") / protocol.name
+    target = claim_output(args, out)
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo, settings)
-    with atomic_directory(out) as folder:
+    with writing(target) as folder:
         write_plan_files(plan, folder, controller)
         plot_plan(plan, folder / "plan.png")
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
@@ -139,9 +154,22 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from exotraj.protocol import list_exercises
+    from exotraj.protocol import find_exercise, list_exercises
 
     rows = list_exercises()
+    if args.json:
+        from exotraj.model import Exoskeleton
+        from exotraj.protocol import load_protocol
+
+        exo = Exoskeleton()
+        entries = []
+        for name, description in rows:
+            path = find_exercise(name)
+            protocol = load_protocol(path, exo)
+            entries.append({"name": name, "plane": protocol.plane, "description": description,
+                            "duration_s": protocol.duration_s, "file": str(path)})
+        print(json.dumps(entries, indent=1))
+        return EXIT_OK
     width = max(len(name) for name, _ in rows)
     for name, description in rows:
         print(f"{name:<{width}}  {description}")
@@ -192,6 +220,9 @@ def _parser() -> argparse.ArgumentParser:
     plan.set_defaults(run=_cmd_plan)
 
     listing = sub.add_parser("list", help="list the shipped exercises")
+    listing.add_argument("--json", action="store_true",
+                         help="print one JSON array of {name, plane, description, duration_s, "
+                         "file}")
     listing.set_defaults(run=_cmd_list)
 
     validate = sub.add_parser("validate", help="check a protocol file without planning")
@@ -211,16 +242,34 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = _parser()
-    args = parser.parse_args(argv)
+    """Run one ``exotraj`` command; its exit code (module docstring). A command's output folder
+    (``claim_output``) is released before the message is printed."""
+    who = "exotraj"
     try:
-        return int(args.run(args))
+        args = _parser().parse_args(argv)
+        who = f"exotraj {args.command}"
+        with ExitStack() as cleanup:
+            args.cleanup = cleanup
+            return int(args.run(args))
     except InfeasiblePlan as err:
-        print(f"exotraj {args.command}: infeasible: {err}", file=sys.stderr)
+        print(f"{who}: infeasible: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    except OutputWriteError as err:
+        print(f"{who}: error: {err}", file=sys.stderr)
         return EXIT_FAILED
     except ExotrajError as err:
-        print(f"exotraj {args.command}: error: {err}", file=sys.stderr)
+        print(f"{who}: error: {err}", file=sys.stderr)
         return EXIT_INVALID
+    except OSError as err:  # an input or output the commands did not foresee (I/O, permissions)
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"{who}: error: {where}{err.strerror or err}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print(f"{who}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Terminated as err:
+        print(f"{who}: terminated", file=sys.stderr)
+        return 128 + err.signum
 
 
 if __name__ == "__main__":  # pragma: no cover

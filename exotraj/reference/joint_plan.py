@@ -31,7 +31,11 @@ deviations, the contact force, and the jerk (smoothness).
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -309,7 +313,10 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         lam0[2, np.asarray(problem.foot.contact, dtype=bool)] = 0.5 * robot.total_mass_kg * _G
     w0 = np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
     start = time.perf_counter()
-    result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    with _noting_interrupts() as interrupted:
+        result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if interrupted:  # Ctrl-C inside Ipopt: the user's, not an infeasible plan
+        raise KeyboardInterrupt
     solve_time = time.perf_counter() - start
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
@@ -324,3 +331,25 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     return JointNodes(h, xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(),
                       us.T.copy(), lams.T.copy(), status, int(stats.get("iter_count", -1)),
                       build_time, solve_time)
+
+
+@contextmanager
+def _noting_interrupts() -> Iterator[list[int]]:
+    """Record a SIGINT during the block (then raised as usual): CasADi turns a Ctrl-C inside
+    Ipopt into the return status ``NonIpopt_Exception_Thrown``, indistinguishable in the
+    solver's stats from a failure, so the caller re-raises ``KeyboardInterrupt`` itself."""
+    seen: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or not callable(previous):
+        yield seen  # SIGINT ignored, default, or not ours to handle here
+        return
+
+    def note(signum: int, frame: object) -> None:
+        seen.append(signum)
+        previous(signum, frame)
+
+    signal.signal(signal.SIGINT, note)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
