@@ -12,7 +12,8 @@ from exotraj.checks.report import ExerciseReport, evaluate_run
 from exotraj.control import DiscreteController
 from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
-from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE, simulate_frontal
+from exotraj.reference.plan import PlanSettings, plan_protocol
+from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE, simulate_plan
 from exotraj.simulation.frontal.simulator import FrontalResult
 from exotraj.simulation.sagittal.result import SimulationResult
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, build_problem
@@ -59,8 +60,11 @@ def check_frontal(protocol: Protocol, patient: Patient, scenario: str, *, inhibi
     recorded in the report's ``ankle`` field; ``designed``: the frontal H-infinity design of
     ``exotraj.control.frontal.designed`` in single stance, with the passive ankle)."""
     start = time.perf_counter()
-    result = simulate_frontal(protocol.name, scenario, patient, inhibitor=inhibitor, seed=seed,
-                              exo=exoskeleton, ankle=ankle, designed=designed)
+    ankle = "passive" if designed is not None else ankle  # as ``simulate_frontal``
+    plan = plan_protocol(protocol, patient, exoskeleton,  # this protocol, not the shipped name
+                         PlanSettings(passive_stance_ankle=ankle == "passive"))
+    result = simulate_plan(plan, scenario, inhibitor=inhibitor, exo=exoskeleton, ankle=ankle,
+                           seed=seed, designed=designed)
     robot = robot_from_xml(build_urdf(f"frontal_{protocol.stance or 'right'}", patient,
                                       exoskeleton).xml, "frontal")
     report = evaluate_frontal_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm,

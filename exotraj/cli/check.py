@@ -1,29 +1,40 @@
-"""The ``exotraj check`` command: every shipped exercise that has the scenario (or the named
-ones), sagittal and frontal, each run with postural control and checked by the three checks of
+"""The ``exotraj check`` command: every shipped exercise that has the scenario, or the named
+ones (``--exercise NAME``: shipped; ``--protocol FILE``: the author's own; both combine), sagittal
+and frontal, each run with postural control and checked by the three checks of
 ``exotraj.checks`` (frontal: equilibrium over the stance foot by COG and capture point, joint
 ranges, torques).
 
 ``add_check_parser(subparsers)`` adds it to an ``argparse`` sub-parser set with
 ``run=run_check``; ``run_check(args)`` prints one progress line per exercise on stderr and the
-table (or one JSON object with ``--json``), optionally writes JUnit XML (``--junit``), and
-returns the exit code of ``command_arguments``: 0 every exercise passed, 1 one failed, 2
-invalid input. Besides the options of both commands (``command_arguments``; ``--controller``
-and ``--ankle`` in ``controller_options``): ``--exercise`` (repeatable) and ``--junit``. With a
-frontal ``--controller`` design only the frontal exercises run; with a sagittal one, naming a
-frontal exercise is invalid input.
+table (or one JSON object with ``--json``) and returns the exit code: 0 every exercise passed,
+1 one failed (a check failed or its plan is infeasible), 2 an input is invalid (the other inputs
+still run). ``--junit FILE`` is checked before anything runs and is always written, whatever
+the outcome: a failed check or an infeasible plan is a <failure>, an invalid input or another
+exotraj error an <error>. Besides the options of both commands (``command_arguments``;
+``--controller`` and ``--ankle`` in ``controller_options``). With a frontal ``--controller``
+design only the frontal exercises run; with a sagittal one, naming a frontal exercise is
+invalid input.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from exotraj.checks.report import ExerciseReport, format_table, write_junit
+from exotraj.checks.report import (
+    ExerciseReport,
+    RunProblem,
+    check_junit_path,
+    format_table,
+    write_junit,
+)
 from exotraj.checks.run import simulate_and_check
+from exotraj.cli.common import OutputWriteError
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -33,16 +44,19 @@ from exotraj.cli.controller_options import (
 )
 from exotraj.cli.options import (
     EXIT_FAILED,
+    EXIT_INVALID,
     EXIT_OK,
     SimulationInputError,
     add_common_arguments,
     list_scenarios_of,
     load_exercise_for,
+    load_protocol_for,
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.errors import ExotrajError, InfeasiblePlan
 from exotraj.model import Exoskeleton
-from exotraj.protocol import find_exercise, list_exercises, load_protocol
+from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
 from exotraj.simulation.sagittal.simulator import SimulationSettings
 
@@ -51,38 +65,42 @@ __all__ = [
     "run_check",
 ]
 
+Outcome = ExerciseReport | RunProblem
 
-def run_check(args: argparse.Namespace) -> int:
-    """``exotraj check`` (module docstring)."""
+
+def _inputs(args: argparse.Namespace, scenario: str, exo: Exoskeleton,
+            outcomes: list[Outcome]) -> list[Protocol]:
+    """The protocols to run: the named ones (``--exercise`` then ``--protocol``; an invalid
+    one becomes an error in ``outcomes``) or every shipped exercise of a plane that has the
+    scenario, where it applies."""
+    named = [(name, lambda name=name: load_exercise_for(name, scenario, exo))
+             for name in args.exercise or ()]
+    named += [(str(path), lambda path=path: load_protocol_for(path, scenario, exo))
+              for path in args.protocol or ()]
+    if not named:
+        return [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
+                if scenario in list_scenarios_of(p.plane)
+                and (p.plane == "frontal" or scenario_applies(scenario, p))]
+    protocols = []
+    for label, load in named:
+        try:
+            protocols.append(load())
+        except ExotrajError as err:
+            print(f"exotraj check: error: {err}", file=sys.stderr, flush=True)
+            outcomes.append(RunProblem(label, scenario, "error", str(err)))
+    return protocols
+
+
+def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: Exoskeleton,
+             loaded: Any, designed: Any) -> Outcome:
+    """One exercise's run and checks, or why it has none (an infeasible plan, an error)."""
     from exotraj.checks.run import check_frontal
 
-    exo = Exoskeleton()
-    scenario = resolve_scenario(args.scenario)
-    if args.exercise:
-        protocols = [load_exercise_for(name, scenario, exo) for name in args.exercise]
-    else:  # every shipped exercise of a plane that has this scenario, where it applies
-        protocols = [p for p in (load_protocol(find_exercise(n), exo) for n, _ in list_exercises())
-                     if scenario in list_scenarios_of(p.plane)
-                     and (p.plane == "frontal" or scenario_applies(scenario, p))]
-    if args.exercise:
-        reject_ankle(args, [p.name for p in protocols if p.plane != "frontal"])
-    settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
-    frontal = [p.name for p in protocols if p.plane == "frontal"]
-    sagittal = [p.name for p in protocols if p.plane != "frontal"]
-    designed = load_frontal_design(args, frontal if args.exercise else [],
-                                   sagittal if args.exercise else [])
-    if designed is not None:  # a frontal design: the frontal exercises only
-        protocols = [p for p in protocols if p.plane == "frontal"]
-    loaded = None if designed is not None else load_controller(args)
-    if loaded is not None and args.exercise and frontal:
-        raise SimulationInputError(
-            f"--controller {args.controller}: a designed sagittal controller cannot run "
-            f"the frontal exercises {', '.join(frontal)}"
-        )
-    reports: list[ExerciseReport] = []
-    for i, protocol in enumerate(protocols, 1):
+    start = time.perf_counter()
+    patient_label = ""
+    try:
         patient = resolve_patient(protocol, args)
-        start = time.perf_counter()
+        patient_label = f"{patient.height_m:g} m {patient.mass_kg:g} kg"
         if protocol.plane == "frontal":
             _, report = check_frontal(protocol, patient, scenario,
                                       inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0,
@@ -91,34 +109,84 @@ def run_check(args: argparse.Namespace) -> int:
         else:
             if loaded is not None:
                 note_compliance(loaded.design, protocol)
+            settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
             _, _, report, _ = simulate_and_check(
-                protocol,
-                patient,
-                scenario,
-                None,
-                settings,
-                ScenarioOptions(),
-                exo,
+                protocol, patient, scenario, None, settings, ScenarioOptions(), exo,
                 None if loaded is None else loaded.runner,
                 None if loaded is None else loaded.inhibited,
             )
-        reports.append(report)
-        margin = report.checks[0].value
-        print(
-            f"[{i}/{len(protocols)}] {protocol.name} / {scenario}: "
-            f"{'PASS' if report.passed else 'FAIL'} (margin {margin * 1000:.1f} mm, "
-            f"{time.perf_counter() - start:.1f} s)",
-            file=sys.stderr,
-            flush=True,
-        )
-    if args.junit:
-        write_junit(reports, args.junit)
-    passed = all(r.passed for r in reports)
-    if args.json:
-        print(json.dumps({"passed": passed, "results": [r.to_json() for r in reports]}))
+    except InfeasiblePlan as err:
+        return RunProblem(protocol.name, scenario, "failure", str(err),
+                          time.perf_counter() - start, patient_label)
+    except ExotrajError as err:
+        return RunProblem(protocol.name, scenario, "error", str(err),
+                          time.perf_counter() - start, patient_label)
+    return dataclasses.replace(report, patient=patient_label)
+
+
+def _progress(i: int, n: int, outcome: Outcome, elapsed_s: float) -> None:
+    if isinstance(outcome, RunProblem):
+        word = "INFEASIBLE" if outcome.kind == "failure" else "ERROR"
+        detail = outcome.message.splitlines()[0] if outcome.message else ""
     else:
-        print(format_table(reports))
-    return EXIT_OK if passed else EXIT_FAILED
+        word = "PASS" if outcome.passed else "FAIL"
+        detail = f"margin {outcome.checks[0].value * 1000:.1f} mm"
+    print(f"[{i}/{n}] {outcome.label}: {word} ({detail}, {elapsed_s:.1f} s)",
+          file=sys.stderr, flush=True)
+
+
+def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
+    exo = Exoskeleton()
+    scenario = resolve_scenario(args.scenario)
+    named = bool(args.exercise or args.protocol)
+    protocols = _inputs(args, scenario, exo, outcomes)
+    if named:
+        reject_ankle(args, [p.name for p in protocols if p.plane != "frontal"])
+    frontal = [p.name for p in protocols if p.plane == "frontal"]
+    sagittal = [p.name for p in protocols if p.plane != "frontal"]
+    designed = load_frontal_design(args, frontal if named else [], sagittal if named else [])
+    if designed is not None:  # a frontal design: the frontal exercises only
+        protocols = [p for p in protocols if p.plane == "frontal"]
+    loaded = None if designed is not None else load_controller(args)
+    if loaded is not None and named and frontal:
+        raise SimulationInputError(
+            f"--controller {args.controller}: a designed sagittal controller cannot run "
+            f"the frontal exercises {', '.join(frontal)}"
+        )
+    for i, protocol in enumerate(protocols, 1):
+        start = time.perf_counter()
+        outcome = _run_one(protocol, scenario, args, exo, loaded, designed)
+        outcomes.append(outcome)
+        _progress(i, len(protocols), outcome, time.perf_counter() - start)
+        if isinstance(outcome, RunProblem):
+            word = "infeasible" if outcome.kind == "failure" else "error"
+            print(f"exotraj check: {word}: {outcome.exercise}: {outcome.message}",
+                  file=sys.stderr, flush=True)
+    if args.json:
+        passed = all(o.passed for o in outcomes)
+        print(json.dumps({"passed": passed, "results": [o.to_json() for o in outcomes]}))
+    elif outcomes:
+        print(format_table(outcomes))
+    if any(isinstance(o, RunProblem) and o.kind == "error" for o in outcomes):
+        return EXIT_INVALID
+    return EXIT_OK if all(o.passed for o in outcomes) else EXIT_FAILED
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """``exotraj check`` (module docstring)."""
+    junit = None if args.junit is None else check_junit_path(args.junit)
+    outcomes: list[Outcome] = []
+    try:
+        return _check(args, outcomes)
+    except ExotrajError as err:  # an invalid option: the JUnit file says so too
+        outcomes.append(RunProblem("exotraj check", args.scenario, "error", str(err)))
+        raise
+    finally:
+        if junit is not None:
+            try:
+                write_junit(outcomes, junit)
+            except OSError as err:
+                raise OutputWriteError(junit, err) from err
 
 
 def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -133,10 +201,20 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
         action="extend",
         nargs="+",
         default=None,
-        help="exercises to check (repeatable; default: every shipped exercise that has the "
-        "scenario)",
+        help="shipped exercises to check (repeatable; default: every shipped exercise that has "
+        "the scenario, unless --protocol is given)",
+    )
+    parser.add_argument(
+        "--protocol",
+        action="extend",
+        nargs="+",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="protocol TOML files to check (repeatable; with --exercise both run)",
     )
     add_common_arguments(parser)
-    parser.add_argument("--junit", type=Path, default=None, help="write JUnit XML here")
+    parser.add_argument("--junit", type=Path, default=None,
+                        help="write JUnit XML here (checked before running; always written)")
     parser.set_defaults(run=run_check)
     return parser

@@ -110,6 +110,13 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
         "reference, and write the posture-scheduled controller (schedule.json + one folder "
         "per posture) for `exotraj simulate|check --controller DIR`",
     )
+    p.add_argument(
+        "--schedule-protocol",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="the same for a sagittal protocol TOML file (the author's own)",
+    )
     p.add_argument("--order", type=int, default=12, help="controller order (<= 12 for 1 kHz)")
     p.add_argument(
         "--no-nlp",
@@ -157,10 +164,11 @@ def run_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    if args.schedule_exercise is not None:
+    if args.schedule_exercise is not None or args.schedule_protocol is not None:
         from exotraj.cli.design_schedule import run_schedule
 
         return run_schedule(args)
+    from exotraj.cli.common import claim_output, writing
     from exotraj.design.pipeline import (
         build_system,
         check_design,
@@ -168,9 +176,9 @@ def run_design(args: argparse.Namespace) -> int:
         prepare_sagittal,
     )
     from exotraj.design.sagittal.responses import dc_admittance
-    from exotraj.export.atomic import atomic_directory
     from exotraj.plots.sagittal.design import plot_design
 
+    target = claim_output(args, args.out or Path("out") / f"design_{args.form}")
     t0 = time.perf_counter()
     try:
         _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
@@ -225,7 +233,7 @@ def run_design(args: argparse.Namespace) -> int:
         problems = problems + [f"inhibited design: {line}" for line in s_problems]
     out = args.out or Path("out") / f"design_{args.form}"
     _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
+    with writing(target) as tmp:
         write_controller(tmp, system, result, summary)
         plot_design(system, controller, tmp)
         report = design_report(system, result, dc, problems, tried, summary)

@@ -89,9 +89,10 @@ def run_frontal_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    from exotraj.export.atomic import atomic_directory
+    from exotraj.cli.common import claim_output, writing
     from exotraj.plots.frontal.design import plot_frontal_design
 
+    target = claim_output(args, args.out or Path("out") / "design_frontal")
     t0 = time.perf_counter()
     try:
         _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
@@ -114,7 +115,7 @@ def run_frontal_design(args: argparse.Namespace) -> int:
     summary["design_time_s"] = time.perf_counter() - t0
     out = args.out or Path("out") / "design_frontal"
     _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
+    with writing(target) as tmp:
         for i, (problem, system, result, tried, doc) in enumerate(designs):
             folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
             folder.mkdir(exist_ok=True)

@@ -41,13 +41,18 @@ def _error(message: str) -> int:
 
 def run_schedule(args: argparse.Namespace) -> int:
     """``exotraj design --schedule-exercise`` (module docstring)."""
+    from exotraj.cli.common import check_exercise_name, claim_output
     from exotraj.design.sagittal.coverage import measure_coverage
     from exotraj.design.sagittal.family import design_posture_schedule
     from exotraj.model import Exoskeleton, build_urdf, robot_from_xml
     from exotraj.protocol import find_exercise, load_protocol
     from exotraj.reference.plan import patient_for, plan_protocol
 
-    name = args.schedule_exercise
+    if (args.schedule_exercise is None) == (args.schedule_protocol is None):
+        return _error("give one of --schedule-exercise NAME or --schedule-protocol FILE")
+    name = args.schedule_exercise or str(args.schedule_protocol)
+    path = (args.schedule_protocol if args.schedule_exercise is None else find_exercise(
+        check_exercise_name(name, "--schedule-exercise", "--schedule-protocol")))
     if args.posture_deg is not None:
         return _error(
             f"--posture-deg {' '.join(f'{v:g}' for v in args.posture_deg)} with "
@@ -56,15 +61,17 @@ def run_schedule(args: argparse.Namespace) -> int:
         )
     exo = Exoskeleton()
     try:
-        protocol = load_protocol(find_exercise(name), exo)
+        protocol = load_protocol(path, exo)
     except ExotrajError as err:
         return _error(f"--schedule-exercise {name}: {err}")
+    name = protocol.name
     if protocol.plane != "sagittal":
         return _error(
             f"--schedule-exercise {name}: a {protocol.plane} exercise; expected a sagittal one "
             "(the posture schedule is of the sagittal design)"
         )
     factor = None if args.no_inhibited_design else args.inhibited_stiffness_factor
+    target = claim_output(args, args.out or Path("out") / f"schedule_{name}")
     t0 = time.perf_counter()
     try:
         patient = patient_for(protocol, args.height_m, args.mass_kg)
@@ -94,7 +101,7 @@ def run_schedule(args: argparse.Namespace) -> int:
     problems = _problems(schedule, coverage)
     summary = _summary(name, schedule, coverage, problems, time.perf_counter() - t0)
     out = args.out or Path("out") / f"schedule_{name}"
-    _write(out, schedule, summary)
+    _write(out, schedule, summary, target)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -180,13 +187,13 @@ def _summary(name, schedule, coverage, problems, elapsed) -> dict:
     }
 
 
-def _write(out: Path, schedule, summary: dict) -> None:
+def _write(out: Path, schedule, summary: dict, target) -> None:
+    from exotraj.cli.common import writing
     from exotraj.design.folder import summarize_design as design_summary
     from exotraj.design.folder import write_controller as _write_controller
-    from exotraj.export.atomic import atomic_directory
 
     _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
+    with writing(target) as tmp:
         for i, p in enumerate(schedule.points):
             folder = tmp / f"posture_{i}"
             folder.mkdir()

@@ -10,6 +10,8 @@ never an ``assert``.
 ``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
 either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
 ``--json``, ``--ankle`` and ``--controller`` (resolved by ``controller_options``).
+``--exercise NAME`` resolves only in the shipped catalogue (``load_exercise_for``); an author's
+file is ``--protocol FILE`` (``load_protocol_for``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from exotraj.cli.common import check_exercise_name
 from exotraj.errors import SimulationInputError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
@@ -33,6 +36,7 @@ __all__ = [
     "add_common_arguments",
     "list_scenarios_of",
     "load_exercise_for",
+    "load_protocol_for",
     "resolve_patient",
     "resolve_scenario",
     "sagittal_exercises",
@@ -77,16 +81,27 @@ def list_scenarios_of(plane: str) -> tuple[str, ...]:
     return _frontal_scenarios() if plane == "frontal" else tuple(SCENARIOS)
 
 
-def load_exercise_for(name: str, scenario: str, exoskeleton: Exoskeleton) -> Protocol:
-    """The shipped exercise ``name``, checked to have ``scenario`` in its plane."""
-    protocol = load_protocol(find_exercise(name), exoskeleton)
+def _check_plane(protocol: Protocol, scenario: str, what: str) -> Protocol:
     allowed = list_scenarios_of(protocol.plane)
     if scenario not in allowed:
         raise SimulationInputError(
             f'--scenario "{scenario}" is not a scenario of the {protocol.plane} exercise '
-            f'"{name}"; its scenarios: {", ".join(allowed)}'
+            f'{what}; its scenarios: {", ".join(allowed)}'
         )
     return protocol
+
+
+def load_exercise_for(name: str, scenario: str, exoskeleton: Exoskeleton) -> Protocol:
+    """The shipped exercise ``name``, checked to have ``scenario`` in its plane (a path is
+    refused: that is ``--protocol``)."""
+    path = find_exercise(check_exercise_name(name))
+    return _check_plane(load_protocol(path, exoskeleton), scenario, f'"{name}"')
+
+
+def load_protocol_for(path: str | Path, scenario: str, exoskeleton: Exoskeleton) -> Protocol:
+    """The protocol file ``path`` (``--protocol``), validated and checked to have ``scenario``
+    in its plane."""
+    return _check_plane(load_protocol(path, exoskeleton), scenario, f"of {path}")
 
 
 #: The frontal scenarios for ``--help`` without importing the frontal simulator (a test holds

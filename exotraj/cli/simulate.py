@@ -9,9 +9,11 @@ simulation.png atomically into ``--out`` (``out/<exercise>_<scenario>``) and pri
 with the three checks of ``exotraj.checks`` (or one JSON object with ``--json``).
 
 Besides the options of both commands (``command_arguments``; ``--controller`` and ``--ankle``
-in ``controller_options``): ``--exercise``, ``--references`` (sagittal), ``--no-posture-control``
-(sagittal), ``--seed``, ``--push-nm`` / ``--push-time-s`` / ``--push-joint`` (the push
-scenarios) and ``--out``. ``simulate_and_check`` is the sagittal run both commands share.
+in ``controller_options``): ``--exercise NAME`` (shipped) or ``--protocol FILE`` (the author's),
+``--references`` (sagittal), ``--no-posture-control`` (sagittal), ``--seed`` (>= 0),
+``--push-nm`` / ``--push-time-s`` / ``--push-joint`` (only with the scenarios they apply to,
+``PUSH_OPTIONS``; the push inside the exercise) and ``--out`` (``claim_output``: refused before
+anything is computed). ``simulate_and_check`` is the sagittal run both commands share.
 """
 
 from __future__ import annotations
@@ -19,12 +21,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from exotraj.checks.run import check_frontal, simulate_and_check
+from exotraj.cli.common import claim_output, writing
 from exotraj.cli.controller_options import (
     describe_designed_controller,
     load_controller,
@@ -39,6 +43,7 @@ from exotraj.cli.options import (
     SimulationInputError,
     add_common_arguments,
     load_exercise_for,
+    load_protocol_for,
     resolve_patient,
     resolve_scenario,
 )
@@ -52,16 +57,24 @@ from exotraj.simulation.sagittal.simulator import (
 )
 
 __all__ = [
+    "PUSH_OPTIONS",
     "add_simulate_parser",
     "run_simulate",
 ]
+
+#: The push options and the (sagittal) scenarios each applies to.
+PUSH_OPTIONS = {
+    "--push-nm": ("push", "ankle_push"),
+    "--push-time-s": ("push", "ankle_push"),
+    "--push-joint": ("push",),
+}
 
 
 def _options(args: argparse.Namespace) -> ScenarioOptions:
     return ScenarioOptions(
         push_nm=getattr(args, "push_nm", None),
         push_time_s=getattr(args, "push_time_s", None),
-        push_joint=getattr(args, "push_joint", "ankle_pitch"),
+        push_joint=getattr(args, "push_joint", None) or "ankle_pitch",
         intention=getattr(args, "intention", "follow"),
     )
 
@@ -91,15 +104,37 @@ def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
     }
 
 
+def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) -> None:
+    """Each push option only with a scenario it applies to; the push inside
+    the exercise. ``SimulationInputError`` naming the option otherwise."""
+    values = {"--push-nm": args.push_nm, "--push-time-s": args.push_time_s,
+              "--push-joint": args.push_joint}
+    for option, value in values.items():
+        if value is not None and scenario not in PUSH_OPTIONS[option]:
+            raise SimulationInputError(
+                f"{option} {value}: does not apply to --scenario {scenario}; it applies to "
+                f"--scenario {' or '.join(PUSH_OPTIONS[option])} (sagittal exercises)")
+    if args.push_nm is not None and not math.isfinite(args.push_nm):
+        raise SimulationInputError(f"--push-nm {args.push_nm}: expected a finite torque [N m]")
+    at = args.push_time_s
+    if at is not None and not (0.0 <= at < protocol.duration_s):
+        raise SimulationInputError(
+            f"--push-time-s {at:g}: expected a start inside the exercise, 0 <= t < "
+            f"{protocol.duration_s:g} s ({protocol.name} lasts {protocol.duration_s:g} s)")
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
-    from exotraj.export.atomic import atomic_directory
     from exotraj.export.simulation_files import write_simulation_files
     from exotraj.plots.sagittal.simulation import plot_simulation
 
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)
-    protocol = load_exercise_for(args.exercise, scenario, exo)
+    if args.seed < 0:
+        raise SimulationInputError(f"--seed {args.seed}: expected an integer >= 0")
+    protocol = (load_exercise_for(args.exercise, scenario, exo) if args.exercise is not None
+                else load_protocol_for(args.protocol, scenario, exo))
+    _check_options(args, scenario, protocol)
     patient = resolve_patient(protocol, args)
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
@@ -114,6 +149,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
     )
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    target = claim_output(args, out)
     if not args.json:
         print(
             f"simulating {protocol.name} / {scenario} for {patient.height_m:g} m / "
@@ -155,7 +191,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         "checks": report.to_json()["checks"],
         "timings_s": timings,
     }
-    with atomic_directory(out) as folder:
+    with writing(target) as folder:
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
     timings["write_s"] = time.perf_counter() - t0
@@ -184,7 +220,6 @@ def run_simulate(args: argparse.Namespace) -> int:
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
-    from exotraj.export.atomic import atomic_directory
     from exotraj.export.simulation_files import write_frontal_simulation_files
     from exotraj.plots.frontal.simulation import plot_frontal
 
@@ -193,6 +228,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
             "--no-posture-control and --references keyframe are sagittal options: in the "
             "frontal plane postural control is the dynamics' own stability ([0076])")
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
+    target = claim_output(args, out)
     if not args.json:
         print(f"simulating {protocol.name} / {scenario} (frontal) for {patient.height_m:g} m / "
               f"{patient.mass_kg:g} kg ...", file=sys.stderr)
@@ -213,7 +249,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
                       f"{designed.design.source} (exotraj.control.frontal.designed)"),
         "checks": report.to_json()["checks"],
     }
-    with atomic_directory(out) as folder:
+    with writing(target) as folder:
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
     summary = report.to_json() | {"out": str(out)}
@@ -234,7 +270,9 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
 def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``simulate`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
     parser = subparsers.add_parser("simulate", help="simulate one exercise in closed loop")
-    parser.add_argument("--exercise", required=True, help="a shipped exercise (see `exotraj list`)")
+    which = parser.add_mutually_exclusive_group(required=True)
+    which.add_argument("--exercise", help="a shipped exercise (see `exotraj list`)")
+    which.add_argument("--protocol", type=Path, help="a protocol TOML file (the author's own)")
     add_common_arguments(parser)
     parser.add_argument(
         "--references",
@@ -253,16 +291,18 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--push-nm",
         type=float,
         default=None,
-        help="bell amplitude of the push / ankle_push scenarios [N m]",
+        help="bell amplitude of the push / ankle_push scenarios [N m] (default 40 / 35)",
     )
     parser.add_argument(
         "--push-time-s",
         type=float,
         default=None,
-        help="start of that bell [s] (default: 0.3 s into the first motion)",
+        help="start of that bell [s], inside the exercise (push / ankle_push; default: 0.3 s "
+        "into the first motion)",
     )
     parser.add_argument(
-        "--push-joint", default="ankle_pitch", help="joint of the push scenario's external torque"
+        "--push-joint", default=None,
+        help="joint of the push scenario's external torque (default ankle_pitch)"
     )
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"

@@ -1,6 +1,7 @@
-"""Writing results: atomic output folders, OpenSim .mot/.sto files, plan files."""
+"""Writing results: output folders that own only what they write (``output_folder``), OpenSim
+.mot/.sto files, plan files."""
 
-from exotraj.export.atomic import atomic_directory
 from exotraj.export.opensim import read_opensim_table, write_opensim_table
+from exotraj.export.output_folder import output_folder, prepare_output
 
-__all__ = ["atomic_directory", "read_opensim_table", "write_opensim_table"]
+__all__ = ["output_folder", "prepare_output", "read_opensim_table", "write_opensim_table"]

@@ -153,7 +153,7 @@ def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
 def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None
                      ) -> None:
     """Write the plan's data files into ``folder`` (which the caller owns, see
-    ``exotraj.export.atomic``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
+    ``exotraj.export.output_folder``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
     ``metadata.json`` (``exotraj.export.plan_controller``)."""
     cols = plan_columns(plan)

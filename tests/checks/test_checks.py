@@ -120,5 +120,5 @@ def test_report_table_and_junit(tmp_path: Path) -> None:
     assert suite is not None and suite.get("tests") == "6" and suite.get("failures") == "1"
     failed = [case for case in suite.iter("testcase") if case.find("failure") is not None]
     assert [(c.get("classname"), c.get("name")) for c in failed] == [
-        ("falls.nominal", "zmp_region")
+        ("falls.nominal", "falls / nominal: zmp_region")
     ]
