@@ -34,7 +34,7 @@ from exotraj.checks.report import (
     write_junit,
 )
 from exotraj.checks.run import simulate_and_check
-from exotraj.cli.common import OutputWriteError
+from exotraj.cli.common import OutputWriteError, holding_outputs
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -216,5 +216,5 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
     add_common_arguments(parser)
     parser.add_argument("--junit", type=Path, default=None,
                         help="write JUnit XML here (checked before running; always written)")
-    parser.set_defaults(run=run_check)
+    parser.set_defaults(run=holding_outputs(run_check))
     return parser

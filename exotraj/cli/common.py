@@ -16,8 +16,9 @@ import argparse
 import os
 import re
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
+from functools import wraps
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -38,6 +39,7 @@ __all__ = [
     "OutputWriteError",
     "check_exercise_name",
     "claim_output",
+    "holding_outputs",
     "per_joint",
     "say",
     "writing",
@@ -73,6 +75,25 @@ def claim_output(args: argparse.Namespace, path: str | os.PathLike[str]) -> Outp
     if stack is not None:
         stack.enter_context(target)
     return target
+
+
+def holding_outputs(run: Callable[[argparse.Namespace], int]
+                    ) -> Callable[[argparse.Namespace], int]:
+    """``run`` with the output folders it claims closed when it returns, also when it is
+    called without ``main`` (which holds them itself), e.g. through a test's own parser."""
+
+    @wraps(run)
+    def command(args: argparse.Namespace) -> int:
+        if getattr(args, "cleanup", None) is not None:
+            return run(args)
+        with ExitStack() as cleanup:
+            args.cleanup = cleanup
+            try:
+                return run(args)
+            finally:
+                del args.cleanup
+
+    return command
 
 
 @contextmanager

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from exotraj.checks.run import check_frontal, simulate_and_check
-from exotraj.cli.common import claim_output, writing
+from exotraj.cli.common import claim_output, holding_outputs, writing
 from exotraj.cli.controller_options import (
     describe_designed_controller,
     load_controller,
@@ -307,5 +307,5 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
     )
-    parser.set_defaults(run=run_simulate)
+    parser.set_defaults(run=holding_outputs(run_simulate))
     return parser

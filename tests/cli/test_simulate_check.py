@@ -63,6 +63,7 @@ def test_simulate_writes_the_files_and_the_json(
     assert JSON_FIELDS <= set(summary)
     assert summary["equilibrium_kept"] and summary["lost_at_s"] is None
     assert {p.name for p in out.iterdir()} == {
+        ".exotraj-output.json",  # exotraj's marker: the folder is its own output
         "simulation.csv",
         "simulation.npz",
         "metadata.json",
