@@ -2,6 +2,5 @@
 .mot/.sto files, plan files."""
 
 from exotraj.export.opensim import read_opensim_table, write_opensim_table
-from exotraj.export.output_folder import output_folder, prepare_output
 
-__all__ = ["output_folder", "prepare_output", "read_opensim_table", "write_opensim_table"]
+__all__ = ["read_opensim_table", "write_opensim_table"]

@@ -62,7 +62,8 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     # The 4 cm lift, within the passive loop's lift error (seed 0: 2.8 mm above it).
     assert table["foot_z_m"].max() == pytest.approx(0.04, abs=PASSIVE_LIFT_ERROR_M)
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
-    assert sorted(p.name for p in out.iterdir()) == ["metadata.json", "simulation.csv",
+    assert sorted(p.name for p in out.iterdir()) == [".exotraj-output.json",  # the marker
+                                                    "metadata.json", "simulation.csv",
                                                     "simulation.npz", "simulation.png"]
 
 
