@@ -135,11 +135,23 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
 
 def run_design(args: argparse.Namespace) -> int:
     """The ``design`` command; see the module docstring for the exit codes."""
+    from exotraj.cli.common import check_exercise_name
+
+    if args.schedule_exercise is not None:  # a name; a file is --schedule-protocol
+        check_exercise_name(args.schedule_exercise, "--schedule-exercise", "--schedule-protocol")
     if args.plane == "frontal":
         if args.no_nlp:
             print(
                 "exotraj design: error: --no-nlp with --plane frontal: the frontal design "
                 "always runs the NLP; drop --no-nlp",
+                file=sys.stderr,
+            )
+            return EXIT_INVALID
+        if args.schedule_protocol is not None:
+            print(
+                f"exotraj design: error: --schedule-protocol {args.schedule_protocol} with "
+                "--plane frontal: the frontal schedule is of a shipped frontal exercise "
+                "(--schedule-exercise weight_shift or step_machine)",
                 file=sys.stderr,
             )
             return EXIT_INVALID

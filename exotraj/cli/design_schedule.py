@@ -41,7 +41,7 @@ def _error(message: str) -> int:
 
 def run_schedule(args: argparse.Namespace) -> int:
     """``exotraj design --schedule-exercise`` (module docstring)."""
-    from exotraj.cli.common import check_exercise_name, claim_output
+    from exotraj.cli.common import claim_output
     from exotraj.design.sagittal.coverage import measure_coverage
     from exotraj.design.sagittal.family import design_posture_schedule
     from exotraj.model import Exoskeleton, build_urdf, robot_from_xml
@@ -51,8 +51,7 @@ def run_schedule(args: argparse.Namespace) -> int:
     if (args.schedule_exercise is None) == (args.schedule_protocol is None):
         return _error("give one of --schedule-exercise NAME or --schedule-protocol FILE")
     name = args.schedule_exercise or str(args.schedule_protocol)
-    path = (args.schedule_protocol if args.schedule_exercise is None else find_exercise(
-        check_exercise_name(name, "--schedule-exercise", "--schedule-protocol")))
+    path = args.schedule_protocol if args.schedule_exercise is None else find_exercise(name)
     if args.posture_deg is not None:
         return _error(
             f"--posture-deg {' '.join(f'{v:g}' for v in args.posture_deg)} with "

@@ -281,6 +281,8 @@ class CogQP:
         result = solver.solve(raise_error=False)
         for attempt in range(2):
             info = result.info
+            if info.status_val == osqp.SolverStatus.OSQP_SIGINT:  # Ctrl-C: not infeasible
+                raise KeyboardInterrupt
             if info.status_val in _INFEASIBLE:
                 raise explain_infeasible(result, self._n_eq, self._E @ x_eq, lo, hi,
                                          self.dt_s, axis)

@@ -34,9 +34,11 @@ from __future__ import annotations
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from types import FrameType
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -315,8 +317,8 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     start = time.perf_counter()
     with _noting_interrupts() as interrupted:
         result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    if interrupted:  # Ctrl-C inside Ipopt: the user's, not an infeasible plan
-        raise KeyboardInterrupt
+    if interrupted:  # Ctrl-C or SIGTERM inside Ipopt: the user's, not an infeasible plan
+        raise interrupted[0]
     solve_time = time.perf_counter() - start
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
@@ -334,22 +336,29 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
 
 
 @contextmanager
-def _noting_interrupts() -> Iterator[list[int]]:
-    """Record a SIGINT during the block (then raised as usual): CasADi turns a Ctrl-C inside
-    Ipopt into the return status ``NonIpopt_Exception_Thrown``, indistinguishable in the
-    solver's stats from a failure, so the caller re-raises ``KeyboardInterrupt`` itself."""
-    seen: list[int] = []
-    previous = signal.getsignal(signal.SIGINT)
-    if threading.current_thread() is not threading.main_thread() or not callable(previous):
-        yield seen  # SIGINT ignored, default, or not ours to handle here
-        return
+def _noting_interrupts() -> Iterator[list[BaseException]]:
+    """Record what a signal handler raised during the block (Ctrl-C's ``KeyboardInterrupt``, a
+    SIGTERM's ``Terminated``), then let it propagate as usual. Inside Ipopt CasADi swallows it
+    and returns the status ``NonIpopt_Exception_Thrown``, indistinguishable in the solver's
+    stats from a failure, so the caller raises it again instead of "infeasible"."""
+    raised: list[BaseException] = []
+    previous: dict[int, Callable[[int, FrameType | None], Any]] = {}
 
-    def note(signum: int, frame: object) -> None:
-        seen.append(signum)
-        previous(signum, frame)
+    def note(signum: int, frame: FrameType | None) -> None:
+        try:
+            previous[signum](signum, frame)
+        except BaseException as err:
+            raised.append(err)
+            raise
 
-    signal.signal(signal.SIGINT, note)
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            handler = signal.getsignal(signum)
+            if callable(handler):  # SIG_IGN / SIG_DFL: nothing of Python's to note
+                previous[signum] = handler
+                signal.signal(signum, note)
     try:
-        yield seen
+        yield raised
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)

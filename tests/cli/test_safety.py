@@ -366,12 +366,20 @@ def test_a_signal_while_planning_keeps_the_earlier_output(
     assert snapshot(tmp_path) == before and temporaries(tmp_path) == []
 
 
-def test_ctrl_c_inside_the_joint_nlp_is_an_interrupt_not_infeasible(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+@pytest.mark.parametrize(
+    ("signum", "code", "word"),
+    [(signal.SIGINT, EXIT_INTERRUPTED, "interrupted"),
+     (signal.SIGTERM, EXIT_TERMINATED, "terminated")],
+    ids=["ctrl-c", "sigterm"],
+)
+def test_a_signal_inside_the_joint_nlp_is_not_infeasible(
+    signum: int, code: int, word: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture
 ) -> None:
-    """CasADi reports a Ctrl-C inside Ipopt as the status NonIpopt_Exception_Thrown; the plan
-    re-raises it as KeyboardInterrupt: exit 130, 'interrupted', nothing written. The SIGINT is
-    sent 0.2 s after the solver started (Ipopt checks for it at every iteration)."""
+    """CasADi reports a Ctrl-C (or SIGTERM's exception) inside Ipopt as the status
+    NonIpopt_Exception_Thrown; the plan raises it again: exit 130 'interrupted' (143
+    'terminated'), nothing written. The signal is sent 0.05 s after the solver started (Ipopt
+    checks for it at every iteration)."""
     import threading
 
     import exotraj.reference.joint_plan as joint_plan
@@ -383,7 +391,7 @@ def test_ctrl_c_inside_the_joint_nlp_is_an_interrupt_not_infeasible(
             self.solver = solver
 
         def __call__(self, **kwargs: object) -> object:
-            threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
+            threading.Timer(0.05, os.kill, (os.getpid(), signum)).start()
             return self.solver(**kwargs)  # type: ignore[operator]
 
         def stats(self) -> object:
@@ -391,7 +399,72 @@ def test_ctrl_c_inside_the_joint_nlp_is_an_interrupt_not_infeasible(
 
     monkeypatch.setattr(joint_plan.ca, "nlpsol", lambda *a, **k: Interrupted(real(*a, **k)))
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "sit_stand_cycle", "--out", str(out)]) == EXIT_INTERRUPTED
+    assert main(["plan", "--exercise", "sit_stand_cycle", "--out", str(out)]) == code
     err = capsys.readouterr().err
-    assert "exotraj plan: interrupted" in err and "infeasible" not in err
+    assert f"exotraj plan: {word}" in err and "infeasible" not in err
     assert not out.exists() and temporaries(tmp_path) == []
+
+
+# ------------------------------------------------------------------------------------------
+# The gate takes the author's own files (--protocol); names resolve in the catalogue only.
+
+MY_STANDING = LEAN_BACK.replace('name = "lean_back"', 'name = "my_standing"').replace(
+    "ankle_pitch = -10.0", "ankle_pitch = 2.0")
+
+
+def test_simulate_runs_the_authors_protocol_file(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture) -> None:
+    """A protocol outside the catalogue runs as written (its name, its 2 s)."""
+    import json
+
+    mine = tmp_path / "my_standing.toml"
+    mine.write_text(MY_STANDING)
+    out = tmp_path / "run"
+    assert main(["simulate", "--protocol", str(mine), "--out", str(out), "--json"]) == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["exercise"] == "my_standing" and summary["passed"]
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["exercise"] == "my_standing" and is_exotraj_output(out)
+
+
+def test_simulate_of_an_infeasible_protocol_exits_1_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    mine = tmp_path / "lean_back.toml"
+    mine.write_text(LEAN_BACK)
+    before = snapshot(tmp_path)
+    assert main(["simulate", "--protocol", str(mine), "--out", str(tmp_path / "o")]) == (
+        EXIT_FAILED)
+    err = capsys.readouterr().err
+    assert "exotraj simulate: infeasible:" in err and "Traceback" not in err
+    assert snapshot(tmp_path) == before and temporaries(tmp_path) == []
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--schedule-protocol", str(ROOT / "exotraj" / "data" / "problems" / "weight_shift.toml")],
+     "expected a sagittal one"),
+    (["--schedule-exercise", "sit_to_stand", "--schedule-protocol", "x.toml"],
+     "give one of --schedule-exercise NAME or --schedule-protocol FILE"),
+    (["--plane", "frontal", "--schedule-protocol", "x.toml"],
+     "--schedule-protocol x.toml with --plane frontal"),
+])
+def test_design_schedule_protocol_refusals(argv: list[str], message: str, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "never"
+    assert main(["design", *argv, "--out", str(out)]) == EXIT_INVALID
+    assert message in one_line(capsys.readouterr().err)
+    assert not out.exists() and temporaries(tmp_path) == []
+
+
+def test_list_json_names_every_shipped_exercise(capsys: pytest.CaptureFixture) -> None:
+    import json
+
+    from exotraj.protocol import list_exercises
+
+    assert main(["list", "--json"]) == EXIT_OK
+    entries = json.loads(capsys.readouterr().out)
+    assert [e["name"] for e in entries] == [name for name, _ in list_exercises()]
+    for entry in entries:
+        assert set(entry) == {"name", "plane", "description", "duration_s", "file"}
+        assert entry["plane"] in ("sagittal", "frontal") and entry["duration_s"] > 0
+        assert Path(entry["file"]).stem == entry["name"]
