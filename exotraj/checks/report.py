@@ -231,9 +231,10 @@ def write_junit(
     )
     errors = sum(isinstance(r, RunProblem) and r.kind == "error" for r in reports)
     total = f"{sum(r.wall_time_s for r in reports):.3f}"
-    counts = {"tests": str(tests), "failures": str(failures), "errors": str(errors)}
-    root = ET.Element("testsuites", name=suite, **counts, time=total)
-    element = ET.SubElement(root, "testsuite", name=suite, **counts, time=total)
+    attributes = {"name": suite, "tests": str(tests), "failures": str(failures),
+                  "errors": str(errors), "time": total}
+    root = ET.Element("testsuites", attributes)
+    element = ET.SubElement(root, "testsuite", attributes)
     for report in reports:
         _add_cases(element, report)
     out = Path(path)

@@ -174,10 +174,13 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
 
 def run_check(args: argparse.Namespace) -> int:
     """``exotraj check`` (module docstring)."""
+    from exotraj.export.output_guard import terminate_as_exception
+
     junit = None if args.junit is None else check_junit_path(args.junit)
     outcomes: list[Outcome] = []
     try:
-        return _check(args, outcomes)
+        with terminate_as_exception():  # SIGTERM too ends in the finally: the cases so far
+            return _check(args, outcomes)
     except ExotrajError as err:  # an invalid option: the JUnit file says so too
         outcomes.append(RunProblem("exotraj check", args.scenario, "error", str(err)))
         raise

@@ -360,5 +360,5 @@ def _noting_interrupts() -> Iterator[list[BaseException]]:
     try:
         yield raised
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
