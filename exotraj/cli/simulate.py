@@ -104,6 +104,35 @@ def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
     }
 
 
+def _sagittal_metadata(args: argparse.Namespace, protocol: Protocol, scenario: str,
+                       patient: Patient, settings: SimulationSettings, result: Any, report: Any,
+                       timings: dict[str, float], loaded: Any) -> dict[str, object]:
+    """``metadata.json`` of a sagittal run: inputs, options, patient, controller, checks."""
+    return {
+        "exercise": protocol.name,
+        "scenario": scenario,
+        "seed": args.seed,
+        "options": {
+            "references": result.references,
+            "posture_control": settings.posture_control,
+            "inhibitor": settings.inhibitor,
+        }
+        | dataclasses.asdict(_options(args)),
+        "patient": {
+            "height_m": patient.height_m,
+            "mass_kg": patient.mass_kg,
+            "sex": patient.sex,
+            "table": patient.table,
+        },
+        "controller": _controller_metadata(settings)
+        | ({} if loaded is None
+           else describe_designed_controller(
+               loaded.design, protocol, loaded.inhibited is not None)),
+        "checks": report.to_json()["checks"],
+        "timings_s": timings,
+    }
+
+
 def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) -> None:
     """Each push option only with a scenario it applies to; the push inside
     the exercise. ``SimulationInputError`` naming the option otherwise."""
@@ -168,29 +197,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         None if loaded is None else loaded.inhibited,
     )
     t0 = time.perf_counter()
-    metadata: dict[str, object] = {
-        "exercise": protocol.name,
-        "scenario": scenario,
-        "seed": args.seed,
-        "options": {
-            "references": result.references,
-            "posture_control": settings.posture_control,
-            "inhibitor": settings.inhibitor,
-        }
-        | dataclasses.asdict(_options(args)),
-        "patient": {
-            "height_m": patient.height_m,
-            "mass_kg": patient.mass_kg,
-            "sex": patient.sex,
-            "table": patient.table,
-        },
-        "controller": _controller_metadata(settings)
-        | ({} if loaded is None
-           else describe_designed_controller(
-               loaded.design, protocol, loaded.inhibited is not None)),
-        "checks": report.to_json()["checks"],
-        "timings_s": timings,
-    }
+    metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
+                                  timings, loaded)
     with writing(target) as folder:
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
