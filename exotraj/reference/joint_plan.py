@@ -31,8 +31,14 @@ deviations, the contact force, and the jerk (smoothness).
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from types import FrameType
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -347,7 +353,10 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         lam0[2, np.asarray(problem.foot.contact, dtype=bool)] = 0.5 * robot.total_mass_kg * _G
     w0 = np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
     start = time.perf_counter()
-    result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    with _noting_interrupts() as interrupted:
+        result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if interrupted:  # Ctrl-C or SIGTERM inside Ipopt: the user's, not an infeasible plan
+        raise interrupted[0]
     solve_time = time.perf_counter() - start
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
@@ -368,3 +377,32 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     return JointNodes(h, xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(),
                       us.T.copy(), lams.T.copy(), status, int(stats.get("iter_count", -1)),
                       build_time, solve_time)
+
+
+@contextmanager
+def _noting_interrupts() -> Iterator[list[BaseException]]:
+    """Record what a signal handler raised during the block (Ctrl-C's ``KeyboardInterrupt``, a
+    SIGTERM's ``Terminated``), then let it propagate as usual. Inside Ipopt CasADi swallows it
+    and returns the status ``NonIpopt_Exception_Thrown``, indistinguishable in the solver's
+    stats from a failure, so the caller raises it again instead of "infeasible"."""
+    raised: list[BaseException] = []
+    previous: dict[int, Callable[[int, FrameType | None], Any]] = {}
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        try:
+            previous[signum](signum, frame)
+        except BaseException as err:
+            raised.append(err)
+            raise
+
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            handler = signal.getsignal(signum)
+            if callable(handler):  # SIG_IGN / SIG_DFL: nothing of Python's to note
+                previous[signum] = handler
+                signal.signal(signum, note)
+    try:
+        yield raised
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
