@@ -20,10 +20,8 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from exotraj.checks.report import ExerciseReport, format_table, write_junit
-from exotraj.checks.run import simulate_and_check
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -41,10 +39,9 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
-from exotraj.model import Exoskeleton
-from exotraj.protocol import find_exercise, list_exercises, load_protocol
-from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
-from exotraj.simulation.sagittal.simulator import SimulationSettings
+
+if TYPE_CHECKING:  # the stages are imported by run_check, so that --help is fast
+    from exotraj.checks.report import ExerciseReport
 
 __all__ = [
     "add_check_parser",
@@ -54,7 +51,12 @@ __all__ = [
 
 def run_check(args: argparse.Namespace) -> int:
     """``exotraj check`` (module docstring)."""
-    from exotraj.checks.run import check_frontal
+    from exotraj.checks.report import format_table, write_junit
+    from exotraj.checks.run import check_frontal, simulate_and_check
+    from exotraj.model import Exoskeleton
+    from exotraj.protocol import find_exercise, list_exercises, load_protocol
+    from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
+    from exotraj.simulation.sagittal.simulator import SimulationSettings
 
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)

@@ -12,18 +12,15 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from exotraj.control.load import (
-    LoadedController,
-    compliance_note,
-    describe_designed_controller,
-)
 from exotraj.errors import SimulationInputError
-from exotraj.protocol import Protocol
+
+if TYPE_CHECKING:
+    from exotraj.control.load import LoadedController
+    from exotraj.protocol import Protocol
 
 __all__ = [
-    "describe_designed_controller",
     "load_controller",
     "load_frontal_design",
     "note_compliance",
@@ -53,6 +50,8 @@ def load_frontal_design(args: argparse.Namespace, frontal: Sequence[str],
 
 def note_compliance(loaded: Any, protocol: Protocol) -> None:
     """Print on stderr when the design's compliance replaces the protocol's."""
+    from exotraj.control.load import compliance_note
+
     note = compliance_note(loaded, protocol)
     if note is not None:
         print(note, file=sys.stderr)
@@ -61,7 +60,7 @@ def note_compliance(loaded: Any, protocol: Protocol) -> None:
 def resolve_ankle(args: argparse.Namespace) -> str:
     """The frontal stance ankle of ``--ankle`` (``frontal_scenarios.DEFAULT_ANKLE`` when not
     given)."""
-    from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE
+    from exotraj.simulation.names import DEFAULT_ANKLE
 
     return getattr(args, "ankle", None) or DEFAULT_ANKLE
 

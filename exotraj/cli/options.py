@@ -18,12 +18,15 @@ import argparse
 import difflib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from exotraj.errors import SimulationInputError
-from exotraj.model import Exoskeleton, Patient
-from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
-from exotraj.simulation.sagittal.scenarios import SCENARIOS
+from exotraj.protocol import find_exercise, list_exercises, load_protocol
+from exotraj.simulation.names import SAGITTAL_SCENARIOS as SCENARIOS
+
+if TYPE_CHECKING:
+    from exotraj.model import Exoskeleton, Patient
+    from exotraj.protocol import Protocol
 
 __all__ = [
     "EXIT_FAILED",
@@ -49,7 +52,7 @@ _ANKLE_HELP = (
 
 
 def _frontal_scenarios() -> tuple[str, ...]:
-    from exotraj.simulation.frontal.scenarios import SCENARIOS as FRONTAL_SCENARIOS
+    from exotraj.simulation.names import FRONTAL_SCENARIOS
 
     return FRONTAL_SCENARIOS
 
@@ -121,7 +124,7 @@ class _AnkleAction(argparse.Action):
     def help(self) -> str | None:
         if self._help_template is None:
             return None
-        from exotraj.simulation.frontal.scenarios import DEFAULT_ANKLE
+        from exotraj.simulation.names import DEFAULT_ANKLE
 
         return self._help_template.format(default=DEFAULT_ANKLE)
 

@@ -22,11 +22,9 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from exotraj.checks.run import check_frontal, simulate_and_check
 from exotraj.cli.controller_options import (
-    describe_designed_controller,
     load_controller,
     load_frontal_design,
     note_compliance,
@@ -42,14 +40,13 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
-from exotraj.model import Exoskeleton, Patient
-from exotraj.protocol import Protocol
-from exotraj.simulation.sagittal.references import REFERENCE_KINDS
-from exotraj.simulation.sagittal.scenarios import ScenarioOptions
-from exotraj.simulation.sagittal.simulator import (
-    INHIBITED_STIFFNESS_FACTOR,
-    SimulationSettings,
-)
+from exotraj.simulation.names import REFERENCE_KINDS
+
+if TYPE_CHECKING:  # the stages are imported by the run functions, so that --help is fast
+    from exotraj.model import Exoskeleton, Patient
+    from exotraj.protocol import Protocol
+    from exotraj.simulation.sagittal.scenarios import ScenarioOptions
+    from exotraj.simulation.sagittal.simulator import SimulationSettings
 
 __all__ = [
     "add_simulate_parser",
@@ -58,6 +55,8 @@ __all__ = [
 
 
 def _options(args: argparse.Namespace) -> ScenarioOptions:
+    from exotraj.simulation.sagittal.scenarios import ScenarioOptions
+
     return ScenarioOptions(
         push_nm=getattr(args, "push_nm", None),
         push_time_s=getattr(args, "push_time_s", None),
@@ -67,6 +66,8 @@ def _options(args: argparse.Namespace) -> ScenarioOptions:
 
 
 def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
+    from exotraj.simulation.sagittal.simulator import INHIBITED_STIFFNESS_FACTOR
+
     return {
         "primary": "default admittance law (exotraj.control.design_admittance_controller): "
         "EMG admittance + EMG cancellation + MIMO PD + inverse-dynamics feedforward",
@@ -93,9 +94,13 @@ def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.checks.run import simulate_and_check
+    from exotraj.control.load import describe_designed_controller
     from exotraj.export.atomic import atomic_directory
     from exotraj.export.simulation_files import write_simulation_files
+    from exotraj.model import Exoskeleton
     from exotraj.plots.sagittal.simulation import plot_simulation
+    from exotraj.simulation.sagittal.simulator import SimulationSettings
 
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)
@@ -184,6 +189,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.checks.run import check_frontal
     from exotraj.export.atomic import atomic_directory
     from exotraj.export.simulation_files import write_frontal_simulation_files
     from exotraj.plots.frontal.simulation import plot_frontal

@@ -72,6 +72,8 @@ from exotraj.simulation.frontal.noise import (
     emg_noise,
 )
 from exotraj.simulation.frontal.simulator import FrontalInputs, FrontalResult, run_frontal
+from exotraj.simulation.names import ANKLE_MODES, DEFAULT_ANKLE
+from exotraj.simulation.names import FRONTAL_SCENARIOS as SCENARIOS
 
 __all__ = [
     "ANKLE_MODES",
@@ -85,11 +87,6 @@ __all__ = [
     "simulate_plan",
 ]
 
-SCENARIOS = ("nominal", "foot_move_push", "lift_push", "erroneous_patient")
-ANKLE_MODES = ("actuated", "passive")
-#: The stance ankle of ``simulate_frontal`` / ``simulate_plan`` and of ``exotraj simulate|check
-#: --ankle`` when none is named: the patent's passive ankle ([0074]; module docstring).
-DEFAULT_ANKLE = "passive"
 REFERENCES = ("balanced", "plan")
 #: Peak of the bell-shaped ankle disturbance [N m] ([0084]) and its width (std) [s].
 BELL_PEAK_NM = 10.0

@@ -29,10 +29,9 @@ from exotraj.reference.cart_table import discretize_cart_table
 from exotraj.reference.minimum_jerk import minimum_jerk
 from exotraj.reference.plan import Plan
 from exotraj.reference.preview import compute_preview_gains, plan_preview
+from exotraj.simulation.names import REFERENCE_KINDS
 
 __all__ = ["REFERENCE_KINDS", "SimulationReference", "keyframe_reference", "planned_reference"]
-
-REFERENCE_KINDS = ("keyframe", "planned")
 
 
 @dataclass(frozen=True, slots=True)

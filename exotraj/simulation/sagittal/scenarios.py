@@ -36,6 +36,7 @@ import numpy as np
 from exotraj.errors import ExotrajError
 from exotraj.model import Exoskeleton, Patient, Robot, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.simulation.names import SAGITTAL_SCENARIOS as SCENARIOS
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.references import (
     REFERENCE_KINDS,
@@ -68,13 +69,6 @@ WRONG_REFERENCE_DIRECTION_RAD = (math.radians(10.0), 0.0, math.radians(30.0))
 #: The therapist's soft ankle for the ankle-push scenario (k_o [N m/rad], beta_o [N m s/rad]).
 SOFT_ANKLE = (150.0, 15.0)
 
-SCENARIOS = {
-    "nominal": "the exercise as programmed (Fig. 20-21)",
-    "chair_posture": "seated keyframe programmed for a chair that is not there (Fig. 20-23)",
-    "wrong_references": "a keyframe leaning grossly forward (Fig. 24-25)",
-    "ankle_push": "the patient pushes the ankle forward, 35 N m (Fig. 26-29)",
-    "push": "a bell-shaped external torque on a joint",
-}
 _KEYFRAME_ONLY = ("chair_posture", "wrong_references")
 
 
