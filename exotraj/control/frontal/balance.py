@@ -12,7 +12,8 @@ joints (stance ankle, both hips; the free hip pitch and knee are kept) so that
 - the gravity torque on the stance ankle roll is zero (the COG above the ankle: [0070]),
 
 by Newton's method on these three equations (Jacobian: the foot's y/z rows and the row of
-d g_ankle / d q). The balanced posture is blended in over ``BALANCE_BLEND_S`` before the
+d g_ankle / d q; ``model.frontal.plant.balance_holding_foot``, tolerance
+``BALANCE_TOLERANCE``). The balanced posture is blended in over ``BALANCE_BLEND_S`` before the
 planned lift-off (in double stance: the closed chain is respected because the foot stays at
 its ground point) and out over the same time after the planned touchdown. Velocity and
 acceleration are central differences on the plan's grid; the feedforward torque is the
@@ -26,33 +27,14 @@ import numpy as np
 import pinocchio as pin
 
 from exotraj.control.frontal.controller import FrontalReference
-from exotraj.errors import DesignError
 from exotraj.model.frontal.dynamics import FrontalDynamics
+from exotraj.model.frontal.plant import BALANCE_TOLERANCE, balance_holding_foot
 
 __all__ = ["BALANCE_BLEND_S", "BALANCE_TOLERANCE", "balance_reference"]
 
 #: The balanced posture is blended in (out) over this time before lift-off (after touchdown)
 #: [s]: long against the 0.5 s pendulum time sqrt(z_c/g) ~ 0.3 s so that the COG follows it.
 BALANCE_BLEND_S = 0.8
-#: Newton stops when the residual (foot y/z [m], ankle gravity torque / body weight [m]) is
-#: below this [m]: 1e-3 of a millimetre.
-BALANCE_TOLERANCE = 1e-6
-_NEWTON_ITERATIONS = 20
-
-
-def _balanced_posture(dyn: FrontalDynamics, q: np.ndarray, foot_yz: np.ndarray) -> np.ndarray:
-    model, data = dyn.model, dyn.data
-    weight = float(pin.computeTotalMass(model)) * 9.81
-    q = q.copy()
-    for _ in range(_NEWTON_ITERATIONS):
-        g = np.array(pin.computeGeneralizedGravity(model, data, q))
-        res = np.r_[dyn.foot_position(q)[1:3] - foot_yz, g[0] / weight]
-        if np.abs(res).max() < BALANCE_TOLERANCE:
-            return q
-        stiff = np.array(pin.computeGeneralizedGravityDerivatives(model, data, q))
-        jac = np.vstack([dyn.foot_jacobian(q)[1:3, :3], stiff[0, :3] / weight])
-        q[:3] -= np.linalg.solve(jac, res)
-    raise DesignError(f"balanced posture: Newton did not converge (residual {res})")
 
 
 def _smoothstep(s: np.ndarray) -> np.ndarray:
@@ -81,7 +63,7 @@ def balance_reference(
         start = q_plan[k] if prev is None else prev
         start = start.copy()
         start[3:] = q_plan[k, 3:]
-        prev = _balanced_posture(dyn, start, np.asarray(plan.foot_m)[k, 1:3])
+        prev = balance_holding_foot(dyn, start, np.asarray(plan.foot_m)[k, 1:3])
         q[k] = q_plan[k] + weight[k] * (prev - q_plan[k])
     dt = 1.0 / reference.rate_hz
     v = np.gradient(q, dt, axis=0)

@@ -12,7 +12,8 @@ finite-horizon controllability Gramian W(T) = int_0^T e^{At} B B^T e^{A't} dt (t
 is unstable, so the infinite-horizon Gramian does not exist), in Bryson-scaled units (states
 by ``LQR_ANGLE_SCALE_RAD`` / ``LQR_RATE_SCALE_RAD_S``, inputs by ``LQR_TORQUE_SCALE_NM``):
 1 / sigma_min(W) is the input energy, in (40 N m)^2 s, that the hardest unit-scaled state
-costs to reach in T. Computed by Van Loan's block exponential.
+costs to reach in T. The linear model, the rank test and the Gramian (Van Loan's block
+exponential) are those of ``model.frontal.plant``, re-exported here.
 
 **Cascade** ([0080]): every actuated joint has a LOCAL velocity loop
 tau_i = tau_ff,i + k_v,i (v_cmd,i - v_i), k_v,i = ``VELOCITY_LOOP_BANDWIDTH_RAD_S`` * M_ii(q0)
@@ -60,6 +61,14 @@ import scipy.linalg
 from exotraj.control.frontal.reference import FrontalReference
 from exotraj.errors import DesignError
 from exotraj.model.frontal.dynamics import FrontalDynamics
+from exotraj.model.frontal.plant import (
+    GRAMIAN_HORIZON_S,
+    RANK_TOLERANCE,
+    controllability_gramian,
+    linear_single_stance,
+)
+from exotraj.model.frontal.plant import ChainControllability as Controllability
+from exotraj.model.frontal.plant import single_stance_controllability as plant_controllability
 
 __all__ = [
     "GRAMIAN_HORIZON_S",
@@ -100,11 +109,6 @@ PASSIVE_LQR_TORQUE_SCALE_NM = 30.0
 PASSIVE_LEAN_LOAD_RANGE = (0.6, 0.85)
 #: ... and the free foot's y, z position error [m] (the admittance outputs of [0078]).
 LQR_FOOT_SCALE_M = 0.005
-#: A controllability matrix is of full rank when its smallest singular value, relative to the
-#: largest, is above this (the state scales differ by ~1e2; round-off is ~1e-16).
-RANK_TOLERANCE = 1e-10
-#: Horizon of the controllability Gramian [s]: the 1 s of the shipped lifts.
-GRAMIAN_HORIZON_S = 1.0
 #: Spacing of the single-stance LQR designs along the plan [s].
 SCHEDULE_SPACING_S = 0.1
 #: Bandwidth of each joint's local velocity loop [rad/s] (module docstring).
@@ -142,61 +146,6 @@ class SingleStanceDesign:
         return tau_ff[act] + self.velocity_gain * (command - velocity[act])
 
 
-@dataclass(frozen=True, slots=True)
-class Controllability:
-    """rank / n_states of [B, AB, ...] (rows scaled, relative tolerance ``RANK_TOLERANCE``);
-    gramian_sv: singular values of the Bryson-scaled W(``GRAMIAN_HORIZON_S``), descending."""
-
-    rank: int
-    n_states: int
-    gramian_sv: np.ndarray
-
-    @property
-    def full_rank(self) -> bool:
-        return self.rank == self.n_states
-
-
-def linear_single_stance(
-    dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, N): x' = A x + B u in the coordinates q = q0 + N z of the binding."""
-    model, data = dyn.model, dyn.data
-    mass = pin.crba(model, data, q0)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    stiff = np.array(pin.computeGeneralizedGravityDerivatives(model, data, q0))
-    n = model.nv
-    if dyn.binding == "vertical":
-        basis = scipy.linalg.null_space(dyn.foot_jacobian(q0)[:2])
-    else:
-        basis = np.eye(n)
-    select = np.zeros((n, len(actuated)))
-    select[actuated, np.arange(len(actuated))] = 1.0
-    m_z = basis.T @ mass @ basis
-    k_z = basis.T @ stiff @ basis
-    d_z = basis.T @ np.diag(dyn.damping) @ basis
-    minv = np.linalg.inv(m_z)
-    nz = basis.shape[1]
-    a = np.block([[np.zeros((nz, nz)), np.eye(nz)], [-minv @ k_z, -minv @ d_z]])
-    b = np.vstack([np.zeros((nz, len(actuated))), minv @ basis.T @ select])
-    return a, b, basis
-
-
-def _bryson(nz: int, n_in: int) -> tuple[np.ndarray, np.ndarray]:
-    """State and input scales (diagonals) of the Bryson-scaled model."""
-    states = np.r_[np.full(nz, LQR_ANGLE_SCALE_RAD), np.full(nz, LQR_RATE_SCALE_RAD_S)]
-    return states, np.full(n_in, LQR_TORQUE_SCALE_NM)
-
-
-def controllability_gramian(a: np.ndarray, b: np.ndarray, horizon_s: float) -> np.ndarray:
-    """W(T) = int_0^T e^{At} B B^T e^{A^T t} dt by Van Loan's method: with
-    C = [[-A, B B^T], [0, A^T]], expm(C T) = [[., F12], [0, F22]] and W = F22^T F12."""
-    n = a.shape[0]
-    block = np.block([[-a, b @ b.T], [np.zeros((n, n)), a.T]])
-    f = scipy.linalg.expm(block * horizon_s)
-    w = f[n:, n:].T @ f[:n, n:]
-    return 0.5 * (w + w.T)
-
-
 def single_stance_controllability(
     dyn: FrontalDynamics,
     q0: np.ndarray,
@@ -204,23 +153,10 @@ def single_stance_controllability(
     horizon_s: float = GRAMIAN_HORIZON_S,
 ) -> Controllability:
     """[0074]: controllability of the linearized single stance with only the ``actuated``
-    joints as inputs (the stance ankle passive): rank test and Gramian (module docstring)."""
-    a, b, basis = linear_single_stance(dyn, q0, actuated)
-    n = a.shape[0]
-    blocks, cur = [], b
-    for _ in range(n):
-        blocks.append(cur)
-        cur = a @ cur
-    ctrb = np.hstack(blocks)
-    # Scale the rows so that angles and rates weigh alike before the SVD.
-    ctrb = ctrb / np.linalg.norm(ctrb, axis=1, keepdims=True)
-    sv = np.linalg.svd(ctrb, compute_uv=False)
-    rank = int(np.sum(sv / sv[0] > RANK_TOLERANCE))
-    states, inputs = _bryson(basis.shape[1], b.shape[1])
-    a_s = a / states[:, None] * states[None, :]
-    b_s = b / states[:, None] * inputs[None, :]
-    gram = controllability_gramian(a_s, b_s, horizon_s)
-    return Controllability(rank, n, np.linalg.svd(gram, compute_uv=False))
+    joints as inputs (the stance ankle passive), the Gramian in the Bryson-scaled units of the
+    LQR (``LQR_*``; module docstring; computed by ``model.frontal.plant``)."""
+    scales = (LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, LQR_TORQUE_SCALE_NM)
+    return plant_controllability(dyn, q0, actuated, scales, horizon_s)
 
 
 def lean_fraction(dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray) -> float:

@@ -37,13 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.design.extended_system import ExtendedSystem
-from exotraj.design.frontal.stance import (
-    Controllability,
-    controllability,
-    frontal_robot,
-    linearize_single_stance,
-    single_stance_posture,
-)
+from exotraj.design.frontal.stance import frontal_robot, single_stance_posture
 from exotraj.design.frontal.system import (
     FrontalPlant,
     FrontalRequirements,
@@ -53,6 +47,11 @@ from exotraj.design.hinf_reference import BISECTION_RTOL, riccati_controller
 from exotraj.design.scalings import EMG_NOISE_FRACTION, PATIENT_EFFORT_FRACTION
 from exotraj.design.verify import DesignResult
 from exotraj.errors import DesignError
+from exotraj.model.frontal.plant import (
+    Controllability,
+    controllability,
+    linearize_single_stance,
+)
 
 __all__ = [
     "FRONTAL_WEIGHT_BANDWIDTH_RAD_S",

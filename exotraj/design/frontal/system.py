@@ -1,7 +1,8 @@
 """The frontal extended system of Fig. 12: single stance, under-actuated by the two hips.
 
 Reading of [0077]-[0082] (with [0066]-[0076] for the model), in the joint space of the
-Pinocchio linearization of the single-stance quadrilateral (``linearize_single_stance``):
+Pinocchio linearization of the single-stance quadrilateral (``FrontalPlant`` and
+``balance_foot_map`` of ``model.frontal.plant``, re-exported here):
 
 - model (block 53, [0081]): states the stance ankle roll and the two hip rolls and their
   velocities (six integrators, block 56). The free leg's hip pitch and knee pitch are HELD at
@@ -45,10 +46,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exotraj.arrays import read_only
 from exotraj.design.extended_system import ExtendedSystem, _Builder
 from exotraj.errors import DesignError
-from exotraj.model.linear_plant import JointSpacePlant
+from exotraj.model.frontal.plant import FrontalPlant, balance_foot_map
 
 __all__ = [
     "FRONTAL_FORM",
@@ -61,52 +61,6 @@ __all__ = [
 ]
 
 FRONTAL_FORM = "frontal"
-
-
-@dataclass(frozen=True, slots=True)
-class FrontalPlant(JointSpacePlant):
-    """The single-stance roll model M theta'' + D theta' + K theta = S tau, about ``posture_rad``.
-
-    Joints (stance ankle roll, stance hip roll, free hip roll); the free hip pitch and knee
-    pitch held at ``held_posture_rad`` [rad]. foot_jacobian_m_rad: d(y, z of the free foot's
-    sole point, world axes)/d theta [m/rad], (2, 3); actuated: indices of the hips (the ankle
-    is passive); gravity_torque_nm: the generalized gravity at the posture [N m] (0 at the
-    ankle for a balanced posture).
-    """
-
-    foot_jacobian_m_rad: np.ndarray
-    actuated: tuple[int, ...]
-    gravity_torque_nm: np.ndarray
-    held_joint_names: tuple[str, ...] = ()
-    held_posture_rad: np.ndarray = ()  # type: ignore[assignment]
-
-    def __post_init__(self) -> None:
-        JointSpacePlant.__post_init__(self)
-        n = self.n_joints
-        jac = read_only(self.foot_jacobian_m_rad)
-        if jac.shape != (2, n):
-            raise DesignError(f"foot_jacobian_m_rad has shape {jac.shape}: expected (2, {n})")
-        object.__setattr__(self, "foot_jacobian_m_rad", jac)
-        act = tuple(int(i) for i in self.actuated)
-        if not act or any(not 0 <= i < n for i in act) or len(set(act)) != len(act):
-            raise DesignError(
-                f"actuated = {self.actuated!r}: expected distinct joint indices in 0..{n - 1}"
-            )
-        object.__setattr__(self, "actuated", act)
-        object.__setattr__(self, "gravity_torque_nm", read_only(self.gravity_torque_nm))
-        object.__setattr__(self, "held_joint_names", tuple(self.held_joint_names))
-        object.__setattr__(self, "held_posture_rad", read_only(self.held_posture_rad))
-
-    @property
-    def selection(self) -> np.ndarray:
-        """S (n_joints, n_actuated): actuator torques to generalized torques."""
-        sel = np.zeros((self.n_joints, len(self.actuated)))
-        sel[list(self.actuated), np.arange(len(self.actuated))] = 1.0
-        return sel
-
-    @property
-    def passive(self) -> tuple[int, ...]:
-        return tuple(i for i in range(self.n_joints) if i not in self.actuated)
 
 
 def _positive(value: object, name: str, n: int) -> np.ndarray:
@@ -209,25 +163,6 @@ class FrontalRequirements:
         """diag(1 / (k_o + beta_o s)) per hip at ``s`` [rad/(N m)], shape (..., 2)."""
         s = np.asarray(s)[..., None]
         return 1.0 / (self.stiffness_nm_rad + self.viscosity_nms_rad * s)
-
-
-def balance_foot_map(plant: FrontalPlant) -> np.ndarray:
-    """J_bal (2, 2) [m/rad]: hip deflections -> free-foot y, z with the passive ankle balanced
-    (K_0 dtheta = 0, module docstring)."""
-    k = plant.gravity_stiffness
-    passive, act = list(plant.passive), list(plant.actuated)
-    if len(passive) != 1:
-        raise DesignError(f"balance_foot_map needs one passive joint, got {plant.passive}")
-    p = passive[0]
-    if abs(k[p, p]) < 1e-9 * np.abs(k).max():
-        raise DesignError(
-            f"the passive {plant.joint_names[p]} has no gravity stiffness: its "
-            "static angle is not set by the hips"
-        )
-    embed = np.zeros((plant.n_joints, len(act)))
-    embed[act, np.arange(len(act))] = 1.0
-    embed[p] = -k[p, act] / k[p, p]
-    return plant.foot_jacobian_m_rad @ embed
 
 
 def foot_reference_gain(plant: FrontalPlant) -> np.ndarray:

@@ -23,17 +23,12 @@ from exotraj.design.frontal.responses import (
     spread_frontal_systems,
 )
 from exotraj.design.frontal.stance import (
-    BALANCE_TOLERANCE_NM,
     frontal_robot,
-    gramian,
-    linearize_single_stance,
-    mechanics,
     protocol_single_stance,
     single_stance_posture,
 )
 from exotraj.design.frontal.system import (
     FrontalRequirements,
-    balance_foot_map,
     build_frontal_system,
     foot_reference_gain,
     foot_weight_gain,
@@ -42,6 +37,13 @@ from exotraj.design.hinf_reference import BISECTION_RTOL, GAMMA_BACKOFF, synthes
 from exotraj.design.pipeline import DISCRETE_RTOL, POLE_LIMIT_RAD_S
 from exotraj.design.verify import _hinf_norm, close_loop
 from exotraj.errors import DesignError
+from exotraj.model.frontal.plant import (
+    BALANCE_TOLERANCE_NM,
+    balance_foot_map,
+    controllability_gramian,
+    linearize_single_stance,
+    mechanics,
+)
 
 #: Central differences with a 1e-6 step: truncation ~1e-12, round-off ~1e-16 x 1e3 / 1e-6;
 #: relative to the largest entry of each matrix.
@@ -179,7 +181,7 @@ def test_hips_alone_control_the_roll_model(problem):
     weights = np.ones(t.size)
     weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
     quad = np.tensordot(weights, vals, axes=1) * (t[1] - t[0]) / 3
-    van_loan = gramian(a, b, ctrb.horizon_s)
+    van_loan = controllability_gramian(a, b, ctrb.horizon_s)
     np.testing.assert_allclose(van_loan, quad, atol=GRAMIAN_RTOL * np.abs(quad).max())
     assert ctrb.gramian_min_eig > 0 and np.isclose(
         ctrb.gramian_min_eig, np.linalg.eigvalsh(quad)[0], rtol=1e-3
