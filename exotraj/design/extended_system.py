@@ -167,54 +167,65 @@ class _Builder:
         (self.B if kind == "x" else self.D)[rows, cols] += value
 
 
-def build_extended_system(plant: JointSpacePlant, requirements: DesignRequirements,
-                          form: str = "admittance") -> ExtendedSystem:
-    """The sagittal extended system of Fig. 6 (``form="admittance"``) or Fig. 7 ("impedance")."""
-    if form not in FORMS:
-        raise DesignError(f"form = {form!r}: expected one of {FORMS}")
-    n, req = plant.n_joints, requirements
-    if req.n_joints != n:
-        raise DesignError(f"requirements are for {req.n_joints} joints, the plant has {n} "
-                          f"{plant.joint_names}")
+def add_mechanics(bld: _Builder, accel: dict[str, np.ndarray], n: int, omega_1_rad_s: float,
+                  z1_gain: np.ndarray) -> None:
+    """theta' = theta_dot, theta'' = sum of ``accel[col]`` x col; the filtered acceleration
+    a_f' = omega_1 (theta'' - a_f) and z_1 = ``z1_gain`` a_f (the dynamic uncertainty)."""
     eye = np.eye(n)
-    m0_inv = np.linalg.inv(plant.mass_matrix)
-    tau_d, om1 = req.uncertainty_torque_nm, req.uncertainty_bandwidth_rad_s
-    z1_gain = req.inertia_uncertainty / tau_d * plant.mass_matrix
-    k_o, b_o = np.diag(req.stiffness_nm_rad), np.diag(req.viscosity_nms_rad)
-    c_max, t_max = np.diag(req.patient_torque_nm), np.diag(req.torque_disturbance_nm)
-    h, lam = np.diag(req.weight_gain), req.weight_bandwidth_rad_s
-    with_ref = req.reference_range_rad > 0
-    states = [("theta", n), ("theta_dot", n), ("motor", n), ("muscle", n)]
-    states += [("theta_o", n)] if form == "admittance" else []
-    states += [("weight", n), ("accel_filter", n)]
-
-
-    w_groups = [("C_o", n), ("n_o", n), ("n", 2 * n), ("w_1", n), ("t", n)]
-    w_groups += [("theta_ref", n)] if with_ref else []
-    bld = _Builder({"x": states, "w": w_groups, "u": [("u", n)],
-                    "z": [("z_e", n), ("z_1", n), ("z_u", n)],
-                    "y": [("y_o", n), ("theta_error", n), ("theta_dot_meas", n)]}, n)
-    ref = req.reference_range_rad * eye
-    noise_th = np.hstack([req.position_noise_rad * eye, np.zeros((n, n))])
-    noise_v = np.hstack([np.zeros((n, n)), req.velocity_noise_rad_s * eye])
-
-    # Mechanics; the filtered acceleration a_f' = omega_1 (theta'' - a_f); z_1 from a_f.
-    accel = {"theta": -m0_inv @ plant.gravity_stiffness, "theta_dot": -m0_inv @ plant.damping,
-             "motor": m0_inv, "muscle": m0_inv, "t": m0_inv @ t_max, "w_1": -m0_inv * tau_d}
-
     bld.add("theta", "theta_dot", eye)
     for col, value in accel.items():
         bld.add("theta_dot", col, value)
-        bld.add("accel_filter", col, om1 * value)
-    bld.add("accel_filter", "accel_filter", -om1 * eye)
+        bld.add("accel_filter", col, omega_1_rad_s * value)
+    bld.add("accel_filter", "accel_filter", -omega_1_rad_s * eye)
     bld.add("z_1", "accel_filter", z1_gain)
 
+
+def scaled_system(bld: _Builder, form: str, plant: JointSpacePlant, requirements: object,
+                  input_scale: np.ndarray) -> ExtendedSystem:
+    """The ``ExtendedSystem`` of what ``bld`` holds, with its channel and state groups."""
+    groups = []
+    for kind in ("w", "u", "z", "y"):
+        groups += [(name, sl.start, sl.stop) for name, sl in bld.index[kind].items()]
+    return ExtendedSystem(
+        form=form, plant=plant, requirements=requirements,  # type: ignore[arg-type]
+        A=bld.A, B=bld.B, C=bld.C, D=bld.D,
+        state_names=tuple(bld.names["x"]), input_names=tuple(bld.names["w"] + bld.names["u"]),
+        output_names=tuple(bld.names["z"] + bld.names["y"]), n_w=bld.n_w, n_z=bld.n_z,
+        groups=tuple(groups),
+        state_groups=tuple((k, sl.start, sl.stop) for k, sl in bld.index["x"].items()),
+        input_scale=input_scale)
+
+
+def _sagittal_layout(n: int, form: str, with_ref: bool) -> _Builder:
+    """The state and channel groups of Fig. 6 / Fig. 7 (theta_o in the admittance form only)."""
+    states = [("theta", n), ("theta_dot", n), ("motor", n), ("muscle", n)]
+    states += [("theta_o", n)] if form == "admittance" else []
+    states += [("weight", n), ("accel_filter", n)]
+    w_groups = [("C_o", n), ("n_o", n), ("n", 2 * n), ("w_1", n), ("t", n)]
+    w_groups += [("theta_ref", n)] if with_ref else []
+    return _Builder({"x": states, "w": w_groups, "u": [("u", n)],
+                     "z": [("z_e", n), ("z_1", n), ("z_u", n)],
+                     "y": [("y_o", n), ("theta_error", n), ("theta_dot_meas", n)]}, n)
+
+
+def _add_motor_and_muscle(bld: _Builder, plant: JointSpacePlant,
+                          req: DesignRequirements) -> None:
+    """The motor lag tau_m' = (u - tau_m) / T_m and the muscle lag of the patient's torque."""
+    eye = np.eye(plant.n_joints)
     bld.add("motor", "motor", -eye / plant.motor_time_constant_s)
     bld.add("motor", "u", eye / plant.motor_time_constant_s)
     bld.add("muscle", "muscle", -eye / req.muscle_time_constant_s)
-    bld.add("muscle", "C_o", c_max / req.muscle_time_constant_s)
-    # Weighted error: x_w' = -lambda x_w + h e.
-    bld.add("weight", "weight", -lam * eye)
+    bld.add("muscle", "C_o", np.diag(req.patient_torque_nm) / req.muscle_time_constant_s)
+
+
+def _add_weighted_error(bld: _Builder, form: str, req: DesignRequirements, ref: np.ndarray,
+                        with_ref: bool) -> None:
+    """x_w' = -lambda x_w + h e, e the admittance error (theta - theta_o) or the impedance
+    error (a torque relative to k_o); z_e = x_w."""
+    eye = np.eye(req.n_joints)
+    k_o, b_o = np.diag(req.stiffness_nm_rad), np.diag(req.viscosity_nms_rad)
+    h = np.diag(req.weight_gain)
+    bld.add("weight", "weight", -req.weight_bandwidth_rad_s * eye)
     if form == "admittance":
         b_inv = np.linalg.inv(b_o)
         bld.add("theta_o", "theta_o", -b_inv @ k_o)
@@ -231,33 +242,58 @@ def build_extended_system(plant: JointSpacePlant, requirements: DesignRequiremen
         if with_ref:
             bld.add("weight", "theta_ref", h_t @ k_o @ ref)
     bld.add("z_e", "weight", eye)
+
+
+def _add_costs(bld: _Builder, plant: JointSpacePlant, req: DesignRequirements) -> None:
+    """z_u: the motor command against its budget, plus the motor torque rate
+    tau_m' = (u - tau_m) / T_m against its budget (W_u(s), see above)."""
     bld.add("z_u", "u", np.diag(1.0 / req.actuator_budget_nm))
-    # The motor torque rate tau_m' = (u - tau_m) / T_m against its budget (W_u(s), see above).
     rate = 1.0 / (req.torque_rate_budget_nm_s * plant.motor_time_constant_s)
     bld.add("z_u", "u", np.diag(rate))
     bld.add("z_u", "motor", -np.diag(rate))
-    # Measurements.
-    bld.add("y_o", "C_o", c_max)
+
+
+def _add_measurements(bld: _Builder, req: DesignRequirements, ref: np.ndarray,
+                      with_ref: bool) -> None:
+    """y = [y_o, theta - theta_ref + n_theta, theta' + n_v]."""
+    n = req.n_joints
+    eye = np.eye(n)
+    bld.add("y_o", "C_o", np.diag(req.patient_torque_nm))
     bld.add("y_o", "n_o", np.diag(req.emg_noise_nm))
     bld.add("theta_error", "theta", eye)
-    bld.add("theta_error", "n", noise_th)
+    bld.add("theta_error", "n", np.hstack([req.position_noise_rad * eye, np.zeros((n, n))]))
     if with_ref:
         bld.add("theta_error", "theta_ref", -ref)
     bld.add("theta_dot_meas", "theta_dot", eye)
-    bld.add("theta_dot_meas", "n", noise_v)
+    bld.add("theta_dot_meas", "n", np.hstack([np.zeros((n, n)), req.velocity_noise_rad_s * eye]))
 
+
+def build_extended_system(plant: JointSpacePlant, requirements: DesignRequirements,
+                          form: str = "admittance") -> ExtendedSystem:
+    """The sagittal extended system of Fig. 6 (``form="admittance"``) or Fig. 7 ("impedance")."""
+    if form not in FORMS:
+        raise DesignError(f"form = {form!r}: expected one of {FORMS}")
+    n, req = plant.n_joints, requirements
+    if req.n_joints != n:
+        raise DesignError(f"requirements are for {req.n_joints} joints, the plant has {n} "
+                          f"{plant.joint_names}")
+    m0_inv = np.linalg.inv(plant.mass_matrix)
+    tau_d = req.uncertainty_torque_nm
+    with_ref = req.reference_range_rad > 0
+    ref = req.reference_range_rad * np.eye(n)
+    bld = _sagittal_layout(n, form, with_ref)
+    accel = {"theta": -m0_inv @ plant.gravity_stiffness, "theta_dot": -m0_inv @ plant.damping,
+             "motor": m0_inv, "muscle": m0_inv,
+             "t": m0_inv @ np.diag(req.torque_disturbance_nm), "w_1": -m0_inv * tau_d}
+    add_mechanics(bld, accel, n, req.uncertainty_bandwidth_rad_s,
+                  req.inertia_uncertainty / tau_d * plant.mass_matrix)
+    _add_motor_and_muscle(bld, plant, req)
+    _add_weighted_error(bld, form, req, ref, with_ref)
+    _add_costs(bld, plant, req)
+    _add_measurements(bld, req, ref, with_ref)
     scale = np.concatenate([req.patient_torque_nm, req.emg_noise_nm,
                             np.full(n, req.position_noise_rad),
                             np.full(n, req.velocity_noise_rad_s), np.full(n, tau_d),
                             req.torque_disturbance_nm]
                            + ([np.full(n, req.reference_range_rad)] if with_ref else []))
-    groups = []
-    for kind in ("w", "u", "z", "y"):
-        groups += [(name, sl.start, sl.stop) for name, sl in bld.index[kind].items()]
-    return ExtendedSystem(
-        form=form, plant=plant, requirements=req, A=bld.A, B=bld.B, C=bld.C, D=bld.D,
-        state_names=tuple(bld.names["x"]), input_names=tuple(bld.names["w"] + bld.names["u"]),
-        output_names=tuple(bld.names["z"] + bld.names["y"]), n_w=bld.n_w, n_z=bld.n_z,
-        groups=tuple(groups),
-        state_groups=tuple((k, sl.start, sl.stop) for k, sl in bld.index["x"].items()),
-        input_scale=scale)
+    return scaled_system(bld, form, plant, req, scale)

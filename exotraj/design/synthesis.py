@@ -197,11 +197,7 @@ def synthesize_controller(
     ]
     norm, fails, peaks, peaks_d = _screen(system, structure, gain, opt.pole_limit_rad_s)
     accepted = [(norm, gain, norm)] if not fails else []  # (sweep norm, gain, NLP gamma)
-    loop = close_loop(system, *structure.controller(gain))
-    top = 10 * np.abs(np.linalg.eigvals(loop[0])).max()
-    grid = np.logspace(np.log10(opt.grid_min_rad_s), np.log10(max(top, 100.0)), opt.grid_points)
-    grid = np.unique(np.r_[grid, peaks])
-    grid_d = discrete_grid(np.r_[grid, peaks_d]) if opt.discrete else np.zeros(0)
+    grid, grid_d = _initial_grids(system, structure, gain, opt, peaks, peaks_d)
     trust, iterations, nlp_time = opt.trust_region, 0, 0.0
     for rnd in range(opt.refine_rounds + 1):
         t_round = time.perf_counter()
@@ -237,20 +233,43 @@ def synthesize_controller(
         if step < 1 or not better:
             trust *= 0.5
     notes.append(f"Ipopt: {iterations} iterations, {nlp_time:.2f} s")
-    # The full verification (norm routine, inertia spread) of the best screened candidate;
-    # an earlier one if it fails there, the warm start if none is left.
+    result = _verify_best(system, structure, accepted or [(norm_ws, gain, norm_ws)], full,
+                          iterations, opt.pole_limit_rad_s, notes)
+    return dataclasses.replace(result, solve_time_s=time.perf_counter() - t0, notes=tuple(notes))
+
+
+def _initial_grids(system: ExtendedSystem, structure: CopyStructure, gain: np.ndarray,
+                   opt: SynthesisOptions, peaks: np.ndarray, peaks_d: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The NLP's continuous grid [rad/s] (log-spaced to 10 x the fastest closed-loop pole, with
+    the warm start's peaks) and discrete grid (empty without ``opt.discrete``)."""
+    loop = close_loop(system, *structure.controller(gain))
+    top = 10 * np.abs(np.linalg.eigvals(loop[0])).max()
+    grid = np.logspace(np.log10(opt.grid_min_rad_s), np.log10(max(top, 100.0)), opt.grid_points)
+    grid = np.unique(np.r_[grid, peaks])
+    grid_d = discrete_grid(np.r_[grid, peaks_d]) if opt.discrete else np.zeros(0)
+    return grid, grid_d
+
+
+def _verify_best(system: ExtendedSystem, structure: CopyStructure,
+                 accepted: list[tuple[float, np.ndarray, float]], full: FullOrderResult,
+                 iterations: int, pole_limit_rad_s: float, notes: list[str]) -> DesignResult:
+    """The full verification (norm routine, inertia spread) of the best screened candidate of
+    ``accepted`` (sweep norm, gain, NLP gamma; best last); an earlier one if it fails there.
+    Each failure is appended to ``notes``."""
     result = None
-    for _, g, gamma in reversed(accepted or [(norm_ws, gain, norm_ws)]):
+    for _, g, gamma in reversed(accepted):
         result = verify_design(
             system, structure.controller(g), gamma, full.gamma_opt, 0.0, iterations, ()
         )
-        if not check_design(result, opt.pole_limit_rad_s):
+        if not check_design(result, pole_limit_rad_s):
             break
         notes.append(
             f"candidate with sweep norm {result.hinf_norm_sweep:.4g} fails: "
-            + "; ".join(check_design(result, opt.pole_limit_rad_s))
+            + "; ".join(check_design(result, pole_limit_rad_s))
         )
-    return dataclasses.replace(result, solve_time_s=time.perf_counter() - t0, notes=tuple(notes))
+    assert result is not None  # accepted is never empty
+    return result
 
 
 def _screen(

@@ -104,19 +104,28 @@ def _classify(name: str, layout: HumanUrdfLayout) -> tuple[str, str]:
     return "hat", ""
 
 
-def read_urdf_patient(urdf: str | Path, layout: HumanUrdfLayout = HumanUrdfLayout()
-                      ) -> UrdfPatient:
-    """Read the segments of a full-body URDF (see the module docstring)."""
-    path = Path(urdf)
+def _load_model(path: Path) -> tuple[pin.Model, pin.Data]:
+    """The Pinocchio model of ``path`` and its data at the neutral configuration."""
     try:
         model = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as err:
         raise ModelError(f"{path}: Pinocchio cannot load it: {err}") from err
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
+    return model, data
+
+
+#: (segment, side) -> the summed inertia of its links, and -> its proximal joint centre [m].
+_Groups = dict[tuple[str, str], pin.Inertia]
+_Joints = dict[tuple[str, str], np.ndarray]
+
+
+def _link_inertias(path: Path, model: pin.Model, data: pin.Data, layout: HumanUrdfLayout
+                   ) -> tuple[_Groups, _Joints, pin.Inertia]:
+    """(the inertia per side and leg segment, its proximal joint centre, the summed inertia of
+    all other links) in exotraj axes, at the neutral configuration."""
     rot = layout.rotation()
     world = pin.SE3(rot, np.zeros(3))  # URDF root frame -> exotraj axes
-
     # Body inertia of each joint, named by its link (the first BODY frame on that joint).
     link_of = {}
     for frame in model.frames:
@@ -124,8 +133,8 @@ def read_urdf_patient(urdf: str | Path, layout: HumanUrdfLayout = HumanUrdfLayou
         parent = frame.parent if parent is None else parent
         if frame.type == pin.FrameType.BODY and parent not in link_of:
             link_of[parent] = frame.name
-    groups: dict[tuple[str, str], pin.Inertia] = {}
-    joints_of: dict[tuple[str, str], np.ndarray] = {}
+    groups: _Groups = {}
+    joints_of: _Joints = {}
     hat = world.act(model.inertias[0])  # the root link, welded to the universe
     for i in range(1, model.njoints):
         inertia = world.act(data.oMi[i].act(model.inertias[i]))
@@ -143,27 +152,39 @@ def read_urdf_patient(urdf: str | Path, layout: HumanUrdfLayout = HumanUrdfLayou
         raise ModelError(f"{path}: no links found for {', '.join(missing)} (link names must "
                          f"contain {layout.thigh_key!r}/{layout.shank_key!r}/{layout.foot_key!r}"
                          f" and {layout.left_key!r}/{layout.right_key!r})")
+    return groups, joints_of, hat
 
-    def leg_segment(name: str, lower: str | None) -> tuple[Segment, float]:
-        parts = []
-        for side in ("left", "right"):
-            origin = joints_of[(lower, side)] if lower else joints_of[(name, side)]
-            if name == "foot":
-                origin = joints_of[("foot", side)]
-            parts.append(pin.SE3(np.eye(3), -origin).act(groups[(name, side)]))
-        left, right = parts
-        mean = pin.Inertia(0.5 * (left.mass + right.mass), 0.5 * (left.lever + right.lever),
-                           0.5 * (left.inertia + right.inertia))
-        top = joints_of[(name, "left")]
-        bottom = joints_of[(lower, "left")] if lower else top
-        length = float(np.linalg.norm(top - bottom))
-        return (Segment.from_pinocchio(name, length, mean, f"{path.name}: {name} links"),
-                abs(left.mass - right.mass))
 
+def _leg_segment(path: Path, groups: _Groups, joints_of: _Joints, name: str,
+                 lower: str | None) -> tuple[Segment, float]:
+    """The mean of the left and right ``name`` about its proximal joint, its length to the
+    ``lower`` joint, and the left-right mass difference [kg]."""
+    parts = []
+    for side in ("left", "right"):
+        origin = joints_of[(lower, side)] if lower else joints_of[(name, side)]
+        if name == "foot":
+            origin = joints_of[("foot", side)]
+        parts.append(pin.SE3(np.eye(3), -origin).act(groups[(name, side)]))
+    left, right = parts
+    mean = pin.Inertia(0.5 * (left.mass + right.mass), 0.5 * (left.lever + right.lever),
+                       0.5 * (left.inertia + right.inertia))
+    top = joints_of[(name, "left")]
+    bottom = joints_of[(lower, "left")] if lower else top
+    length = float(np.linalg.norm(top - bottom))
+    return (Segment.from_pinocchio(name, length, mean, f"{path.name}: {name} links"),
+            abs(left.mass - right.mass))
+
+
+def read_urdf_patient(urdf: str | Path, layout: HumanUrdfLayout = HumanUrdfLayout()
+                      ) -> UrdfPatient:
+    """Read the segments of a full-body URDF (see the module docstring)."""
+    path = Path(urdf)
+    model, data = _load_model(path)
+    groups, joints_of, hat = _link_inertias(path, model, data, layout)
     # Lower joint of each segment: the knee for the thigh, the ankle for the shank and foot.
-    thigh, d_thigh = leg_segment("thigh", "shank")
-    shank, d_shank = leg_segment("shank", "foot")
-    foot, d_foot = leg_segment("foot", None)
+    thigh, d_thigh = _leg_segment(path, groups, joints_of, "thigh", "shank")
+    shank, d_shank = _leg_segment(path, groups, joints_of, "shank", "foot")
+    foot, d_foot = _leg_segment(path, groups, joints_of, "foot", None)
     lm = _landmarks()
     hip_height_above_ankle = thigh.length_m + shank.length_m
     height = hip_height_above_ankle / (0.530 - lm["ankle_height"])

@@ -17,6 +17,90 @@ from exotraj.reference.cart_table import CartTable, lift_cart_table
 __all__ = ["assemble_condensed"]
 
 
+#: Picks the COG position (``_E0``) and its acceleration (``_E2``) out of a cart-table state.
+_E0 = np.array([1.0, 0.0, 0.0])
+_E2 = np.array([0.0, 0.0, 1.0])
+
+
+class _Triplets:
+    """(row, column, value) arrays of one sparse matrix, collected block length by block
+    length."""
+
+    def __init__(self) -> None:
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+
+    def add(self, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
+        self.rows.append(rows)
+        self.cols.append(cols)
+        self.vals.append(vals)
+
+    def coo(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        return (np.concatenate(self.vals),
+                (np.concatenate(self.rows), np.concatenate(self.cols)))
+
+
+def _block_layout(n: int, block: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """(samples per block, first column of each block's variables, number of variables)."""
+    n_blocks = -(-(n - 1) // block)
+    lengths = np.full(n_blocks, block)
+    lengths[-1] = (n - 1) - (n_blocks - 1) * block
+    starts = np.concatenate([[0], np.cumsum(3 + lengths)])
+    return lengths, starts, int(starts[-1]) + 3
+
+
+def _block_triplets(model: CartTable, n: int, block: int, lengths: np.ndarray,
+                    starts: np.ndarray) -> dict[str, _Triplets]:
+    """The triplets of the ZMP ("zmp"), COG ("cog") and COG acceleration ("acc") of every
+    sample and of the block dynamics ("dynamics"), one lifted model per block length."""
+    C = model.C[0]
+    out = {key: _Triplets() for key in ("acc", "cog", "zmp", "dynamics")}
+    for length in np.unique(lengths):
+        L = int(length)
+        blocks = np.flatnonzero(lengths == L)
+        Phi, Gamma = lift_cart_table(model, L)
+        # ZMP at the L samples of a block, from its start state and its jerks.
+        Z = np.hstack([Phi[:L].transpose(0, 2, 1) @ C, Gamma[:L].transpose(0, 2, 1) @ C])
+        X = np.hstack([Phi[:L].transpose(0, 2, 1) @ _E0, Gamma[:L].transpose(0, 2, 1) @ _E0])
+        Acc = np.hstack([Phi[:L].transpose(0, 2, 1) @ _E2, Gamma[:L].transpose(0, 2, 1) @ _E2])
+        # Block dynamics: -Phi[L] s_j - Gamma[L] v + s_{j+1} = 0 (s_{j+1} at column 3 + L).
+        D = np.hstack([-Phi[L], -Gamma[L], np.eye(3)])
+        for M, key, row0 in ((Z, "zmp", blocks * block), (X, "cog", blocks * block),
+                             (Acc, "acc", blocks * block), (D, "dynamics", 3 * blocks)):
+            r, c = np.nonzero(M)
+            out[key].add((row0[:, None] + r).ravel(), (starts[blocks][:, None] + c).ravel(),
+                         np.tile(M[r, c], len(blocks)))
+    last_cols = starts[-1] + np.arange(3)  # the last sample is the final block state
+    for key, row in (("zmp", C), ("cog", _E0), ("acc", _E2)):
+        out[key].add(np.full(3, n - 1), last_cols, row)
+    return out
+
+
+def _zmp_rows(triplets: dict[str, _Triplets], n: int, n_var: int,
+              z_profile_m: np.ndarray | None) -> tuple[sp.csc_matrix, sp.csr_matrix]:
+    """(E, X): the ZMP and the COG of every sample; with ``z_profile_m`` the ZMP is
+    x_k - z_k / g x''_k."""
+    X = sp.csr_matrix(triplets["cog"].coo(), shape=(n, n_var))
+    E = sp.csc_matrix(triplets["zmp"].coo(), shape=(n, n_var))
+    if z_profile_m is not None:
+        Acc_map = sp.csr_matrix(triplets["acc"].coo(), shape=(n, n_var))
+        E = (X - sp.diags(np.asarray(z_profile_m) / GRAVITY_M_S2) @ Acc_map).tocsc()
+    E.eliminate_zeros()
+    return E, X
+
+
+def _jerk_weights(starts: np.ndarray, lengths: np.ndarray, n_var: int,
+                  weight: float) -> tuple[np.ndarray, np.ndarray]:
+    """(the jerk columns, the cost's diagonal: 2 x ``weight`` on them, 0 elsewhere)."""
+    jerk_index = np.concatenate(
+        [s + 3 + np.arange(L) for s, L in zip(starts[:-1], lengths, strict=True)]
+    )
+    jerk_weight = np.zeros(n_var)
+    jerk_weight[jerk_index] = 2.0 * weight
+    return jerk_index, jerk_weight
+
+
 def assemble_condensed(
     model: CartTable,
     n: int,
@@ -30,81 +114,13 @@ def assemble_condensed(
     A_eq: block dynamics, start and end at rest, then the COG at each waypoint sample.
     With ``z_profile_m`` (n,), the ZMP of sample k is x_k - z_k / g x''_k (a COG height that
     changes along the motion: the dynamics are a triple integrator whatever z_c is)."""
-    n_blocks = -(-(n - 1) // block)
-    lengths = np.full(n_blocks, block)
-    lengths[-1] = (n - 1) - (n_blocks - 1) * block
-    starts = np.concatenate([[0], np.cumsum(3 + lengths)])
-    n_var = int(starts[-1]) + 3
-    C = model.C[0]
-    e0 = np.array([1.0, 0.0, 0.0])  # picks the COG position out of a state
-    e2 = np.array([0.0, 0.0, 1.0])  # picks its acceleration
-    a_rows: list[np.ndarray] = []
-    a_cols: list[np.ndarray] = []
-    a_vals: list[np.ndarray] = []
-    x_rows: list[np.ndarray] = []
-    x_cols: list[np.ndarray] = []
-    x_vals: list[np.ndarray] = []
-    z_rows: list[np.ndarray] = []
-    z_cols: list[np.ndarray] = []
-    z_vals: list[np.ndarray] = []
-    d_rows: list[np.ndarray] = []
-    d_cols: list[np.ndarray] = []
-    d_vals: list[np.ndarray] = []
-    for length in np.unique(lengths):
-        L = int(length)
-        blocks = np.flatnonzero(lengths == L)
-        Phi, Gamma = lift_cart_table(model, L)
-        # ZMP at the L samples of a block, from its start state and its jerks.
-        Z = np.hstack([Phi[:L].transpose(0, 2, 1) @ C, Gamma[:L].transpose(0, 2, 1) @ C])
-        X = np.hstack([Phi[:L].transpose(0, 2, 1) @ e0, Gamma[:L].transpose(0, 2, 1) @ e0])
-        Acc = np.hstack([Phi[:L].transpose(0, 2, 1) @ e2, Gamma[:L].transpose(0, 2, 1) @ e2])
-        # Block dynamics: -Phi[L] s_j - Gamma[L] v + s_{j+1} = 0 (s_{j+1} at column 3 + L).
-        D = np.hstack([-Phi[L], -Gamma[L], np.eye(3)])
-        for M, rows, cols, vals, row0 in (
-            (Z, z_rows, z_cols, z_vals, blocks * block),
-            (X, x_rows, x_cols, x_vals, blocks * block),
-            (Acc, a_rows, a_cols, a_vals, blocks * block),
-            (D, d_rows, d_cols, d_vals, 3 * blocks),
-        ):
-            r, c = np.nonzero(M)
-            rows.append((row0[:, None] + r).ravel())
-            cols.append((starts[blocks][:, None] + c).ravel())
-            vals.append(np.tile(M[r, c], len(blocks)))
-    z_rows.append(np.full(3, n - 1))  # the last sample is the final block state
-    z_cols.append(starts[-1] + np.arange(3))
-    z_vals.append(C)
-    x_rows.append(np.full(3, n - 1))
-    x_cols.append(starts[-1] + np.arange(3))
-    x_vals.append(e0)
-    a_rows.append(np.full(3, n - 1))
-    a_cols.append(starts[-1] + np.arange(3))
-    a_vals.append(e2)
-    X = sp.csr_matrix(
-        (np.concatenate(x_vals), (np.concatenate(x_rows), np.concatenate(x_cols))),
-        shape=(n, n_var),
-    )
-    E = sp.csc_matrix(
-        (np.concatenate(z_vals), (np.concatenate(z_rows), np.concatenate(z_cols))),
-        shape=(n, n_var),
-    )
-    if z_profile_m is not None:
-        Acc_map = sp.csr_matrix(
-            (np.concatenate(a_vals), (np.concatenate(a_rows), np.concatenate(a_cols))),
-            shape=(n, n_var),
-        )
-        E = (X - sp.diags(np.asarray(z_profile_m) / GRAVITY_M_S2) @ Acc_map).tocsc()
-    E.eliminate_zeros()
-    D = sp.csc_matrix(
-        (np.concatenate(d_vals), (np.concatenate(d_rows), np.concatenate(d_cols))),
-        shape=(3 * n_blocks, n_var),
-    )
+    lengths, starts, n_var = _block_layout(n, block)
+    triplets = _block_triplets(model, n, block, lengths, starts)
+    E, X = _zmp_rows(triplets, n, n_var, z_profile_m)
+    D = sp.csc_matrix(triplets["dynamics"].coo(), shape=(3 * len(lengths), n_var))
     ends = np.concatenate([np.arange(3), starts[-1] + np.arange(3)])
     Bnd = sp.csc_matrix((np.ones(6), (np.arange(6), ends)), shape=(6, n_var))
-    jerk_index = np.concatenate(
-        [s + 3 + np.arange(L) for s, L in zip(starts[:-1], lengths, strict=True)]
-    )
-    jerk_weight = np.zeros(n_var)
-    jerk_weight[jerk_index] = 2.0 * weight
+    jerk_index, jerk_weight = _jerk_weights(starts, lengths, n_var, weight)
     P = (2.0 * (E.T @ E) + sp.diags(jerk_weight)).tocsc()
     W = X[np.asarray(waypoints, dtype=int)]  # COG through given positions at these samples
     return E, P, sp.vstack([D, Bnd, W], format="csc"), jerk_index

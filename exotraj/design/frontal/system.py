@@ -46,7 +46,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exotraj.design.extended_system import ExtendedSystem, _Builder
+from exotraj.design.extended_system import (
+    ExtendedSystem,
+    _Builder,
+    add_mechanics,
+    scaled_system,
+)
 from exotraj.errors import DesignError
 from exotraj.model.frontal.plant import FrontalPlant, balance_foot_map
 
@@ -185,6 +190,90 @@ def foot_weight_gain(plant: FrontalPlant, requirements: FrontalRequirements) -> 
     return req.weight_bandwidth_rad_s / (req.admittance_tolerance * deflection)
 
 
+def _frontal_layout(n: int, na: int, with_ref: bool) -> _Builder:
+    """The state and channel groups of Fig. 12 (yz_ref only with a foot reference)."""
+    states = [
+        ("theta", n),
+        ("theta_dot", n),
+        ("motor", na),
+        ("muscle", na),
+        ("theta_o", na),
+        ("weight", 2),
+        ("accel_filter", n),
+    ]
+    w_groups = [("C_o", na), ("n_o", na), ("n", 2 * n), ("w_1", n), ("w_2", na), ("t", n)]
+    w_groups += [("yz_ref", 2)] if with_ref else []
+    return _Builder(
+        {
+            "x": states,
+            "w": w_groups,
+            "u": [("u", na)],
+            "z": [("z_e", 2), ("z_1", n), ("z_2", na), ("z_u", na)],
+            "y": [("y_o", na), ("theta_error", n), ("theta_dot_meas", n)],
+        },
+        n,
+    )
+
+
+def _add_frontal_mechanics(bld: _Builder, plant: FrontalPlant, req: FrontalRequirements) -> None:
+    """M0 theta'' = S (tau_m + c_p + tau_G w_2) + t - D theta' - K theta - tau_D w_1, the
+    filtered acceleration and z_1; z_2 the hips' torque gain uncertainty."""
+    n, na, sel = plant.n_joints, len(plant.actuated), plant.selection
+    m0_inv = np.linalg.inv(plant.mass_matrix)
+    tau_d, tau_g = req.uncertainty_torque_nm, req.gain_uncertainty_torque_nm
+    accel = {
+        "theta": -m0_inv @ plant.gravity_stiffness,
+        "theta_dot": -m0_inv @ plant.damping,
+        "motor": m0_inv @ sel,
+        "muscle": m0_inv @ sel,
+        "w_2": tau_g * m0_inv @ sel,
+        "t": m0_inv @ np.diag(req.torque_disturbance_nm),
+        "w_1": -m0_inv * tau_d,
+    }
+    add_mechanics(bld, accel, n, req.uncertainty_bandwidth_rad_s,
+                  req.inertia_uncertainty / tau_d * plant.mass_matrix)
+    bld.add("z_2", "motor", req.gain_uncertainty / tau_g * np.eye(na))
+
+
+def _add_velocity_loop(bld: _Builder, plant: FrontalPlant, req: FrontalRequirements) -> None:
+    """The hips' local velocity loop through the motor lag (blocks 52, 57) and z_u."""
+    na, sel, t_motor = len(plant.actuated), plant.selection, plant.motor_time_constant_s
+    k_v = np.diag(req.velocity_gain_nms_rad)
+    bld.add("motor", "motor", -np.eye(na) / t_motor)
+    bld.add("motor", "u", k_v / t_motor)
+    bld.add("motor", "theta_dot", -k_v @ sel.T / t_motor)
+    bld.add("z_u", "u", np.diag(1.0 / req.actuator_budget_nm) @ k_v)
+    bld.add("z_u", "theta_dot", -np.diag(1.0 / req.actuator_budget_nm) @ k_v @ sel.T)
+
+
+def _add_patient_and_admittance(bld: _Builder, req: FrontalRequirements, na: int) -> None:
+    """The patient's muscle lag and the desired admittance (blocks 30, 50)."""
+    bld.add("muscle", "muscle", -np.eye(na) / req.muscle_time_constant_s)
+    bld.add("muscle", "C_o", np.diag(req.patient_torque_nm) / req.muscle_time_constant_s)
+    b_inv = np.linalg.inv(np.diag(req.viscosity_nms_rad))
+    bld.add("theta_o", "theta_o", -b_inv @ np.diag(req.stiffness_nm_rad))
+    bld.add("theta_o", "muscle", b_inv)
+
+
+def _add_foot_weight(bld: _Builder, plant: FrontalPlant, h: np.ndarray, lam: float) -> None:
+    """Weighted foot error x_w' = -lambda x_w + h (J_yz theta - J_bal theta_o - yz_ref)."""
+    bld.add("weight", "weight", -lam * np.eye(2))
+    bld.add("weight", "theta", h @ plant.foot_jacobian_m_rad)
+    bld.add("weight", "theta_o", -h @ balance_foot_map(plant))
+    bld.add("z_e", "weight", np.eye(2))
+
+
+def _add_frontal_measurements(bld: _Builder, req: FrontalRequirements, n: int) -> None:
+    """y = [y_o, theta - theta_ref + n_theta, theta' + n_v] on all three joints."""
+    eye = np.eye(n)
+    bld.add("y_o", "C_o", np.diag(req.patient_torque_nm))
+    bld.add("y_o", "n_o", np.diag(req.emg_noise_nm))
+    bld.add("theta_error", "theta", eye)
+    bld.add("theta_error", "n", np.hstack([req.position_noise_rad * eye, np.zeros((n, n))]))
+    bld.add("theta_dot_meas", "theta_dot", eye)
+    bld.add("theta_dot_meas", "n", np.hstack([np.zeros((n, n)), req.velocity_noise_rad_s * eye]))
+
+
 def build_frontal_system(plant: FrontalPlant, requirements: FrontalRequirements) -> ExtendedSystem:
     """The Fig. 12 extended system of ``plant`` (module docstring); form "frontal"."""
     if not isinstance(plant, FrontalPlant) or not isinstance(requirements, FrontalRequirements):
@@ -199,115 +288,28 @@ def build_frontal_system(plant: FrontalPlant, requirements: FrontalRequirements)
             f"the frontal design is for 3 joints with 2 actuated hips, got "
             f"{plant.joint_names} with actuated {plant.actuated}"
         )
-    eye, sel = np.eye(n), plant.selection
-    m0_inv = np.linalg.inv(plant.mass_matrix)
-    tau_d, om1 = req.uncertainty_torque_nm, req.uncertainty_bandwidth_rad_s
-    tau_g = req.gain_uncertainty_torque_nm
-    k_v = np.diag(req.velocity_gain_nms_rad)
-    c_max, t_max = np.diag(req.patient_torque_nm), np.diag(req.torque_disturbance_nm)
-    k_o, b_o = np.diag(req.stiffness_nm_rad), np.diag(req.viscosity_nms_rad)
-    h, lam = np.diag(foot_weight_gain(plant, req)), req.weight_bandwidth_rad_s
-    foot, foot_bal = plant.foot_jacobian_m_rad, balance_foot_map(plant)
+    h = np.diag(foot_weight_gain(plant, req))
     with_ref = req.reference_range_m > 0
-    t_motor = plant.motor_time_constant_s
-
-    states = [
-        ("theta", n),
-        ("theta_dot", n),
-        ("motor", na),
-        ("muscle", na),
-        ("theta_o", na),
-        ("weight", 2),
-        ("accel_filter", n),
-    ]
-    w_groups = [("C_o", na), ("n_o", na), ("n", 2 * n), ("w_1", n), ("w_2", na), ("t", n)]
-    w_groups += [("yz_ref", 2)] if with_ref else []
-    bld = _Builder(
-        {
-            "x": states,
-            "w": w_groups,
-            "u": [("u", na)],
-            "z": [("z_e", 2), ("z_1", n), ("z_2", na), ("z_u", na)],
-            "y": [("y_o", na), ("theta_error", n), ("theta_dot_meas", n)],
-        },
-        n,
-    )
-
-    # Mechanics: M0 theta'' = S (tau_m + c_p + tau_G w_2) + t - D theta' - K theta - tau_D w_1.
-    accel = {
-        "theta": -m0_inv @ plant.gravity_stiffness,
-        "theta_dot": -m0_inv @ plant.damping,
-        "motor": m0_inv @ sel,
-        "muscle": m0_inv @ sel,
-        "w_2": tau_g * m0_inv @ sel,
-        "t": m0_inv @ t_max,
-        "w_1": -m0_inv * tau_d,
-    }
-    bld.add("theta", "theta_dot", eye)
-    for col, value in accel.items():
-        bld.add("theta_dot", col, value)
-        bld.add("accel_filter", col, om1 * value)
-    bld.add("accel_filter", "accel_filter", -om1 * eye)
-    bld.add("z_1", "accel_filter", req.inertia_uncertainty / tau_d * plant.mass_matrix)
-    bld.add("z_2", "motor", req.gain_uncertainty / tau_g * np.eye(na))
-    # The hips' local velocity loop through the motor lag (blocks 52, 57).
-    bld.add("motor", "motor", -np.eye(na) / t_motor)
-    bld.add("motor", "u", k_v / t_motor)
-    bld.add("motor", "theta_dot", -k_v @ sel.T / t_motor)
-    bld.add("z_u", "u", np.diag(1.0 / req.actuator_budget_nm) @ k_v)
-    bld.add("z_u", "theta_dot", -np.diag(1.0 / req.actuator_budget_nm) @ k_v @ sel.T)
-    # Patient and desired admittance (blocks 30, 50).
-    bld.add("muscle", "muscle", -np.eye(na) / req.muscle_time_constant_s)
-    bld.add("muscle", "C_o", c_max / req.muscle_time_constant_s)
-    b_inv = np.linalg.inv(b_o)
-    bld.add("theta_o", "theta_o", -b_inv @ k_o)
-    bld.add("theta_o", "muscle", b_inv)
-    # Weighted foot error x_w' = -lambda x_w + h (J_yz theta - J_bal theta_o - yz_ref).
-    bld.add("weight", "weight", -lam * np.eye(2))
-    bld.add("weight", "theta", h @ foot)
-    bld.add("weight", "theta_o", -h @ foot_bal)
-    bld.add("z_e", "weight", np.eye(2))
-    # Measurements.
-    bld.add("y_o", "C_o", c_max)
-    bld.add("y_o", "n_o", np.diag(req.emg_noise_nm))
-    bld.add("theta_error", "theta", eye)
-    bld.add("theta_error", "n", np.hstack([req.position_noise_rad * eye, np.zeros((n, n))]))
-    bld.add("theta_dot_meas", "theta_dot", eye)
-    bld.add("theta_dot_meas", "n", np.hstack([np.zeros((n, n)), req.velocity_noise_rad_s * eye]))
+    bld = _frontal_layout(n, na, with_ref)
+    _add_frontal_mechanics(bld, plant, req)
+    _add_velocity_loop(bld, plant, req)
+    _add_patient_and_admittance(bld, req, na)
+    _add_foot_weight(bld, plant, h, req.weight_bandwidth_rad_s)
+    _add_frontal_measurements(bld, req, n)
     if with_ref:
         ref = req.reference_range_m * np.eye(2)
         bld.add("weight", "yz_ref", -h @ ref)
         bld.add("theta_error", "yz_ref", -foot_reference_gain(plant) @ ref)
-
     scale = np.concatenate(
         [
             req.patient_torque_nm,
             req.emg_noise_nm,
             np.full(n, req.position_noise_rad),
             np.full(n, req.velocity_noise_rad_s),
-            np.full(n, tau_d),
-            np.full(na, tau_g),
+            np.full(n, req.uncertainty_torque_nm),
+            np.full(na, req.gain_uncertainty_torque_nm),
             req.torque_disturbance_nm,
         ]
         + ([np.full(2, req.reference_range_m)] if with_ref else [])
     )
-    groups = []
-    for kind in ("w", "u", "z", "y"):
-        groups += [(name, sl.start, sl.stop) for name, sl in bld.index[kind].items()]
-    return ExtendedSystem(
-        form=FRONTAL_FORM,
-        plant=plant,
-        requirements=req,
-        A=bld.A,
-        B=bld.B,
-        C=bld.C,
-        D=bld.D,
-        state_names=tuple(bld.names["x"]),
-        input_names=tuple(bld.names["w"] + bld.names["u"]),
-        output_names=tuple(bld.names["z"] + bld.names["y"]),
-        n_w=bld.n_w,
-        n_z=bld.n_z,
-        groups=tuple(groups),
-        state_groups=tuple((k, sl.start, sl.stop) for k, sl in bld.index["x"].items()),
-        input_scale=scale,
-    )
+    return scaled_system(bld, FRONTAL_FORM, plant, req, scale)
