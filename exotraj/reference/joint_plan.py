@@ -204,34 +204,30 @@ def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                         tau / ca.DM(robot.max_torque_nm)])
 
 
-def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
-                    settings: JointPlanSettings) -> JointNodes:
-    """Solve the joint NLP of ``problem`` (module docstring)."""
-    start_build = time.perf_counter()
-    h = settings.interval_s
-    n = robot.nq
-    n_int = int(round(problem.duration_s / h))
-    n_nodes = n_int + 1
-    q_path, v_path, a_path = (np.asarray(p, dtype=float) for p in problem.path)
-    if q_path.shape != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
+def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
+    if np.shape(problem.path[0]) != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
         raise ValueError(f"path and com_ref_m must be sampled on {n_nodes} nodes")
     if problem.key_nodes[0] != 0 or not np.all(problem.key_mask[0]):
         raise ValueError("the first keyframe must be the whole start posture (t = 0)")
 
-    x = ca.MX.sym("x", 3 * n, n_nodes)
-    u = ca.MX.sym("u", n, n_int)
-    lam = ca.MX.sym("lambda", 3, n_nodes)
-    a_mat, b_mat = _integrator(n, h)
-    node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
-    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
 
+def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
+                   x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray) -> ca.MX:
+    """COG tracking + strategy-weighted joint path + jerk + contact force (module docstring)."""
+    n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
-    cost = (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
+    return (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
             / settings.com_tracking_m**2
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
             + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
             + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
+
+
+def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
+                            h: float) -> list[ca.MX]:
+    """The triple integrators, the start and the end at rest, the keyframe angles (= 0)."""
+    a_mat, b_mat = _integrator(n, h)
     constraints = [ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),
                    x[n:, 0], x[n:, -1]]
     rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
@@ -239,32 +235,55 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         flat_x = ca.vec(x[:n, :])
         constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
                            - problem.key_rad.T[rows, cols])
+    return constraints
+
+
+@dataclass(frozen=True)
+class _FootRows:
+    """The free foot's equalities then friction cone (``n_friction`` rows >= 0), the cost of
+    its unbound deviations, the bounds of its contact force."""
+
+    constraints: list
+    n_friction: int
+    cost: ca.MX | None
+    lam_lb: np.ndarray
+    lam_ub: np.ndarray
+
+
+def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_pos: ca.MX,
+                      lam: ca.MX, n_nodes: int) -> _FootRows:
+    """The free foot where the protocol binds it, its contact force inside the friction cone
+    (vertical component >= 0) where it is on the ground, zero elsewhere."""
     lam_lb = np.zeros((3, n_nodes))
     lam_ub = np.zeros((3, n_nodes))
-    n_friction = 0
-    if problem.foot is not None:
-        foot = problem.foot
-        hard = np.asarray(foot.bound).T  # (3, n_nodes)
-        error = foot_pos - foot.target_m.T
-        idx = np.flatnonzero(hard.ravel(order="F"))
-        if idx.size:
-            constraints.append(ca.vec(error)[idx.tolist()])
-        soft = ~hard
-        cost += ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
-        contact = np.asarray(foot.contact, dtype=bool)
-        lam_lb[:2, contact] = -np.inf
-        lam_ub[:, contact] = np.inf
-        friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
-                              FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
-                              FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
-                              FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
-        constraints.append(ca.vec(friction))
-        n_friction = 4 * n_nodes
-    n_eq = sum(c.numel() for c in constraints) - n_friction
-    cost = cost / n_nodes
-    constraints += [ca.vec(margins), ca.vec(tau)]
-    g = ca.vertcat(*constraints)
-    n_margin = margins.numel()
+    if problem.foot is None:
+        return _FootRows([], 0, None, lam_lb, lam_ub)
+    foot = problem.foot
+    constraints = []
+    hard = np.asarray(foot.bound).T  # (3, n_nodes)
+    error = foot_pos - foot.target_m.T
+    idx = np.flatnonzero(hard.ravel(order="F"))
+    if idx.size:
+        constraints.append(ca.vec(error)[idx.tolist()])
+    soft = ~hard
+    cost = ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
+    contact = np.asarray(foot.contact, dtype=bool)
+    lam_lb[:2, contact] = -np.inf
+    lam_ub[:, contact] = np.inf
+    friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
+                          FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
+                          FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
+                          FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
+    constraints.append(ca.vec(friction))
+    return _FootRows(constraints, 4 * n_nodes, cost, lam_lb, lam_ub)
+
+
+def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
+                       n_eq: int, n_friction: int, n_margin: int,
+                       n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within the motor limits
+    (a passive joint's within +-``passive_torque_band_nm``)."""
+    n = robot.nq
     tau_lb, tau_ub = -np.ones((n_nodes, n)), np.ones((n_nodes, n))
     if problem.passive is not None:
         held = np.asarray(problem.passive, dtype=bool)
@@ -277,7 +296,14 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                           tau_lb.ravel()])
     ubg = np.concatenate([np.zeros(n_eq), np.full(n_friction, np.inf), np.full(n_margin, np.inf),
                           tau_ub.ravel()])
+    return lbg, ubg
 
+
+def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
+                     n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
+    """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
+    path), free jerks, the contact force's bounds."""
+    n = robot.nq
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
     lb_nodes = np.tile(state_lb, (n_nodes, 1))
@@ -287,10 +313,15 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         lb_nodes[:, :n][held] = q_path[held]
         ub_nodes[:, :n][held] = q_path[held]
     lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
-                          lam_lb.ravel(order="F")])
+                          foot.lam_lb.ravel(order="F")])
     ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),
-                          lam_ub.ravel(order="F")])
-    solver = ca.nlpsol("joint_plan", "ipopt", {"x": ca.veccat(x, u, lam), "f": cost, "g": g}, {
+                          foot.lam_ub.ravel(order="F")])
+    return lbx, ubx
+
+
+def _make_solver(variables: ca.MX, cost: ca.MX, g: ca.MX,
+                 settings: JointPlanSettings) -> ca.Function:
+    return ca.nlpsol("joint_plan", "ipopt", {"x": variables, "f": cost, "g": g}, {
         "print_time": False,
         "ipopt": {"print_level": settings.print_level, "sb": "yes", "tol": settings.tolerance,
                   "mu_strategy": "adaptive", "max_iter": settings.max_iterations,
@@ -300,14 +331,61 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                   "mumps_pivot_order": 5,
                   "print_timing_statistics": "yes" if settings.print_level >= 3 else "no"},
     })
-    build_time = time.perf_counter() - start_build
 
+
+def _initial_guess(robot: Robot, problem: JointProblem, h: float, n_nodes: int) -> np.ndarray:
+    """The minimum-jerk path and its jerk; half the weight on the free foot where it touches."""
+    q_path, v_path, a_path = (np.asarray(p, dtype=float) for p in problem.path)
     x0 = np.vstack([q_path.T, v_path.T, a_path.T])
     u0 = np.diff(a_path, axis=0).T / h
     lam0 = np.zeros((3, n_nodes))
     if problem.foot is not None:
         lam0[2, np.asarray(problem.foot.contact, dtype=bool)] = 0.5 * robot.total_mass_kg * _G
-    w0 = np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
+    return np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
+
+
+def _unpack(sol: np.ndarray, n: int, n_int: int, n_nodes: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(angle, velocity, acceleration, jerk, contact force), each (samples, components)."""
+    n_x = 3 * n * n_nodes
+    xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")
+    us = sol[n_x:n_x + n * n_int].reshape((n, n_int), order="F")
+    lams = sol[n_x + n * n_int:].reshape((3, n_nodes), order="F")
+    return (xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(), us.T.copy(),
+            lams.T.copy())
+
+
+def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
+                    settings: JointPlanSettings) -> JointNodes:
+    """Solve the joint NLP of ``problem`` (module docstring)."""
+    start_build = time.perf_counter()
+    h = settings.interval_s
+    n = robot.nq
+    n_int = int(round(problem.duration_s / h))
+    n_nodes = n_int + 1
+    _check_nodes(problem, n, n_nodes)
+    q_path = np.asarray(problem.path[0], dtype=float)
+
+    x = ca.MX.sym("x", 3 * n, n_nodes)
+    u = ca.MX.sym("u", n, n_int)
+    lam = ca.MX.sym("lambda", 3, n_nodes)
+    node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
+    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
+    cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
+    constraints = _dynamics_and_keyframes(problem, x, u, n, h)
+    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes)
+    constraints += foot.constraints
+    cost = cost if foot.cost is None else cost + foot.cost
+    n_eq = sum(c.numel() for c in constraints) - foot.n_friction
+    cost = cost / n_nodes
+    constraints += [ca.vec(margins), ca.vec(tau)]
+    lbg, ubg = _constraint_bounds(robot, problem, settings, n_eq, foot.n_friction,
+                                  margins.numel(), n_nodes)
+    lbx, ubx = _variable_bounds(robot, problem, q_path, n_int, n_nodes, foot)
+    solver = _make_solver(ca.veccat(x, u, lam), cost, ca.vertcat(*constraints), settings)
+    build_time = time.perf_counter() - start_build
+
+    w0 = _initial_guess(robot, problem, h, n_nodes)
     start = time.perf_counter()
     result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     solve_time = time.perf_counter() - start
@@ -316,11 +394,5 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     if not stats.get("success", False):
         raise InfeasiblePlan(f"the joint-space NLP did not converge: Ipopt says {status} after "
                              f"{stats.get('iter_count', '?')} iterations")
-    sol = np.array(result["x"]).ravel()
-    n_x = 3 * n * n_nodes
-    xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")
-    us = sol[n_x:n_x + n * n_int].reshape((n, n_int), order="F")
-    lams = sol[n_x + n * n_int:].reshape((3, n_nodes), order="F")
-    return JointNodes(h, xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(),
-                      us.T.copy(), lams.T.copy(), status, int(stats.get("iter_count", -1)),
-                      build_time, solve_time)
+    return JointNodes(h, *_unpack(np.array(result["x"]).ravel(), n, n_int, n_nodes), status,
+                      int(stats.get("iter_count", -1)), build_time, solve_time)
