@@ -20,16 +20,22 @@ FACES = ("exotraj.checks", "exotraj.control", "exotraj.design", "exotraj.model",
          "exotraj.protocol", "exotraj.reference", "exotraj.simulation")
 
 
+def _last_line(code: str, tmp_path: Path) -> str:
+    """The last line ``code`` prints in a fresh interpreter (in an empty folder, this checkout's
+    package first on the path)."""
+    path = os.pathsep.join([str(REPOSITORY), os.environ.get("PYTHONPATH", "")])
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                         text=True, check=True, env=dict(os.environ) | {"PYTHONPATH": path})
+    return run.stdout.strip().splitlines()[-1]
+
+
 def _heavy_modules_after(code: str, tmp_path: Path) -> list[str]:
     """The heavy modules in ``sys.modules`` after ``code`` ran in a fresh interpreter."""
     probe = (f"import sys\n{code}\n"
              f"heavy = {HEAVY!r}\n"
              "print(sorted(m for m in sys.modules\n"
              "             if any(m == h or m.startswith(h + '.') for h in heavy)))\n")
-    path = os.pathsep.join([str(REPOSITORY), os.environ.get("PYTHONPATH", "")])
-    run = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True,
-                         text=True, check=True, env=dict(os.environ) | {"PYTHONPATH": path})
-    return eval(run.stdout.strip().splitlines()[-1])  # a list of str literals
+    return eval(_last_line(probe, tmp_path))  # a list of str literals
 
 
 def test_building_the_parser_imports_no_heavy_stage(tmp_path: Path) -> None:
@@ -57,3 +63,12 @@ def test_lazy_faces_give_every_public_name(face: str) -> None:
     assert set(package.__all__) <= set(dir(package))
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         package.not_a_name  # noqa: B018
+
+
+def test_a_name_spelled_like_its_submodule_stays_the_export(tmp_path: Path) -> None:
+    """``exotraj.model.linearize`` is the function, as with an eager face, also once the
+    submodule of that name is loaded (the import system sets it on the package then)."""
+    code = ("import types\nimport exotraj.model.linearize\nimport exotraj.model as face\n"
+            "from exotraj.model.linearize import linearize\n"
+            "print(face.linearize is linearize, isinstance(face.linearize, types.ModuleType))")
+    assert _last_line(code, tmp_path) == "True False"

@@ -1,7 +1,7 @@
 """The frontal design pipeline: patient + device -> single-stance plant -> requirements -> design.
 
 ``prepare_frontal`` builds the hips-only roll model of the patient at the balanced
-single-stance posture (``frontal_plant``) and the requirements derived from the patient and
+single-stance posture (``model.frontal.plant``) and the requirements derived from the patient and
 the device; ``design_frontal`` builds the Fig. 12 extended system and designs it through
 ``pipeline.design_controller`` (the same reduced full-order design and verification as the
 sagittal one).
