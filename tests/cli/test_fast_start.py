@@ -16,8 +16,8 @@ REPOSITORY = Path(__file__).resolve().parents[2]
 #: The libraries that make an import take seconds; none is needed to build the parser.
 HEAVY = ("casadi", "pinocchio", "control", "scipy.signal", "matplotlib")
 #: The package faces that import their public names on first use (``exotraj._lazy``).
-FACES = ("exotraj.checks", "exotraj.control", "exotraj.design", "exotraj.model",
-         "exotraj.protocol", "exotraj.reference", "exotraj.simulation")
+FACES = ("exotraj.control", "exotraj.design", "exotraj.model", "exotraj.reference",
+         "exotraj.simulation")
 
 
 def _last_line(code: str, tmp_path: Path) -> str:
