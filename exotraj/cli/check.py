@@ -4,7 +4,7 @@ and frontal, each run with postural control and checked by the three checks of
 ``exotraj.checks`` (frontal: equilibrium over the stance foot by COG and capture point, joint
 ranges, torques).
 
-``add_check_parser(subparsers)`` adds it to an ``argparse`` sub-parser set with
+``exotraj.cli.parsers.add_check_parser(subparsers)`` adds it to an ``argparse`` sub-parser set with
 ``run=run_check``; ``run_check(args)`` prints one progress line per exercise on stderr and the
 table (or one JSON object with ``--json``) and returns the exit code: 0 every exercise passed,
 1 one failed (a check failed or its plan is infeasible), 2 an input is invalid (the other inputs
@@ -23,7 +23,6 @@ import dataclasses
 import json
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from exotraj.checks.report import (
@@ -34,7 +33,7 @@ from exotraj.checks.report import (
     write_junit,
 )
 from exotraj.checks.run import simulate_and_check
-from exotraj.cli.common import OutputWriteError, holding_outputs
+from exotraj.cli.common import OutputWriteError
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -47,7 +46,6 @@ from exotraj.cli.options import (
     EXIT_INVALID,
     EXIT_OK,
     SimulationInputError,
-    add_common_arguments,
     list_scenarios_of,
     load_exercise_for,
     load_protocol_for,
@@ -60,10 +58,7 @@ from exotraj.protocol import Protocol, find_exercise, list_exercises, load_proto
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
 from exotraj.simulation.sagittal.simulator import SimulationSettings
 
-__all__ = [
-    "add_check_parser",
-    "run_check",
-]
+__all__ = ["run_check"]
 
 Outcome = ExerciseReport | RunProblem
 
@@ -191,33 +186,3 @@ def run_check(args: argparse.Namespace) -> int:
             except OSError as err:
                 raise OutputWriteError(junit, err) from err
 
-
-def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add ``check`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
-    parser = subparsers.add_parser(
-        "check",
-        help="simulate every shipped exercise (sagittal and frontal) in closed loop and check "
-        "the equilibrium (ZMP region; frontal: COG and capture point), joint and torque limits",
-    )
-    parser.add_argument(
-        "--exercise",
-        action="extend",
-        nargs="+",
-        default=None,
-        help="shipped exercises to check (repeatable; default: every shipped exercise that has "
-        "the scenario, unless --protocol is given)",
-    )
-    parser.add_argument(
-        "--protocol",
-        action="extend",
-        nargs="+",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="protocol TOML files to check (repeatable; with --exercise both run)",
-    )
-    add_common_arguments(parser)
-    parser.add_argument("--junit", type=Path, default=None,
-                        help="write JUnit XML here (checked before running; always written)")
-    parser.set_defaults(run=holding_outputs(run_check))
-    return parser

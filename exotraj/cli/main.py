@@ -240,8 +240,7 @@ def _parser() -> argparse.ArgumentParser:
     from exotraj.cli.design import add_design_parser
 
     add_design_parser(sub)
-    from exotraj.cli.check import add_check_parser
-    from exotraj.cli.simulate import add_simulate_parser
+    from exotraj.cli.parsers import add_check_parser, add_simulate_parser
 
     add_simulate_parser(sub)
     add_check_parser(sub)

@@ -1,8 +1,8 @@
 """The ``exotraj simulate`` command: one exercise + scenario in closed loop (sagittal or
 frontal).
 
-``add_simulate_parser(subparsers)`` adds it to an ``argparse`` sub-parser set with
-``run=run_simulate``; ``run_simulate(args)`` returns the exit code of ``command_arguments``
+``exotraj.cli.parsers.add_simulate_parser(subparsers)`` adds it to an ``argparse`` sub-parser
+set with ``run=run_simulate``; ``run_simulate(args)`` returns the exit code
 (0 equilibrium kept and every check passed, 1 equilibrium lost or a check failed, the files
 still written, 2 invalid input). It writes simulation.csv/.npz, metadata.json and
 simulation.png atomically into ``--out`` (``out/<exercise>_<scenario>``) and prints a summary
@@ -28,9 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from exotraj.checks.run import check_frontal, simulate_and_check
-from exotraj.cli.common import claim_output, holding_outputs, writing
+from exotraj.cli.common import claim_output, writing
 from exotraj.cli.controller_options import (
-    describe_designed_controller,
     load_controller,
     load_frontal_design,
     note_compliance,
@@ -41,15 +40,14 @@ from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
     SimulationInputError,
-    add_common_arguments,
     load_exercise_for,
     load_protocol_for,
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.control.load import describe_designed_controller
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol
-from exotraj.simulation.sagittal.references import REFERENCE_KINDS
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions
 from exotraj.simulation.sagittal.simulator import (
     INHIBITED_STIFFNESS_FACTOR,
@@ -58,7 +56,6 @@ from exotraj.simulation.sagittal.simulator import (
 
 __all__ = [
     "PUSH_OPTIONS",
-    "add_simulate_parser",
     "run_simulate",
 ]
 
@@ -274,46 +271,3 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
     return EXIT_OK if report.passed else EXIT_FAILED
 
-
-def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add ``simulate`` to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
-    parser = subparsers.add_parser("simulate", help="simulate one exercise in closed loop")
-    which = parser.add_mutually_exclusive_group(required=True)
-    which.add_argument("--exercise", help="a shipped exercise (see `exotraj list`)")
-    which.add_argument("--protocol", type=Path, help="a protocol TOML file (the author's own)")
-    add_common_arguments(parser)
-    parser.add_argument(
-        "--references",
-        choices=REFERENCE_KINDS,
-        default=None,
-        help="joint references the primary loop follows (default planned; "
-        "keyframe for chair_posture and wrong_references)",
-    )
-    parser.add_argument(
-        "--no-posture-control",
-        action="store_true",
-        help="run without the postural-equilibrium loop",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of every noise generator")
-    parser.add_argument(
-        "--push-nm",
-        type=float,
-        default=None,
-        help="bell amplitude of the push / ankle_push scenarios [N m] (default 40 / 35)",
-    )
-    parser.add_argument(
-        "--push-time-s",
-        type=float,
-        default=None,
-        help="start of that bell [s], inside the exercise (push / ankle_push; default: 0.3 s "
-        "into the first motion)",
-    )
-    parser.add_argument(
-        "--push-joint", default=None,
-        help="joint of the push scenario's external torque (default ankle_pitch)"
-    )
-    parser.add_argument(
-        "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
-    )
-    parser.set_defaults(run=holding_outputs(run_simulate))
-    return parser

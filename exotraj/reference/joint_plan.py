@@ -31,14 +31,8 @@ deviations, the contact force, and the jerk (smoothness).
 
 from __future__ import annotations
 
-import signal
-import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
-from types import FrameType
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -46,6 +40,8 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.joint_nodes import JointNodes
+from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
 __all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanInfeasible",
            "JointPlanSettings", "JointProblem", "solve_joint_nlp"]
@@ -69,28 +65,6 @@ class JointPlanInfeasible(InfeasiblePlan):
         self.time_s = time_s
         self.quantity = quantity
         self.excess = excess
-
-
-#: Violations of the last iterate below this are round-off, not where the plan fails [-].
-_VIOLATION_FLOOR = 1e-6
-
-
-def _worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int,
-                      n_margin: int, n_nodes: int, h: float, joints: tuple[str, ...]
-                      ) -> tuple[float | None, str, float]:
-    """(time [s], quantity, excess) of the most violated CoP margin, else torque, row of ``g``
-    (the margins start at ``start``, then the torques); (None, "", 0) if none is violated."""
-    excess = np.clip(np.maximum(lbg - g, g - ubg), 0.0, None)
-    margins, torques = excess[start:start + n_margin], excess[start + n_margin:]
-    rows = n_margin // n_nodes
-    names = ["x, heel side", "x, toe side", "y, right side", "y, left side"]
-    if margins.size and margins.max() > _VIOLATION_FLOOR:
-        i = int(np.argmax(margins))
-        return (i // rows) * h, f"centre of pressure {names[i % rows]}", float(margins[i])
-    if torques.size and torques.max() > _VIOLATION_FLOOR:
-        i = int(np.argmax(torques))
-        return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", float(torques[i])
-    return None, "", 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,40 +153,6 @@ class JointProblem:
     passive: np.ndarray | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class JointNodes:
-    """The NLP's solution on its grid: states (n_nodes, n_joints), jerk (n_intervals, n) and
-    the free foot's contact force (n_nodes, 3) [N] (zeros without a foot)."""
-
-    interval_s: float
-    angle_rad: np.ndarray
-    velocity_rad_s: np.ndarray
-    acceleration_rad_s2: np.ndarray
-    jerk_rad_s3: np.ndarray
-    contact_force_n: np.ndarray
-    status: str
-    iterations: int
-    build_time_s: float
-    solve_time_s: float
-
-    def sample(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Exact angle, velocity and acceleration at ``time_s`` (piecewise-constant jerk)."""
-        t = np.asarray(time_s, dtype=float)
-        n_int = self.jerk_rad_s3.shape[0]
-        k = np.clip(np.floor(t / self.interval_s + 1e-9).astype(int), 0, n_int - 1)
-        tau = (t - k * self.interval_s)[:, None]
-        q, v = self.angle_rad[k], self.velocity_rad_s[k]
-        a, j = self.acceleration_rad_s2[k], self.jerk_rad_s3[k]
-        return (q + tau * v + tau**2 / 2 * a + tau**3 / 6 * j, v + tau * a + tau**2 / 2 * j,
-                a + tau * j)
-
-    def sample_contact_force(self, time_s: np.ndarray) -> np.ndarray:
-        """The free foot's contact force at ``time_s`` [N], linear between nodes."""
-        nodes_t = np.arange(self.contact_force_n.shape[0]) * self.interval_s
-        return np.column_stack([np.interp(time_s, nodes_t, self.contact_force_n[:, i])
-                                for i in range(3)])
-
-
 def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
     eye, zero = np.eye(n), np.zeros((n, n))
     a = np.block([[eye, h * eye, h**2 / 2 * eye], [zero, eye, h * eye], [zero, zero, eye]])
@@ -248,34 +188,30 @@ def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                         tau / ca.DM(robot.max_torque_nm)])
 
 
-def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
-                    settings: JointPlanSettings) -> JointNodes:
-    """Solve the joint NLP of ``problem`` (module docstring)."""
-    start_build = time.perf_counter()
-    h = settings.interval_s
-    n = robot.nq
-    n_int = int(round(problem.duration_s / h))
-    n_nodes = n_int + 1
-    q_path, v_path, a_path = (np.asarray(p, dtype=float) for p in problem.path)
-    if q_path.shape != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
+def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
+    if np.shape(problem.path[0]) != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
         raise ValueError(f"path and com_ref_m must be sampled on {n_nodes} nodes")
     if problem.key_nodes[0] != 0 or not np.all(problem.key_mask[0]):
         raise ValueError("the first keyframe must be the whole start posture (t = 0)")
 
-    x = ca.MX.sym("x", 3 * n, n_nodes)
-    u = ca.MX.sym("u", n, n_int)
-    lam = ca.MX.sym("lambda", 3, n_nodes)
-    a_mat, b_mat = _integrator(n, h)
-    node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
-    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
 
+def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
+                   x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray) -> ca.MX:
+    """COG tracking + strategy-weighted joint path + jerk + contact force (module docstring)."""
+    n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
-    cost = (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
+    return (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
             / settings.com_tracking_m**2
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
             + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
             + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
+
+
+def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
+                            h: float) -> list[ca.MX]:
+    """The triple integrators, the start and the end at rest, the keyframe angles (= 0)."""
+    a_mat, b_mat = _integrator(n, h)
     constraints = [ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),
                    x[n:, 0], x[n:, -1]]
     rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
@@ -283,32 +219,55 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         flat_x = ca.vec(x[:n, :])
         constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
                            - problem.key_rad.T[rows, cols])
+    return constraints
+
+
+@dataclass(frozen=True)
+class _FootRows:
+    """The free foot's equalities then friction cone (``n_friction`` rows >= 0), the cost of
+    its unbound deviations, the bounds of its contact force."""
+
+    constraints: list
+    n_friction: int
+    cost: ca.MX | None
+    lam_lb: np.ndarray
+    lam_ub: np.ndarray
+
+
+def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_pos: ca.MX,
+                      lam: ca.MX, n_nodes: int) -> _FootRows:
+    """The free foot where the protocol binds it, its contact force inside the friction cone
+    (vertical component >= 0) where it is on the ground, zero elsewhere."""
     lam_lb = np.zeros((3, n_nodes))
     lam_ub = np.zeros((3, n_nodes))
-    n_friction = 0
-    if problem.foot is not None:
-        foot = problem.foot
-        hard = np.asarray(foot.bound).T  # (3, n_nodes)
-        error = foot_pos - foot.target_m.T
-        idx = np.flatnonzero(hard.ravel(order="F"))
-        if idx.size:
-            constraints.append(ca.vec(error)[idx.tolist()])
-        soft = ~hard
-        cost += ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
-        contact = np.asarray(foot.contact, dtype=bool)
-        lam_lb[:2, contact] = -np.inf
-        lam_ub[:, contact] = np.inf
-        friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
-                              FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
-                              FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
-                              FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
-        constraints.append(ca.vec(friction))
-        n_friction = 4 * n_nodes
-    n_eq = sum(c.numel() for c in constraints) - n_friction
-    cost = cost / n_nodes
-    constraints += [ca.vec(margins), ca.vec(tau)]
-    g = ca.vertcat(*constraints)
-    n_margin = margins.numel()
+    if problem.foot is None:
+        return _FootRows([], 0, None, lam_lb, lam_ub)
+    foot = problem.foot
+    constraints = []
+    hard = np.asarray(foot.bound).T  # (3, n_nodes)
+    error = foot_pos - foot.target_m.T
+    idx = np.flatnonzero(hard.ravel(order="F"))
+    if idx.size:
+        constraints.append(ca.vec(error)[idx.tolist()])
+    soft = ~hard
+    cost = ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
+    contact = np.asarray(foot.contact, dtype=bool)
+    lam_lb[:2, contact] = -np.inf
+    lam_ub[:, contact] = np.inf
+    friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
+                          FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
+                          FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
+                          FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
+    constraints.append(ca.vec(friction))
+    return _FootRows(constraints, 4 * n_nodes, cost, lam_lb, lam_ub)
+
+
+def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
+                       n_eq: int, n_friction: int, n_margin: int,
+                       n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within the motor limits
+    (a passive joint's within +-``passive_torque_band_nm``)."""
+    n = robot.nq
     tau_lb, tau_ub = -np.ones((n_nodes, n)), np.ones((n_nodes, n))
     if problem.passive is not None:
         held = np.asarray(problem.passive, dtype=bool)
@@ -321,7 +280,14 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                           tau_lb.ravel()])
     ubg = np.concatenate([np.zeros(n_eq), np.full(n_friction, np.inf), np.full(n_margin, np.inf),
                           tau_ub.ravel()])
+    return lbg, ubg
 
+
+def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
+                     n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
+    """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
+    path), free jerks, the contact force's bounds."""
+    n = robot.nq
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
     lb_nodes = np.tile(state_lb, (n_nodes, 1))
@@ -331,10 +297,15 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
         lb_nodes[:, :n][held] = q_path[held]
         ub_nodes[:, :n][held] = q_path[held]
     lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
-                          lam_lb.ravel(order="F")])
+                          foot.lam_lb.ravel(order="F")])
     ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),
-                          lam_ub.ravel(order="F")])
-    solver = ca.nlpsol("joint_plan", "ipopt", {"x": ca.veccat(x, u, lam), "f": cost, "g": g}, {
+                          foot.lam_ub.ravel(order="F")])
+    return lbx, ubx
+
+
+def _make_solver(variables: ca.MX, cost: ca.MX, g: ca.MX,
+                 settings: JointPlanSettings) -> ca.Function:
+    return ca.nlpsol("joint_plan", "ipopt", {"x": variables, "f": cost, "g": g}, {
         "print_time": False,
         "ipopt": {"print_level": settings.print_level, "sb": "yes", "tol": settings.tolerance,
                   "mu_strategy": "adaptive", "max_iter": settings.max_iterations,
@@ -344,16 +315,63 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                   "mumps_pivot_order": 5,
                   "print_timing_statistics": "yes" if settings.print_level >= 3 else "no"},
     })
-    build_time = time.perf_counter() - start_build
 
+
+def _initial_guess(robot: Robot, problem: JointProblem, h: float, n_nodes: int) -> np.ndarray:
+    """The minimum-jerk path and its jerk; half the weight on the free foot where it touches."""
+    q_path, v_path, a_path = (np.asarray(p, dtype=float) for p in problem.path)
     x0 = np.vstack([q_path.T, v_path.T, a_path.T])
     u0 = np.diff(a_path, axis=0).T / h
     lam0 = np.zeros((3, n_nodes))
     if problem.foot is not None:
         lam0[2, np.asarray(problem.foot.contact, dtype=bool)] = 0.5 * robot.total_mass_kg * _G
-    w0 = np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
+    return np.concatenate([x0.ravel(order="F"), u0.ravel(order="F"), lam0.ravel(order="F")])
+
+
+def _unpack(sol: np.ndarray, n: int, n_int: int, n_nodes: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(angle, velocity, acceleration, jerk, contact force), each (samples, components)."""
+    n_x = 3 * n * n_nodes
+    xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")
+    us = sol[n_x:n_x + n * n_int].reshape((n, n_int), order="F")
+    lams = sol[n_x + n * n_int:].reshape((3, n_nodes), order="F")
+    return (xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(), us.T.copy(),
+            lams.T.copy())
+
+
+def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
+                    settings: JointPlanSettings) -> JointNodes:
+    """Solve the joint NLP of ``problem`` (module docstring)."""
+    start_build = time.perf_counter()
+    h = settings.interval_s
+    n = robot.nq
+    n_int = int(round(problem.duration_s / h))
+    n_nodes = n_int + 1
+    _check_nodes(problem, n, n_nodes)
+    q_path = np.asarray(problem.path[0], dtype=float)
+
+    x = ca.MX.sym("x", 3 * n, n_nodes)
+    u = ca.MX.sym("u", n, n_int)
+    lam = ca.MX.sym("lambda", 3, n_nodes)
+    node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
+    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
+    cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
+    constraints = _dynamics_and_keyframes(problem, x, u, n, h)
+    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes)
+    constraints += foot.constraints
+    cost = cost if foot.cost is None else cost + foot.cost
+    n_eq = sum(c.numel() for c in constraints) - foot.n_friction
+    cost = cost / n_nodes
+    constraints += [ca.vec(margins), ca.vec(tau)]
+    lbg, ubg = _constraint_bounds(robot, problem, settings, n_eq, foot.n_friction,
+                                  margins.numel(), n_nodes)
+    lbx, ubx = _variable_bounds(robot, problem, q_path, n_int, n_nodes, foot)
+    solver = _make_solver(ca.veccat(x, u, lam), cost, ca.vertcat(*constraints), settings)
+    build_time = time.perf_counter() - start_build
+
+    w0 = _initial_guess(robot, problem, h, n_nodes)
     start = time.perf_counter()
-    with _noting_interrupts() as interrupted:
+    with noting_interrupts() as interrupted:
         result = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     if interrupted:  # Ctrl-C or SIGTERM inside Ipopt: the user's, not an infeasible plan
         raise interrupted[0]
@@ -361,48 +379,13 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     if not stats.get("success", False):
-        when, quantity, excess = _worst_inequality(
-            np.array(result["g"]).ravel(), lbg, ubg, n_eq + n_friction, n_margin, n_nodes, h,
-            robot.joint_names)
+        when, quantity, excess = worst_inequality(
+            np.array(result["g"]).ravel(), lbg, ubg, n_eq + foot.n_friction, margins.numel(),
+            n_nodes, h, robot.joint_names)
         where = (f"; its last iterate violates the {quantity} bound the most, by {excess:.3g} "
                  f"at t = {when:.2f} s" if when is not None else "")
         raise JointPlanInfeasible(f"the joint-space NLP did not converge: Ipopt says {status} "
                                   f"after {stats.get('iter_count', '?')} iterations{where}",
                                   time_s=when, quantity=quantity, excess=excess)
-    sol = np.array(result["x"]).ravel()
-    n_x = 3 * n * n_nodes
-    xs = sol[:n_x].reshape((3 * n, n_nodes), order="F")
-    us = sol[n_x:n_x + n * n_int].reshape((n, n_int), order="F")
-    lams = sol[n_x + n * n_int:].reshape((3, n_nodes), order="F")
-    return JointNodes(h, xs[:n].T.copy(), xs[n:2 * n].T.copy(), xs[2 * n:].T.copy(),
-                      us.T.copy(), lams.T.copy(), status, int(stats.get("iter_count", -1)),
-                      build_time, solve_time)
-
-
-@contextmanager
-def _noting_interrupts() -> Iterator[list[BaseException]]:
-    """Record what a signal handler raised during the block (Ctrl-C's ``KeyboardInterrupt``, a
-    SIGTERM's ``Terminated``), then let it propagate as usual. Inside Ipopt CasADi swallows it
-    and returns the status ``NonIpopt_Exception_Thrown``, indistinguishable in the solver's
-    stats from a failure, so the caller raises it again instead of "infeasible"."""
-    raised: list[BaseException] = []
-    previous: dict[int, Callable[[int, FrameType | None], Any]] = {}
-
-    def note(signum: int, frame: FrameType | None) -> None:
-        try:
-            previous[signum](signum, frame)
-        except BaseException as err:
-            raised.append(err)
-            raise
-
-    if threading.current_thread() is threading.main_thread():
-        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            handler = signal.getsignal(signum)
-            if callable(handler):  # SIG_IGN / SIG_DFL: nothing of Python's to note
-                previous[signum] = handler
-                signal.signal(signum, note)
-    try:
-        yield raised
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+    return JointNodes(h, *_unpack(np.array(result["x"]).ravel(), n, n_int, n_nodes), status,
+                      int(stats.get("iter_count", -1)), build_time, solve_time)

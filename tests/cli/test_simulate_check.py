@@ -11,9 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exotraj.cli.check import add_check_parser
 from exotraj.cli.options import EXIT_FAILED, EXIT_OK
-from exotraj.cli.simulate import add_simulate_parser
+from exotraj.cli.parsers import add_check_parser, add_simulate_parser
 from exotraj.errors import ExotrajError, ProtocolError, SimulationInputError
 
 JSON_FIELDS = {
