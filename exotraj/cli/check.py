@@ -16,7 +16,6 @@ frontal exercise is invalid input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -41,6 +40,7 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton
 from exotraj.protocol import find_exercise, list_exercises, load_protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
@@ -115,7 +115,7 @@ def run_check(args: argparse.Namespace) -> int:
         write_junit(reports, args.junit)
     passed = all(r.passed for r in reports)
     if args.json:
-        print(json.dumps({"passed": passed, "results": [r.to_json() for r in reports]}))
+        print(dumps_strict({"passed": passed, "results": [r.to_json() for r in reports]}))
     else:
         print(format_table(reports))
     return EXIT_OK if passed else EXIT_FAILED

@@ -14,13 +14,13 @@ way; a failed verification of it exits 1 too; ``--no-inhibited-design`` skips it
 ``--schedule-exercise NAME`` designs a posture schedule instead (``schedule_command``).
 Every design runs the balanced truncation of the full-order controller and the fixed-structure
 NLP and keeps the verified one with the smaller norm; ``--no-nlp`` keeps the truncation only
-(seconds, ~1.2 x gamma_opt). The files are written by ``design_files``.
+(seconds, ~1.2 x gamma_opt). The files are written by ``exotraj.design.folder``, the report
+text by ``exotraj.export.design_report``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from functools import partial
@@ -29,17 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
-from exotraj.design.folder import (
-    INHIBITED_FILES,
-    design_report,
-    inhibited_report,
-    summarize_design,
-    write_controller,
-)
-from exotraj.design.folder import (  # noqa: F401  (frontal_commands imports it)
-    requirements_dict as _requirements_dict,
-)
+from exotraj.design.folder import INHIBITED_FILES, summarize_design, write_controller
 from exotraj.errors import ExotrajError
+from exotraj.jsonio import dumps_strict
 
 __all__ = ["add_design_parser", "run_design"]
 
@@ -169,6 +161,7 @@ def run_design(args: argparse.Namespace) -> int:
     )
     from exotraj.design.sagittal.responses import dc_admittance
     from exotraj.export.atomic import atomic_directory
+    from exotraj.export.design_report import design_report, inhibited_report
     from exotraj.plots.sagittal.design import plot_design
 
     t0 = time.perf_counter()
@@ -235,7 +228,7 @@ def run_design(args: argparse.Namespace) -> int:
         (tmp / "report.md").write_text(report)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps_strict(summary, indent=2))
     else:
         print(
             f"design {args.form}: verified norm {result.hinf_norm:.4f} (full order "

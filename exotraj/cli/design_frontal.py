@@ -26,7 +26,6 @@ default (one design, within the re-design budget of claim 20).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from dataclasses import asdict
@@ -36,22 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
-from exotraj.design.folder import (
-    attempts_list,
-    compliance_rows,
-    controller_arrays,
-    result_summary,
-    verification_table,
-)
-from exotraj.design.folder import requirements_dict as _requirements_dict
+from exotraj.design.folder import SCHEDULE_FOLDERS, result_summary, write_controller
 from exotraj.errors import ExotrajError
+from exotraj.jsonio import dumps_strict
 
-__all__ = ["SCHEDULE_FOLDERS", "run_frontal_design"]
+__all__ = ["run_frontal_design"]
 
 _say = partial(say, "design")
-
-#: The subfolders of the scheduled designs (after the lift-off one in the folder itself).
-SCHEDULE_FOLDERS = ("hold",)
 
 
 def run_frontal_design(args: argparse.Namespace) -> int:
@@ -90,6 +80,7 @@ def run_frontal_design(args: argparse.Namespace) -> int:
         )
         return EXIT_INVALID
     from exotraj.export.atomic import atomic_directory
+    from exotraj.export.design_report import frontal_design_report
     from exotraj.plots.frontal.design import plot_frontal_design
 
     t0 = time.perf_counter()
@@ -118,13 +109,13 @@ def run_frontal_design(args: argparse.Namespace) -> int:
         for i, (problem, system, result, tried, doc) in enumerate(designs):
             folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
             folder.mkdir(exist_ok=True)
-            _write_controller(folder, system, result, summary if i == 0 else doc)
+            write_controller(folder, system, result, summary if i == 0 else doc)
             if i == 0:
                 plot_frontal_design(system, (result.A, result.B, result.C, result.D), folder)
-            (folder / "report.md").write_text(_report(problem, result, tried, doc))
+            (folder / "report.md").write_text(frontal_design_report(problem, result, tried, doc))
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps_strict(summary, indent=2))
     else:
         for i, (_, _, result, _, doc) in enumerate(designs):
             where = out if i == 0 else Path(out) / SCHEDULE_FOLDERS[i - 1]
@@ -184,105 +175,3 @@ def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
         "verification_problems": check_design(result),
     }
     return problem, system, result, tried, summary
-
-
-def _write_controller(tmp: Path, system, result, summary: dict) -> None:
-    nz, nw = system.n_z, system.n_w
-    names = {
-        "input_names": list(system.output_names[nz:]),
-        "output_names": list(system.input_names[nw:]),
-    }
-    plant, req = system.plant, system.requirements
-    mats, plant_mats = controller_arrays(plant, result)
-    plant_mats |= {
-        "plant_foot_jacobian_m_rad": plant.foot_jacobian_m_rad,
-        "plant_gravity_torque_nm": plant.gravity_torque_nm,
-    }
-    np.savez(
-        tmp / "controller.npz",
-        sample_time_s=result.sample_time_s,
-        **mats,
-        **plant_mats,
-        input_names=np.array(names["input_names"]),
-        output_names=np.array(names["output_names"]),
-    )
-    doc = {
-        "units": "SI: inputs y = [EMG hip torques [N m], theta - theta_ref [rad] (stance ankle, "
-        "stance hip, free hip), theta' [rad/s]], outputs u = hip velocity commands [rad/s] "
-        "of the local velocity loop, torque = K_v (u - hip velocity)",
-        "sample_time_s": result.sample_time_s,
-        "discretisation": "Tustin (bilinear)",
-        **names,
-        **{key: value.tolist() for key, value in mats.items()},
-        "plant": {
-            "joint_names": list(plant.joint_names),
-            "actuated": list(plant.actuated),
-            "held_joint_names": list(plant.held_joint_names),
-            "held_posture_rad": plant.held_posture_rad.tolist(),
-            "motor_time_constant_s": plant.motor_time_constant_s,
-            **{key: np.asarray(value).tolist() for key, value in plant_mats.items()},
-        },
-        "requirements": _requirements_dict(req),
-        **summary,
-    }
-    (tmp / "controller.json").write_text(json.dumps(doc, indent=1))
-
-
-def _report(problem, result, tried, summary) -> str:
-    req, plant = problem.requirements, problem.plant
-    hips = [plant.joint_names[i] for i in plant.actuated]
-    dc, foot, desired = (
-        summary["dc_admittance_rad_per_nm"],
-        np.array(summary["dc_foot_admittance_m_per_nm"]),
-        np.array(summary["desired_dc_foot_admittance_m_per_nm"]),
-    )
-    rows = compliance_rows(req, dc, hips)
-    foot_rows = "\n".join(
-        f"| {axis} | {hip} | {desired[i, j]:.5f} | {foot[i, j]:.5f} | "
-        f"{20 * np.log10(abs(foot[i, j] / desired[i, j])):+.2f} |"
-        for i, axis in enumerate(("y", "z"))
-        for j, hip in enumerate(hips)
-    )
-    attempts = attempts_list(tried)
-    problems = summary["verification_problems"]
-    status = "passes" if not problems else "FAILS: " + "; ".join(problems)
-    ctrb = problem.controllability
-    return f"""# exotraj design (frontal, single stance, Fig. 12)
-
-Verification: {status}.
-
-Posture {np.round(summary["posture_deg"], 3).tolist()} deg
-({", ".join(problem.robot_joint_names)}), balanced on the passive {plant.joint_names[0]}
-(gravity torque {plant.gravity_torque_nm[0]:.2e} N m);
-{", ".join(plant.held_joint_names)} held. Controllable by the hips alone: rank {ctrb.rank} of
-{ctrb.n_states}, Gramian eigenvalues {ctrb.gramian_min_eig:.3g}..{ctrb.gramian_max_eig:.3g}
-over {ctrb.horizon_s:g} s (inputs per unit budget).
-
-{verification_table(result)}
-
-## DC admittance of the hips
-
-| hip | k_o [N m/rad] | beta_o [N m s/rad] | desired [rad/(N m)] | achieved [rad/(N m)] | \
-error [dB] |
-| --- | --- | --- | --- | --- | --- |
-{rows}
-
-## DC admittance of the free foot (C_o -> yz)
-
-| foot | hip torque | desired [m/(N m)] | achieved [m/(N m)] | error [dB] |
-| --- | --- | --- | --- | --- |
-{foot_rows}
-
-## Scalings (from the patient and the device)
-
-hip torque range {np.round(req.patient_torque_nm, 2).tolist()} N m, actuator budget
-{np.round(req.actuator_budget_nm, 1).tolist()} N m (limits minus the posture's gravity torque),
-velocity gain K_v {np.round(req.velocity_gain_nms_rad, 1).tolist()} N m s/rad, torque
-disturbance {np.round(req.torque_disturbance_nm, 2).tolist()} N m, D-scales tau_D
-{req.uncertainty_torque_nm:.2f} N m, tau_G {req.gain_uncertainty_torque_nm:.2f} N m, lambda
-{req.weight_bandwidth_rad_s:g} rad/s, tolerance {req.admittance_tolerance:g}.
-
-## Designs tried
-
-{attempts}
-"""

@@ -17,7 +17,6 @@ order of the scheduling angle; ``schedule.json`` (nodes, scheduling joint, cover
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from functools import partial
@@ -27,11 +26,11 @@ import numpy as np
 
 from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, say
 from exotraj.errors import ExotrajError
+from exotraj.jsonio import dumps_strict
 
 __all__ = ["run_schedule"]
 
 _say = partial(say, "design")
-
 
 
 def _error(message: str) -> int:
@@ -97,7 +96,7 @@ def run_schedule(args: argparse.Namespace) -> int:
     _write(out, schedule, summary)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps_strict(summary, indent=2))
     else:
         print(
             f"schedule {name}: {len(schedule.points)} designs on {schedule.joint_name} "
@@ -181,79 +180,11 @@ def _summary(name, schedule, coverage, problems, elapsed) -> dict:
 
 
 def _write(out: Path, schedule, summary: dict) -> None:
-    from exotraj.design.folder import summarize_design as design_summary
-    from exotraj.design.folder import write_controller as _write_controller
+    from exotraj.design.folder import write_schedule
     from exotraj.export.atomic import atomic_directory
+    from exotraj.export.design_report import schedule_report
 
     _say(f"writing {out}")
     with atomic_directory(out) as tmp:
-        for i, p in enumerate(schedule.points):
-            folder = tmp / f"posture_{i}"
-            folder.mkdir()
-            doc = design_summary(
-                p.system, p.result, p.dc_admittance_rad_per_nm, list(p.problems), p.design_time_s
-            )
-            _write_controller(folder, p.system, p.result, doc)
-            if schedule.inhibited:
-                s = schedule.inhibited[i]
-                stiff = design_summary(
-                    s.system,
-                    s.result,
-                    s.dc_admittance_rad_per_nm,
-                    list(s.problems),
-                    s.design_time_s,
-                ) | {
-                    "inhibited": {
-                        "stiffness_factor": float(s.stiffness_nm_rad[0] / p.stiffness_nm_rad[0]),
-                        "nominal_stiffness_nm_rad": p.stiffness_nm_rad.tolist(),
-                    }
-                }
-                _write_controller(folder, s.system, s.result, stiff, "controller_inhibited")
-        (tmp / "schedule.json").write_text(json.dumps(summary, indent=1))
-        (tmp / "report.md").write_text(_report(summary))
-
-
-def _row(n: dict) -> str:
-    held = ", ".join(
-        f"{np.degrees(a):.1f}..{np.degrees(b):.1f}" for a, b in n["stable_scheduling_ranges_rad"]
-    )
-    ok = "ok" if not n["verification_problems"] else "FAILS"
-    return (
-        f"| {n['folder']} | {np.degrees(n['posture_rad']).round(1).tolist()} | "
-        f"{n['hinf_norm']:.4f} | {n['design_time_s']:.2f} | {held or 'none'} | "
-        f"{n['stable_fraction_of_exercise']:.0%} | {ok} |"
-    )
-
-
-def _report(s: dict) -> str:
-    c = s["coverage"]
-    rows = "\n".join(_row(n) for n in s["nodes"])
-    floquet = ", ".join(
-        f"{x:g}x: {e:+.2f}" for x, e in zip(c["speedups"], c["floquet_exponent_per_s"], strict=True)
-    )
-    status = (
-        "passes"
-        if not s["verification_problems"]
-        else "FAILS: " + "; ".join(s["verification_problems"])
-    )
-    return f"""# exotraj design --schedule-exercise {s["exercise"]}
-
-Verification: {status}.
-
-Scheduling joint {s["scheduling_joint"]} (measured angle), piecewise-linear weights between
-the design postures, weight slope at most {s["max_weight_slope_per_rad"]:.3f} 1/rad.
-
-| design | posture [deg] | verified norm | design time [s] | {s["scheduling_joint"]} range held \
-alone [deg] | share of the exercise | verification |
-| --- | --- | --- | --- | --- | --- | --- |
-{rows}
-
-Coverage along the planned reference ({c["samples"]} frozen linearizations): union of the
-designs covers the exercise: {c["union_covers"]}; the blend that runs is stable at every
-posture: {c["blend_stable"]} (margin {c["blend_margin_rad_s"]:.3f} rad/s). Floquet exponent
-of the blended loop [1/s] with the exercise run faster by: {floquet}; stable up to
-{c["max_stable_speedup"]:g}x.
-
-Times: {s["designs_time_s"]:.2f} s for the designs (max {s["design_time_per_design_s"]["max"]:.2f}
-s per design), {s["schedule_time_s"]:.2f} s with the plan and the coverage.
-"""
+        write_schedule(tmp, schedule, summary)
+        (tmp / "report.md").write_text(schedule_report(summary))

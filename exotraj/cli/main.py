@@ -111,6 +111,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if controller.note is not None:
             print(controller.note, file=sys.stderr)
     out = args.out or Path("out") / protocol.name
+    if controller is not None:
+        controller.refuse_out_inside(out)
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)

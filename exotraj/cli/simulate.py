@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -42,6 +41,7 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol
 from exotraj.simulation.sagittal.references import REFERENCE_KINDS
@@ -161,7 +161,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
     if args.json:
-        print(json.dumps(summary))
+        print(dumps_strict(summary))
     else:
         kept = (
             "kept"
@@ -218,7 +218,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         plot_frontal(result, folder / "simulation.png")
     summary = report.to_json() | {"out": str(out)}
     if args.json:
-        print(json.dumps(summary, default=str))
+        print(dumps_strict(summary, default=str))
     else:
         kept = ("kept" if result.equilibrium_kept
                 else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")

@@ -55,9 +55,9 @@ def load_controller(path: str | Path | None) -> LoadedController | None:
     inhibited design if the folder has one (``load_designed_pair``)."""
     if path is None:
         return None
-    from exotraj.control.sagittal.designed import read_design
     from exotraj.control.sagittal.inhibited_pair import load_designed_pair
-    from exotraj.control.sagittal.scheduled import is_schedule_folder, load_scheduled_controller
+    from exotraj.control.sagittal.scheduled import load_scheduled_controller
+    from exotraj.design.folder import is_schedule_folder, read_design
 
     if is_schedule_folder(path):
         scheduled = load_scheduled_controller(path)
@@ -148,7 +148,7 @@ def load_frontal_design(path: str | Path | None, frontal: Sequence[str],
     exercises, a frontal one for the ``sagittal`` exercises, or with ``--ankle actuated``."""
     if path is None:
         return None
-    from exotraj.control.frontal.designed import design_plane, read_frontal_design
+    from exotraj.design.folder import design_plane, read_frontal_design
 
     plane = design_plane(path)
     if plane != "frontal":

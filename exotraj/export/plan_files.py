@@ -10,7 +10,6 @@ with gait2392's coordinate names (see ``MOT_COORDINATES``).
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ import numpy as np
 from exotraj._version import __version__
 from exotraj.export.opensim import write_opensim_table
 from exotraj.export.plan_controller import PlanController
+from exotraj.jsonio import dumps_strict
 from exotraj.reference.plan import Plan
 
 __all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan_files"]
@@ -175,4 +175,4 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
     if controller is not None:
         controller.copy_into(tmp)
         metadata["controller"] = controller.metadata
-    (tmp / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")
+    (tmp / "metadata.json").write_text(dumps_strict(metadata, indent=2) + "\n")

@@ -9,13 +9,13 @@ postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``inhibitor_on`` (
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from exotraj._version import __version__
+from exotraj.jsonio import dumps_strict
 from exotraj.simulation.frontal.simulator import FrontalResult
 from exotraj.simulation.sagittal.result import SimulationResult
 
@@ -98,7 +98,7 @@ def write_simulation_files(
             "result": result.summary(),
         }
     )
-    (tmp / "metadata.json").write_text(json.dumps(document, indent=2, default=_jsonable) + "\n")
+    (tmp / "metadata.json").write_text(dumps_strict(document, default=_jsonable, indent=2) + "\n")
 
 
 def _jsonable(value: object) -> object:
@@ -122,4 +122,4 @@ def write_frontal_simulation_files(result: FrontalResult, folder: Path,
     np.savez_compressed(tmp / "simulation.npz", **cols)
     meta = {"exotraj_version": __version__, "columns": names,
             "stance_codes": "0 double, 1 right, 2 left"} | metadata
-    (tmp / "metadata.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+    (tmp / "metadata.json").write_text(dumps_strict(meta, default=str, indent=2) + "\n")

@@ -16,7 +16,7 @@ PACKAGE_ROOT = Path(__file__).resolve().parents[2] / "exotraj"
 #: The stages top to bottom, as the data flows; the ground modules sit below them all.
 LAYERS = ("cli", "plots", "export", "checks", "simulation", "control", "design", "reference",
           "protocol", "model")
-GROUND = ("errors", "arrays", "units", "_version")
+GROUND = ("errors", "arrays", "jsonio", "units", "_version")
 
 
 @dataclass(frozen=True, slots=True)

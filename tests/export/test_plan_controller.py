@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from exotraj.cli import EXIT_INVALID, EXIT_OK, main
-from exotraj.control.sagittal.designed import read_design
+from exotraj.design.folder import read_design
 
 
 @pytest.fixture(scope="module")

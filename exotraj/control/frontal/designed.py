@@ -1,6 +1,6 @@
 """The frontal H-infinity design (Fig. 12, ``exotraj design --plane frontal``) in the closed loop.
 
-``frontal_design_files.read_frontal_design`` reads and validates the folder (controller.npz +
+``exotraj.design.folder.read_frontal_design`` reads and validates the folder (controller.npz +
 controller.json); ``simulation.frontal.designed.DesignedFrontal.attach`` puts it into a frontal run
 made with the passive
 stance ankle: ``DesignedFrontalController`` is the scheduled ``FrontalController`` with its
@@ -45,7 +45,7 @@ single-stance law replaced by the design. How the design's signals are read in t
   the existing inhibited LQR runs and the design's state is reset when it releases.
 - **Schedule.** A folder of ``exotraj design --plane frontal --schedule-exercise NAME``
   holds the design at the lift-off posture and one at the lifted hold (``hold/``,
-  ``frontal_design_files``; a folder without one runs its single design). They run
+  ``exotraj.design.folder``; a folder without one runs its single design). They run
   IN PARALLEL on the same inputs (each keeps its own state), their hip torques
   K_v,i (v_ref + u_i - v) blended by weights of the MEASURED free hip roll on the designs'
   nodes (``frontal_designed_loop.plateau_weights``: each design alone within 3 deg of its
@@ -81,13 +81,6 @@ import numpy as np
 
 from exotraj.control.frontal.clearance import FOLD_JOINTS, LegClearance
 from exotraj.control.frontal.controller import FrontalController
-from exotraj.control.frontal.design_files import (
-    SCHEDULE_JOINT,
-    FrontalDesign,
-    design_plane,
-    linear_dc_foot_admittance,
-    read_frontal_design,
-)
 from exotraj.control.frontal.designed_loop import (
     HIPS,
     ROLL_JOINTS,
@@ -95,15 +88,13 @@ from exotraj.control.frontal.designed_loop import (
     linear_closed_loop,
 )
 from exotraj.control.sagittal.designed import desired_admittance_filter
+from exotraj.design.folder import SCHEDULE_JOINT, FrontalDesign
 
 __all__ = [
     "DesignedFrontalController",
     "FrontalDesign",
     "HipPatient",
-    "design_plane",
     "linear_closed_loop",
-    "linear_dc_foot_admittance",
-    "read_frontal_design",
 ]
 
 #: After a touchdown the double-stance law's reference starts at the measured posture and

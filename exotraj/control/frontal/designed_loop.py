@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from exotraj.control.frontal.design_files import SCHEDULE_JOINT, FrontalDesign, schedule_of
 from exotraj.control.sagittal.scheduled import hat_weights
+from exotraj.design.folder import SCHEDULE_JOINT, FrontalDesign
 
 __all__ = [
     "HIPS",
@@ -21,6 +21,7 @@ __all__ = [
     "blend_weights",
     "linear_closed_loop",
     "plateau_weights",
+    "schedule_of",
 ]
 
 #: Indices of the design's joints in the frontal model (stance ankle roll, stance hip roll,
@@ -31,6 +32,13 @@ HIPS = (1, 2)
 #: the 0.8 deg a 2 N m patient torque moves the free hip at the hold, well inside the 0.4 rad
 #: swing of a 10 N m bell (which still blends the designs).
 NODE_PLATEAU_RAD = 0.05
+
+
+def schedule_of(design: FrontalDesign) -> tuple[tuple[FrontalDesign, ...], list[float]]:
+    """(designs, nodes): ``design`` and its scheduled ones, sorted by their nodes (the free hip
+    roll of their postures [rad], strictly increasing)."""
+    designs = sorted((design, *design.scheduled), key=lambda d: d.schedule_angle_rad)
+    return tuple(designs), [d.schedule_angle_rad for d in designs]
 
 
 def plateau_weights(nodes: list[float], angle: float) -> list[float]:

@@ -2,7 +2,7 @@
 
 ``exotraj design`` writes ``controller_inhibited.npz`` / ``.json`` beside ``controller.*``: the
 same patient, posture and form with a stiffer admittance (k_o x the factor in its json
-``inhibited.stiffness_factor``). ``load_designed_pair`` reads both (``read_design``,
+``inhibited.stiffness_factor``). ``load_designed_pair`` reads both (``design.folder.read_design``,
 ``read_inhibited_design``) and returns them as two ``DiscreteController`` variants of ONE
 parallel controller (``parallel_pair``) for ``ControllerRunner(nominal, inhibited)``: the
 inhibitor's smooth level s then blends the two designs' outputs while both run on the same
@@ -11,60 +11,22 @@ inputs, so no state has to be transferred when s moves (bumpless).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from exotraj.control.sagittal.designed import (
-    INHIBITED_FILES,
+from exotraj.control.sagittal.designed import adapt_design
+from exotraj.control.sagittal.primary import DiscreteController
+from exotraj.design.folder import (
     SAGITTAL_JOINT_NAMES,
     SAMPLE_TIME_S,
-    ControllerFileError,
-    DesignedController,
-    adapt_design,
+    has_inhibited_design,
     read_design,
+    read_inhibited_design,
 )
-from exotraj.control.sagittal.primary import DiscreteController
 from exotraj.errors import DesignError
 
-__all__ = ["has_inhibited_design", "load_designed_pair", "parallel_pair", "read_inhibited_design"]
-
-
-def has_inhibited_design(path: Path | str) -> bool:
-    """Whether the design folder of ``path`` (folder or a file in it) holds an inhibited
-    design (``INHIBITED_FILES``)."""
-    path = Path(path)
-    folder = path if path.is_dir() else path.parent
-    return any((folder / name).exists() for name in INHIBITED_FILES)
-
-
-def read_inhibited_design(path: Path | str, nominal: DesignedController) -> DesignedController:
-    """The inhibited design beside ``nominal`` in ``path``, checked to fit it: flagged
-    ``inhibited`` in its json, the same joints, sample time and linearization posture, and a
-    stiffer k_o at every joint."""
-    stiff = read_design(path, nominal.joint_names, nominal.sample_time_s, "controller_inhibited")
-    json_path = Path(stiff.source) / INHIBITED_FILES[1]
-    flag = json.loads(json_path.read_text()).get("inhibited")
-    if not isinstance(flag, dict) or "stiffness_factor" not in flag:
-        raise ControllerFileError(
-            json_path, "inhibited", flag, "{'stiffness_factor': ...} (written by exotraj design)"
-        )
-    if not np.allclose(stiff.posture_rad, nominal.posture_rad, atol=1e-9):
-        raise ControllerFileError(
-            json_path,
-            "plant_posture_rad",
-            stiff.posture_rad.tolist(),
-            f"the nominal design's {nominal.posture_rad.tolist()}",
-        )
-    if np.any(stiff.stiffness_nm_rad <= nominal.stiffness_nm_rad):
-        raise ControllerFileError(
-            json_path,
-            "requirements.stiffness_nm_rad",
-            stiff.stiffness_nm_rad.tolist(),
-            f"stiffer than the nominal design's {nominal.stiffness_nm_rad.tolist()} at every joint",
-        )
-    return stiff
+__all__ = ["load_designed_pair", "parallel_pair"]
 
 
 def parallel_pair(

@@ -26,35 +26,27 @@ fast switching shows in the run's record instead of being hidden (tests/control/
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from exotraj.control.sagittal.designed import (
+from exotraj.control.sagittal.designed import adapt_design
+from exotraj.control.sagittal.primary import DiscreteController
+from exotraj.design.folder import (
     SAGITTAL_JOINT_NAMES,
     SAMPLE_TIME_S,
-    ControllerFileError,
     DesignedController,
-    adapt_design,
-    read_design,
+    read_schedule,
 )
-from exotraj.control.sagittal.inhibited_pair import has_inhibited_design, read_inhibited_design
-from exotraj.control.sagittal.primary import DiscreteController
 from exotraj.errors import DesignError
 
 __all__ = [
-    "SCHEDULE_FILE",
     "ScheduledController",
     "ScheduledRunner",
     "hat_weights",
-    "is_schedule_folder",
     "load_scheduled_controller",
 ]
-
-#: The file that makes a design folder a posture schedule.
-SCHEDULE_FILE = "schedule.json"
 
 
 def hat_weights(nodes: list[float], angle: float) -> list[float]:
@@ -235,68 +227,20 @@ class ScheduledRunner:
         return self.outputs
 
 
-def is_schedule_folder(path: Path | str) -> bool:
-    """Whether ``path`` is a folder ``exotraj design --schedule-exercise`` wrote."""
-    return (Path(path) / SCHEDULE_FILE).is_file()
-
-
 def load_scheduled_controller(
     path: Path | str,
     joint_names: tuple[str, ...] = SAGITTAL_JOINT_NAMES,
     dt_s: float = SAMPLE_TIME_S,
 ) -> ScheduledController:
-    """The posture schedule in the folder ``path`` (``SCHEDULE_FILE`` and one design folder
-    per node), validated for a model with ``joint_names`` at ``dt_s`` [s]."""
-    folder = Path(path)
-    doc_path = folder / SCHEDULE_FILE
-    try:
-        doc = json.loads(doc_path.read_text())
-    except (OSError, ValueError) as err:
-        raise ControllerFileError(doc_path, "file", "unreadable", "a JSON object") from err
-    nodes = doc.get("nodes") if isinstance(doc, dict) else None
-    if not isinstance(nodes, list) or len(nodes) < 2:
-        shown = f"{len(nodes)} node(s)" if isinstance(nodes, list) else nodes
-        raise ControllerFileError(doc_path, "nodes", shown, "a list of 2 or more design nodes")
-    joint = doc.get("scheduling_joint")
-    if joint not in joint_names:
-        raise ControllerFileError(
-            doc_path, "scheduling_joint", joint, f"one of the model's joints {list(joint_names)}"
-        )
-    j = joint_names.index(joint)
-    designs, inhibited, angles = [], [], []
-    for i, node in enumerate(nodes):
-        sub = node.get("folder") if isinstance(node, dict) else None
-        if not isinstance(sub, str) or Path(sub).name != sub:
-            raise ControllerFileError(
-                doc_path,
-                f"nodes[{i}].folder",
-                sub,
-                "the name of a design folder beside schedule.json",
-            )
-        design = read_design(folder / sub, joint_names, dt_s)
-        designs.append(design)
-        angles.append(float(design.posture_rad[j]))
-        if has_inhibited_design(folder / sub):
-            inhibited.append(read_inhibited_design(folder / sub, design))
-    if inhibited and len(inhibited) != len(designs):
-        raise ControllerFileError(
-            doc_path,
-            "nodes",
-            f"{len(inhibited)} inhibited designs",
-            f"one per node ({len(designs)}) or none",
-        )
-    if np.any(np.diff(angles) <= 0):
-        raise ControllerFileError(
-            doc_path,
-            f"nodes (the {joint} angle of each design)",
-            angles,
-            "strictly increasing angles [rad]",
-        )
+    """The posture schedule in the folder ``path`` (``design.folder.read_schedule``: the
+    schedule file and one design folder per node), validated for a model with ``joint_names``
+    at ``dt_s`` [s], every design adapted (``adapt_design``)."""
+    schedule = read_schedule(path, joint_names, dt_s)
     return ScheduledController(
-        tuple(adapt_design(d) for d in designs),
-        tuple(adapt_design(d) for d in inhibited),
-        np.array(angles),
-        j,
-        tuple(designs),
-        str(folder),
+        tuple(adapt_design(d) for d in schedule.designs),
+        tuple(adapt_design(d) for d in schedule.inhibited),
+        schedule.node_rad,
+        schedule.joint_index,
+        schedule.designs,
+        schedule.source,
     )

@@ -10,6 +10,10 @@ For a controller u = K y on a frontal extended system (``frontal_system``), in p
 - ``input_sensitivities``: S and T broken at the hips' velocity commands u (2 x 2, Fig. 10-11):
   the plant has two inputs and three measured angles, so the square loop is at the input,
   L = -K_fb P with P: u -> (theta, theta'), S = (I + L)^-1, T = I - S.
+- ``linear_dc_foot_admittance``: the independent DC check of a design as read back
+  (``design.folder.FrontalDesign``): the linear closed loop of the design's plant (M, D, K,
+  velocity loop, motor lag, muscle lag) and its continuous controller, C_o -> free-foot y, z
+  at s = 0 (plant statics, not the design's extended system).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ __all__ = [
     "frontal_parts",
     "hip_admittance_response",
     "input_sensitivities",
+    "linear_dc_foot_admittance",
     "spread_frontal_systems",
 ]
 
@@ -140,3 +145,23 @@ def input_sensitivities(
     eye = np.eye(system.n_u)
     sens = np.array([np.linalg.inv(eye - k[i] @ p[i]) for i in range(len(omega))])
     return sens, eye[None] - sens
+
+
+def linear_dc_foot_admittance(design) -> np.ndarray:
+    """C_o -> free-foot (y, z) at DC [m/(N m)] of the linear closed loop of the read-back
+    ``design`` (a ``FrontalDesign``; module docstring).
+
+    Plant states (theta, theta', tau_m, c_p), controller states x_k; at DC the muscle's c_p =
+    C_o, the EMG y_o = C_o, the velocities are zero and tau_m = K_v u, so the static balance
+    K theta = S (K_v u + C_o), u = C_c (-A_c)^-1 B_c y + D_c y with y = [C_o, theta, 0]: a
+    linear system in theta for each unit C_o."""
+    p = design.plant
+    sel = p.selection
+    k_v = np.diag(design.velocity_gain_nms_rad)
+    a_c, b_c, c_c, d_c = design.A, design.B, design.C, design.D
+    dc_ctrl = d_c - c_c @ np.linalg.solve(a_c, b_c)  # (2, 8)
+    g_emg, g_theta = dc_ctrl[:, :2], dc_ctrl[:, 2:5]
+    # K theta = S K_v (g_theta theta + g_emg C_o) + S C_o
+    lhs = p.gravity_stiffness - sel @ k_v @ g_theta
+    theta = np.linalg.solve(lhs, sel @ (k_v @ g_emg + np.eye(2)))
+    return p.foot_jacobian_m_rad @ theta

@@ -15,7 +15,7 @@ import numpy as np
 from exotraj.control.frontal.controller import FrontalController
 from exotraj.control.frontal.designed import DesignedFrontalController, FrontalDesign, HipPatient
 from exotraj.control.frontal.designed_loop import ROLL_JOINTS
-from exotraj.control.sagittal.designed import ControllerFileError
+from exotraj.design.folder import ControllerFileError
 from exotraj.simulation.frontal.noise import EMG_NOISE_NM, emg_noise
 from exotraj.simulation.frontal.simulator import FrontalInputs
 

@@ -18,13 +18,10 @@ import scipy.signal
 from exotraj.cli import main
 from exotraj.control.frontal.clearance import CLEARANCE_M, LegClearance
 from exotraj.control.frontal.controller import floor_lift_m
-from exotraj.control.frontal.designed import (
-    linear_closed_loop,
-    linear_dc_foot_admittance,
-    read_frontal_design,
-)
+from exotraj.control.frontal.designed import linear_closed_loop
 from exotraj.control.frontal.designed_loop import blend_weights
-from exotraj.control.sagittal.designed import ControllerFileError
+from exotraj.design.folder import ControllerFileError, read_frontal_design
+from exotraj.design.frontal.responses import linear_dc_foot_admittance
 from exotraj.model import Patient
 from exotraj.model.frontal.dynamics import build_frontal_dynamics
 from exotraj.protocol import load_exercise

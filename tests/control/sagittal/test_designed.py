@@ -39,12 +39,11 @@ import scipy.signal
 
 from exotraj.cli import main
 from exotraj.control.sagittal.designed import (
-    ControllerFileError,
     adapt_design,
     desired_admittance_filter,
     load_designed_controller,
-    read_design,
 )
+from exotraj.design.folder import ControllerFileError, read_design
 from exotraj.errors import DesignError
 from exotraj.model import Exoskeleton, linearize
 from exotraj.protocol import find_exercise, load_protocol
@@ -366,7 +365,7 @@ ANKLE_PUSH_NM, ANKLE_PUSH_START_S, ANKLE_PUSH_S = -20.0, 2.0, 1.0
 
 
 def test_design_writes_the_inhibited_design_beside_the_nominal(standing) -> None:
-    from exotraj.control.sagittal.inhibited_pair import read_inhibited_design
+    from exotraj.design.folder import read_inhibited_design
 
     nominal = read_design(standing)
     stiff = read_inhibited_design(standing, nominal)
@@ -389,7 +388,8 @@ def test_parallel_pair_blends_the_outputs_of_both_designs(standing) -> None:
     """ControllerRunner on the pair at level s gives (1 - s) y_0 + s y_1 of the two designs,
     each stepped alone on the same inputs: both states run whatever s is."""
     from exotraj.control import ControllerRunner
-    from exotraj.control.sagittal.inhibited_pair import load_designed_pair, read_inhibited_design
+    from exotraj.control.sagittal.inhibited_pair import load_designed_pair
+    from exotraj.design.folder import read_inhibited_design
 
     nominal, inhibited = load_designed_pair(standing)
     alone = (

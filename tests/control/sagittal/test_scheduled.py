@@ -23,15 +23,13 @@ import numpy as np
 import pytest
 
 from exotraj.cli import main
-from exotraj.control.sagittal.designed import ControllerFileError
 from exotraj.control.sagittal.scheduled import (
-    SCHEDULE_FILE,
     ScheduledController,
     ScheduledRunner,
     hat_weights,
-    is_schedule_folder,
     load_scheduled_controller,
 )
+from exotraj.design.folder import SCHEDULE_FILE, ControllerFileError, is_schedule_folder
 from exotraj.errors import DesignError
 
 #: The sagittal support region [m] ([0096]-[0099]).
