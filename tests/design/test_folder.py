@@ -313,17 +313,22 @@ def _tree(folder: Path) -> dict[str, str]:
             for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
-def test_plan_copies_exactly_the_files_of_the_design(design, tmp_path, capsys) -> None:
-    out = tmp_path / "plan"
+@pytest.fixture(scope="module")
+def plan(design, tmp_path_factory) -> Path:
+    """``exotraj plan --controller DIR/controller.npz``: the design named by one of its files."""
+    out = tmp_path_factory.mktemp("plan") / "quiet_standing"
     argv = ["plan", "--exercise", "quiet_standing", "--controller",
-            str(design / "controller.npz"), "--out", str(out), "--json"]
+            str(design / "controller.npz"), "--out", str(out)]
     assert main(argv) == EXIT_OK
-    capsys.readouterr()
-    copied = _tree(out / "controller")
+    return out
+
+
+def test_plan_copies_exactly_the_files_of_the_design(design, plan) -> None:
+    copied = _tree(plan / "controller")
     assert sorted(copied) == ["controller.json", "controller.npz"]
     original = _tree(design)
     assert all(copied[name] == original[name] for name in copied)
-    meta = loads_strict((out / "metadata.json").read_text())
+    meta = loads_strict((plan / "metadata.json").read_text())
     assert meta["controller"]["files"] == ["controller.npz", "controller.json"]
     assert meta["controller"]["source"] == str(design)
 
@@ -343,7 +348,7 @@ def test_plan_out_inside_the_design_folder_is_refused_before_planning(design, ca
 # --- strict JSON ----------------------------------------------------------------------------
 
 
-def test_every_json_written_isloads_strict(design, tmp_path, capsys) -> None:
+def test_every_json_written_is_strict(design, plan, tmp_path, capsys) -> None:
     """A design (a non-finite norm is written as null), a plan with its controller and a
     simulation's metadata: each parses with NaN/Infinity refused."""
     p = _sagittal_point(0, [0.0, 0.0, 0.0])
@@ -353,9 +358,6 @@ def test_every_json_written_isloads_strict(design, tmp_path, capsys) -> None:
     parsed = loads_strict(doc.read_text())
     assert parsed["hinf_norm_discrete"] is None and parsed["design_time_s"] is None
     loads_strict((design / "controller.json").read_text())
-    plan = tmp_path / "plan"
-    assert main(["plan", "--exercise", "quiet_standing", "--controller", str(design),
-                 "--out", str(plan)]) == EXIT_OK
     loads_strict((plan / "metadata.json").read_text())
     run = tmp_path / "run"
     main(["simulate", "--exercise", "quiet_standing", "--controller", str(plan / "controller"),
