@@ -118,115 +118,57 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _error(message: str) -> int:
+    print(f"exotraj design: error: {message}", file=sys.stderr)
+    return EXIT_INVALID
+
+
+def _check_sagittal_args(args: argparse.Namespace) -> str | None:
+    """The message of an invalid sagittal option, or None."""
+    factor = args.inhibited_stiffness_factor
+    if not args.no_inhibited_design and not (np.isfinite(factor) and factor > 1):
+        return (
+            f"--inhibited-stiffness-factor {factor:g}: expected a factor > 1 (the inhibited "
+            "admittance is stiffer), or --no-inhibited-design"
+        )
+    if not 2 <= args.order <= 12 or args.order % 2:
+        return (
+            f"--order {args.order}: expected an even order 2..12 (2x2 blocks; at most 12 "
+            "states run at 1 kHz)"
+        )
+    return None
+
+
 def run_design(args: argparse.Namespace) -> int:
     """The ``design`` command; see the module docstring for the exit codes."""
     if args.plane == "frontal":
         if args.no_nlp:
-            print(
-                "exotraj design: error: --no-nlp with --plane frontal: the frontal design "
-                "always runs the NLP; drop --no-nlp",
-                file=sys.stderr,
+            return _error(
+                "--no-nlp with --plane frontal: the frontal design always runs the NLP; drop "
+                "--no-nlp"
             )
-            return EXIT_INVALID
         from exotraj.cli.design_frontal import run_frontal_design
 
         return run_frontal_design(args)
-    n = 3
-    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", n)
-    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", n)
-    factor = args.inhibited_stiffness_factor
-    if not args.no_inhibited_design and not (np.isfinite(factor) and factor > 1):
-        print(
-            f"exotraj design: error: --inhibited-stiffness-factor {factor:g}: expected a "
-            "factor > 1 (the inhibited admittance is stiffer), or --no-inhibited-design",
-            file=sys.stderr,
-        )
-        return EXIT_INVALID
-    if not 2 <= args.order <= 12 or args.order % 2:
-        print(
-            f"exotraj design: error: --order {args.order}: expected an even order 2..12 "
-            "(2x2 blocks; at most 12 states run at 1 kHz)",
-            file=sys.stderr,
-        )
-        return EXIT_INVALID
+    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 3)
+    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 3)
+    problem = _check_sagittal_args(args)
+    if problem is not None:
+        return _error(problem)
     if args.schedule_exercise is not None:
         from exotraj.cli.design_schedule import run_schedule
 
         return run_schedule(args)
-    from exotraj.design.pipeline import (
-        build_system,
-        check_design,
-        design_controller,
-        prepare_sagittal,
-    )
-    from exotraj.design.sagittal.responses import dc_admittance
-    from exotraj.export.atomic import atomic_directory
-    from exotraj.export.design_report import design_report, inhibited_report
-    from exotraj.plots.sagittal.design import plot_design
-
     t0 = time.perf_counter()
     try:
-        _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
-        posture = None if args.posture_deg is None else np.radians(args.posture_deg)
-        problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
-        system = build_system(problem, args.form)
-        with_nlp = not args.no_nlp
-        result, tried = design_controller(system, args.order, None, _say, with_nlp)
-        stiff = None
-        if not args.no_inhibited_design:
-            _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
-            t_stiff = time.perf_counter()
-            s_problem = prepare_sagittal(
-                args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
-            )
-            s_system = build_system(s_problem, args.form)
-            s_result, _ = design_controller(s_system, args.order, None, _say, with_nlp)
-            stiff = (s_system, s_result, time.perf_counter() - t_stiff)
+        nominal, stiff = _design_pair(args, k, b)
     except ExotrajError as err:
-        print(f"exotraj design: error: {err}", file=sys.stderr)
-        return EXIT_INVALID
-    controller = (result.A, result.B, result.C, result.D)
-    dc = dc_admittance(system, controller)
-    problems = check_design(result)
-    summary = summarize_design(system, result, dc, problems, time.perf_counter() - t0)
-    stiff_summary = None
-    if stiff is not None:
-        s_system, s_result, s_time = stiff
-        s_dc = dc_admittance(s_system, (s_result.A, s_result.B, s_result.C, s_result.D))
-        s_problems = check_design(s_result)
-        stiff_summary = summarize_design(s_system, s_result, s_dc, s_problems, s_time) | {
-            "inhibited": {
-                "stiffness_factor": factor,
-                "viscosity_factor": float(np.sqrt(factor)),
-                "nominal_stiffness_nm_rad": k.tolist(),
-                "nominal_viscosity_nms_rad": b.tolist(),
-            }
-        }
-        summary["inhibited_design"] = {
-            key: stiff_summary[key]
-            for key in (
-                "hinf_norm",
-                "hinf_norm_discrete",
-                "reference_gamma",
-                "dc_admittance_rad_per_nm",
-                "desired_dc_admittance_rad_per_nm",
-                "stable_over_inertia_spread",
-                "design_time_s",
-                "verification_problems",
-            )
-        } | {"stiffness_factor": factor, "files": list(INHIBITED_FILES)}
-        problems = problems + [f"inhibited design: {line}" for line in s_problems]
+        return _error(str(err))
+    summary, stiff_summary, problems = _summaries(args, k, b, nominal, stiff, t0)
     out = args.out or Path("out") / f"design_{args.form}"
-    _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
-        write_controller(tmp, system, result, summary)
-        plot_design(system, controller, tmp)
-        report = design_report(system, result, dc, problems, tried, summary)
-        if stiff is not None and stiff_summary is not None:
-            write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
-            report += inhibited_report(stiff_summary)
-        (tmp / "report.md").write_text(report)
+    _write_design_folder(out, nominal, stiff, summary, stiff_summary, problems)
     summary["total_time_s"] = time.perf_counter() - t0
+    result = nominal[1]
     if args.json:
         print(dumps_strict(summary, indent=2))
     else:
@@ -239,3 +181,92 @@ def run_design(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"exotraj design: verification failed: {line}", file=sys.stderr)
     return EXIT_FAILED if problems else EXIT_OK
+
+
+def _design_pair(args: argparse.Namespace, k: np.ndarray, b: np.ndarray) -> tuple:
+    """((system, result, tried), stiff): the nominal design and the inhibited one of [0117]
+    ((system, result, design time [s]), or None with --no-inhibited-design)."""
+    from exotraj.design.pipeline import build_system, design_controller, prepare_sagittal
+
+    _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
+    posture = None if args.posture_deg is None else np.radians(args.posture_deg)
+    problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
+    system = build_system(problem, args.form)
+    with_nlp = not args.no_nlp
+    result, tried = design_controller(system, args.order, None, _say, with_nlp)
+    if args.no_inhibited_design:
+        return (system, result, tried), None
+    factor = args.inhibited_stiffness_factor
+    _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
+    t_stiff = time.perf_counter()
+    s_problem = prepare_sagittal(
+        args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
+    )
+    s_system = build_system(s_problem, args.form)
+    s_result, _ = design_controller(s_system, args.order, None, _say, with_nlp)
+    return (system, result, tried), (s_system, s_result, time.perf_counter() - t_stiff)
+
+
+def _verified(system, result) -> tuple[np.ndarray, list[str]]:
+    """(achieved DC admittance [rad/(N m)], verification problems) of a design."""
+    from exotraj.design.pipeline import check_design
+    from exotraj.design.sagittal.responses import dc_admittance
+
+    return dc_admittance(system, (result.A, result.B, result.C, result.D)), check_design(result)
+
+
+#: The inhibited design's keys repeated in the nominal summary's ``inhibited_design``.
+_INHIBITED_KEYS = (
+    "hinf_norm",
+    "hinf_norm_discrete",
+    "reference_gamma",
+    "dc_admittance_rad_per_nm",
+    "desired_dc_admittance_rad_per_nm",
+    "stable_over_inertia_spread",
+    "design_time_s",
+    "verification_problems",
+)
+
+
+def _summaries(args, k, b, nominal, stiff, t0: float) -> tuple[dict, dict | None, list[str]]:
+    """(summary, inhibited summary or None, every verification problem) of the pair."""
+    system, result, _ = nominal
+    dc, problems = _verified(system, result)
+    summary = summarize_design(system, result, dc, problems, time.perf_counter() - t0)
+    if stiff is None:
+        return summary, None, problems
+    factor = args.inhibited_stiffness_factor
+    s_system, s_result, s_time = stiff
+    s_dc, s_problems = _verified(s_system, s_result)
+    stiff_summary = summarize_design(s_system, s_result, s_dc, s_problems, s_time) | {
+        "inhibited": {
+            "stiffness_factor": factor,
+            "viscosity_factor": float(np.sqrt(factor)),
+            "nominal_stiffness_nm_rad": k.tolist(),
+            "nominal_viscosity_nms_rad": b.tolist(),
+        }
+    }
+    summary["inhibited_design"] = {key: stiff_summary[key] for key in _INHIBITED_KEYS} | {
+        "stiffness_factor": factor,
+        "files": list(INHIBITED_FILES),
+    }
+    return summary, stiff_summary, problems + [f"inhibited design: {x}" for x in s_problems]
+
+
+def _write_design_folder(out: Path, nominal, stiff, summary, stiff_summary, problems) -> None:
+    """The design's files, figures and report.md, atomically in ``out``."""
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.export.design_report import design_report, inhibited_report
+    from exotraj.plots.sagittal.design import plot_design
+
+    system, result, tried = nominal
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        write_controller(tmp, system, result, summary)
+        plot_design(system, (result.A, result.B, result.C, result.D), tmp)
+        dc = np.array(summary["dc_admittance_rad_per_nm"])
+        report = design_report(system, result, dc, problems, tried, summary)
+        if stiff is not None and stiff_summary is not None:
+            write_controller(tmp, stiff[0], stiff[1], stiff_summary, "controller_inhibited")
+            report += inhibited_report(stiff_summary)
+        (tmp / "report.md").write_text(report)

@@ -79,10 +79,6 @@ def run_frontal_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    from exotraj.export.atomic import atomic_directory
-    from exotraj.export.design_report import frontal_design_report
-    from exotraj.plots.frontal.design import plot_frontal_design
-
     t0 = time.perf_counter()
     try:
         _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
@@ -104,15 +100,7 @@ def run_frontal_design(args: argparse.Namespace) -> int:
         summary["schedule_posture_deg"] = [d[-1]["posture_deg"] for d in designs[1:]]
     summary["design_time_s"] = time.perf_counter() - t0
     out = args.out or Path("out") / "design_frontal"
-    _say(f"writing {out}")
-    with atomic_directory(out) as tmp:
-        for i, (problem, system, result, tried, doc) in enumerate(designs):
-            folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
-            folder.mkdir(exist_ok=True)
-            write_controller(folder, system, result, summary if i == 0 else doc)
-            if i == 0:
-                plot_frontal_design(system, (result.A, result.B, result.C, result.D), folder)
-            (folder / "report.md").write_text(frontal_design_report(problem, result, tried, doc))
+    _write_frontal_folder(out, designs, summary)
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
         print(dumps_strict(summary, indent=2))
@@ -129,6 +117,24 @@ def run_frontal_design(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"exotraj design: verification failed: {line}", file=sys.stderr)
     return EXIT_FAILED if problems else EXIT_OK
+
+
+def _write_frontal_folder(out: Path, designs: list[tuple], summary: dict) -> None:
+    """Each design's files and report.md (the first in ``out``, the scheduled ones in
+    ``SCHEDULE_FOLDERS``), the first's figures, atomically in ``out``."""
+    from exotraj.export.atomic import atomic_directory
+    from exotraj.export.design_report import frontal_design_report
+    from exotraj.plots.frontal.design import plot_frontal_design
+
+    _say(f"writing {out}")
+    with atomic_directory(out) as tmp:
+        for i, (problem, system, result, tried, doc) in enumerate(designs):
+            folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
+            folder.mkdir(exist_ok=True)
+            write_controller(folder, system, result, summary if i == 0 else doc)
+            if i == 0:
+                plot_frontal_design(system, (result.A, result.B, result.C, result.D), folder)
+            (folder / "report.md").write_text(frontal_design_report(problem, result, tried, doc))
 
 
 def _plane_of(name: str) -> str | None:
