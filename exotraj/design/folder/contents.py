@@ -18,7 +18,7 @@ from exotraj.design.folder.files import (
     read_design_files,
     read_json,
 )
-from exotraj.design.folder.schedule import _node_folders, is_schedule_folder
+from exotraj.design.folder.schedule import node_folders, is_schedule_folder
 
 __all__ = ["design_files"]
 
@@ -34,7 +34,7 @@ def design_files(path: Path | str) -> tuple[Path, tuple[str, ...]]:
     it (module docstring). Missing or unreadable files raise ``ControllerFileError``."""
     folder = design_folder(path)
     if is_schedule_folder(path):
-        subs = _node_folders(read_json(folder / SCHEDULE_FILE), folder / SCHEDULE_FILE)
+        subs = node_folders(read_json(folder / SCHEDULE_FILE), folder / SCHEDULE_FILE)
         files = [SCHEDULE_FILE]
     else:
         subs = [s for s in read_design_files(folder).doc.get("schedule", []) if isinstance(s, str)]

@@ -29,7 +29,7 @@ from exotraj.design.folder.sagittal import (
     read_inhibited_design,
 )
 
-__all__ = ["PostureSchedule", "is_schedule_folder", "read_schedule"]
+__all__ = ["PostureSchedule", "is_schedule_folder", "node_folders", "read_schedule"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,7 +58,9 @@ def is_schedule_folder(path: Path | str) -> bool:
     return (path / SCHEDULE_FILE).is_file() or (path.name == SCHEDULE_FILE and path.is_file())
 
 
-def _node_folders(doc: dict, doc_path: Path) -> list[str]:
+def node_folders(doc: dict, doc_path: Path) -> list[str]:
+    """The node folders' names in the schedule file ``doc`` (read from ``doc_path``): two or
+    more, each a plain name beside the schedule file."""
     nodes = doc.get("nodes")
     if not isinstance(nodes, list) or len(nodes) < 2:
         shown = f"{len(nodes)} node(s)" if isinstance(nodes, list) else nodes
@@ -87,7 +89,7 @@ def read_schedule(
     folder = design_folder(path)
     doc_path = folder / SCHEDULE_FILE
     doc = read_json(doc_path)
-    folders = _node_folders(doc, doc_path)
+    folders = node_folders(doc, doc_path)
     joint = doc.get("scheduling_joint")
     if joint not in joint_names:
         raise ControllerFileError(
