@@ -18,7 +18,7 @@ from exotraj.design.folder.files import (
     read_design_files,
     read_json,
 )
-from exotraj.design.folder.schedule import node_folders, is_schedule_folder
+from exotraj.design.folder.schedule import is_schedule_folder, node_folders
 
 __all__ = ["design_files"]
 
