@@ -28,7 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
-from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
+from exotraj.cli.common import (
+    EXIT_FAILED,
+    EXIT_INVALID,
+    EXIT_OK,
+    ExotrajUsageError,
+    per_joint,
+    say,
+)
 from exotraj.design.folder import INHIBITED_FILES, summarize_design, write_controller
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
@@ -150,8 +157,11 @@ def run_design(args: argparse.Namespace) -> int:
         from exotraj.cli.design_frontal import run_frontal_design
 
         return run_frontal_design(args)
-    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 3)
-    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 3)
+    try:  # called by main (which maps the usage error to exit 2) or by itself
+        k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 3)
+        b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 3)
+    except ExotrajUsageError as err:
+        return _error(str(err))
     problem = _check_sagittal_args(args)
     if problem is not None:
         return _error(problem)

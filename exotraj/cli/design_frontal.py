@@ -34,7 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, per_joint, say
+from exotraj.cli.common import (
+    EXIT_FAILED,
+    EXIT_INVALID,
+    EXIT_OK,
+    ExotrajUsageError,
+    per_joint,
+    say,
+)
 from exotraj.design.folder import SCHEDULE_FOLDERS, result_summary, write_controller
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
@@ -70,8 +77,12 @@ def run_frontal_design(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INVALID
-    k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 2)
-    b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 2)
+    try:  # called by main (which maps the usage error to exit 2) or by itself
+        k = per_joint(args.stiffness_nm_rad, "--stiffness-nm-rad", 2)
+        b = per_joint(args.viscosity_nms_rad, "--viscosity-nms-rad", 2)
+    except ExotrajUsageError as err:
+        print(f"exotraj design: error: {err}", file=sys.stderr)
+        return EXIT_INVALID
     if not 2 <= args.order <= 12 or args.order % 2:
         print(
             f"exotraj design: error: --order {args.order}: expected an even order 2..12 "
