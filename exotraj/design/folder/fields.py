@@ -138,6 +138,8 @@ def _text(field: Field, value: Any, where, dims: dict[str, int]) -> Any:
     if not field.shape:
         return value
     got = [v.item() if isinstance(v, np.generic) else v for v in np.atleast_1d(value)]
+    if not all(isinstance(v, (str, int)) and not isinstance(v, bool) for v in got):
+        raise ControllerFileError(where, field.key, value, "a list of names (or indices)")
     got = [str(v) if isinstance(v, str) else v for v in got]
     _expected_shape(field, (len(got),), dims)
     return got
