@@ -250,8 +250,6 @@ BAD_FILES = {
 @pytest.mark.parametrize("how", list(BAD_FILES))
 @pytest.mark.parametrize("plane", ["sagittal", "frontal"])
 def test_bad_files_name_the_file_and_the_key(tmp_path, plane, how) -> None:
-    if plane == "frontal" and how == "wrong shape":
-        pytest.skip("the same table row as sagittal (plant_gravity_stiffness)")
     folder = tmp_path / plane
     if plane == "sagittal":
         _write_sagittal(folder)
