@@ -128,14 +128,15 @@ def write_controller(
     plant = system.plant
     mats, plant_mats = controller_arrays(plant, result)
     npz, doc_path = Path(folder) / f"{stem}.npz", Path(folder) / f"{stem}.json"
-    np.savez(
-        npz,
-        sample_time_s=result.sample_time_s,
+    arrays = {
+        "sample_time_s": np.asarray(result.sample_time_s),
         **mats,
         **plant_mats,
-        input_names=np.array(names["input_names"]),
-        output_names=np.array(names["output_names"]),
-    )
+        "input_names": np.array(names["input_names"]),
+        "output_names": np.array(names["output_names"]),
+    }
+    # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
+    np.savez(npz, **arrays)  # type: ignore[arg-type]
     doc = {
         "units": _UNITS["frontal" if isinstance(plant, FrontalPlant) else "sagittal"],
         "sample_time_s": result.sample_time_s,
