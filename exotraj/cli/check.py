@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from typing import Any
@@ -53,6 +52,7 @@ from exotraj.cli.options import (
     resolve_scenario,
 )
 from exotraj.errors import ExotrajError, InfeasiblePlan
+from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton
 from exotraj.protocol import Protocol, find_exercise, list_exercises, load_protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, scenario_applies
@@ -159,7 +159,7 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
                   file=sys.stderr, flush=True)
     if args.json:
         passed = all(o.passed for o in outcomes)
-        print(json.dumps({"passed": passed, "results": [o.to_json() for o in outcomes]}))
+        print(dumps_strict({"passed": passed, "results": [o.to_json() for o in outcomes]}))
     elif outcomes:
         print(format_table(outcomes))
     if any(isinstance(o, RunProblem) and o.kind == "error" for o in outcomes):

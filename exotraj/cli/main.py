@@ -9,7 +9,6 @@ input (the message names the file or option, the value and what is allowed; a re
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from contextlib import ExitStack
@@ -28,6 +27,7 @@ from exotraj.cli.common import (
     writing,
 )
 from exotraj.errors import ExotrajError, InfeasiblePlan, Terminated
+from exotraj.jsonio import dumps_strict
 
 __all__ = ["main"]
 
@@ -78,7 +78,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
             name: {"urdf": a, "table": b, "difference": a - b} for name, a, b in comparison.rows
         }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps_strict(summary, indent=2))
         return EXIT_OK
     print(who)
     print(f"patient {body.total_mass_kg:.2f} kg + exoskeleton {exo.total_mass_kg:.2f} kg; "
@@ -125,6 +125,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if controller.note is not None:
             print(controller.note, file=sys.stderr)
     out = args.out or Path("out") / protocol.name
+    if controller is not None:
+        controller.refuse_out_inside(out)
     target = claim_output(args, out)
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
@@ -139,7 +141,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if controller is not None:
         summary["controller"] = str(out / controller.metadata["folder"])
     if args.json:
-        print(json.dumps(summary))
+        print(dumps_strict(summary))
         return EXIT_OK
     print(f"{protocol.name}: {summary['n_samples']} samples at {protocol.rate_hz:g} Hz; "
           f"ZMP {summary['zmp_min_m']:+.3f}..{summary['zmp_max_m']:+.3f} m in the support "
@@ -168,7 +170,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
             protocol = load_protocol(path, exo)
             entries.append({"name": name, "plane": protocol.plane, "description": description,
                             "duration_s": protocol.duration_s, "file": str(path)})
-        print(json.dumps(entries, indent=1))
+        print(dumps_strict(entries, indent=1))
         return EXIT_OK
     width = max(len(name) for name, _ in rows)
     for name, description in rows:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
@@ -46,6 +45,7 @@ from exotraj.cli.options import (
     resolve_scenario,
 )
 from exotraj.control.load import describe_designed_controller
+from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions
@@ -202,7 +202,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
     if args.json:
-        print(json.dumps(summary))
+        print(dumps_strict(summary))
     else:
         kept = (
             "kept"
@@ -259,7 +259,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         plot_frontal(result, folder / "simulation.png")
     summary = report.to_json() | {"out": str(out)}
     if args.json:
-        print(json.dumps(summary, default=str))
+        print(dumps_strict(summary, default=str))
     else:
         kept = ("kept" if result.equilibrium_kept
                 else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")
