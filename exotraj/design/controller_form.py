@@ -15,7 +15,8 @@ from scipy import linalg
 __all__ = ["reduce_controller"]
 
 
-def reduce_controller(a, b, c, d, order: int, pole_limit_rad_s: float) -> tuple[np.ndarray, ...]:
+def reduce_controller(a, b, c, d, order: int, pole_limit_rad_s: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Residualize modes faster than ``pole_limit_rad_s``, then balanced-truncate to ``order``."""
     a, b, c, d = (np.asarray(m, dtype=float) for m in (a, b, c, d))
     t, u, n_slow = linalg.schur(

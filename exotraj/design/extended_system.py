@@ -141,12 +141,12 @@ class _Builder:
                 self.index[kind][name] = slice(start, start + size)
                 self.names[kind] += [f"{name}_{i}" for i in range(size)]
                 start += size
-        size = {k: len(v) for k, v in self.names.items()}
-        self.A = np.zeros((size["x"], size["x"]))
-        self.B = np.zeros((size["x"], size["w"] + size["u"]))
-        self.C = np.zeros((size["z"] + size["y"], size["x"]))
-        self.D = np.zeros((size["z"] + size["y"], size["w"] + size["u"]))
-        self.n_w, self.n_z = size["w"], size["z"]
+        sizes = {k: len(v) for k, v in self.names.items()}
+        self.A = np.zeros((sizes["x"], sizes["x"]))
+        self.B = np.zeros((sizes["x"], sizes["w"] + sizes["u"]))
+        self.C = np.zeros((sizes["z"] + sizes["y"], sizes["x"]))
+        self.D = np.zeros((sizes["z"] + sizes["y"], sizes["w"] + sizes["u"]))
+        self.n_w, self.n_z = sizes["w"], sizes["z"]
 
     def _rows(self, name: str) -> tuple[str, slice]:
         kind = "x" if name in self.index["x"] else ("z" if name in self.index["z"] else "y")

@@ -77,7 +77,7 @@ class CopyStructure:
     def order(self) -> int:
         return self.A_c.shape[0]
 
-    def controller(self, gain: np.ndarray) -> tuple[np.ndarray, ...]:
+    def controller(self, gain: np.ndarray) -> StateSpace:
         """(A_k, B_k, C_k, D_k) of u = gain [y; x_c], gain of shape (n_u, n_y + order)."""
         gain = np.asarray(gain, dtype=float)
         n_y = self.B_cy.shape[1]

@@ -263,11 +263,16 @@ def _add_foot_weight(bld: _Builder, plant: FrontalPlant, h: np.ndarray, lam: flo
     bld.add("z_e", "weight", np.eye(2))
 
 
+def _emg_noise_nm(req: FrontalRequirements) -> np.ndarray:
+    """The hips' EMG noise [N m] (2,): set in ``__post_init__`` (None only before it)."""
+    return np.asarray(req.emg_noise_nm, dtype=float)
+
+
 def _add_frontal_measurements(bld: _Builder, req: FrontalRequirements, n: int) -> None:
     """y = [y_o, theta - theta_ref + n_theta, theta' + n_v] on all three joints."""
     eye = np.eye(n)
     bld.add("y_o", "C_o", np.diag(req.patient_torque_nm))
-    bld.add("y_o", "n_o", np.diag(req.emg_noise_nm))
+    bld.add("y_o", "n_o", np.diag(_emg_noise_nm(req)))
     bld.add("theta_error", "theta", eye)
     bld.add("theta_error", "n", np.hstack([req.position_noise_rad * eye, np.zeros((n, n))]))
     bld.add("theta_dot_meas", "theta_dot", eye)
@@ -303,7 +308,7 @@ def build_frontal_system(plant: FrontalPlant, requirements: FrontalRequirements)
     scale = np.concatenate(
         [
             req.patient_torque_nm,
-            req.emg_noise_nm,
+            _emg_noise_nm(req),
             np.full(n, req.position_noise_rad),
             np.full(n, req.velocity_noise_rad_s),
             np.full(n, req.uncertainty_torque_nm),
