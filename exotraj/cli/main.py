@@ -179,17 +179,23 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    """Each file: the protocol's rules, then the plan's static pre-checks for the patient the
+    plan would use; exit 2 if any file has a problem. ``--json``: one object per file."""
     from exotraj.reference.validation import validate_protocol
 
-    # The protocol's rules, then the plan's static pre-checks for the patient plan would use.
-    report = validate_protocol(args.file, height_m=args.height_m, mass_kg=args.mass_kg)
-    if not report.valid:
-        for line in report.messages:
-            print(line, file=sys.stderr)
-        return EXIT_INVALID
-    print(f"{args.file}: valid (pre-checked for {report.patient.height_m:g} m / "
-          f"{report.patient.mass_kg:g} kg)" if report.patient else f"{args.file}: valid")
-    return EXIT_OK
+    reports = [validate_protocol(path, height_m=args.height_m, mass_kg=args.mass_kg)
+               for path in args.file]
+    if args.json:
+        print(dumps_strict([report.as_dict() for report in reports], indent=1))
+    for path, report in zip(args.file, reports, strict=True):
+        if not report.valid:
+            if not args.json:
+                for line in report.messages:
+                    print(line, file=sys.stderr)
+        elif not args.json:
+            print(f"{path}: valid (pre-checked for {report.patient.height_m:g} m / "
+                  f"{report.patient.mass_kg:g} kg)" if report.patient else f"{path}: valid")
+    return EXIT_OK if all(report.valid for report in reports) else EXIT_INVALID
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -229,8 +235,10 @@ def _parser() -> argparse.ArgumentParser:
                          "file}")
     listing.set_defaults(run=_cmd_list)
 
-    validate = sub.add_parser("validate", help="check a protocol file without planning")
-    validate.add_argument("file", type=Path)
+    validate = sub.add_parser("validate", help="check protocol files without planning")
+    validate.add_argument("file", type=Path, nargs="+", help="protocol TOML files")
+    validate.add_argument("--json", action="store_true",
+                          help="print one JSON array: per file its file, valid and problems")
     validate.add_argument("--height-m", type=float, default=None,
                           help="patient height [m] for the plan's pre-checks (default: the "
                           "protocol's, else 1.75)")
