@@ -304,8 +304,10 @@ def test_check_writes_junit_with_both_cases_when_a_protocol_is_infeasible(
     assert [case.get("name") for case in failed] == ["lean_back / 1.75 m 75 kg / nominal: run"]
     failure = failed[0].find("failure")
     assert failure is not None and failure.get("type") == "infeasible"
-    assert "static COG" in failure.get("message", "") and "outside the support" in (
-        failure.get("message", ""))
+    message = failure.get("message", "")
+    # The plan's pre-check language: the phase, the quantity against its bound, a suggestion.
+    assert "phases[1] 'lean back'" in message and "static COG" in message
+    assert "outside the 2 cm planning margin" in message and "lean the trunk forward" in message
     assert all(float(case.get("time", "nan")) >= 0.0 for case in cases)
     assert (suite.get("tests"), suite.get("failures"), suite.get("errors")) == ("4", "1", "0")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["j.xml", "lean_back.toml"]

@@ -128,7 +128,7 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
     assert summary["feasible"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
-         "plan.png"])
+         "plan.png", ".exotraj-output.json"])
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:
