@@ -19,23 +19,11 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 80
 
 #: Modules over the limit on 2026-12-23, as ``path relative to exotraj/: lines``.
-MODULE_ALLOWANCE = {
+MODULE_ALLOWANCE: dict[str, int] = {
 }
 
 #: Functions over the limit on 2026-12-23, as ``path relative to exotraj/::qualified name: lines``.
-FUNCTION_ALLOWANCE = {
-    "cli/design.py::run_design": 120,
-    "cli/design_frontal.py::run_frontal_design": 84,
-    "cli/simulate.py::run_simulate": 88,
-    "control/frontal/design_files.py::read_frontal_design": 150,
-    "control/sagittal/designed.py::read_design": 95,
-    "design/extended_system.py::build_extended_system": 94,
-    "design/frontal/system.py::build_frontal_system": 126,
-    "design/synthesis.py::synthesize_controller": 83,
-    "model/from_urdf.py::read_urdf_patient": 81,
-    "plots/frontal/simulation.py::plot_frontal": 85,
-    "reference/condensed.py::assemble_condensed": 91,
-    "reference/joint_plan.py::solve_joint_nlp": 126,
+FUNCTION_ALLOWANCE: dict[str, int] = {
 }
 
 
