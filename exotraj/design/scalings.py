@@ -39,6 +39,7 @@ channels do. ``choose_uncertainty_scale`` takes the tau_D that minimizes the ful
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 
@@ -58,6 +59,7 @@ __all__ = [
     "ZMP_SHIFT_PER_MOTOR_LAG_M",
     "choose_uncertainty_scale",
     "full_order_gamma",
+    "golden_section_min",
     "patient_torque_range_nm",
     "requirements_for",
     "torque_rate_budget_nm_s",
@@ -126,6 +128,25 @@ def full_order_gamma(
     return float(hi)
 
 
+def golden_section_min(cost: Callable[[float], float], lo: float, hi: float, steps: int
+                       ) -> tuple[float, float]:
+    """(argument, value) of the smallest ``cost`` found by ``steps`` golden-section steps on
+    [lo, hi] (the scale searches of both planes: one minimum, evaluations are expensive)."""
+    ratio = (np.sqrt(5.0) - 1) / 2
+    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    fa, fb = cost(a), cost(b)
+    for _ in range(steps):
+        if fa <= fb:
+            hi, b, fb = b, a, fa
+            a = hi - ratio * (hi - lo)
+            fa = cost(a)
+        else:
+            lo, a, fa = a, b, fb
+            b = lo + ratio * (hi - lo)
+            fb = cost(b)
+    return (a, fa) if fa <= fb else (b, fb)
+
+
 def choose_uncertainty_scale(
     plant: JointSpacePlant, requirements: DesignRequirements, form: str = "admittance"
 ) -> DesignRequirements:
@@ -136,20 +157,8 @@ def choose_uncertainty_scale(
         req = dataclasses.replace(requirements, uncertainty_torque_nm=float(np.exp(log_tau)))
         return full_order_gamma(plant, req, form)
 
-    ratio = (np.sqrt(5.0) - 1) / 2
-    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    fa, fb = cost(a), cost(b)
-    for _ in range(UNCERTAINTY_SCALE_STEPS):
-        if fa <= fb:
-            hi, b, fb = b, a, fa
-            a = hi - ratio * (hi - lo)
-            fa = cost(a)
-        else:
-            lo, a, fa = a, b, fb
-            b = lo + ratio * (hi - lo)
-            fb = cost(b)
-    best = a if fa <= fb else b
-    if not np.isfinite(min(fa, fb)):
+    best, value = golden_section_min(cost, lo, hi, UNCERTAINTY_SCALE_STEPS)
+    if not np.isfinite(value):
         raise DesignError(
             f"no stabilizing H-infinity controller with gamma <= {GAMMA_SCAN_MAX:g}"
             " for any uncertainty scale: check the plant and the requirements"

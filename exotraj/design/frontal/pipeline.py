@@ -44,7 +44,11 @@ from exotraj.design.frontal.system import (
     build_frontal_system,
 )
 from exotraj.design.hinf_reference import BISECTION_RTOL, riccati_controller
-from exotraj.design.scalings import EMG_NOISE_FRACTION, PATIENT_EFFORT_FRACTION
+from exotraj.design.scalings import (
+    EMG_NOISE_FRACTION,
+    PATIENT_EFFORT_FRACTION,
+    golden_section_min,
+)
 from exotraj.design.verify import DesignResult
 from exotraj.errors import DesignError
 from exotraj.model.frontal.plant import (
@@ -112,22 +116,6 @@ def frontal_full_order_gamma(
     return float(hi)
 
 
-def _golden(cost: Callable[[float], float], lo: float, hi: float) -> tuple[float, float]:
-    ratio = (np.sqrt(5.0) - 1) / 2
-    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    fa, fb = cost(a), cost(b)
-    for _ in range(SCALE_STEPS):
-        if fa <= fb:
-            hi, b, fb = b, a, fa
-            a = hi - ratio * (hi - lo)
-            fa = cost(a)
-        else:
-            lo, a, fa = a, b, fb
-            b = lo + ratio * (hi - lo)
-            fb = cost(b)
-    return (a, fa) if fa <= fb else (b, fb)
-
-
 def _with_scale(req: FrontalRequirements, field: str, tau_nm: float) -> FrontalRequirements:
     """``req`` with the D-scale ``field`` (tau_D or tau_G) set to ``tau_nm`` [N m]."""
     if field == "uncertainty_torque_nm":
@@ -151,7 +139,7 @@ def choose_frontal_scales(
                 trial = _with_scale(start, field, float(np.exp(log_tau)))
                 return frontal_full_order_gamma(plant, trial)
 
-            log_tau, value = _golden(cost, lo, hi)
+            log_tau, value = golden_section_min(cost, lo, hi, SCALE_STEPS)
             if value <= best:
                 best = value
                 req = _with_scale(req, field, float(np.exp(log_tau)))
