@@ -1,15 +1,16 @@
 """Shared fixtures: the default patient's models, built once per session; the shipped frontal
 exercises planned once per session (``*_plan``: the default plan, ``PlanSettings()``, passive
 stance ankle in single stance, what ``exotraj plan|simulate|check`` use; ``*_actuated_plan``:
-the plan of ``ankle="actuated"``)."""
+the plan of ``ankle="actuated"``). The plans come from the on-disk cache of tests/cache.py:
+computed once for both workers and every later run of the same code."""
 
 from __future__ import annotations
 
 import pytest
 
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
-from exotraj.protocol import load_exercise
-from exotraj.reference.plan import Plan, PlanSettings, patient_for, plan_protocol
+from exotraj.reference.plan import Plan, PlanSettings
+from tests import cache
 
 
 @pytest.fixture(scope="session")
@@ -38,14 +39,12 @@ ACTUATED = PlanSettings(passive_stance_ankle=False)
 
 @pytest.fixture(scope="session")
 def weight_shift_plan() -> Plan:
-    protocol = load_exercise("weight_shift")
-    return plan_protocol(protocol, patient_for(protocol))
+    return cache.plan("weight_shift")
 
 
 @pytest.fixture(scope="session")
 def step_machine_plan() -> Plan:
-    protocol = load_exercise("step_machine")
-    return plan_protocol(protocol, patient_for(protocol))
+    return cache.plan("step_machine")
 
 
 @pytest.fixture(scope="session")
@@ -63,11 +62,9 @@ def step_machine_passive_plan(step_machine_plan) -> Plan:
 @pytest.fixture(scope="session")
 def weight_shift_actuated_plan() -> Plan:
     """weight_shift planned for the actuated stance ankle (it leans on the ankle motor)."""
-    protocol = load_exercise("weight_shift")
-    return plan_protocol(protocol, patient_for(protocol), settings=ACTUATED)
+    return cache.plan("weight_shift", settings=ACTUATED)
 
 
 @pytest.fixture(scope="session")
 def step_machine_actuated_plan() -> Plan:
-    protocol = load_exercise("step_machine")
-    return plan_protocol(protocol, patient_for(protocol), settings=ACTUATED)
+    return cache.plan("step_machine", settings=ACTUATED)

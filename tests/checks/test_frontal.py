@@ -15,6 +15,7 @@ from exotraj.checks.frontal import check_frontal_equilibrium
 from exotraj.cli import EXIT_INVALID, EXIT_OK, main
 from exotraj.model import Exoskeleton
 from exotraj.simulation.frontal.scenarios import simulate_plan
+from tests import cache
 
 #: The margins are min / max of the run's own samples: exact up to float round-off [m].
 MARGIN_TOLERANCE_M = 1e-12
@@ -26,7 +27,7 @@ FALL_OFFSET_M = 0.3
 @pytest.fixture(scope="module")
 def double_stance_run(weight_shift_plan):
     """The first 1.5 s of weight_shift (the foot lifts at 3 s): double stance only."""
-    return simulate_plan(weight_shift_plan, "nominal", duration_s=1.5)
+    return cache.run(simulate_plan, weight_shift_plan, "nominal", duration_s=1.5)
 
 
 def _hull_margin(run) -> float:

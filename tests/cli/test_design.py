@@ -11,6 +11,7 @@ import pytest
 from exotraj.cli.common import EXIT_INVALID, EXIT_OK
 from exotraj.cli.design import add_design_parser
 from exotraj.plots.sagittal.design import FIGURE_FILES
+from tests import cache
 
 JSON_KEYS = (
     "gamma",
@@ -42,13 +43,9 @@ def designed(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def json_run(designed):
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = run(["design", "--plane", "sagittal", "--out", str(designed), "--json"])
-    return code, json.loads(buf.getvalue())
+    """``exotraj design --plane sagittal --json``: the suite's one run of it (tests/cache.py)."""
+    code, stdout = cache.cli_folder(cache.SAGITTAL_DESIGN, designed)
+    return code, json.loads(stdout)
 
 
 def test_design_writes_the_files_and_exits_0(json_run, designed):
@@ -145,14 +142,9 @@ FRONTAL_KEYS = (
 
 @pytest.fixture(scope="module")
 def frontal_run(tmp_path_factory):
-    import contextlib
-    import io
-
     out = tmp_path_factory.mktemp("frontal") / "d"
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = run(["design", "--plane", "frontal", "--out", str(out), "--json"])
-    return code, json.loads(buf.getvalue()), out
+    code, stdout = cache.cli_folder(cache.FRONTAL_DESIGN, out)  # once: tests/cache.py
+    return code, json.loads(stdout), out
 
 
 def test_frontal_design_writes_the_files_with_the_same_keys(frontal_run):

@@ -20,6 +20,7 @@ from exotraj.design.verify import (
     close_loop,
     frequency_response,
 )
+from tests import cache
 
 #: The controller is taken at 1.02 gamma_opt: its closed-loop norm lies in [gamma_opt, that].
 BACKOFF_SLACK = 1e-3
@@ -40,24 +41,24 @@ NLP_GAMMA_RTOL = 1e-2
 
 
 @pytest.fixture(scope="module")
-def system(plant):
-    return build_extended_system(plant, DesignRequirements.therapist_default())
+def system(plant):  # this and the designs below: once for the suite (tests/cache.py)
+    return cache.run(build_extended_system, plant, DesignRequirements.therapist_default())
 
 
 @pytest.fixture(scope="module")
 def full(system):
-    return synthesize_full_order(system, cross_check_slycot=False)
+    return cache.run(synthesize_full_order, system, cross_check_slycot=False)
 
 
 @pytest.fixture(scope="module")
 def reduced(system):
-    return synthesize_reduced(system, order=12)
+    return cache.run(synthesize_reduced, system, order=12)
 
 
 @pytest.fixture(scope="module")
 def design(system):
     """(best, tried) of the default ``exotraj design`` pipeline: reduction, then the NLP."""
-    return design_controller(system)
+    return cache.run(design_controller, system)
 
 
 def test_full_order_norm_matches_gamma(system, full):

@@ -15,6 +15,7 @@ from exotraj.design.scalings import (
     PATIENT_EFFORT_FRACTION,
     full_order_gamma,
 )
+from tests import cache
 
 #: The achieved admittance must follow the desired one within 3 dB below lambda (issue 4).
 ADMITTANCE_DB = 3.0
@@ -34,28 +35,28 @@ D_SCALE_SLACK = 2e-3
 
 @pytest.fixture(scope="module")
 def problem():
-    return prepare_sagittal()
+    return cache.run(prepare_sagittal)  # the suite's one computation of each: tests/cache.py
 
 
 @pytest.fixture(scope="module")
 def system(problem):
-    return build_extended_system(problem.plant, problem.requirements)
+    return cache.run(build_extended_system, problem.plant, problem.requirements)
 
 
 @pytest.fixture(scope="module")
 def full(system):
-    return synthesize_full_order(system, cross_check_slycot=False)
+    return cache.run(synthesize_full_order, system, cross_check_slycot=False)
 
 
 @pytest.fixture(scope="module")
 def reduced(system):
-    return synthesize_reduced(system, order=12)
+    return cache.run(synthesize_reduced, system, order=12)
 
 
 @pytest.fixture(scope="module")
 def design(system):
     """The default ``exotraj design`` result (reduction, then the NLP; the best verified)."""
-    return design_controller(system)[0]
+    return cache.run(design_controller, system)[0]
 
 
 def test_scalings_come_from_the_patient_and_the_device(problem):

@@ -12,13 +12,16 @@ import pytest
 
 from exotraj.cli import EXIT_INVALID, EXIT_OK, main
 from exotraj.control.sagittal.designed import read_design
+from tests import cache
 
 
 @pytest.fixture(scope="module")
 def design(tmp_path_factory) -> Path:
-    """The default sagittal design (no inhibited variant, to keep it short)."""
+    """The default sagittal design (``exotraj design``: the suite's one computation of it,
+    tests/cache.py)."""
     out = tmp_path_factory.mktemp("design") / "standing"
-    assert main(["design", "--no-inhibited-design", "--out", str(out)]) == 0
+    code, _ = cache.cli_folder(cache.SAGITTAL_DESIGN, out)
+    assert code == 0
     return out
 
 

@@ -16,6 +16,7 @@ from exotraj.export.plan_files import write_plan
 from exotraj.model import Exoskeleton, Patient, load_robot
 from exotraj.protocol import list_exercises, load_exercise
 from exotraj.reference.plan import ZMP_SAMPLING_SLACK_M, Plan, plan_protocol
+from tests import cache
 
 EXERCISES = [name for name, _ in list_exercises()]
 PATIENTS = {"default": Patient(), "small": Patient(1.55, 50.0), "large": Patient(1.95, 110.0)}
@@ -31,7 +32,7 @@ def plans() -> dict[tuple[str, str], Plan]:
 def _plan(plans: dict, exercise: str, who: str) -> Plan:
     key = (exercise, who)
     if key not in plans:
-        plans[key] = plan_protocol(load_exercise(exercise), PATIENTS[who])
+        plans[key] = cache.plan(exercise, PATIENTS[who])  # once for the suite: tests/cache.py
     return plans[key]
 
 

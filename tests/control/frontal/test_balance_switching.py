@@ -13,13 +13,14 @@ from exotraj.model import Patient
 from exotraj.model.frontal.dynamics import STEP_S, build_frontal_dynamics
 from exotraj.plots.frontal.simulation import plot_frontal
 from exotraj.protocol import load_exercise
-from exotraj.reference.plan import PlanSettings, plan_protocol
+from exotraj.reference.plan import PlanSettings
 from exotraj.simulation.frontal.scenarios import (
     BELL_FOOT_MOVE_S,
     FrontalScenarioError,
     simulate_frontal,
     simulate_plan,
 )
+from tests import cache
 
 #: Half the footplate width [m]: COG, ZMP and capture point must stay within it of the ankle.
 HALF_WIDTH_M = 0.05
@@ -45,7 +46,11 @@ STEP_AGREEMENT_RAD = 1e-6
 
 @pytest.fixture(
     scope="module",
-    params=[(1.55, 50.0, "passive"), (1.95, 110.0, "passive"), (1.95, 110.0, "actuated")],
+    params=[  # the small patient in the acceptance tier (-m acceptance): the patient sweep
+        pytest.param((1.55, 50.0, "passive"), marks=pytest.mark.acceptance),
+        (1.95, 110.0, "passive"),
+        (1.95, 110.0, "actuated"),
+    ],
     ids=["small-passive", "large-passive", "large-actuated"],
 )
 def other_patient_run(request):
@@ -53,13 +58,13 @@ def other_patient_run(request):
     and ankle, or the actuated ones (1.95 m / 110 kg: its plan leans 48 N m on the ankle)."""
     height, mass, ankle = request.param
     settings = PlanSettings(passive_stance_ankle=ankle == "passive")
-    plan = plan_protocol(load_exercise("weight_shift"), Patient(height, mass), None, settings)
-    return simulate_plan(plan, "nominal", ankle=ankle), ankle
+    plan = cache.plan("weight_shift", Patient(height, mass), settings)
+    return cache.run(simulate_plan, plan, "nominal", ankle=ankle), ankle
 
 
 @pytest.fixture(scope="module")
 def foot_move_run(weight_shift_actuated_plan):
-    return simulate_plan(weight_shift_actuated_plan, "foot_move_push", ankle="actuated")
+    return cache.run(simulate_plan, weight_shift_actuated_plan, "foot_move_push", ankle="actuated")
 
 
 @pytest.fixture(scope="module")
@@ -187,7 +192,7 @@ def test_chattering_faster_than_the_dwell_time_breaks_the_lyapunov_argument(sche
 def test_nominal_run_respects_the_dwell_time(weight_shift_plan, passive_schedule) -> None:
     """The default (passive) run: one lift-off, one touchdown, each stay above the bound."""
     dyn, _, designs = passive_schedule
-    r = simulate_plan(weight_shift_plan, "nominal", duration_s=None)
+    r = cache.run(simulate_plan, weight_shift_plan, "nominal", duration_s=None)
     assert r.switch_kinds == ("double->single", "single->double")
     stays = np.diff(np.r_[0.0, r.switch_times_s, r.time_s[-1]])
     assert stays.min() > dwell_time(dyn, designs).dwell_s

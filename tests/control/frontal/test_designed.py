@@ -27,10 +27,10 @@ from exotraj.control.frontal.designed_loop import blend_weights
 from exotraj.control.sagittal.designed import ControllerFileError
 from exotraj.model import Patient
 from exotraj.model.frontal.dynamics import build_frontal_dynamics
-from exotraj.protocol import load_exercise
-from exotraj.reference.plan import PlanSettings, plan_protocol
+from exotraj.reference.plan import PlanSettings
 from exotraj.simulation.frontal.designed import DesignedFrontal
 from exotraj.simulation.frontal.scenarios import FrontalScenarioError, simulate_plan
+from tests import cache
 
 ROLL = ("right_ankle_roll", "right_hip_roll", "left_hip_roll")
 HELD = ("left_hip_pitch", "left_knee_pitch")
@@ -82,7 +82,8 @@ def _smooth(x: float) -> float:
 def design_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("frontal_design") / "design"
     argv = ["design", "--plane", "frontal", "--schedule-exercise", "weight_shift"]
-    assert main([*argv, "--out", str(out)]) == 0
+    code, _ = cache.cli_folder(argv, out)  # run once for the suite: tests/cache.py
+    assert code == 0
     return out
 
 
@@ -94,11 +95,12 @@ def design(design_dir):
 @pytest.fixture(scope="module")
 def plan():
     settings = PlanSettings(passive_stance_ankle=True)
-    return plan_protocol(load_exercise("weight_shift"), Patient(), None, settings)
+    return cache.plan("weight_shift", Patient(), settings)
 
 
 def _run(plan, design, scenario="nominal", duration_s=NOMINAL_RUN_S, seed=None, extra=None):
-    return simulate_plan(
+    return cache.run(  # simulate_plan, once for the suite (tests/cache.py)
+        simulate_plan,
         plan,
         scenario,
         ankle="passive",

@@ -52,6 +52,7 @@ from exotraj.reference.plan import patient_for
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.scenarios import build_problem
 from exotraj.simulation.sagittal.simulator import SimulationSettings, simulate
+from tests import cache
 
 #: The sagittal support region [m] ([0096]-[0099]).
 SUPPORT_M = (-0.05, 0.25)
@@ -87,21 +88,31 @@ def _problem(name: str, exo: Exoskeleton, **changes):
 
 @pytest.fixture(scope="module")
 def standing(tmp_path_factory) -> Path:
-    """The default design, written by ``exotraj design`` (its files, as a user gets them)."""
+    """The default design, written by ``exotraj design`` (its files, as a user gets them; once
+    for the suite: tests/cache.py)."""
     out = tmp_path_factory.mktemp("design") / "standing"
-    assert main(["design", "--out", str(out)]) == 0
+    code, _ = cache.cli_folder(cache.SAGITTAL_DESIGN, out)
+    assert code == 0
     return out
 
 
 @pytest.fixture(scope="module")
-def squat(tmp_path_factory, exo) -> Path:
-    """The same design on the plant linearized at the seated squat of sit_stand_cycle."""
+def squat(tmp_path_factory) -> Path:
+    """The same design on the plant linearized at the seated squat of sit_stand_cycle (written
+    once for the suite: tests/cache.py)."""
+    out = tmp_path_factory.mktemp("design") / "squat"
+    cache.cached_folder(_write_squat_design, out)
+    return out
+
+
+def _write_squat_design(out: Path) -> None:
     from exotraj.design.extended_system import build_extended_system
     from exotraj.design.folder import summarize_design, write_controller
     from exotraj.design.pipeline import check_design, design_controller
     from exotraj.design.sagittal.responses import dc_admittance
     from exotraj.design.scalings import requirements_for
 
+    exo = Exoskeleton()
     problem = _problem("sit_stand_cycle", exo)
     robot = problem.robot
     plant = linearize(robot, problem.reference.angle_rad[SQUAT_SAMPLE])
@@ -110,10 +121,8 @@ def squat(tmp_path_factory, exo) -> Path:
     result, _ = design_controller(system, 12)
     assert not check_design(result)
     dc = dc_admittance(system, (result.A, result.B, result.C, result.D))
-    out = tmp_path_factory.mktemp("design") / "squat"
     out.mkdir()
     write_controller(out, system, result, summarize_design(system, result, dc, [], 0.0))
-    return out
 
 
 # --- the adapter --------------------------------------------------------------------------

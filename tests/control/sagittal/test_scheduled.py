@@ -33,6 +33,7 @@ from exotraj.control.sagittal.scheduled import (
     load_scheduled_controller,
 )
 from exotraj.errors import DesignError
+from tests import cache
 
 #: The sagittal support region [m] ([0096]-[0099]).
 SUPPORT_M = (-0.05, 0.25)
@@ -44,16 +45,8 @@ STEP_ATOL = 1e-9
 @pytest.fixture(scope="module")
 def schedule_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("schedule") / "sit_stand"
-    code = main(
-        [
-            "design",
-            "--schedule-exercise",
-            "sit_stand_cycle",
-            "--no-inhibited-design",
-            "--out",
-            str(out),
-        ]
-    )
+    argv = ["design", "--schedule-exercise", "sit_stand_cycle", "--no-inhibited-design"]
+    code, _ = cache.cli_folder(argv, out)  # run once for the suite: tests/cache.py
     assert code == 0
     return out
 

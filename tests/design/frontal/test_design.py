@@ -42,6 +42,7 @@ from exotraj.design.hinf_reference import BISECTION_RTOL, GAMMA_BACKOFF, synthes
 from exotraj.design.pipeline import DISCRETE_RTOL, POLE_LIMIT_RAD_S
 from exotraj.design.verify import _hinf_norm, close_loop
 from exotraj.errors import DesignError
+from tests import cache
 
 #: Central differences with a 1e-6 step: truncation ~1e-12, round-off ~1e-16 x 1e3 / 1e-6;
 #: relative to the largest entry of each matrix.
@@ -78,12 +79,12 @@ def plant(robot, posture):
 
 @pytest.fixture(scope="module")
 def problem():
-    return prepare_frontal()
+    return cache.run(prepare_frontal)  # with the design below: shared with test_nonlinear.py
 
 
 @pytest.fixture(scope="module")
 def designed(problem):
-    return design_frontal(problem, order=MAX_ORDER)
+    return cache.run(design_frontal, problem, order=MAX_ORDER)
 
 
 # -- the plant --------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ import pytest
 
 from exotraj.design.frontal.pipeline import design_frontal, prepare_frontal
 from exotraj.design.frontal.stance import frontal_robot
+from tests import cache
 
 #: Integration: RK4 substeps of the 1 ms control period.
 SUBSTEPS = 4
@@ -88,8 +89,8 @@ class _Loop:
 
 @pytest.fixture(scope="module")
 def loop():
-    problem = prepare_frontal()
-    _, best, _ = design_frontal(problem)
+    problem = cache.run(prepare_frontal)  # shared with test_design.py: tests/cache.py
+    _, best, _ = cache.run(design_frontal, problem)
     return _Loop(problem, best)
 
 

@@ -42,7 +42,7 @@ from exotraj.design.verify import close_loop
 from exotraj.errors import DesignError
 from exotraj.model import Exoskeleton, Patient, build_urdf, linearize, robot_from_xml
 from exotraj.protocol import find_exercise, load_protocol
-from exotraj.reference.plan import plan_protocol
+from tests import cache
 
 #: The design's own admittance tolerance at DC (``DesignRequirements.admittance_tolerance``
 #: 0.3 weighted below lambda; measured worst -3.13 dB at the 150 N m/rad knee).
@@ -66,12 +66,12 @@ def robot():
 
 @pytest.fixture(scope="module")
 def nominal(robot) -> DesignPoint:
-    return design_point(robot, 75.0, None, 150.0, 30.0)
+    return cache.run(design_point, robot, 75.0, None, 150.0, 30.0)  # tests/cache.py
 
 
 @pytest.fixture(scope="module")
 def inhibited(robot, nominal) -> DesignPoint:
-    return design_inhibited(robot, 75.0, nominal)
+    return cache.run(design_inhibited, robot, 75.0, nominal)
 
 
 def _static_admittance(point: DesignPoint) -> np.ndarray:
@@ -106,7 +106,7 @@ def test_inhibited_design_is_verified_and_its_dc_admittance_is_one_over_factor_k
 def test_stiffness_family_follows_each_row_per_joint(robot) -> None:
     """A vectorial grid: each design's DC admittance follows its own k_o at every joint."""
     k = np.array([[150.0, 300.0, 600.0], [600.0, 150.0, 300.0]])
-    family = design_stiffness_family(robot, 75.0, k, k / 5.0)
+    family = cache.run(design_stiffness_family, robot, 75.0, k, k / 5.0)
     assert family.all_verified, [p.problems for p in family.points]
     for point, row in zip(family.points, k, strict=True):
         np.testing.assert_array_equal(point.stiffness_nm_rad, row)
@@ -173,11 +173,16 @@ def sit_stand():
     protocol = load_protocol(find_exercise("sit_stand_cycle"), exo)
     patient = Patient(1.75, 75.0)
     robot = robot_from_xml(build_urdf("sagittal", patient, exo).xml, "sagittal")
-    schedule = design_posture_schedule(
-        robot, 75.0, protocol.keyframes_rad, protocol.stiffness_nm_rad, protocol.viscosity_nms_rad
+    schedule = cache.run(  # once for the suite: tests/cache.py
+        design_posture_schedule,
+        robot,
+        75.0,
+        protocol.keyframes_rad,
+        protocol.stiffness_nm_rad,
+        protocol.viscosity_nms_rad,
     )
-    plan = plan_protocol(protocol, patient, exo)
-    coverage = measure_coverage(schedule, robot, plan.time_s, plan.angle_rad)
+    plan = cache.plan("sit_stand_cycle", patient)  # plan_protocol(protocol, patient, exo)
+    coverage = cache.run(measure_coverage, schedule, robot, plan.time_s, plan.angle_rad)
     return robot, schedule, coverage
 
 

@@ -13,6 +13,7 @@ from exotraj.control.frontal.controller import (
 from exotraj.model import Patient
 from exotraj.model.frontal.dynamics import STEP_S, build_frontal_dynamics
 from exotraj.simulation.frontal.scenarios import simulate_plan
+from tests import cache
 
 #: pin.constraintDynamics (mu = 1e-10) vs the exact KKT solve: round-off plus mu's effect.
 KKT_AGREEMENT = 1e-8
@@ -62,7 +63,7 @@ def test_weight_shift_nominal_switches_where_the_force_is_zero(ankle, plan_name,
     plan): COG/ZMP/CP move to the stance foot and stay on it; the lift-off happens within one
     control period of the unloading foot's vertical reaction reaching zero; the 4 cm lift is
     reached (passive, no noise: 2.2 mm lift error measured; actuated ~1 mm)."""
-    r = simulate_plan(request.getfixturevalue(plan_name), "nominal", ankle=ankle)
+    r = cache.run(simulate_plan, request.getfixturevalue(plan_name), "nominal", ankle=ankle)
     assert r.equilibrium_kept
     _check_single_stance_within_foot(r)
     assert r.com_m[0, 1] == pytest.approx(0.0, abs=2e-3)
@@ -82,7 +83,7 @@ def test_weight_shift_nominal_switches_where_the_force_is_zero(ankle, plan_name,
 def test_foot_move_push_rejects_the_bell(weight_shift_actuated_plan) -> None:
     """Fig. 14-16, actuated ankle: foot moved 4 cm in y and z; the 10 N m bell moves the COG
     < 1 cm. (The passive ankle's numbers: ``test_frontal_passive``.)"""
-    r = simulate_plan(weight_shift_actuated_plan, "foot_move_push", ankle="actuated")
+    r = cache.run(simulate_plan, weight_shift_actuated_plan, "foot_move_push", ankle="actuated")
     assert r.equilibrium_kept
     _check_single_stance_within_foot(r)
     i = np.searchsorted(r.time_s, 6.9)
@@ -96,7 +97,9 @@ def test_foot_move_push_rejects_the_bell(weight_shift_actuated_plan) -> None:
 def test_lift_push_both_bindings(step_machine_actuated_plan, binding) -> None:
     """Fig. 18, actuated ankle: the foot reaches ~0.1 m; the bell at 6 s is rejected;
     equilibrium kept. (The passive ankle's numbers: ``test_frontal_passive``.)"""
-    r = simulate_plan(step_machine_actuated_plan, "lift_push", binding=binding, ankle="actuated")
+    r = cache.run(
+        simulate_plan, step_machine_actuated_plan, "lift_push", binding=binding, ankle="actuated"
+    )
     assert r.equilibrium_kept
     _check_single_stance_within_foot(r)
     assert r.foot_m[:, 2].max() == pytest.approx(0.10, abs=LIFT_ERROR_M * 2)
@@ -106,8 +109,9 @@ def test_erroneous_patient_needs_the_inhibitor(step_machine_actuated_plan) -> No
     """Actuated ankle: without the inhibitor the patient's action loses the equilibrium;
     with it, kept. (The passive ankle, the default: ``test_frontal_passive``.)"""
     plan = step_machine_actuated_plan
-    without = simulate_plan(plan, "erroneous_patient", inhibitor=False, ankle="actuated")
-    with_inhibitor = simulate_plan(plan, "erroneous_patient", inhibitor=True, ankle="actuated")
+    run = cache.run
+    without = run(simulate_plan, plan, "erroneous_patient", inhibitor=False, ankle="actuated")
+    with_inhibitor = run(simulate_plan, plan, "erroneous_patient", inhibitor=True, ankle="actuated")
     assert not without.equilibrium_kept
     assert with_inhibitor.equilibrium_kept
     assert with_inhibitor.inhibited.any()

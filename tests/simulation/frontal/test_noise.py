@@ -3,9 +3,10 @@ switching's hysteresis and the free foot's clearance keep the foot from chatteri
 floor. Nominal runs switch exactly twice (lift-off, touchdown), the lift-off where the
 reaction reaches zero; the disturbed scenarios keep the equilibrium, the erroneous patient
 only with the inhibitor. The default stance ankle (passive, on the default plan) runs every
-nominal seed and one seed per disturbed scenario; the actuated ankle one nominal seed per
-exercise, with the clearance it holds (the passive ankle's foot dips into it:
-``test_frontal_passive``), to stay within the test-time budget."""
+nominal seed (seeds 1 and 2 in the acceptance tier, ``-m acceptance``) and one seed per
+disturbed scenario; the actuated ankle one nominal seed per exercise, with the clearance it
+holds (the passive ankle's foot dips into it: ``test_frontal_passive``), to stay within the
+test-time budget."""
 
 from __future__ import annotations
 
@@ -21,8 +22,12 @@ from exotraj.control.frontal.controller import (
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.simulation.frontal.scenarios import simulate_plan
 from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
+from tests import cache
 
-SEEDS = (0, 1, 2)
+#: Seed 0 in the default run (its runs are shared with test_passive.py); seeds 1 and 2 of
+#: every exercise in the acceptance tier (``-m acceptance``: the full seed matrix).
+ACCEPTANCE = pytest.mark.acceptance
+SEEDS = (0, pytest.param(1, marks=ACCEPTANCE), pytest.param(2, marks=ACCEPTANCE))
 EXERCISES = ("weight_shift", "step_machine")
 #: Half the footplate width [m]: COG, ZMP and capture point must stay within it of the ankle.
 HALF_WIDTH_M = 0.05
@@ -84,7 +89,7 @@ def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise,
     from the clearance's blend-in to its blend-out the foot never presses into the floor
     beyond the sole's compliance (at the set-down it does, by design: seed 2 measured
     0.78-0.89 mm the sample before the touchdown); equilibrium kept."""
-    r = simulate_plan(plans[exercise], "nominal", seed=seed)
+    r = cache.run(simulate_plan, plans[exercise], "nominal", seed=seed)
     clear = _check_nominal_switching(r, plans[exercise])
     assert r.foot_m[clear, 2].min() > -TOUCHDOWN_DEPTH_M
 
@@ -93,7 +98,7 @@ def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise,
 def test_noisy_actuated_run_holds_the_clearance(actuated_plans, exercise) -> None:
     """Actuated ankle with EMG noise (seed 1): the same switching, and the foot stays above
     half the clearance from its blend-in to its blend-out."""
-    r = simulate_plan(actuated_plans[exercise], "nominal", seed=1, ankle="actuated")
+    r = cache.run(simulate_plan, actuated_plans[exercise], "nominal", seed=1, ankle="actuated")
     clear = _check_nominal_switching(r, actuated_plans[exercise])
     assert r.foot_m[clear, 2].min() > MIN_FOOT_HEIGHT_M
 
@@ -104,10 +109,10 @@ def test_noisy_disturbed_runs_keep_the_equilibrium(plans, exercise, scenario, se
     rejected and the erroneous patient is held by the inhibitor: equilibrium kept, still
     exactly one lift-off and one touchdown. Without the inhibitor the erroneous patient still
     falls."""
-    r = simulate_plan(plans[exercise], scenario, seed=seed)
+    r = cache.run(simulate_plan, plans[exercise], scenario, seed=seed)
     _check_kept_on_the_stance_foot(r)
     assert r.switch_kinds == NOMINAL_SWITCHES, r.switch_times_s
     if scenario == "erroneous_patient":
         assert r.inhibited.any()
-        without = simulate_plan(plans[exercise], scenario, seed=seed, inhibitor=False)
+        without = cache.run(simulate_plan, plans[exercise], scenario, seed=seed, inhibitor=False)
         assert not without.equilibrium_kept

@@ -38,6 +38,7 @@ from exotraj.simulation.frontal.scenarios import (
     simulate_plan,
 )
 from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
+from tests import cache
 
 #: Ipopt's constraint tolerance on the node-wise torque band (constr_viol_tol 1e-9 on the
 #: torque / max torque rows: 1e-9 x 200 N m), with round-off: [N m].
@@ -202,7 +203,7 @@ def test_velocity_loop_cascade_is_the_torque_lqr_and_tolerates_the_motor_lag(
 @pytest.fixture(scope="module")
 def passive_run(weight_shift_passive_plan):
     """weight_shift with the passive ankle, EMG noise seed 0 (as ``exotraj check``)."""
-    return simulate_plan(weight_shift_passive_plan, "nominal", ankle="passive", seed=0)
+    return cache.run(simulate_plan, weight_shift_passive_plan, "nominal", ankle="passive", seed=0)
 
 
 def test_passive_ankle_lift_keeps_the_foot_off_the_floor(
@@ -247,10 +248,10 @@ def test_passive_erroneous_patient_needs_the_inhibitor(step_machine_passive_plan
     """The patient's lean: without the inhibitor the passive-ankle loop loses the
     equilibrium; with it (the lean caught at ``LEAN_LIMIT_RAD``, the ankle motor engaged)
     the equilibrium is kept."""
-    without = simulate_plan(
+    without = cache.run(simulate_plan,
         step_machine_passive_plan, "erroneous_patient", ankle="passive", seed=0, inhibitor=False
     )
-    with_inhibitor = simulate_plan(
+    with_inhibitor = cache.run(simulate_plan,
         step_machine_passive_plan, "erroneous_patient", ankle="passive", seed=0
     )
     assert not without.equilibrium_kept
@@ -262,7 +263,7 @@ def test_passive_lift_push_free_binding(step_machine_passive_plan) -> None:
     """Fig. 18 on the passive ankle (5-DOF binding): the foot reaches its 0.1 m lift before
     the bell, the bell at 6 s is rejected (the hips swing the foot, it stays up), one
     lift-off and one touchdown."""
-    r = simulate_plan(step_machine_passive_plan, "lift_push", ankle="passive", seed=0)
+    r = cache.run(simulate_plan, step_machine_passive_plan, "lift_push", ankle="passive", seed=0)
     assert r.equilibrium_kept
     assert r.switch_kinds == ("double->single", "single->double")
     i = int(np.searchsorted(r.time_s, BELL_LIFT_S - 0.5))
@@ -294,7 +295,7 @@ def test_passive_lift_push_vertical_binding(step_machine_passive_plan) -> None:
     """Fig. 18 with the 3-DOF binding on the passive ankle: the equilibrium kept, the hips
     within their motor limits (the guided LQR leans instead of pushing on the guide), one
     lift-off and one touchdown."""
-    r = simulate_plan(
+    r = cache.run(simulate_plan,
         step_machine_passive_plan, "lift_push", ankle="passive", seed=0, binding="vertical"
     )
     assert r.equilibrium_kept
@@ -311,7 +312,7 @@ def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
     waiting for the foot to press in chased the plan's double stance and fell: 1.95 m / 110
     kg step_machine)."""
     plan = request.getfixturevalue(f"{name}_passive_plan")
-    r = simulate_plan(plan, "nominal", ankle="passive", seed=None)
+    r = cache.run(simulate_plan, plan, "nominal", ankle="passive", seed=None)
     assert r.equilibrium_kept
     assert r.switch_kinds == ("double->single", "single->double")
     planned = float(FrontalReference(plan).touchdown_times_s[0])

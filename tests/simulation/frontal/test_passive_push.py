@@ -12,8 +12,6 @@ import pytest
 from exotraj.control.frontal.lqr import PASSIVE_LEAN_LOAD_RANGE, lean_fraction
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.frontal.dynamics import build_frontal_dynamics
-from exotraj.protocol import load_exercise
-from exotraj.reference.plan import plan_protocol
 from exotraj.simulation.frontal.scenarios import (
     BELL_FOOT_MOVE_S,
     BELL_PEAK_NM,
@@ -21,6 +19,7 @@ from exotraj.simulation.frontal.scenarios import (
     simulate_plan,
 )
 from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
+from tests import cache
 
 #: The foot reaches its moved position within this before the bell [m] (the passive loop's
 #: lift error, ``test_frontal_passive``: measured 2-4 mm).
@@ -46,7 +45,7 @@ def test_passive_foot_move_push_leans_against_the_bell(weight_shift_plan) -> Non
     moving about the lean that balances it by gravity, BELL_PEAK_NM / (m g) (on a passive
     ankle there is no other static balance), back within 3 mm of its pre-bell value in under
     1 s; the foot stays off the floor; the hips within their motor limits."""
-    r = simulate_plan(weight_shift_plan, "foot_move_push")
+    r = cache.run(simulate_plan, weight_shift_plan, "foot_move_push")
     assert r.equilibrium_kept
     assert r.switch_kinds == ("double->single", "single->double")
     t = r.time_s
@@ -69,7 +68,7 @@ def test_passive_foot_move_push_leans_against_the_bell(weight_shift_plan) -> Non
 @pytest.fixture(scope="module")
 def large_step_machine_plan():
     """step_machine for 1.95 m / 110 kg (default plan: passive ankle)."""
-    return plan_protocol(load_exercise("step_machine"), Patient(1.95, 110.0))
+    return cache.plan("step_machine", Patient(1.95, 110.0))
 
 
 def test_the_loop_leans_where_the_hips_carry_a_large_static_load(
@@ -104,7 +103,7 @@ def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_mach
     at LARGE_HIP_PEAK_NM, below its 200 N m limit (the posture-holding weights reached it),
     the equilibrium kept."""
     plan = large_step_machine_plan
-    r = simulate_plan(plan, "foot_move_push", seed=0)
+    r = cache.run(simulate_plan, plan, "foot_move_push", seed=0)
     dyn = build_frontal_dynamics(plan.patient)
     assert r.equilibrium_kept
     assert r.switch_kinds == ("double->single", "single->double")
@@ -129,5 +128,5 @@ def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_mach
     "at 9.23 s (also with the reference held at the touchdown: 200 N m within 50 ms)",
 )
 def test_large_patient_foot_move_push_without_noise(large_step_machine_plan) -> None:
-    r = simulate_plan(large_step_machine_plan, "foot_move_push", seed=None)
+    r = cache.run(simulate_plan, large_step_machine_plan, "foot_move_push", seed=None)
     assert r.equilibrium_kept, r.lost_at_s
