@@ -208,6 +208,20 @@ def cli_folder(argv: list[str], dest: Path) -> tuple[int, str]:
     return cached_folder(_cli, dest, tuple(argv))
 
 
+def cli_output(argv: list[str]) -> tuple[int, str]:
+    """``exotraj ARGV`` (a command that writes no folder, e.g. ``check``) from the cache: its
+    exit code and standard output."""
+    from exotraj.cli import main
+
+    def command() -> tuple[int, str]:
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            code = main(list(argv))
+        return code, buf.getvalue()
+
+    return cached("cli-" + "-".join(argv[:1]), "\0".join(["cli", *argv]).encode(), command)
+
+
 #: The default sagittal design (``exotraj design``; JSON summary on standard output).
 SAGITTAL_DESIGN = ["design", "--plane", "sagittal", "--json"]
 #: The default frontal design (``exotraj design --plane frontal``).

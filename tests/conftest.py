@@ -6,6 +6,8 @@ computed once for both workers and every later run of the same code."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
@@ -68,3 +70,41 @@ def weight_shift_actuated_plan() -> Plan:
 @pytest.fixture(scope="session")
 def step_machine_actuated_plan() -> Plan:
     return cache.plan("step_machine", settings=ACTUATED)
+
+
+#: The slowest test files with a cold cache [s of one worker], measured with ``--durations``:
+#: ``--dist loadfile`` hands out files in collection order, so these go first and the short
+#: files fill the gaps at the end (longest first), instead of one long file at the end keeping
+#: one worker busy while the other idles.
+SLOW_FILES_S = {
+    "tests/simulation/frontal/test_noise.py": 100.0,
+    "tests/control/frontal/test_balance_switching.py": 120.0,
+    "tests/simulation/frontal/test_passive.py": 100.0,
+    "tests/cli/test_design.py": 90.0,
+    "tests/control/frontal/test_designed.py": 90.0,
+    "tests/design/sagittal/test_family.py": 80.0,
+    "tests/cli/test_simulate_frontal.py": 65.0,
+    "tests/control/sagittal/test_scheduled.py": 60.0,
+    "tests/simulation/frontal/test_passive_push.py": 50.0,
+    "tests/simulation/frontal/test_loop.py": 50.0,
+    "tests/design/test_real_plant.py": 40.0,
+    "tests/control/sagittal/test_designed.py": 35.0,
+    "tests/export/test_plan_controller.py": 30.0,
+    "tests/reference/test_plan.py": 30.0,
+    "tests/checks/test_frontal.py": 20.0,
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The slow files first (a stable sort: the order inside a file is kept, and every worker
+    gets the same order, as pytest-xdist requires)."""
+    root = Path(__file__).resolve().parents[1]
+
+    def weight(item: pytest.Item) -> float:
+        path = Path(str(item.path)).resolve()
+        try:
+            return -SLOW_FILES_S.get(path.relative_to(root).as_posix(), 0.0)
+        except ValueError:
+            return 0.0
+
+    items.sort(key=weight)

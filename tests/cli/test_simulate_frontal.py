@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
+from tests import cache
 
 #: ``exotraj check``'s equilibrium margin with the inhibitor [m]: measured 32.5 mm for
 #: the default patient; 1 cm: the capture point stays a fifth of the 5 cm half foot inside.
@@ -30,8 +31,9 @@ def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
     args = ["check", "--exercise", "step_machine", "--scenario", "erroneous_patient", "--json"]
     if not inhibitor:
         args.append("--no-inhibitor")
-    assert main(args) == expected
-    result = json.loads(capsys.readouterr().out)["results"][0]
+    code, stdout = cache.cli_output(args)  # once for the suite: tests/cache.py
+    assert code == expected
+    result = json.loads(stdout)["results"][0]
     assert result["equilibrium_kept"] is inhibitor
     assert result["ankle"] == "passive"
     margin = result["checks"][0]["value"]
@@ -47,8 +49,9 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
                                                           capsys: pytest.CaptureFixture) -> None:
     """The default stance ankle is the passive one, recorded in the summary and metadata."""
     out = tmp_path / "ws"
-    assert main(["simulate", "--exercise", "weight_shift", "--out", str(out), "--json"]) == EXIT_OK
-    summary = json.loads(capsys.readouterr().out)
+    code, stdout = cache.cli_folder(["simulate", "--exercise", "weight_shift", "--json"], out)
+    assert code == EXIT_OK
+    summary = json.loads(stdout)
     assert summary["equilibrium_kept"] is True
     assert summary["ankle"] == "passive"
     assert json.loads((out / "metadata.json").read_text())["options"]["ankle"] == "passive"
@@ -79,9 +82,9 @@ def test_simulate_actuated_ankle_still_runs_and_uses_the_ankle_motor(
     """``--ankle actuated``: recorded, the equilibrium kept, the 4 cm lift reached, and the
     stance ankle's motor works in single stance (the passive one only decays to zero there)."""
     out = tmp_path / "ws_actuated"
-    code = main(["simulate", "--exercise", "weight_shift", "--ankle", "actuated", "--out",
-                 str(out), "--json"])
-    summary = json.loads(capsys.readouterr().out)
+    argv = ["simulate", "--exercise", "weight_shift", "--ankle", "actuated", "--json"]
+    code, stdout = cache.cli_folder(argv, out)  # once for the suite: tests/cache.py
+    summary = json.loads(stdout)
     assert code == EXIT_OK and summary["ankle"] == "actuated"
     assert summary["equilibrium_kept"] is True
     table = np.genfromtxt(out / "simulation.csv", delimiter=",", names=True)
