@@ -14,7 +14,12 @@ The key of an entry is
   the function's qualified name and a SHA-256 of the pickled arguments bound to its signature
   (defaults applied; a plan made by :func:`plan` stands for its recipe, any other argument
   for its content); for a function defined outside ``exotraj`` (a test helper) the source
-  file it lives in is part of the key too; for :func:`cached_cli_folder`, the command line.
+  file it lives in is part of the key too; for :func:`cli_folder` and :func:`cli_output`, the
+  command line (and this file, where their runner lives).
+
+What is kept: pickles of the results (frozen dataclasses, numpy arrays) and, for a command or
+a builder that writes a folder (:func:`cached_folder`), the folder itself, copied afresh to
+each test that asks for it, with the command's exit code and standard output.
 
 Concurrency: each entry has its own ``fcntl`` lock file; the first process to ask computes
 while the other waits, then reads. Entries are written to a temporary name and renamed, so a
@@ -219,7 +224,8 @@ def cli_output(argv: list[str]) -> tuple[int, str]:
             code = main(list(argv))
         return code, buf.getvalue()
 
-    return cached("cli-" + "-".join(argv[:1]), "\0".join(["cli", *argv]).encode(), command)
+    key = "\0".join(["cli", *argv]).encode() + b"\0" + Path(__file__).read_bytes()
+    return cached("cli-" + "-".join(argv[:1]), key, command)
 
 
 #: The default sagittal design (``exotraj design``; JSON summary on standard output).
