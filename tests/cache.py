@@ -213,9 +213,18 @@ def cli_folder(argv: list[str], dest: Path) -> tuple[int, str]:
     return cached_folder(_cli, dest, tuple(argv))
 
 
-def cli_output(argv: list[str]) -> tuple[int, str]:
+def _folder_digest(folder: Path) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(folder)).encode() + b"\0")
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
+
+
+def cli_output(argv: list[str], inputs: tuple[Path, ...] = ()) -> tuple[int, str]:
     """``exotraj ARGV`` (a command that writes no folder, e.g. ``check``) from the cache: its
-    exit code and standard output."""
+    exit code and standard output. An argument naming one of the ``inputs`` folders (e.g. a
+    design's ``--controller``) is keyed by that folder's content, not its temporary path."""
     from exotraj.cli import main
 
     def command() -> tuple[int, str]:
@@ -224,7 +233,9 @@ def cli_output(argv: list[str]) -> tuple[int, str]:
             code = main(list(argv))
         return code, buf.getvalue()
 
-    key = "\0".join(["cli", *argv]).encode() + b"\0" + Path(__file__).read_bytes()
+    named = {str(folder): _folder_digest(folder) for folder in inputs}
+    words = ["cli", *(f"folder:{named[a]}" if a in named else a for a in argv)]
+    key = "\0".join(words).encode() + b"\0" + Path(__file__).read_bytes()
     return cached("cli-" + "-".join(argv[:1]), key, command)
 
 

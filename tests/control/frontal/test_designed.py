@@ -342,7 +342,8 @@ def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
     """``exotraj check --exercise weight_shift --controller DIR`` (the EMG noise seed 0): with
     the free leg's clearance fold the foot no longer touches down in the 1 s it is held at
     lift 0 after the lift-off (without it: touchdown at 3.58 s, lost at 4.39 s)."""
-    assert main(["check", "--exercise", "weight_shift", "--controller", str(design_dir)]) == 0
+    argv = ["check", "--exercise", "weight_shift", "--controller", str(design_dir)]
+    assert cache.cli_output(argv, (design_dir,))[0] == 0  # main(argv), run once: tests/cache.py
 
 
 def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir):
@@ -350,7 +351,7 @@ def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir)
     stance hip to its range (8.4 deg + 23 deg against 30 deg without the range guard: the
     check failed on joint_limits with the equilibrium kept, 23.8 mm margin)."""
     argv = ["check", "--exercise", "weight_shift", "--scenario", "lift_push"]
-    assert main([*argv, "--controller", str(design_dir)]) == 0
+    assert cache.cli_output([*argv, "--controller", str(design_dir)], (design_dir,))[0] == 0
 
 
 @pytest.mark.xfail(
@@ -366,4 +367,4 @@ def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir)
 @pytest.mark.parametrize("scenario", ["lift_push", "foot_move_push"])
 def test_exotraj_check_passes_step_machine_pushes_with_the_design(design_dir, scenario):
     argv = ["check", "--exercise", "step_machine", "--scenario", scenario]
-    assert main([*argv, "--controller", str(design_dir)]) == 0
+    assert cache.cli_output([*argv, "--controller", str(design_dir)], (design_dir,))[0] == 0
