@@ -96,19 +96,9 @@ def test_simulate_passive_ankle_is_recorded_and_commands_no_ankle_torque(
     ankle's motor only decays from its lift-off value with the motor lag (zero command):
     below 1 % of it 0.5 s (50 motor time constants of 10 ms) after the lift-off."""
     out = tmp_path / "ws"
-    code = main(
-        [
-            "simulate",
-            "--exercise",
-            "weight_shift",
-            "--ankle",
-            "passive",
-            "--json",
-            "--out",
-            str(out),
-        ]
-    )
-    summary = json.loads(capsys.readouterr().out)
+    argv = ["simulate", "--exercise", "weight_shift", "--ankle", "passive", "--json"]
+    code, stdout = cache.cli_folder(argv, out)  # main([*argv, "--out", out]) once: tests/cache.py
+    summary = json.loads(stdout)
     assert code == EXIT_OK and summary["ankle"] == "passive"
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["options"]["ankle"] == "passive"

@@ -124,7 +124,8 @@ def test_design_at_the_seated_squat_linearizes_there(tmp_path):
     """--posture-deg linearizes the plant at that posture (the mass matrix of a squat differs
     from the standing one: the design is written for the posture it holds near)."""
     out = tmp_path / "squat"
-    assert run(["design", "--posture-deg", "25", "-100", "120", "--out", str(out)]) == EXIT_OK
+    argv = ["design", "--posture-deg", "25", "-100", "120"]
+    assert cache.cli_folder(argv, out)[0] == EXIT_OK  # run(argv + --out) once: tests/cache.py
     plant = json.loads((out / "controller.json").read_text())["plant"]
     np.testing.assert_allclose(plant["plant_posture_rad"], np.radians([25.0, -100.0, 120.0]))
     summary = json.loads((out / "controller.json").read_text())

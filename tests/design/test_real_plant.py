@@ -144,12 +144,12 @@ def test_default_design_of_the_impedance_form_reaches_the_issue_targets():
 def test_stiffer_ankle_gives_a_smaller_dc_admittance_there():
     """Claim 20: re-designing for a stiffer ankle (150 -> 600 N m/rad) lowers the ankle's DC
     admittance, near 1 / k_o (within 3 dB), and leaves the other joints soft."""
-    soft = prepare_sagittal(stiffness_nm_rad=150.0)
-    stiff = prepare_sagittal(stiffness_nm_rad=np.array([600.0, 150.0, 150.0]))
+    soft = cache.run(prepare_sagittal, stiffness_nm_rad=150.0)  # each once: tests/cache.py
+    stiff = cache.run(prepare_sagittal, stiffness_nm_rad=np.array([600.0, 150.0, 150.0]))
     dcs = []
     for prob in (soft, stiff):
-        es = build_extended_system(prob.plant, prob.requirements)
-        res, _ = design_controller(es)  # the re-design `exotraj design` writes
+        es = cache.run(build_extended_system, prob.plant, prob.requirements)
+        res, _ = cache.run(design_controller, es)  # the re-design `exotraj design` writes
         assert check_design(res) == []
         dcs.append(dc_admittance(es, (res.A, res.B, res.C, res.D)))
     assert dcs[1][0] < 0.5 * dcs[0][0]
