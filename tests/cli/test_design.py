@@ -11,6 +11,7 @@ import pytest
 from exotraj.cli.common import EXIT_INVALID, EXIT_OK
 from exotraj.cli.design import add_design_parser
 from exotraj.plots.sagittal.design import FIGURE_FILES
+from tests import cache
 
 JSON_KEYS = (
     "gamma",
@@ -42,13 +43,9 @@ def designed(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def json_run(designed):
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = run(["design", "--plane", "sagittal", "--out", str(designed), "--json"])
-    return code, json.loads(buf.getvalue())
+    """``exotraj design --plane sagittal --json``: the suite's one run of it (tests/cache.py)."""
+    code, stdout = cache.cli_folder(cache.SAGITTAL_DESIGN, designed)
+    return code, json.loads(stdout)
 
 
 def test_design_writes_the_files_and_exits_0(json_run, designed):
@@ -127,7 +124,8 @@ def test_design_at_the_seated_squat_linearizes_there(tmp_path):
     """--posture-deg linearizes the plant at that posture (the mass matrix of a squat differs
     from the standing one: the design is written for the posture it holds near)."""
     out = tmp_path / "squat"
-    assert run(["design", "--posture-deg", "25", "-100", "120", "--out", str(out)]) == EXIT_OK
+    argv = ["design", "--posture-deg", "25", "-100", "120"]
+    assert cache.cli_folder(argv, out)[0] == EXIT_OK  # run(argv + --out) once: tests/cache.py
     plant = json.loads((out / "controller.json").read_text())["plant"]
     np.testing.assert_allclose(plant["plant_posture_rad"], np.radians([25.0, -100.0, 120.0]))
     summary = json.loads((out / "controller.json").read_text())
@@ -145,14 +143,9 @@ FRONTAL_KEYS = (
 
 @pytest.fixture(scope="module")
 def frontal_run(tmp_path_factory):
-    import contextlib
-    import io
-
     out = tmp_path_factory.mktemp("frontal") / "d"
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = run(["design", "--plane", "frontal", "--out", str(out), "--json"])
-    return code, json.loads(buf.getvalue()), out
+    code, stdout = cache.cli_folder(cache.FRONTAL_DESIGN, out)  # once: tests/cache.py
+    return code, json.loads(stdout), out
 
 
 def test_frontal_design_writes_the_files_with_the_same_keys(frontal_run):

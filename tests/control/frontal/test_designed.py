@@ -24,10 +24,10 @@ from exotraj.design.folder import ControllerFileError, read_frontal_design
 from exotraj.design.frontal.responses import linear_dc_foot_admittance
 from exotraj.model import Patient
 from exotraj.model.frontal.dynamics import build_frontal_dynamics
-from exotraj.protocol import load_exercise
-from exotraj.reference.plan import PlanSettings, plan_protocol
+from exotraj.reference.plan import PlanSettings
 from exotraj.simulation.frontal.designed import DesignedFrontal
 from exotraj.simulation.frontal.scenarios import FrontalScenarioError, simulate_plan
+from tests import cache
 
 ROLL = ("right_ankle_roll", "right_hip_roll", "left_hip_roll")
 HELD = ("left_hip_pitch", "left_knee_pitch")
@@ -79,7 +79,8 @@ def _smooth(x: float) -> float:
 def design_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("frontal_design") / "design"
     argv = ["design", "--plane", "frontal", "--schedule-exercise", "weight_shift"]
-    assert main([*argv, "--out", str(out)]) == 0
+    code, _ = cache.cli_folder(argv, out)  # run once for the suite: tests/cache.py
+    assert code == 0
     return out
 
 
@@ -91,11 +92,12 @@ def design(design_dir):
 @pytest.fixture(scope="module")
 def plan():
     settings = PlanSettings(passive_stance_ankle=True)
-    return plan_protocol(load_exercise("weight_shift"), Patient(), None, settings)
+    return cache.plan("weight_shift", Patient(), settings)
 
 
 def _run(plan, design, scenario="nominal", duration_s=NOMINAL_RUN_S, seed=None, extra=None):
-    return simulate_plan(
+    return cache.run(  # simulate_plan, once for the suite (tests/cache.py)
+        simulate_plan,
         plan,
         scenario,
         ankle="passive",
@@ -337,7 +339,8 @@ def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
     """``exotraj check --exercise weight_shift --controller DIR`` (the EMG noise seed 0): with
     the free leg's clearance fold the foot no longer touches down in the 1 s it is held at
     lift 0 after the lift-off (without it: touchdown at 3.58 s, lost at 4.39 s)."""
-    assert main(["check", "--exercise", "weight_shift", "--controller", str(design_dir)]) == 0
+    argv = ["check", "--exercise", "weight_shift", "--controller", str(design_dir)]
+    assert cache.cli_output(argv, (design_dir,))[0] == 0  # main(argv), run once: tests/cache.py
 
 
 def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir):
@@ -345,7 +348,7 @@ def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir)
     stance hip to its range (8.4 deg + 23 deg against 30 deg without the range guard: the
     check failed on joint_limits with the equilibrium kept, 23.8 mm margin)."""
     argv = ["check", "--exercise", "weight_shift", "--scenario", "lift_push"]
-    assert main([*argv, "--controller", str(design_dir)]) == 0
+    assert cache.cli_output([*argv, "--controller", str(design_dir)], (design_dir,))[0] == 0
 
 
 @pytest.mark.xfail(
@@ -361,4 +364,4 @@ def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir)
 @pytest.mark.parametrize("scenario", ["lift_push", "foot_move_push"])
 def test_exotraj_check_passes_step_machine_pushes_with_the_design(design_dir, scenario):
     argv = ["check", "--exercise", "step_machine", "--scenario", scenario]
-    assert main([*argv, "--controller", str(design_dir)]) == 0
+    assert cache.cli_output([*argv, "--controller", str(design_dir)], (design_dir,))[0] == 0
