@@ -42,6 +42,7 @@ __all__ = [
     "holding_outputs",
     "per_joint",
     "say",
+    "verification_exit",
     "writing",
 ]
 
@@ -138,3 +139,11 @@ def per_joint(values: list[float], option: str, n: int) -> np.ndarray:
 def say(command: str, message: str) -> None:
     """A progress line of ``command`` on stderr."""
     print(f"exotraj {command}: {message}", file=sys.stderr, flush=True)
+
+
+def verification_exit(problems: list[str]) -> int:
+    """Print each failed verification of a design on stderr; ``EXIT_FAILED`` if there is one
+    (the files are written, to look at), else ``EXIT_OK``."""
+    for line in problems:
+        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
+    return EXIT_FAILED if problems else EXIT_OK

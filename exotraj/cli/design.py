@@ -29,12 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from exotraj.cli.common import (
-    EXIT_FAILED,
     EXIT_INVALID,
-    EXIT_OK,
     ExotrajUsageError,
     per_joint,
     say,
+    verification_exit,
 )
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
@@ -202,9 +201,7 @@ def run_design(args: argparse.Namespace) -> int:
             f"{result.max_controller_pole_rad_s:.1f} rad/s, {summary['total_time_s']:.2f} s "
             f"-> {out}"
         )
-    for line in problems:
-        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
-    return EXIT_FAILED if problems else EXIT_OK
+    return verification_exit(problems)
 
 
 def _design_pair(args: argparse.Namespace, k: np.ndarray, b: np.ndarray) -> tuple:

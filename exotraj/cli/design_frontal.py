@@ -35,12 +35,11 @@ from pathlib import Path
 import numpy as np
 
 from exotraj.cli.common import (
-    EXIT_FAILED,
     EXIT_INVALID,
-    EXIT_OK,
     ExotrajUsageError,
     per_joint,
     say,
+    verification_exit,
 )
 from exotraj.design.folder import SCHEDULE_FOLDERS, result_summary, write_controller
 from exotraj.errors import ExotrajError
@@ -128,9 +127,7 @@ def run_frontal_design(args: argparse.Namespace) -> int:
                 f"{np.round(doc['posture_deg'][:3], 2).tolist()} deg, "
                 f"{summary['total_time_s']:.2f} s -> {where}"
             )
-    for line in problems:
-        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
-    return EXIT_FAILED if problems else EXIT_OK
+    return verification_exit(problems)
 
 
 def _write_frontal_folder(target, out: Path, designs: list[tuple], summary: dict) -> None:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exotraj.cli.common import EXIT_FAILED, EXIT_INVALID, EXIT_OK, say
+from exotraj.cli.common import EXIT_INVALID, say, verification_exit
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
 
@@ -112,9 +112,7 @@ def run_schedule(args: argparse.Namespace) -> int:
             f"{coverage.max_stable_speedup:g}x the exercise's speed), "
             f"{summary['total_time_s']:.2f} s -> {out}"
         )
-    for line in problems:
-        print(f"exotraj design: verification failed: {line}", file=sys.stderr)
-    return EXIT_FAILED if problems else EXIT_OK
+    return verification_exit(problems)
 
 
 def _problems(schedule, coverage) -> list[str]:
