@@ -44,7 +44,6 @@ from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_INVALID,
     EXIT_OK,
-    SimulationInputError,
     list_scenarios_of,
     load_exercise_for,
     load_protocol_for,
@@ -135,19 +134,15 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
     scenario = resolve_scenario(args.scenario)
     named = bool(args.exercise or args.protocol)
     protocols = _inputs(args, scenario, exo, outcomes)
-    if named:
-        reject_ankle(args, [p.name for p in protocols if p.plane != "frontal"])
     frontal = [p.name for p in protocols if p.plane == "frontal"]
     sagittal = [p.name for p in protocols if p.plane != "frontal"]
+    if named:
+        reject_ankle(args, sagittal)
     designed = load_frontal_design(args, frontal if named else [], sagittal if named else [])
     if designed is not None:  # a frontal design: the frontal exercises only
         protocols = [p for p in protocols if p.plane == "frontal"]
+    # load_frontal_design has refused a sagittal design for named frontal exercises already.
     loaded = None if designed is not None else load_controller(args)
-    if loaded is not None and named and frontal:
-        raise SimulationInputError(
-            f"--controller {args.controller}: a designed sagittal controller cannot run "
-            f"the frontal exercises {', '.join(frontal)}"
-        )
     for i, protocol in enumerate(protocols, 1):
         start = time.perf_counter()
         outcome = _run_one(protocol, scenario, args, exo, loaded, designed)

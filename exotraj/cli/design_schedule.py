@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from exotraj.cli.common import EXIT_INVALID, say, verification_exit
-from exotraj.errors import ExotrajError
+from exotraj.errors import ExotrajError, InfeasiblePlan
 from exotraj.jsonio import dumps_strict
 
 __all__ = ["run_schedule"]
@@ -95,6 +95,8 @@ def run_schedule(args: argparse.Namespace) -> int:
         _say(f"{len(schedule.points)} designs in {schedule.total_time_s:.2f} s; coverage")
         plan = plan_protocol(protocol, patient, exo)
         coverage = measure_coverage(schedule, robot, plan.time_s, plan.angle_rad)
+    except InfeasiblePlan:
+        raise  # the job ran and failed: main's exit 1, not invalid input
     except ExotrajError as err:
         return _error(str(err))
     problems = _problems(schedule, coverage)

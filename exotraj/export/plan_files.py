@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from exotraj._version import __version__
+from exotraj.export.columns import write_columns_csv
 from exotraj.export.opensim import write_opensim_table
 from exotraj.export.plan_controller import PlanController
 from exotraj.jsonio import dumps_strict
@@ -159,9 +160,7 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
     cols = plan_columns(plan)
     names = list(cols)
     tmp = Path(folder)
-    data = np.column_stack([cols[c] for c in names])
-    np.savetxt(tmp / "reference.csv", data, delimiter=",", header=",".join(names),
-               comments="", fmt="%.9g")
+    write_columns_csv(tmp / "reference.csv", cols)
     # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
     np.savez_compressed(tmp / "reference.npz",
                         **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]

@@ -9,12 +9,12 @@ postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``inhibitor_on`` (
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from exotraj._version import __version__
+from exotraj.export.columns import write_columns_csv
 from exotraj.jsonio import dumps_strict
 from exotraj.simulation.frontal.simulator import FrontalResult
 from exotraj.simulation.sagittal.result import SimulationResult
@@ -73,14 +73,7 @@ def write_simulation_files(
         )
     }
     tmp = Path(folder)
-    np.savetxt(
-        tmp / "simulation.csv",
-        np.column_stack([cols[c] for c in names]),
-        delimiter=",",
-        header=",".join(names),
-        comments="",
-        fmt="%.9g",
-    )
+    write_columns_csv(tmp / "simulation.csv", cols)
     np.savez_compressed(
         tmp / "simulation.npz", **arrays, joint_names=np.array(result.joint_names)
     )
@@ -98,17 +91,8 @@ def write_simulation_files(
             "result": result.summary(),
         }
     )
-    (tmp / "metadata.json").write_text(dumps_strict(document, default=_jsonable, indent=2) + "\n")
+    (tmp / "metadata.json").write_text(dumps_strict(document, default=str, indent=2) + "\n")
 
-
-def _jsonable(value: object) -> object:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if hasattr(value, "__dataclass_fields__"):
-        return asdict(value)  # type: ignore[call-overload]
-    return str(value)
 
 
 def write_frontal_simulation_files(result: FrontalResult, folder: Path,
@@ -117,8 +101,7 @@ def write_frontal_simulation_files(result: FrontalResult, folder: Path,
     cols = result.columns()
     names = list(cols)
     tmp = Path(folder)
-    np.savetxt(tmp / "simulation.csv", np.column_stack([cols[c] for c in names]),
-               delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+    write_columns_csv(tmp / "simulation.csv", cols)
     # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
     np.savez_compressed(tmp / "simulation.npz", **cols)  # type: ignore[arg-type]
     meta = {"exotraj_version": __version__, "columns": names,

@@ -239,12 +239,6 @@ class PostureLoop:
         self.x_des = x_des_m
         self._offset = None
 
-    def desired_velocity(self, x_r: float, xd_r: float, p_r: float, x_hat: float,
-                         p_hat: float) -> float:
-        """x'_des of [0105] [m/s]."""
-        g = self.gains
-        return xd_r + g.k_x_1_s * (x_r - x_hat) - g.k_z_1_s * (p_r - p_hat)
-
     def step(self, x_r: float, xd_r: float, p_r: float, x_hat: float, p_hat: float,
              theta_ref: np.ndarray, theta_ref_rate: np.ndarray,
              theta_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
