@@ -42,6 +42,7 @@ import inspect
 import io
 import os
 import pickle
+import platform
 import shutil
 import sys
 import tempfile
@@ -55,7 +56,8 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 #: The exotraj that the tests import (this worktree's with PYTHONPATH, else the installed one).
 PACKAGE_DIR = Path(importlib.util.find_spec("exotraj").origin).resolve().parent
 #: The packages whose numbers the cached results depend on (their versions are in the key).
-NUMERICAL_PACKAGES = ("numpy", "scipy", "casadi", "pin", "osqp", "control", "slycot", "filterpy")
+NUMERICAL_PACKAGES = ("numpy", "scipy", "casadi", "pin", "eigenpy", "coal", "osqp", "control",
+                      "slycot", "filterpy", "yourdfpy", "matplotlib")
 #: Files of the source tree that are not code or data.
 IGNORED_SUFFIXES = (".pyc", ".pyo")
 
@@ -69,8 +71,8 @@ def _package_version(name: str) -> str:
 
 @functools.cache
 def code_version() -> str:
-    """SHA-256 of the exotraj source tree (every file but byte code), Python and the numerical
-    packages' versions."""
+    """SHA-256 of the exotraj source tree (every file but byte code), the shipped exercises,
+    Python, the platform and the numerical packages' versions."""
     digest = hashlib.sha256()
     for path in sorted(PACKAGE_DIR.rglob("*")):
         if not path.is_file() or "__pycache__" in path.parts or path.suffix in IGNORED_SUFFIXES:
@@ -78,7 +80,12 @@ def code_version() -> str:
         digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
         digest.update(b"\0")
         digest.update(hashlib.sha256(path.read_bytes()).digest())
+    # The shipped exercises the tests read: from a checkout, the repository's problems/ (outside
+    # the package), which exotraj's catalogue prefers over its installed copy.
+    for path in sorted((REPO_ROOT / "problems").glob("*.toml")):
+        digest.update(path.name.encode() + b"\0" + hashlib.sha256(path.read_bytes()).digest())
     digest.update(sys.version.encode())
+    digest.update(platform.platform().encode())
     for name in NUMERICAL_PACKAGES:
         digest.update(f"{name}={_package_version(name)}".encode())
     return digest.hexdigest()
@@ -198,12 +205,20 @@ def _build_into(build: Callable[..., T], args: tuple, entry: Path, record: Path)
     return value
 
 
+def _refuse_interrupted(code: int, argv: tuple[str, ...] | list[str]) -> None:
+    """An interrupted or terminated run (exit 128 + signal) is no result: raise instead of
+    storing it, so that a Ctrl-C during a cold run is not replayed by every later run."""
+    if code >= 128:
+        raise RuntimeError(f"exotraj {' '.join(argv)} was interrupted (exit {code}): not cached")
+
+
 def _cli(out: Path, argv: tuple[str, ...]) -> tuple[int, str]:
     from exotraj.cli import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = main([*argv, "--out", str(out)])
+    _refuse_interrupted(code, argv)
     return code, buf.getvalue()
 
 
@@ -231,6 +246,7 @@ def cli_output(argv: list[str], inputs: tuple[Path, ...] = ()) -> tuple[int, str
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
             code = main(list(argv))
+        _refuse_interrupted(code, argv)
         return code, buf.getvalue()
 
     named = {str(folder): _folder_digest(folder) for folder in inputs}

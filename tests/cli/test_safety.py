@@ -13,6 +13,7 @@ import select
 import signal
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
@@ -389,12 +390,23 @@ def test_a_signal_inside_the_joint_nlp_is_not_infeasible(
     real = joint_plan.ca.nlpsol
 
     class Interrupted:
+        #: (solve start, signal sent, solve end) [s]: the signal must land inside the solve.
+        times: list[float] = []
+
         def __init__(self, solver: object) -> None:
             self.solver = solver
 
+        def _send(self) -> None:
+            Interrupted.times.append(time.perf_counter())
+            os.kill(os.getpid(), signum)
+
         def __call__(self, **kwargs: object) -> object:
-            threading.Timer(0.05, os.kill, (os.getpid(), signum)).start()
-            return self.solver(**kwargs)  # type: ignore[operator]
+            Interrupted.times[:] = [time.perf_counter()]
+            threading.Timer(0.05, self._send).start()
+            try:
+                return self.solver(**kwargs)  # type: ignore[operator]
+            finally:
+                Interrupted.times.append(time.perf_counter())
 
         def stats(self) -> object:
             return self.solver.stats()  # type: ignore[attr-defined]
@@ -405,6 +417,8 @@ def test_a_signal_inside_the_joint_nlp_is_not_infeasible(
     err = capsys.readouterr().err
     assert f"exotraj plan: {word}" in err and "infeasible" not in err
     assert not out.exists() and temporaries(tmp_path) == []
+    start, sent, end = Interrupted.times
+    assert start < sent < end  # delivered while Ipopt ran: the NonIpopt_Exception_Thrown path
 
 
 # ------------------------------------------------------------------------------------------

@@ -358,8 +358,8 @@ def test_every_json_written_is_strict(design, plan, tmp_path, capsys) -> None:
     loads_strict((design / "controller.json").read_text())
     loads_strict((plan / "metadata.json").read_text())
     run = tmp_path / "run"
-    main(["simulate", "--exercise", "quiet_standing", "--controller", str(plan / "controller"),
-          "--out", str(run), "--json"])
+    assert main(["simulate", "--exercise", "quiet_standing", "--controller",
+                 str(plan / "controller"), "--out", str(run), "--json"]) == 0
     loads_strict((run / "metadata.json").read_text())
     loads_strict(capsys.readouterr().out)
     assert dumps_strict({"x": np.array([1.0, np.nan])}) == '{"x": [1.0, null]}'

@@ -27,9 +27,9 @@ KP_NM_RAD = (2000.0, 1000.0, 600.0)
 KD_NMS_RAD = (200.0, 100.0, 60.0)
 #: The recovered commands agree with the returned ones to round-off of the lag inversion [N m].
 LAG_INVERSION_ATOL_NM = 1e-6
-#: The sample std of ~20000 x 3 encoder-noise draws is within 5 % of the set std (its
-#: relative standard error is 1 / sqrt(2 N) ~ 0.3 %).
-NOISE_STD_RTOL = 0.05
+#: The sample std of ~20000 x 3 encoder-noise draws is within 2 % of the set std: about six
+#: times its relative standard error 1 / sqrt(2 N) ~ 0.3 %.
+NOISE_STD_RTOL = 0.02
 
 
 class JointPD:

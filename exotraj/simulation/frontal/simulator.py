@@ -158,14 +158,16 @@ def run_frontal(
     rows = _new_log()
     switches: list[tuple[float, str]] = []
     lost: tuple[float, str] | None = None
+    nq = dyn.model.nv
     for k in range(n_steps + 1):
         t = k * STEP_S
+        external = _external(inputs, t, nq)  # the same for the sample and the step after it
         support, watched = _log_sample(dyn, controller, inputs, inhibitor, state, rows, t,
-                                       half_width_m)
+                                       half_width_m, external)
         lost = _lost_equilibrium(t, support, watched)
         if lost is not None or k == n_steps:
             break
-        _step(dyn, controller, inputs, state, t)
+        _step(dyn, controller, state, t, external)
         switch = _switch_stance(dyn, controller, inputs, state, t + STEP_S)
         if switch is not None:
             switches.append((t + STEP_S, switch))
@@ -179,14 +181,13 @@ def run_frontal(
 
 def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
                 inhibitor: FrontalInhibitor | None, state: _State, rows: dict[str, list],
-                t: float, half_width_m: float
+                t: float, half_width_m: float, external: np.ndarray
                 ) -> tuple[tuple[float, float], tuple[float, float, float]]:
     """One sample before the command: the ground reaction, the COG and capture point, the
     inhibitor and the admittance updated, everything logged; returns the support (lo, hi)
     [m] and what must stay in it (COG y, capture point, centre of pressure y) [m]."""
     q, v, tau_m, double, ref = state.q, state.v, state.tau_m, state.double, controller.ref
-    nq = dyn.model.nv
-    a, force = dyn.acceleration(q, v, tau_m + _external(inputs, t, nq), double)
+    a, force = dyn.acceleration(q, v, tau_m + external, double)
     reaction = dyn.ground_reaction(q, v, a, force)
     com, cp = _capture_point(dyn, q, v)
     active = False
@@ -213,15 +214,25 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: Fro
         lo, hi = stance_y - half_width_m, stance_y + half_width_m
     foot_ref = (ref.sample("foot", t) + np.r_[0.0, controller.foot_offset_m]
                 + np.r_[0.0, 0.0, controller.foot_lift_m(t)])
-    for key, value in (
-        ("t", t), ("q", q.copy()), ("v", v.copy()), ("tau", tau_m.copy()), ("ref", q_ref.copy()),
-        ("stance", "double" if double else dyn.stance), ("com", com), ("zmp", reaction.zmp_m),
-        ("szmp", reaction.stance_zmp_m), ("cp", cp), ("foot", dyn.foot_position(q)),
-        ("foot_ref", foot_ref), ("force", force), ("sfz", reaction.stance_fz_n),
-        ("ffz", reaction.free_fz_n), ("dist", inputs.ankle_disturbance_nm(t)), ("inh", active),
-        ("support", (lo, hi)), ("zmp_ref", ref.sample("zmp", t)[:2]),
-    ):
-        rows[key].append(value)
+    rows["t"].append(t)
+    rows["q"].append(q.copy())
+    rows["v"].append(v.copy())
+    rows["tau"].append(tau_m.copy())
+    rows["ref"].append(q_ref.copy())
+    rows["stance"].append("double" if double else dyn.stance)
+    rows["com"].append(com)
+    rows["zmp"].append(reaction.zmp_m)
+    rows["szmp"].append(reaction.stance_zmp_m)
+    rows["cp"].append(cp)
+    rows["foot"].append(dyn.foot_position(q))
+    rows["foot_ref"].append(foot_ref)
+    rows["force"].append(force)
+    rows["sfz"].append(reaction.stance_fz_n)
+    rows["ffz"].append(reaction.free_fz_n)
+    rows["dist"].append(inputs.ankle_disturbance_nm(t))
+    rows["inh"].append(active)
+    rows["support"].append((lo, hi))
+    rows["zmp_ref"].append(ref.sample("zmp", t)[:2])
     zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
     return (lo, hi), (com[1], cp, zmp_y)
 
@@ -237,13 +248,13 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
     return None
 
 
-def _step(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
-          state: _State, t: float) -> None:
-    """The controller's command and one RK4 step of the plant (command held over it)."""
-    nq = dyn.model.nv
+def _step(dyn: FrontalDynamics, controller: FrontalController, state: _State, t: float,
+          external: np.ndarray) -> None:
+    """The controller's command and one RK4 step of the plant (command and the ``external``
+    joint torques [N m] held over it)."""
     u = controller.command(t, state.q, state.v, state.double)
-    state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u,
-                                             _external(inputs, t, nq), state.double)
+    state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u, external,
+                                             state.double)
 
 
 def _switch_stance(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
