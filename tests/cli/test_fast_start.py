@@ -4,6 +4,7 @@ public name."""
 
 from __future__ import annotations
 
+import ast
 import importlib
 import os
 import subprocess
@@ -63,6 +64,20 @@ def test_lazy_faces_give_every_public_name(face: str) -> None:
     assert set(package.__all__) <= set(dir(package))
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         package.not_a_name  # noqa: B018
+    # The layer checks read the face's TYPE_CHECKING imports (the table is only strings): they
+    # must name every lazy export with the module it is loaded from.
+    assert _type_checking_imports(package.__file__) == dict(homes)
+
+
+def _type_checking_imports(path: str) -> dict[str, str]:
+    """{name: module} of the ``from M import name`` under ``if TYPE_CHECKING:`` in ``path``."""
+    found: dict[str, str] = {}
+    for node in ast.parse(Path(path).read_text()).body:
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            for item in node.body:
+                if isinstance(item, ast.ImportFrom) and item.module:
+                    found |= {alias.asname or alias.name: item.module for alias in item.names}
+    return found
 
 
 def test_a_name_spelled_like_its_submodule_stays_the_export(tmp_path: Path) -> None:
