@@ -16,6 +16,7 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from exotraj.cli import main
@@ -235,3 +236,32 @@ def test_the_cog_qp_says_when_a_target_is_outside_the_margin() -> None:
     with pytest.raises(CogPlanInfeasible) as raised:
         check_targets(ref, np.full((10, 1), -0.03), np.full((10, 1), 0.23), 0.02, 0.1)
     assert (raised.value.time_s, raised.value.bound_m, raised.value.value_m) == (0.0, 0.23, 0.24)
+
+
+def _static_moments(path: Path, phase_index: int) -> tuple[float, float]:
+    """(COG x [m] of the whole model, knee gravity torque [N m]) at the keyframe ending
+    ``phases[phase_index]``, summed body by body from Pinocchio's link placements and inertias
+    (mass x lever arm), not through its COM or generalized-gravity routines."""
+    protocol = validate_protocol(path, precheck=False).protocol
+    assert protocol is not None
+    _, _, robot = build_plan_robot(protocol, patient_for(protocol), Exoskeleton())
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, protocol.keyframes_rad[phase_index + 1])
+    com = [(model.inertias[j].mass, data.oMi[j].act(model.inertias[j].lever)[0])
+           for j in range(model.njoints)]  # joint 0: the feet, welded to the footplates
+    knee = model.getJointId("knee_pitch")
+    x_knee, g = data.oMi[knee].translation[0], float(np.linalg.norm(model.gravity.linear))
+    torque = sum(m * g * (x - x_knee) for j, (m, x) in enumerate(com) if j >= knee)
+    return sum(m * x for m, x in com) / sum(m for m, _ in com), abs(torque)
+
+
+def test_precheck_numbers_are_the_static_physics() -> None:
+    """The pre-check's COG and gravity torque equal the mass-weighted lever arms of the bodies
+    (the serial sagittal chain: everything after the knee joint is above it), to round-off."""
+    cog = validate_protocol(BAD / "cog_outside_margin.toml").problems[0]
+    expected_cog, _ = _static_moments(BAD / "cog_outside_margin.toml", cog.phase_index)
+    assert cog.value == pytest.approx(expected_cog, abs=1e-12)
+    knee = validate_protocol(BAD / "torque_heavy_squat.toml").problems[0]
+    _, expected_torque = _static_moments(BAD / "torque_heavy_squat.toml", knee.phase_index)
+    assert knee.quantity == "knee_pitch gravity torque"
+    assert knee.value == pytest.approx(expected_torque, rel=1e-12)
