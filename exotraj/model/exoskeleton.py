@@ -22,7 +22,7 @@ import numpy as np
 from exotraj.errors import PatientError
 
 __all__ = ["JOINT_KINDS", "JOINT_RANGE_TOLERANCE_RAD", "Exoskeleton", "FrameSegment",
-           "Footplate", "JointSpec", "within_joint_range"]
+           "Footplate", "HipHousing", "JointSpec", "within_joint_range"]
 
 #: The kinds of joint the device has; URDF joint names are these, prefixed by the side
 #: (``right_``/``left_``) in the frontal models and unprefixed in the paired sagittal model.
@@ -106,6 +106,33 @@ class Footplate:
 
 
 @dataclass(frozen=True, slots=True)
+class HipHousing:
+    """The hip-pitch motor and its housing, one per side, between the hip roll and pitch joints.
+
+    It is part of the ``pelvis`` frame's mass (not extra mass): with the hip roll locked (the
+    sagittal model) it moves with the trunk. ``pelvis_mass_fraction``: each housing's share of
+    the pelvis frame's mass (the default 1/6: 1 kg of the 6 kg frame). A solid cylinder along
+    the hip pitch axis (y): radius_m and width_m [m]; its centre ``lateral_offset_m`` [m]
+    outward of the hip joint centre, beside the thigh (the default 0.10 m: a thigh's radius
+    plus half the housing's width).
+    """
+
+    pelvis_mass_fraction: float = 1.0 / 6.0
+    lateral_offset_m: float = 0.10
+    radius_m: float = 0.05
+    width_m: float = 0.06
+
+    def __post_init__(self) -> None:
+        fraction = self.pelvis_mass_fraction
+        if not (math.isfinite(fraction) and 0.0 <= fraction < 0.5):
+            raise PatientError("HipHousing.pelvis_mass_fraction", self.pelvis_mass_fraction,
+                               "a fraction in 0..0.5 (two housings are part of the pelvis frame)")
+        _check_positive("HipHousing.lateral_offset_m", self.lateral_offset_m, allow_zero=True)
+        _check_positive("HipHousing.radius_m", self.radius_m)
+        _check_positive("HipHousing.width_m", self.width_m)
+
+
+@dataclass(frozen=True, slots=True)
 class JointSpec:
     """Range of motion and actuator of one joint kind (per leg).
 
@@ -149,7 +176,8 @@ class Exoskeleton:
 
     The frame segments are per leg (``foot`` is the footplate and shoe binding, rigid with the
     ground-bound foot), except ``pelvis``: the single hip frame and back support, rigid with the
-    trunk. ``joint_damping_nms_rad`` is the viscous friction of each leg joint [N m s/rad]; the
+    trunk, which includes the two ``hip_housing`` (the URDFs place those between the hip
+    joints). ``joint_damping_nms_rad`` is the viscous friction of each leg joint [N m s/rad]; the
     sagittal model pairs the legs, so its joints have twice that, the patent's beta = 5 N m s/rad
     ([0062]) by default. ``motor_time_constant_s`` is the first-order motor lag [s].
     """
@@ -162,6 +190,7 @@ class Exoskeleton:
     joints: dict[str, JointSpec] = field(default_factory=_default_joints)
     joint_damping_nms_rad: float = 2.5
     motor_time_constant_s: float = 0.01
+    hip_housing: HipHousing = HipHousing()
 
     def __post_init__(self) -> None:
         missing = sorted(set(JOINT_KINDS) - set(self.joints))
@@ -183,6 +212,11 @@ class Exoskeleton:
             return self.joints[kind]
         except KeyError:
             raise PatientError("joint", kind, f"one of {', '.join(JOINT_KINDS)}") from None
+
+    @property
+    def hip_housing_mass_kg(self) -> float:
+        """Mass of one hip housing [kg], a share of the pelvis frame's."""
+        return self.hip_housing.pelvis_mass_fraction * self.pelvis.mass_kg
 
     @property
     def total_mass_kg(self) -> float:

@@ -18,7 +18,8 @@ import pinocchio as pin
 
 from exotraj.errors import ModelError
 
-__all__ = ["MASS_TOLERANCE_KG", "Robot", "check_urdf", "load_robot", "robot_from_xml"]
+__all__ = ["MASS_TOLERANCE_KG", "Robot", "check_urdf", "load_robot", "motors_per_joint",
+           "robot_from_xml"]
 
 #: URDF masses are written with 10 significant digits: the sum matches to far better than this.
 MASS_TOLERANCE_KG = 1e-6
@@ -29,7 +30,8 @@ class Robot:
     """A Pinocchio model with the facts exotraj needs about it.
 
     joint_names: the revolute joints in configuration order; lower_rad/upper_rad: ranges
-    [rad]; max_torque_nm, max_speed_rad_s, damping_nms_rad per joint; fixed_mass_kg and
+    [rad]; max_torque_nm, max_speed_rad_s, damping_nms_rad per joint (max_torque_nm: the
+    joint's, ``motors_per_joint`` times the URDF's per-motor ``<limit effort>``); fixed_mass_kg and
     fixed_com_m: the bodies welded to the ground [kg], [m]; total_mass_kg [kg].
     """
 
@@ -98,6 +100,12 @@ def robot_from_xml(xml: str, name: str, source: str = "<generated URDF>") -> Rob
     return _robot(model, name, None, source)
 
 
+def motors_per_joint(joint_name: str) -> int:
+    """How many motors drive a URDF joint: one for a sided joint (``right_knee_pitch``), two
+    for an unsided one (the paired sagittal model's ``knee_pitch`` turns both legs)."""
+    return 1 if joint_name.startswith(("right_", "left_")) else 2
+
+
 def _robot(model: pin.Model, name: str | None, path: Path | None, source: str) -> Robot:
     for i in range(1, model.njoints):
         if model.joints[i].nq != 1 or model.joints[i].nv != 1:
@@ -111,7 +119,8 @@ def _robot(model: pin.Model, name: str | None, path: Path | None, source: str) -
         joint_names=tuple(model.names[1:]),
         lower_rad=np.array(model.lowerPositionLimit),
         upper_rad=np.array(model.upperPositionLimit),
-        max_torque_nm=np.array(model.effortLimit),
+        max_torque_nm=np.array(model.effortLimit)
+        * np.array([motors_per_joint(n) for n in model.names[1:]], dtype=float),
         max_speed_rad_s=np.array(model.velocityLimit),
         damping_nms_rad=np.array(model.damping),
         fixed_mass_kg=float(fixed.mass),

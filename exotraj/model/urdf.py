@@ -35,6 +35,19 @@ from numpy.typing import ArrayLike
 from exotraj.errors import ModelError
 from exotraj.model.exoskeleton import Exoskeleton, FrameSegment
 from exotraj.model.patient import BodySegments, Patient, Segment
+from exotraj.model.urdf_geometry import (
+    MATERIALS,
+    Shape,
+    add_shapes,
+    check_physical,
+    cylinder_between,
+    foot_shapes,
+    hip_housing,
+    paired_shapes,
+    safety_controller,
+    segment_radius_m,
+    trunk_shape,
+)
 
 __all__ = [
     "MODEL_NAMES",
@@ -65,13 +78,17 @@ def _fmt(values: Iterable[float]) -> str:
     return " ".join(f"{v:.10g}" for v in values)
 
 
-def _frame_inertia(frame: FrameSegment, length_m: float, axis: int = 2) -> pin.Inertia:
-    """An exoskeleton frame as a rod along ``axis`` from the joint, [kg], [m], [kg m^2]."""
+def _frame_inertia(frame: FrameSegment, length_m: float, axis: int = 2, thin: bool = True
+                   ) -> pin.Inertia:
+    """An exoskeleton frame as a rod along ``axis`` from the joint, [kg], [m], [kg m^2];
+    ``thin=False``: as wide as long (the pelvis frame spans the hips and carries the housings
+    beside them; its moment about the vertical enters neither planar model)."""
     com = np.zeros(3)
     com[axis] = frame.com_fraction * length_m
     r2 = (frame.radius_of_gyration_fraction * length_m) ** 2
     diag = np.full(3, frame.mass_kg * r2)
-    diag[axis] = 0.1 * frame.mass_kg * r2  # thin along its axis
+    if thin:
+        diag[axis] = 0.1 * frame.mass_kg * r2  # thin along its axis
     return pin.Inertia(frame.mass_kg, com, np.diag(diag))
 
 
@@ -88,9 +105,14 @@ class _Builder:
 
     def __init__(self, name: str) -> None:
         self.robot = ET.Element("robot", name=name)
+        for material, rgba in MATERIALS.items():
+            ET.SubElement(ET.SubElement(self.robot, "material", name=material), "color",
+                          rgba=rgba)
 
-    def link(self, name: str, inertia: pin.Inertia | None = None) -> None:
+    def link(self, name: str, inertia: pin.Inertia | None = None,
+             shapes: Iterable[Shape] = ()) -> None:
         link = ET.SubElement(self.robot, "link", name=name)
+        add_shapes(link, list(shapes))
         if inertia is None or inertia.mass <= 0.0:
             return
         inertial = ET.SubElement(link, "inertial")
@@ -109,6 +131,9 @@ class _Builder:
 
     def revolute(self, name: str, parent: str, child: str, xyz: Iterable[float],
                  axis: Iterable[float], exo: Exoskeleton, paired: bool) -> None:
+        # <limit effort velocity> is one motor's (a paired joint has two: exotraj.model.robot
+        # reads a joint without a side prefix as two motors); the damping is the link's, both
+        # legs' in the paired model.
         spec = exo.joint(name)
         factor = 2.0 if paired else 1.0
         joint = ET.SubElement(self.robot, "joint", name=name, type="revolute")
@@ -118,10 +143,11 @@ class _Builder:
         ET.SubElement(joint, "axis", xyz=_fmt(axis))
         ET.SubElement(joint, "limit", lower=f"{spec.lower_rad:.10g}",
                       upper=f"{spec.upper_rad:.10g}",
-                      effort=f"{factor * spec.max_torque_nm:.10g}",
+                      effort=f"{spec.max_torque_nm:.10g}",
                       velocity=f"{spec.max_speed_rad_s:.10g}")
         ET.SubElement(joint, "dynamics", damping=f"{factor * exo.joint_damping_nms_rad:.10g}",
                       friction="0")
+        ET.SubElement(joint, "safety_controller", safety_controller(spec))
 
     def xml(self) -> str:
         ET.indent(self.robot)
@@ -138,24 +164,36 @@ def _foot_inertia(body: BodySegments, exo: Exoskeleton) -> pin.Inertia:
 
 
 def _segment(segment: Segment, frame: FrameSegment) -> pin.Inertia:
-    return segment.to_pinocchio() + _frame_inertia(frame, segment.length_m)
+    thin = segment.name != "hat"
+    return segment.to_pinocchio() + _frame_inertia(frame, segment.length_m, thin=thin)
+
+
+def _pelvis_less_housings(body: BodySegments, exo: Exoskeleton, mid_hip_m: ArrayLike,
+                          housings_m: Iterable[ArrayLike]) -> pin.Inertia:
+    """HAT + pelvis frame without the two hip housings (centred at ``housings_m``), in a frame
+    where the mid-hip point is ``mid_hip_m`` [m]."""
+    pelvis = _shifted(_segment(body.hat, exo.pelvis), mid_hip_m)
+    for centre in housings_m:
+        pelvis = pelvis - hip_housing(exo, centre)[0]
+    return check_physical("pelvis", pelvis)
 
 
 def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton) -> UrdfModel:
     """The paired-leg triple inverted pendulum (see the module docstring)."""
     b = _Builder("exotraj_sagittal")
+    shapes = paired_shapes(body, exo)
     b.link("ground")
-    b.link("feet", _scaled(_foot_inertia(body, exo), 2.0))
+    b.link("feet", _scaled(_foot_inertia(body, exo), 2.0), shapes["feet"])
     b.fixed("feet_to_ground", "ground", "feet", [0.0, 0.0, body.ankle_height_m])
-    b.link("shanks", _scaled(_segment(body.shank, exo.shank), 2.0))
+    b.link("shanks", _scaled(_segment(body.shank, exo.shank), 2.0), shapes["shanks"])
     b.revolute("ankle_pitch", "feet", "shanks", [0, 0, 0], [0, 1, 0], exo, paired=True)
-    b.link("thighs", _scaled(_segment(body.thigh, exo.thigh), 2.0))
+    b.link("thighs", _scaled(_segment(body.thigh, exo.thigh), 2.0), shapes["thighs"])
     b.revolute("knee_pitch", "shanks", "thighs", [0, 0, body.shank.length_m], [0, 1, 0], exo,
                paired=True)
-    b.link("trunk", _segment(body.hat, exo.pelvis))
+    b.link("trunk", _segment(body.hat, exo.pelvis), shapes["trunk"])
     b.revolute("hip_pitch", "thighs", "trunk", [0, 0, body.thigh.length_m], [0, 1, 0], exo,
                paired=True)
-    b.link("shoulder")
+    b.link("shoulder", None, shapes["shoulder"])
     b.fixed("shoulder_frame", "trunk", "shoulder", [0, 0, body.hat.length_m])
     return UrdfModel("sagittal", b.xml(), body.total_mass_kg + exo.total_mass_kg)
 
@@ -176,29 +214,41 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
 
     b = _Builder(f"exotraj_frontal_{stance}")
     b.link("ground")
-    b.link(f"{stance}_foot", _foot_inertia(body, exo))
+    b.link(f"{stance}_foot", _foot_inertia(body, exo),
+           foot_shapes(body, exo, [0.0, 0.0, -body.ankle_height_m]))
     b.fixed(f"{stance}_foot_to_ground", "ground", f"{stance}_foot",
             [0.0, s * half_ankles, body.ankle_height_m])
 
-    # Stance leg: shank and thigh as one straight link from the ankle to the hip.
+    # Stance leg: shank and thigh as one straight link from the ankle to the hip, with the
+    # stance side's hip housing (it sits between the hip's roll and locked pitch joints).
     slant = np.array([0.0, inward, leg_len]) / leg_len
     shank = _segment(body.shank, exo.shank)
     shank = pin.Inertia(shank.mass, slant * shank.lever[2], shank.inertia)
     thigh = _segment(body.thigh, exo.thigh)
     thigh = pin.Inertia(thigh.mass, slant * (body.shank.length_m + thigh.lever[2]),
                         thigh.inertia)
-    b.link(f"{stance}_leg", shank + thigh)
+    offset = exo.hip_housing.lateral_offset_m
+    housing, housing_shape = hip_housing(exo, [0.0, inward + s * offset, leg_len])
+    knee = slant * body.shank.length_m
+    b.link(f"{stance}_leg", shank + thigh + housing,
+           [cylinder_between([0, 0, 0], knee, segment_radius_m(body, "shank")),
+            cylinder_between(knee, slant * leg_len, segment_radius_m(body, "thigh")),
+            housing_shape])
     b.revolute(f"{stance}_ankle_roll", f"{stance}_foot", f"{stance}_leg", [0, 0, 0], roll_axis,
                exo, paired=False)
 
-    # Pelvis + HAT, frame at the stance hip; the HAT sits midway between the hips.
-    hat = _shifted(_segment(body.hat, exo.pelvis), [0.0, -s * half_hips, 0.0])
-    b.link("pelvis", hat)
+    # Pelvis + HAT, frame at the stance hip; the HAT sits midway between the hips. The hip
+    # housings ride the legs' side of the hip roll joints.
+    b.link("pelvis", _pelvis_less_housings(body, exo, [0.0, -s * half_hips, 0.0],
+                                           [[0.0, s * offset, 0.0],
+                                            [0.0, -s * (2.0 * half_hips + offset), 0.0]]),
+           [trunk_shape(body, exo, [0.0, -s * half_hips, 0.0])])
     b.revolute(f"{stance}_hip_roll", f"{stance}_leg", "pelvis", [0.0, inward, leg_len],
                roll_axis, exo, paired=False)
 
-    # Free leg, hanging from the other hip: roll, then pitch, then knee.
-    b.link(f"{free}_hip")
+    # Free leg, hanging from the other hip: roll, then (the housing) pitch, then knee.
+    free_housing, free_housing_shape = hip_housing(exo, [0.0, -s * offset, 0.0])
+    b.link(f"{free}_hip", free_housing, [free_housing_shape])
     b.revolute(f"{free}_hip_roll", "pelvis", f"{free}_hip", [0.0, -2.0 * s * half_hips, 0.0],
                roll_axis, exo, paired=False)
     # From the free hip down to its ankle: the same lateral step outward as the stance leg's
@@ -209,7 +259,9 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     free_thigh = pin.Inertia(free_thigh.mass,
                              down * (body.thigh.length_m - free_thigh.lever[2]),
                              free_thigh.inertia)
-    b.link(f"{free}_thigh", free_thigh)
+    b.link(f"{free}_thigh", free_thigh,
+           [cylinder_between([0, 0, 0], down * body.thigh.length_m,
+                             segment_radius_m(body, "thigh"))])
     pitch_axis = [0.0, -1.0, 0.0]  # hanging leg: flexion > 0 at the hip, < 0 at the knee
     b.revolute(f"{free}_hip_pitch", f"{free}_hip", f"{free}_thigh", [0, 0, 0], pitch_axis, exo,
                paired=False)
@@ -217,12 +269,14 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     free_shank = pin.Inertia(free_shank.mass,
                              down * (body.shank.length_m - free_shank.lever[2]),
                              free_shank.inertia)
-    b.link(f"{free}_shank", free_shank)
+    b.link(f"{free}_shank", free_shank,
+           [cylinder_between([0, 0, 0], down * body.shank.length_m,
+                             segment_radius_m(body, "shank"))])
     b.revolute(f"{free}_knee_pitch", f"{free}_thigh", f"{free}_shank",
                down * body.thigh.length_m, pitch_axis, exo, paired=False)
     # The free foot, rigid with the shank, origin at the sole under the free ankle.
     foot = _shifted(_foot_inertia(body, exo), [0.0, 0.0, body.ankle_height_m])
-    b.link(f"{free}_foot", foot)
+    b.link(f"{free}_foot", foot, foot_shapes(body, exo, [0.0, 0.0, 0.0]))
     b.fixed(f"{free}_foot_frame", f"{free}_shank", f"{free}_foot",
             down * body.shank.length_m + np.array([0.0, 0.0, -body.ankle_height_m]))
     return UrdfModel(f"frontal_{stance}", b.xml(), body.total_mass_kg + exo.total_mass_kg)
@@ -239,12 +293,13 @@ def build_urdf(name: str, body: BodySegments | Patient, exo: Exoskeleton) -> Urd
     raise ModelError(f"model name {name!r}: expected one of {', '.join(MODEL_NAMES)}")
 
 
-def write_urdfs(body: BodySegments | Patient, exo: Exoskeleton, out_dir: str | Path
-                ) -> dict[str, Path]:
+def write_urdfs(body: BodySegments | Patient, exo: Exoskeleton, out_dir: str | Path,
+                extra: Iterable[UrdfModel] = ()) -> dict[str, Path]:
     """Write every model's URDF into ``out_dir``; atomic (a failed run leaves no partial file).
 
-    Each file is validated (yourdfpy and Pinocchio, total mass) before it replaces anything.
-    Returns the path of each model by name.
+    ``extra``: more models to write with them (``exotraj urdf`` adds the device,
+    ``exotraj.model.device_urdf``). Each file is validated (yourdfpy and Pinocchio, total mass)
+    before it replaces anything. Returns the path of each model by name.
     """
     from exotraj.model.robot import check_urdf  # local: robot imports this module
 
@@ -252,7 +307,7 @@ def write_urdfs(body: BodySegments | Patient, exo: Exoskeleton, out_dir: str | P
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(body, Patient):
         body = body.segments()
-    models = [build_urdf(name, body, exo) for name in MODEL_NAMES]
+    models = [build_urdf(name, body, exo) for name in MODEL_NAMES] + list(extra)
     staged: list[tuple[Path, Path]] = []
     try:
         for model in models:
