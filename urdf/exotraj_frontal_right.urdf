@@ -1,7 +1,39 @@
 <?xml version="1.0"?>
 <robot name="exotraj_frontal_right">
+  <material name="patient">
+    <color rgba="0.90 0.62 0.0 1" />
+  </material>
+  <material name="device">
+    <color rgba="0.0 0.45 0.70 1" />
+  </material>
   <link name="ground" />
   <link name="right_foot">
+    <visual>
+      <origin xyz="0.08225 0 -0.034125" rpy="0 0 0" />
+      <geometry>
+        <box size="0.266 0.09625 0.06825" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <visual>
+      <origin xyz="0.1 0 -0.07425" rpy="0 0 0" />
+      <geometry>
+        <box size="0.3 0.1 0.012" />
+      </geometry>
+      <material name="device" />
+    </visual>
+    <collision>
+      <origin xyz="0.08225 0 -0.034125" rpy="0 0 0" />
+      <geometry>
+        <box size="0.266 0.09625 0.06825" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.1 0 -0.07425" rpy="0 0 0" />
+      <geometry>
+        <box size="0.3 0.1 0.012" />
+      </geometry>
+    </collision>
     <inertial>
       <origin xyz="0.09075299401 0 -0.05047230539" rpy="0 0 0" />
       <mass value="2.0875" />
@@ -14,10 +46,49 @@
     <child link="right_foot" />
   </joint>
   <link name="right_leg">
+    <visual>
+      <origin xyz="0 0.004665733198 0.21525" rpy="-0.02167248633 0 0" />
+      <geometry>
+        <cylinder radius="0.04955653632" length="0.3789289874" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <visual>
+      <origin xyz="0 0.0139782332 0.644875" rpy="-0.02167248633 0 0" />
+      <geometry>
+        <cylinder radius="0.0728213925" length="0.3773886256" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <visual>
+      <origin xyz="0 -0.081375 0.85925" rpy="1.570796327 0 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.06" />
+      </geometry>
+      <material name="device" />
+    </visual>
+    <collision>
+      <origin xyz="0 0.004665733198 0.21525" rpy="-0.02167248633 0 0" />
+      <geometry>
+        <cylinder radius="0.04955653632" length="0.3789289874" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.0139782332 0.644875" rpy="-0.02167248633 0 0" />
+      <geometry>
+        <cylinder radius="0.0728213925" length="0.3773886256" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.081375 0.85925" rpy="1.570796327 0 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.06" />
+      </geometry>
+    </collision>
     <inertial>
-      <origin xyz="0 0.01121032519 0.5171797002" rpy="0 0 0" />
-      <mass value="15.9875" />
-      <inertia ixx="0.9609285603" ixy="0" ixz="0" iyy="0.9606128218" iyz="-0.01456635239" izz="0.04106092587" />
+      <origin xyz="0 0.005760122084 0.5373162888" rpy="0 0 0" />
+      <mass value="16.9875" />
+      <inertia ixx="1.080044955" ixy="0" ixz="0" iyy="1.071986783" iyz="0.01523998494" izz="0.05005335948" />
     </inertial>
   </link>
   <joint name="right_ankle_roll" type="revolute">
@@ -27,12 +98,26 @@
     <axis xyz="1 0 0" />
     <limit lower="-0.436332313" upper="0.436332313" effort="150" velocity="4" />
     <dynamics damping="2.5" friction="0" />
+    <safety_controller soft_lower_limit="-0.436332313" soft_upper_limit="0.436332313" k_position="40" k_velocity="37.5" />
   </joint>
   <link name="pelvis">
+    <visual>
+      <origin xyz="0 0.081375 0.277" rpy="0 0 0" />
+      <geometry>
+        <cylinder radius="0.174888247" length="0.39352" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <collision>
+      <origin xyz="0 0.081375 0.277" rpy="0 0 0" />
+      <geometry>
+        <cylinder radius="0.174888247" length="0.39352" />
+      </geometry>
+    </collision>
     <inertial>
-      <origin xyz="0 0.081375 0.2928439472" rpy="0 0 0" />
-      <mass value="56.85" />
-      <inertia ixx="3.562282475" ixy="0" ixz="0" iyy="3.562282475" iyz="0" izz="0.5221517781" />
+      <origin xyz="0 0.081375 0.3035219398" rpy="0 0 0" />
+      <mass value="54.85" />
+      <inertia ixx="3.316869568" ixy="0" ixz="0" iyy="3.382013349" iyz="-2.775557562e-17" izz="0.5779597728" />
     </inertial>
   </link>
   <joint name="right_hip_roll" type="revolute">
@@ -42,8 +127,28 @@
     <axis xyz="1 0 0" />
     <limit lower="-0.5235987756" upper="0.5235987756" effort="200" velocity="4" />
     <dynamics damping="2.5" friction="0" />
+    <safety_controller soft_lower_limit="-0.5235987756" soft_upper_limit="0.5235987756" k_position="40" k_velocity="50" />
   </joint>
-  <link name="left_hip" />
+  <link name="left_hip">
+    <visual>
+      <origin xyz="0 0.1 0" rpy="1.570796327 0 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.06" />
+      </geometry>
+      <material name="device" />
+    </visual>
+    <collision>
+      <origin xyz="0 0.1 0" rpy="1.570796327 0 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.06" />
+      </geometry>
+    </collision>
+    <inertial>
+      <origin xyz="0 0.1 0" rpy="0 0 0" />
+      <mass value="1" />
+      <inertia ixx="0.000925" ixy="0" ixz="0" iyy="0.00125" iyz="0" izz="0.000925" />
+    </inertial>
+  </link>
   <joint name="left_hip_roll" type="revolute">
     <origin xyz="0 0.16275 0" rpy="0 0 0" />
     <parent link="pelvis" />
@@ -51,8 +156,22 @@
     <axis xyz="1 0 0" />
     <limit lower="-0.5235987756" upper="0.5235987756" effort="200" velocity="4" />
     <dynamics damping="2.5" friction="0" />
+    <safety_controller soft_lower_limit="-0.5235987756" soft_upper_limit="0.5235987756" k_position="40" k_velocity="50" />
   </joint>
   <link name="left_thigh">
+    <visual>
+      <origin xyz="0 0.004646766802 -0.214375" rpy="-0.02167248633 3.141592654 0" />
+      <geometry>
+        <cylinder radius="0.0728213925" length="0.3773886256" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <collision>
+      <origin xyz="0 0.004646766802 -0.214375" rpy="-0.02167248633 3.141592654 0" />
+      <geometry>
+        <cylinder radius="0.0728213925" length="0.3773886256" />
+      </geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0.004202004837 -0.19385625" rpy="0 0 0" />
       <mass value="10.5" />
@@ -66,8 +185,22 @@
     <axis xyz="0 -1 0" />
     <limit lower="-0.5235987756" upper="2.35619449" effort="200" velocity="5" />
     <dynamics damping="2.5" friction="0" />
+    <safety_controller soft_lower_limit="-0.5235987756" soft_upper_limit="2.35619449" k_position="50" k_velocity="40" />
   </joint>
   <link name="left_shank">
+    <visual>
+      <origin xyz="0 0.004665733198 -0.21525" rpy="-0.02167248633 3.141592654 0" />
+      <geometry>
+        <cylinder radius="0.04955653632" length="0.3789289874" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <collision>
+      <origin xyz="0 0.004665733198 -0.21525" rpy="-0.02167248633 3.141592654 0" />
+      <geometry>
+        <cylinder radius="0.04955653632" length="0.3789289874" />
+      </geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0.004268391281 -0.1969189374" rpy="0 0 0" />
       <mass value="5.4875" />
@@ -81,8 +214,35 @@
     <axis xyz="0 -1 0" />
     <limit lower="-2.094395102" upper="0.0872664626" effort="200" velocity="5" />
     <dynamics damping="2.5" friction="0" />
+    <safety_controller soft_lower_limit="-2.094395102" soft_upper_limit="0.0872664626" k_position="50" k_velocity="40" />
   </joint>
   <link name="left_foot">
+    <visual>
+      <origin xyz="0.08225 0 0.034125" rpy="0 0 0" />
+      <geometry>
+        <box size="0.266 0.09625 0.06825" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <visual>
+      <origin xyz="0.1 0 -0.006" rpy="0 0 0" />
+      <geometry>
+        <box size="0.3 0.1 0.012" />
+      </geometry>
+      <material name="device" />
+    </visual>
+    <collision>
+      <origin xyz="0.08225 0 0.034125" rpy="0 0 0" />
+      <geometry>
+        <box size="0.266 0.09625 0.06825" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.1 0 -0.006" rpy="0 0 0" />
+      <geometry>
+        <box size="0.3 0.1 0.012" />
+      </geometry>
+    </collision>
     <inertial>
       <origin xyz="0.09075299401 0 0.01777769461" rpy="0 0 0" />
       <mass value="2.0875" />

@@ -48,6 +48,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         read_urdf_patient,
         write_urdfs,
     )
+    from exotraj.model.device_urdf import build_device_urdf
     from exotraj.model.from_urdf import standing_com_height_m
 
     exo = Exoskeleton()
@@ -64,7 +65,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         who = f"patient {patient.height_m} m, {patient.mass_kg} kg ({patient.table}, {patient.sex})"
     target = claim_output(args, args.out)  # the same rule as every command: see README
     with writing(target) as folder:
-        written = write_urdfs(body, exo, folder)
+        written = write_urdfs(body, exo, folder, extra=(build_device_urdf(body, exo),))
     paths = {name: args.out / path.name for name, path in written.items()}
     summary = {
         "patient": who,
