@@ -14,10 +14,23 @@
       </geometry>
       <material name="patient" />
     </visual>
+    <visual>
+      <origin xyz="0 0 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
+      </geometry>
+      <material name="patient" />
+    </visual>
     <collision>
       <origin xyz="0 0 0.277" rpy="0 0 0" />
       <geometry>
         <cylinder radius="0.174888247" length="0.39352" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
       </geometry>
     </collision>
     <inertial>
@@ -26,21 +39,7 @@
       <inertia ixx="3.316869568" ixy="0" ixz="0" iyy="3.382013349" iyz="2.081668171e-17" izz="0.5779597728" />
     </inertial>
   </link>
-  <link name="shoulder">
-    <visual>
-      <origin xyz="0 0 0.1155" rpy="0 0 0" />
-      <geometry>
-        <sphere radius="0.09625" />
-      </geometry>
-      <material name="patient" />
-    </visual>
-    <collision>
-      <origin xyz="0 0 0.1155" rpy="0 0 0" />
-      <geometry>
-        <sphere radius="0.09625" />
-      </geometry>
-    </collision>
-  </link>
+  <link name="shoulder" />
   <joint name="shoulder_frame" type="fixed">
     <origin xyz="0 0 0.504" rpy="0 0 0" />
     <parent link="pelvis" />

@@ -108,10 +108,23 @@
       </geometry>
       <material name="patient" />
     </visual>
+    <visual>
+      <origin xyz="0 -0.081375 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
+      </geometry>
+      <material name="patient" />
+    </visual>
     <collision>
       <origin xyz="0 -0.081375 0.277" rpy="0 0 0" />
       <geometry>
         <cylinder radius="0.174888247" length="0.39352" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.081375 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
       </geometry>
     </collision>
     <inertial>

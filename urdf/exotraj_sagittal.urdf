@@ -164,6 +164,13 @@
       <material name="patient" />
     </visual>
     <visual>
+      <origin xyz="0 0 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
+      </geometry>
+      <material name="patient" />
+    </visual>
+    <visual>
       <origin xyz="0 0.181375 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
@@ -181,6 +188,12 @@
       <origin xyz="0 0 0.277" rpy="0 0 0" />
       <geometry>
         <cylinder radius="0.174888247" length="0.39352" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.6195" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.09625" />
       </geometry>
     </collision>
     <collision>
@@ -210,21 +223,7 @@
     <dynamics damping="5" friction="0" />
     <safety_controller soft_lower_limit="-0.5235987756" soft_upper_limit="2.35619449" k_position="50" k_velocity="40" />
   </joint>
-  <link name="shoulder">
-    <visual>
-      <origin xyz="0 0 0.1155" rpy="0 0 0" />
-      <geometry>
-        <sphere radius="0.09625" />
-      </geometry>
-      <material name="patient" />
-    </visual>
-    <collision>
-      <origin xyz="0 0 0.1155" rpy="0 0 0" />
-      <geometry>
-        <sphere radius="0.09625" />
-      </geometry>
-    </collision>
-  </link>
+  <link name="shoulder" />
   <joint name="shoulder_frame" type="fixed">
     <origin xyz="0 0 0.504" rpy="0 0 0" />
     <parent link="trunk" />

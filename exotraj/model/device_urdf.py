@@ -40,11 +40,10 @@ from exotraj.model.urdf_geometry import (
     check_physical,
     cylinder_between,
     foot_shapes,
-    head_shape,
     hip_housing,
     leg_lateral_m,
     segment_radius_m,
-    trunk_shape,
+    trunk_shapes,
 )
 
 __all__ = ["DEVICE_JOINT_NAMES", "DEVICE_SIDES", "build_device_urdf"]
@@ -101,8 +100,8 @@ def build_device_urdf(body: BodySegments | Patient, exo: Exoskeleton) -> UrdfMod
     outward = 0.5 * body.hip_separation_m + exo.hip_housing.lateral_offset_m
     b.link("pelvis", _pelvis_less_housings(body, exo, [0.0, 0.0, 0.0],
                                            [[0.0, outward, 0.0], [0.0, -outward, 0.0]]),
-           [trunk_shape(body, exo)])
-    b.link("shoulder", None, [head_shape(body)])
+           trunk_shapes(body, exo))
+    b.link("shoulder")
     b.fixed("shoulder_frame", "pelvis", "shoulder", [0.0, 0.0, body.hat.length_m])
     for side_name in DEVICE_SIDES:
         _add_leg(b, body, exo, side_name)

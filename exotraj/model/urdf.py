@@ -46,7 +46,7 @@ from exotraj.model.urdf_geometry import (
     paired_shapes,
     safety_controller,
     segment_radius_m,
-    trunk_shape,
+    trunk_shapes,
 )
 
 __all__ = [
@@ -193,7 +193,7 @@ def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton) -> UrdfModel:
     b.link("trunk", _segment(body.hat, exo.pelvis), shapes["trunk"])
     b.revolute("hip_pitch", "thighs", "trunk", [0, 0, body.thigh.length_m], [0, 1, 0], exo,
                paired=True)
-    b.link("shoulder", None, shapes["shoulder"])
+    b.link("shoulder")
     b.fixed("shoulder_frame", "trunk", "shoulder", [0, 0, body.hat.length_m])
     return UrdfModel("sagittal", b.xml(), body.total_mass_kg + exo.total_mass_kg)
 
@@ -242,7 +242,7 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     b.link("pelvis", _pelvis_less_housings(body, exo, [0.0, -s * half_hips, 0.0],
                                            [[0.0, s * offset, 0.0],
                                             [0.0, -s * (2.0 * half_hips + offset), 0.0]]),
-           [trunk_shape(body, exo, [0.0, -s * half_hips, 0.0])])
+           trunk_shapes(body, exo, [0.0, -s * half_hips, 0.0]))
     b.revolute(f"{stance}_hip_roll", f"{stance}_leg", "pelvis", [0.0, inward, leg_len],
                roll_axis, exo, paired=False)
 

@@ -5,7 +5,7 @@ its table mass at ``BODY_DENSITY_KG_M3``; the cylinders stop ``JOINT_GAP_FRACTIO
 length short of each joint, so that no two bodies touch when standing (MuJoCo collides every
 pair of bodies that are not parent and child). The feet are boxes (heel to toe, the foot width,
 sole to ankle axis) on their footplates (boxes of the device's plate size, ``PLATE_THICKNESS_M``
-thick, under the sole); the HAT ends in a head sphere on the ``shoulder`` frame; the hip
+thick, under the sole); the HAT ends in a head sphere (on the HAT's link); the hip
 housings (``exotraj.model.exoskeleton.HipHousing``) are cylinders along the hip pitch axis and
 the device's ankle yokes small spheres. Visual and collision geometry are the same shapes.
 
@@ -52,7 +52,7 @@ __all__ = [
     "paired_shapes",
     "safety_controller",
     "segment_radius_m",
-    "trunk_shape",
+    "trunk_shapes",
 ]
 
 #: Mean density of the limbs and trunk [kg/m^3] (Dempster's segment densities, 1.04..1.11).
@@ -163,10 +163,12 @@ def foot_shapes(body: BodySegments, exo: Exoskeleton, sole_m: ArrayLike) -> list
     return [foot, plate_shape]
 
 
-def head_shape(body: BodySegments) -> Shape:
-    """The head, a sphere resting on the shoulder frame (stature from the HAT's length)."""
-    radius = HEAD_RADIUS_FRACTION * body.hip_height_m / 0.53  # hip at 0.53 of the stature
-    return Shape("sphere", (radius,), (0.0, 0.0, 1.2 * radius))
+def head_shape(body: BodySegments, shoulder_m: ArrayLike) -> Shape:
+    """The head, a sphere resting on the shoulder point ``shoulder_m`` [m] (the stature from
+    the hip height, Drillis-Contini's 0.53 of it)."""
+    radius = HEAD_RADIUS_FRACTION * body.hip_height_m / 0.53
+    centre = np.asarray(shoulder_m, dtype=float) + [0.0, 0.0, 1.2 * radius]
+    return Shape("sphere", (radius,), (float(centre[0]), float(centre[1]), float(centre[2])))
 
 
 def hip_housing(exo: Exoskeleton, centre_m: ArrayLike) -> tuple[pin.Inertia, Shape]:
@@ -202,8 +204,7 @@ def leg_lateral_m(body: BodySegments, exo: Exoskeleton, side: float) -> tuple[fl
 def paired_shapes(body: BodySegments, exo: Exoskeleton) -> dict[str, list[Shape]]:
     """The shapes of the paired sagittal model's links (both legs drawn where they are)."""
     shapes: dict[str, list[Shape]] = {"feet": [], "shanks": [], "thighs": [],
-                                      "trunk": [trunk_shape(body, exo)],
-                                      "shoulder": [head_shape(body)]}
+                                      "trunk": trunk_shapes(body, exo)}
     r_shank, r_thigh = segment_radius_m(body, "shank"), segment_radius_m(body, "thigh")
     for side in (1.0, -1.0):
         ankle, knee, hip = leg_lateral_m(body, exo, side)
@@ -217,16 +218,19 @@ def paired_shapes(body: BodySegments, exo: Exoskeleton) -> dict[str, list[Shape]
     return shapes
 
 
-def trunk_shape(body: BodySegments, exo: Exoskeleton,
-                mid_hip_m: ArrayLike = (0.0, 0.0, 0.0)) -> Shape:
+def trunk_shapes(body: BodySegments, exo: Exoskeleton,
+                 mid_hip_m: ArrayLike = (0.0, 0.0, 0.0)) -> list[Shape]:
     """The HAT, a cylinder from the mid-hip point ``mid_hip_m`` [m] up to the shoulder, its
-    base above the hip housings (MuJoCo collides a root body with its children)."""
+    base above the hip housings (MuJoCo collides a root body with its children), and the head
+    on it (on the HAT's link: MuJoCo would give a massless frame link the mass of its
+    shapes)."""
     base = np.asarray(mid_hip_m, dtype=float)
     bottom = exo.hip_housing.radius_m + JOINT_GAP_FRACTION * body.hat.length_m
     length = body.hat.length_m - bottom - JOINT_GAP_FRACTION * body.hat.length_m
     centre = base + [0.0, 0.0, bottom + 0.5 * length]
-    return Shape("cylinder", (segment_radius_m(body, "hat"), length),
-                 (float(centre[0]), float(centre[1]), float(centre[2])))
+    return [Shape("cylinder", (segment_radius_m(body, "hat"), length),
+                  (float(centre[0]), float(centre[1]), float(centre[2]))),
+            head_shape(body, base + [0.0, 0.0, body.hat.length_m])]
 
 
 def check_physical(name: str, inertia: pin.Inertia) -> pin.Inertia:
