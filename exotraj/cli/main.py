@@ -118,6 +118,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                                     f"frontal exercises, not the {protocol.plane} "
                                     f"{protocol.name}")
         settings = PlanSettings(passive_stance_ankle=args.ankle == "passive")
+    if args.ros2_bag:
+        from importlib.util import find_spec
+
+        if find_spec("rosbags") is None:
+            raise ExotrajUsageError("--ros2-bag needs the rosbags package: pip install rosbags")
     controller = None
     if args.controller is not None:  # validated before the (seconds-long) plan
         from exotraj.export.plan_controller import read_plan_controller
@@ -134,7 +139,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo, settings)
     with writing(target) as folder:
-        write_plan_files(plan, folder, controller)
+        write_plan_files(plan, folder, controller, ros2_bag=args.ros2_bag)
         plot_plan(plan, folder / "plan.png")
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
     if protocol.plane == "frontal":
@@ -151,8 +156,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
     for note in plan.notes:
         print(f"note: {note}")
-    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
-          "model.urdf, plan.png" + (", controller/" if controller else "") + ")")
+    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, "
+          "reference_trajectory.yaml, metadata.json, model.urdf, plan.png"
+          + (", reference_trajectory_bag/" if args.ros2_bag else "")
+          + (", controller/" if controller else "") + ")")
     return EXIT_OK
 
 
@@ -227,6 +234,9 @@ def _parser() -> argparse.ArgumentParser:
                       help="a folder of `exotraj design` (sagittal, posture schedule or "
                       "--plane frontal) to validate for this exercise and copy into the plan "
                       "folder as controller/, recorded in metadata.json")
+    plan.add_argument("--ros2-bag", action="store_true",
+                      help="also write the ROS 2 trajectory as a rosbag2 folder, "
+                      "reference_trajectory_bag/ (needs: pip install rosbags)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.set_defaults(run=_cmd_plan)
 

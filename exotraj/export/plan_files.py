@@ -1,4 +1,6 @@
-"""The files of ``exotraj plan``: reference.csv/.npz/.mot, metadata.json, model.urdf, plan.png.
+"""The files of ``exotraj plan``: reference.csv/.npz/.mot, reference_trajectory.yaml (ROS 2,
+``exotraj.export.ros2``; with ``ros2_bag`` also the bag reference_trajectory_bag/),
+metadata.json, model.urdf, plan.png.
 
 Columns of reference.csv (first row: names with units as suffixes): ``time_s``; per joint
 ``<joint>_rad``, ``<joint>_rad_s``, ``<joint>_rad_s2``, ``<joint>_nm`` (motor torque that realises
@@ -18,10 +20,21 @@ from exotraj._version import __version__
 from exotraj.export.columns import write_columns_csv
 from exotraj.export.opensim import write_opensim_table
 from exotraj.export.plan_controller import PlanController
+from exotraj.export.ros2 import (
+    BAG_TOPIC,
+    TRAJECTORY_FILE,
+    device_trajectory,
+    write_ros2_bag,
+    write_ros2_trajectory,
+)
 from exotraj.jsonio import dumps_strict
 from exotraj.reference.plan import Plan
 
-__all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan_files"]
+__all__ = ["MOT_COORDINATES", "ROS2_BAG_DIR", "plan_columns", "plan_summary",
+           "write_plan_files"]
+
+#: The folder of the ROS 2 bag that ``write_plan_files(..., ros2_bag=True)`` writes.
+ROS2_BAG_DIR = "reference_trajectory_bag"
 
 #: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
 #: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
@@ -151,12 +164,13 @@ def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
     return cols
 
 
-def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None
-                     ) -> None:
+def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None,
+                     ros2_bag: bool = False) -> None:
     """Write the plan's data files into ``folder`` (which the caller owns, see
     ``exotraj.export.output_folder``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
-    ``metadata.json`` (``exotraj.export.plan_controller``)."""
+    ``metadata.json`` (``exotraj.export.plan_controller``); ``ros2_bag``: also the ROS 2 bag
+    ``ROS2_BAG_DIR`` (needs ``rosbags``)."""
     cols = plan_columns(plan)
     names = list(cols)
     tmp = Path(folder)
@@ -170,7 +184,15 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
                         _mot_columns(plan), in_degrees=True,
                         comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
     (tmp / "model.urdf").write_text(plan.urdf_xml)
+    trajectory = device_trajectory(plan)
+    write_ros2_trajectory(trajectory, tmp, comments=(
+        f"exotraj {__version__} plan of {plan.protocol.name}: trajectory_msgs/msg/"
+        "JointTrajectory for the joints of exotraj_device.urdf",))
+    if ros2_bag:
+        write_ros2_bag(trajectory, tmp / ROS2_BAG_DIR)
     metadata = _metadata(plan, names)
+    metadata["ros2"] = {"trajectory": TRAJECTORY_FILE, "joint_names": list(trajectory.joint_names),
+                        "bag": ROS2_BAG_DIR if ros2_bag else None, "bag_topic": BAG_TOPIC}
     if controller is not None:
         controller.copy_into(tmp)
         metadata["controller"] = controller.metadata
