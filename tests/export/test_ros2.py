@@ -19,6 +19,8 @@ from tests import cache
 yaml = pytest.importorskip("yaml", reason="PyYAML is in the test extra")
 pytest.importorskip("rosbags", reason="rosbags is in the test extra")
 
+#: libyaml's loader where PyYAML has it (the same YAML 1.1 rules, 3x faster on a 1 MB file).
+LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 #: time_from_start is the plan's time to the nanosecond; reference.csv writes nine digits.
 TIME_TOL_S = 1e-9
 
@@ -73,9 +75,10 @@ def _expected(csv: dict[str, np.ndarray], suffix: str) -> np.ndarray:
     return out
 
 
-def _check_against_csv(folder: Path, moved: set[str]) -> None:
+def _check_against_csv(folder: Path, moved: set[str]) -> np.ndarray:
+    """Compare; the times read from the YAML [s]."""
     csv = _csv(folder)
-    message = yaml.safe_load((folder / TRAJECTORY_FILE).read_text())
+    message = yaml.load((folder / TRAJECTORY_FILE).read_text(), Loader=LOADER)
     assert message["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     assert tuple(message["joint_names"]) == DEVICE_JOINT_NAMES
     read = _points(message)
@@ -95,15 +98,15 @@ def _check_against_csv(folder: Path, moved: set[str]) -> None:
         np.testing.assert_array_equal(point.positions, read["rad"][i])
         np.testing.assert_array_equal(point.velocities, read["rad_s"][i])
         np.testing.assert_array_equal(point.accelerations, read["rad_s2"][i])
+    return read["time_s"]
 
 
 def test_sagittal_plan_moves_both_legs_alike(sit_to_stand_plan: Plan, tmp_path: Path) -> None:
     write_plan_files(sit_to_stand_plan, tmp_path, ros2_bag=True)
     moved = {f"{side}_{kind}" for side in ("left", "right")
              for kind in ("ankle_pitch", "knee_pitch", "hip_pitch")}
-    _check_against_csv(tmp_path, moved)
+    times = _check_against_csv(tmp_path, moved)
     rate = sit_to_stand_plan.protocol.rate_hz
-    times = _points(yaml.safe_load((tmp_path / TRAJECTORY_FILE).read_text()))["time_s"]
     np.testing.assert_allclose(np.diff(times), 1.0 / rate, rtol=0, atol=2 * TIME_TOL_S)
 
 
