@@ -178,6 +178,12 @@ def _pelvis_less_housings(body: BodySegments, exo: Exoskeleton, mid_hip_m: Array
     return check_physical("pelvis", pelvis)
 
 
+def _hanging_shapes(body: BodySegments, name: str, down: np.ndarray) -> list[Shape]:
+    """A leg segment's cylinder hanging from its upper joint along the unit vector ``down``."""
+    length = getattr(body, name).length_m
+    return [cylinder_between([0, 0, 0], down * length, segment_radius_m(body, name))]
+
+
 def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton) -> UrdfModel:
     """The paired-leg triple inverted pendulum (see the module docstring)."""
     b = _Builder("exotraj_sagittal")
@@ -259,9 +265,7 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     free_thigh = pin.Inertia(free_thigh.mass,
                              down * (body.thigh.length_m - free_thigh.lever[2]),
                              free_thigh.inertia)
-    b.link(f"{free}_thigh", free_thigh,
-           [cylinder_between([0, 0, 0], down * body.thigh.length_m,
-                             segment_radius_m(body, "thigh"))])
+    b.link(f"{free}_thigh", free_thigh, _hanging_shapes(body, "thigh", down))
     pitch_axis = [0.0, -1.0, 0.0]  # hanging leg: flexion > 0 at the hip, < 0 at the knee
     b.revolute(f"{free}_hip_pitch", f"{free}_hip", f"{free}_thigh", [0, 0, 0], pitch_axis, exo,
                paired=False)
@@ -269,9 +273,7 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     free_shank = pin.Inertia(free_shank.mass,
                              down * (body.shank.length_m - free_shank.lever[2]),
                              free_shank.inertia)
-    b.link(f"{free}_shank", free_shank,
-           [cylinder_between([0, 0, 0], down * body.shank.length_m,
-                             segment_radius_m(body, "shank"))])
+    b.link(f"{free}_shank", free_shank, _hanging_shapes(body, "shank", down))
     b.revolute(f"{free}_knee_pitch", f"{free}_thigh", f"{free}_shank",
                down * body.thigh.length_m, pitch_axis, exo, paired=False)
     # The free foot, rigid with the shank, origin at the sole under the free ankle.
