@@ -121,7 +121,8 @@ def test_sit_to_stand_torques_are_in_the_literature_range(plans: dict) -> None:
 def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "stand_to_sit", "--out", str(out), "--json"]) == EXIT_OK
+    assert main(["plan", "--exercise", "stand_to_sit", "--out", str(out), "--ros2-bag",
+                 "--json"]) == EXIT_OK
     summary = json.loads(capsys.readouterr().out)
     for key in ("exercise", "duration_s", "n_samples", "zmp_min_m", "zmp_max_m",
                 "support_min_m", "support_max_m", "feasible", "solve_time_s"):
@@ -129,7 +130,8 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
     assert summary["feasible"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
-         "plan.png", ".exotraj-output.json"])
+         "plan.png", ".exotraj-output.json", "reference_trajectory.yaml",
+         "reference_trajectory_bag"])
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:
