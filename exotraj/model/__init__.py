@@ -7,11 +7,13 @@ from typing import TYPE_CHECKING
 from exotraj._lazy import lazy_exports
 
 if TYPE_CHECKING:
+    from exotraj.model.device_urdf import DEVICE_JOINT_NAMES, build_device_urdf
     from exotraj.model.exoskeleton import (
         JOINT_KINDS,
         Exoskeleton,
         Footplate,
         FrameSegment,
+        HipHousing,
         JointSpec,
     )
     from exotraj.model.from_urdf import (
@@ -46,10 +48,13 @@ if TYPE_CHECKING:
 #: Each public name -> the module that defines it, imported on first use (PEP 562), so
 #: that importing one light submodule does not import the whole stage.
 _HOMES = {
+    "DEVICE_JOINT_NAMES": "exotraj.model.device_urdf",
+    "build_device_urdf": "exotraj.model.device_urdf",
     "JOINT_KINDS": "exotraj.model.exoskeleton",
     "Exoskeleton": "exotraj.model.exoskeleton",
     "Footplate": "exotraj.model.exoskeleton",
     "FrameSegment": "exotraj.model.exoskeleton",
+    "HipHousing": "exotraj.model.exoskeleton",
     "JointSpec": "exotraj.model.exoskeleton",
     "HumanUrdfLayout": "exotraj.model.from_urdf",
     "TableComparison": "exotraj.model.from_urdf",
@@ -87,6 +92,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _HOMES)
 
 __all__ = [
     "ATTITUDE_MAP",
+    "DEVICE_JOINT_NAMES",
     "GRAVITY_M_S2",
     "JOINT_KINDS",
     "MODEL_NAMES",
@@ -95,6 +101,7 @@ __all__ = [
     "FastFunction",
     "Footplate",
     "FrameSegment",
+    "HipHousing",
     "HumanUrdfLayout",
     "JointSpacePlant",
     "JointSpec",
@@ -107,6 +114,7 @@ __all__ = [
     "TableComparison",
     "UrdfModel",
     "UrdfPatient",
+    "build_device_urdf",
     "build_frontal_urdf",
     "build_sagittal_urdf",
     "build_urdf",
