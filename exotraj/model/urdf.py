@@ -17,6 +17,11 @@ the sagittal model and midway between the ankles for the frontal ones. Every lin
 patient's segment and the exoskeleton frame combined (Pinocchio's inertia algebra). The free
 leg's small lateral slant (hip joint centres are closer than the ankles) puts the link COMs on
 the slanted line; their inertia tensors stay aligned with the vertical (a ~1 degree tilt).
+The hip housings (``Exoskeleton.hip_housing``, part of the pelvis frame) sit between the hip
+roll and pitch joints: on the trunk in the sagittal model, on the stance leg and the
+``<free>_hip`` link in the frontal ones. Every link carries the shapes of
+``exotraj.model.urdf_geometry``; ``<limit effort velocity>`` are one motor's and every joint
+has a ``<safety_controller>``. The device as built is ``exotraj.model.device_urdf``.
 """
 
 from __future__ import annotations
