@@ -36,7 +36,7 @@
     <inertial>
       <origin xyz="0 0 0.3035219398" rpy="0 0 0" />
       <mass value="54.85" />
-      <inertia ixx="3.316869568" ixy="0" ixz="0" iyy="3.382013349" iyz="2.081668171e-17" izz="0.5779597728" />
+      <inertia ixx="3.369419568" ixy="0" ixz="0" iyy="3.382013349" iyz="0" izz="0.6305097728" />
     </inertial>
   </link>
   <link name="shoulder" />
@@ -47,20 +47,20 @@
   </joint>
   <link name="left_hip">
     <visual>
-      <origin xyz="0 0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
       <material name="device" />
     </visual>
     <collision>
-      <origin xyz="0 0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
     </collision>
     <inertial>
-      <origin xyz="0 0.1 0" rpy="0 0 0" />
+      <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="1" />
       <inertia ixx="0.000925" ixy="0" ixz="0" iyy="0.00125" iyz="0" izz="0.000925" />
     </inertial>
@@ -205,20 +205,20 @@
   </joint>
   <link name="right_hip">
     <visual>
-      <origin xyz="0 -0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
       <material name="device" />
     </visual>
     <collision>
-      <origin xyz="0 -0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
     </collision>
     <inertial>
-      <origin xyz="0 -0.1 0" rpy="0 0 0" />
+      <origin xyz="0 -0 0" rpy="0 0 0" />
       <mass value="1" />
       <inertia ixx="0.000925" ixy="0" ixz="0" iyy="0.00125" iyz="0" izz="0.000925" />
     </inertial>

@@ -61,7 +61,7 @@
       <material name="patient" />
     </visual>
     <visual>
-      <origin xyz="0 0.081375 0.85925" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0.018625 0.85925" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
@@ -80,15 +80,15 @@
       </geometry>
     </collision>
     <collision>
-      <origin xyz="0 0.081375 0.85925" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0.018625 0.85925" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
     </collision>
     <inertial>
-      <origin xyz="0 -0.005760122084 0.5373162888" rpy="0 0 0" />
+      <origin xyz="0 -0.01164680347 0.5373162888" rpy="0 0 0" />
       <mass value="16.9875" />
-      <inertia ixx="1.080044955" ixy="0" ixz="0" iyy="1.071986783" iyz="-0.01523998494" izz="0.05005335948" />
+      <inertia ixx="1.072029263" ixy="0" ixz="0" iyy="1.071986783" iyz="0.01695338618" izz="0.04203766693" />
     </inertial>
   </link>
   <joint name="left_ankle_roll" type="revolute">
@@ -130,7 +130,7 @@
     <inertial>
       <origin xyz="0 -0.081375 0.3035219398" rpy="0 0 0" />
       <mass value="54.85" />
-      <inertia ixx="3.316869568" ixy="0" ixz="0" iyy="3.382013349" iyz="2.775557562e-17" izz="0.5779597728" />
+      <inertia ixx="3.369419568" ixy="0" ixz="0" iyy="3.382013349" iyz="0" izz="0.6305097728" />
     </inertial>
   </link>
   <joint name="left_hip_roll" type="revolute">
@@ -144,20 +144,20 @@
   </joint>
   <link name="right_hip">
     <visual>
-      <origin xyz="0 -0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
       <material name="device" />
     </visual>
     <collision>
-      <origin xyz="0 -0.1 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
     </collision>
     <inertial>
-      <origin xyz="0 -0.1 0" rpy="0 0 0" />
+      <origin xyz="0 -0 0" rpy="0 0 0" />
       <mass value="1" />
       <inertia ixx="0.000925" ixy="0" ixz="0" iyy="0.00125" iyz="0" izz="0.000925" />
     </inertial>

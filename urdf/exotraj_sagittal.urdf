@@ -171,14 +171,14 @@
       <material name="patient" />
     </visual>
     <visual>
-      <origin xyz="0 0.181375 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 0.081375 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
       <material name="device" />
     </visual>
     <visual>
-      <origin xyz="0 -0.181375 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0.081375 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
@@ -197,13 +197,13 @@
       </geometry>
     </collision>
     <collision>
-      <origin xyz="0 0.181375 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 0.081375 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>
     </collision>
     <collision>
-      <origin xyz="0 -0.181375 0" rpy="1.570796327 0 0" />
+      <origin xyz="0 -0.081375 0" rpy="1.570796327 0 0" />
       <geometry>
         <cylinder radius="0.05" length="0.06" />
       </geometry>

@@ -6,6 +6,7 @@ route: the device is rooted at the pelvis, the exercise models at a foot)."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from itertools import product
 from pathlib import Path
 
 import numpy as np
@@ -224,8 +225,9 @@ def test_exercise_models_are_reductions_of_the_device(name: str, robots: dict, d
 
 
 def test_hip_housings_change_the_frontal_gravity_by_their_moment_about_the_hip_rolls(
-        robots: dict, default_patient: Patient, exoskeleton: Exoskeleton) -> None:
-    """Standing, the housings (mass m, d outward of the hip centres) moved from the pelvis to
+        default_patient: Patient, exoskeleton: Exoskeleton) -> None:
+    """Standing, the housings (mass m, d outward of the hip centres: the default d = 0 and
+    0.10 m) moved from the pelvis to
     the legs' side of the hip rolls change the gravity torque at each hip roll by m g d and
     nowhere else (about every other joint axis a housing has the same lever on either link);
     the COG does not move."""
@@ -234,14 +236,14 @@ def test_hip_housings_change_the_frontal_gravity_by_their_moment_about_the_hip_r
     from exotraj.model.exoskeleton import HipHousing
 
     without = replace(exoskeleton, hip_housing=HipHousing(pelvis_mass_fraction=0.0))
-    for name in ("frontal_right", "frontal_left"):
+    beside = replace(exoskeleton, hip_housing=HipHousing(lateral_offset_m=0.10))
+    for name, exo in product(("frontal_right", "frontal_left"), (exoskeleton, beside)):
         before = robot_from_xml(build_urdf(name, default_patient, without).xml, name)
-        after = robots[name]
+        after = robot_from_xml(build_urdf(name, default_patient, exo).xml, name)
         q = np.zeros(after.nq)
         change = pin.computeGeneralizedGravity(after.model, after.model.createData(), q) \
             - pin.computeGeneralizedGravity(before.model, before.model.createData(), q)
-        moment = exoskeleton.hip_housing_mass_kg * GRAVITY_M_S2 \
-            * exoskeleton.hip_housing.lateral_offset_m
+        moment = exo.hip_housing_mass_kg * GRAVITY_M_S2 * exo.hip_housing.lateral_offset_m
         expected = np.array([moment if "hip_roll" in j else 0.0 for j in after.joint_names])
         np.testing.assert_allclose(np.abs(change), expected, rtol=0, atol=1e-8)
         np.testing.assert_allclose(after.com(q), before.com(q), rtol=0, atol=1e-9)
