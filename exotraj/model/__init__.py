@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from exotraj.model.linearize import check_within_limits, forward_dynamics, linearize
     from exotraj.model.patient import BodySegments, Patient, Segment
     from exotraj.model.robot import Robot, check_urdf, load_robot, robot_from_xml
+    from exotraj.model.seat import Seat, knee_height_m
     from exotraj.model.symbolic import FastFunction, SymbolicModel
     from exotraj.model.urdf import (
         MODEL_NAMES,
@@ -73,6 +74,8 @@ _HOMES = {
     "check_urdf": "exotraj.model.robot",
     "load_robot": "exotraj.model.robot",
     "robot_from_xml": "exotraj.model.robot",
+    "Seat": "exotraj.model.seat",
+    "knee_height_m": "exotraj.model.seat",
     "FastFunction": "exotraj.model.symbolic",
     "SymbolicModel": "exotraj.model.symbolic",
     "MODEL_NAMES": "exotraj.model.urdf",
@@ -101,6 +104,7 @@ __all__ = [
     "LinkAttitudePlant",
     "Patient",
     "Robot",
+    "Seat",
     "Segment",
     "StateSpace",
     "SymbolicModel",
@@ -116,6 +120,7 @@ __all__ = [
     "compare_with_table",
     "forward_dynamics",
     "human_description_urdf",
+    "knee_height_m",
     "linearize",
     "load_robot",
     "read_urdf_patient",

@@ -4,6 +4,8 @@
   (with both footplates) welded to the ground, joints ``ankle_pitch``, ``knee_pitch``,
   ``hip_pitch`` about +y; links ``shanks``, ``thighs`` (both legs), ``trunk`` (HAT + pelvis
   frame) and a ``shoulder`` frame.
+  With a chair (`exotraj.model.seat`): the frames ``seat`` (ground) and ``seat_contact``
+  (thighs).
 - ``frontal_right`` / ``frontal_left``: single stance on that foot (Fig. 3a, 3b; [0066]-[0076],
   [0087]-[0088]): the stance foot welded to the ground, ``<stance>_ankle_roll``, the stance
   leg as one link (knee straight in the frontal plane), ``<stance>_hip_roll`` to the pelvis
@@ -35,6 +37,7 @@ from numpy.typing import ArrayLike
 from exotraj.errors import ModelError
 from exotraj.model.exoskeleton import Exoskeleton, FrameSegment
 from exotraj.model.patient import BodySegments, Patient, Segment
+from exotraj.model.seat import SEAT_CONTACT_FRAME, SEAT_FRAME, Seat, seat_contact_offset_m
 
 __all__ = [
     "MODEL_NAMES",
@@ -141,8 +144,11 @@ def _segment(segment: Segment, frame: FrameSegment) -> pin.Inertia:
     return segment.to_pinocchio() + _frame_inertia(frame, segment.length_m)
 
 
-def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton) -> UrdfModel:
-    """The paired-leg triple inverted pendulum (see the module docstring)."""
+def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton, seat: Seat | None = None
+                        ) -> UrdfModel:
+    """The paired-leg triple inverted pendulum (see the module docstring); with a ``seat``,
+    the massless frames ``seat`` (welded to the ground) and ``seat_contact`` (on the thighs,
+    `exotraj.model.seat`)."""
     b = _Builder("exotraj_sagittal")
     b.link("ground")
     b.link("feet", _scaled(_foot_inertia(body, exo), 2.0))
@@ -157,6 +163,11 @@ def build_sagittal_urdf(body: BodySegments, exo: Exoskeleton) -> UrdfModel:
                paired=True)
     b.link("shoulder")
     b.fixed("shoulder_frame", "trunk", "shoulder", [0, 0, body.hat.length_m])
+    if seat is not None:
+        b.link(SEAT_FRAME)
+        b.fixed("seat_to_ground", "ground", SEAT_FRAME, seat.position_m)
+        b.link(SEAT_CONTACT_FRAME)
+        b.fixed("seat_contact_frame", "thighs", SEAT_CONTACT_FRAME, seat_contact_offset_m(body))
     return UrdfModel("sagittal", b.xml(), body.total_mass_kg + exo.total_mass_kg)
 
 
@@ -228,12 +239,16 @@ def build_frontal_urdf(body: BodySegments, exo: Exoskeleton, stance: str = "righ
     return UrdfModel(f"frontal_{stance}", b.xml(), body.total_mass_kg + exo.total_mass_kg)
 
 
-def build_urdf(name: str, body: BodySegments | Patient, exo: Exoskeleton) -> UrdfModel:
-    """One of ``MODEL_NAMES``, for a patient (dimensioned by its table) or given segments."""
+def build_urdf(name: str, body: BodySegments | Patient, exo: Exoskeleton,
+               seat: Seat | None = None) -> UrdfModel:
+    """One of ``MODEL_NAMES``, for a patient (dimensioned by its table) or given segments;
+    a ``seat`` only in the sagittal model."""
     if isinstance(body, Patient):
         body = body.segments()
     if name == "sagittal":
-        return build_sagittal_urdf(body, exo)
+        return build_sagittal_urdf(body, exo, seat)
+    if seat is not None:
+        raise ModelError(f"model {name!r}: a seat is only modelled in the sagittal model")
     if name in ("frontal_right", "frontal_left"):
         return build_frontal_urdf(body, exo, stance=name.removeprefix("frontal_"))
     raise ModelError(f"model name {name!r}: expected one of {', '.join(MODEL_NAMES)}")

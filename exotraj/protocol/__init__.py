@@ -32,12 +32,14 @@ from exotraj.protocol.rules import (
     plane_joint_names,
     support_region_m,
 )
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SeatSpec, seated_phases
 
 __all__ = [
     "DEFAULT_RATE_HZ",
     "MAX_DURATION_S",
     "PLANES",
     "RATE_RANGE_HZ",
+    "SAGITTAL_SUPPORTS",
     "STANCES",
     "STIFFNESS_RANGE_NM_RAD",
     "STRATEGIES",
@@ -48,6 +50,7 @@ __all__ = [
     "Phase",
     "Problem",
     "Protocol",
+    "SeatSpec",
     "check_protocol_file",
     "find_exercise",
     "list_exercises",
@@ -55,6 +58,7 @@ __all__ = [
     "load_protocol",
     "parse_protocol",
     "plane_joint_names",
+    "seated_phases",
     "shipped_problems_dir",
     "support_region_m",
     "validate_protocol_file",

@@ -25,6 +25,7 @@ from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.protocol.problem import Problem
 from exotraj.protocol.protocol import Compliance, PatientOverrides, Phase, Protocol
 from exotraj.protocol.rules import DEFAULT_RATE_HZ
+from exotraj.protocol.seat import SeatSpec
 from exotraj.protocol.validate import CheckedFile, check_mapping
 
 __all__ = ["check_protocol_file", "load_protocol", "parse_protocol", "validate_protocol_file"]
@@ -136,4 +137,5 @@ def _build(checked: CheckedFile, source: str) -> Protocol:
         rate_hz=top.get("rate_hz", DEFAULT_RATE_HZ),
         patient=PatientOverrides(**checked.patient),
         source=source,
+        seat=SeatSpec(**top["seat"]) if "seat" in top else None,
     )

@@ -49,6 +49,7 @@ from exotraj.protocol.rules import (
     plane_joint_names,
     posture_pairs,
 )
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SeatSpec, seat_problems
 
 __all__ = ["Compliance", "PatientOverrides", "Phase", "Protocol"]
 
@@ -132,10 +133,10 @@ class Phase:
     posture_rad: (URDF joint name, angle [rad]) pairs reached at the END of the phase; a joint
     not named holds its previous angle. zmp_target_m: sagittal ZMP target along x from the
     ankle [m]; zmp_target_y_m: frontal ZMP target along y from the midpoint between the
-    ankles, left positive [m]. support: frontal only, "double" or "single" (on the protocol's
-    stance foot) during the whole phase. foot_lift_m: frontal only, height of the free foot
-    above its footplate at the end of the phase [m] (0 in double support). None holds the
-    previous value. The ``start_*`` fields, allowed in the first phase only, state the values
+    ankles, left positive [m]. support: frontal "double" or "single" (stance foot), sagittal
+    "feet" (None) or "seat" (`protocol.seat`), the whole phase. foot_lift_m: frontal only, the
+    free foot above its footplate at the end of the phase [m] (0 in double support). None holds
+    the previous value. The ``start_*`` fields, allowed in the first phase only, state the values
     at t = 0.
     """
 
@@ -162,7 +163,7 @@ class Phase:
             if getattr(self, name) is not None:
                 check_number(problems, f"Phase.{name}", getattr(self, name), unit="[m]")
         if self.support is not None:
-            check_choice(problems, "Phase.support", self.support, SUPPORTS)
+            check_choice(problems, "Phase.support", self.support, SUPPORTS + SAGITTAL_SUPPORTS)
         if self.foot_lift_m is not None:
             check_number(problems, "Phase.foot_lift_m", self.foot_lift_m,
                          low=FOOT_LIFT_RANGE_M[0], high=FOOT_LIFT_RANGE_M[1], unit="m")
@@ -190,7 +191,7 @@ class Protocol:
     redundancy enforces ([0110]); phases: at least one `Phase`; compliance: one `Compliance`
     per joint of `joint_names` (stored in that order); stance: frontal only, the foot ("right"
     or "left") the weight moves to; rate_hz: output sample rate [Hz]; patient: overrides;
-    source: where it was read from (for messages), "" if built in code.
+    source: where it was read from, "" if built in code; seat: sagittal, the chair or None.
     """
 
     name: str
@@ -203,6 +204,7 @@ class Protocol:
     rate_hz: float = DEFAULT_RATE_HZ
     patient: PatientOverrides = PatientOverrides()
     source: str = ""
+    seat: SeatSpec | None = None
 
     def __post_init__(self) -> None:
         problems: list[str] = []
@@ -231,6 +233,7 @@ class Protocol:
             problems.append(f"Protocol.phases = {self.phases!r} is invalid: expected one or "
                             "more Phase")
             phases = ()
+        problems += seat_problems(self.plane, [phase.support for phase in phases], self.seat)
         if problems:
             raise ProtocolError(problems)
         joints = plane_joint_names(self.plane, self.stance)
@@ -267,16 +270,17 @@ class Protocol:
                        joints: tuple[str, ...]) -> Phase:
         key = f"Protocol.phases[{index}]"
         frontal = self.plane == "frontal"
-        allowed = {"zmp_target_y_m", "support", "foot_lift_m"} if frontal else {"zmp_target_m"}
+        allowed = {"zmp_target_y_m", "foot_lift_m", "support"} if frontal else {"zmp_target_m",
+                                                                               "support"}
         plane_only = {"zmp_target_m", "zmp_target_y_m", "support", "foot_lift_m"} - allowed
         for name in sorted(plane_only):
             stated = (getattr(phase, name), getattr(phase, f"start_{name}", None))
             if any(value is not None for value in stated):
                 problems.append(f"{key}.{name} is invalid with plane {self.plane!r}: expected "
                                 "None")
-        if frontal and phase.support is None:
-            problems.append(f"{key}.support = None is invalid with plane 'frontal': expected "
-                            f"one of {SUPPORTS}")
+        if frontal and phase.support not in SUPPORTS:
+            problems.append(f"{key}.support = {phase.support!r} is invalid with plane 'frontal':"
+                            f" expected one of {SUPPORTS}")
         if index > 0 and (phase.start_posture_rad or phase.start_zmp_target_m is not None
                           or phase.start_zmp_target_y_m is not None):
             problems.append(f"{key}: start_* values are invalid after the first phase")
@@ -288,12 +292,9 @@ class Protocol:
         if problems:
             return phase
         order = {joint: i for i, joint in enumerate(joints)}
-        return dataclasses.replace(
-            phase,
-            posture_rad=tuple(sorted(phase.posture_rad, key=lambda pair: order[pair[0]])),
-            start_posture_rad=tuple(sorted(phase.start_posture_rad,
-                                           key=lambda pair: order[pair[0]])),
-        )
+        return dataclasses.replace(phase, **{name: tuple(sorted(
+            getattr(phase, name), key=lambda pair: order[pair[0]]))
+            for name in ("posture_rad", "start_posture_rad")})
 
     # -- what the protocol moves ------------------------------------------------------------
 
@@ -305,9 +306,7 @@ class Protocol:
     @property
     def free_side(self) -> str | None:
         """Frontal: the side of the free (lifted) foot; sagittal: None."""
-        if self.stance is None:
-            return None
-        return "left" if self.stance == "right" else "right"
+        return None if self.stance is None else {"right": "left", "left": "right"}[self.stance]
 
     @property
     def zmp_axis(self) -> str:

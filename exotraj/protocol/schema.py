@@ -13,12 +13,14 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from exotraj.protocol.rules import PLANES, SEXES, STANCES, STRATEGIES, SUPPORTS, TABLES
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SEAT_HEIGHT_RANGE_M, SEAT_X_RANGE_M
 
 __all__ = [
     "COMPLIANCE_KEYS",
     "KINDS",
     "PATIENT_KEYS",
     "PHASE_KEYS",
+    "SEAT_KEYS",
     "TOP_LEVEL_KEYS",
     "Key",
     "closest",
@@ -75,6 +77,8 @@ TOP_LEVEL_KEYS = (
     Key("compliance", "table", "one { stiffness_nm_rad, viscosity_nms_rad } per joint",
         required_in=PLANES),
     Key("patient", "table", "optional patient overrides (height_m, mass_kg, sex, table)"),
+    Key("seat", "table", "optional chair of the \"seat\" phases (height_m, x_m)",
+        planes=("sagittal",)),
     Key("phases", "array of tables", "the phases, in order ([[phases]] tables)",
         required_in=PLANES),
 )
@@ -94,8 +98,9 @@ PHASE_KEYS = (
         planes=("frontal",)),
     Key("zmp_target_y_m", "number", "ZMP target along y at the end of the phase [m]",
         planes=("frontal",)),
-    Key("support", "string", f"the support during the phase, one of {_choices(SUPPORTS)}",
-        required_in=("frontal",), planes=("frontal",)),
+    Key("support", "string", f"the support during the phase, frontal one of "
+        f"{_choices(SUPPORTS)}, sagittal one of {_choices(SAGITTAL_SUPPORTS)} (default "
+        '"feet"; "seat": sitting on the [seat])', required_in=("frontal",)),
     Key("foot_lift_m", "number", "free-foot height at the end of the phase [m]",
         planes=("frontal",)),
 )
@@ -105,6 +110,15 @@ COMPLIANCE_KEYS = (
         required_in=PLANES),
     Key("viscosity_nms_rad", "number", "the joint viscosity beta_o [N m s/rad], > 0",
         required_in=PLANES),
+)
+
+SEAT_KEYS = (
+    Key("height_m", "number", "the seat's height above the floor [m], "
+        f"{SEAT_HEIGHT_RANGE_M[0]:g}..{SEAT_HEIGHT_RANGE_M[1]:g} (default: the patient's knee "
+        "height)"),
+    Key("x_m", "number", "where the thighs rest on the seat, from the ankle axis forward [m], "
+        f"{SEAT_X_RANGE_M[0]:g}..{SEAT_X_RANGE_M[1]:g} (default: under the first seated "
+        "posture)"),
 )
 
 PATIENT_KEYS = (

@@ -43,11 +43,13 @@ from exotraj.protocol.schema import (
     COMPLIANCE_KEYS,
     PATIENT_KEYS,
     PHASE_KEYS,
+    SEAT_KEYS,
     TOP_LEVEL_KEYS,
     format_range,
     kind_of,
     show,
 )
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SEAT_HEIGHT_RANGE_M, SEAT_X_RANGE_M
 
 __all__ = ["CheckedFile", "check_mapping"]
 
@@ -94,7 +96,10 @@ class _State:
 
 @dataclass(slots=True)
 class _FileChecker(Checker):
-    """Walks one parsed protocol file (`Checker` for the generic checks)."""
+    """Walks one parsed protocol file (`Checker` for the generic checks); seat_x_m: the
+    [seat]'s x_m [m], if stated and valid."""
+
+    seat_x_m: float | None = None
 
     # -- the file ---------------------------------------------------------------------------
 
@@ -122,6 +127,7 @@ class _FileChecker(Checker):
         if self.plane == "sagittal" or (self.plane == "frontal" and self.stance is not None):
             self.joints = plane_joint_names(self.plane, self.stance)
         patient = self.check_patient(top.get("patient", {}))
+        self.seat_x_m = self.check_seat(top.get("seat"))
         compliance = self.check_compliance(top.get("compliance"))
         phases = self.check_phases(top.get("phases"))
         return CheckedFile(top, compliance, patient, phases)
@@ -148,6 +154,16 @@ class _FileChecker(Checker):
             if name in typed:
                 self.choice(f"patient.{name}", typed[name], allowed)
         return typed
+
+    def check_seat(self, table: dict[str, Any] | None) -> float | None:
+        """The [seat] table's keys and ranges; its x_m [m] if stated and valid."""
+        if table is None:
+            return None
+        typed = self.typed_table("seat", table, SEAT_KEYS, "the seat table")
+        checked = {name: self.number(f"seat.{name}", typed[name], low=low, high=high, unit="m")
+                   for name, (low, high) in (("height_m", SEAT_HEIGHT_RANGE_M),
+                                             ("x_m", SEAT_X_RANGE_M)) if name in typed}
+        return checked.get("x_m")
 
     def check_compliance(self, table: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
         if table is None:
@@ -216,7 +232,8 @@ class _FileChecker(Checker):
             self.one_line(f"{path}.label", phase["label"], empty_ok=True)
         support = None
         if "support" in phase:
-            support = self.choice(f"{path}.support", phase["support"], SUPPORTS)
+            support = self.choice(f"{path}.support", phase["support"],
+                                  SAGITTAL_SUPPORTS if self.plane == "sagittal" else SUPPORTS)
         zmp_name = "zmp_target_y_m" if self.plane == "frontal" else "zmp_target_m"
         for name in ("start_posture_deg", f"start_{zmp_name}"):
             if index > 0 and name in phase:
@@ -274,6 +291,10 @@ class _FileChecker(Checker):
         """(low, high, meaning) of the ZMP [m] in the plane's frame, None if unknown."""
         if self.plane is None or (self.plane == "frontal" and None in (self.stance, support)):
             return None
+        if self.plane == "sagittal" and support == "seat":  # the seat extends it backwards
+            toe = support_region_m(self.exoskeleton.footplate, "sagittal")[1]
+            back = SEAT_X_RANGE_M[0] if self.seat_x_m is None else self.seat_x_m
+            return back, toe, "seated: from the seat's contact to the toe edge of the footplate"
         return support_region_m(self.exoskeleton.footplate, self.plane, self.stance, support)
 
     def check_zmp(self, key_path: str, value: float, support: str | None) -> float | None:

@@ -84,6 +84,11 @@ CASES = {
     "missing_compliance_joint": r"compliance\.hip_pitch is missing: every joint of the sagittal "
                                 r"model needs",
     "missing_stance": r'stance is missing \(required with plane = "frontal"\): .*"right", "left"',
+    "seat_height": r"seat\.height_m = 1\.2 is outside the allowed range 0\.3\.\.0\.8 m$",
+    "seat_support_unknown": r'phases\[0\]\.support = "sear" is not allowed: expected one of '
+                            r'"feet", "seat" \(did you mean "seat"\?\)',
+    "seat_in_frontal": r'seat = .* is not a key of a protocol file with plane = "frontal" '
+                       r'\(it is for plane = "sagittal"\)',
     "missing_support": r'phases\[0\]\.support is missing \(required with plane = "frontal"\): '
                        r'.*"double", "single"',
     "stiffness_too_high": r"compliance\.knee_pitch\.stiffness_nm_rad = 1000000000000\.0 is "
