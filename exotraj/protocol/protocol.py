@@ -182,6 +182,11 @@ class Phase:
         return dict(self.posture_rad)
 
 
+def _ordered(pairs: tuple[tuple[str, float], ...], order: dict[str, int]
+             ) -> tuple[tuple[str, float], ...]:
+    return tuple(sorted(pairs, key=lambda pair: order[pair[0]]))
+
+
 @dataclass(frozen=True, slots=True)
 class Protocol:
     """One exercise, validated: what the reference stage plans and the simulation runs.
@@ -292,9 +297,8 @@ class Protocol:
         if problems:
             return phase
         order = {joint: i for i, joint in enumerate(joints)}
-        return dataclasses.replace(phase, **{name: tuple(sorted(
-            getattr(phase, name), key=lambda pair: order[pair[0]]))
-            for name in ("posture_rad", "start_posture_rad")})
+        return dataclasses.replace(phase, posture_rad=_ordered(phase.posture_rad, order),
+                                   start_posture_rad=_ordered(phase.start_posture_rad, order))
 
     # -- what the protocol moves ------------------------------------------------------------
 
@@ -340,15 +344,12 @@ class Protocol:
     @property
     def phase_start_times_s(self) -> np.ndarray:
         """Start time of each phase [s], shape (n_phases,), read-only; the first is 0."""
-        return frozen_array(np.concatenate(([0.0], np.cumsum(self._durations())[:-1])))
+        return frozen_array(self.keyframe_times_s[:-1])
 
     @property
     def keyframe_times_s(self) -> np.ndarray:
         """Times of the keyframes [s], shape (n_phases + 1,): 0, then each phase's end."""
-        return frozen_array(np.concatenate(([0.0], np.cumsum(self._durations()))))
-
-    def _durations(self) -> list[float]:
-        return [phase.duration_s for phase in self.phases]
+        return frozen_array(np.concatenate(([0.0], np.cumsum([p.duration_s for p in self.phases]))))
 
     # -- keyframes, resolved ----------------------------------------------------------------
 

@@ -40,14 +40,18 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.joint_contact import (
+    FRICTION_COEFFICIENT,
+    FootBinding,
+    FootRows,
+    foot_constraints,
+)
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
 __all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanInfeasible",
            "JointPlanSettings", "JointProblem", "solve_joint_nlp"]
 
-#: Friction between the free footplate and the ground (rubber on a platform).
-FRICTION_COEFFICIENT = 0.8
 _G = 9.81
 
 
@@ -107,21 +111,6 @@ class JointPlanSettings:
 
 
 @dataclass(frozen=True, slots=True)
-class FootBinding:
-    """Where the free foot's frame must be, per node (frontal models).
-
-    frame: the Pinocchio frame; target_m: (n_nodes, 3) [m]; bound: (n_nodes, 3) True where a
-    component is a hard constraint (else a soft cost); contact: (n_nodes,) True where the foot
-    is on the ground and may take a contact force.
-    """
-
-    frame: str
-    target_m: np.ndarray
-    bound: np.ndarray
-    contact: np.ndarray
-
-
-@dataclass(frozen=True, slots=True)
 class JointProblem:
     """One joint-space planning problem on the NLP grid (n_nodes = duration / interval + 1).
 
@@ -135,7 +124,9 @@ class JointProblem:
     path angle (as a variable bound: e.g. the bound free leg's sagittal joints in double
     stance, where a position constraint would be singular at the straight knee); passive:
     (n_nodes, n) True where a joint has no motor torque (its RNEA torque is bound to
-    +-``JointPlanSettings.passive_torque_band_nm``).
+    +-``JointPlanSettings.passive_torque_band_nm``); relaxed: (n_nodes, n) True where a
+    joint's torque is priced (the seated legs: `exotraj.reference.seat`) instead of the
+    contact force.
     """
 
     duration_s: float
@@ -151,10 +142,11 @@ class JointProblem:
     foot: FootBinding | None = field(default=None)
     fixed: np.ndarray | None = None
     passive: np.ndarray | None = None
+    relaxed: np.ndarray | None = None
 
 
 def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
-    eye, zero = np.eye(n), np.zeros((n, n))
+    eye, zero = np.eye(n), np.zeros((n, n))  # the exact triple integrator over h
     a = np.block([[eye, h * eye, h**2 / 2 * eye], [zero, eye, h * eye], [zero, zero, eye]])
     b = np.vstack([h**3 / 6 * eye, h**2 / 2 * eye, h * eye])
     return a, b
@@ -190,22 +182,33 @@ def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
 
 def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
     if np.shape(problem.path[0]) != (n_nodes, n) or np.shape(problem.com_ref_m) != (n_nodes,):
-        raise ValueError(f"path and com_ref_m must be sampled on {n_nodes} nodes")
+        raise ValueError(f"path and com_ref_m must be sampled on {n_nodes} nodes")  # caller's
     if problem.key_nodes[0] != 0 or not np.all(problem.key_mask[0]):
         raise ValueError("the first keyframe must be the whole start posture (t = 0)")
 
 
+#: Weight of a relaxed joint's squared torque (a fraction of its motor): 20 N m of a seated
+#: knee (a tenth of its motor) costs as much as a 1 cm COG tracking error.
+RELAXED_TORQUE_WEIGHT = 100.0
+
+
 def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
-                   x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray) -> ca.MX:
-    """COG tracking + strategy-weighted joint path + jerk + contact force (module docstring)."""
+                   x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray,
+                   tau: ca.MX) -> ca.MX:
+    """COG tracking + strategy-weighted joint path + jerk + contact force, or the relaxed
+    joints' torques where there are some (module docstring)."""
     n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
+    relaxed = (np.zeros((x.shape[1], n), bool) if problem.relaxed is None
+               else np.asarray(problem.relaxed, dtype=bool))
+    priced = ca.DM(np.tile((~relaxed.any(axis=1)).astype(float), (3, 1)))
     return (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
             / settings.com_tracking_m**2
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
             + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
-            + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
+            + ca.sumsqr(lam * priced) / (robot.total_mass_kg * _G) ** 2
+            + RELAXED_TORQUE_WEIGHT * ca.sumsqr(tau * ca.DM(relaxed.T.astype(float))))
 
 
 def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
@@ -220,46 +223,6 @@ def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
         constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
                            - problem.key_rad.T[rows, cols])
     return constraints
-
-
-@dataclass(frozen=True)
-class _FootRows:
-    """The free foot's equalities then friction cone (``n_friction`` rows >= 0), the cost of
-    its unbound deviations, the bounds of its contact force."""
-
-    constraints: list
-    n_friction: int
-    cost: ca.MX | None
-    lam_lb: np.ndarray
-    lam_ub: np.ndarray
-
-
-def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_pos: ca.MX,
-                      lam: ca.MX, n_nodes: int) -> _FootRows:
-    """The free foot where the protocol binds it, its contact force inside the friction cone
-    (vertical component >= 0) where it is on the ground, zero elsewhere."""
-    lam_lb = np.zeros((3, n_nodes))
-    lam_ub = np.zeros((3, n_nodes))
-    if problem.foot is None:
-        return _FootRows([], 0, None, lam_lb, lam_ub)
-    foot = problem.foot
-    constraints = []
-    hard = np.asarray(foot.bound).T  # (3, n_nodes)
-    error = foot_pos - foot.target_m.T
-    idx = np.flatnonzero(hard.ravel(order="F"))
-    if idx.size:
-        constraints.append(ca.vec(error)[idx.tolist()])
-    soft = ~hard
-    cost = ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
-    contact = np.asarray(foot.contact, dtype=bool)
-    lam_lb[:2, contact] = -np.inf
-    lam_ub[:, contact] = np.inf
-    friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
-                          FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
-                          FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
-                          FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
-    constraints.append(ca.vec(friction))
-    return _FootRows(constraints, 4 * n_nodes, cost, lam_lb, lam_ub)
 
 
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
@@ -284,7 +247,7 @@ def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanS
 
 
 def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
-                     n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
+                     n_nodes: int, foot: FootRows) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
     path), free jerks, the contact force's bounds."""
     n = robot.nq
@@ -303,8 +266,8 @@ def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_
     return lbx, ubx
 
 
-def _make_solver(variables: ca.MX, cost: ca.MX, g: ca.MX,
-                 settings: JointPlanSettings) -> ca.Function:
+def _make_solver(variables: ca.MX, cost: ca.MX, g: ca.MX, settings: JointPlanSettings
+                 ) -> ca.Function:
     return ca.nlpsol("joint_plan", "ipopt", {"x": variables, "f": cost, "g": g}, {
         "print_time": False,
         "ipopt": {"print_level": settings.print_level, "sb": "yes", "tol": settings.tolerance,
@@ -355,9 +318,9 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     lam = ca.MX.sym("lambda", 3, n_nodes)
     node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
     com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
-    cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
+    cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path, tau)
     constraints = _dynamics_and_keyframes(problem, x, u, n, h)
-    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes)
+    foot = foot_constraints(problem.foot, settings.foot_tracking_m, foot_pos, lam, n_nodes)
     constraints += foot.constraints
     cost = cost if foot.cost is None else cost + foot.cost
     n_eq = sum(c.numel() for c in constraints) - foot.n_friction

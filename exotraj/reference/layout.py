@@ -11,9 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.errors import ModelError
-from exotraj.model import Exoskeleton, Patient, Robot, UrdfModel, build_urdf, robot_from_xml
+from exotraj.model import Exoskeleton, Patient, Robot, Seat, UrdfModel, build_urdf, robot_from_xml
 from exotraj.protocol import Protocol
 from exotraj.protocol.rules import support_region_m
+from exotraj.reference.seat import SeatLayout, resolve_seat, seat_layout
 
 __all__ = ["PlanLayout", "build_plan_robot", "plan_layout"]
 
@@ -25,7 +26,8 @@ class PlanLayout:
     model: the URDF model's name; axis: the COG plan's axis (0 x sagittal, 1 y frontal);
     double: per phase, double stance?; regions: per phase (x_lo, x_hi, y_lo, y_hi) [m];
     stance_region: the stance foot's (x_lo, x_hi, y_lo, y_hi) [m]; free_foot: the free foot's
-    frame (frontal) or None; free_ankle_y_m: its ankle's y [m].
+    frame (frontal) or None; free_ankle_y_m: its ankle's y [m]; seat: the chair (sagittal),
+    None without one (a seated phase's region then reaches back to the seat's contact).
     """
 
     model: str
@@ -35,17 +37,22 @@ class PlanLayout:
     stance_region: tuple[float, float, float, float]
     free_foot: str | None
     free_ankle_y_m: float
+    seat: SeatLayout | None = None
 
 
-def plan_layout(protocol: Protocol, exo: Exoskeleton) -> PlanLayout:
-    """The layout of ``protocol`` on the device ``exo``."""
+def plan_layout(protocol: Protocol, exo: Exoskeleton, seat: Seat | None = None) -> PlanLayout:
+    """The layout of ``protocol`` on the device ``exo`` (with its ``seat``, if any)."""
     plate = exo.footplate
     x_lo, x_hi = plate.sagittal_support_m
     if protocol.plane == "sagittal":
         n = len(protocol.phases)
-        return PlanLayout("sagittal", 0, np.zeros(n, bool),
-                          np.tile([x_lo, x_hi, -np.inf, np.inf], (n, 1)),
-                          (x_lo, x_hi, -np.inf, np.inf), None, 0.0)
+        feet = np.tile([x_lo, x_hi, -np.inf, np.inf], (n, 1))
+        chair = None
+        if seat is not None:
+            chair = seat_layout(protocol, seat)
+            feet[chair.seated, 0] = min(seat.x_m, x_lo)  # seated: back to the seat's contact
+        return PlanLayout("sagittal", 0, np.zeros(n, bool), feet,
+                          (x_lo, x_hi, -np.inf, np.inf), None, 0.0, chair)
     stance = protocol.stance or "right"
     regions, double = [], []
     for phase in protocol.phases:
@@ -62,8 +69,9 @@ def plan_layout(protocol: Protocol, exo: Exoskeleton) -> PlanLayout:
 def build_plan_robot(protocol: Protocol, patient: Patient, exo: Exoskeleton
                      ) -> tuple[PlanLayout, UrdfModel, Robot]:
     """The layout, URDF and Pinocchio model ``protocol`` is planned with for ``patient``."""
-    layout = plan_layout(protocol, exo)
-    urdf = build_urdf(layout.model, patient, exo)
+    seat = resolve_seat(protocol, patient.segments(), exo)
+    layout = plan_layout(protocol, exo, seat)
+    urdf = build_urdf(layout.model, patient, exo, seat)
     robot = robot_from_xml(urdf.xml, layout.model)
     if robot.joint_names != protocol.joint_names:
         raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "

@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
+from exotraj.model.seat import SEAT_CONTACT_FRAME
 from exotraj.protocol import Protocol
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
@@ -60,7 +61,9 @@ from exotraj.reference.precheck import (
     precheck_error,
     precheck_keyframes,
     precheck_speeds,
+    seat_fit_problem,
 )
+from exotraj.reference.seat import fit_to_seat, ramp_seat_bound, seat_binding, seat_outputs
 
 __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
            "precheck_plan"]
@@ -119,6 +122,10 @@ def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
     `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``): () if none. No
     solver runs; `plan_protocol` raises them as one InfeasiblePlan before its solvers."""
     settings = settings or PlanSettings()
+    try:  # the seated postures on the seat (`exotraj.reference.seat`)
+        protocol = fit_to_seat(protocol, robot, layout.seat)[0]
+    except InfeasiblePlan as err:
+        return (seat_fit_problem(protocol, err),)
     return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
                                zmp_margin_m=settings.joint.zmp_margin_m)
             + precheck_speeds(protocol, robot))
@@ -143,6 +150,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     problems = precheck_plan(protocol, robot, layout, settings)
     if problems:
         raise precheck_error(problems)
+    protocol, seat_notes = fit_to_seat(protocol, robot, layout.seat)
     sym = SymbolicModel(robot)
     timings.append(("model_s", time.perf_counter() - t0))
 
@@ -156,10 +164,12 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     joints = robot.joint_names
     mask = _keyframe_mask(protocol, layout, joints)
     data = robot.model.createData()
-    targets, notes = _zmp_targets(protocol, robot, axis)
+    targets, notes = _zmp_targets(protocol, robot, axis, layout)
+    notes = list(seat_notes) + notes
 
     region = _per_sample(layout.regions, phase_starts, time_s)
     lower = region[:, [0, 2]]
+    lower[:, 0] = ramp_seat_bound(layout.seat, key_t, time_s, lower[:, 0], layout.stance_region[0])
     upper = region[:, [1, 3]]
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
     path_q = minimum_jerk(key_t, keys, time_s)[0]
@@ -191,13 +201,14 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     q, v, a = nodes.sample(time_s)
     q = np.clip(q, robot.lower_rad, robot.upper_rad)  # round-off at the range edges only
     contact = nodes.sample_contact_force(time_s)
-    arrays = _verify(robot, q, v, a, contact, layout.free_foot)
+    arrays = _verify(robot, q, v, a, contact, layout.free_foot, layout.seat is not None)
+    seat = seat_outputs(robot, layout.seat, q, v, a, contact, time_s, phase_starts)
     timings.append(("verify_s", time.perf_counter() - t2))
     plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
                 arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
                 arrays["pelvis_attitude"], arrays["foot"], contact,
                 _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
-                tuple(timings), tuple(notes))
+                tuple(timings), tuple(notes), seat)
     _postcheck(plan, robot)
     return plan
 
@@ -216,6 +227,10 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     t_nodes = np.arange(n_nodes) * h
     foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
                                       settings.passive_stance_ankle)
+    relaxed = None
+    if layout.seat is not None:  # the seat's contact and the seated legs
+        foot, fixed, relaxed = seat_binding(layout.seat, key_t, key_t, t_nodes, joints,
+                                            robot.total_mass_kg * 9.81)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     problem = JointProblem(
@@ -224,7 +239,7 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
         com_axis=axis, com_ref_m=np.interp(t_nodes, time_s, com_ref_m),
         support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
-        fixed=fixed, passive=passive)
+        fixed=fixed, passive=passive, relaxed=relaxed)
     return problem, dataclasses.replace(settings.joint, interval_s=h)
 
 
@@ -241,16 +256,21 @@ def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ..
     return mask
 
 
-def _zmp_targets(protocol: Protocol, robot: Robot, axis: int) -> tuple[np.ndarray, list[str]]:
+def _zmp_targets(protocol: Protocol, robot: Robot, axis: int, layout: PlanLayout
+                 ) -> tuple[np.ndarray, list[str]]:
     """The keyframes' ZMP targets [m] along ``axis`` and the notes on them: a fully stated
-    posture at rest fixes the ZMP below its static COG (a differing protocol value is noted)."""
+    posture at rest fixes the ZMP below its static COG (a differing protocol value is noted);
+    at seat-off and touchdown the protocol's target stays (a dynamic seat-off: the feet's ZMP
+    ahead of a COG that the forward momentum carries over the footplate; a touchdown where the
+    seat catches a COG moving back)."""
     data = robot.model.createData()
     keys = protocol.keyframes_rad
     targets = np.array(protocol.zmp_targets_m, dtype=float)
     notes: list[str] = []
     for i in range(len(keys)):
         stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
-        if not stated:
+        if not stated or (layout.seat is not None and (layout.seat.seat_off[i]
+                                                       or layout.seat.touchdown[i])):
             continue
         static = robot.com(keys[i], data)[axis]
         if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
@@ -291,8 +311,10 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
 
 
 def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: np.ndarray,
-            free_foot: str | None) -> dict[str, np.ndarray]:
-    """Torques, COG, ZMP, hip and free-foot positions from Pinocchio alone."""
+            free_foot: str | None, seat: bool = False) -> dict[str, np.ndarray]:
+    """Torques, COG, ZMP (of the whole ground reaction: seated, feet and seat), hip and
+    free-foot positions from Pinocchio alone; the contact force acts at the free foot or, with
+    a ``seat``, at the seat's contact on the thighs."""
     n_out = q.shape[0]
     data = robot.model.createData()
     out = {"torque": np.empty_like(q), "com": np.empty((n_out, 3)), "zmp": np.empty((n_out, 2)),
@@ -301,7 +323,7 @@ def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: 
     # The pelvis: the hip joint (sagittal) or the stance hip (frontal, the "pelvis" link).
     hip_joint = (robot.model.getJointId("hip_pitch") if "hip_pitch" in robot.joint_names
                  else robot.model.frames[robot.frame_id("pelvis")].parentJoint)
-    foot_id = robot.frame_id(free_foot) if free_foot else None
+    foot_id = robot.frame_id(free_foot or SEAT_CONTACT_FRAME) if free_foot or seat else None
     weight = np.array([0.0, 0.0, robot.fixed_mass_kg * 9.81])
     for k in range(n_out):
         tau = pin.rnea(robot.model, data, q[k], v[k], a[k]) + robot.damping_nms_rad * v[k]
@@ -312,7 +334,7 @@ def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: 
             jac = pin.getFrameJacobian(robot.model, data, foot_id,
                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
             tau = tau - jac.T @ contact[k]
-            out["foot"][k] = data.oMf[foot_id].translation
+            out["foot"][k] = data.oMf[foot_id].translation if free_foot else 0.0
         out["torque"][k] = tau
         wrench = data.oMi[1].act(data.f[1])
         force = wrench.linear + weight

@@ -15,6 +15,7 @@ from exotraj.model import Patient
 from exotraj.protocol import Protocol
 from exotraj.reference.cog_reference import CogReference
 from exotraj.reference.joint_plan import JointNodes
+from exotraj.reference.seat import SeatPlan
 
 __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan"]
 
@@ -33,7 +34,9 @@ class Plan:
     stance hip) [m]; pelvis_attitude_rad: the trunk/pelvis pitch about +y and roll about +x;
     foot_m: the free foot's sole (frontal; zeros otherwise) [m]; double_stance: (n,) bool;
     cog: the cart-table COG/ZMP reference along the plane's axis; support_lower_m /
-    support_upper_m: the ZMP region along x and y at each sample [m].
+    support_upper_m: the ZMP region along x and y at each sample [m] (seated: the combined
+    support of seat and feet); seat: the chair's forces, the feet's ZMP and seat-off (None
+    without a chair; then contact_force_n is the free foot's, else the seat's).
     """
 
     protocol: Protocol
@@ -59,6 +62,7 @@ class Plan:
     nodes: JointNodes
     timings_s: tuple[tuple[str, float], ...]
     notes: tuple[str, ...] = ()
+    seat: SeatPlan | None = None
 
     @property
     def axis(self) -> int:

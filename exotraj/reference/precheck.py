@@ -34,8 +34,10 @@ from exotraj.model.exoskeleton import within_joint_range
 from exotraj.protocol import Protocol
 from exotraj.reference.layout import PlanLayout
 from exotraj.reference.minimum_jerk import minimum_jerk_peak_speed_factor
+from exotraj.reference.seat import seated_gravity_torque
 
-__all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds"]
+__all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds",
+           "seat_fit_problem"]
 
 #: What to change when a keyframe's gravity torque exceeds a motor, per joint kind.
 _TORQUE_SUGGESTIONS = {
@@ -136,6 +138,8 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
             continue  # the model is not evaluated outside its ranges
         com = robot.com(key, data)
         region = layout.regions[phase]
+        if layout.seat is not None and layout.seat.touchdown[i]:  # the seat catches the COG
+            region = layout.regions[i]
         for axis in (0, 1):
             low, high = region[2 * axis] + margins[axis], region[2 * axis + 1] - margins[axis]
             if not low <= com[axis] <= high:
@@ -143,6 +147,8 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
                                              (low, high), margins[axis]))
         if layout.free_foot is None:
             tau = pin.computeGeneralizedGravity(robot.model, data, key)
+            if layout.seat is not None and layout.seat.on_seat[i]:  # the legs rest
+                tau = seated_gravity_torque(robot, key)[0]
             for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
                 if abs(t) > limit:
                     problems.append(PrecheckProblem(
@@ -152,6 +158,19 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
                         f"{name}, above its motors' {limit:.0f} N m",
                         _TORQUE_SUGGESTIONS.get(name, f"move {name} less")))
     return tuple(problems) + _end_target(protocol, layout, cog_margin_m)
+
+
+def seat_fit_problem(protocol: Protocol, err: InfeasiblePlan) -> PrecheckProblem:
+    """The pre-check problem of a seated posture that cannot reach the seat (``err``:
+    `exotraj.reference.seat.fit_to_seat`'s)."""
+    text = str(err).removeprefix(f"{_where(protocol)}: ")
+    key, _, what = text.partition(": ")
+    index = int(key.split("]")[0].removeprefix("phases[")) if key.startswith("phases[") else 0
+    time_s = float(protocol.keyframe_times_s[index + (0 if "start_posture" in key else 1)])
+    return PrecheckProblem(_where(protocol), index, protocol.phases[index].label, time_s,
+                           "seated posture", math.nan, math.nan, "deg", key,
+                           "a seated posture whose thighs reach the seat", what,
+                           "set [seat] height_m / x_m, or the seated posture")
 
 
 def _end_target(protocol: Protocol, layout: PlanLayout, margin_m: float

@@ -1,4 +1,4 @@
-"""The seat of the sagittal model: frames where `exotraj.model.seat` says, the dynamics unchanged."""
+"""The seat of the sagittal model: frames where `exotraj.model.seat` puts them, no dynamics."""
 
 from __future__ import annotations
 

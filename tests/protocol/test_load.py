@@ -69,18 +69,29 @@ def test_the_catalogue_has_the_exercises_of_the_patent() -> None:
                             "weight_shift", "step_machine", "limits_of_equilibrium"}
 
 
-@pytest.mark.parametrize("name", ["sit_to_stand", "stand_to_sit"])
+@pytest.mark.parametrize("name", ["sit_to_stand", "stand_to_sit", "sit_stand_cycle"])
 def test_sit_stand_transitions_take_a_rehabilitation_time(name: str) -> None:
-    """sanity.md 7.1: exoskeleton STS takes ~3 s (natural 1.7-2.3 s); the seated squat has the
-    shank forward, the knee at ~-100 deg and the hip at ~+100..120 deg (no chair)."""
+    """sanity.md 7.1: exoskeleton STS takes ~3 s (natural 1.7-2.3 s). With a chair (issue 12),
+    the seated posture is a natural one: shanks forward, knee and hip about 90 deg, the trunk
+    (ankle + knee + hip pitch) within 15 deg of upright, on the seat; sit_stand_cycle stays
+    the patent's chair-less seated squat (shank forward, knee ~-100 deg, hip ~+100..120 deg)."""
     protocol = load_exercise(name)
     moving = [p.duration_s for p in protocol.phases if p.posture_rad]
     seated = protocol.keyframes_rad[0 if name == "sit_to_stand" else -1]
-    if name == "stand_to_sit":
+    if name != "sit_to_stand":
         moving = moving[1:]  # the first phase states the standing posture it holds
+    if name == "sit_stand_cycle":
+        moving = moving[:2]  # down; the way up repeats sit_to_stand's
+        seated = protocol.keyframes_rad[3]
     assert 2.0 <= sum(moving) <= 4.0
     ankle, knee, hip = np.degrees(seated)
-    assert 20.0 <= ankle <= 25.0 and -105.0 <= knee <= -95.0 and 100.0 <= hip <= 120.0
+    if name == "sit_stand_cycle":
+        assert protocol.seat is None
+        assert 20.0 <= ankle <= 25.0 and -105.0 <= knee <= -95.0 and 100.0 <= hip <= 120.0
+        return
+    assert protocol.seat is not None
+    assert 0.0 < ankle <= 20.0 and -100.0 <= knee <= -85.0 and 85.0 <= hip <= 100.0
+    assert abs(ankle + knee + hip) <= 15.0
 
 
 def test_step_machine_lifts_the_free_foot_by_knee_and_hip() -> None:

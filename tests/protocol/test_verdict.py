@@ -216,7 +216,7 @@ def test_solver_failures_name_the_phase_and_keep_the_solver_words_as_detail() ->
                                "support region (OSQP: primal infeasible)", axis=0, time_s=1.6,
                                bound_m=0.23, value_m=0.27)
     err = explain_cog_failure(solver, protocol, 0.02, np.zeros((n, 1)), lower, upper, dt)
-    assert re.match(re.escape(protocol.source) + r": phases\[1\] 'lean forward and lift off' "
+    assert re.match(re.escape(protocol.source) + r": phases\[1\] 'lean forward to seat-off' "
                     r"\(t = 1\.60 s\): no COG motion keeps the ZMP inside the 2 cm planning "
                     r"margin of the support region \(allowed -3\.0\.\.\+23\.0 cm along x\): it "
                     r"would reach \+27\.0 cm; make the phase slower", str(err)), str(err)

@@ -42,7 +42,13 @@ def test_every_exercise_plans_inside_the_support_region(exercise: str, who: str,
                                                         plans: dict) -> None:
     plan = _plan(plans, exercise, who)
     lo, hi = Exoskeleton().footplate.sagittal_support_m
-    assert np.all(plan.support_lower_m[:, 0] == lo) and np.all(plan.support_upper_m[:, 0] == hi)
+    feet = np.ones(len(plan.time_s), bool) if plan.seat is None else ~plan.seat.seated
+    assert np.all(plan.support_lower_m[feet, 0] == lo) and np.all(plan.support_upper_m[:, 0] == hi)
+    if plan.seat is not None:  # seated: the combined support reaches back to the seat
+        assert np.all(plan.support_lower_m[~feet, 0] >= min(plan.seat.seat.x_m, lo))
+        assert np.all(plan.support_lower_m[~feet, 0] <= lo)
+        assert np.all(plan.seat.feet_zmp_x_m >= lo - ZMP_SAMPLING_SLACK_M)
+        assert np.all(plan.seat.feet_zmp_x_m <= hi + ZMP_SAMPLING_SLACK_M)
     # The full-model ZMP (Pinocchio RNEA) inside the region, x and y, at every output sample.
     assert np.all(plan.zmp_m >= plan.support_lower_m - ZMP_SAMPLING_SLACK_M)
     assert np.all(plan.zmp_m <= plan.support_upper_m + ZMP_SAMPLING_SLACK_M)
