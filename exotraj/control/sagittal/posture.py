@@ -239,6 +239,13 @@ class PostureLoop:
         self.x_des = x_des_m
         self._offset = None
 
+    def hold(self, x_hat: float, zeros: list[float]) -> tuple[list[float], list[float]]:
+        """While a seat holds the patient: no correction, the loop restarted on the COG
+        estimate ``x_hat`` [m], so that it resumes without a jump when the seat releases;
+        returns (``zeros``, ``zeros``) as (delta, delta')."""
+        self.reset(x_hat)
+        return zeros, zeros
+
     def step(self, x_r: float, xd_r: float, p_r: float, x_hat: float, p_hat: float,
              theta_ref: np.ndarray, theta_ref_rate: np.ndarray,
              theta_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

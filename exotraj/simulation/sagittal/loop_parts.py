@@ -12,6 +12,7 @@ from operator import add as fadd
 from operator import sub as fsub
 
 import numpy as np
+import pinocchio as pin
 
 from exotraj.control import (
     CartTableEstimator,
@@ -24,6 +25,7 @@ from exotraj.control import (
 from exotraj.control.interface import Controller, Measurement, Reference
 from exotraj.control.sagittal.scheduled import ScheduledController, ScheduledRunner
 from exotraj.errors import ExotrajError
+from exotraj.model.seat import SEAT_CONTACT_FRAME
 from exotraj.simulation.sagittal.patient_model import PatientModel, bell_profile
 from exotraj.simulation.sagittal.plant import MultibodyPlant
 from exotraj.simulation.sagittal.problem import (
@@ -39,6 +41,7 @@ __all__ = [
     "known_rows",
     "primary_step",
     "row_columns",
+    "seat_torque",
 ]
 
 
@@ -52,7 +55,9 @@ PrimaryStep = Callable[..., list[float]]
 class LoopParts:
     """The loop's parts for one run (``build_parts``): plant, patient, estimator, postural
     loop, inhibitor, feedforward and the primary law's step; the per-sample noise and external
-    torque (n_steps, n); ``runner``: exotraj's own law's runner (None for a ``Controller``)."""
+    torque (n_steps, n); ``runner``: exotraj's own law's runner (None for a ``Controller``);
+    ``seat_torque`` (n_steps, n): the planned seat force's joint torque -J^T f_seat at the
+    reference one motor lag ahead [N m], added to the motor command (None without a seat)."""
 
     plant: MultibodyPlant
     patient: PatientModel
@@ -67,6 +72,7 @@ class LoopParts:
     noise_v: np.ndarray
     noise_p: np.ndarray
     has_variant: bool
+    seat_torque: np.ndarray | None = None
 
 
 def build_parts(problem: SimulationProblem, settings: SimulationSettings,
@@ -99,7 +105,8 @@ def build_parts(problem: SimulationProblem, settings: SimulationSettings,
     has_variant = inhibited_controller is not None or (
         isinstance(controller, ScheduledController) and bool(controller.inhibited))
     rng = np.random.default_rng(settings.seed)
-    plant = MultibodyPlant(robot, problem.motor_time_constant_s, dt)
+    plant = MultibodyPlant(robot, problem.motor_time_constant_s, dt, problem.seat,
+                           ref.angle_rad[0])
     pushes = bell_profile(problem.patient_pushes, robot.joint_names, ref.time_s)
     external = bell_profile(problem.disturbances, robot.joint_names, ref.time_s)
     patient = PatientModel(settings.muscle, problem.intention, pushes, dt, rng)
@@ -124,7 +131,26 @@ def build_parts(problem: SimulationProblem, settings: SimulationSettings,
     if law is not None:
         law.reset()
     return LoopParts(plant, patient, estimator, posture, inhibitor, feedforward, runner, law,
-                  external, noise_q, noise_v, noise_p, has_variant)
+                     external, noise_q, noise_v, noise_p, has_variant, seat_torque(problem))
+
+
+def seat_torque(problem: SimulationProblem) -> np.ndarray | None:
+    """-J_seat(theta_ref)^T f_seat,ref [N m], (n_steps, n), one motor lag ahead (as the
+    feedforward): the joint torque the planned seat force takes off the motors; None without
+    a seat or a planned seat force."""
+    ref, robot = problem.reference, problem.robot
+    if problem.seat is None or ref.seat_force_n is None:
+        return None
+    lead = int(round(problem.motor_time_constant_s / ref.dt_s))
+    ahead = np.minimum(np.arange(ref.n_samples) + lead, ref.n_samples - 1)
+    data = robot.model.createData()
+    frame = robot.frame_id(SEAT_CONTACT_FRAME)
+    torque = np.zeros((ref.n_samples, robot.nq))
+    for k in np.flatnonzero(np.any(ref.seat_force_n[ahead] != 0.0, axis=1)):
+        jac = pin.computeFrameJacobian(robot.model, data, ref.angle_rad[ahead[k]], frame,
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        torque[k] = -jac.T @ ref.seat_force_n[ahead[k]]
+    return torque
 
 
 def known_rows(problem: SimulationProblem, parts: LoopParts) -> np.ndarray:
@@ -187,6 +213,7 @@ def _native_step(parts: LoopParts, runner: ControllerRunner | ScheduledRunner, n
     inputs_buffer = memoryview(inputs)  # type: ignore[arg-type]
     runner_step, feedforward_command = runner.step, feedforward.evaluate
     has_variant, set_inhibition = parts.has_variant, runner.set_inhibition
+    seat = parts.seat_torque
 
     def step(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat):
         if has_variant:
@@ -201,6 +228,8 @@ def _native_step(parts: LoopParts, runner: ControllerRunner | ScheduledRunner, n
         write_inputs(inputs_buffer, 0, *emg, *errors)
         runner_step()  # updates the outputs y = [u_m, theta_o] in place
         y = outputs.tolist()
+        if seat is not None:  # the seat carries its planned share: the motors do not
+            y[:n] = map(fadd, y[:n], seat[k].tolist())
         write_feedforward(feedforward_inputs, 0, *row[i_ff:i_emg], *delta, *y)
         feedforward_command()
         return y[n:]  # theta_o: what the next postural step sees
@@ -226,6 +255,8 @@ def _law_step(problem: SimulationProblem, parts: LoopParts, law: Controller) -> 
         tau_ff = feedforward(np.add(row[i_ff:i_ff + n], delta),
                              np.array(row[i_ff + n:i_ff + 2 * n]),
                              np.array(row[i_ff + 2 * n:i_emg]))
+        if parts.seat_torque is not None:
+            tau_ff = tau_ff + parts.seat_torque[k]
         reference = Reference(t, np.add(row[i_q:i_v], delta),
                               np.add(row[i_v:i_meas], delta_rate), tau_ff)
         measurement = Measurement(t, theta_m, v + noise_v[k], emg, x_hat, p_hat, level)

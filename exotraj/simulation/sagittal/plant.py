@@ -17,6 +17,11 @@ moment about the origin, along y, N_y = tau_1 + z_A f_x - x_A f_z - m_f g x_f. T
 
 the patent's p = -(C_m1 + C_o1)/F_z ([0102]) plus the terms that reading leaves out: the joint
 damping, the floor being z_A (the ankle height) below the axis, and the feet's own weight.
+
+With a chair (``seat``), the seat's contact on the thighs (``seat_contact.SeatContact``)
+takes the force f_s: the ankle then carries f - f_s, and the ZMP above is the FEET's centre of
+pressure (the footplate tips about its edges); ``whole_zmp_m`` is the whole ground
+reaction's (feet and seat), ``seated`` whether the seat's contact is made.
 """
 
 from __future__ import annotations
@@ -26,7 +31,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from exotraj.model import GRAVITY_M_S2, Robot
+from exotraj.model import GRAVITY_M_S2, Robot, Seat
+from exotraj.simulation.sagittal.seat_contact import SeatContact
 
 __all__ = ["MultibodyPlant"]
 
@@ -34,8 +40,11 @@ __all__ = ["MultibodyPlant"]
 class MultibodyPlant:
     """The numeric plant of ``robot`` sampled at ``dt_s`` [s] (module docstring)."""
 
-    def __init__(self, robot: Robot, motor_time_constant_s: float, dt_s: float) -> None:
+    def __init__(self, robot: Robot, motor_time_constant_s: float, dt_s: float,
+                 seat: Seat | None = None, q0: np.ndarray | None = None) -> None:
         self.robot = robot
+        self.seat = None if seat is None else SeatContact(robot, seat, np.asarray(q0))
+        self.whole_zmp_m = 0.0
         self.dt_s = dt_s
         self._model = robot.model
         self._data = robot.model.createData()
@@ -60,9 +69,30 @@ class MultibodyPlant:
         pin.centerOfMass(self._model, self._data, zero, zero, zero)
         self._com, self._acom = self._data.com[0], self._data.acom[0]
 
+    @property
+    def seated(self) -> bool:
+        """True while the seat's contact is made."""
+        return self.seat is not None and self.seat.active
+
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
-        """theta'' [rad/s^2] under the joint torque ``torque`` (before damping) [N m]."""
+        """theta'' [rad/s^2] under the joint torque ``torque`` (before damping) [N m]; with a
+        seat, decides its contact for the sample (released if it would pull)."""
+        seat = self.seat
+        if seat is not None and seat.active:
+            acc, force = seat.constrained(q, v, torque - self._damping * v)
+            if force[1] >= 0.0:
+                seat.force = force
+                return acc
+            seat.active = False
+        if seat is not None:
+            seat.force = np.zeros(2)
         return pin.aba(self._model, self._data, q, v, torque - self._damping * v)
+
+    def _stage(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """theta'' at an RK4 stage, in the sample's contact mode (torque after damping)."""
+        if self.seat is not None and self.seat.active:
+            return self.seat.constrained(q, v, torque)[0]
+        return pin.aba(self._model, self._data, q, v, torque)
 
     def ground_reaction(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
                         ankle_torque_nm: float) -> tuple[float, float, float, float, float]:
@@ -76,9 +106,17 @@ class MultibodyPlant:
             self._reaction_constants
         fx = m * acc_x
         fz_moving = m * (acc_z + GRAVITY_M_S2)
+        seat = self.seat
+        if seat is not None:  # the seat's share of the moving bodies' weight and inertia
+            fx -= seat.force.item(0)
+            fz_moving -= seat.force.item(1)
         fz = fz_moving + feet_weight
         tau_1 = ankle_torque_nm - ankle_damping * v.item(0)
         n_y = tau_1 + ankle_z * fx - ankle_x * fz_moving - feet_moment
+        self.whole_zmp_m = -n_y / fz
+        if seat is not None:
+            seat.record(q)
+            self.whole_zmp_m = seat.whole_zmp(q, -n_y / fz, fz)
         return (-n_y / fz, fx, fz, com_x * share + fixed_x, com_z * share + fixed_z)
 
     def step(self, q: np.ndarray, v: np.ndarray, motor: np.ndarray, command: np.ndarray,
@@ -94,13 +132,17 @@ class MultibodyPlant:
         end = command + gap * self._full + other
         q2 = q + hh * v
         v2 = v + hh * a1
-        a2 = pin.aba(model, data, q2, v2, mid - damping * v2)
+        stage = self._stage if self.seat is not None else (
+            lambda q_, v_, t_: pin.aba(model, data, q_, v_, t_))
+        a2 = stage(q2, v2, mid - damping * v2)
         q3 = q + hh * v2
         v3 = v + hh * a2
-        a3 = pin.aba(model, data, q3, v3, mid - damping * v3)
+        a3 = stage(q3, v3, mid - damping * v3)
         q4 = q + h * v3
         v4 = v + h * a3
-        a4 = pin.aba(model, data, q4, v4, end - damping * v4)
+        a4 = stage(q4, v4, end - damping * v4)
         h6 = h / 6.0
-        return (q + h6 * (v + 2.0 * (v2 + v3) + v4), v + h6 * (a1 + 2.0 * (a2 + a3) + a4),
-                command + gap * self._full)
+        q_new, v_new = q + h6 * (v + 2.0 * (v2 + v3) + v4), v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        if self.seat is not None and not self.seat.active:
+            v_new = self.seat.touchdown(q_new, v_new)
+        return q_new, v_new, command + gap * self._full

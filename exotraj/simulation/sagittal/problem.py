@@ -17,7 +17,7 @@ from exotraj.control import (
     PostureGains,
     design_admittance_controller,
 )
-from exotraj.model import Robot
+from exotraj.model import Robot, Seat
 from exotraj.simulation.sagittal.patient_model import BellTorque, MuscleSettings
 from exotraj.simulation.sagittal.references import SimulationReference
 
@@ -35,7 +35,8 @@ class SimulationProblem:
     """What to simulate: the model, the references, the compliance the therapist set, the
     patient's intention and pushes, external torque disturbances, the support region;
     design_postures_rad: where the default primary PD is designed (averaged; [rad] each,
-    ``AdmittanceDesign.design_postures_rad``; empty: the settings' own design posture)."""
+    ``AdmittanceDesign.design_postures_rad``; empty: the settings' own design posture);
+    seat: the chair the patient sits on (the robot then has the seat frames), None: none."""
 
     robot: Robot
     reference: SimulationReference
@@ -50,6 +51,7 @@ class SimulationProblem:
     exercise: str = ""
     scenario: str = "nominal"
     design_postures_rad: tuple[tuple[float, ...], ...] = ()
+    seat: Seat | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -38,7 +38,8 @@ __all__ = ["REFERENCE_KINDS", "SimulationReference", "keyframe_reference", "plan
 class SimulationReference:
     """Joint references (n_samples, n_joints) [rad, rad/s, rad/s^2] and the COG/ZMP
     reference (n_samples, 1) [m, m/s, m] at ``time_s`` (n_samples,) [s]; ``z_c_m``: the
-    cart-table height [m]; ``kind``: "keyframe" or "planned"."""
+    cart-table height [m]; ``kind``: "keyframe" or "planned"; ``seat_force_n``: the planned
+    seat force on the thighs (n_samples, 3) [N], None without a chair or a plan."""
 
     kind: str
     time_s: np.ndarray
@@ -49,9 +50,12 @@ class SimulationReference:
     com_vel_x_m_s: np.ndarray
     zmp_ref_x_m: np.ndarray
     z_c_m: float
+    seat_force_n: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
+        if self.seat_force_n is not None:
+            object.__setattr__(self, "seat_force_n", read_only(self.seat_force_n))
         for name in ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
                      "com_vel_x_m_s", "zmp_ref_x_m"):
             arr = read_only(getattr(self, name))
@@ -70,7 +74,9 @@ class SimulationReference:
         m = int(round(duration_s / self.dt_s)) + 1
         fields = ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
                   "com_vel_x_m_s", "zmp_ref_x_m")
-        return dataclasses.replace(self, **{name: getattr(self, name)[:m] for name in fields})
+        seat = None if self.seat_force_n is None else self.seat_force_n[:m]
+        return dataclasses.replace(self, **{name: getattr(self, name)[:m] for name in fields},
+                                   seat_force_n=seat)
 
     @property
     def n_samples(self) -> int:
@@ -105,4 +111,6 @@ def planned_reference(plan: Plan, dt_s: float = 1e-3) -> SimulationReference:
     com = CubicHermiteSpline(plan.time_s, plan.cog.com_m, plan.cog.com_vel_m_s, axis=0)
     zmp = np.interp(t, plan.time_s, plan.zmp_m[:, plan.axis])[:, None]
     z_c = float(np.mean(plan.com_m[:, 2]))
-    return SimulationReference("planned", t, q, v, a, com(t), com(t, 1), zmp, z_c)
+    seat = None if plan.seat is None else np.column_stack(
+        [np.interp(t, plan.time_s, plan.seat.seat_force_n[:, i]) for i in range(3)])
+    return SimulationReference("planned", t, q, v, a, com(t), com(t, 1), zmp, z_c, seat)

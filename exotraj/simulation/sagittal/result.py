@@ -25,7 +25,9 @@ class SimulationResult:
     com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) [N]; zmp_x_m, zmp_est_x_m,
     zmp_ref_x_m, com_ref_x_m: (n, 1) [m]; inhibitor_on: (n,) bool. lost_at_s / lost_direction
     ("backward" below the heel edge, "forward" beyond the toe edge) are None when kept.
-    real_time_factor: simulated time / wall time of the loop.
+    real_time_factor: simulated time / wall time of the loop. With a chair, zmp_x_m and
+    ground_force_n are the feet's (the footplate), seat_contact (n, 3): the seat's force on the
+    thighs (f_x, f_z) [N] and the contact's penetration below the seat [m] (None: no chair).
     """
 
     exercise: str
@@ -57,6 +59,7 @@ class SimulationResult:
     lost_direction: str | None
     real_time_factor: float
     seed: int
+    seat_contact: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -67,6 +70,26 @@ class SimulationResult:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
+        if self.seat_contact is not None:
+            seat = np.array(self.seat_contact, dtype=float).reshape(n, 3)
+            seat.setflags(write=False)
+            object.__setattr__(self, "seat_contact", seat)
+
+    @property
+    def seat_off_s(self) -> tuple[float, ...]:
+        """The times the seat's contact was released [s] (the patient left the seat)."""
+        if self.seat_contact is None:
+            return ()
+        loaded = self.seat_contact[:, 1] > 0.0
+        return tuple(float(self.time_s[k]) for k in np.flatnonzero(loaded[:-1] & ~loaded[1:]) + 1)
+
+    @property
+    def touchdown_s(self) -> tuple[float, ...]:
+        """The times the seat's contact was made [s] (the patient reached the seat)."""
+        if self.seat_contact is None:
+            return ()
+        loaded = self.seat_contact[:, 1] > 0.0
+        return tuple(float(self.time_s[k]) for k in np.flatnonzero(~loaded[:-1] & loaded[1:]) + 1)
 
     @property
     def equilibrium_kept(self) -> bool:

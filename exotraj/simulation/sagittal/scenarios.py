@@ -34,9 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.errors import ExotrajError
-from exotraj.model import Exoskeleton, Patient, Robot, build_urdf, robot_from_xml
+from exotraj.model import Exoskeleton, Patient, Robot, Seat, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.reference.layout import build_plan_robot
 from exotraj.reference.plan_result import Plan
+from exotraj.reference.seat import fit_to_seat
 from exotraj.simulation.names import SAGITTAL_SCENARIOS as SCENARIOS
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.references import (
@@ -127,6 +129,9 @@ def _lean_forward(protocol: Protocol, robot: Robot) -> Protocol:
 
 
 def _seated_keyframes(protocol: Protocol) -> list[int]:
+    """The chair-less "seated" keyframes (knee beyond 80 deg); none on a real chair."""
+    if protocol.seat is not None or any(p.support == "seat" for p in protocol.phases):
+        return []
     knee = protocol.joint_names.index("knee_pitch")
     keys = protocol.keyframes_rad
     return [i for i in _explicit_keyframes(protocol) if keys[i][knee] <= SEATED_KNEE_RAD]
@@ -197,15 +202,16 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
     """The exercise + scenario as a ``SimulationProblem`` (references built here)."""
     exo = exoskeleton or Exoskeleton()
     references = _references_for(scenario, references)
-    robot = robot_from_xml(build_urdf("sagittal", patient, exo).xml, "sagittal")
-    programmed = prepare_protocol(scenario, protocol, robot)
+    layout, _, robot = build_plan_robot(protocol, patient, exo)  # with its chair, if any
+    programmed = prepare_protocol(scenario, fit_to_seat(protocol, robot, layout.seat)[0], robot)
     if references == "keyframe":
         ref = keyframe_reference(programmed, robot, dt_s)
     else:
         from exotraj.reference.plan import plan_protocol
 
         ref = planned_reference(plan_protocol(programmed, patient, exo), dt_s)
-    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+    seat = None if layout.seat is None else layout.seat.seat
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo, seat)
 
 
 def problem_from_plan(plan: Plan, scenario: str = "nominal",
@@ -220,7 +226,7 @@ def problem_from_plan(plan: Plan, scenario: str = "nominal",
     ``build_problem`` does). ``exoskeleton``: the device the plan was made for (default)."""
     exo = exoskeleton or Exoskeleton()
     protocol = plan.protocol
-    robot = robot_from_xml(build_urdf("sagittal", plan.patient, exo).xml, "sagittal")
+    robot = robot_from_xml(plan.urdf_xml, "sagittal")  # the plan's model, with its chair
     if robot.joint_names != plan.joint_names:
         raise ScenarioError(f"plan of {protocol.name}: joints {plan.joint_names}, the sagittal "
                             f"model {robot.joint_names}")
@@ -229,7 +235,8 @@ def problem_from_plan(plan: Plan, scenario: str = "nominal",
         ref = keyframe_reference(programmed, robot, dt_s)
     else:
         ref = planned_reference(plan, dt_s)
-    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo,
+                    None if plan.seat is None else plan.seat.seat)
 
 
 def _references_for(scenario: str, references: str | None) -> str:
@@ -244,8 +251,8 @@ def _references_for(scenario: str, references: str | None) -> str:
 
 
 def _problem(protocol: Protocol, programmed: Protocol, robot: Robot, ref: SimulationReference,
-             scenario: str, options: ScenarioOptions | None, exo: Exoskeleton
-             ) -> SimulationProblem:
+             scenario: str, options: ScenarioOptions | None, exo: Exoskeleton,
+             seat: Seat | None = None) -> SimulationProblem:
     """The problem of ``scenario`` on ``ref``: the pushes, the strategy, the compliance of the
     ``programmed`` protocol; the PD designed on the ``protocol`` as written."""
     options = options or ScenarioOptions()
@@ -268,7 +275,7 @@ def _problem(protocol: Protocol, programmed: Protocol, robot: Robot, ref: Simula
         support_m=exo.footplate.sagittal_support_m, strategy=strategy,
         motor_time_constant_s=exo.motor_time_constant_s, intention=options.intention,
         patient_pushes=pushes, disturbances=disturbances, exercise=protocol.name,
-        scenario=scenario, design_postures_rad=design_postures(protocol))
+        scenario=scenario, design_postures_rad=design_postures(protocol), seat=seat)
 
 
 def simulate_exercise(protocol: Protocol, patient: Patient, scenario: str = "nominal",

@@ -116,6 +116,14 @@ def _new_logs(n_steps: int) -> tuple[list, ...]:
             [0.0] * n_steps, [0.0] * n_steps, [False] * n_steps)
 
 
+def _whole_com_terms(problem: SimulationProblem) -> tuple[float, float, float]:
+    """(moving mass share, fixed feet's x and z shares [m]) of the whole-body COG."""
+    robot = problem.robot
+    fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
+    return ((robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg, float(fixed[0]),
+            float(fixed[2]))
+
+
 def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts,
               rows: np.ndarray, progress: Callable[[float], None] | None) -> _Run:
     """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local."""
@@ -123,18 +131,16 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
     n_steps, n = ref.n_samples, robot.nq
     i_q, i_v, i_meas, _, i_emg = row_columns(n)
     model, meas_data = robot.model, robot.model.createData()
-    share = (robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg
-    fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
-    fixed_x, fixed_z = float(fixed[0]), float(fixed[2])
+    share, fixed_x, fixed_z = _whole_com_terms(problem)
     lo, hi = problem.support_m
     q, v = np.array(ref.angle_rad[0]), np.array(ref.velocity_rad_s[0])
-    motor = pin.computeGeneralizedGravity(model, meas_data, q).copy()
+    motor = pin.computeGeneralizedGravity(model, meas_data, q) + (  # at rest, seat's share off
+        0.0 if parts.seat_torque is None else parts.seat_torque[0])
     use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
     stop_on_loss, idle, external, noise_q = (settings.stop_on_loss, parts.patient.idle,
                                              parts.external, parts.noise_q)
-    logs = _new_logs(n_steps)
-    angle_log, velocity_log, motor_log, delta_log, offset_log = logs[:5]
-    zmp_log, est_log, fx_log, fz_log, cx_log, cz_log, inh_log = logs[5:]
+    (angle_log, velocity_log, motor_log, delta_log, offset_log, zmp_log, est_log, fx_log, fz_log,
+     cx_log, cz_log, inh_log) = _new_logs(n_steps)
     log_delta, log_offset = delta_log.extend, offset_log.extend
     zeros = [0.0] * n
     delta, delta_rate, level, offset = zeros, zeros, 0.0, zeros
@@ -144,7 +150,8 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
     acceleration, ground_reaction, plant_step = (plant.acceleration, plant.ground_reaction,
                                                  plant.step)
     patient_step, estimate = parts.patient.step, parts.estimator.update
-    posture_advance, inhibit = parts.posture.advance, parts.inhibitor.update
+    posture_advance, inhibit, hold_posture = (parts.posture.advance, parts.inhibitor.update,
+                                              parts.posture.hold)
     schedule = parts.runner.schedule if isinstance(parts.runner, ScheduledRunner) else None
     primary = primary_step(problem, parts)
     add, center_of_mass = np.add, pin.centerOfMass
@@ -174,16 +181,16 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         # sensors and the estimator
         add(q, noise_q[k], out=theta_m)
         com_x_m, _, com_z_m = center_of_mass(model, meas_data, theta_m).tolist()
-        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, zmp + row[3],
+        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, plant.whole_zmp_m + row[3],
                                       share * com_z_m + fixed_z)
         est_log[k] = p_hat
         if schedule is not None:  # the posture schedule's weights from the measured angles
             schedule(theta_m)
-        if use_inhibitor:
+        if use_inhibitor and not plant.seated:  # seated, the seat holds the patient
             inh_log[k], level = inhibit(p_hat)
-        if use_posture:
-            delta, delta_rate = posture_advance(row[0], row[1], row[2], x_hat, p_hat,
-                                                row[i_q:i_v], row[i_v:i_meas], offset)
+        if use_posture:  # seated, the seat holds the patient: no correction, restarted on x^
+            delta, delta_rate = hold_posture(x_hat, zeros) if plant.seated else posture_advance(
+                row[0], row[1], row[2], x_hat, p_hat, row[i_q:i_v], row[i_v:i_meas], offset)
         log_delta(delta)
         log_offset(offset)
         offset = primary(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat)
@@ -222,5 +229,6 @@ def _result(problem: SimulationProblem, settings: SimulationSettings, parts: Loo
         ground_force_n=np.column_stack([run.fx[:m], run.fz[:m]]),
         inhibitor_on=np.array(run.inhibited[:m], dtype=bool),
         lost_at_s=run.lost_at_s, lost_direction=run.direction,
+        seat_contact=None if parts.plant.seat is None else np.array(parts.plant.seat.log)[:m],
         real_time_factor=simulated / wall if wall > 0 else float("inf"), seed=settings.seed,
     )
