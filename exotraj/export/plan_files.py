@@ -64,6 +64,9 @@ def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
         cols["double_stance"] = plan.double_stance.astype(float)
     else:
         cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
+    if plan.seat is not None:  # with a chair: the footplate's centre of pressure, the seat
+        cols["feet_zmp_x_m"] = plan.seat.feet_zmp_x_m
+        cols["seat_force_z_n"] = plan.seat.seat_force_n[:, 2]
     return cols
 
 
@@ -86,7 +89,18 @@ def plan_summary(plan: Plan) -> dict[str, object]:
                            for j, n in enumerate(plan.joint_names)},
         "solve_time_s": total,
         "timings_s": dict(plan.timings_s),
-    }
+    } | _seat_summary(plan)
+
+
+def _seat_summary(plan: Plan) -> dict[str, object]:
+    """With a chair: where the seat is and when the patient leaves / reaches it."""
+    if plan.seat is None:
+        return {}
+    seat = plan.seat
+    return {"seat": {"height_m": seat.seat.height_m, "x_m": seat.seat.x_m,
+                     "friction": seat.seat.friction, "seat_off_s": list(seat.seat_off_s),
+                     "touchdown_s": list(seat.touchdown_s),
+                     "seat_force_max_n": float(seat.seat_force_n[:, 2].max())}}
 
 
 def _sha256(data: bytes) -> str:
@@ -130,7 +144,7 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
                           "solve_time_s": plan.nodes.solve_time_s},
         },
         "timings_s": dict(plan.timings_s),
-    }
+    } | _seat_summary(plan)
 
 
 def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:

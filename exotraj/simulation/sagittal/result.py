@@ -26,8 +26,9 @@ class SimulationResult:
     zmp_ref_x_m, com_ref_x_m: (n, 1) [m]; inhibitor_on: (n,) bool. lost_at_s / lost_direction
     ("backward" below the heel edge, "forward" beyond the toe edge) are None when kept.
     real_time_factor: simulated time / wall time of the loop. With a chair, zmp_x_m and
-    ground_force_n are the feet's (the footplate), seat_contact (n, 3): the seat's force on the
-    thighs (f_x, f_z) [N] and the contact's penetration below the seat [m] (None: no chair).
+    ground_force_n are the feet's (the footplate's centre of pressure, what tips it),
+    seat_contact (n, 5): the seat's force on the thighs (f_x, f_z) [N], the contact point
+    (x, z) [m] and its penetration below the seat [m] (None: no chair).
     """
 
     exercise: str
@@ -71,9 +72,20 @@ class SimulationResult:
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
         if self.seat_contact is not None:
-            seat = np.array(self.seat_contact, dtype=float).reshape(n, 3)
+            seat = np.array(self.seat_contact, dtype=float).reshape(n, 5)
             seat.setflags(write=False)
             object.__setattr__(self, "seat_contact", seat)
+
+    @property
+    def whole_zmp_x_m(self) -> np.ndarray:
+        """(n, 1) the centre of pressure of the whole ground reaction, feet and seat [m] (the
+        plan's ZMP and the cart-table's; = zmp_x_m without a chair)."""
+        if self.seat_contact is None:
+            return self.zmp_x_m
+        fx, fz, x, z = self.seat_contact[:, :4].T
+        feet_z = self.ground_force_n[:, 1]
+        moment = -self.zmp_x_m[:, 0] * feet_z + z * fx - x * fz
+        return (-moment / (feet_z + fz))[:, None]
 
     @property
     def seat_off_s(self) -> tuple[float, ...]:
@@ -116,7 +128,7 @@ class SimulationResult:
     @property
     def zmp_rms_tracking_error_m(self) -> float:
         """RMS of ZMP - ZMP reference over the run [m]."""
-        return float(np.sqrt(np.mean((self.zmp_x_m - self.zmp_ref_x_m) ** 2)))
+        return float(np.sqrt(np.mean((self.whole_zmp_x_m - self.zmp_ref_x_m) ** 2)))
 
     @property
     def angle_rms_tracking_error_rad(self) -> np.ndarray:
@@ -146,4 +158,7 @@ class SimulationResult:
             "duration_s": float(self.time_s[-1]),
             "real_time_factor": self.real_time_factor,
             "seed": self.seed,
-        }
+        } | ({} if self.seat_contact is None else {
+            "seat_off_s": list(self.seat_off_s), "touchdown_s": list(self.touchdown_s),
+            "seat_force_min_n": float(self.seat_contact[:, 1].min()),
+            "seat_penetration_max_m": float(self.seat_contact[:, 4].max())})

@@ -49,7 +49,8 @@ class SeatContact:
         self._data = robot.model.createData()
         self._frame = robot.frame_id(SEAT_CONTACT_FRAME)
         self.force = np.zeros(2)  # (f_x, f_z) on the thighs [N], this sample
-        self.log: list[tuple[float, float, float]] = []  # (f_x, f_z, penetration) per sample
+        #: per sample: (f_x, f_z) [N], the contact point (x, z) [m], its penetration [m]
+        self.log: list[tuple[float, float, float, float, float]] = []
         point = self.point(q0)
         self.active = bool(point[1] <= seat.height_m + 1e-6 and self._over_seat(point[0]))
         self.anchor = np.array([point[0], seat.height_m])
@@ -110,9 +111,10 @@ class SeatContact:
         return v - inverse_m_jt @ impulse
 
     def record(self, q: np.ndarray) -> None:
-        """Log this sample's force and the penetration below the seat [m] (>= 0)."""
-        self.log.append((float(self.force[0]), float(self.force[1]),
-                         max(0.0, self.seat.height_m - float(self.point(q)[1]))))
+        """Log this sample's force, the contact point and its penetration below the seat."""
+        x, z = self.point(q).tolist()
+        self.log.append((float(self.force[0]), float(self.force[1]), x, z,
+                         max(0.0, self.seat.height_m - z)))
 
     def whole_zmp(self, q: np.ndarray, feet_zmp_m: float, feet_force_z_n: float) -> float:
         """The centre of pressure of the whole ground reaction, feet and seat [m] (what the
