@@ -90,7 +90,7 @@ def test_sit_stand_transitions_take_a_rehabilitation_time(name: str) -> None:
         assert 20.0 <= ankle <= 25.0 and -105.0 <= knee <= -95.0 and 100.0 <= hip <= 120.0
         return
     assert protocol.seat is not None
-    assert 0.0 < ankle <= 20.0 and -100.0 <= knee <= -85.0 and 85.0 <= hip <= 100.0
+    assert 0.0 < ankle <= 25.0 and -100.0 <= knee <= -85.0 and 85.0 <= hip <= 100.0
     assert abs(ankle + knee + hip) <= 15.0
 
 

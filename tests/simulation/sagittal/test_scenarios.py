@@ -34,12 +34,11 @@ INHIBITOR_PUSH_NM = 45.0
 #: [rad].
 CHAIR_TRACKING_TOL_RAD = np.radians(1.5)
 #: Closest distance to a joint range end in the chair_posture runs, measured: the ankle at
-#: +29.6 deg (5.49 s, lift-off, sit_stand_cycle) and +29.3 deg (2.55 s, the forward lean,
-#: stand_to_sit) against +30 deg, with the postural loop commanding it 1.15 deg inside
-#: (``PostureGains.joint_margin_rad``); before the primary PD was designed over the crouched
-#: postures: -85.2 and -14.9 mrad (+34.9 and +30.9 deg) [rad].
+#: +29.6 deg (5.49 s, lift-off, sit_stand_cycle) against +30 deg, with the postural loop
+#: commanding it 1.15 deg inside (``PostureGains.joint_margin_rad``); before the primary PD
+#: was designed over the crouched postures: -85.2 mrad (+34.9 deg) [rad]. (stand_to_sit, the
+#: other chair-less sit before issue 12, measured +29.3 deg; it now sits on a real chair.)
 SIT_STAND_SLACK_RAD = 6.80e-3
-STAND_TO_SIT_SLACK_RAD = 12.49e-3
 #: The runs are seeded: this allows for floating-point differences between platforms, not
 #: for a change of the loop [rad].
 SLACK_REPRODUCTION_TOL_RAD = 1e-3
@@ -105,8 +104,7 @@ def test_postural_loop_reshapes_the_chair_posture(scenario_run) -> None:
 
 
 @pytest.mark.parametrize(("exercise", "measured_slack_rad"),
-                         [("sit_stand_cycle", SIT_STAND_SLACK_RAD),
-                          ("stand_to_sit", STAND_TO_SIT_SLACK_RAD)])
+                         [("sit_stand_cycle", SIT_STAND_SLACK_RAD)])
 def test_chair_posture_keeps_the_joint_ranges(exercise: str,
                                               measured_slack_rad: float) -> None:
     """As ``exotraj check --scenario chair_posture`` runs it (postural loop and inhibitor on):
@@ -146,37 +144,44 @@ def test_erroneous_keyframes_cannot_be_planned() -> None:
         build_problem(load_exercise("sit_stand_cycle"), Patient(), "chair_posture", "planned")
 
 
-def test_chair_scenario_needs_a_seated_keyframe() -> None:
+@pytest.mark.parametrize("exercise", ["quiet_standing", "stand_to_sit", "sit_to_stand"])
+def test_chair_scenario_needs_a_seated_keyframe(exercise: str) -> None:
+    """Nor does it apply where a real chair carries the patient (issue 12)."""
     with pytest.raises(ScenarioError, match="no seated keyframe"):
-        build_problem(load_exercise("quiet_standing"), Patient(), "chair_posture", "keyframe")
+        build_problem(load_exercise(exercise), Patient(), "chair_posture", "keyframe")
 
 
 def test_chair_posture_applies_to_the_exercises_with_a_seated_keyframe() -> None:
     """``exotraj check --scenario chair_posture`` without ``--exercise`` runs the exercises
     with a written keyframe (a phase's posture, not the start nor a hold) of knee flexion
-    beyond 80 deg, not the standing ones nor sit_to_stand, seated only at its start and in its
-    hold (invalid input there)."""
+    beyond 80 deg and no chair: the patent's chair-less sit ([0118]), not the standing ones
+    nor sit_to_stand and stand_to_sit, which sit on a real chair (issue 12)."""
     from exotraj.protocol import list_exercises
     from exotraj.simulation.sagittal.scenarios import SCENARIOS, scenario_applies
 
     sagittal = [load_exercise(n) for n, _ in list_exercises()]
     sagittal = [p for p in sagittal if p.plane == "sagittal"]
     applies = {p.name for p in sagittal if scenario_applies("chair_posture", p)}
-    assert applies == {"sit_stand_cycle", "stand_to_sit"}
+    assert applies == {"sit_stand_cycle"}
     for protocol in sagittal:
         knee = np.array(protocol.keyframes_rad)[:, protocol.joint_names.index("knee_pitch")]
         written = [i + 1 for i, phase in enumerate(protocol.phases) if phase.posture_rad]
-        assert (protocol.name in applies) == bool(np.any(knee[written] <= -np.radians(80.0)))
+        crouched = bool(np.any(knee[written] <= -np.radians(80.0)))
+        assert (protocol.name in applies) == (crouched and protocol.seat is None)
         assert all(scenario_applies(s, protocol) for s in SCENARIOS if s != "chair_posture")
 
 
 def test_the_primary_pd_is_designed_over_the_exercise_postures() -> None:
-    """Standing and the most crouched keyframe as written (the seated squat for the sit-stand
-    exercises, even under chair_posture; standing only for quiet_standing)."""
-    squat = tuple(np.radians([25.0, -100.0, 120.0]))
-    for exercise in ("sit_stand_cycle", "stand_to_sit", "sit_to_stand"):
+    """Standing and the most crouched keyframe as written (the seated squat of the sit-stand
+    cycle, even under chair_posture; on a chair the first of the seated postures with the knee
+    most flexed, as written: sit_to_stand's seated start, stand_to_sit's touchdown; standing
+    only for quiet_standing)."""
+    crouched = {"sit_stand_cycle": [25.0, -100.0, 120.0], "stand_to_sit": [25.0, -100.0, 120.0],
+                "sit_to_stand": [25.0, -100.0, 88.0]}
+    for exercise, posture in crouched.items():
         problem = build_problem(load_exercise(exercise), Patient(), "chair_posture"
-                                if exercise != "sit_to_stand" else "nominal", "keyframe")
-        np.testing.assert_allclose(problem.design_postures_rad, [(0.0, 0.0, 0.0), squat])
+                                if exercise == "sit_stand_cycle" else "nominal", "keyframe")
+        np.testing.assert_allclose(problem.design_postures_rad,
+                                   [(0.0, 0.0, 0.0), tuple(np.radians(posture))])
     standing = build_problem(load_exercise("quiet_standing"), Patient(), "nominal", "keyframe")
     np.testing.assert_allclose(standing.design_postures_rad, np.zeros((2, 3)))
