@@ -164,13 +164,13 @@ def seat_fit_problem(protocol: Protocol, err: InfeasiblePlan) -> PrecheckProblem
     """The pre-check problem of a seated posture that cannot reach the seat (``err``:
     `exotraj.reference.seat.fit_to_seat`'s)."""
     text = str(err).removeprefix(f"{_where(protocol)}: ")
-    key, _, what = text.partition(": ")
+    key, _, rest = text.partition(": ")
+    what, _, suggestion = rest.rpartition("; ")
     index = int(key.split("]")[0].removeprefix("phases[")) if key.startswith("phases[") else 0
     time_s = float(protocol.keyframe_times_s[index + (0 if "start_posture" in key else 1)])
     return PrecheckProblem(_where(protocol), index, protocol.phases[index].label, time_s,
                            "seated posture", math.nan, math.nan, "deg", key,
-                           "a seated posture whose thighs reach the seat", what,
-                           "set [seat] height_m / x_m, or the seated posture")
+                           "a seated posture whose thighs reach the seat", what, suggestion)
 
 
 def _end_target(protocol: Protocol, layout: PlanLayout, margin_m: float

@@ -15,13 +15,14 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
+from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol
 from exotraj.protocol.load import check_protocol_file
 from exotraj.protocol.problem import Problem
 from exotraj.reference.layout import build_plan_robot
 from exotraj.reference.plan import PlanSettings, patient_for, precheck_plan
-from exotraj.reference.precheck import PrecheckProblem
+from exotraj.reference.precheck import PrecheckProblem, seat_fit_problem
 
 __all__ = ["ValidationReport", "validate_protocol", "validation_data"]
 
@@ -72,7 +73,10 @@ def validate_protocol(path: str | os.PathLike[str], patient: Patient | None = No
     if protocol is None or not precheck:
         return ValidationReport(os.fspath(path), protocol, None, problems)
     who = patient or patient_for(protocol, height_m, mass_kg)
-    layout, _, robot = build_plan_robot(protocol, who, exo)
+    try:
+        layout, _, robot = build_plan_robot(protocol, who, exo)
+    except InfeasiblePlan as err:  # a seated posture that cannot reach the seat's height
+        return ValidationReport(os.fspath(path), protocol, who, (seat_fit_problem(protocol, err),))
     return ValidationReport(os.fspath(path), protocol, who,
                             precheck_plan(protocol, robot, layout, settings))
 

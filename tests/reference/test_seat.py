@@ -127,3 +127,40 @@ def test_plan_torques_are_rnea_less_the_seat_force(chair_plan: Plan) -> None:
                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
         np.testing.assert_allclose(plan.torque_nm[k], tau - jac.T @ plan.seat.seat_force_n[k],
                                    atol=1e-6)
+
+
+def test_a_seat_the_seated_posture_cannot_reach_is_a_precheck_problem(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """validate names the seated keyframe and what to change; exit 2 like every pre-check."""
+    from exotraj.protocol import shipped_problems_dir
+    from exotraj.reference.validation import validate_protocol
+
+    text = (shipped_problems_dir() / "sit_to_stand.toml").read_text()
+    path = tmp_path / "high_seat.toml"
+    path.write_text(text.replace('name = "sit_to_stand"', 'name = "high_seat"')
+                    .replace("[seat]\n", "[seat]\nheight_m = 0.75\n"))
+    report = validate_protocol(path)
+    assert not report.valid
+    (problem,) = report.problems
+    assert problem.key == "phases[0].start_posture_deg"
+    assert "cannot put the thighs on the seat (height 0.750 m)" in problem.message
+    assert problem.suggestion.startswith("set [seat] height_m")
+
+
+def test_the_seated_posture_is_fitted_onto_the_seat_keeping_the_trunk(chair_plan: Plan) -> None:
+    """Every keyframe on the seat puts the contact on it (to 1e-9 m), with the trunk's pitch
+    the protocol wrote; the fit is reported as a note."""
+    from exotraj.protocol import load_exercise
+
+    plan = chair_plan
+    robot = _robot(plan)
+    data = robot.model.createData()
+    written = load_exercise(plan.protocol.name).keyframes_rad
+    seat = plan.seat.seat
+    on_seat = [0] if plan.protocol.name == "sit_to_stand" else [2, 3, 4]
+    for i in on_seat:
+        q = plan.protocol.keyframes_rad[i]
+        pin.framesForwardKinematics(robot.model, data, q)
+        point = data.oMf[robot.frame_id(SEAT_CONTACT_FRAME)].translation
+        np.testing.assert_allclose(point[[0, 2]], [seat.x_m, seat.height_m], atol=1e-9)
+        assert q.sum() == pytest.approx(written[i].sum(), abs=1e-12)
+    assert any("fitted to the seat" in note for note in plan.notes)
