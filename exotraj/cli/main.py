@@ -148,11 +148,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m along "
           f"{summary['zmp_axis']} (margin "
           f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
-    if "seat" in summary:
-        seat = summary["seat"]
-        print(f"seat {seat['height_m']:.3f} m high, thighs at x = {seat['x_m']:+.3f} m; seat-off "
-              f"at {', '.join(f'{t:.2f} s' for t in seat['seat_off_s']) or '-'}, touchdown at "
-              f"{', '.join(f'{t:.2f} s' for t in seat['touchdown_s']) or '-'}")
+    if plan.seat is not None:
+        chair = plan.seat
+        print(f"seat {chair.seat.height_m:.3f} m high, thighs at x = {chair.seat.x_m:+.3f} m; "
+              f"seat-off at {', '.join(f'{t:.2f} s' for t in chair.seat_off_s) or '-'}, "
+              f"touchdown at {', '.join(f'{t:.2f} s' for t in chair.touchdown_s) or '-'}")
     for note in plan.notes:
         print(f"note: {note}")
     print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "

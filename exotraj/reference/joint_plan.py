@@ -200,14 +200,15 @@ def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSetti
     n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
-    relaxed = (np.zeros((x.shape[1], n), bool) if problem.relaxed is None
-               else np.asarray(problem.relaxed, dtype=bool))
-    priced = ca.DM(np.tile((~relaxed.any(axis=1)).astype(float), (3, 1)))
-    return (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
+    cost = (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
             / settings.com_tracking_m**2
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
-            + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
-            + ca.sumsqr(lam * priced) / (robot.total_mass_kg * _G) ** 2
+            + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2)
+    if problem.relaxed is None:
+        return cost + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2
+    relaxed = np.asarray(problem.relaxed, dtype=bool)
+    priced = ca.DM(np.tile((~relaxed.any(axis=1)).astype(float), (3, 1)))
+    return (cost + ca.sumsqr(lam * priced) / (robot.total_mass_kg * _G) ** 2
             + RELAXED_TORQUE_WEIGHT * ca.sumsqr(tau * ca.DM(relaxed.T.astype(float))))
 
 

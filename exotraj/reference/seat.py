@@ -165,8 +165,17 @@ def fit_to_seat(protocol: Protocol, robot: Robot, layout: SeatLayout | None
         _check_fit(protocol, robot, int(i), keys[i], fitted, seat)
         pairs = tuple(zip(robot.joint_names, (float(a) for a in fitted), strict=True))
         index = max(int(i) - 1, 0)
-        phases[index] = (dataclasses.replace(phases[index], start_posture_rad=pairs) if i == 0
-                         else dataclasses.replace(phases[index], posture_rad=pairs))
+        # at rest on the seat the ZMP is below the COG: the target of a phase that states none
+        rest = float(robot.com(fitted)[0])
+        phase = phases[index]
+        if i == 0:
+            start = rest if phase.start_zmp_target_m is None else phase.start_zmp_target_m
+            phases[index] = dataclasses.replace(phase, start_posture_rad=pairs,
+                                                start_zmp_target_m=start)
+        else:
+            event = bool(layout.seat_off[i] or layout.touchdown[i])
+            zmp = rest if phase.zmp_target_m is None and not event else phase.zmp_target_m
+            phases[index] = dataclasses.replace(phase, posture_rad=pairs, zmp_target_m=zmp)
         stated = {name for name, _ in (protocol.phases[index].start_posture_rad if i == 0
                                        else protocol.phases[index].posture_rad)}
         changed = [f"{name} {math.degrees(a):.1f} -> {math.degrees(b):.1f} deg"
