@@ -66,6 +66,7 @@ def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
         cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
     if plan.seat is not None:  # with a chair: the footplate's centre of pressure, the seat
         cols["feet_zmp_x_m"] = plan.seat.feet_zmp_x_m
+        cols["seat_force_x_n"] = plan.seat.seat_force_n[:, 0]
         cols["seat_force_z_n"] = plan.seat.seat_force_n[:, 2]
     return cols
 

@@ -39,6 +39,7 @@ def simulation_columns(result: SimulationResult) -> dict[str, np.ndarray]:
     cols["zmp_ref_x_m"] = result.zmp_ref_x_m[:, 0]
     if result.seat_contact is not None:  # with a chair: the footplate's and the seat's
         cols["feet_zmp_x_m"] = result.zmp_x_m[:, 0]
+        cols["seat_force_x_n"] = result.seat_contact[:, 0]
         cols["seat_force_z_n"] = result.seat_contact[:, 1]
     cols["zmp_est_x_m"] = result.zmp_est_x_m[:, 0]
     cols["inhibitor_on"] = result.inhibitor_on.astype(float)

@@ -85,7 +85,9 @@ def plan_limits(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
 
 def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None:
     """com_* columns = Pinocchio's COG of the URDF named in metadata.json, at the planned
-    angles; the .mot is the same motion in degrees."""
+    angles; the torques its RNEA less the seat's force on the thighs (sit_to_stand sits on a
+    chair: the URDF has its frames, the CSV the force); the .mot is the same motion in
+    degrees."""
     plan = _plan(plans, "sit_to_stand", "default")
     out = tmp_path / "sts"
     out.mkdir()
@@ -103,7 +105,11 @@ def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None
         v = np.column_stack([table[f"{j}_rad_s"] for j in joints])[k]
         a = np.column_stack([table[f"{j}_rad_s2"] for j in joints])[k]
         tau = pin.rnea(robot.model, data, q[k], v, a) + robot.damping_nms_rad * v
-        np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau, atol=1e-5)
+        seat = np.array([table["seat_force_x_n"][k], 0.0, table["seat_force_z_n"][k]])
+        jac = pin.computeFrameJacobian(robot.model, data, q[k], robot.frame_id("seat_contact"),
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau - jac.T @ seat,
+                                   atol=1e-5)
     header, labels, mot = read_opensim_table(out / "reference.mot")
     assert header["inDegrees"] == "yes" and int(header["nRows"]) == q.shape[0]
     np.testing.assert_allclose(mot[:, labels.index("knee_angle_r")], np.degrees(q[:, 1]),
