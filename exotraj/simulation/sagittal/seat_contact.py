@@ -63,45 +63,49 @@ class SeatContact:
         pin.framesForwardKinematics(self._model, self._data, q)
         return self._data.oMf[self._frame].translation[[0, 2]].copy()
 
-    def _terms(self, q: np.ndarray, v: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(M, b, J (2, n), the drift J' v, the point (x, z)) at (q, v)."""
+    def _kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray]:
+        """(J (2, n), the drift J' v, the point (x, z)) at (q, v)."""
         model, data = self._model, self._data
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        bias = pin.nle(model, data, q, v)
         pin.forwardKinematics(model, data, q, v, np.zeros_like(v))
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         jac = pin.getFrameJacobian(model, data, self._frame, _LWA)[[0, 2]]
         drift = pin.getFrameClassicalAcceleration(model, data, self._frame, _LWA).linear[[0, 2]]
-        return mass, bias, jac, drift, data.oMf[self._frame].translation[[0, 2]].copy()
+        return jac, drift, data.oMf[self._frame].translation[[0, 2]].copy()
+
+    def _mass(self, q: np.ndarray) -> np.ndarray:
+        mass = pin.crba(self._model, self._data, q)
+        return np.triu(mass) + np.triu(mass, 1).T
 
     def constrained(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
         """(theta'' [rad/s^2], (f_x, f_z) [N]) with the contact held under the net joint
-        torque ``torque`` (after damping) [N m]; slides at the friction limit."""
-        mass, bias, jac, drift, point = self._terms(q, v)
-        rhs = (-drift - 2.0 * BAUMGARTE_RAD_S * (jac @ v)
-               - BAUMGARTE_RAD_S**2 * (point - self.anchor))
-        n = len(q)
-        kkt = np.block([[mass, -jac.T], [jac, np.zeros((2, 2))]])
-        solution = np.linalg.solve(kkt, np.concatenate([torque - bias, rhs]))
-        acc, force = solution[:n], solution[n:]
+        torque ``torque`` (after damping) [N m]; slides at the friction limit. The KKT system
+        is Pinocchio's (``forwardDynamics`` with the contact Jacobian and the stabilised
+        drift); a slide's, with its one row, numpy's."""
+        jac, drift, point = self._kinematics(q, v)
+        gamma = (drift + 2.0 * BAUMGARTE_RAD_S * (jac @ v)
+                 + BAUMGARTE_RAD_S**2 * (point - self.anchor))
+        acc = pin.forwardDynamics(self._model, self._data, q, v, torque, jac, gamma)
+        force = self._data.lambda_c.copy()
         mu = self.seat.friction
         if force[1] > 0.0 and abs(force[0]) > mu * force[1]:  # slides: z held, x at the limit
+            n = len(q)
+            mass, bias = self._mass(q), pin.nle(self._model, self._data, q, v)
             direction = jac[1] + np.sign(force[0]) * mu * jac[0]
             kkt = np.block([[mass, -direction[:, None]], [jac[1][None, :], np.zeros((1, 1))]])
-            solution = np.linalg.solve(kkt, np.concatenate([torque - bias, rhs[1:]]))
+            solution = np.linalg.solve(kkt, np.concatenate([torque - bias, [-gamma[1]]]))
             acc, normal = solution[:n], solution[n]
             force = np.array([np.sign(force[0]) * mu * normal, normal])
             self.anchor[0] = point[0]  # where it slides to
-        return acc, force
+        return np.array(acc), force
 
     def touchdown(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """After a free sample: if the contact point is on the seat moving down, make the
         contact with a plastic impact; the velocity after it [rad/s] (``v`` if none)."""
-        mass, _, jac, _, point = self._terms(q, v)
+        jac, _, point = self._kinematics(q, v)
+        mass = self._mass(q)
         if point[1] > self.seat.height_m or not self._over_seat(point[0]) or (jac @ v)[1] >= 0:
             return v
         inverse_m_jt = np.linalg.solve(mass, jac.T)
