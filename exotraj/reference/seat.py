@@ -38,7 +38,7 @@ from exotraj.reference.joint_contact import FootBinding
 
 __all__ = ["SEAT_FIT_LIMIT_RAD", "SEAT_LOAD_TIME_S", "SeatLayout", "SeatPlan", "fit_to_seat",
            "ramp_seat_bound", "resolve_seat", "seat_binding", "seat_layout", "seat_outputs",
-           "seated_gravity_torque"]
+           "seat_share", "seated_gravity_torque"]
 
 #: The most a seated posture's ankle or knee may be moved onto the seat [rad] (20 deg): more
 #: is no longer the posture the therapist wrote; change the seat or the posture.

@@ -74,6 +74,15 @@ class MultibodyPlant:
         """True while the seat's contact is made."""
         return self.seat is not None and self.seat.active
 
+    def tips(self, feet_zmp_m: float, lo: float, hi: float) -> bool:
+        """Whether the support is lost this sample: on the feet alone, the feet's ZMP outside
+        the footplate ``lo``..``hi`` [m]; seated, the whole reaction's ZMP outside the combined
+        support of seat and feet (from the seat's contact to the toe edge)."""
+        if self.seat is not None and self.seat.active:
+            back = min(lo, float(self.seat.anchor[0]))
+            return not back <= self.whole_zmp_m <= hi
+        return feet_zmp_m < lo or feet_zmp_m > hi
+
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """theta'' [rad/s^2] under the joint torque ``torque`` (before damping) [N m]; with a
         seat, decides its contact for the sample (released if it would pull)."""

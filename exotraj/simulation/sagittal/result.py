@@ -121,9 +121,21 @@ class SimulationResult:
 
     @property
     def zmp_margin_m(self) -> float:
-        """Smallest distance of the ZMP to an edge of the support region [m] (< 0: outside)."""
+        """Smallest distance of the ZMP to an edge of the support region [m] (< 0: outside):
+        on the feet alone, the feet's ZMP in the footplate; seated (the seat's contact
+        loaded), the whole reaction's ZMP in the combined support, from the seat's contact to
+        the toe edge."""
         lo, hi = self.support_m
-        return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
+        if self.seat_contact is None:
+            return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
+        seated = self.seat_contact[:, 1] > 0.0
+        feet = self.zmp_x_m[~seated, 0]
+        whole = self.whole_zmp_x_m[seated, 0]
+        back = np.minimum(self.seat_contact[seated, 2], lo)
+        margins = [np.min(feet - lo), np.min(hi - feet)] if feet.size else []
+        if whole.size:
+            margins += [np.min(whole - back), np.min(hi - whole)]
+        return float(min(margins))
 
     @property
     def zmp_rms_tracking_error_m(self) -> float:

@@ -38,7 +38,13 @@ from exotraj.model import Exoskeleton, Patient, Robot, Seat, robot_from_xml
 from exotraj.protocol import Protocol
 from exotraj.reference.layout import build_plan_robot
 from exotraj.reference.plan_result import Plan
-from exotraj.reference.seat import fit_to_seat
+from exotraj.reference.seat import (
+    SeatLayout,
+    fit_to_seat,
+    seat_layout,
+    seat_share,
+    seated_gravity_torque,
+)
 from exotraj.simulation.names import SAGITTAL_SCENARIOS as SCENARIOS
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.references import (
@@ -188,9 +194,10 @@ def design_postures(protocol: Protocol) -> tuple[tuple[float, ...], ...]:
 
 
 def _push_time(protocol: Protocol) -> float:
-    """Default push time: 0.3 s into the first phase that moves, else 1 s."""
+    """Default push time: 0.3 s into the first phase that moves on the feet (seated, the
+    postural loop rests: the seat holds the patient), else 1 s."""
     for start, phase in zip(protocol.phase_start_times_s, protocol.phases, strict=True):
-        if phase.posture_rad and start > 0:
+        if phase.posture_rad and start > 0 and phase.support != "seat":
             return float(start) + 0.3
     return 1.0
 
@@ -205,13 +212,31 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
     layout, _, robot = build_plan_robot(protocol, patient, exo)  # with its chair, if any
     programmed = prepare_protocol(scenario, fit_to_seat(protocol, robot, layout.seat)[0], robot)
     if references == "keyframe":
-        ref = keyframe_reference(programmed, robot, dt_s)
+        ref = _with_static_seat(keyframe_reference(programmed, robot, dt_s), programmed, robot,
+                                layout.seat)
     else:
         from exotraj.reference.plan import plan_protocol
 
         ref = planned_reference(plan_protocol(programmed, patient, exo), dt_s)
     seat = None if layout.seat is None else layout.seat.seat
     return _problem(protocol, programmed, robot, ref, scenario, options, exo, seat)
+
+
+def _with_static_seat(ref: SimulationReference, protocol: Protocol, robot: Robot,
+                      layout: SeatLayout | None) -> SimulationReference:
+    """Keyframe references on a chair: the seat's force by the static relaxed-legs rule at the
+    reference posture while seated (unloading before seat-off, loading after touchdown as the
+    plan's, `exotraj.reference.seat.seat_share`), so that the motors leave it to the seat."""
+    if layout is None:
+        return ref
+    starts = np.asarray(protocol.keyframe_times_s)
+    phase = np.clip(np.searchsorted(starts, ref.time_s, side="left") - 1, 0,
+                    len(layout.seated) - 1)
+    share = seat_share(layout, starts, np.asarray(ref.time_s)) * layout.seated[phase]
+    force = np.zeros((ref.n_samples, 3))
+    for k in np.flatnonzero(share > 0.0):
+        force[k] = share[k] * seated_gravity_torque(robot, ref.angle_rad[k])[1]
+    return dataclasses.replace(ref, seat_force_n=force)
 
 
 def problem_from_plan(plan: Plan, scenario: str = "nominal",
@@ -232,7 +257,9 @@ def problem_from_plan(plan: Plan, scenario: str = "nominal",
                             f"model {robot.joint_names}")
     programmed = prepare_protocol(scenario, protocol, robot)
     if _references_for(scenario, None) == "keyframe":
-        ref = keyframe_reference(programmed, robot, dt_s)
+        chair = None if plan.seat is None else seat_layout(programmed, plan.seat.seat)
+        ref = _with_static_seat(keyframe_reference(programmed, robot, dt_s), programmed, robot,
+                                chair)
     else:
         ref = planned_reference(plan, dt_s)
     return _problem(protocol, programmed, robot, ref, scenario, options, exo,

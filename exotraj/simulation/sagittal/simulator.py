@@ -172,7 +172,7 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         # q, v and motor are new arrays every sample (``MultibodyPlant.step``)
         angle_log[k], velocity_log[k], motor_log[k] = q, v, motor
         cx_log[k], cz_log[k], fx_log[k], fz_log[k], zmp_log[k] = cx, cz, fx, fz, zmp
-        if (zmp < lo or zmp > hi) and stop_on_loss:
+        if stop_on_loss and plant.tips(zmp, lo, hi):
             lost_at, direction = float(ref.time_s[k]), "backward" if zmp < lo else "forward"
             est_log[k] = est_log[k - 1] if k else zmp
             log_delta(zeros)
