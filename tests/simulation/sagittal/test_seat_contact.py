@@ -126,3 +126,18 @@ def test_touchdown_is_a_plastic_impact(seated: tuple) -> None:  # type: ignore[t
     mass = np.triu(mass) + np.triu(mass, 1).T
     impulse = np.linalg.lstsq(jac.T, mass @ (after - v), rcond=None)
     np.testing.assert_allclose(jac.T @ impulse[0], mass @ (after - v), atol=1e-9)
+
+
+def test_keyframe_references_on_a_chair_leave_the_seat_its_share() -> None:
+    """The patent's keyframe trajectory on a chair: the motors leave the seat the static
+    relaxed-legs share (the reference's seat force), so the patient sits, rises and stands
+    with the supports kept; at t = 0 the seat carries that share."""
+    from exotraj.protocol import load_exercise
+    from exotraj.simulation import build_problem
+
+    problem = build_problem(load_exercise("sit_to_stand"), Patient(), "nominal", "keyframe")
+    result = simulate(problem, SimulationSettings())
+    assert result.equilibrium_kept and result.zmp_margin_m > 0.0, result.summary()
+    share = seated_gravity_torque(problem.robot, problem.reference.angle_rad[0])[1]
+    assert result.seat_contact[0, 1] == pytest.approx(share[2], rel=1e-3)
+    assert len(result.seat_off_s) == 1
