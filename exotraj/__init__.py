@@ -10,8 +10,8 @@ face, one call shape for both planes::
     report = exotraj.check(simulation)                      # report.passed, report.margin_m
 
 ``controller=`` also takes any ``exotraj.Controller`` (``reset()``, ``step(Measurement,
-Reference) -> motor torques``). The names are imported on first use (PEP 562), so that
-``import exotraj`` (and the command line's ``--help``) stays cheap.
+Reference) -> motor torques``), in either plane. The names are imported on first use (PEP
+562), so that ``import exotraj`` (and the command line's ``--help``) stays cheap.
 """
 
 from __future__ import annotations

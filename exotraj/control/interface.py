@@ -4,8 +4,9 @@ types, and returns the motor torque command.
 ``Controller`` is what a closed loop (``exotraj.simulate``, or a real device's 1 kHz task)
 calls every control period: ``reset()`` once before the run, then ``step(measurement,
 reference)`` once per sample, which returns the motor torque command [N m] per actuated joint,
-in the model's joint order. The loop saturates it at the motor limits and holds it over the
-sample.
+in the model's joint order (sagittal: ankle, knee, hip; frontal: the frontal model's joints,
+``exotraj.control.frontal.external``). The loop saturates it at the motor limits and holds
+it over the sample.
 
 ``Measurement`` is what the sensors give at that sample (joint encoders with their noise, the
 EMG estimate of the patient's torque, the Kalman filter's COG/ZMP estimate along the plane's
@@ -15,7 +16,8 @@ postural loop's correction where it runs) and the feedforward torque that realis
 the errors plus ``reference.feedforward_nm`` is a complete law.
 
 exotraj's own laws (the discrete 2-DOF ``DiscreteController``) satisfy the protocol through
-``exotraj.control.sagittal.primary.DiscreteLaw``.
+``exotraj.control.sagittal.primary.DiscreteLaw``; in the frontal plane a ``Controller`` runs
+inside ``ExternalFrontalLaw``, which schedules the stances from the plan.
 """
 
 from __future__ import annotations
@@ -44,7 +46,9 @@ class Measurement:
     per joint [N m]; com_m and zmp_m: the estimated COG and ZMP along the plane's axis [m]
     (x sagittal; NaN where the loop has no estimate); inhibition: the inhibitor's level in
     0..1 (0: the patient is free, 1: bind the patient, [0117]; how is the law's own choice:
-    ``DiscreteLaw`` blends in its stiff variant, or ramps its EMG input down by it)."""
+    ``DiscreteLaw`` blends in its stiff variant, or ramps its EMG input down by it);
+    double_stance: the footplates' contact state (True: both feet on the floor; None: the
+    plane has one contact, sagittal)."""
 
     time_s: float
     angle_rad: np.ndarray
@@ -53,6 +57,7 @@ class Measurement:
     com_m: float = float("nan")
     zmp_m: float = float("nan")
     inhibition: float = 0.0
+    double_stance: bool | None = None
 
     def __post_init__(self) -> None:
         angle = _vector(self.angle_rad, "angle_rad", "Measurement")
@@ -71,12 +76,14 @@ class Reference:
     joint (the plan's, plus the postural loop's correction delta where it runs: what the law
     should track); feedforward_nm: the motor torque that realises them [N m] (inverse dynamics
     at angle_rad with the reference's velocity and acceleration one motor lag ahead, plus the
-    joint damping; the patient passive)."""
+    joint damping; the patient passive); double_stance: the plan's contact at ``time_s``
+    (True: both feet down; None: the plane has one contact, sagittal)."""
 
     time_s: float
     angle_rad: np.ndarray
     velocity_rad_s: np.ndarray
     feedforward_nm: np.ndarray
+    double_stance: bool | None = None
 
     def __post_init__(self) -> None:
         angle = _vector(self.angle_rad, "angle_rad", "Reference")

@@ -7,8 +7,9 @@ the scenario on the plan (``simulate_plan``, the default passive stance ankle).
 
 ``controller``: None (the plane's default law), exotraj's own laws (sagittal: a
 ``PrimaryDesign`` from ``exotraj.design_controller``, a ``DiscreteController``, a
-``ScheduledController``; frontal: a ``DesignedFrontal`` or a ``FrontalDesign``), or, sagittal
-only, any ``exotraj.control.interface.Controller``.
+``ScheduledController``; frontal: a ``DesignedFrontal`` or a ``FrontalDesign``), or, in
+either plane, any ``exotraj.control.interface.Controller`` (frontal: run inside
+``exotraj.control.frontal.external.ExternalFrontalLaw``).
 """
 
 from __future__ import annotations
@@ -102,12 +103,14 @@ def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskel
              progress: Callable[[float], None] | None) -> FrontalResult:
     if isinstance(controller, FrontalDesign):
         controller = DesignedFrontal(controller)
+    if isinstance(controller, Controller) and not isinstance(controller, DesignedFrontal):
+        return simulate_plan(plan, scenario, exo=exo, seed=seed, law=controller,
+                             progress=progress)
     if controller is not None and not isinstance(controller, DesignedFrontal):
         raise SimulationInputError(
-            f"controller {type(controller).__name__} for the frontal plane: expected None or "
-            "a frontal design (DesignedFrontal, FrontalDesign); the frontal loop has no "
-            "Controller seam yet (its law is scheduled on the contact: stance switching, "
-            "foot admittance, lift-off unloading)")
+            f"controller {type(controller).__name__} for the frontal plane: expected None, "
+            "a frontal design (DesignedFrontal, FrontalDesign) or a Controller (reset(), "
+            "step(Measurement, Reference) -> motor torques)")
     return simulate_plan(plan, scenario, exo=exo, seed=seed, designed=controller,
                          progress=progress)
 

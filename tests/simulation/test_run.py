@@ -167,5 +167,5 @@ def test_a_frontal_plan_runs_through_the_same_call(weight_shift_plan: exotraj.Pl
     report = exotraj.check(simulation)
     assert report.plane == "frontal" and report.passed, report.failed
     assert report.checks[0].name == "frontal_equilibrium" and report.margin_m > 0.0
-    with pytest.raises(SimulationInputError, match="no Controller seam"):
-        exotraj.simulate(weight_shift_plan, controller=NoTorque())
+    with pytest.raises(SimulationInputError, match="expected None, a frontal design"):
+        exotraj.simulate(weight_shift_plan, controller=object())

@@ -61,7 +61,9 @@ from exotraj.control.frontal.controller import (
     FrontalReference,
     schedule_single_stance,
 )
+from exotraj.control.frontal.external import ExternalFrontalLaw
 from exotraj.control.frontal.inhibitor import INHIBIT_MARGIN_M, FrontalInhibitor
+from exotraj.control.interface import Controller
 from exotraj.errors import ExotrajError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.frontal.dynamics import FrontalDynamics, build_frontal_dynamics
@@ -274,14 +276,19 @@ def simulate_plan(
     seed: int | None = None,
     designed=None,
     progress: Callable[[float], None] | None = None,
+    law: Controller | None = None,
 ) -> FrontalResult:
     """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
     options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
     the H-infinity design in single stance, which needs ``ankle="passive"``; ``progress``:
-    told the fraction of the run done, 0..1)."""
+    told the fraction of the run done, 0..1; ``law``: a user's ``Controller`` in place of
+    exotraj's frontal law, ``exotraj.control.frontal.external``)."""
     reference = _check_options(plan, scenario, ankle, reference, designed)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
+    if law is not None:
+        return _run_external(plan, dyn, exo, law, scenario, inhibitor, seed, duration_s,
+                             progress)
     ctrl = _build_controller(plan, dyn, exo, ankle, reference, inhibitor)
     clean = _scenario_inputs(scenario, ctrl.admittance)  # without the EMG noise (``designed``)
     span = (duration_s or ctrl.ref.duration_s) + 1.0
@@ -300,6 +307,21 @@ def simulate_plan(
         half_width_m=exo.footplate.frontal_half_width_m,
         progress=progress,
     )
+
+
+def _run_external(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, law: Controller,
+                  scenario: str, inhibitor: bool, seed: int | None, duration_s: float | None,
+                  progress: Callable[[float], None] | None) -> FrontalResult:
+    """``scenario`` on ``plan`` with a user's ``law`` (``ExternalFrontalLaw``): its
+    disturbances and EMG noise as for exotraj's law, the inhibitor watching the stance foot's
+    centre of pressure (the law drives the ankle)."""
+    ctrl = ExternalFrontalLaw(law, FrontalReference(plan))
+    clean = _scenario_inputs(scenario, _admittance(plan, dyn))
+    inputs = _with_emg_noise(clean, seed, (duration_s or ctrl.ref.duration_s) + 1.0)
+    return run_frontal(
+        dyn, ctrl, inputs, inhibitor=_inhibitor_for(plan, dyn, exo, "actuated", inhibitor),
+        exercise=plan.protocol.name, scenario=scenario, duration_s=duration_s,
+        half_width_m=exo.footplate.frontal_half_width_m, progress=progress)
 
 
 def simulate_frontal(

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.control.frontal.controller import FrontalController
+from exotraj.control.frontal.external import ExternalFrontalLaw
 from exotraj.control.frontal.inhibitor import FrontalInhibitor
 from exotraj.model.frontal.dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
 from exotraj.simulation.frontal.result import LIFT_HOLD_FRACTION, STANCE_CODES, FrontalResult
@@ -67,6 +68,11 @@ TOUCHDOWN_PRESS_M = 1e-3
 #: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
 #: single-stance torque over to the double-stance one after an impact.
 LIFTOFF_HOLD_S = 0.02
+
+
+#: What the loop runs: exotraj's frontal law, or a user's ``Controller`` inside
+#: ``ExternalFrontalLaw`` (both answer the loop's questions of stance and references).
+FrontalLaw = FrontalController | ExternalFrontalLaw
 
 
 def _zero(t: float) -> float:
@@ -119,7 +125,7 @@ class _State:
     pull_since: float | None = None
 
 
-def _initial_state(dyn: FrontalDynamics, controller: FrontalController) -> _State:
+def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
     """The plan's first sample; in double stance the free foot anchored where it stands; the
     controller primed with it."""
     ref = controller.ref
@@ -138,7 +144,7 @@ def _new_log() -> dict[str, list]:
 
 def run_frontal(
     dyn: FrontalDynamics,
-    controller: FrontalController,
+    controller: FrontalLaw,
     inputs: FrontalInputs,
     *,
     inhibitor: FrontalInhibitor | None,
@@ -179,7 +185,7 @@ def run_frontal(
                    time.perf_counter() - wall_start)
 
 
-def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
+def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
                 inhibitor: FrontalInhibitor | None, state: _State, rows: dict[str, list],
                 t: float, half_width_m: float, external: np.ndarray
                 ) -> tuple[tuple[float, float], tuple[float, float, float]]:
@@ -248,7 +254,7 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
     return None
 
 
-def _step(dyn: FrontalDynamics, controller: FrontalController, state: _State, t: float,
+def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
           external: np.ndarray) -> None:
     """The controller's command and one RK4 step of the plant (command and the ``external``
     joint torques [N m] held over it)."""
@@ -257,7 +263,7 @@ def _step(dyn: FrontalDynamics, controller: FrontalController, state: _State, t:
                                              state.double)
 
 
-def _switch_stance(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
+def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
                    state: _State, t_end: float) -> str | None:
     """The contact after a step (module docstring): lift-off ("double->single"), touchdown
     or set-down ("single->double", plastic impact), or None."""
