@@ -5,7 +5,7 @@ face, one call shape for both planes::
 
     protocol = exotraj.load_exercise("quiet_standing")      # or load_protocol("my.toml")
     plan = exotraj.plan_protocol(protocol, exotraj.Patient(1.75, 75.0))
-    design = exotraj.design_controller(plan.patient, with_nlp=False)   # sagittal
+    design = exotraj.design_controller(plan, with_nlp=False)  # the plan's plane
     simulation = exotraj.simulate(plan, controller=design, scenario="nominal", seed=0)
     report = exotraj.check(simulation)                      # report.passed, report.margin_m
 
@@ -23,9 +23,10 @@ from exotraj._version import __version__
 
 if TYPE_CHECKING:
     from exotraj.checks.run import CheckReport, check
+    from exotraj.control.design_law import design_controller
     from exotraj.control.interface import Controller, Measurement, Reference
     from exotraj.control.sagittal.primary_design import PrimaryDesign
-    from exotraj.control.sagittal.primary_design import design_primary_law as design_controller
+    from exotraj.design.folder import FrontalDesign
     from exotraj.model import Exoskeleton, Patient
     from exotraj.protocol import Protocol, load_exercise, load_protocol
     from exotraj.protocol import validate_protocol_file as validate_protocol
@@ -36,6 +37,7 @@ __all__ = [
     "CheckReport",
     "Controller",
     "Exoskeleton",
+    "FrontalDesign",
     "Measurement",
     "Patient",
     "Plan",
@@ -58,6 +60,7 @@ _LAZY = {
     "CheckReport": ("exotraj.checks.run", "CheckReport"),
     "Controller": ("exotraj.control.interface", "Controller"),
     "Exoskeleton": ("exotraj.model", "Exoskeleton"),
+    "FrontalDesign": ("exotraj.design.folder", "FrontalDesign"),
     "Measurement": ("exotraj.control.interface", "Measurement"),
     "Patient": ("exotraj.model", "Patient"),
     "Plan": ("exotraj.reference.plan", "Plan"),
@@ -66,7 +69,7 @@ _LAZY = {
     "Reference": ("exotraj.control.interface", "Reference"),
     "Simulation": ("exotraj.simulation.run", "Simulation"),
     "check": ("exotraj.checks.run", "check"),
-    "design_controller": ("exotraj.control.sagittal.primary_design", "design_primary_law"),
+    "design_controller": ("exotraj.control.design_law", "design_controller"),
     "load_exercise": ("exotraj.protocol", "load_exercise"),
     "load_protocol": ("exotraj.protocol", "load_protocol"),
     "plan_protocol": ("exotraj.reference.plan", "plan_protocol"),

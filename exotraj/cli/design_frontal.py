@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import asdict
 from functools import partial
 from pathlib import Path
 
@@ -41,7 +40,7 @@ from exotraj.cli.common import (
     say,
     verification_exit,
 )
-from exotraj.design.folder import SCHEDULE_FOLDERS, result_summary, write_controller
+from exotraj.design.folder import SCHEDULE_FOLDERS, write_controller
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
 
@@ -161,34 +160,8 @@ def _plane_of(name: str) -> str | None:
 def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
     """(problem, system, result, tried, summary) of the design at ``posture`` [rad] (None:
     the default lift-off posture)."""
-    from exotraj.design.frontal.pipeline import design_frontal, prepare_frontal
-    from exotraj.design.frontal.responses import dc_foot_admittance, dc_hip_admittance
-    from exotraj.design.frontal.system import balance_foot_map
-    from exotraj.design.pipeline import check_design
+    from exotraj.design.frontal.complete import design_frontal_at
 
-    t0 = time.perf_counter()
-    problem = prepare_frontal(args.height_m, args.mass_kg, k, b, posture)
-    _say(f"posture {np.round(np.degrees(problem.posture_rad[:3]), 2).tolist()} deg")
-    # The reduction and the copy-structure NLP (default options), the best verified.
-    system, result, tried = design_frontal(problem, args.order, None, _say)
-    controller = (result.A, result.B, result.C, result.D)
-    dc = dc_hip_admittance(system, controller)
-    foot = dc_foot_admittance(system, controller)
-    desired_foot = balance_foot_map(problem.plant) / problem.requirements.stiffness_nm_rad
-    summary = {
-        "plane": "frontal",
-        "form": "admittance",
-        "joint_names": list(problem.plant.joint_names),
-        "actuated_joint_names": [problem.plant.joint_names[i] for i in problem.plant.actuated],
-        "posture_deg": np.degrees(problem.posture_rad).tolist(),
-        **result_summary(result),
-        "dc_admittance_rad_per_nm": dc.tolist(),
-        "desired_dc_admittance_rad_per_nm": (1.0 / problem.requirements.stiffness_nm_rad).tolist(),
-        "dc_foot_admittance_m_per_nm": foot.tolist(),
-        "desired_dc_foot_admittance_m_per_nm": desired_foot.tolist(),
-        "controllability": asdict(problem.controllability),
-        "solve_time_s": result.solve_time_s,
-        "design_time_s": time.perf_counter() - t0,
-        "verification_problems": check_design(result),
-    }
-    return problem, system, result, tried, summary
+    run = design_frontal_at(args.height_m, args.mass_kg, k, b, posture, order=args.order,
+                            progress=_say)
+    return run.problem, run.system, run.result, run.tried, run.summary
