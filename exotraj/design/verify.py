@@ -33,6 +33,7 @@ __all__ = [
     "check_design",
     "close_loop",
     "frequency_response",
+    "result_summary",
     "sweep_norm",
     "verify_design",
 ]
@@ -250,3 +251,19 @@ def check_design(result: DesignResult, pole_limit_rad_s: float = POLE_LIMIT_RAD_
             f"exceeds the limit {pole_limit_rad_s:.1f} rad/s"
         )
     return problems
+
+
+def result_summary(result: DesignResult) -> dict:
+    """The ``--json`` / controller.json keys of a verified ``DesignResult`` (both planes)."""
+    return {
+        "gamma": result.gamma,
+        "hinf_norm": result.hinf_norm,
+        "hinf_norm_sweep": result.hinf_norm_sweep,
+        "hinf_norm_discrete": result.hinf_norm_discrete,
+        "reference_gamma": result.reference_gamma,
+        "controller_order": result.controller_order,
+        "max_controller_pole_rad_s": result.max_controller_pole_rad_s,
+        "closed_loop_stable": result.closed_loop_stable,
+        "stable_over_inertia_spread": result.stable_over_inertia_spread,
+        "discrete_stable": result.discrete_stable,
+    }

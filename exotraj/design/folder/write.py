@@ -20,6 +20,7 @@ import numpy as np
 
 from exotraj.design.folder.files import SCHEDULE_FILE
 from exotraj.design.frontal.system import FrontalPlant
+from exotraj.design.verify import result_summary
 from exotraj.errors import DesignError
 from exotraj.jsonio import dumps_strict
 
@@ -39,22 +40,6 @@ _UNITS = {
     "stance hip, free hip), theta' [rad/s]], outputs u = hip velocity commands [rad/s] "
     "of the local velocity loop, torque = K_v (u - hip velocity)",
 }
-
-
-def result_summary(result) -> dict:
-    """The ``--json`` / controller.json keys of a verified ``DesignResult`` (both planes)."""
-    return {
-        "gamma": result.gamma,
-        "hinf_norm": result.hinf_norm,
-        "hinf_norm_sweep": result.hinf_norm_sweep,
-        "hinf_norm_discrete": result.hinf_norm_discrete,
-        "reference_gamma": result.reference_gamma,
-        "controller_order": result.controller_order,
-        "max_controller_pole_rad_s": result.max_controller_pole_rad_s,
-        "closed_loop_stable": result.closed_loop_stable,
-        "stable_over_inertia_spread": result.stable_over_inertia_spread,
-        "discrete_stable": result.discrete_stable,
-    }
 
 
 def summarize_design(system, result, dc, problems, elapsed) -> dict:

@@ -18,12 +18,11 @@ from typing import Any
 import numpy as np
 
 from exotraj.design.extended_system import ExtendedSystem
-from exotraj.design.folder import result_summary
 from exotraj.design.frontal.pipeline import FrontalProblem, prepare_frontal
 from exotraj.design.frontal.responses import dc_foot_admittance, dc_hip_admittance
 from exotraj.design.frontal.system import balance_foot_map, build_frontal_system
 from exotraj.design.pipeline import check_design, design_controller
-from exotraj.design.verify import DesignResult
+from exotraj.design.verify import DesignResult, result_summary
 
 __all__ = ["FrontalDesignRun", "design_frontal_at"]
 
