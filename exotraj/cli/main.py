@@ -254,6 +254,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_simulate_parser(sub)
     add_check_parser(sub)
+    from exotraj.cli.cohort import add_cohort_parser
+
+    add_cohort_parser(sub)
     return parser
 
 

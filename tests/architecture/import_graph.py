@@ -19,8 +19,8 @@ from pathlib import Path
 PACKAGE_ROOT = Path(__file__).resolve().parents[2] / "exotraj"
 
 #: The stages top to bottom, as the data flows; the ground modules sit below them all.
-LAYERS = ("cli", "plots", "export", "checks", "simulation", "control", "design", "reference",
-          "protocol", "model")
+LAYERS = ("cli", "cohort", "plots", "export", "checks", "simulation", "control", "design",
+          "reference", "protocol", "model")
 GROUND = ("errors", "arrays", "jsonio", "units", "_version", "_lazy")
 
 

@@ -1,0 +1,231 @@
+"""One cohort job: a patient and an exercise, planned once and run in each scenario.
+
+A job is a pure function of its inputs (``Job``: the patient, the protocol's text and hash,
+the scenarios, the noise seed, exotraj's version and the versions of its numerical libraries):
+``run_job`` gives the same rows (every column but the timings) wherever and whenever it runs,
+provided the BLAS runs single-threaded (Dask's workers set ``OMP_NUM_THREADS``,
+``OPENBLAS_NUM_THREADS`` and ``MKL_NUM_THREADS`` to 1 before they start). ``Job.key`` is the
+SHA-256 of those inputs: the name of the job's file in the cohort folder, so that a rerun
+skips what is done.
+
+Outcomes of a row (the supervisor's "safe stop" comes with the run-time supervisor):
+
+- ``kept``: the run completed and every check passed;
+- ``refused``: the plan refused the patient (an infeasible plan: the reason is its message);
+- ``lost``: the run lost its equilibrium or broke a limit (the failed checks are named);
+- ``error``: exotraj refused an input for this patient (the message says which).
+
+A row that is not kept carries its run's files (``JobResult.files``: the plan's and, where
+it ran, the simulation's), for the cohort folder's ``runs/``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tempfile
+import time
+import tomllib
+from dataclasses import dataclass, field, replace
+from importlib import metadata
+from pathlib import Path
+
+from exotraj._version import __version__
+from exotraj.cohort.patients import CohortPatient
+from exotraj.errors import ExotrajError, InfeasiblePlan
+
+__all__ = ["OUTCOMES", "CheckValue", "CohortRow", "Job", "JobResult", "library_versions",
+           "run_job"]
+
+#: The outcomes of a row (module docstring), in order of severity.
+OUTCOMES = ("kept", "refused", "lost", "error")
+#: The libraries whose versions make a job's numbers what they are.
+NUMERICAL_LIBRARIES = ("numpy", "scipy", "casadi", "pin", "osqp", "filterpy", "control")
+
+
+def library_versions() -> tuple[tuple[str, str], ...]:
+    """(name, version) of exotraj and of each numerical library installed here."""
+    found = [("exotraj", __version__)]
+    for name in NUMERICAL_LIBRARIES:
+        try:
+            found.append((name, metadata.version(name)))
+        except metadata.PackageNotFoundError:
+            found.append((name, "absent"))
+    return tuple(found)
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One patient x one exercise and its scenarios (module docstring). ``protocol_text``:
+    the protocol file's TOML; ``source``: where it came from (for messages only; not part of
+    the key: the same text is the same job); ``seed``: the sensor and EMG noise of every
+    scenario; ``versions``: ``library_versions()`` of the cohort's process; ``keep_files``:
+    return the files of every row, not only of those not kept (not part of the key)."""
+
+    patient: CohortPatient
+    exercise: str
+    protocol_text: str
+    scenarios: tuple[str, ...]
+    seed: int
+    versions: tuple[tuple[str, str], ...]
+    source: str = ""
+    keep_files: bool = False
+
+    @property
+    def protocol_sha256(self) -> str:
+        return hashlib.sha256(self.protocol_text.encode()).hexdigest()
+
+    @property
+    def key(self) -> str:
+        """The SHA-256 of the job's inputs (module docstring)."""
+        p = self.patient
+        inputs = {"patient": [p.id, p.height_m, p.mass_kg, p.sex, p.table],
+                  "exercise": self.exercise, "protocol_sha256": self.protocol_sha256,
+                  "scenarios": list(self.scenarios), "seed": self.seed,
+                  "versions": [list(v) for v in self.versions]}
+        return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass(frozen=True, slots=True)
+class CheckValue:
+    """One check of a run: its name, whether it passed, the checked value and its limit in
+    the check's unit (``exotraj.checks``: metres for the ZMP and equilibrium margins,
+    radians for joint ranges, N m for torques)."""
+
+    name: str
+    passed: bool
+    value: float
+    limit: float
+
+
+@dataclass(frozen=True, slots=True)
+class CohortRow:
+    """One patient x exercise x scenario: inputs, ``outcome`` (module docstring), the
+    smallest ZMP / equilibrium margin [m] (NaN without a run), the checks, ``reason`` (why it
+    is not kept; empty if it is), the plan's and the simulation's wall times [s]."""
+
+    job_key: str
+    patient_id: str
+    height_m: float
+    mass_kg: float
+    bmi_kg_m2: float
+    sex: str
+    table: str
+    exercise: str
+    plane: str
+    protocol_sha256: str
+    scenario: str
+    seed: int
+    outcome: str
+    zmp_margin_m: float
+    reason: str
+    plan_time_s: float
+    simulation_time_s: float
+    checks: tuple[CheckValue, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class JobResult:
+    """What a job returns: its ``key``, one row per scenario, and the files of the rows that
+    are not kept: {relative path: bytes} under ``<scenario>/plan/`` and
+    ``<scenario>/simulation/``."""
+
+    key: str
+    rows: tuple[CohortRow, ...]
+    files: dict[str, bytes] = field(default_factory=dict)
+
+
+def _check_worker(job: Job) -> None:
+    here = library_versions()
+    if here != job.versions:
+        differ = [f"{a[0]} {a[1]} here, {b[1]} in the cohort"
+                  for a, b in zip(here, job.versions, strict=False) if a != b]
+        raise ExotrajError(f"this worker cannot run the cohort's job: {'; '.join(differ)} "
+                           "(install the same versions on every worker)")
+
+
+def _files_of(folder: Path, prefix: str) -> dict[str, bytes]:
+    return {f"{prefix}/{p.relative_to(folder).as_posix()}": p.read_bytes()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _run_files(plan, simulation, scenario: str) -> dict[str, bytes]:
+    """The plan's (and the simulation's) data files of a row that is not kept."""
+    from exotraj.export.plan_files import write_plan_files
+    from exotraj.export.simulation_files import (
+        write_frontal_simulation_files,
+        write_simulation_files,
+    )
+
+    files: dict[str, bytes] = {}
+    with tempfile.TemporaryDirectory(prefix="exotraj-cohort-") as tmp:
+        plan_dir, sim_dir = Path(tmp) / "plan", Path(tmp) / "simulation"
+        plan_dir.mkdir()
+        write_plan_files(plan, plan_dir)
+        files |= _files_of(plan_dir, f"{scenario}/plan")
+        if simulation is not None:
+            sim_dir.mkdir()
+            meta = {"scenario": scenario, "seed": simulation.seed}
+            if simulation.plane == "frontal":
+                write_frontal_simulation_files(simulation.result, sim_dir, meta)
+            else:
+                write_simulation_files(simulation.result, sim_dir, meta)
+            files |= _files_of(sim_dir, f"{scenario}/simulation")
+    return files
+
+
+def _template(job: Job, plane: str) -> CohortRow:
+    """The job's row before its scenario ran: its inputs, no outcome yet."""
+    p, nan = job.patient, float("nan")
+    return CohortRow(job_key=job.key, patient_id=p.id, height_m=p.height_m, mass_kg=p.mass_kg,
+                     bmi_kg_m2=p.bmi_kg_m2, sex=p.sex, table=p.table, exercise=job.exercise,
+                     plane=plane, protocol_sha256=job.protocol_sha256, scenario="",
+                     seed=job.seed, outcome="error", zmp_margin_m=nan, reason="",
+                     plan_time_s=nan, simulation_time_s=nan)
+
+
+def run_job(job: Job) -> JobResult:
+    """Plan the job's exercise for its patient and run every scenario (module docstring)."""
+    from exotraj.checks.run import check
+    from exotraj.protocol import parse_protocol
+    from exotraj.reference.plan import plan_protocol
+    from exotraj.simulation.run import simulate
+
+    _check_worker(job)
+    start = time.perf_counter()
+    protocol = parse_protocol(tomllib.loads(job.protocol_text), job.source or job.exercise)
+    template = _template(job, protocol.plane)
+    try:
+        plan = plan_protocol(protocol, job.patient.patient())
+    except ExotrajError as err:  # InfeasiblePlan: refused; a patient exotraj refuses: error
+        outcome = "refused" if isinstance(err, InfeasiblePlan) else "error"
+        elapsed = time.perf_counter() - start
+        return JobResult(job.key, tuple(
+            replace(template, scenario=s, outcome=outcome, reason=str(err),
+                    plan_time_s=elapsed) for s in job.scenarios))
+    template = replace(template, plan_time_s=time.perf_counter() - start)
+    rows: list[CohortRow] = []
+    files: dict[str, bytes] = {}
+    for scenario in job.scenarios:
+        t0 = time.perf_counter()
+        try:
+            simulation = simulate(plan, scenario=scenario, seed=job.seed)
+            report = check(simulation)
+        except ExotrajError as err:
+            rows.append(replace(template, scenario=scenario, reason=str(err),
+                                simulation_time_s=time.perf_counter() - t0))
+            continue
+        failed = [c for c in report.checks if not c.passed]
+        reason = "; ".join(f"{c.name}: {c.detail}" for c in failed)
+        if not simulation.equilibrium_kept:
+            reason = f"equilibrium lost at {simulation.lost_at_s:.3f} s" + (
+                f"; {reason}" if reason else "")
+        row = replace(template, scenario=scenario, outcome="kept" if report.passed else "lost",
+                      zmp_margin_m=report.margin_m, reason=reason,
+                      simulation_time_s=time.perf_counter() - t0,
+                      checks=tuple(CheckValue(c.name, c.passed, c.value, c.limit)
+                                   for c in report.checks))
+        rows.append(row)
+        if row.outcome != "kept" or job.keep_files:
+            files |= _run_files(plan, simulation, scenario)
+    return JobResult(job.key, tuple(rows), files)
