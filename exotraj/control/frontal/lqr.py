@@ -52,6 +52,7 @@ Leaning: angle scale ``PASSIVE_LQR_ANGLE_SCALE_RAD`` (the lean is allowed), torq
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,6 +136,12 @@ class SingleStanceDesign:
     velocity_gain: np.ndarray
     outer_gain: np.ndarray
     ankle_gain: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in self.__slots__:  # read-only: a schedule is shared by the runs of a plan
+            value = getattr(self, name)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
 
     def torque(
         self, tau_ff: np.ndarray, x: np.ndarray, velocity: np.ndarray, velocity_ref: np.ndarray
@@ -264,6 +271,31 @@ def foot_gain(dyn: FrontalDynamics, q0: np.ndarray) -> np.ndarray:
     return gain
 
 
+#: The schedules of this process, by what they depend on (``_schedule_key``): a simulation of a
+#: plan already simulated reuses its 70-140 LQR designs (18 % of a frontal run's time).
+_SCHEDULES: dict[bytes, list[tuple[float, SingleStanceDesign]]] = {}
+#: At most this many schedules are kept (the oldest go first).
+SCHEDULE_CACHE_SIZE = 32
+
+
+def _schedule_key(dyn: FrontalDynamics, times_s: np.ndarray, postures: np.ndarray,
+                  actuated: np.ndarray | None) -> bytes:
+    """A digest of everything a schedule is computed from: the model's inertias, joint and
+    free-foot placements, gravity, damping, torque limits and motor lag, the contact binding,
+    the design times and postures and the actuated joints."""
+    m = dyn.model
+    numbers = [np.r_[m.inertias[i].mass, m.inertias[i].lever, m.inertias[i].inertia.ravel(),
+                     m.jointPlacements[i].translation, m.jointPlacements[i].rotation.ravel()]
+               for i in range(m.njoints)]
+    foot = m.frames[dyn.foot_frame].placement
+    numbers += [foot.translation, foot.rotation.ravel(), m.gravity.linear, dyn.damping,
+                dyn.tau_max, [dyn.motor_time_constant_s], times_s, postures.ravel(),
+                [-1.0] if actuated is None else np.asarray(actuated, dtype=float)]
+    digest = hashlib.sha256(np.concatenate([np.ravel(n) for n in numbers]).tobytes())
+    digest.update(f"{dyn.binding}/{dyn.stance}/{m.nq}".encode())
+    return digest.digest()
+
+
 def schedule_single_stance(
     dyn: FrontalDynamics,
     reference: FrontalReference,
@@ -271,12 +303,20 @@ def schedule_single_stance(
     spacing_s: float = SCHEDULE_SPACING_S,
 ) -> list[tuple[float, SingleStanceDesign]]:
     """Designs along the plan's single-stance postures, one per ``spacing_s`` (the schedule
-    within single stance; the controller uses the nearest in time)."""
+    within single stance; the controller uses the nearest in time). Computed once per
+    process for the same model, postures and actuated joints (``_SCHEDULES``)."""
     plan = reference.plan
     angles = reference.samples("q")
     single = np.flatnonzero(~reference.double)
     if single.size == 0:
-        return [(0.0, design_single_stance(dyn, angles[0], actuated))]
-    step = max(int(round(spacing_s * reference.rate_hz)), 1)
-    picks = single[::step]
-    return [(float(plan.time_s[k]), design_single_stance(dyn, angles[k], actuated)) for k in picks]
+        times, picks = np.zeros(1), np.zeros(1, dtype=int)
+    else:
+        picks = single[::max(int(round(spacing_s * reference.rate_hz)), 1)]
+        times = np.asarray(plan.time_s)[picks]
+    key = _schedule_key(dyn, times, angles[picks], actuated)
+    if key not in _SCHEDULES:
+        if len(_SCHEDULES) >= SCHEDULE_CACHE_SIZE:
+            del _SCHEDULES[next(iter(_SCHEDULES))]
+        _SCHEDULES[key] = [(float(t), design_single_stance(dyn, angles[k], actuated))
+                           for t, k in zip(times, picks, strict=True)]
+    return list(_SCHEDULES[key])
