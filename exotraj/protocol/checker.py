@@ -37,6 +37,8 @@ def has_kind(value: Any, kind: str) -> bool:
     """True if the parsed ``value`` is of the schema ``kind`` (one of KINDS)."""
     if kind == "string":
         return isinstance(value, str)
+    if kind == "boolean":
+        return isinstance(value, bool)
     if kind == "number":
         return isinstance(value, int | float) and not isinstance(value, bool)
     if kind == "table":

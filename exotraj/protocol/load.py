@@ -116,6 +116,7 @@ def _build(checked: CheckedFile, source: str) -> Protocol:
             zmp_target_y_m=raw.get("zmp_target_y_m"),
             support=raw.get("support"),
             foot_lift_m=raw.get("foot_lift_m"),
+            stop=raw.get("stop", False),
             start_posture_rad=_radians(raw.get("start_posture_deg", {})),
             start_zmp_target_m=raw.get("start_zmp_target_m"),
             start_zmp_target_y_m=raw.get("start_zmp_target_y_m"),

@@ -8,9 +8,8 @@ otherwise are standing upright (every joint at 0) with the ZMP at the plane's or
 
 Frames ([0024], Fig. 2-3): sagittal ZMP along x from the ankle axis, forward positive [m];
 frontal ZMP along y from the midpoint between the two ankles, left positive [m] (the right
-ankle is at -ankle_separation/2). Angles are URDF joint angles [rad], with the signs of
-`exotraj.model.exoskeleton` (knee flexion negative, hip flexion and ankle dorsiflexion
-positive).
+ankle is at -ankle_separation/2). Angles are URDF joint angles [rad], signed as in
+`exotraj.model.exoskeleton` (knee flexion negative, hip flexion, ankle dorsiflexion positive).
 
 These classes check what they can check alone (types, allowed sets, signs, which fields a plane
 allows); the checks against a device (joint ranges, support region, motor speeds) need an
@@ -60,8 +59,7 @@ class Compliance:
     beta_o theta_o' + k_o theta_o = C_o: ``stiffness_nm_rad`` k_o [N m/rad] and
     ``viscosity_nms_rad`` beta_o [N m s/rad] of the URDF joint ``joint``, inside the
     therapist's ranges ``STIFFNESS_RANGE_NM_RAD`` (1..1e5) and ``VISCOSITY_RANGE_NMS_RAD``
-    (0.1..1e4). Set per joint ("vectorial" compliance, [0026], [0037]): stiff to block a joint,
-    soft to let the patient move it.
+    (0.1..1e4). Set per joint ("vectorial" compliance, [0026], [0037]).
     """
 
     joint: str
@@ -135,8 +133,8 @@ class Phase:
     ankles, left positive [m]. support: frontal only, "double" or "single" (on the protocol's
     stance foot) during the whole phase. foot_lift_m: frontal only, height of the free foot
     above its footplate at the end of the phase [m] (0 in double support). None holds the
-    previous value. The ``start_*`` fields, allowed in the first phase only, state the values
-    at t = 0.
+    previous value. stop: the motion comes to rest at the end of the phase (else its posture is
+    a way-point, passed with velocity). ``start_*`` (first phase only): the values at t = 0.
     """
 
     duration_s: float
@@ -146,6 +144,7 @@ class Phase:
     zmp_target_y_m: float | None = None
     support: str | None = None
     foot_lift_m: float | None = None
+    stop: bool = False
     start_posture_rad: tuple[tuple[str, float], ...] = ()
     start_zmp_target_m: float | None = None
     start_zmp_target_y_m: float | None = None
@@ -163,6 +162,8 @@ class Phase:
                 check_number(problems, f"Phase.{name}", getattr(self, name), unit="[m]")
         if self.support is not None:
             check_choice(problems, "Phase.support", self.support, SUPPORTS)
+        if not isinstance(self.stop, bool):
+            problems.append(f"Phase.stop = {self.stop!r} is invalid: expected True or False")
         if self.foot_lift_m is not None:
             check_number(problems, "Phase.foot_lift_m", self.foot_lift_m,
                          low=FOOT_LIFT_RANGE_M[0], high=FOOT_LIFT_RANGE_M[1], unit="m")

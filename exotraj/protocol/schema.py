@@ -33,6 +33,7 @@ __all__ = [
 KINDS = {
     "string": "a string",
     "number": "a number",
+    "boolean": "a boolean (true or false)",
     "table": "a table",
     "array of tables": "an array of tables ([[phases]])",
 }
@@ -98,6 +99,8 @@ PHASE_KEYS = (
         required_in=("frontal",), planes=("frontal",)),
     Key("foot_lift_m", "number", "free-foot height at the end of the phase [m]",
         planes=("frontal",)),
+    Key("stop", "boolean", "true: the motion comes to rest at the end of the phase (default: "
+        "a posture between two rest points is a way-point, passed with velocity)"),
 )
 
 COMPLIANCE_KEYS = (

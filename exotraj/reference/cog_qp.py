@@ -131,6 +131,7 @@ class CogQP:
         "margin_m",
         "model",
         "n_samples",
+        "rest_samples",
         "waypoint_samples",
         "z_profile_m",
     )
@@ -145,6 +146,7 @@ class CogQP:
         solver_options: Mapping[str, object] | None,
         waypoint_samples: tuple[int, ...] = (),
         z_profile_m: np.ndarray | None = None,
+        rest_samples: tuple[int, ...] = (),
     ) -> None:
         start = time.perf_counter()
         self.z_profile_m = z_profile_m
@@ -154,14 +156,18 @@ class CogQP:
                                f"sample indices strictly between 0 and {n_samples - 1} (the "
                                "start and end are already fixed at rest)")
         self.waypoint_samples = waypoints
+        self.rest_samples = tuple(sorted({int(k) for k in rest_samples}))
+        if not set(self.rest_samples) <= set(waypoints):
+            raise PatientError("rest_samples", self.rest_samples,
+                               "some of waypoint_samples (a rest point has a position)")
         self.model = model
         self.n_samples = n_samples
         self.jerk_weight_s6 = jerk_weight_s6
         self.condensing_samples = condensing_samples
         self.margin_m = margin_m
         E, P, A_eq, self._jerk_index = assemble_condensed(
-            model, n_samples, jerk_weight_s6, condensing_samples, waypoints, z_profile_m
-        )
+            model, n_samples, jerk_weight_s6, condensing_samples, waypoints, z_profile_m,
+            self.rest_samples)
         self._E, self._E_T = E, E.T.tocsr()
         self._n_var, self._n_eq = P.shape[0], A_eq.shape[0]
         self._kkt = spla.splu(sp.bmat([[P, A_eq.T], [A_eq, None]], format="csc"))
@@ -270,9 +276,10 @@ class CogQP:
         q = -2.0 * (self._E_T @ ref)
         b_eq = np.zeros(self._n_eq)
         n_wp = len(self.waypoint_samples)
-        b_eq[self._n_eq - n_wp - 6:self._n_eq - n_wp] = [ref[0], 0.0, 0.0, ref[-1], 0.0, 0.0]
+        end = self._n_eq - 2 * len(self.rest_samples)  # then the rest rows: v = a = 0
+        b_eq[end - n_wp - 6:end - n_wp] = [ref[0], 0.0, 0.0, ref[-1], 0.0, 0.0]
         if n_wp:
-            b_eq[-n_wp:] = waypoints
+            b_eq[end - n_wp:end] = waypoints
         kkt_solution = self._kkt.solve(np.concatenate([-q, b_eq]))
         x_eq = kkt_solution[: self._n_var]
         solver = self._solver
@@ -324,6 +331,7 @@ def build_cog_qp(
     margin_m: float = DEFAULT_MARGIN_M,
     solver_options: Mapping[str, object] | None = None,
     waypoint_samples: tuple[int, ...] = (),
+    rest_samples: tuple[int, ...] = (),
 ) -> CogQP:
     """Build (assemble, factorize, set up OSQP) the bounded COG QP for one trajectory structure.
 
@@ -339,6 +347,8 @@ def build_cog_qp(
         solver_options: OSQP settings overriding the defaults, passed through unchanged.
         waypoint_samples: samples (strictly inside the trajectory) where ``solve`` fixes the
             COG position (``com_waypoints_m``): a posture keyframe fixes the COG there.
+        rest_samples: some of ``waypoint_samples`` where the COG is also at rest (zero velocity
+            and acceleration): a hold, or a stop; at least 3 samples apart and from the ends.
     """
     profile = None
     if np.ndim(z_c_m) == 1:
@@ -366,4 +376,5 @@ def build_cog_qp(
         solver_options,
         tuple(waypoint_samples),
         profile,
+        tuple(rest_samples),
     )

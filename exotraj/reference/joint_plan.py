@@ -14,7 +14,8 @@ Pinocchio-derived CasADi model:
   (or the paired sagittal feet) on the ground, this is the ZMP itself;
 - joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
   J_foot^T lambda);
-- the keyframe angles the protocol states, the start at rest, the end at rest;
+- the keyframe angles the protocol states; rest (zero velocity and acceleration) at the start,
+  the end and the ``rest`` nodes (so the joints do not move at all through a hold);
 - the free foot's position where the protocol binds it (on its footplate in double stance,
   at its lift height above it in single stance);
 - the torque of a PASSIVE joint (``JointProblem.passive``: frontal single stance, the stance
@@ -135,7 +136,8 @@ class JointProblem:
     path angle (as a variable bound: e.g. the bound free leg's sagittal joints in double
     stance, where a position constraint would be singular at the straight knee); passive:
     (n_nodes, n) True where a joint has no motor torque (its RNEA torque is bound to
-    +-``JointPlanSettings.passive_torque_band_nm``).
+    +-``JointPlanSettings.passive_torque_band_nm``); rest: (n_nodes,) True where every joint
+    is at rest (zero velocity and acceleration: between two such nodes the jerk is zero too).
     """
 
     duration_s: float
@@ -151,6 +153,7 @@ class JointProblem:
     foot: FootBinding | None = field(default=None)
     fixed: np.ndarray | None = None
     passive: np.ndarray | None = None
+    rest: np.ndarray | None = None
 
 
 def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -286,7 +289,8 @@ def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanS
 def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
                      n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
-    path), free jerks, the contact force's bounds."""
+    path, the ``rest`` nodes at zero velocity and acceleration), free jerks, the contact
+    force's bounds."""
     n = robot.nq
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
@@ -296,6 +300,9 @@ def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_
         held = np.asarray(problem.fixed, dtype=bool)
         lb_nodes[:, :n][held] = q_path[held]
         ub_nodes[:, :n][held] = q_path[held]
+    if problem.rest is not None:
+        lb_nodes[np.asarray(problem.rest, dtype=bool), n:] = 0.0
+        ub_nodes[np.asarray(problem.rest, dtype=bool), n:] = 0.0
     lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
                           foot.lam_lb.ravel(order="F")])
     ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),

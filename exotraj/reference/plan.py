@@ -7,23 +7,29 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
    over its support, static torques under the motor limits, transitions the motor speeds
    allow) and say exactly what is wrong;
 3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
-   that where a phase fixes the posture its target is that posture's static COG (at rest the
-   ZMP is below the COG; a differing protocol target is reported as a note);
+   that where a phase fixes the posture, and through every hold, its target is that posture's
+   static COG (at rest the ZMP is below the COG; a differing protocol target is reported as a
+   note). The motion is at rest only at the rest keyframes (``rests``: start, end, holds,
+   ``stop = true``); the keyframes between are way-points of one movement;
 4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being
    the COG height along the keyframe path, sample by sample ([0100]-[0103]), passing through
    the static
    COG of every keyframe that fixes the whole posture (else the joint NLP would have to jerk
-   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured);
+   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured), at rest at
+   the rest keyframes;
 5. the joint references by the joint-space NLP (``joint_plan``), tracking that COG with the
-   exact multibody ZMP as a hard constraint; frontal: the free foot bound to its footplate in
-   double stance, at its lift height in single stance;
+   exact multibody ZMP as a hard constraint, every joint at rest through the holds and at the
+   rest keyframes; frontal: the free foot bound to its footplate in double stance, at its
+   lift height in single stance;
 6. the plan sampled at the protocol's rate and re-checked with Pinocchio alone (RNEA ground
    reaction, COG, torques), so that every reported number comes from the numeric model.
 
 Frontal reading ([0067]-[0076]): in double stance the chain is closed through the bound free
 foot, a one-DOF mechanism, so a double-stance keyframe fixes only the stance ankle's roll and
 the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid here: the
-hips are closer than the ankles).
+hips are closer than the ankles). At rest on a passive stance ankle (single stance) the COG
+is over that ankle, so there the plan frees the stance ankle roll of a rest keyframe and puts
+the ZMP target at the ankle.
 """
 
 from __future__ import annotations
@@ -60,6 +66,14 @@ from exotraj.reference.precheck import (
     precheck_error,
     precheck_keyframes,
     precheck_speeds,
+)
+from exotraj.reference.rests import (
+    hold_phases,
+    keyframe_path,
+    known_postures,
+    on_passive_ankle,
+    rest_keyframes,
+    rest_samples,
 )
 
 __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
@@ -154,25 +168,29 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     axis = layout.axis
 
     joints = robot.joint_names
-    mask = _keyframe_mask(protocol, layout, joints)
+    rest = rest_keyframes(protocol)
+    mask = _keyframe_mask(protocol, layout, joints, settings.passive_stance_ankle)
     data = robot.model.createData()
-    targets, notes = _zmp_targets(protocol, robot, axis)
+    targets, notes = _zmp_targets(protocol, robot, layout, settings.passive_stance_ankle)
 
     region = _per_sample(layout.regions, phase_starts, time_s)
     lower = region[:, [0, 2]]
     upper = region[:, [1, 3]]
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
-    path_q = minimum_jerk(key_t, keys, time_s)[0]
+    path_q = keyframe_path(protocol, time_s)[0]
     # The cart-table's COG height follows the keyframe path (sit-to-stand: ~0.6 to ~0.95 m).
     z_c = np.array([robot.com(q, data)[2] for q in path_q])
     t1 = time.perf_counter()
-    # Where a keyframe fixes the whole posture, the COG must pass through its position.
-    inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
+    # Where a keyframe fixes the whole posture, the COG must pass through its position; at a
+    # rest keyframe it is at rest over the ZMP target.
+    inner = [i for i in range(1, len(keys) - 1) if mask[i].all() or rest[i]]
     waypoints = tuple(int(round(key_t[i] * rate)) for i in inner)
-    com_waypoints = np.array([[robot.com(keys[i], data)[axis]] for i in inner]).reshape(-1, 1)
+    com_waypoints = np.array([[targets[i] if rest[i] else robot.com(keys[i], data)[axis]]
+                              for i in inner]).reshape(-1, 1)
     try:
         cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
-                                 settings.cog_margin_m, waypoints, com_waypoints)
+                                 settings.cog_margin_m, waypoints, com_waypoints,
+                                 rest_samples(waypoints, [rest[i] for i in inner], n_out))
     except CogPlanInfeasible as err:  # the solver's words become its detail
         raise explain_cog_failure(err, protocol, settings.cog_margin_m, zmp_ref,
                                   lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
@@ -218,42 +236,59 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
                                       settings.passive_stance_ankle)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
+    key_nodes = np.round(key_t / h).astype(int)
+    rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest: the rest keyframes, the holds
+    rest[key_nodes[rest_keyframes(protocol)]] = True
+    for i in np.flatnonzero(hold_phases(protocol)):
+        rest[key_nodes[i]:key_nodes[i + 1] + 1] = True
     problem = JointProblem(
-        duration_s=protocol.duration_s, key_nodes=np.round(key_t / h).astype(int),
-        key_mask=mask, key_rad=np.asarray(keys), path=minimum_jerk(key_t, keys, t_nodes),
-        com_axis=axis, com_ref_m=np.interp(t_nodes, time_s, com_ref_m),
-        support_x_m=layout.stance_region[:2],
+        duration_s=protocol.duration_s, key_nodes=key_nodes, key_mask=mask,
+        key_rad=np.asarray(keys), path=keyframe_path(protocol, t_nodes), com_axis=axis,
+        com_ref_m=np.interp(t_nodes, time_s, com_ref_m), support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
-        fixed=fixed, passive=passive)
+        fixed=fixed, passive=passive, rest=rest)
     return problem, dataclasses.replace(settings.joint, interval_s=h)
 
 
-def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...]) -> np.ndarray:
+def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...],
+                   passive: bool) -> np.ndarray:
     """Which joints each keyframe states, (n_keyframes, n_joints): the start in full, then what
-    each phase's posture names; in double stance only the stance ankle roll (``joints[0]``)."""
+    each phase's posture names; sagittal, every joint at a rest keyframe of a known posture;
+    in double stance only the stance ankle roll (``joints[0]``), not even that at rest next to
+    a single stance on a passive stance ankle (module docstring)."""
     mask = np.zeros(protocol.keyframes_rad.shape, dtype=bool)
     mask[0] = True
+    whole = rest_keyframes(protocol) & known_postures(protocol) & (layout.axis == 0)
+    free_ankle = on_passive_ankle(protocol, layout, passive)
     for i, phase in enumerate(protocol.phases):
-        named = {name for name, _ in phase.posture_rad}
+        named = set(joints) if whole[i + 1] else {name for name, _ in phase.posture_rad}
         if layout.double[i]:
             named &= {joints[0]}
+        if free_ankle[i + 1]:
+            named -= {joints[0]}
         mask[i + 1] = [j in named for j in joints]
     return mask
 
 
-def _zmp_targets(protocol: Protocol, robot: Robot, axis: int) -> tuple[np.ndarray, list[str]]:
-    """The keyframes' ZMP targets [m] along ``axis`` and the notes on them: a fully stated
-    posture at rest fixes the ZMP below its static COG (a differing protocol value is noted)."""
+def _zmp_targets(protocol: Protocol, robot: Robot, layout: PlanLayout, passive: bool
+                 ) -> tuple[np.ndarray, list[str]]:
+    """The keyframes' ZMP targets [m] along the plan's axis and the notes on them: a stated
+    posture, or one at rest (a hold), fixes the ZMP below its static COG; at rest on a passive
+    stance ankle, below the ankle (a differing protocol value is noted, once per hold)."""
     data = robot.model.createData()
-    keys = protocol.keyframes_rad
+    keys, axis = protocol.keyframes_rad, layout.axis
     targets = np.array(protocol.zmp_targets_m, dtype=float)
     notes: list[str] = []
+    at_rest = rest_keyframes(protocol) & known_postures(protocol)
+    on_ankle = on_passive_ankle(protocol, layout, passive)
+    holds = hold_phases(protocol)
     for i in range(len(keys)):
         stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
-        if not stated:
+        if not (stated or at_rest[i] or on_ankle[i]):
             continue
-        static = robot.com(keys[i], data)[axis]
-        if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
+        static = -layout.free_ankle_y_m if on_ankle[i] else robot.com(keys[i], data)[axis]
+        noted = i > 1 and holds[i - 1]  # the hold's start keyframe says it
+        if i > 0 and not noted and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
             notes.append(f"phases[{i - 1}]: the ZMP target {targets[i]:+.3f} m differs from its "
                          f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
         targets[i] = static
@@ -271,7 +306,7 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
         return None, None, None
     key_t = protocol.keyframe_times_s
     n_nodes = len(t_nodes)
-    lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
+    lift = keyframe_path(protocol, t_nodes, protocol.foot_lifts_m[:, None])[0][:, 0]
     double_nodes = _per_sample(layout.double, np.asarray(key_t), t_nodes)
     target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
                               np.where(double_nodes, 0.0, lift)])
