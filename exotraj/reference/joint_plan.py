@@ -15,7 +15,8 @@ Pinocchio-derived CasADi model:
 - joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
   J_foot^T lambda);
 - the keyframe angles the protocol states; rest (zero velocity and acceleration) at the start,
-  the end and the ``rest`` nodes (so the joints do not move at all through a hold);
+  the end and the ``rest`` nodes, and no motion at all through the ``still`` intervals (the
+  holds; ``joint_motion``);
 - the free foot's position where the protocol binds it (on its footplate in double stance,
   at its lift height above it in single stance);
 - the torque of a PASSIVE joint (``JointProblem.passive``: frontal single stance, the stance
@@ -41,6 +42,7 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.joint_motion import MotionNodes, motion_nodes, motion_rows, rest_bounds
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
@@ -137,7 +139,8 @@ class JointProblem:
     stance, where a position constraint would be singular at the straight knee); passive:
     (n_nodes, n) True where a joint has no motor torque (its RNEA torque is bound to
     +-``JointPlanSettings.passive_torque_band_nm``); rest: (n_nodes,) True where every joint
-    is at rest (zero velocity and acceleration: between two such nodes the jerk is zero too).
+    is at rest (zero velocity and acceleration); still: (n_nodes - 1,) True for the intervals
+    where nothing moves (a hold).
     """
 
     duration_s: float
@@ -154,13 +157,7 @@ class JointProblem:
     fixed: np.ndarray | None = None
     passive: np.ndarray | None = None
     rest: np.ndarray | None = None
-
-
-def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
-    eye, zero = np.eye(n), np.zeros((n, n))
-    a = np.block([[eye, h * eye, h**2 / 2 * eye], [zero, eye, h * eye], [zero, zero, eye]])
-    b = np.vstack([h**3 / 6 * eye, h**2 / 2 * eye, h * eye])
-    return a, b
+    still: np.ndarray | None = None
 
 
 def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
@@ -211,20 +208,6 @@ def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSetti
             + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
 
 
-def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
-                            h: float) -> list[ca.MX]:
-    """The triple integrators, the start and the end at rest, the keyframe angles (= 0)."""
-    a_mat, b_mat = _integrator(n, h)
-    constraints = [ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),
-                   x[n:, 0], x[n:, -1]]
-    rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
-    if rows.size:
-        flat_x = ca.vec(x[:n, :])
-        constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
-                           - problem.key_rad.T[rows, cols])
-    return constraints
-
-
 @dataclass(frozen=True)
 class _FootRows:
     """The free foot's equalities then friction cone (``n_friction`` rows >= 0), the cost of
@@ -238,16 +221,17 @@ class _FootRows:
 
 
 def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_pos: ca.MX,
-                      lam: ca.MX, n_nodes: int) -> _FootRows:
-    """The free foot where the protocol binds it, its contact force inside the friction cone
-    (vertical component >= 0) where it is on the ground, zero elsewhere."""
+                      lam: ca.MX, n_nodes: int, follows: np.ndarray) -> _FootRows:
+    """The free foot where the protocol binds it (not again after a still interval, where the
+    posture is its predecessor's), its contact force inside the friction cone (vertical
+    component >= 0) where it is on the ground, zero elsewhere."""
     lam_lb = np.zeros((3, n_nodes))
     lam_ub = np.zeros((3, n_nodes))
     if problem.foot is None:
         return _FootRows([], 0, None, lam_lb, lam_ub)
     foot = problem.foot
     constraints = []
-    hard = np.asarray(foot.bound).T  # (3, n_nodes)
+    hard = np.asarray(foot.bound).T & ~follows[None, :]  # (3, n_nodes)
     error = foot_pos - foot.target_m.T
     idx = np.flatnonzero(hard.ravel(order="F"))
     if idx.size:
@@ -286,27 +270,24 @@ def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanS
     return lbg, ubg
 
 
-def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
-                     n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
+def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, nodes: MotionNodes,
+                     foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
-    path, the ``rest`` nodes at zero velocity and acceleration), free jerks, the contact
-    force's bounds."""
+    path), free jerks, the rest (``joint_motion.rest_bounds``), the contact force's bounds."""
     n = robot.nq
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
-    lb_nodes = np.tile(state_lb, (n_nodes, 1))
-    ub_nodes = np.tile(state_ub, (n_nodes, 1))
+    lb_nodes = np.tile(state_lb, (len(nodes.rest), 1))
+    ub_nodes = np.tile(state_ub, (len(nodes.rest), 1))
     if problem.fixed is not None:
         held = np.asarray(problem.fixed, dtype=bool)
         lb_nodes[:, :n][held] = q_path[held]
         ub_nodes[:, :n][held] = q_path[held]
-    if problem.rest is not None:
-        lb_nodes[np.asarray(problem.rest, dtype=bool), n:] = 0.0
-        ub_nodes[np.asarray(problem.rest, dtype=bool), n:] = 0.0
-    lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
-                          foot.lam_lb.ravel(order="F")])
-    ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),
-                          foot.lam_ub.ravel(order="F")])
+    lb_jerk = np.full((len(nodes.still), n), -np.inf)
+    ub_jerk = np.full((len(nodes.still), n), np.inf)
+    rest_bounds(nodes, lb_nodes, ub_nodes, lb_jerk, ub_jerk, n)
+    lbx = np.concatenate([lb_nodes.ravel(), lb_jerk.ravel(), foot.lam_lb.ravel(order="F")])
+    ubx = np.concatenate([ub_nodes.ravel(), ub_jerk.ravel(), foot.lam_ub.ravel(order="F")])
     return lbx, ubx
 
 
@@ -363,8 +344,9 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
     com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
     cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
-    constraints = _dynamics_and_keyframes(problem, x, u, n, h)
-    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes)
+    motion = motion_nodes(problem, n_nodes)
+    constraints = motion_rows(problem, motion, x, u, n, h)
+    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes, motion.follows)
     constraints += foot.constraints
     cost = cost if foot.cost is None else cost + foot.cost
     n_eq = sum(c.numel() for c in constraints) - foot.n_friction
@@ -372,7 +354,7 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     constraints += [ca.vec(margins), ca.vec(tau)]
     lbg, ubg = _constraint_bounds(robot, problem, settings, n_eq, foot.n_friction,
                                   margins.numel(), n_nodes)
-    lbx, ubx = _variable_bounds(robot, problem, q_path, n_int, n_nodes, foot)
+    lbx, ubx = _variable_bounds(robot, problem, q_path, motion, foot)
     solver = _make_solver(ca.veccat(x, u, lam), cost, ca.vertcat(*constraints), settings)
     build_time = time.perf_counter() - start_build
 

@@ -237,16 +237,17 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     key_nodes = np.round(key_t / h).astype(int)
-    rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest: the rest keyframes, the holds
+    rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest at the rest keyframes
     rest[key_nodes[rest_keyframes(protocol)]] = True
+    still = np.zeros(n_nodes - 1, dtype=bool)  # and not moving at all through the holds
     for i in np.flatnonzero(hold_phases(protocol)):
-        rest[key_nodes[i]:key_nodes[i + 1] + 1] = True
+        still[key_nodes[i]:key_nodes[i + 1]] = True
     problem = JointProblem(
         duration_s=protocol.duration_s, key_nodes=key_nodes, key_mask=mask,
         key_rad=np.asarray(keys), path=keyframe_path(protocol, t_nodes), com_axis=axis,
         com_ref_m=np.interp(t_nodes, time_s, com_ref_m), support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
-        fixed=fixed, passive=passive, rest=rest)
+        fixed=fixed, passive=passive, rest=rest, still=still)
     return problem, dataclasses.replace(settings.joint, interval_s=h)
 
 

@@ -8,15 +8,16 @@ of each phase) is checked on the patient's model:
 - each joint inside its range, limits included (`within_joint_range`, the rule the protocol
   files follow; it only catches protocols built in code, a file never gets this far);
 - its static COG (= the ZMP at rest) inside the phase's support region shrunk by the planning
-  margin: the keyframe path comes to rest at every keyframe (minimum-jerk segments), so there
-  the ZMP is the static COG, and the COG QP keeps the ZMP ``cog_margin_m`` inside the region
-  along its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
+  margin: the COG passes through it, at rest at the rest keyframes (``rests``: there the ZMP
+  is the static COG), and the COG QP keeps the ZMP ``cog_margin_m`` inside the region along
+  its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
 - (sagittal) its gravity torques within the motors;
 
-and each phase long enough for the minimum-jerk move between its keyframes at the motors'
-speeds; and, if the last phase states no posture, its ZMP target (where the plan ends at rest)
-inside the planning margin. A `PrecheckProblem` says which phase, when, what, the bound and
-what to change; `exotraj.reference.plan_failures` uses the same form for the solvers' failures.
+and each phase long enough for the keyframe path (``rests.keyframe_path``: minimum jerk between
+rest points) at the motors' speeds; and, if the last phase states no posture, its ZMP target
+(where the plan ends at rest) inside the planning margin. A `PrecheckProblem` says which
+phase, when, what, the bound and what to change; `exotraj.reference.plan_failures` uses the
+same form for the solvers' failures.
 """
 
 from __future__ import annotations
@@ -33,10 +34,13 @@ from exotraj.model import Robot
 from exotraj.model.exoskeleton import within_joint_range
 from exotraj.protocol import Protocol
 from exotraj.reference.layout import PlanLayout
-from exotraj.reference.minimum_jerk import minimum_jerk_peak_speed_factor
+from exotraj.reference.rests import keyframe_path
 
 __all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds"]
 
+#: Samples of the keyframe path per phase for its peak speed (odd: a lone minimum-jerk
+#: segment peaks at its middle sample).
+_SPEED_SAMPLES = 101
 #: What to change when a keyframe's gravity torque exceeds a motor, per joint kind.
 _TORQUE_SUGGESTIONS = {
     "ankle_pitch": "bring the COG back over the ankle (less ankle_pitch or trunk lean)",
@@ -221,19 +225,20 @@ def _cog_suggestion(protocol: Protocol, axis: int, high_side: bool) -> str:
 
 
 def precheck_speeds(protocol: Protocol, robot: Robot) -> tuple[PrecheckProblem, ...]:
-    """The phases too short for the minimum-jerk move between their keyframes at the motors'
-    speeds (its peak speed is ``minimum_jerk_peak_speed_factor`` times the average)."""
+    """The phases too short for the keyframe path at the motors' speeds: its peak speed in the
+    phase (sampled at ``_SPEED_SAMPLES`` points; on a lone minimum-jerk segment 1.875 times
+    the average) above a motor's, and the duration that scales it down to the limit."""
     problems: list[PrecheckProblem] = []
     times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
-    factor = minimum_jerk_peak_speed_factor()
     for i in range(1, len(keys)):
         span = float(times[i] - times[i - 1])
         move = np.abs(keys[i] - keys[i - 1])
-        for name, moved, limit in zip(robot.joint_names, move, robot.max_speed_rad_s,
-                                      strict=True):
-            peak = factor * moved / span
+        speeds = np.abs(keyframe_path(protocol, np.linspace(times[i - 1], times[i],
+                                                            _SPEED_SAMPLES))[1]).max(axis=0)
+        for name, moved, peak, limit in zip(robot.joint_names, move, speeds,
+                                            robot.max_speed_rad_s, strict=True):
             if peak > limit:
-                needed = math.ceil(100.0 * factor * moved / limit) / 100.0
+                needed = math.ceil(100.0 * span * peak / limit) / 100.0
                 problems.append(PrecheckProblem(
                     _where(protocol), i - 1, protocol.phases[i - 1].label, float(times[i - 1]),
                     "duration_s", span, needed, "s", f"phases[{i - 1}].duration_s",

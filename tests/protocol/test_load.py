@@ -205,3 +205,13 @@ def test_a_sagittal_protocol_refuses_frontal_phase_fields() -> None:
                   Phase(1.0, foot_lift_m=0.0)):
         with pytest.raises(ProtocolError, match=r"is invalid with plane 'sagittal'"):
             Protocol("bad", "Bad", "sagittal", "ankle", (phase,), compliance)
+
+
+def test_stop_is_read_from_the_file_and_defaults_to_false() -> None:
+    """``stop = true`` ends a phase at rest (problems/README.md); a phase without it is a
+    way-point. Only a boolean is a stop (``Phase`` refuses 1)."""
+    text = (Path(__file__).parent / "bad" / "stop_not_boolean.toml").read_text()
+    protocol = parse_protocol(tomllib.loads(text.replace('stop = "yes"', "stop = true")), "<t>")
+    assert [phase.stop for phase in protocol.phases] == [True, False]
+    with pytest.raises(ProtocolError, match=r"Phase\.stop = 1 is invalid: expected True or "):
+        Phase(1.0, stop=1)  # type: ignore[arg-type]

@@ -112,6 +112,8 @@ CASES = {
     "stance_unknown": r'stance = "centre" is not allowed: expected one of "right", "left"',
     "name_invalid": r'name = "Sit To Stand" is not allowed: expected lowercase letters',
     "description_multiline": r"description = .* is not allowed: expected one line of text",
+    "stop_not_boolean": r'phases\[0\]\.stop = "yes" has the wrong type: expected a boolean '
+                        r"\(true or false\), got a string$",
     "patient_height": r"patient\.height_m = 3\.1 is outside the allowed range 1\.\.2\.3 m",
     "patient_mass": r"patient\.mass_kg = 10\.0 is outside the allowed range 20\.\.250 kg",
     "patient_sex": r'patient\.sex = "unknown" is not allowed: expected one of "male", "female"',
