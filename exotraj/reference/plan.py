@@ -68,6 +68,7 @@ from exotraj.reference.precheck import (
     precheck_speeds,
 )
 from exotraj.reference.rests import (
+    foot_lift_path,
     hold_phases,
     keyframe_path,
     known_postures,
@@ -81,6 +82,11 @@ __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_
 
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
+#: The planes whose joint NLP holds every joint at rest through the holds and at the rest
+#: keyframes. Not yet the frontal one: with those rows Ipopt reported step_machine infeasible
+#: and crawled on weight_shift (the free foot bound at the lift-off of a straight leg, a
+#: passive stance ankle); there only the COG reference rests (issue 12, open).
+JOINT_REST_PLANES = ("sagittal",)
 
 
 @dataclass(frozen=True, slots=True)
@@ -238,10 +244,11 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     key_nodes = np.round(key_t / h).astype(int)
     rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest at the rest keyframes
-    rest[key_nodes[rest_keyframes(protocol)]] = True
     still = np.zeros(n_nodes - 1, dtype=bool)  # and not moving at all through the holds
-    for i in np.flatnonzero(hold_phases(protocol)):
-        still[key_nodes[i]:key_nodes[i + 1]] = True
+    if protocol.plane in JOINT_REST_PLANES:
+        rest[key_nodes[rest_keyframes(protocol)]] = True
+        for i in np.flatnonzero(hold_phases(protocol)):
+            still[key_nodes[i]:key_nodes[i + 1]] = True
     problem = JointProblem(
         duration_s=protocol.duration_s, key_nodes=key_nodes, key_mask=mask,
         key_rad=np.asarray(keys), path=keyframe_path(protocol, t_nodes), com_axis=axis,
@@ -260,7 +267,8 @@ def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ..
     mask = np.zeros(protocol.keyframes_rad.shape, dtype=bool)
     mask[0] = True
     whole = rest_keyframes(protocol) & known_postures(protocol) & (layout.axis == 0)
-    free_ankle = on_passive_ankle(protocol, layout, passive)
+    free_ankle = on_passive_ankle(protocol, layout, passive and
+                                  protocol.plane in JOINT_REST_PLANES)
     for i, phase in enumerate(protocol.phases):
         named = set(joints) if whole[i + 1] else {name for name, _ in phase.posture_rad}
         if layout.double[i]:
@@ -307,7 +315,7 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
         return None, None, None
     key_t = protocol.keyframe_times_s
     n_nodes = len(t_nodes)
-    lift = keyframe_path(protocol, t_nodes, protocol.foot_lifts_m[:, None])[0][:, 0]
+    lift = foot_lift_path(protocol, t_nodes)
     double_nodes = _per_sample(layout.double, np.asarray(key_t), t_nodes)
     target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
                               np.where(double_nodes, 0.0, lift)])

@@ -21,8 +21,8 @@ from exotraj.protocol import Protocol
 from exotraj.reference.layout import PlanLayout
 from exotraj.reference.minimum_jerk import minimum_jerk_through
 
-__all__ = ["channel_rest_keyframes", "hold_phases", "keyframe_path", "known_postures",
-           "on_passive_ankle", "rest_keyframes", "rest_samples"]
+__all__ = ["channel_rest_keyframes", "foot_lift_path", "hold_phases", "keyframe_path",
+           "known_postures", "on_passive_ankle", "rest_keyframes", "rest_samples"]
 
 
 def hold_phases(protocol: Protocol) -> np.ndarray:
@@ -95,3 +95,21 @@ def on_passive_ankle(protocol: Protocol, layout: PlanLayout, passive: bool) -> n
     single = ~np.asarray(layout.double, dtype=bool)
     near = np.r_[False, single] | np.r_[single, False]
     return near & rest_keyframes(protocol) & passive & (layout.free_foot is not None)
+
+
+def foot_lift_path(protocol: Protocol, time_s: np.ndarray) -> np.ndarray:
+    """The free foot's height above its footplate at ``time_s`` [s] [m], (n_samples,): from
+    rest to rest in each phase. Off the ground and back it follows the square of the
+    minimum-jerk profile s (up: h1 s^2; down: h0 (1 - s)^2), as a leg that leaves its plate
+    straight raises the foot with the square of its flexion: a foot height with a nonzero
+    third derivative where the leg starts from rest would ask the joints for an infinite
+    acceleration (the height is flat to first order in the flexion of a straight leg)."""
+    times, lifts = protocol.keyframe_times_s, protocol.foot_lifts_m
+    t = np.asarray(time_s, dtype=float)
+    phase = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    h0, h1 = lifts[phase], lifts[phase + 1]
+    tau = np.clip((t - times[phase]) / (times[phase + 1] - times[phase]), 0.0, 1.0)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # the minimum-jerk profile
+    shape = np.where((h0 == 0) & (h1 > 0), s**2, np.where((h1 == 0) & (h0 > 0),
+                                                          1 - (1 - s) ** 2, s))
+    return h0 + (h1 - h0) * shape

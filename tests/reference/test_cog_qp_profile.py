@@ -47,3 +47,22 @@ def test_waypoints_put_the_cog_where_the_keyframe_holds_it() -> None:
     assert result.com_m[k, 0] == pytest.approx(0.08, abs=1e-6)
     with pytest.raises(ValueError, match="waypoint_samples"):
         build_cog_qp(N, DT_S, 0.9, waypoint_samples=(0,))
+
+
+def test_rest_samples_hold_the_cog_still_over_a_hold() -> None:
+    """A ZMP step (0 -> 0.1 m at t = 3 s) that the COG must meet at rest at t = 3.5 s and
+    leave at rest at t = 4.5 s (a hold): at those samples velocity and acceleration vanish,
+    and between them the COG, at rest over its target, does not move (the cart-table with
+    zero jerk); without the rest rows the same QP moves through the hold."""
+    ref = np.where(T >= 3.0, 0.1, 0.0)[:, None]
+    k0, k1 = int(round(3.5 / DT_S)), int(round(4.5 / DT_S))
+    qp = build_cog_qp(N, DT_S, 0.9, waypoint_samples=(k0, k1), rest_samples=(k0, k1))
+    held = qp.solve(ref, -0.05, 0.25, com_waypoints_m=np.array([[0.1], [0.1]]))
+    for k in (k0, k1):
+        assert abs(held.com_vel_m_s[k, 0]) < 1e-6 and abs(held.com_acc_m_s2[k, 0]) < 1e-6
+    assert np.ptp(held.com_m[k0:k1 + 1, 0]) < 1e-6
+    assert np.ptp(held.zmp_m[k0:k1 + 1, 0]) < 1e-6
+    free = build_cog_qp(N, DT_S, 0.9).solve(ref, -0.05, 0.25)
+    assert np.ptp(free.com_m[k0:k1 + 1, 0]) > 1e-3
+    with pytest.raises(ValueError, match="rest_samples"):
+        build_cog_qp(N, DT_S, 0.9, waypoint_samples=(k0,), rest_samples=(k1,))

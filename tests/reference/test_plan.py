@@ -190,14 +190,14 @@ def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict
     keyframe path than with the hip strategy, and the ankle more."""
     import dataclasses
 
-    from exotraj.reference.minimum_jerk import minimum_jerk
+    from exotraj.reference.rests import keyframe_path
 
     base = load_exercise("sit_to_stand")
     deviation = {}
     for strategy in ("ankle", "hip"):
         protocol = dataclasses.replace(base, strategy=strategy)
         plan = plan_protocol(protocol, Patient())
-        path = minimum_jerk(protocol.keyframe_times_s, protocol.keyframes_rad, plan.time_s)[0]
+        path = keyframe_path(protocol, plan.time_s)[0]
         deviation[strategy] = np.abs(plan.angle_rad - path).max(axis=0)
     ankle, hip = 0, 2
     assert deviation["ankle"][hip] < deviation["hip"][hip]
