@@ -13,21 +13,10 @@ variables, step sizes 1e-2 for hundreds of iterations, measured on weight_shift)
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import casadi as ca
 import numpy as np
 
 __all__ = ["MotionNodes", "motion_nodes", "motion_rows", "rest_bounds"]
-
-
-class _Problem(Protocol):  # the fields of ``joint_plan.JointProblem`` read here
-    key_nodes: np.ndarray
-    key_mask: np.ndarray
-    key_rad: np.ndarray
-    fixed: np.ndarray | None
-    rest: np.ndarray | None
-    still: np.ndarray | None
 
 
 class MotionNodes:
@@ -41,14 +30,16 @@ class MotionNodes:
         self.rest, self.follows, self.still = rest, follows, still
 
 
-def motion_nodes(problem: _Problem, n_nodes: int) -> MotionNodes:
-    """The rest and still nodes of ``problem`` on its ``n_nodes`` nodes."""
+def motion_nodes(rest_nodes: np.ndarray | None, still_intervals: np.ndarray | None,
+                 n_nodes: int) -> MotionNodes:
+    """The rest and still nodes on ``n_nodes`` nodes, from a problem's ``rest`` (n_nodes,) and
+    ``still`` (n_nodes - 1,) (None: none)."""
     still = np.zeros(n_nodes - 1, dtype=bool)
-    if problem.still is not None:
-        still |= np.asarray(problem.still, dtype=bool)
+    if still_intervals is not None:
+        still |= np.asarray(still_intervals, dtype=bool)
     rest = np.zeros(n_nodes, dtype=bool)
-    if problem.rest is not None:
-        rest |= np.asarray(problem.rest, dtype=bool)
+    if rest_nodes is not None:
+        rest |= np.asarray(rest_nodes, dtype=bool)
     rest[[0, -1]] = True
     rest[:-1] |= still
     rest[1:] |= still
@@ -62,27 +53,31 @@ def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def motion_rows(problem: _Problem, nodes: MotionNodes, x: ca.MX, u: ca.MX, n: int,
-                h: float) -> list[ca.MX]:
-    """The equality rows (= 0): the triple integrators (a still interval's angle rows only,
-    but those of joints fixed at both its ends), the keyframe angles not after a still
-    interval. The rest itself is the variables' bounds (``rest_bounds``)."""
+def motion_rows(nodes: MotionNodes, keyframes: tuple[np.ndarray, np.ndarray, np.ndarray],
+                fixed: np.ndarray | None, x: ca.MX, u: ca.MX, h: float) -> list[ca.MX]:
+    """The equality rows (= 0) on states ``x`` (3n, n_nodes) and jerks ``u`` (n, n_intervals):
+    the triple integrators (a still interval's angle rows only, but those of joints ``fixed``
+    (n_nodes, n) at both its ends), the keyframe angles (``keyframes``: node, mask and angle,
+    as ``JointProblem.key_nodes``, ``key_mask``, ``key_rad``) not after a still interval. The
+    rest itself is the variables' bounds (``rest_bounds``)."""
+    key_nodes, key_mask, key_rad = keyframes
+    n = int(x.shape[0]) // 3
     a_mat, b_mat = _integrator(n, h)
     keep = np.ones((3 * n, len(nodes.still)), dtype=bool)
     keep[n:, nodes.still] = False
-    if problem.fixed is not None:
-        fixed = np.asarray(problem.fixed, dtype=bool)
-        both = (fixed[:-1] & fixed[1:]).T  # (n, n_intervals)
+    if fixed is not None:
+        held = np.asarray(fixed, dtype=bool)
+        both = (held[:-1] & held[1:]).T  # (n, n_intervals)
         keep[:n, nodes.still] &= ~both[:, nodes.still]
     residual = ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u))
     constraints = [residual[np.flatnonzero(keep.ravel(order="F")).tolist()]]
-    rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
-    after = nodes.follows[problem.key_nodes[cols]]
+    rows, cols = np.nonzero(np.asarray(key_mask).T)  # joint, keyframe
+    after = nodes.follows[key_nodes[cols]]
     rows, cols = rows[~after], cols[~after]
     if rows.size:
         flat_x = ca.vec(x[:n, :])
-        constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
-                           - problem.key_rad.T[rows, cols])
+        constraints.append(flat_x[(key_nodes[cols] * n + rows).tolist()]
+                           - np.asarray(key_rad).T[rows, cols])
     return constraints
 
 

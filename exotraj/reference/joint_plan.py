@@ -344,8 +344,9 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
     com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
     cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
-    motion = motion_nodes(problem, n_nodes)
-    constraints = motion_rows(problem, motion, x, u, n, h)
+    motion = motion_nodes(problem.rest, problem.still, n_nodes)
+    constraints = motion_rows(motion, (problem.key_nodes, problem.key_mask, problem.key_rad),
+                              problem.fixed, x, u, h)
     foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes, motion.follows)
     constraints += foot.constraints
     cost = cost if foot.cost is None else cost + foot.cost

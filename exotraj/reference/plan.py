@@ -83,9 +83,10 @@ __all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
 #: The planes whose joint NLP holds every joint at rest through the holds and at the rest
-#: keyframes. Not yet the frontal one: with those rows Ipopt reported step_machine infeasible
-#: and crawled on weight_shift (the free foot bound at the lift-off of a straight leg, a
-#: passive stance ankle); there only the COG reference rests (issue 12, open).
+#: keyframes. The frontal one only through its double-stance holds: with the single-stance
+#: rows too Ipopt reported step_machine infeasible and crawled on weight_shift (at rest on a
+#: passive stance ankle the COG must be over it, and a keyframe that states the free leg and
+#: its lift leaves no freedom for that); there only the COG reference rests (issue 12, open).
 JOINT_REST_PLANES = ("sagittal",)
 
 
@@ -245,10 +246,11 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     key_nodes = np.round(key_t / h).astype(int)
     rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest at the rest keyframes
     still = np.zeros(n_nodes - 1, dtype=bool)  # and not moving at all through the holds
-    if protocol.plane in JOINT_REST_PLANES:
+    everywhere = protocol.plane in JOINT_REST_PLANES
+    if everywhere:
         rest[key_nodes[rest_keyframes(protocol)]] = True
-        for i in np.flatnonzero(hold_phases(protocol)):
-            still[key_nodes[i]:key_nodes[i + 1]] = True
+    for i in np.flatnonzero(hold_phases(protocol) & (everywhere | layout.double)):
+        still[key_nodes[i]:key_nodes[i + 1]] = True
     problem = JointProblem(
         duration_s=protocol.duration_s, key_nodes=key_nodes, key_mask=mask,
         key_rad=np.asarray(keys), path=keyframe_path(protocol, t_nodes), com_axis=axis,

@@ -14,11 +14,15 @@ import pytest
 
 from exotraj.model import Patient
 from exotraj.protocol import Protocol, list_exercises, load_exercise, load_protocol
-from exotraj.reference.plan import Plan, plan_protocol
+from exotraj.reference.plan import JOINT_REST_PLANES, Plan, plan_protocol
 from exotraj.reference.rests import hold_phases, rest_keyframes
 from tests import cache
 
-EXERCISES = [name for name, _ in list_exercises()]
+#: The frontal joint NLP does not hold its joints at rest yet (``JOINT_REST_PLANES``).
+FRONTAL_OPEN = pytest.mark.xfail(strict=True, reason="issue 12: the frontal joint NLP does not "
+                                 "hold the joints at rest yet (JOINT_REST_PLANES)")
+EXERCISES = [name if load_exercise(name).plane in JOINT_REST_PLANES else
+             pytest.param(name, marks=FRONTAL_OPEN) for name, _ in list_exercises()]
 HALF_SQUAT = Path(__file__).parent / "half_squat_hold.toml"
 #: What a hold may move (issue 12): the joints [rad] and the ZMP [m].
 HOLD_ANGLE_RAD = np.radians(0.01)
