@@ -18,11 +18,8 @@ from exotraj.reference.plan import JOINT_REST_PLANES, Plan, plan_protocol
 from exotraj.reference.rests import hold_phases, rest_keyframes
 from tests import cache
 
-#: The frontal joint NLP does not hold its joints at rest yet (``JOINT_REST_PLANES``).
-FRONTAL_OPEN = pytest.mark.xfail(strict=True, reason="issue 12: the frontal joint NLP does not "
-                                 "hold the joints at rest yet (JOINT_REST_PLANES)")
-EXERCISES = [name if load_exercise(name).plane in JOINT_REST_PLANES else
-             pytest.param(name, marks=FRONTAL_OPEN) for name, _ in list_exercises()]
+EXERCISES = [name for name, _ in list_exercises()]
+FRONTAL = [name for name in EXERCISES if load_exercise(name).plane == "frontal"]
 HALF_SQUAT = Path(__file__).parent / "half_squat_hold.toml"
 #: What a hold may move (issue 12): the joints [rad] and the ZMP [m].
 HOLD_ANGLE_RAD = np.radians(0.01)
@@ -50,9 +47,18 @@ def _samples(plan: Plan, phase: int) -> slice:
     return slice(int(round(times[phase] * rate)), int(round(times[phase + 1] * rate)) + 1)
 
 
-def _check_holds(plan: Plan) -> int:
-    """Every hold of ``plan`` at rest; the number of holds."""
-    holds = np.flatnonzero(hold_phases(plan.protocol))
+def _held(protocol: Protocol) -> np.ndarray:
+    """The holds the joint NLP keeps at rest: all of them in ``JOINT_REST_PLANES``, else
+    (frontal) those in double stance."""
+    phases = protocol.phases
+    kept = np.array([protocol.plane in JOINT_REST_PLANES or p.support == "double"
+                     for p in phases])
+    return hold_phases(protocol) & kept
+
+
+def _check_holds(plan: Plan, holds: np.ndarray | None = None) -> int:
+    """Every hold of ``plan`` (or the phases ``holds``) at rest; the number of holds."""
+    holds = np.flatnonzero(_held(plan.protocol)) if holds is None else holds
     for i in holds:
         span = _samples(plan, i)
         q, zmp = plan.angle_rad[span], plan.zmp_m[span]
@@ -72,6 +78,14 @@ def test_every_hold_of_a_shipped_exercise_is_at_rest(exercise: str) -> None:
     plan = _plan(exercise)
     assert _check_holds(plan) >= 1  # every shipped exercise has one
     _check_final_posture(plan)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 12, open: the frontal joint NLP does not hold a "
+                   "single stance at rest (JOINT_REST_PLANES): 0.3-0.7 deg, up to 1.6 mm")
+@pytest.mark.parametrize("exercise", FRONTAL)
+def test_a_frontal_single_stance_hold_is_at_rest(exercise: str) -> None:
+    plan = _plan(exercise)
+    _check_holds(plan, np.flatnonzero(hold_phases(plan.protocol) & ~_held(plan.protocol)))
 
 
 def test_a_therapists_half_squat_is_held_still() -> None:
