@@ -28,8 +28,8 @@ Frontal reading ([0067]-[0076]): in double stance the chain is closed through th
 foot, a one-DOF mechanism, so a double-stance keyframe fixes only the stance ankle's roll and
 the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid here: the
 hips are closer than the ankles). At rest on a passive stance ankle (single stance) the COG
-is over that ankle, so there the plan frees the stance ankle roll of a rest keyframe and puts
-the ZMP target at the ankle.
+is over that ankle, so there the ZMP target of a rest keyframe is the ankle (and, in the planes
+of ``JOINT_REST_PLANES``, its stance ankle roll is left to the plan).
 """
 
 from __future__ import annotations
@@ -77,8 +77,8 @@ from exotraj.reference.rests import (
     rest_samples,
 )
 
-__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
-           "precheck_plan"]
+__all__ = ["JOINT_REST_PLANES", "ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for",
+           "plan_protocol", "precheck_plan"]
 
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
