@@ -201,6 +201,21 @@ class SymbolicModel:
         return (self._function(f"{frame}_position", build_pos),
                 self._function(f"{frame}_jacobian", build_jac))
 
+    def frame_point(self, frame: str, offset_m: np.ndarray) -> ca.Function:
+        """``<frame>_point(q)``: the world position [m] of the point ``offset_m`` (3,) [m]
+        given in the frame ``frame`` (e.g. the free ankle above the sole point)."""
+        fid = self.robot.frame_id(frame)
+        f = self.robot.model.frames[fid]
+        parent = getattr(f, "parentJoint", None)
+        if parent is None:
+            parent = f.parent
+        local = (np.asarray(f.placement.translation)
+                 + np.asarray(f.placement.rotation) @ np.asarray(offset_m, dtype=float))
+        pos = self._kin.positions[parent] + self._kin.rotations[parent] @ ca.SX(local)
+        key = f"{frame}_point_" + "_".join(f"{x:.17g}" for x in np.ravel(offset_m))
+        return self._function(key, lambda: ca.Function(
+            f"{frame}_point", [self.q], [pos], ["q_rad"], [f"{frame}_point_m"]))
+
     # -- dynamics ---------------------------------------------------------------------------
     def potential_energy_expr(self) -> ca.SX:
         """Gravitational potential energy of the moving bodies [J] (z up, g = 9.81)."""

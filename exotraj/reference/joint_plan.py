@@ -10,8 +10,8 @@ Pinocchio-derived CasADi model:
   (lo + margin) F_z <= -N_y <= (hi - margin) F_z along x, likewise along y. The ground
   reaction comes from the rate of change of momentum of every body (``SymbolicModel.zmp``);
   in double stance the bound free foot takes a contact force ``lambda`` (a decision variable,
-  vertical component >= 0, inside a friction cone), the stance foot the rest. With one foot
-  (or the paired sagittal feet) on the ground, this is the ZMP itself;
+  vertical component >= 0, inside a friction cone; ``foot_contact``), the stance foot the
+  rest. With one foot (or the paired sagittal feet) on the ground, this is the ZMP itself;
 - joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
   J_foot^T lambda);
 - the keyframe angles the protocol states, the start at rest, the end at rest;
@@ -26,7 +26,8 @@ It minimises, each term scaled to order one: the COG's deviation from the previe
 reference along the plane's axis (``com_tracking_m``), each joint's deviation from the
 minimum-jerk keyframe path weighted by the equilibrium strategy ([0110]: the strategy's joints
 absorb the COG corrections, the others hold the keyframe path), the free foot's unbound
-deviations, the contact force, and the jerk (smoothness).
+deviations, the load split of double stance (both feet's ankle roll torques,
+``foot_contact.load_split_cost``), and the jerk (smoothness).
 """
 
 from __future__ import annotations
@@ -40,14 +41,20 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.foot_contact import (
+    FRICTION_COEFFICIENT,
+    FootBinding,
+    FootRows,
+    foot_constraints,
+    free_ankle_roll_moment,
+    load_split_cost,
+)
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
 __all__ = ["FRICTION_COEFFICIENT", "FootBinding", "JointNodes", "JointPlanInfeasible",
            "JointPlanSettings", "JointProblem", "solve_joint_nlp"]
 
-#: Friction between the free footplate and the ground (rubber on a platform).
-FRICTION_COEFFICIENT = 0.8
 _G = 9.81
 
 
@@ -75,7 +82,9 @@ class JointPlanSettings:
     centre of pressure must stay at the nodes [m]; com_tracking_m: COG deviation from its
     reference that costs one unit [m]; strategy_tight_rad / strategy_loose_rad: the same for
     the joints the strategy holds / frees [rad]; foot_tracking_m: the free foot's unbound
-    deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
+    deviation [m]; ankle_roll_torque_nm: each double-stance ankle roll torque that costs one
+    unit [N m] (the load split, ``foot_contact``; 1 N m: under the clinical 2 N m and small
+    next to the COG's 1 cm); jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
     passive_torque_band_nm: the torque a passive joint may carry at the nodes [N m] (0.05:
     below the 0.5 N m EMG tone of the simulated patient and the joints' Coulomb-free
     damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); tolerance,
@@ -88,6 +97,7 @@ class JointPlanSettings:
     strategy_tight_rad: float = 0.05
     strategy_loose_rad: float = 0.5
     foot_tracking_m: float = 0.02
+    ankle_roll_torque_nm: float = 1.0
     jerk_scale_rad_s3: float = 30.0
     passive_torque_band_nm: float = 0.05
     tolerance: float = 1e-8
@@ -96,7 +106,8 @@ class JointPlanSettings:
 
     def __post_init__(self) -> None:
         for name in ("interval_s", "com_tracking_m", "strategy_tight_rad",
-                     "strategy_loose_rad", "foot_tracking_m", "jerk_scale_rad_s3",
+                     "strategy_loose_rad", "foot_tracking_m", "ankle_roll_torque_nm",
+                     "jerk_scale_rad_s3",
                      "passive_torque_band_nm", "tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -104,21 +115,6 @@ class JointPlanSettings:
         if not 0.0 <= self.zmp_margin_m < 0.1:
             raise PatientError("JointPlanSettings.zmp_margin_m", self.zmp_margin_m,
                                "a margin in 0..0.1 m")
-
-
-@dataclass(frozen=True, slots=True)
-class FootBinding:
-    """Where the free foot's frame must be, per node (frontal models).
-
-    frame: the Pinocchio frame; target_m: (n_nodes, 3) [m]; bound: (n_nodes, 3) True where a
-    component is a hard constraint (else a soft cost); contact: (n_nodes,) True where the foot
-    is on the ground and may take a contact force.
-    """
-
-    frame: str
-    target_m: np.ndarray
-    bound: np.ndarray
-    contact: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -162,19 +158,23 @@ def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                    margin: float) -> ca.Function:
-    """Per node: COG [m], foot position [m], stance-CoP margins (>= 0) [m], torques [-]."""
+    """Per node: COG [m], foot position [m], stance-CoP margins (>= 0) [m], torques [-], the
+    stance and the free ankle's roll torques [N m] (``foot_contact``)."""
     n = robot.nq
     q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
     lam = ca.SX.sym("lambda", 3)
     _, force, moment, tau = sym.zmp(q, v, a)  # one Newton-Euler pass for both
     tau = tau + ca.DM(robot.damping_nms_rad) * v
     foot_pos = ca.SX.zeros(3)
+    free_ankle = ca.SX.zeros(1)
     if problem.foot is not None:
         position, jacobian = sym.frame_position(problem.foot.frame)
         foot_pos = position(q)
         tau = tau - jacobian(q).T @ lam
         force = force - lam
         moment = moment - ca.cross(foot_pos, lam)
+        ankle = sym.frame_point(problem.foot.frame, problem.foot.ankle_m)(q)
+        free_ankle = free_ankle_roll_moment(foot_pos, ankle, lam)
     scale = robot.total_mass_kg * _G
     (xlo, xhi) = problem.support_x_m
     margins = [(-moment[1] - (xlo + margin) * force[2]) / scale,   # CoP x >= lo
@@ -185,7 +185,7 @@ def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                     ((yhi - margin) * force[2] - moment[0]) / scale]  # CoP y <= hi
     return ca.Function("node", [q, v, a, lam],
                        [sym.com(q), foot_pos, ca.vertcat(*margins),
-                        tau / ca.DM(robot.max_torque_nm)])
+                        tau / ca.DM(robot.max_torque_nm), ca.vertcat(tau[0], free_ankle)])
 
 
 def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
@@ -196,16 +196,15 @@ def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
 
 
 def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
-                   x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray) -> ca.MX:
-    """COG tracking + strategy-weighted joint path + jerk + contact force (module docstring)."""
+                   x: ca.MX, u: ca.MX, com: ca.MX, q_path: np.ndarray) -> ca.MX:
+    """COG tracking + strategy-weighted joint path + jerk (module docstring)."""
     n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
     return (ca.sumsqr(com[problem.com_axis, :] - problem.com_ref_m[None, :])
             / settings.com_tracking_m**2
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
-            + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2
-            + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2)
+            + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2)
 
 
 def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
@@ -220,46 +219,6 @@ def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
         constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
                            - problem.key_rad.T[rows, cols])
     return constraints
-
-
-@dataclass(frozen=True)
-class _FootRows:
-    """The free foot's equalities then friction cone (``n_friction`` rows >= 0), the cost of
-    its unbound deviations, the bounds of its contact force."""
-
-    constraints: list
-    n_friction: int
-    cost: ca.MX | None
-    lam_lb: np.ndarray
-    lam_ub: np.ndarray
-
-
-def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_pos: ca.MX,
-                      lam: ca.MX, n_nodes: int) -> _FootRows:
-    """The free foot where the protocol binds it, its contact force inside the friction cone
-    (vertical component >= 0) where it is on the ground, zero elsewhere."""
-    lam_lb = np.zeros((3, n_nodes))
-    lam_ub = np.zeros((3, n_nodes))
-    if problem.foot is None:
-        return _FootRows([], 0, None, lam_lb, lam_ub)
-    foot = problem.foot
-    constraints = []
-    hard = np.asarray(foot.bound).T  # (3, n_nodes)
-    error = foot_pos - foot.target_m.T
-    idx = np.flatnonzero(hard.ravel(order="F"))
-    if idx.size:
-        constraints.append(ca.vec(error)[idx.tolist()])
-    soft = ~hard
-    cost = ca.sumsqr(error * ca.DM(soft.astype(float))) / settings.foot_tracking_m**2
-    contact = np.asarray(foot.contact, dtype=bool)
-    lam_lb[:2, contact] = -np.inf
-    lam_ub[:, contact] = np.inf
-    friction = ca.vertcat(FRICTION_COEFFICIENT * lam[2, :] - lam[0, :],
-                          FRICTION_COEFFICIENT * lam[2, :] + lam[0, :],
-                          FRICTION_COEFFICIENT * lam[2, :] - lam[1, :],
-                          FRICTION_COEFFICIENT * lam[2, :] + lam[1, :])
-    constraints.append(ca.vec(friction))
-    return _FootRows(constraints, 4 * n_nodes, cost, lam_lb, lam_ub)
 
 
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
@@ -284,7 +243,7 @@ def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanS
 
 
 def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
-                     n_nodes: int, foot: _FootRows) -> tuple[np.ndarray, np.ndarray]:
+                     n_nodes: int, foot: FootRows) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
     path), free jerks, the contact force's bounds."""
     n = robot.nq
@@ -354,12 +313,15 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     u = ca.MX.sym("u", n, n_int)
     lam = ca.MX.sym("lambda", 3, n_nodes)
     node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
-    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
-    cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path)
+    com, foot_pos, margins, tau, ankles = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
+    cost = _tracking_cost(robot, problem, settings, x, u, com, q_path)
     constraints = _dynamics_and_keyframes(problem, x, u, n, h)
-    foot = _foot_constraints(problem, settings, foot_pos, lam, n_nodes)
+    foot = foot_constraints(problem.foot, settings.foot_tracking_m, foot_pos, lam, n_nodes)
     constraints += foot.constraints
-    cost = cost if foot.cost is None else cost + foot.cost
+    if problem.foot is not None:
+        cost = cost + foot.cost + load_split_cost(ankles, lam, problem.foot.contact,
+                                                  settings.ankle_roll_torque_nm,
+                                                  robot.total_mass_kg * _G)
     n_eq = sum(c.numel() for c in constraints) - foot.n_friction
     cost = cost / n_nodes
     constraints += [ca.vec(margins), ca.vec(tau)]

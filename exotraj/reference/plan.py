@@ -214,8 +214,10 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     h = _grid_interval(preferred, key_t, protocol.rate_hz)
     n_nodes = int(round(protocol.duration_s / h)) + 1
     t_nodes = np.arange(n_nodes) * h
+    # The stance ankle's height above its sole: the free ankle's above its sole point too.
+    ankle_height_m = float(robot.model.jointPlacements[1].translation[2])
     foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
-                                      settings.passive_stance_ankle)
+                                      settings.passive_stance_ankle, ankle_height_m)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
     problem = JointProblem(
@@ -261,12 +263,13 @@ def _zmp_targets(protocol: Protocol, robot: Robot, axis: int) -> tuple[np.ndarra
 
 
 def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], t_nodes: np.ndarray,
-               passive_stance_ankle: bool
+               passive_stance_ankle: bool, ankle_height_m: float
                ) -> tuple[FootBinding | None, np.ndarray | None, np.ndarray | None]:
     """(foot binding, fixed joints, passive joints) on the NLP's nodes ``t_nodes`` [s]; all
     None without a free foot (sagittal). The free foot is bound to its footplate in double
     stance and to its lift height in single stance; its x is held through the free leg's
-    sagittal joints (fixed in double stance), y and z are bound."""
+    sagittal joints (fixed in double stance), y and z are bound; its ankle is
+    ``ankle_height_m`` [m] above its sole point."""
     if layout.free_foot is None:
         return None, None, None
     key_t = protocol.keyframe_times_s
@@ -287,7 +290,8 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
         liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
         contact &= ~liftoff
         passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
-    return FootBinding(layout.free_foot, target, bound, contact), fixed, passive
+    return (FootBinding(layout.free_foot, target, bound, contact,
+                        np.array([0.0, 0.0, ankle_height_m])), fixed, passive)
 
 
 def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: np.ndarray,
