@@ -52,6 +52,7 @@ def prepare_problem(duration_s: float | None = None) -> SimulationProblem:
             "com_x_m",
             "com_vel_x_m_s",
             "zmp_ref_x_m",
+            "zmp_plan_x_m",
         )
     }
     return dataclasses.replace(problem, reference=dataclasses.replace(ref, **cut))

@@ -104,7 +104,10 @@ def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
 def _sagittal_metadata(args: argparse.Namespace, protocol: Protocol, scenario: str,
                        patient: Patient, settings: SimulationSettings, result: Any, report: Any,
                        timings: dict[str, float], loaded: Any) -> dict[str, object]:
-    """``metadata.json`` of a sagittal run: inputs, options, patient, controller, checks."""
+    """``metadata.json`` of a sagittal run: inputs, options, patient, controller, checks, the
+    protocol's raw ZMP targets."""
+    from exotraj.export.plan_files import zmp_targets
+
     return {
         "exercise": protocol.name,
         "scenario": scenario,
@@ -126,6 +129,7 @@ def _sagittal_metadata(args: argparse.Namespace, protocol: Protocol, scenario: s
            else describe_designed_controller(
                loaded.design, protocol, loaded.inhibited is not None)),
         "checks": report.to_json()["checks"],
+        "zmp_targets": zmp_targets(protocol),
         "timings_s": timings,
     }
 
@@ -212,8 +216,9 @@ def run_simulate(args: argparse.Namespace) -> int:
         print(
             f"{protocol.name} / {scenario} ({result.references} references): equilibrium "
             f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
-            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP tracking "
-            f"{result.zmp_rms_tracking_error_m * 1000:.1f} mm; "
+            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP error "
+            f"{result.zmp_rms_error_vs_plan_m * 1000:.1f} mm vs the plan, "
+            f"{result.zmp_rms_error_vs_reference_m * 1000:.1f} mm vs the reference; "
             f"{result.real_time_factor:.1f}x real time"
         )
         for check in report.checks:
@@ -225,6 +230,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.export.plan_files import zmp_targets
     from exotraj.export.simulation_files import write_frontal_simulation_files
     from exotraj.plots.frontal.simulation import plot_frontal
 
@@ -253,6 +259,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
                       f"; single stance: the frontal H-infinity design from "
                       f"{designed.design.source} (exotraj.control.frontal.designed)"),
         "checks": report.to_json()["checks"],
+        "zmp_targets": zmp_targets(protocol),
     }
     with writing(target) as folder:
         write_frontal_simulation_files(result, folder, metadata)

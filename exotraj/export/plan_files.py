@@ -2,9 +2,14 @@
 
 Columns of reference.csv (first row: names with units as suffixes): ``time_s``; per joint
 ``<joint>_rad``, ``<joint>_rad_s``, ``<joint>_rad_s2``, ``<joint>_nm`` (motor torque that realises
-the reference); ``com_x_m``, ``com_z_m``, ``zmp_x_m`` (ZMP of the full model, Pinocchio),
-``zmp_ref_x_m`` (the ZMP reference). reference.mot is the same motion for OpenSim in degrees,
-with gait2392's coordinate names (see ``MOT_COORDINATES``).
+the reference); ``com_x_m``, ``com_z_m``, ``zmp_x_m`` (ZMP of the full model, Pinocchio: the
+plan's ZMP), ``zmp_ref_x_m`` (the ZMP reference the plan was made to follow: the protocol's
+targets joined by their transitions, fixed postures at their static ZMP; ``metadata.json``
+keeps the protocol's raw targets under ``zmp_targets``); the feet's loads
+(``exotraj.reference.foot_loads``): ``feet_force_z_n`` (sagittal, both feet) or, frontal,
+``<side>_foot_force_z_n`` [N] and ``<side>_foot_cop_x_m`` / ``_cop_y_m`` (NaN where the foot
+carries no load). reference.mot is the same motion for OpenSim in degrees, with gait2392's
+coordinate names (see ``MOT_COORDINATES``).
 """
 
 from __future__ import annotations
@@ -19,9 +24,12 @@ from exotraj.export.columns import write_columns_csv
 from exotraj.export.opensim import write_opensim_table
 from exotraj.export.plan_controller import PlanController
 from exotraj.jsonio import dumps_strict
+from exotraj.protocol import Protocol
+from exotraj.reference.foot_loads import plan_foot_loads
 from exotraj.reference.plan import Plan
 
-__all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan_files"]
+__all__ = ["MOT_COORDINATES", "foot_load_columns", "plan_columns", "plan_summary",
+           "write_plan_files", "zmp_targets"]
 
 #: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
 #: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
@@ -64,7 +72,30 @@ def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
         cols["double_stance"] = plan.double_stance.astype(float)
     else:
         cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
+    cols |= foot_load_columns(plan)
     return cols
+
+
+def foot_load_columns(plan: Plan) -> dict[str, np.ndarray]:
+    """``feet_force_z_n`` (sagittal), or per foot (right first) ``<side>_foot_force_z_n`` [N],
+    ``<side>_foot_cop_x_m``, ``<side>_foot_cop_y_m`` [m] (frontal)."""
+    loads = plan_foot_loads(plan)
+    if plan.axis == 0:
+        return {"feet_force_z_n": loads[0].force_n[:, 2]}
+    cols: dict[str, np.ndarray] = {}
+    for load in sorted(loads, key=lambda foot: foot.side != "right"):
+        cols[f"{load.side}_foot_force_z_n"] = load.force_n[:, 2]
+        cols[f"{load.side}_foot_cop_x_m"] = load.cop_m[:, 0]
+        cols[f"{load.side}_foot_cop_y_m"] = load.cop_m[:, 1]
+    return cols
+
+
+def zmp_targets(protocol: Protocol) -> dict[str, object]:
+    """The protocol's raw ZMP targets (before a fixed posture's static ZMP replaced them), per
+    keyframe: times [s] and targets [m] along the plane's axis (metadata.json)."""
+    return {"axis": "y" if protocol.plane == "frontal" else "x",
+            "times_s": [float(t) for t in protocol.keyframe_times_s],
+            "zmp_m": [float(z) for z in protocol.zmp_targets_m]}
 
 
 def plan_summary(plan: Plan) -> dict[str, object]:
@@ -120,6 +151,7 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
         "zmp_max_m": float(plan.zmp_m[:, plan.axis].max()),
         "notes": list(plan.notes),
         "zmp_margin_m": plan.zmp_margin_m,
+        "zmp_targets": zmp_targets(protocol),
         "solver": {
             "cog_reference": {"method": plan.cog.method, "status": list(plan.cog.solver_status),
                               "solve_time_s": plan.cog.solve_time_s},

@@ -3,8 +3,11 @@
 Columns of simulation.csv (first row: names with units as suffixes, as reference.csv):
 ``time_s``; per joint ``<joint>_rad``, ``<joint>_rad_s`` (measured by the plant, no sensor
 noise), ``<joint>_motor_nm`` (C_m), ``<joint>_patient_nm`` (C_o); ``com_x_m``, ``com_z_m``
-(whole-body COG), ``zmp_x_m`` (ZMP from the dynamics), ``zmp_ref_x_m`` (the reference the
-postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``inhibitor_on`` (0 / 1).
+(whole-body COG), ``zmp_x_m`` (ZMP from the dynamics), ``zmp_ref_x_m`` (the exercise's ZMP
+reference: the same column as reference.csv's), ``zmp_plan_x_m`` (the plan's ZMP, which the
+postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``feet_force_z_n`` (the floor's
+vertical force on both feet [N]), ``inhibitor_on`` (0 / 1). The frontal run's columns are
+``FrontalResult.columns``.
 """
 
 from __future__ import annotations
@@ -37,7 +40,9 @@ def simulation_columns(result: SimulationResult) -> dict[str, np.ndarray]:
     cols["com_z_m"] = result.com_m[:, 1]
     cols["zmp_x_m"] = result.zmp_x_m[:, 0]
     cols["zmp_ref_x_m"] = result.zmp_ref_x_m[:, 0]
+    cols["zmp_plan_x_m"] = result.zmp_plan_x_m[:, 0]
     cols["zmp_est_x_m"] = result.zmp_est_x_m[:, 0]
+    cols["feet_force_z_n"] = result.ground_force_n[:, 1]
     cols["inhibitor_on"] = result.inhibitor_on.astype(float)
     return cols
 
@@ -67,6 +72,7 @@ def write_simulation_files(
             "zmp_x_m",
             "zmp_est_x_m",
             "zmp_ref_x_m",
+            "zmp_plan_x_m",
             "com_ref_x_m",
             "ground_force_n",
             "inhibitor_on",

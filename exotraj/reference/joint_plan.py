@@ -318,7 +318,7 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     constraints = _dynamics_and_keyframes(problem, x, u, n, h)
     foot = foot_constraints(problem.foot, settings.foot_tracking_m, foot_pos, lam, n_nodes)
     constraints += foot.constraints
-    if problem.foot is not None:
+    if problem.foot is not None and foot.cost is not None:
         cost = cost + foot.cost + load_split_cost(ankles, lam, problem.foot.contact,
                                                   settings.ankle_roll_torque_nm,
                                                   robot.total_mass_kg * _G)

@@ -57,6 +57,7 @@ def _run(
         zmp_x_m=zmp[:, None],
         zmp_est_x_m=zmp[:, None],
         zmp_ref_x_m=np.zeros((n, 1)),
+        zmp_plan_x_m=np.zeros((n, 1)),
         com_ref_x_m=np.zeros((n, 1)),
         ground_force_n=np.zeros((n, 2)),
         inhibitor_on=np.zeros(n, dtype=bool),

@@ -23,7 +23,8 @@ JSON_FIELDS = {
     "equilibrium_kept",
     "lost_at_s",
     "lost_direction",
-    "zmp_rms_tracking_error_m",
+    "zmp_rms_error_vs_plan_m",
+    "zmp_rms_error_vs_reference_m",
     "real_time_factor",
 }
 
@@ -80,7 +81,9 @@ def test_simulate_writes_the_files_and_the_json(
         "com_z_m",
         "zmp_x_m",
         "zmp_ref_x_m",
+        "zmp_plan_x_m",
         "zmp_est_x_m",
+        "feet_force_z_n",
         "inhibitor_on",
     ):
         assert column in header

@@ -68,8 +68,10 @@ def _plot_lateral_balance(ax, result: FrontalResult) -> None:
     ax.plot(t, result.zmp_m[:, 1], color="tab:blue", lw=0.9, label="ZMP y (whole)")
     ax.plot(t, result.stance_zmp_m[:, 1], color="tab:cyan", lw=0.8, label="ZMP y (stance foot)")
     ax.plot(t, result.capture_point_y_m, color="tab:purple", lw=0.9, label="capture point")
-    if len(result.zmp_ref_m) == len(t):
-        ax.plot(t, result.zmp_ref_m[:, 1], color="k", ls=":", label="reference ZMP")
+    if len(result.zmp_plan_m) == len(t):
+        ax.plot(t, result.zmp_plan_m[:, 1], color="k", ls=":", label="plan's ZMP")
+    if len(result.zmp_ref_y_m) == len(t):
+        ax.plot(t, result.zmp_ref_y_m, color="0.5", ls="--", lw=0.8, label="ZMP reference")
     ax.set_ylabel("y [m]")
     ax.legend(loc="best", fontsize="small")
 

@@ -56,7 +56,8 @@ def plot_simulation(result: SimulationResult, path: str | Path, title: str = "")
     ax_x.plot(t, result.com_m[:, 0], color="tab:orange", label="COG x")
     ax_x.plot(t, result.zmp_x_m[:, 0], color="tab:blue", label="ZMP x (dynamics)")
     ax_x.plot(t, result.zmp_est_x_m[:, 0], color="tab:cyan", lw=0.8, label="ZMP x (estimate)")
-    ax_x.plot(t, result.zmp_ref_x_m[:, 0], color="k", ls=":", label="reference ZMP")
+    ax_x.plot(t, result.zmp_plan_x_m[:, 0], color="k", ls=":", label="plan's ZMP")
+    ax_x.plot(t, result.zmp_ref_x_m[:, 0], color="0.5", ls="--", lw=0.8, label="ZMP reference")
     ax_x.set_ylabel("x from the ankle [m]")
     headline = (
         f"ZMP {result.zmp_min_m:+.3f}..{result.zmp_max_m:+.3f} m, thresholds "

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from exotraj.model.frontal.dynamics import STEP_S
+from exotraj.reference.foot_loads import UNLOADED_N
 
 __all__ = ["LIFT_HOLD_FRACTION", "STANCE_CODES", "FrontalResult"]
 
@@ -30,7 +31,9 @@ class FrontalResult:
     foot_m / foot_ref_m (n, 3) [m]; contact_force_n (n, 3) on the free foot; stance_fz_n,
     free_fz_n (n,) [N]; disturbance_nm (n,); inhibited (n,) bool; switch_times_s and
     switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked;
-    zmp_ref_m (n, 2) the plan's ZMP [m]; wall_time_s the run's wall-clock time [s].
+    zmp_plan_m (n, 2) the plan's ZMP (what the loop follows) [m]; zmp_ref_y_m (n,) the
+    exercise's ZMP reference the plan was made for (``Plan.cog.zmp_ref_m``) [m]; wall_time_s
+    the run's wall-clock time [s].
     ``summary()`` and ``columns()`` are the command line's report and CSV.
     """
 
@@ -63,7 +66,8 @@ class FrontalResult:
     equilibrium_kept: bool
     lost_at_s: float | None
     lost_direction: str | None
-    zmp_ref_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    zmp_plan_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    zmp_ref_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     wall_time_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
 
@@ -86,7 +90,8 @@ class FrontalResult:
             "disturbance_nm",
             "inhibited",
             "support_y_m",
-            "zmp_ref_m",
+            "zmp_plan_m",
+            "zmp_ref_y_m",
         ):
             arr = np.array(getattr(self, name))
             arr.setflags(write=False)
@@ -108,6 +113,27 @@ class FrontalResult:
     def _zmp_y(self) -> np.ndarray:
         single = np.array([s != "double" for s in self.stance])
         return np.where(single, self.stance_zmp_m[:, 1], self.zmp_m[:, 1])
+
+    def _rms_error_y(self, reference_y_m: np.ndarray) -> float | None:
+        if len(reference_y_m) != self.n_samples or not self.n_samples:
+            return None
+        return float(np.sqrt(np.mean((self._zmp_y() - reference_y_m) ** 2)))
+
+    @property
+    def zmp_rms_error_vs_plan_m(self) -> float | None:
+        """RMS of the ZMP y (``zmp_min_m``'s) - the plan's ZMP y over the run [m]."""
+        return self._rms_error_y(self.zmp_plan_m[:, 1] if self.zmp_plan_m.ndim == 2
+                                 else self.zmp_plan_m)
+
+    @property
+    def zmp_rms_error_vs_reference_m(self) -> float | None:
+        """RMS of the ZMP y - the exercise's ZMP reference over the run [m]."""
+        return self._rms_error_y(self.zmp_ref_y_m)
+
+    @property
+    def stance_side(self) -> str:
+        """"right" or "left": the model's stance foot (its ankle roll is the first joint)."""
+        return self.joint_names[0].split("_")[0]
 
     @property
     def single_stance(self) -> np.ndarray:
@@ -145,6 +171,8 @@ class FrontalResult:
             "com_y_max_m": float(self.com_m[:, 1].max()),
             "stance_ankle_y_m": self.stance_ankle_y_m,
             "foot_lift_error_m": self.foot_lift_error_m,
+            "zmp_rms_error_vs_plan_m": self.zmp_rms_error_vs_plan_m,
+            "zmp_rms_error_vs_reference_m": self.zmp_rms_error_vs_reference_m,
             "switch_times_s": list(self.switch_times_s),
             "switch_kinds": list(self.switch_kinds),
             "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
@@ -154,8 +182,11 @@ class FrontalResult:
     def columns(self) -> dict[str, np.ndarray]:
         """CSV columns, each (n_samples,): time_s; per joint <joint>_rad, <joint>_rad_s,
         <joint>_motor_nm; com_x/y/z_m; zmp_x/y_m (stance foot's CoP in single stance, the
-        whole reaction's in double); zmp_ref_y_m (plan); foot_x/y/z_m; stance (float code,
-        ``STANCE_CODES``: 0 double, 1 right, 2 left); inhibitor_on (0/1)."""
+        whole reaction's in double); zmp_ref_y_m (the exercise's ZMP reference, as in
+        reference.csv); zmp_plan_x/y_m (the plan's ZMP); foot_x/y/z_m; per foot (right first)
+        <side>_foot_force_z_n (the floor's vertical force [N]), <side>_foot_cop_x/y_m (its
+        centre of pressure; the free foot's is its sole point; NaN below ``UNLOADED_N``);
+        stance (float code, ``STANCE_CODES``: 0 double, 1 right, 2 left); inhibitor_on (0/1)."""
         single = self.single_stance[:, None]
         zmp = np.where(single, self.stance_zmp_m, self.zmp_m)
         cols: dict[str, np.ndarray] = {"time_s": self.time_s}
@@ -166,10 +197,29 @@ class FrontalResult:
         for i, axis in enumerate("xyz"):
             cols[f"com_{axis}_m"] = self.com_m[:, i]
         cols["zmp_x_m"], cols["zmp_y_m"] = zmp[:, 0], zmp[:, 1]
-        ref = self.zmp_ref_m if len(self.zmp_ref_m) == self.n_samples else np.full_like(zmp, np.nan)
-        cols["zmp_ref_y_m"] = ref[:, 1]
+        known = len(self.zmp_ref_y_m) == self.n_samples
+        cols["zmp_ref_y_m"] = self.zmp_ref_y_m if known else np.full(self.n_samples, np.nan)
+        plan = (self.zmp_plan_m if len(self.zmp_plan_m) == self.n_samples
+                else np.full_like(zmp, np.nan))
+        cols["zmp_plan_x_m"], cols["zmp_plan_y_m"] = plan[:, 0], plan[:, 1]
         for i, axis in enumerate("xyz"):
             cols[f"foot_{axis}_m"] = self.foot_m[:, i]
+        cols |= self._foot_load_columns()
         cols["stance"] = np.array([STANCE_CODES[s] for s in self.stance])
         cols["inhibitor_on"] = self.inhibited.astype(float)
         return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+
+    def _foot_load_columns(self) -> dict[str, np.ndarray]:
+        """<side>_foot_force_z_n and <side>_foot_cop_x/y_m, right foot first (``columns``)."""
+        stance = self.stance_side
+        free = "left" if stance == "right" else "right"
+        free_cop = np.where((self.free_fz_n >= UNLOADED_N)[:, None], self.foot_m[:, :2], np.nan)
+        stance_cop = np.where((self.stance_fz_n >= UNLOADED_N)[:, None], self.stance_zmp_m,
+                              np.nan)
+        loads = {stance: (self.stance_fz_n, stance_cop), free: (self.free_fz_n, free_cop)}
+        cols: dict[str, np.ndarray] = {}
+        for side in ("right", "left"):
+            force, cop = loads[side]
+            cols[f"{side}_foot_force_z_n"] = force
+            cols[f"{side}_foot_cop_x_m"], cols[f"{side}_foot_cop_y_m"] = cop[:, 0], cop[:, 1]
+        return cols

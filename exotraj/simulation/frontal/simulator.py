@@ -104,7 +104,7 @@ PROGRESS_STEPS = 500
 
 #: The logged quantities of a run, one list each, one entry per sample (``_new_log``).
 _LOG_KEYS = ("t", "q", "v", "tau", "ref", "stance", "com", "zmp", "szmp", "cp", "foot",
-             "foot_ref", "force", "sfz", "ffz", "dist", "inh", "support", "zmp_ref")
+             "foot_ref", "force", "sfz", "ffz", "dist", "inh", "support", "zmp_plan")
 
 
 @dataclass(slots=True)
@@ -175,6 +175,8 @@ def run_frontal(
             progress(k / n_steps)
     if progress is not None:
         progress(1.0)
+    plan = controller.ref.plan
+    rows["zmp_ref_y"] = list(np.interp(rows["t"], plan.time_s, plan.cog.zmp_ref_m[:, 0]))
     return _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
                    time.perf_counter() - wall_start)
 
@@ -232,7 +234,7 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: Fro
     rows["dist"].append(inputs.ankle_disturbance_nm(t))
     rows["inh"].append(active)
     rows["support"].append((lo, hi))
-    rows["zmp_ref"].append(ref.sample("zmp", t)[:2])
+    rows["zmp_plan"].append(ref.sample("zmp", t)[:2])
     zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
     return (lo, hi), (com[1], cp, zmp_y)
 
@@ -324,7 +326,8 @@ def _result(dyn: FrontalDynamics, rows: dict[str, list], switches: list[tuple[fl
         equilibrium_kept=lost is None,
         lost_at_s=None if lost is None else lost[0],
         lost_direction=None if lost is None else lost[1],
-        zmp_ref_m=np.array(rows["zmp_ref"]),
+        zmp_plan_m=np.array(rows["zmp_plan"]),
+        zmp_ref_y_m=np.array(rows["zmp_ref_y"]),
         wall_time_s=wall_time_s,
     )
 

@@ -145,7 +145,7 @@ def known_rows(problem: SimulationProblem, parts: LoopParts) -> np.ndarray:
     ahead = np.minimum(np.arange(n_steps) + lead, n_steps - 1)
     ref_q, ref_v = ref.angle_rad, ref.velocity_rad_s
     emg_known = parts.patient.emg_log if parts.patient.idle else np.zeros((n_steps, n))
-    return np.hstack([ref.com_x_m[:, :1], ref.com_vel_x_m_s[:, :1], ref.zmp_ref_x_m[:, :1],
+    return np.hstack([ref.com_x_m[:, :1], ref.com_vel_x_m_s[:, :1], ref.zmp_plan_x_m[:, :1],
                       parts.noise_p[:, None], ref_q, ref_v, ref_q - parts.noise_q,
                       ref_v - parts.noise_v, ref_q[ahead], ref_v[ahead],
                       ref.acceleration_rad_s2[ahead], emg_known])

@@ -7,8 +7,9 @@ targets (joined by minimum-jerk transitions), at the mean COG height of the keyf
 
 ``planned_reference``: ``exotraj plan``'s balance-aware joint references and COG reference,
 re-sampled at the control rate (cubic Hermite on angle and velocity, linear on acceleration).
-Its ZMP reference is the plan's full-model ZMP (``Plan.zmp_m``), the ZMP those joint
-references produce, not the cart-table ZMP the COG was planned for: the two differ by the
+The postural loop tracks the plan's full-model ZMP (``Plan.zmp_m``, ``zmp_plan_x_m``), the ZMP
+those joint references produce, not the ZMP reference the plan was made for (``zmp_ref_x_m``,
+``Plan.cog.zmp_ref_m``, kept to report the tracking against it): the two differ by the
 angular-momentum and COG-height terms the cart-table leaves out (2.7 cm at most, 1.1 cm RMS in
 the sit-stand cycle), and a postural loop driven toward the cart-table ZMP fights the plan
 (measured: the cycle's ZMP margin fell from 17 to 9 mm with the loop on, 0.5 mm at 110 kg).
@@ -36,9 +37,12 @@ __all__ = ["REFERENCE_KINDS", "SimulationReference", "keyframe_reference", "plan
 
 @dataclass(frozen=True, slots=True)
 class SimulationReference:
-    """Joint references (n_samples, n_joints) [rad, rad/s, rad/s^2] and the COG/ZMP
-    reference (n_samples, 1) [m, m/s, m] at ``time_s`` (n_samples,) [s]; ``z_c_m``: the
-    cart-table height [m]; ``kind``: "keyframe" or "planned"."""
+    """Joint references (n_samples, n_joints) [rad, rad/s, rad/s^2] and the COG reference
+    (n_samples, 1) [m, m/s] at ``time_s`` (n_samples,) [s]; ``zmp_ref_x_m`` (n_samples, 1):
+    the ZMP reference of the exercise (the protocol's targets joined by their transitions; a
+    plan's ``cog.zmp_ref_m``) [m]; ``zmp_plan_x_m`` (n_samples, 1): the ZMP the postural loop
+    tracks (the plan's full-model ZMP; for keyframe references the same as ``zmp_ref_x_m``)
+    [m]; ``z_c_m``: the cart-table height [m]; ``kind``: "keyframe" or "planned"."""
 
     kind: str
     time_s: np.ndarray
@@ -48,12 +52,13 @@ class SimulationReference:
     com_x_m: np.ndarray
     com_vel_x_m_s: np.ndarray
     zmp_ref_x_m: np.ndarray
+    zmp_plan_x_m: np.ndarray
     z_c_m: float
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
         for name in ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
-                     "com_vel_x_m_s", "zmp_ref_x_m"):
+                     "com_vel_x_m_s", "zmp_ref_x_m", "zmp_plan_x_m"):
             arr = read_only(getattr(self, name))
             if arr.shape[0] != n:
                 raise ValueError(f"SimulationReference.{name}: {arr.shape[0]} rows, not {n}")
@@ -69,7 +74,7 @@ class SimulationReference:
             return self
         m = int(round(duration_s / self.dt_s)) + 1
         fields = ("time_s", "angle_rad", "velocity_rad_s", "acceleration_rad_s2", "com_x_m",
-                  "com_vel_x_m_s", "zmp_ref_x_m")
+                  "com_vel_x_m_s", "zmp_ref_x_m", "zmp_plan_x_m")
         return dataclasses.replace(self, **{name: getattr(self, name)[:m] for name in fields})
 
     @property
@@ -92,7 +97,7 @@ def keyframe_reference(protocol: Protocol, robot: Robot, dt_s: float = 1e-3
     gains = compute_preview_gains(discretize_cart_table(z_c, dt_s))
     cog = plan_preview(zmp_ref, gains)
     return SimulationReference("keyframe", t, q, v, a, cog.com_m, cog.com_vel_m_s,
-                               cog.zmp_ref_m, z_c)
+                               cog.zmp_ref_m, cog.zmp_ref_m, z_c)
 
 
 def planned_reference(plan: Plan, dt_s: float = 1e-3) -> SimulationReference:
@@ -104,5 +109,6 @@ def planned_reference(plan: Plan, dt_s: float = 1e-3) -> SimulationReference:
                          for j in range(plan.angle_rad.shape[1])])
     com = CubicHermiteSpline(plan.time_s, plan.cog.com_m, plan.cog.com_vel_m_s, axis=0)
     zmp = np.interp(t, plan.time_s, plan.zmp_m[:, plan.axis])[:, None]
+    zmp_ref = np.interp(t, plan.time_s, plan.cog.zmp_ref_m[:, 0])[:, None]
     z_c = float(np.mean(plan.com_m[:, 2]))
-    return SimulationReference("planned", t, q, v, a, com(t), com(t, 1), zmp, z_c)
+    return SimulationReference("planned", t, q, v, a, com(t), com(t, 1), zmp_ref, zmp, z_c)

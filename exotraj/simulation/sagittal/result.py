@@ -10,8 +10,8 @@ __all__ = ["SimulationResult"]
 
 _ARRAYS = ("time_s", "angle_rad", "velocity_rad_s", "motor_torque_nm", "patient_torque_nm",
            "emg_nm", "external_torque_nm", "reference_angle_rad", "delta_rad", "offset_rad",
-           "com_m", "zmp_x_m", "zmp_est_x_m", "zmp_ref_x_m", "com_ref_x_m", "ground_force_n",
-           "inhibitor_on")
+           "com_m", "zmp_x_m", "zmp_est_x_m", "zmp_ref_x_m", "zmp_plan_x_m", "com_ref_x_m",
+           "ground_force_n", "inhibitor_on")
 
 
 @dataclass(frozen=True, slots=True)
@@ -22,8 +22,10 @@ class SimulationResult:
     angle_rad, velocity_rad_s [rad, rad/s]; motor_torque_nm C_m, patient_torque_nm C_o,
     emg_nm y_o, external_torque_nm t [N m]; reference_angle_rad theta_ref, delta_rad the
     postural perturbation, offset_rad the compliant offset theta_o [rad]: all (n, n_joints).
-    com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) [N]; zmp_x_m, zmp_est_x_m,
-    zmp_ref_x_m, com_ref_x_m: (n, 1) [m]; inhibitor_on: (n,) bool. lost_at_s / lost_direction
+    com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) on both feet [N]; zmp_x_m,
+    zmp_est_x_m, com_ref_x_m: (n, 1) [m]; zmp_ref_x_m: (n, 1) the exercise's ZMP reference [m]
+    and zmp_plan_x_m: (n, 1) the ZMP the postural loop tracks (the plan's) [m]
+    (``references.SimulationReference``); inhibitor_on: (n,) bool. lost_at_s / lost_direction
     ("backward" below the heel edge, "forward" beyond the toe edge) are None when kept.
     real_time_factor: simulated time / wall time of the loop.
     """
@@ -50,6 +52,7 @@ class SimulationResult:
     zmp_x_m: np.ndarray
     zmp_est_x_m: np.ndarray
     zmp_ref_x_m: np.ndarray
+    zmp_plan_x_m: np.ndarray
     com_ref_x_m: np.ndarray
     ground_force_n: np.ndarray
     inhibitor_on: np.ndarray
@@ -91,8 +94,13 @@ class SimulationResult:
         return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
 
     @property
-    def zmp_rms_tracking_error_m(self) -> float:
-        """RMS of ZMP - ZMP reference over the run [m]."""
+    def zmp_rms_error_vs_plan_m(self) -> float:
+        """RMS of ZMP - the plan's ZMP (what the postural loop tracks) over the run [m]."""
+        return float(np.sqrt(np.mean((self.zmp_x_m - self.zmp_plan_x_m) ** 2)))
+
+    @property
+    def zmp_rms_error_vs_reference_m(self) -> float:
+        """RMS of ZMP - the exercise's ZMP reference over the run [m]."""
         return float(np.sqrt(np.mean((self.zmp_x_m - self.zmp_ref_x_m) ** 2)))
 
     @property
@@ -117,7 +125,8 @@ class SimulationResult:
             "equilibrium_kept": self.equilibrium_kept,
             "lost_at_s": self.lost_at_s,
             "lost_direction": self.lost_direction,
-            "zmp_rms_tracking_error_m": self.zmp_rms_tracking_error_m,
+            "zmp_rms_error_vs_plan_m": self.zmp_rms_error_vs_plan_m,
+            "zmp_rms_error_vs_reference_m": self.zmp_rms_error_vs_reference_m,
             "angle_rms_tracking_error_rad": dict(zip(
                 self.joint_names, map(float, self.angle_rms_tracking_error_rad), strict=True)),
             "duration_s": float(self.time_s[-1]),

@@ -74,12 +74,12 @@ def test_sit_stand_cycle_passes_for_small_and_large_patients(
 ) -> None:
     result, report = _run("sit_stand_cycle", height_m, mass_kg)
     assert report.passed, [c.detail for c in report.checks if not c.passed]
-    assert result.zmp_rms_tracking_error_m < CYCLE_RMS_TRACKING_M
+    assert result.zmp_rms_error_vs_plan_m < CYCLE_RMS_TRACKING_M
 
 
 def test_cycle_tracks_its_zmp_reference() -> None:
     result, _ = _run("sit_stand_cycle", 1.75, 75.0)
-    assert result.zmp_rms_tracking_error_m < CYCLE_RMS_TRACKING_M
+    assert result.zmp_rms_error_vs_plan_m < CYCLE_RMS_TRACKING_M
 
 
 def test_planned_references_keep_the_nominal_cycle_without_the_postural_loop() -> None:
@@ -89,7 +89,7 @@ def test_planned_references_keep_the_nominal_cycle_without_the_postural_loop() -
     planned, _ = _run("sit_stand_cycle", 1.75, 75.0, "planned", posture_control=False)
     keyframe, _ = _run("sit_stand_cycle", 1.75, 75.0, "keyframe", posture_control=False)
     assert planned.equilibrium_kept
-    assert planned.zmp_rms_tracking_error_m < 0.3 * keyframe.zmp_rms_tracking_error_m
+    assert planned.zmp_rms_error_vs_plan_m < 0.3 * keyframe.zmp_rms_error_vs_plan_m
 
 
 def test_planned_references_still_need_the_postural_loop_for_the_ankle_push() -> None:

@@ -137,8 +137,8 @@ def test_postural_loop_tracks_the_zmp_reference(scenario_run) -> None:
     """Fig. 21: with the loop the ZMP follows its reference much better than without."""
     with_loop = scenario_run("nominal", posture_control=True)
     without = scenario_run("nominal", posture_control=False)
-    assert with_loop.zmp_rms_tracking_error_m < 0.6 * without.zmp_rms_tracking_error_m
-    assert with_loop.zmp_rms_tracking_error_m < 0.015
+    assert with_loop.zmp_rms_error_vs_plan_m < 0.6 * without.zmp_rms_error_vs_plan_m
+    assert with_loop.zmp_rms_error_vs_plan_m < 0.015
 
 
 def test_erroneous_keyframes_cannot_be_planned() -> None:
