@@ -74,6 +74,7 @@ def plan_foot_loads(plan: Plan) -> tuple[FootLoad, ...]:
     for k in range(n):
         pin.rnea(model, data, plan.angle_rad[k], plan.velocity_rad_s[k],
                  plan.acceleration_rad_s2[k])
+        pin.forwardKinematics(model, data, plan.angle_rad[k])  # rnea leaves oMi as it was
         wrench = data.oMi[1].act(data.f[1])
         force[k] = wrench.linear + weight
         moment[k] = wrench.angular + np.cross(robot.fixed_com_m, weight)
