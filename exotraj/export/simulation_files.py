@@ -111,5 +111,6 @@ def write_frontal_simulation_files(result: FrontalResult, folder: Path,
     # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
     np.savez_compressed(tmp / "simulation.npz", **cols)  # type: ignore[arg-type]
     meta = {"exotraj_version": __version__, "columns": names,
-            "stance_codes": "0 double, 1 right, 2 left"} | metadata
+            "stance_codes": "0 double, 1 right, 2 left"} | metadata | {
+        "result": result.summary()}
     (tmp / "metadata.json").write_text(dumps_strict(meta, default=str, indent=2) + "\n")
