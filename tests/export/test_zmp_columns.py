@@ -100,3 +100,21 @@ def test_the_feet_loads_are_written(folders: tuple[str, Path, Path, dict]) -> No
         totals.append(sum(table[n][0] for n in forces))
     # Both files start from the same posture at rest: the same weight on the floor.
     assert totals[1] == pytest.approx(totals[0], rel=1e-3)
+
+
+def test_frontal_runs_report_their_contact(folders: tuple[str, Path, Path, dict]) -> None:
+    """A frontal run's JSON reports the free foot's contact: its smallest force while bound
+    (the simulation.csv's force column over double stance), its deepest point below the
+    floor, and each touchdown against the plan's (issue 12, "honest contact")."""
+    exercise, _, sim_dir, summary = folders
+    if load_exercise(exercise).plane != "frontal":
+        pytest.skip("the sagittal feet stay on the floor")
+    sim = _table(sim_dir / "simulation.csv")
+    double = sim["stance"] == 0.0
+    free = "left" if (load_exercise(exercise).stance or "right") == "right" else "right"
+    assert summary["free_foot_min_force_n"] == pytest.approx(
+        sim[f"{free}_foot_force_z_n"][double].min(), rel=RMS_RELATIVE)
+    assert summary["free_foot_max_penetration_m"] == pytest.approx(
+        max(0.0, -sim["foot_z_m"].min()), abs=SAME_COLUMN_M)
+    touchdowns = [k for k in summary["switch_kinds"] if k == "single->double"]
+    assert len(summary["touchdown_vs_plan_s"]) == len(touchdowns)

@@ -33,7 +33,7 @@ class FrontalResult:
     switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked;
     zmp_plan_m (n, 2) the plan's ZMP (what the loop follows) [m]; zmp_ref_y_m (n,) the
     exercise's ZMP reference the plan was made for (``Plan.cog.zmp_ref_m``) [m]; wall_time_s
-    the run's wall-clock time [s].
+    the run's wall-clock time [s]; planned_touchdowns_s: the plan's touchdown times [s].
     ``summary()`` and ``columns()`` are the command line's report and CSV.
     """
 
@@ -68,6 +68,7 @@ class FrontalResult:
     lost_direction: str | None
     zmp_plan_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     zmp_ref_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    planned_touchdowns_s: tuple[float, ...] = ()
     wall_time_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
 
@@ -130,6 +131,23 @@ class FrontalResult:
         """RMS of the ZMP y - the exercise's ZMP reference over the run [m]."""
         return self._rms_error_y(self.zmp_ref_y_m)
 
+    def contact_summary(self) -> dict[str, object]:
+        """The free foot's contact (issue 12, "honest contact"): its smallest vertical force
+        while bound in double stance [N] (< 0: the floor pulls), its deepest point below the
+        floor [m], and each simulated touchdown minus the nearest planned one [s]."""
+        double = ~self.single_stance
+        landed = [t for t, kind in zip(self.switch_times_s, self.switch_kinds, strict=True)
+                  if kind == "single->double"]
+        planned = np.asarray(self.planned_touchdowns_s, dtype=float)
+        return {
+            "free_foot_min_force_n": float(self.free_fz_n[double].min()) if double.any()
+            else None,
+            "free_foot_max_penetration_m": float(max(0.0, -self.foot_m[:, 2].min()))
+            if self.n_samples else 0.0,
+            "touchdown_vs_plan_s": [float(t - planned[np.argmin(np.abs(planned - t))])
+                                    for t in landed] if planned.size else [],
+        }
+
     @property
     def stance_side(self) -> str:
         """"right" or "left": the model's stance foot (its ankle roll is the first joint)."""
@@ -176,6 +194,7 @@ class FrontalResult:
             "switch_times_s": list(self.switch_times_s),
             "switch_kinds": list(self.switch_kinds),
             "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
+            **self.contact_summary(),
             "real_time_factor": simulated / self.wall_time_s if self.wall_time_s > 0 else None,
         }
 

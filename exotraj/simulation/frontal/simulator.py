@@ -29,6 +29,7 @@ run (the fall) and is reported as ``lost_at_s`` and ``lost_direction`` ("left"/"
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -177,8 +178,10 @@ def run_frontal(
         progress(1.0)
     plan = controller.ref.plan
     rows["zmp_ref_y"] = list(np.interp(rows["t"], plan.time_s, plan.cog.zmp_ref_m[:, 0]))
-    return _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
-                   time.perf_counter() - wall_start)
+    result = _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
+                     time.perf_counter() - wall_start)
+    return dataclasses.replace(result, planned_touchdowns_s=tuple(
+        float(t) for t in controller.ref.touchdown_times_s))
 
 
 def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
