@@ -114,19 +114,11 @@ def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_mach
         assert np.abs(y - r.stance_ankle_y_m).max() < Exoskeleton().footplate.frontal_half_width_m
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="1.95 m / 110 kg step_machine foot_move_push WITHOUT noise: the bell's lean tilts "
-    "the pelvis (stance / free hip 223 / -220 mrad off their reference at 7.4 s), recovered "
-    "through the loop's slowest poles (-2.85 rad/s, double); the 7.6 / -6.7 mrad left at the "
-    "planned touchdown (9.0 s) hold the straight free leg's foot 1.37 mm above the floor "
-    "(nominal: 0.30 mm), beyond the 0.5 mm set-down rule, and the rolls cannot lower it in "
-    "time (its height is a non-minimum-phase output: zero at +3.13 rad/s, a step of its "
-    "reference first moves it 40 % the wrong way). The plan's state there (COG -6.2 mm, "
-    "capture point -9.8 mm off the ankle, caught by -48 N m of planned double-stance ankle "
-    "torque) is no single-stance equilibrium: the stance hip reaches 200 N m at 9.05 s, lost "
-    "at 9.23 s (also with the reference held at the touchdown: 200 N m within 50 ms)",
-)
 def test_large_patient_foot_move_push_without_noise(large_step_machine_plan) -> None:
+    """1.95 m / 110 kg step_machine foot_move_push WITHOUT noise keeps its equilibrium. (It
+    was lost while the plan's double stance leaned on the stance ankle, -48 N m at the
+    touchdown: the state the plan reached there was no single-stance equilibrium. With the
+    load split priced by both feet's ankle roll torques, ``reference.foot_contact``, the
+    feet share the weight under their ankles and the touchdown lands on an equilibrium.)"""
     r = cache.run(simulate_plan, large_step_machine_plan, "foot_move_push", seed=None)
     assert r.equilibrium_kept, r.lost_at_s
