@@ -10,7 +10,9 @@ table (or one JSON object with ``--json``) and returns the exit code: 0 every ex
 1 one failed (a check failed or its plan is infeasible), 2 an input is invalid (the other inputs
 still run). ``--junit FILE`` is checked before anything runs and is always written, whatever
 the outcome: a failed check or an infeasible plan is a <failure>, an invalid input or another
-exotraj error an <error>. Besides the options of both commands (``command_arguments``;
+exotraj error an <error>. ``--report DIR`` (claimed before anything runs, as every ``--out``)
+receives report.html: the table of runs and checks, each linking to its run's view.
+Besides the options of both commands (``command_arguments``;
 ``--controller`` and ``--ankle`` in ``controller_options``). With a frontal ``--controller``
 design only the frontal exercises run; with a sagittal one, naming a frontal exercise is
 invalid input.
@@ -50,6 +52,7 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.cli.report import GateReport
 from exotraj.errors import ExotrajError, InfeasiblePlan
 from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton
@@ -86,8 +89,9 @@ def _inputs(args: argparse.Namespace, scenario: str, exo: Exoskeleton,
 
 
 def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: Exoskeleton,
-             loaded: Any, designed: Any) -> Outcome:
-    """One exercise's run and checks, or why it has none (an infeasible plan, an error)."""
+             loaded: Any, designed: Any) -> tuple[Outcome, tuple[Any, ...] | None]:
+    """One exercise's run and checks, or why it has none (an infeasible plan, an error); with
+    the (protocol, patient, result) of a run, for ``--report``."""
     from exotraj.checks.run import check_frontal
 
     start = time.perf_counter()
@@ -96,7 +100,7 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
         patient = resolve_patient(protocol, args)
         patient_label = f"{patient.height_m:g} m {patient.mass_kg:g} kg"
         if protocol.plane == "frontal":
-            _, report = check_frontal(protocol, patient, scenario,
+            result, report = check_frontal(protocol, patient, scenario,
                                       inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0,
                                       ankle="passive" if designed else resolve_ankle(args),
                                       designed=designed)
@@ -104,18 +108,18 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
             if loaded is not None:
                 note_compliance(loaded.design, protocol)
             settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
-            _, _, report, _ = simulate_and_check(
+            _, result, report, _ = simulate_and_check(
                 protocol, patient, scenario, None, settings, ScenarioOptions(), exo,
                 None if loaded is None else loaded.runner,
                 None if loaded is None else loaded.inhibited,
             )
     except InfeasiblePlan as err:
         return RunProblem(protocol.name, scenario, "failure", str(err),
-                          time.perf_counter() - start, patient_label)
+                          time.perf_counter() - start, patient_label), None
     except ExotrajError as err:
         return RunProblem(protocol.name, scenario, "error", str(err),
-                          time.perf_counter() - start, patient_label)
-    return dataclasses.replace(report, patient=patient_label)
+                          time.perf_counter() - start, patient_label), None
+    return dataclasses.replace(report, patient=patient_label), (protocol, patient, result)
 
 
 def _progress(i: int, n: int, outcome: Outcome, elapsed_s: float) -> None:
@@ -133,7 +137,10 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
     exo = Exoskeleton()
     scenario = resolve_scenario(args.scenario)
     named = bool(args.exercise or args.protocol)
+    gate = GateReport.claim(args)  # --report: refused before anything runs
     protocols = _inputs(args, scenario, exo, outcomes)
+    for problem in outcomes if gate else ():
+        gate.add(problem)
     frontal = [p.name for p in protocols if p.plane == "frontal"]
     sagittal = [p.name for p in protocols if p.plane != "frontal"]
     if named:
@@ -145,8 +152,10 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
     loaded = None if designed is not None else load_controller(args)
     for i, protocol in enumerate(protocols, 1):
         start = time.perf_counter()
-        outcome = _run_one(protocol, scenario, args, exo, loaded, designed)
+        outcome, run = _run_one(protocol, scenario, args, exo, loaded, designed)
         outcomes.append(outcome)
+        if gate is not None:
+            gate.add(outcome, run)
         _progress(i, len(protocols), outcome, time.perf_counter() - start)
         if isinstance(outcome, RunProblem):
             word = "infeasible" if outcome.kind == "failure" else "error"
@@ -157,6 +166,8 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
         print(dumps_strict({"passed": passed, "results": [o.to_json() for o in outcomes]}))
     elif outcomes:
         print(format_table(outcomes))
+    if gate is not None:
+        print(f"wrote {gate.write()}", file=sys.stderr)
     if any(isinstance(o, RunProblem) and o.kind == "error" for o in outcomes):
         return EXIT_INVALID
     return EXIT_OK if all(o.passed for o in outcomes) else EXIT_FAILED

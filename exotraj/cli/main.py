@@ -97,6 +97,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from exotraj.cli.report import write_folder_report
     from exotraj.export.plan_files import plan_summary, write_plan_files
     from exotraj.model import Exoskeleton
     from exotraj.plots.plan import plot_plan
@@ -135,6 +136,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     with writing(target) as folder:
         write_plan_files(plan, folder, controller)
         plot_plan(plan, folder / "plan.png")
+        write_folder_report(folder, protocol, getattr(plan, "seat", None))
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
     if protocol.plane == "frontal":
         summary["stance_ankle"] = "passive" if settings.passive_stance_ankle else "actuated"
@@ -151,7 +153,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     for note in plan.notes:
         print(f"note: {note}")
     print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
-          "model.urdf, plan.png" + (", controller/" if controller else "") + ")")
+          "model.urdf, plan.png, report.html" + (", controller/" if controller else "") + ")")
     return EXIT_OK
 
 
@@ -254,6 +256,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_simulate_parser(sub)
     add_check_parser(sub)
+    from exotraj.cli.report import add_report_parser
+
+    add_report_parser(sub)
     return parser
 
 

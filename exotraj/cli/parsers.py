@@ -98,5 +98,8 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
     add_common_arguments(parser)
     parser.add_argument("--junit", type=Path, default=None,
                         help="write JUnit XML here (checked before running; always written)")
+    parser.add_argument("--report", type=Path, default=None, metavar="DIR",
+                        help="write the gate's page DIR/report.html: the table of runs and "
+                        "checks, each linking to its run's view")
     parser.set_defaults(run=holding_outputs(_run_check))
     return parser

@@ -44,6 +44,7 @@ from exotraj.cli.options import (
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.cli.report import write_folder_report
 from exotraj.control.load import describe_designed_controller
 from exotraj.jsonio import dumps_strict
 from exotraj.model import Exoskeleton, Patient
@@ -199,6 +200,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     with writing(target) as folder:
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
+        write_folder_report(folder, protocol)
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
     if args.json:
@@ -218,7 +220,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png, "
+              "report.html)")
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
@@ -257,6 +260,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     with writing(target) as folder:
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
+        write_folder_report(folder, protocol)
     summary = report.to_json() | {"out": str(out)}
     if args.json:
         print(dumps_strict(summary, default=str))
@@ -268,6 +272,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
               f"{', '.join(f'{t:.3f}' for t in result.switch_times_s)} s")
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png, "
+              "report.html)")
     return EXIT_OK if report.passed else EXIT_FAILED
 
