@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from html import escape
 
 import numpy as np
@@ -131,14 +132,15 @@ def _postures(view: ReportView, stage: Stage) -> str:
 
 def _charts(view: ReportView) -> str:
     n_colours = len(OKABE_ITO)
+    labels = [label.split(" (")[0] for label in view.joint_labels]  # short, for the legends
     angles = [Series(label, np.degrees(view.angle_rad[:, j]), OKABE_ITO[j % n_colours])
-              for j, label in enumerate(view.joint_labels)]
+              for j, label in enumerate(labels)]
     if view.reference_rad is not None:
         angles += [Series(f"{label} planned", np.degrees(view.reference_rad[:, j]),
                           OKABE_ITO[j % n_colours], dashed=True)
-                   for j, label in enumerate(view.joint_labels)]
+                   for j, label in enumerate(labels)]
     per_kg = [Series(label, view.torque_nm[:, j] / view.mass_kg, OKABE_ITO[j % n_colours])
-              for j, label in enumerate(view.joint_labels)]
+              for j, label in enumerate(labels)]
     limits = sorted({round(s * v / view.mass_kg, 3) for v in view.torque_limit_nm
                      for s in (-1, 1)})
     axis = view.axis_name
@@ -207,10 +209,22 @@ def _comparison(views: list[ReportView]) -> str:
     return _gate_table(rows)
 
 
+def _unique_ids(views: list[ReportView]) -> list[ReportView]:
+    """The views with distinct ids (the same run compared twice: ``-2``, ``-3``...)."""
+    seen: dict[str, int] = {}
+    out = []
+    for view in views:
+        seen[view.view_id] = seen.get(view.view_id, 0) + 1
+        n = seen[view.view_id]
+        out.append(view if n == 1 else replace(view, view_id=f"{view.view_id}-{n}"))
+    return out
+
+
 def render_page(views: list[ReportView], title: str | None = None,
                 gate: list[GateRow] | None = None) -> str:
     """The whole report.html: one view, several compared, or a gate's table (``gate``: its
     rows, each linking to its view on the page)."""
+    views = _unique_ids(views)
     title = title or (views[0].title if len(views) == 1 else "exotraj report")
     summary = ""
     if gate is not None:

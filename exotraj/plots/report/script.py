@@ -23,11 +23,11 @@ td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; }
 dl.facts { display: grid; grid-template-columns: max-content 1fr; gap: 0 12px; margin: 6px 0; }
 dl.facts dt { color: var(--muted); } dl.facts dd { margin: 0; word-break: break-all; }
 .live { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
-.live > div { max-width: 620px; }
+.live > div { max-width: 560px; }
 .stage { height: 340px; width: auto; max-width: 100%; border: 1px solid #ccc;
   background: #fcfcfc; }
 .controls { display: flex; gap: 8px; align-items: center; margin: 6px 0; }
-.controls input[type=range] { width: 300px; }
+.controls input[type=range] { width: 220px; }
 .phase-now { font-weight: 600; min-height: 1.4em; }
 ol.phases li.now { font-weight: 700; background: #F0E44255; }
 .postures { display: flex; flex-wrap: wrap; gap: 6px; }

@@ -24,7 +24,7 @@ COG_COLOUR, ZMP_COLOUR, SUPPORT_COLOUR, LIMIT_COLOUR = "#E69F00", "#0072B2", "#0
 
 
 #: The stage is at least this wide for its height (the phase label fits above a front view).
-MIN_ASPECT = 0.8
+MIN_ASPECT = 1.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,13 +110,19 @@ def _markers(stage: Stage, view: ReportView, k: int) -> list[str]:
             '<title>ZMP</title></circle>']
 
 
+def _layered(stage: Stage, view: ReportView, k: int, live: bool) -> list[str]:
+    """Support region under the figure, the COG and ZMP markers over it."""
+    support, *markers = _markers(stage, view, k)
+    return [support, *_figure(stage, view, k, live), *markers]
+
+
 def stage_svg(view: ReportView, stage: Stage) -> str:
     """The animated stage at the first sample (the script moves it)."""
     side = ("side view, facing right" if view.plane != "frontal"
             else "front view: the patient's right on the left")
     parts = [f'<svg class="stage" viewBox="0 0 {stage.width_px:.1f} {stage.height_px + 20:.1f}" '
              f'role="img" aria-label="{escape(view.title)}: {side}">', *_ground(stage, view),
-             *_markers(stage, view, 0), *_figure(stage, view, 0, live=True),
+             *_layered(stage, view, 0, live=True),
              f'<text class="side" x="4" y="14">{side}</text>',
              f'<text class="phase-label" x="4" y="30">{escape(_phase_at(view, 0))}</text>',
              "</svg>"]
@@ -133,8 +139,7 @@ def _phase_at(view: ReportView, k: int) -> str:
 
 def posture_svg(view: ReportView, stage: Stage, k: int, caption: str) -> str:
     """A small static figure at sample ``k`` with its caption."""
-    body = "\n".join([*_ground(stage, view), *_markers(stage, view, k),
-                      *_figure(stage, view, k, live=False)])
+    body = "\n".join([*_ground(stage, view), *_layered(stage, view, k, live=False)])
     return (f'<figure class="posture"><svg viewBox="0 0 {stage.width_px:.1f} '
             f'{stage.height_px + 20:.1f}" role="img">{body}</svg>'
             f"<figcaption>{escape(caption)}</figcaption></figure>")
@@ -150,7 +155,19 @@ class Series:
     dashed: bool = False
 
 
-CHART_W, CHART_H, LEFT, RIGHT, TOP, BOTTOM = 640.0, 200.0, 52.0, 10.0, 30.0, 26.0
+CHART_W, PLOT_H, LEFT, RIGHT, BOTTOM, LEGEND_ROW = 640.0, 150.0, 52.0, 10.0, 26.0, 13.0
+
+
+def _legend(series: list[Series]) -> list[tuple[float, float, Series]]:
+    """(x, y) of each legend entry, wrapped into rows under the title [px]."""
+    out, x, y = [], LEFT, 24.0
+    for s in series:
+        width = 26 + 5.6 * len(s.label)
+        if x > LEFT and x + width > CHART_W:
+            x, y = LEFT, y + LEGEND_ROW
+        out.append((x, y, s))
+        x += width
+    return out
 
 
 def _ticks(lo: float, hi: float) -> np.ndarray:
@@ -180,49 +197,51 @@ def chart_svg(title: str, unit: str, time_s: np.ndarray, series: list[Series],
     pad = 0.05 * (hi - lo) if hi > lo else 1.0
     lo, hi = lo - pad, hi + pad
     t0, t1 = float(time_s[0]), float(time_s[-1]) or 1.0
-    w, h = CHART_W - LEFT - RIGHT, CHART_H - TOP - BOTTOM
+    legend = _legend(series)
+    top = legend[-1][1] + 8 if legend else 20.0
+    chart_h = top + PLOT_H + BOTTOM
+    w, h = CHART_W - LEFT - RIGHT, PLOT_H
 
     def px(t: np.ndarray | float) -> np.ndarray:
         return np.round(LEFT + (np.asarray(t) - t0) / (t1 - t0) * w, 1)
 
     def py(v: np.ndarray | float) -> np.ndarray:
-        return np.round(TOP + (hi - np.asarray(v)) / (hi - lo) * h, 1)
+        return np.round(top + (hi - np.asarray(v)) / (hi - lo) * h, 1)
 
-    out = [f'<svg class="chart" viewBox="0 0 {CHART_W:g} {CHART_H:g}" role="img" '
+    out = [f'<svg class="chart" viewBox="0 0 {CHART_W:g} {chart_h:g}" role="img" '
            f'aria-label="{escape(title)}" data-left="{LEFT:g}" data-width="{w:g}" '
            f'data-t0="{t0:g}" data-t1="{t1:g}">',
            f'<text class="chart-title" x="{LEFT:g}" y="12">{escape(title)} [{escape(unit)}]'
            "</text>"]
     if band is not None:
-        top = " ".join(f"{x:g},{y:g}" for x, y in zip(px(time_s), py(band[1]), strict=True))
-        bottom = " ".join(f"{x:g},{y:g}" for x, y in
+        upper = " ".join(f"{x:g},{y:g}" for x, y in zip(px(time_s), py(band[1]), strict=True))
+        lower = " ".join(f"{x:g},{y:g}" for x, y in
                           zip(px(time_s[::-1]), py(band[0][::-1]), strict=True))
-        out.append(f'<polygon class="band" points="{top} {bottom}"/>')
+        out.append(f'<polygon class="band" points="{upper} {lower}"/>')
     for tick in _ticks(lo, hi):
         out.append(f'<line class="grid" x1="{LEFT:g}" x2="{LEFT + w:g}" y1="{py(tick)}" '
                    f'y2="{py(tick)}"/><text class="tick" x="{LEFT - 4:g}" y="{py(tick) + 4}" '
                    f'text-anchor="end">{_tick_text(tick)}</text>')
     for tick in _ticks(t0, t1):
-        out.append(f'<text class="tick" x="{px(tick)}" y="{CHART_H - 10:g}" '
+        out.append(f'<text class="tick" x="{px(tick)}" y="{chart_h - 10:g}" '
                    f'text-anchor="middle">{_tick_text(tick)}</text>')
-    out.append(f'<text class="tick" x="{LEFT + w:g}" y="{CHART_H - 1:g}" '
+    out.append(f'<text class="tick" x="{LEFT + w:g}" y="{chart_h - 1:g}" '
                'text-anchor="end">time [s]</text>')
     for start, _, _ in phases[1:]:
         out.append(f'<line class="phase-edge" x1="{px(start)}" x2="{px(start)}" '
-                   f'y1="{TOP:g}" y2="{TOP + h:g}"/>')
+                   f'y1="{top:g}" y2="{top + h:g}"/>')
     for limit in limits:
         out.append(f'<line class="limit" x1="{LEFT:g}" x2="{LEFT + w:g}" y1="{py(limit)}" '
                    f'y2="{py(limit)}"/>')
-    x_legend = LEFT
-    for s in series:
+    for x_legend, y_legend, s in legend:
         pts = " ".join(f"{x:g},{y:g}" for x, y in zip(px(time_s), py(s.values), strict=True)
                        if np.isfinite(y))
         dash = ' stroke-dasharray="6 3"' if s.dashed else ""
         out.append(f'<polyline class="curve" stroke="{s.colour}"{dash} points="{pts}"/>')
-        out.append(f'<line x1="{x_legend:g}" x2="{x_legend + 16:g}" y1="22" y2="22" '
-                   f'stroke="{s.colour}" stroke-width="2"{dash}/><text class="legend" '
-                   f'x="{x_legend + 19:g}" y="26">{escape(s.label)}</text>')
-        x_legend += 26 + 6.2 * len(s.label)
-    out.append(f'<line class="cursor" x1="{LEFT:g}" x2="{LEFT:g}" y1="{TOP:g}" '
-               f'y2="{TOP + h:g}"/></svg>')
+        out.append(f'<line x1="{x_legend:g}" x2="{x_legend + 16:g}" y1="{y_legend - 4:g}" '
+                   f'y2="{y_legend - 4:g}" stroke="{s.colour}" stroke-width="2"{dash}/>'
+                   f'<text class="legend" x="{x_legend + 19:g}" y="{y_legend:g}">'
+                   f"{escape(s.label)}</text>")
+    out.append(f'<line class="cursor" x1="{LEFT:g}" x2="{LEFT:g}" y1="{top:g}" '
+               f'y2="{top + h:g}"/></svg>')
     return "\n".join(out)
