@@ -101,14 +101,14 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
         patient_label = f"{patient.height_m:g} m {patient.mass_kg:g} kg"
         if protocol.plane == "frontal":
             result, report = check_frontal(protocol, patient, scenario,
-                                      inhibitor=not args.no_inhibitor, exoskeleton=exo, seed=0,
-                                      ankle="passive" if designed else resolve_ankle(args),
-                                      designed=designed)
+                                           inhibitor=not args.no_inhibitor, exoskeleton=exo,
+                                           seed=0, designed=designed,
+                                           ankle="passive" if designed else resolve_ankle(args))
         else:
             if loaded is not None:
                 note_compliance(loaded.design, protocol)
             settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
-            _, result, report, _ = simulate_and_check(
+            _, result, report, _ = simulate_and_check(  # type: ignore[assignment]
                 protocol, patient, scenario, None, settings, ScenarioOptions(), exo,
                 None if loaded is None else loaded.runner,
                 None if loaded is None else loaded.inhibited,
@@ -139,8 +139,9 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
     named = bool(args.exercise or args.protocol)
     gate = GateReport.claim(args)  # --report: refused before anything runs
     protocols = _inputs(args, scenario, exo, outcomes)
-    for problem in outcomes if gate else ():
-        gate.add(problem)
+    if gate is not None:
+        for problem in outcomes:  # the inputs that could not be read
+            gate.add(problem)
     frontal = [p.name for p in protocols if p.plane == "frontal"]
     sagittal = [p.name for p in protocols if p.plane != "frontal"]
     if named:

@@ -59,8 +59,8 @@ def stage_for(view: ReportView, height_px: float = 300.0) -> Stage:
 
 
 def _points(stage: Stage, view: ReportView, chain: tuple[str, ...], k: int) -> str:
-    xs = stage.x([view.points[p][k, 0] for p in chain])
-    ys = stage.y([view.points[p][k, 1] for p in chain])
+    xs = stage.x(np.array([view.points[p][k, 0] for p in chain]))
+    ys = stage.y(np.array([view.points[p][k, 1] for p in chain]))
     return " ".join(f"{x:g},{y:g}" for x, y in zip(xs, ys, strict=True))
 
 

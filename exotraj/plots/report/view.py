@@ -183,7 +183,7 @@ def _seat(seat: object) -> tuple[float, float] | None:
     front = get("front_x_m", get("edge_x_m", get("x_m", -0.30)))
     if height is None:
         return None
-    return float(height), float(front)
+    return float(height), float(front if front is not None else -0.30)
 
 
 def _rows(time_s: np.ndarray) -> np.ndarray:
