@@ -33,9 +33,10 @@ def read_columns(path: Path) -> dict[str, np.ndarray]:
 
 
 def _protocol(metadata: dict, exo: Exoskeleton) -> Protocol | None:
-    named = metadata.get("protocol") or {}
-    source = named.get("source") if isinstance(named, dict) else None
-    name = named.get("name") if isinstance(named, dict) else metadata.get("exercise")
+    named = metadata.get("protocol")
+    named = named if isinstance(named, dict) else {}  # a plan's; a simulation names its exercise
+    source = named.get("source")
+    name = named.get("name") or metadata.get("exercise")
     try:
         if source and Path(source).is_file():
             return load_protocol(Path(source), exo)

@@ -209,3 +209,23 @@ def test_check_report_writes_the_gate_page(tmp_path):
     for check in ("zmp_region", "joint_limits", "torque_limits"):
         assert check in html
     assert "planned" in html  # the reference against the simulated motion
+
+
+def test_simulation_folder_view_finds_its_protocol_and_reference(tmp_path):
+    """A simulate folder read back: the exercise's phases and SHA-256, the planned angles
+    (simulation.npz) against the simulated ones, the run's own checks."""
+    folder = tmp_path / "sim"
+    code, _ = cache.cli_folder(["simulate", "--exercise", "sit_to_stand"], folder)
+    assert code == 0
+    view = view_from_folder(folder)
+    assert view.kind == "simulation" and len(view.phases) == 4
+    facts = dict(view.facts)
+    source = Path(facts["protocol file"])
+    import hashlib
+
+    assert facts["protocol SHA-256"] == hashlib.sha256(source.read_bytes()).hexdigest()
+    assert view.reference_rad is not None
+    assert [name for name, _, _ in view.checks] == ["zmp_region", "joint_limits",
+                                                    "torque_limits"]
+    html = (folder / "report.html").read_text(encoding="utf-8")
+    assert "knee flexion planned" in html and "PASS" in html
