@@ -25,12 +25,14 @@ __all__ = ["GateReport", "add_report_parser", "run_report", "write_folder_report
 _GENERATOR = '<meta name="generator" content="exotraj'
 
 
-def write_folder_report(folder: Path, protocol: Any = None, seat: Any = None) -> Path:
-    """report.html of the output folder being written (its files already in ``folder``)."""
+def write_folder_report(folder: Path, protocol: Any = None, seat: Any = None,
+                        reference_rad: Any = None) -> Path:
+    """report.html of the output folder being written (its files already in ``folder``);
+    ``reference_rad``: a simulation's planned angles where its files do not hold them."""
     from exotraj.export.report_file import REPORT_FILE, write_report_html
     from exotraj.plots.report import render_page, view_from_folder
 
-    view = view_from_folder(folder, protocol=protocol, seat=seat)
+    view = view_from_folder(folder, protocol=protocol, seat=seat, reference_rad=reference_rad)
     return write_report_html(folder / REPORT_FILE, render_page([view]))
 
 
@@ -141,4 +143,5 @@ def _run_view(outcome: Any, protocol: Any, patient: Any, result: Any) -> Any:
                 "checks": outcome.to_json()["checks"]}
     return view_from_record(kind="simulation", columns=columns, metadata=metadata,
                             protocol=protocol, title=outcome.label,
-                            reference_rad=None if frontal else result.reference_angle_rad)
+                            reference_rad=result.reference_rad if frontal
+                            else result.reference_angle_rad)

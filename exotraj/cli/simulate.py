@@ -260,7 +260,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     with writing(target) as folder:
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
-        write_folder_report(folder, protocol)
+        write_folder_report(folder, protocol, reference_rad=result.reference_rad)
     summary = report.to_json() | {"out": str(out)}
     if args.json:
         print(dumps_strict(summary, default=str))

@@ -67,6 +67,7 @@ def test_simulate_writes_the_files_and_the_json(
         "simulation.npz",
         "metadata.json",
         "simulation.png",
+        "report.html",
     }
     with open(out / "simulation.csv") as file:
         header = next(csv.reader(file))

@@ -67,7 +67,8 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
     assert sorted(p.name for p in out.iterdir()) == [".exotraj-output.json",  # the marker
                                                     "metadata.json", "simulation.csv",
-                                                    "simulation.npz", "simulation.png"]
+                                                    "simulation.npz", "simulation.png",
+                                                    "report.html"]
 
 
 def test_a_sagittal_scenario_on_a_frontal_exercise_is_invalid(capsys: pytest.CaptureFixture

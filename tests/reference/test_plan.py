@@ -129,7 +129,7 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
     assert summary["feasible"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
-         "plan.png", ".exotraj-output.json"])
+         "plan.png", "report.html", ".exotraj-output.json"])
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:

@@ -114,9 +114,11 @@ def _with_checks(view: ReportView, checks: tuple[tuple[str, bool, str], ...]) ->
 
 
 def view_from_folder(folder: str | Path, protocol: Protocol | None = None,
-                     seat: object = None) -> ReportView:
+                     seat: object = None, reference_rad: np.ndarray | None = None
+                     ) -> ReportView:
     """The view of an output folder of ``exotraj plan`` (reference.csv, model.urdf) or
-    ``exotraj simulate`` (simulation.csv, simulation.npz); ``ExotrajError`` if it is neither."""
+    ``exotraj simulate`` (simulation.csv, simulation.npz: a sagittal run's planned angles;
+    ``reference_rad`` gives them where the folder does not); ``ExotrajError`` if neither."""
     folder = Path(folder)
     meta_path = folder / "metadata.json"
     if not meta_path.is_file():
@@ -130,9 +132,9 @@ def view_from_folder(folder: str | Path, protocol: Protocol | None = None,
                                 urdf_xml=urdf.read_text() if urdf.is_file() else None,
                                 seat=seat)
     if (folder / "simulation.csv").is_file():
-        reference = None
+        reference = reference_rad
         npz = folder / "simulation.npz"
-        if npz.is_file():
+        if reference is None and npz.is_file():
             with np.load(npz) as data:
                 if "reference_angle_rad" in data:
                     reference = np.asarray(data["reference_angle_rad"])

@@ -216,6 +216,8 @@ def build_view(*, title: str, kind: str, columns: dict[str, np.ndarray], robot: 
     slack = np.minimum(zmp - lo, hi - zmp)
     worst = int(np.argmin(slack))
     rows = _rows(columns["time_s"])
+    if reference_rad is not None and np.shape(reference_rad) != angle.shape:
+        reference_rad = None  # not sampled as the run: not drawn against it
     ref_key = f"zmp_ref_{axis}_m"
     zmp_ref = columns[ref_key][rows] if ref_key in columns else None
     return ReportView(

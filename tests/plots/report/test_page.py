@@ -229,3 +229,13 @@ def test_simulation_folder_view_finds_its_protocol_and_reference(tmp_path):
                                                     "torque_limits"]
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert "knee flexion planned" in html and "PASS" in html
+
+
+def test_a_seat_is_drawn_only_when_the_plan_has_one(sit_to_stand):
+    from exotraj.plots.report import render_page
+
+    assert view_from_folder(sit_to_stand).seat_m is None
+    assert 'class="seat"' not in render_page([view_from_folder(sit_to_stand)])
+    seated = view_from_folder(sit_to_stand, seat={"height_m": 0.45, "front_x_m": -0.12})
+    assert seated.seat_m == (0.45, -0.12)
+    assert 'class="seat"' in render_page([seated])
