@@ -32,7 +32,7 @@ CLINICAL = {
     "knee_pitch": ("knee flexion", -1.0),
     "hip_pitch": ("hip flexion", 1.0),
     "hip_roll": ("hip abduction", 1.0),
-    "ankle_roll": ("ankle roll (leg tilted outward over the foot)", 1.0),
+    "ankle_roll": ("ankle roll", 1.0),  # + leg tilted outward over the foot (SIGN_CONVENTION)
 }
 
 SIGN_CONVENTION = (

@@ -239,3 +239,34 @@ def test_a_seat_is_drawn_only_when_the_plan_has_one(sit_to_stand):
     seated = view_from_folder(sit_to_stand, seat={"height_m": 0.45, "front_x_m": -0.12})
     assert seated.seat_m == (0.45, -0.12)
     assert 'class="seat"' in render_page([seated])
+
+
+def _moved(robot, joint: str, clinical_rad: float, frame: str) -> np.ndarray:
+    """How far ``frame`` moves [m] when ``joint`` alone turns by a clinical angle from upright."""
+    import pinocchio as pin
+
+    from exotraj.plots.report.view import clinical_joint
+
+    data = robot.model.createData()
+    q = np.zeros(robot.nq)
+    pin.framesForwardKinematics(robot.model, data, q)
+    start = data.oMf[robot.frame_id(frame)].translation.copy()
+    q[robot.joint_names.index(joint)] = clinical_joint(joint)[1] * clinical_rad
+    pin.framesForwardKinematics(robot.model, data, q)
+    return data.oMf[robot.frame_id(frame)].translation - start
+
+
+@pytest.mark.parametrize("model, joint, frame, axis, direction", [
+    ("sagittal", "ankle_pitch", "thighs", 0, +1),   # dorsiflexion: the knee goes forward
+    ("sagittal", "knee_pitch", "trunk", 0, -1),     # knee flexion: the hip goes back
+    ("sagittal", "hip_pitch", "shoulder", 0, +1),   # hip flexion: the trunk leans forward
+    ("frontal_right", "right_ankle_roll", "pelvis", 1, -1),  # the leg tilts outward (right)
+    ("frontal_right", "right_hip_roll", "left_hip", 2, +1),  # abduction: the far hip rises
+    ("frontal_right", "left_hip_roll", "left_foot", 1, +1),  # abduction: the foot goes out
+    ("frontal_right", "left_hip_pitch", "left_foot", 0, +1),  # flexion: the foot forward
+    ("frontal_right", "left_knee_pitch", "left_foot", 0, -1),  # knee flexion: the foot back
+])
+def test_clinical_signs_are_the_named_motions(robots, model, joint, frame, axis, direction):
+    """A positive clinical angle is the motion its word names, on the model's own kinematics."""
+    moved = _moved(robots[model], joint, 0.1, frame)
+    assert direction * moved[axis] > 0.005, moved
