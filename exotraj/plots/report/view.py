@@ -97,6 +97,17 @@ class ReportView:
     checks: tuple[tuple[str, bool, str], ...]
     columns: dict[str, np.ndarray] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        n = len(self.rows)
+        for name in ("time_s", "angle_rad", "torque_nm", "com_m", "zmp_m", "support_lo_m",
+                     "support_hi_m"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"ReportView.{name}: {len(getattr(self, name))} samples, "
+                                 f"expected {n} (one per row)")
+        for value in (*self.points.values(), *self.columns.values(), self.rows, self.time_s,
+                      self.angle_rad, self.torque_nm, self.com_m, self.zmp_m):
+            value.flags.writeable = False
+
     @property
     def axis_name(self) -> str:
         return "y" if self.plane == "frontal" else "x"
@@ -180,7 +191,8 @@ def _seat(seat: object) -> tuple[float, float] | None:
         return None
     get = seat.get if isinstance(seat, dict) else lambda k, d=None: getattr(seat, k, d)
     height = get("height_m")
-    front = get("front_x_m", get("edge_x_m", get("x_m", -0.30)))
+    front = next((get(key) for key in ("front_edge_x_m", "front_x_m", "edge_x_m", "x_m")
+                  if get(key) is not None), -0.30)
     if height is None:
         return None
     return float(height), float(front if front is not None else -0.30)
