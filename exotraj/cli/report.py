@@ -116,8 +116,8 @@ class GateReport:
             return
         view = _run_view(outcome, *run)
         self.views.append(view)
-        detail = "; ".join(f"{c.name} {'ok' if c.passed else 'FAIL'}: {c.detail}"
-                           for c in outcome.checks)
+        detail = "\n".join(f"{c.name} {'ok' if c.passed else 'FAIL'}: {c.detail}"
+                            for c in outcome.checks)  # one line each on the page
         self.rows.append(GateRow(outcome.label, outcome.passed, detail, view.view_id))
 
     def write(self) -> Path:

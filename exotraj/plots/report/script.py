@@ -17,7 +17,7 @@ h1 { font-size: 22px; margin: 4px 0; } h2 { font-size: 18px; margin: 18px 0 6px;
 h3 { font-size: 15px; margin: 10px 0 4px; }
 table { border-collapse: collapse; margin: 6px 0; }
 td, th { border-bottom: 1px solid #ddd; padding: 2px 8px; text-align: left; }
-th { white-space: nowrap; }
+th { white-space: nowrap; } table.gate td { white-space: pre-line; }
 td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; }
 .pass { color: var(--pass); font-weight: 600; } .fail { color: var(--fail); font-weight: 600; }
 .verdict { font-size: 15px; margin: 4px 0; }
