@@ -259,6 +259,9 @@ def _parser() -> argparse.ArgumentParser:
     from exotraj.cli.report import add_report_parser
 
     add_report_parser(sub)
+    from exotraj.cli.cohort import add_cohort_parser
+
+    add_cohort_parser(sub)
     return parser
 
 
