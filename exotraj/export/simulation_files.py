@@ -3,8 +3,11 @@
 Columns of simulation.csv (first row: names with units as suffixes, as reference.csv):
 ``time_s``; per joint ``<joint>_rad``, ``<joint>_rad_s`` (measured by the plant, no sensor
 noise), ``<joint>_motor_nm`` (C_m), ``<joint>_patient_nm`` (C_o); ``com_x_m``, ``com_z_m``
-(whole-body COG), ``zmp_x_m`` (ZMP from the dynamics), ``zmp_ref_x_m`` (the reference the
-postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``inhibitor_on`` (0 / 1).
+(whole-body COG), ``zmp_x_m`` (ZMP from the dynamics), ``zmp_ref_x_m`` (the exercise's ZMP
+reference: the same column as reference.csv's), ``zmp_plan_x_m`` (the plan's ZMP, which the
+postural loop tracks), ``zmp_est_x_m`` (the Kalman filter's), ``feet_force_z_n`` (the floor's
+vertical force on both feet [N]), ``inhibitor_on`` (0 / 1). The frontal run's columns are
+``FrontalResult.columns``.
 """
 
 from __future__ import annotations
@@ -37,11 +40,13 @@ def simulation_columns(result: SimulationResult) -> dict[str, np.ndarray]:
     cols["com_z_m"] = result.com_m[:, 1]
     cols["zmp_x_m"] = result.whole_zmp_x_m[:, 0]  # feet and seat, as the plan's
     cols["zmp_ref_x_m"] = result.zmp_ref_x_m[:, 0]
+    cols["zmp_plan_x_m"] = result.zmp_plan_x_m[:, 0]
     if result.seat_contact is not None:  # with a chair: the footplate's and the seat's
         cols["feet_zmp_x_m"] = result.zmp_x_m[:, 0]
         cols["seat_force_x_n"] = result.seat_contact[:, 0]
         cols["seat_force_z_n"] = result.seat_contact[:, 1]
     cols["zmp_est_x_m"] = result.zmp_est_x_m[:, 0]
+    cols["feet_force_z_n"] = result.ground_force_n[:, 1]
     cols["inhibitor_on"] = result.inhibitor_on.astype(float)
     return cols
 
@@ -71,6 +76,7 @@ def write_simulation_files(
             "zmp_x_m",
             "zmp_est_x_m",
             "zmp_ref_x_m",
+            "zmp_plan_x_m",
             "com_ref_x_m",
             "ground_force_n",
             "inhibitor_on",
@@ -109,5 +115,6 @@ def write_frontal_simulation_files(result: FrontalResult, folder: Path,
     # numpy's stub types **kwds as able to reach allow_pickle: bool (a stub limitation).
     np.savez_compressed(tmp / "simulation.npz", **cols)  # type: ignore[arg-type]
     meta = {"exotraj_version": __version__, "columns": names,
-            "stance_codes": "0 double, 1 right, 2 left"} | metadata
+            "stance_codes": "0 double, 1 right, 2 left"} | metadata | {
+        "result": result.summary()}
     (tmp / "metadata.json").write_text(dumps_strict(meta, default=str, indent=2) + "\n")

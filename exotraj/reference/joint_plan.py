@@ -10,11 +10,13 @@ Pinocchio-derived CasADi model:
   (lo + margin) F_z <= -N_y <= (hi - margin) F_z along x, likewise along y. The ground
   reaction comes from the rate of change of momentum of every body (``SymbolicModel.zmp``);
   in double stance the bound free foot takes a contact force ``lambda`` (a decision variable,
-  vertical component >= 0, inside a friction cone), the stance foot the rest. With one foot
-  (or the paired sagittal feet) on the ground, this is the ZMP itself;
+  vertical component >= 0, inside a friction cone; ``foot_contact``), the stance foot the
+  rest. With one foot (or the paired sagittal feet) on the ground, this is the ZMP itself;
 - joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
   J_foot^T lambda);
-- the keyframe angles the protocol states, the start at rest, the end at rest;
+- the keyframe angles the protocol states; rest (zero velocity and acceleration) at the start,
+  the end and the ``rest`` nodes, and no motion at all through the ``still`` intervals (the
+  holds; ``joint_motion``);
 - the free foot's position where the protocol binds it (on its footplate in double stance,
   at its lift height above it in single stance);
 - the torque of a PASSIVE joint (``JointProblem.passive``: frontal single stance, the stance
@@ -26,7 +28,8 @@ It minimises, each term scaled to order one: the COG's deviation from the previe
 reference along the plane's axis (``com_tracking_m``), each joint's deviation from the
 minimum-jerk keyframe path weighted by the equilibrium strategy ([0110]: the strategy's joints
 absorb the COG corrections, the others hold the keyframe path), the free foot's unbound
-deviations, the contact force, and the jerk (smoothness).
+deviations, the load split of double stance (both feet's ankle roll torques,
+``foot_contact.load_split_cost``), and the jerk (smoothness).
 """
 
 from __future__ import annotations
@@ -40,12 +43,15 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
-from exotraj.reference.joint_contact import (
+from exotraj.reference.foot_contact import (
     FRICTION_COEFFICIENT,
     FootBinding,
     FootRows,
     foot_constraints,
+    free_ankle_roll_moment,
+    load_split_cost,
 )
+from exotraj.reference.joint_motion import MotionNodes, motion_nodes, motion_rows, rest_bounds
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
@@ -79,7 +85,9 @@ class JointPlanSettings:
     centre of pressure must stay at the nodes [m]; com_tracking_m: COG deviation from its
     reference that costs one unit [m]; strategy_tight_rad / strategy_loose_rad: the same for
     the joints the strategy holds / frees [rad]; foot_tracking_m: the free foot's unbound
-    deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
+    deviation [m]; ankle_roll_torque_nm: each double-stance ankle roll torque that costs one
+    unit [N m] (the load split, ``foot_contact``; 1 N m: under the clinical 2 N m and small
+    next to the COG's 1 cm); jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
     passive_torque_band_nm: the torque a passive joint may carry at the nodes [N m] (0.05:
     below the 0.5 N m EMG tone of the simulated patient and the joints' Coulomb-free
     damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); tolerance,
@@ -92,6 +100,7 @@ class JointPlanSettings:
     strategy_tight_rad: float = 0.05
     strategy_loose_rad: float = 0.5
     foot_tracking_m: float = 0.02
+    ankle_roll_torque_nm: float = 1.0
     jerk_scale_rad_s3: float = 30.0
     passive_torque_band_nm: float = 0.05
     tolerance: float = 1e-8
@@ -100,7 +109,8 @@ class JointPlanSettings:
 
     def __post_init__(self) -> None:
         for name in ("interval_s", "com_tracking_m", "strategy_tight_rad",
-                     "strategy_loose_rad", "foot_tracking_m", "jerk_scale_rad_s3",
+                     "strategy_loose_rad", "foot_tracking_m", "ankle_roll_torque_nm",
+                     "jerk_scale_rad_s3",
                      "passive_torque_band_nm", "tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -126,7 +136,8 @@ class JointProblem:
     (n_nodes, n) True where a joint has no motor torque (its RNEA torque is bound to
     +-``JointPlanSettings.passive_torque_band_nm``); relaxed: (n_nodes, n) True where a
     joint's torque is priced (the seated legs: `exotraj.reference.seat`) instead of the
-    contact force.
+    contact force; rest: (n_nodes,) True where every joint is at rest (zero velocity and
+    acceleration); still: (n_nodes - 1,) True for the intervals where nothing moves (a hold).
     """
 
     duration_s: float
@@ -143,30 +154,29 @@ class JointProblem:
     fixed: np.ndarray | None = None
     passive: np.ndarray | None = None
     relaxed: np.ndarray | None = None
-
-
-def _integrator(n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
-    eye, zero = np.eye(n), np.zeros((n, n))  # the exact triple integrator over h
-    a = np.block([[eye, h * eye, h**2 / 2 * eye], [zero, eye, h * eye], [zero, zero, eye]])
-    b = np.vstack([h**3 / 6 * eye, h**2 / 2 * eye, h * eye])
-    return a, b
+    rest: np.ndarray | None = None
+    still: np.ndarray | None = None
 
 
 def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                    margin: float) -> ca.Function:
-    """Per node: COG [m], foot position [m], stance-CoP margins (>= 0) [m], torques [-]."""
+    """Per node: COG [m], foot position [m], stance-CoP margins (>= 0) [m], torques [-], the
+    stance and the free ankle's roll torques [N m] (``foot_contact``)."""
     n = robot.nq
     q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
     lam = ca.SX.sym("lambda", 3)
     _, force, moment, tau = sym.zmp(q, v, a)  # one Newton-Euler pass for both
     tau = tau + ca.DM(robot.damping_nms_rad) * v
     foot_pos = ca.SX.zeros(3)
+    free_ankle = ca.SX.zeros(1)
     if problem.foot is not None:
         position, jacobian = sym.frame_position(problem.foot.frame)
         foot_pos = position(q)
         tau = tau - jacobian(q).T @ lam
         force = force - lam
         moment = moment - ca.cross(foot_pos, lam)
+        ankle = sym.frame_point(problem.foot.frame, problem.foot.ankle_m)(q)
+        free_ankle = free_ankle_roll_moment(foot_pos, ankle, lam)
     scale = robot.total_mass_kg * _G
     (xlo, xhi) = problem.support_x_m
     margins = [(-moment[1] - (xlo + margin) * force[2]) / scale,   # CoP x >= lo
@@ -177,7 +187,7 @@ def _node_function(robot: Robot, sym: SymbolicModel, problem: JointProblem,
                     ((yhi - margin) * force[2] - moment[0]) / scale]  # CoP y <= hi
     return ca.Function("node", [q, v, a, lam],
                        [sym.com(q), foot_pos, ca.vertcat(*margins),
-                        tau / ca.DM(robot.max_torque_nm)])
+                        tau / ca.DM(robot.max_torque_nm), ca.vertcat(tau[0], free_ankle)])
 
 
 def _check_nodes(problem: JointProblem, n: int, n_nodes: int) -> None:
@@ -195,8 +205,9 @@ RELAXED_TORQUE_WEIGHT = 100.0
 def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
                    x: ca.MX, u: ca.MX, lam: ca.MX, com: ca.MX, q_path: np.ndarray,
                    tau: ca.MX) -> ca.MX:
-    """COG tracking + strategy-weighted joint path + jerk + contact force, or the relaxed
-    joints' torques where there are some (module docstring)."""
+    """COG tracking + strategy-weighted joint path + jerk, and where some joints are relaxed
+    (seated) their torques and the contact force elsewhere (module docstring; the frontal
+    free foot's force is priced by the load split, ``foot_contact``)."""
     n = robot.nq
     weights = np.where(problem.loose, 1.0 / settings.strategy_loose_rad**2,
                        1.0 / settings.strategy_tight_rad**2)
@@ -205,25 +216,13 @@ def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSetti
             + ca.sum1(ca.sum2((x[:n, :] - q_path.T) ** 2) * ca.DM(weights))
             + ca.sumsqr(u) / settings.jerk_scale_rad_s3**2)
     if problem.relaxed is None:
-        return cost + ca.sumsqr(lam) / (robot.total_mass_kg * _G) ** 2
+        return cost
     relaxed = np.asarray(problem.relaxed, dtype=bool)
     priced = ca.DM(np.tile((~relaxed.any(axis=1)).astype(float), (3, 1)))
     return (cost + ca.sumsqr(lam * priced) / (robot.total_mass_kg * _G) ** 2
             + RELAXED_TORQUE_WEIGHT * ca.sumsqr(tau * ca.DM(relaxed.T.astype(float))))
 
 
-def _dynamics_and_keyframes(problem: JointProblem, x: ca.MX, u: ca.MX, n: int,
-                            h: float) -> list[ca.MX]:
-    """The triple integrators, the start and the end at rest, the keyframe angles (= 0)."""
-    a_mat, b_mat = _integrator(n, h)
-    constraints = [ca.vec(x[:, 1:] - (ca.DM(a_mat) @ x[:, :-1] + ca.DM(b_mat) @ u)),
-                   x[n:, 0], x[n:, -1]]
-    rows, cols = np.nonzero(problem.key_mask.T)  # joint, keyframe
-    if rows.size:
-        flat_x = ca.vec(x[:n, :])
-        constraints.append(flat_x[(problem.key_nodes[cols] * n + rows).tolist()]
-                           - problem.key_rad.T[rows, cols])
-    return constraints
 
 
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
@@ -247,23 +246,24 @@ def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanS
     return lbg, ubg
 
 
-def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, n_int: int,
-                     n_nodes: int, foot: FootRows) -> tuple[np.ndarray, np.ndarray]:
+def _variable_bounds(robot: Robot, problem: JointProblem, q_path: np.ndarray, nodes: MotionNodes,
+                     foot: FootRows) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx): joint ranges and motor speeds at the nodes (the ``fixed`` joints at their
-    path), free jerks, the contact force's bounds."""
+    path), free jerks, the rest (``joint_motion.rest_bounds``), the contact force's bounds."""
     n = robot.nq
     state_lb = np.concatenate([robot.lower_rad, -robot.max_speed_rad_s, np.full(n, -np.inf)])
     state_ub = np.concatenate([robot.upper_rad, robot.max_speed_rad_s, np.full(n, np.inf)])
-    lb_nodes = np.tile(state_lb, (n_nodes, 1))
-    ub_nodes = np.tile(state_ub, (n_nodes, 1))
+    lb_nodes = np.tile(state_lb, (len(nodes.rest), 1))
+    ub_nodes = np.tile(state_ub, (len(nodes.rest), 1))
     if problem.fixed is not None:
         held = np.asarray(problem.fixed, dtype=bool)
         lb_nodes[:, :n][held] = q_path[held]
         ub_nodes[:, :n][held] = q_path[held]
-    lbx = np.concatenate([lb_nodes.ravel(), np.full(n * n_int, -np.inf),
-                          foot.lam_lb.ravel(order="F")])
-    ubx = np.concatenate([ub_nodes.ravel(), np.full(n * n_int, np.inf),
-                          foot.lam_ub.ravel(order="F")])
+    lb_jerk = np.full((len(nodes.still), n), -np.inf)
+    ub_jerk = np.full((len(nodes.still), n), np.inf)
+    rest_bounds(nodes, lb_nodes, ub_nodes, lb_jerk, ub_jerk, n)
+    lbx = np.concatenate([lb_nodes.ravel(), lb_jerk.ravel(), foot.lam_lb.ravel(order="F")])
+    ubx = np.concatenate([ub_nodes.ravel(), ub_jerk.ravel(), foot.lam_ub.ravel(order="F")])
     return lbx, ubx
 
 
@@ -318,18 +318,26 @@ def solve_joint_nlp(robot: Robot, sym: SymbolicModel, problem: JointProblem,
     u = ca.MX.sym("u", n, n_int)
     lam = ca.MX.sym("lambda", 3, n_nodes)
     node = _node_function(robot, sym, problem, settings.zmp_margin_m).map(n_nodes)
-    com, foot_pos, margins, tau = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
+    com, foot_pos, margins, tau, ankles = node(x[:n, :], x[n:2 * n, :], x[2 * n:, :], lam)
     cost = _tracking_cost(robot, problem, settings, x, u, lam, com, q_path, tau)
-    constraints = _dynamics_and_keyframes(problem, x, u, n, h)
-    foot = foot_constraints(problem.foot, settings.foot_tracking_m, foot_pos, lam, n_nodes)
+    motion = motion_nodes(problem.rest, problem.still, n_nodes)
+    constraints = motion_rows(motion, (problem.key_nodes, problem.key_mask, problem.key_rad),
+                              problem.fixed, x, u, h)
+    foot = foot_constraints(problem.foot, settings.foot_tracking_m, foot_pos, lam, n_nodes,
+                            motion.follows)
     constraints += foot.constraints
-    cost = cost if foot.cost is None else cost + foot.cost
+    if problem.foot is not None and foot.cost is not None:
+        cost = cost + foot.cost
+        if problem.foot.lateral:  # a foot of the frontal models (not a seat): the load split
+            cost = cost + load_split_cost(ankles, lam, problem.foot.contact,
+                                          settings.ankle_roll_torque_nm,
+                                          robot.total_mass_kg * _G)
     n_eq = sum(c.numel() for c in constraints) - foot.n_friction
     cost = cost / n_nodes
     constraints += [ca.vec(margins), ca.vec(tau)]
     lbg, ubg = _constraint_bounds(robot, problem, settings, n_eq, foot.n_friction,
                                   margins.numel(), n_nodes)
-    lbx, ubx = _variable_bounds(robot, problem, q_path, n_int, n_nodes, foot)
+    lbx, ubx = _variable_bounds(robot, problem, q_path, motion, foot)
     solver = _make_solver(ca.veccat(x, u, lam), cost, ca.vertcat(*constraints), settings)
     build_time = time.perf_counter() - start_build
 

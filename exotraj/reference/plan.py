@@ -7,23 +7,29 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
    over its support, static torques under the motor limits, transitions the motor speeds
    allow) and say exactly what is wrong;
 3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
-   that where a phase fixes the posture its target is that posture's static COG (at rest the
-   ZMP is below the COG; a differing protocol target is reported as a note);
+   that where a phase fixes the posture, and through every hold, its target is that posture's
+   static COG (at rest the ZMP is below the COG; a differing protocol target is reported as a
+   note). The motion is at rest only at the rest keyframes (``rests``: start, end, holds,
+   ``stop = true``); the keyframes between are way-points of one movement;
 4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being
    the COG height along the keyframe path, sample by sample ([0100]-[0103]), passing through
    the static
    COG of every keyframe that fixes the whole posture (else the joint NLP would have to jerk
-   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured);
+   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured), at rest at
+   the rest keyframes;
 5. the joint references by the joint-space NLP (``joint_plan``), tracking that COG with the
-   exact multibody ZMP as a hard constraint; frontal: the free foot bound to its footplate in
-   double stance, at its lift height in single stance;
+   exact multibody ZMP as a hard constraint, every joint at rest through the holds and at the
+   rest keyframes; frontal: the free foot bound to its footplate in double stance, at its
+   lift height in single stance;
 6. the plan sampled at the protocol's rate and re-checked with Pinocchio alone (RNEA ground
    reaction, COG, torques), so that every reported number comes from the numeric model.
 
 Frontal reading ([0067]-[0076]): in double stance the chain is closed through the bound free
 foot, a one-DOF mechanism, so a double-stance keyframe fixes only the stance ankle's roll and
 the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid here: the
-hips are closer than the ankles).
+hips are closer than the ankles). At rest on a passive stance ankle (single stance) the COG
+is over that ankle, so there the ZMP target of a rest keyframe is the ankle (and, in the planes
+of ``JOINT_REST_PLANES``, its stance ankle roll is left to the plan).
 """
 
 from __future__ import annotations
@@ -33,11 +39,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
-from exotraj.model.seat import SEAT_CONTACT_FRAME
 from exotraj.protocol import Protocol
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
@@ -50,6 +54,7 @@ from exotraj.reference.joint_plan import (
 )
 from exotraj.reference.layout import PlanLayout, build_plan_robot
 from exotraj.reference.minimum_jerk import minimum_jerk
+from exotraj.reference.plan_arrays import pinocchio_arrays
 from exotraj.reference.plan_failures import (
     explain_cog_failure,
     explain_joint_failure,
@@ -63,13 +68,28 @@ from exotraj.reference.precheck import (
     precheck_speeds,
     seat_fit_problem,
 )
+from exotraj.reference.rests import (
+    foot_lift_path,
+    hold_phases,
+    keyframe_path,
+    known_postures,
+    on_passive_ankle,
+    rest_keyframes,
+    rest_samples,
+)
 from exotraj.reference.seat import fit_to_seat, ramp_seat_bound, seat_binding, seat_outputs
 
-__all__ = ["ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for", "plan_protocol",
-           "precheck_plan"]
+__all__ = ["JOINT_REST_PLANES", "ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for",
+           "plan_protocol", "precheck_plan"]
 
 #: A protocol ZMP target this far from its posture's static COG is reported [m].
 ZMP_TARGET_NOTE_M = 5e-3
+#: The planes whose joint NLP holds every joint at rest through the holds and at the rest
+#: keyframes. The frontal one only through its double-stance holds: with the single-stance
+#: rows too Ipopt reported step_machine infeasible and crawled on weight_shift (at rest on a
+#: passive stance ankle the COG must be over it, and a keyframe that states the free leg and
+#: its lift leaves no freedom for that); there only the COG reference rests (issue 12, open).
+JOINT_REST_PLANES = ("sagittal",)
 
 
 @dataclass(frozen=True, slots=True)
@@ -162,9 +182,10 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     axis = layout.axis
 
     joints = robot.joint_names
-    mask = _keyframe_mask(protocol, layout, joints)
+    rest = rest_keyframes(protocol)
+    mask = _keyframe_mask(protocol, layout, joints, settings.passive_stance_ankle)
     data = robot.model.createData()
-    targets, notes = _zmp_targets(protocol, robot, axis, layout)
+    targets, notes = _zmp_targets(protocol, robot, layout, settings.passive_stance_ankle)
     notes = list(seat_notes) + notes
 
     region = _per_sample(layout.regions, phase_starts, time_s)
@@ -172,17 +193,20 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     lower[:, 0] = ramp_seat_bound(layout.seat, key_t, time_s, lower[:, 0], layout.stance_region[0])
     upper = region[:, [1, 3]]
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
-    path_q = minimum_jerk(key_t, keys, time_s)[0]
+    path_q = keyframe_path(protocol, time_s)[0]
     # The cart-table's COG height follows the keyframe path (sit-to-stand: ~0.6 to ~0.95 m).
     z_c = np.array([robot.com(q, data)[2] for q in path_q])
     t1 = time.perf_counter()
-    # Where a keyframe fixes the whole posture, the COG must pass through its position.
-    inner = [i for i in range(1, len(keys) - 1) if mask[i].all()]
+    # Where a keyframe fixes the whole posture, the COG must pass through its position; at a
+    # rest keyframe it is at rest over the ZMP target.
+    inner = [i for i in range(1, len(keys) - 1) if mask[i].all() or rest[i]]
     waypoints = tuple(int(round(key_t[i] * rate)) for i in inner)
-    com_waypoints = np.array([[robot.com(keys[i], data)[axis]] for i in inner]).reshape(-1, 1)
+    com_waypoints = np.array([[targets[i] if rest[i] else robot.com(keys[i], data)[axis]]
+                              for i in inner]).reshape(-1, 1)
     try:
         cog = plan_cog_reference(zmp_ref, 1.0 / rate, z_c, lower[:, [axis]], upper[:, [axis]],
-                                 settings.cog_margin_m, waypoints, com_waypoints)
+                                 settings.cog_margin_m, waypoints, com_waypoints,
+                                 rest_samples(waypoints, [rest[i] for i in inner], n_out))
     except CogPlanInfeasible as err:  # the solver's words become its detail
         raise explain_cog_failure(err, protocol, settings.cog_margin_m, zmp_ref,
                                   lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
@@ -201,7 +225,8 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     q, v, a = nodes.sample(time_s)
     q = np.clip(q, robot.lower_rad, robot.upper_rad)  # round-off at the range edges only
     contact = nodes.sample_contact_force(time_s)
-    arrays = _verify(robot, q, v, a, contact, layout.free_foot, layout.seat is not None)
+    arrays = pinocchio_arrays(robot, q, v, a, contact, layout.free_foot,
+                               layout.seat is not None)
     seat = seat_outputs(robot, layout.seat, q, v, a, contact, time_s, phase_starts)
     timings.append(("verify_s", time.perf_counter() - t2))
     plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
@@ -225,55 +250,77 @@ def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, setting
     h = _grid_interval(preferred, key_t, protocol.rate_hz)
     n_nodes = int(round(protocol.duration_s / h)) + 1
     t_nodes = np.arange(n_nodes) * h
+    # The stance ankle's height above its sole: the free ankle's above its sole point too.
+    ankle_height_m = float(robot.model.jointPlacements[1].translation[2])
     foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
-                                      settings.passive_stance_ankle)
+                                      settings.passive_stance_ankle, ankle_height_m)
     relaxed = None
     if layout.seat is not None:  # the seat's contact and the seated legs
         foot, fixed, relaxed = seat_binding(layout.seat, key_t, key_t, t_nodes, joints,
                                             robot.total_mass_kg * 9.81)
     kind = "pitch" if axis == 0 else "roll"
     loose = np.array([protocol.strategy in j and kind in j for j in joints])
+    key_nodes = np.round(key_t / h).astype(int)
+    rest = np.zeros(n_nodes, dtype=bool)  # every joint at rest at the rest keyframes
+    still = np.zeros(n_nodes - 1, dtype=bool)  # and not moving at all through the holds
+    everywhere = protocol.plane in JOINT_REST_PLANES
+    if everywhere:
+        rest[key_nodes[rest_keyframes(protocol)]] = True
+    for i in np.flatnonzero(hold_phases(protocol) & (everywhere | layout.double)):
+        still[key_nodes[i]:key_nodes[i + 1]] = True
     problem = JointProblem(
-        duration_s=protocol.duration_s, key_nodes=np.round(key_t / h).astype(int),
-        key_mask=mask, key_rad=np.asarray(keys), path=minimum_jerk(key_t, keys, t_nodes),
-        com_axis=axis, com_ref_m=np.interp(t_nodes, time_s, com_ref_m),
-        support_x_m=layout.stance_region[:2],
+        duration_s=protocol.duration_s, key_nodes=key_nodes, key_mask=mask,
+        key_rad=np.asarray(keys), path=keyframe_path(protocol, t_nodes), com_axis=axis,
+        com_ref_m=np.interp(t_nodes, time_s, com_ref_m), support_x_m=layout.stance_region[:2],
         support_y_m=None if axis == 0 else layout.stance_region[2:], loose=loose, foot=foot,
-        fixed=fixed, passive=passive, relaxed=relaxed)
+        fixed=fixed, passive=passive, relaxed=relaxed, rest=rest, still=still)
     return problem, dataclasses.replace(settings.joint, interval_s=h)
 
 
-def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...]) -> np.ndarray:
+def _keyframe_mask(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...],
+                   passive: bool) -> np.ndarray:
     """Which joints each keyframe states, (n_keyframes, n_joints): the start in full, then what
-    each phase's posture names; in double stance only the stance ankle roll (``joints[0]``)."""
+    each phase's posture names; sagittal, every joint at a rest keyframe of a known posture;
+    in double stance only the stance ankle roll (``joints[0]``), not even that at rest next to
+    a single stance on a passive stance ankle (module docstring)."""
     mask = np.zeros(protocol.keyframes_rad.shape, dtype=bool)
     mask[0] = True
+    whole = rest_keyframes(protocol) & known_postures(protocol) & (layout.axis == 0)
+    free_ankle = on_passive_ankle(protocol, layout, passive and
+                                  protocol.plane in JOINT_REST_PLANES)
     for i, phase in enumerate(protocol.phases):
-        named = {name for name, _ in phase.posture_rad}
+        named = set(joints) if whole[i + 1] else {name for name, _ in phase.posture_rad}
         if layout.double[i]:
             named &= {joints[0]}
+        if free_ankle[i + 1]:
+            named -= {joints[0]}
         mask[i + 1] = [j in named for j in joints]
     return mask
 
 
-def _zmp_targets(protocol: Protocol, robot: Robot, axis: int, layout: PlanLayout
+def _zmp_targets(protocol: Protocol, robot: Robot, layout: PlanLayout, passive: bool
                  ) -> tuple[np.ndarray, list[str]]:
-    """The keyframes' ZMP targets [m] along ``axis`` and the notes on them: a fully stated
-    posture at rest fixes the ZMP below its static COG (a differing protocol value is noted);
-    at seat-off and touchdown the protocol's target stays (a dynamic seat-off: the feet's ZMP
-    ahead of a COG that the forward momentum carries over the footplate; a touchdown where the
-    seat catches a COG moving back)."""
+    """The keyframes' ZMP targets [m] along the plan's axis and the notes on them: a stated
+    posture, or one at rest (a hold), fixes the ZMP below its static COG; at rest on a passive
+    stance ankle, below the ankle (a differing protocol value is noted, once per hold); at
+    seat-off and touchdown the protocol's target stays (a dynamic seat-off: the feet's ZMP
+    ahead of a COG the forward momentum carries over the footplate)."""
     data = robot.model.createData()
-    keys = protocol.keyframes_rad
+    keys, axis = protocol.keyframes_rad, layout.axis
     targets = np.array(protocol.zmp_targets_m, dtype=float)
     notes: list[str] = []
+    at_rest = rest_keyframes(protocol) & known_postures(protocol)
+    on_ankle = on_passive_ankle(protocol, layout, passive)
+    holds = hold_phases(protocol)
     for i in range(len(keys)):
         stated = i == 0 or bool(protocol.phases[i - 1].posture_rad)
-        if not stated or (layout.seat is not None and (layout.seat.seat_off[i]
-                                                       or layout.seat.touchdown[i])):
+        seat_event = layout.seat is not None and bool(layout.seat.seat_off[i]
+                                                      or layout.seat.touchdown[i])
+        if seat_event or not (stated or at_rest[i] or on_ankle[i]):
             continue
-        static = robot.com(keys[i], data)[axis]
-        if i > 0 and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
+        static = -layout.free_ankle_y_m if on_ankle[i] else robot.com(keys[i], data)[axis]
+        noted = i > 1 and holds[i - 1]  # the hold's start keyframe says it
+        if i > 0 and not noted and abs(static - targets[i]) > ZMP_TARGET_NOTE_M:
             notes.append(f"phases[{i - 1}]: the ZMP target {targets[i]:+.3f} m differs from its "
                          f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
         targets[i] = static
@@ -281,17 +328,18 @@ def _zmp_targets(protocol: Protocol, robot: Robot, axis: int, layout: PlanLayout
 
 
 def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], t_nodes: np.ndarray,
-               passive_stance_ankle: bool
+               passive_stance_ankle: bool, ankle_height_m: float
                ) -> tuple[FootBinding | None, np.ndarray | None, np.ndarray | None]:
     """(foot binding, fixed joints, passive joints) on the NLP's nodes ``t_nodes`` [s]; all
     None without a free foot (sagittal). The free foot is bound to its footplate in double
     stance and to its lift height in single stance; its x is held through the free leg's
-    sagittal joints (fixed in double stance), y and z are bound."""
+    sagittal joints (fixed in double stance), y and z are bound; its ankle is
+    ``ankle_height_m`` [m] above its sole point."""
     if layout.free_foot is None:
         return None, None, None
     key_t = protocol.keyframe_times_s
     n_nodes = len(t_nodes)
-    lift = minimum_jerk(key_t, protocol.foot_lifts_m[:, None], t_nodes)[0][:, 0]
+    lift = foot_lift_path(protocol, t_nodes)
     double_nodes = _per_sample(layout.double, np.asarray(key_t), t_nodes)
     target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
                               np.where(double_nodes, 0.0, lift)])
@@ -307,45 +355,8 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
         liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
         contact &= ~liftoff
         passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
-    return FootBinding(layout.free_foot, target, bound, contact), fixed, passive
-
-
-def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: np.ndarray,
-            free_foot: str | None, seat: bool = False) -> dict[str, np.ndarray]:
-    """Torques, COG, ZMP (of the whole ground reaction: seated, feet and seat), hip and
-    free-foot positions from Pinocchio alone; the contact force acts at the free foot or, with
-    a ``seat``, at the seat's contact on the thighs."""
-    n_out = q.shape[0]
-    data = robot.model.createData()
-    out = {"torque": np.empty_like(q), "com": np.empty((n_out, 3)), "zmp": np.empty((n_out, 2)),
-           "hip": np.zeros((n_out, 3)), "foot": np.zeros((n_out, 3)),
-           "pelvis_attitude": np.zeros((n_out, 2))}
-    # The pelvis: the hip joint (sagittal) or the stance hip (frontal, the "pelvis" link).
-    hip_joint = (robot.model.getJointId("hip_pitch") if "hip_pitch" in robot.joint_names
-                 else robot.model.frames[robot.frame_id("pelvis")].parentJoint)
-    foot_id = robot.frame_id(free_foot or SEAT_CONTACT_FRAME) if free_foot or seat else None
-    weight = np.array([0.0, 0.0, robot.fixed_mass_kg * 9.81])
-    for k in range(n_out):
-        tau = pin.rnea(robot.model, data, q[k], v[k], a[k]) + robot.damping_nms_rad * v[k]
-        pin.forwardKinematics(robot.model, data, q[k])
-        if foot_id is not None:
-            pin.computeJointJacobians(robot.model, data, q[k])
-            pin.updateFramePlacements(robot.model, data)
-            jac = pin.getFrameJacobian(robot.model, data, foot_id,
-                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-            tau = tau - jac.T @ contact[k]
-            out["foot"][k] = data.oMf[foot_id].translation if free_foot else 0.0
-        out["torque"][k] = tau
-        wrench = data.oMi[1].act(data.f[1])
-        force = wrench.linear + weight
-        moment = wrench.angular + np.cross(robot.fixed_com_m, weight)
-        out["zmp"][k] = (-moment[1] / force[2], moment[0] / force[2])
-        out["com"][k] = robot.com(q[k], data)
-        out["hip"][k] = data.oMi[hip_joint].translation
-        rot = data.oMi[hip_joint].rotation
-        out["pelvis_attitude"][k] = (np.arctan2(rot[0, 2], rot[2, 2]),
-                                     np.arctan2(rot[2, 1], rot[1, 1]))
-    return out
+    return (FootBinding(layout.free_foot, target, bound, contact,
+                        np.array([0.0, 0.0, ankle_height_m])), fixed, passive)
 
 
 def _postcheck(plan: Plan, robot: Robot) -> None:

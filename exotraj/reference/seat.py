@@ -34,7 +34,7 @@ from exotraj.errors import InfeasiblePlan
 from exotraj.model import BodySegments, Exoskeleton, Robot, build_urdf, robot_from_xml
 from exotraj.model.seat import SEAT_CONTACT_FRAME, Seat, knee_height_m
 from exotraj.protocol import Protocol, SeatSpec, seated_phases
-from exotraj.reference.joint_contact import FootBinding
+from exotraj.reference.foot_contact import FootBinding
 
 __all__ = ["SEAT_FIT_LIMIT_RAD", "SEAT_LOAD_TIME_S", "SeatLayout", "SeatPlan", "fit_to_seat",
            "ramp_seat_bound", "resolve_seat", "seat_binding", "seat_layout", "seat_outputs",
