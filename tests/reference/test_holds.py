@@ -110,17 +110,15 @@ def _travel_speed_fraction(plan: Plan, joint: int, first: int, last: int) -> flo
     return float(v[middle].min() / v.max())
 
 
-def test_sit_to_stand_passes_lift_off_without_slowing_down() -> None:
+def test_sit_to_stand_passes_seat_off_without_slowing_down() -> None:
     """The knee rises from the seated rest (t = 1 s) to standing (t = 4 s) through the
-    "lift off" way-point as one movement: above a quarter of its peak speed from 10 % to 90 %
-    of its travel (the knee slowed to 2.7 deg/s at lift-off when each keyframe was a stop)."""
+    seat-off way-point as one movement: above a quarter of its peak speed from 10 % to 90 %
+    of its travel (the knee slowed to 2.7 deg/s at lift-off when each keyframe was a stop).
+    On the chair the seated lean is the hip's: the knee starts to extend at seat-off."""
     plan = _plan("sit_to_stand")
     assert list(rest_keyframes(plan.protocol)) == [True, True, False, True, True]
     knee = plan.joint_names.index("knee_pitch")
     assert _travel_speed_fraction(plan, knee, 1, 3) > SPEED_FRACTION
-    lift_off = int(round(plan.protocol.keyframe_times_s[2] * plan.protocol.rate_hz))
-    peak = np.abs(plan.velocity_rad_s[:, knee]).max()
-    assert abs(plan.velocity_rad_s[lift_off, knee]) > 0.5 * peak
 
 
 def test_a_phase_with_stop_comes_to_rest() -> None:

@@ -59,7 +59,7 @@ def test_sit_to_stand_leaves_the_seat_where_the_plan_does() -> None:
     assert abs(result.seat_off_s[0] - plan.seat.seat_off_s[0]) <= EVENT_TOLERANCE_S
     after = result.time_s > result.seat_off_s[0] + EVENT_TOLERANCE_S
     assert np.all(result.seat_contact[after, 1] == 0.0)
-    assert result.zmp_rms_tracking_error_m < 5e-3
+    assert result.zmp_rms_error_vs_plan_m < 5e-3
 
 
 def test_stand_to_sit_reaches_the_seat_where_the_plan_does() -> None:
