@@ -40,6 +40,7 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.capability import PLANNED_TORQUE_FRACTION, check_torque_fraction
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.nlp_diagnostics import noting_interrupts, worst_inequality
 
@@ -78,7 +79,9 @@ class JointPlanSettings:
     deviation [m]; jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
     passive_torque_band_nm: the torque a passive joint may carry at the nodes [N m] (0.05:
     below the 0.5 N m EMG tone of the simulated patient and the joints' Coulomb-free
-    damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); tolerance,
+    damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); torque_fraction:
+    the fraction of each motor's limit the torques may use at the nodes [-], the rest a
+    reserve for the closed loop (``exotraj.reference.capability``); tolerance,
     max_iterations and print_level (0 silent .. 5 every iteration): Ipopt's.
     """
 
@@ -90,6 +93,7 @@ class JointPlanSettings:
     foot_tracking_m: float = 0.02
     jerk_scale_rad_s3: float = 30.0
     passive_torque_band_nm: float = 0.05
+    torque_fraction: float = PLANNED_TORQUE_FRACTION
     tolerance: float = 1e-8
     max_iterations: int = 500
     print_level: int = 0
@@ -101,6 +105,7 @@ class JointPlanSettings:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise PatientError(f"JointPlanSettings.{name}", value, "a number > 0")
+        check_torque_fraction(self.torque_fraction, "JointPlanSettings.torque_fraction")
         if not 0.0 <= self.zmp_margin_m < 0.1:
             raise PatientError("JointPlanSettings.zmp_margin_m", self.zmp_margin_m,
                                "a margin in 0..0.1 m")
@@ -265,10 +270,12 @@ def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_p
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
                        n_eq: int, n_friction: int, n_margin: int,
                        n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within the motor limits
-    (a passive joint's within +-``passive_torque_band_nm``)."""
+    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within
+    ``torque_fraction`` of the motor limits (a passive joint's within
+    +-``passive_torque_band_nm``)."""
     n = robot.nq
-    tau_lb, tau_ub = -np.ones((n_nodes, n)), np.ones((n_nodes, n))
+    tau_ub = np.full((n_nodes, n), settings.torque_fraction)
+    tau_lb = -tau_ub
     if problem.passive is not None:
         held = np.asarray(problem.passive, dtype=bool)
         if held.shape != (n_nodes, n):

@@ -50,8 +50,10 @@ from exotraj.reference.joint_plan import (
 from exotraj.reference.layout import PlanLayout, build_plan_robot
 from exotraj.reference.minimum_jerk import minimum_jerk
 from exotraj.reference.plan_failures import (
+    MotorShare,
     explain_cog_failure,
     explain_joint_failure,
+    explain_torque_excess,
     phase_at,
 )
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
@@ -114,13 +116,18 @@ def patient_for(protocol: Protocol, height_m: float | None = None,
 
 
 def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
-                  settings: PlanSettings | None = None) -> tuple[PrecheckProblem, ...]:
+                  settings: PlanSettings | None = None, patient: Patient | None = None
+                  ) -> tuple[PrecheckProblem, ...]:
     """The static pre-check problems of planning ``protocol`` on ``robot`` (its ``layout``,
-    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``): () if none. No
-    solver runs; `plan_protocol` raises them as one InfeasiblePlan before its solvers."""
+    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``) for ``patient``
+    (whose mass the torques are also given per kg of; default `patient_for(protocol)`): ()
+    if none. No solver runs; `plan_protocol` raises them as one InfeasiblePlan before its
+    solvers."""
     settings = settings or PlanSettings()
+    mass_kg = (patient or patient_for(protocol)).mass_kg
     return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
-                               zmp_margin_m=settings.joint.zmp_margin_m)
+                               zmp_margin_m=settings.joint.zmp_margin_m, mass_kg=mass_kg,
+                               torque_fraction=settings.joint.torque_fraction)
             + precheck_speeds(protocol, robot))
 
 
@@ -140,7 +147,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     layout, urdf, robot = build_plan_robot(protocol, patient, exo)
-    problems = precheck_plan(protocol, robot, layout, settings)
+    problems = precheck_plan(protocol, robot, layout, settings, patient)
     if problems:
         raise precheck_error(problems)
     sym = SymbolicModel(robot)
@@ -178,12 +185,15 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                                   lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
+    motors = MotorShare(robot.joint_names, robot.max_torque_nm, patient.mass_kg,
+                        settings.joint.torque_fraction)
     problem, joint_settings = _joint_problem(protocol, layout, robot, settings, mask, time_s,
                                              cog.com_m[:, 0])
     try:
         nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
     except JointPlanInfeasible as err:
-        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
+        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m,
+                                    motors) from err
     timings += [("joint_nlp_build_s", nodes.build_time_s),
                 ("joint_nlp_solve_s", nodes.solve_time_s)]
 
@@ -198,7 +208,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                 arrays["pelvis_attitude"], arrays["foot"], contact,
                 _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
                 tuple(timings), tuple(notes))
-    _postcheck(plan, robot)
+    _postcheck(plan, motors)
     return plan
 
 
@@ -326,7 +336,7 @@ def _verify(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact: 
     return out
 
 
-def _postcheck(plan: Plan, robot: Robot) -> None:
+def _postcheck(plan: Plan, motors: MotorShare) -> None:
     protocol = plan.protocol
     where = protocol.source or protocol.name
 
@@ -341,10 +351,6 @@ def _postcheck(plan: Plan, robot: Robot) -> None:
         raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
                              f"ZMP leaves the support region ({'xy'[axis]} = "
                              f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
-    over = np.abs(plan.torque_nm) > robot.max_torque_nm * (1 + 1e-6)
-    if np.any(over):
-        k, j = np.argwhere(over)[0]
-        raise InfeasiblePlan(f"{where}: {phase(k)} (t = {plan.time_s[k]:.3f} s): "
-                             f"{robot.joint_names[j]} needs {abs(plan.torque_nm[k, j]):.0f} N m,"
-                             f" above its {robot.max_torque_nm[j]:.0f} N m; make the phase "
-                             "slower")
+    over = explain_torque_excess(protocol, plan.time_s, plan.torque_nm, motors)
+    if over is not None:
+        raise over

@@ -5,21 +5,44 @@
 `explain_joint_failure` as an `InfeasiblePlan` whose message names the phase (index and label),
 the time, the quantity and the bound, with a suggestion; the solver's own words are its
 ``detail`` (for a CLI ``--verbose``; it has none yet), the problem as data its ``problems``.
+`explain_torque_excess` does the same for a sampled plan whose torques leave the motors'
+share of the plan (``exotraj.reference.capability``), with the torque required and available.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from exotraj.errors import InfeasiblePlan
 from exotraj.protocol import Protocol
+from exotraj.reference.capability import (
+    PLANNED_TORQUE_FRACTION,
+    TORQUE_SAMPLING_SLACK,
+    torque_shortfall,
+    torque_suggestion,
+)
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import JointPlanInfeasible
 from exotraj.reference.precheck import PrecheckProblem
 
-__all__ = ["explain_cog_failure", "explain_joint_failure", "phase_at"]
+__all__ = ["MotorShare", "explain_cog_failure", "explain_joint_failure",
+           "explain_torque_excess", "phase_at"]
 
 _SLOWER = "make the phase slower (a longer duration_s: the COG then needs less acceleration)"
+
+
+@dataclass(frozen=True, slots=True)
+class MotorShare:
+    """What the motors give a plan: joint_names; max_torque_nm (n_joints,) their limits
+    [N m]; fraction: the share of them a plan may use [-]; mass_kg: the patient's body mass
+    [kg] (the torques are also given per kg of it)."""
+
+    joint_names: tuple[str, ...]
+    max_torque_nm: np.ndarray
+    mass_kg: float
+    fraction: float = PLANNED_TORQUE_FRACTION
 
 
 def phase_at(protocol: Protocol, time_s: float) -> int:
@@ -68,15 +91,28 @@ def explain_cog_failure(err: CogPlanInfeasible, protocol: Protocol, margin_m: fl
 
 
 def explain_joint_failure(err: JointPlanInfeasible, protocol: Protocol,
-                          zmp_margin_m: float) -> InfeasiblePlan:
+                          zmp_margin_m: float, motors: MotorShare | None = None
+                          ) -> InfeasiblePlan:
     """The joint NLP's failure ``err`` for ``protocol`` (centre-of-pressure margin
-    ``zmp_margin_m`` [m])."""
+    ``zmp_margin_m`` [m]; ``motors``: what the motors give the plan, for a torque's numbers
+    in N m)."""
     if err.time_s is None:  # only equalities: no phase to name
         return InfeasiblePlan(
             f"{protocol.source or protocol.name}: no joint motion follows the keyframes and "
             f"the COG plan with every joint inside its range, motor speed and torque and the "
             f"centre of pressure {100 * zmp_margin_m:g} cm inside the stance footplate; "
             f"{_SLOWER.replace('the phase', 'the fastest phases')}", detail=str(err))
+    if err.quantity.endswith("torque") and motors is not None:
+        joint = err.quantity.removesuffix(" torque")
+        limit = float(motors.max_torque_nm[motors.joint_names.index(joint)])
+        required = (motors.fraction + err.excess) * limit  # the closest motion Ipopt found
+        what = ("no joint motion keeps the torques within the motors' share: the closest "
+                "needs " + torque_shortfall(joint, required, limit, motors.mass_kg,
+                                            motors.fraction))
+        return _failure(protocol, err, err.time_s, err.quantity, required,
+                        motors.fraction * limit, "N m",
+                        f"|torque| <= {motors.fraction * limit:.0f} N m", what,
+                        torque_suggestion(joint, static=False))
     if err.quantity.endswith("torque"):
         joint = err.quantity.removesuffix(" torque")
         what = (f"no joint motion keeps the {joint} torque within its motors (exceeded by "
@@ -90,3 +126,23 @@ def explain_joint_failure(err: JointPlanInfeasible, protocol: Protocol,
     return _failure(protocol, err, err.time_s, err.quantity, err.excess, 0.0, "m",
                     f"{100 * zmp_margin_m:g} cm inside the footplate", what,
                     f"{_SLOWER}, or keep its keyframes' static COG nearer mid-foot")
+
+
+def explain_torque_excess(protocol: Protocol, time_s: np.ndarray, torque_nm: np.ndarray,
+                          motors: MotorShare) -> InfeasiblePlan | None:
+    """The `InfeasiblePlan` of the sample of ``torque_nm`` (n, n_joints) [N m] at ``time_s``
+    (n,) [s] that uses its motor the most, if it uses more than the plan's share
+    (``motors.fraction`` + ``TORQUE_SAMPLING_SLACK``); else None."""
+    limit = np.asarray(motors.max_torque_nm, dtype=float)
+    use = np.abs(np.asarray(torque_nm)) / limit
+    k, j = np.unravel_index(int(np.argmax(use)), use.shape)
+    if use[k, j] <= motors.fraction + TORQUE_SAMPLING_SLACK:
+        return None
+    joint, required = motors.joint_names[j], float(abs(torque_nm[k, j]))
+    what = "the plan needs " + torque_shortfall(joint, required, float(limit[j]),
+                                                motors.mass_kg, motors.fraction)
+    err = InfeasiblePlan(what)
+    return _failure(protocol, err, float(time_s[k]), f"{joint} torque", required,
+                    motors.fraction * float(limit[j]), "N m",
+                    f"|torque| <= {motors.fraction * limit[j]:.0f} N m", what,
+                    torque_suggestion(joint, static=False))

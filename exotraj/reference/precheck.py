@@ -11,7 +11,10 @@ of each phase) is checked on the patient's model:
   margin: the keyframe path comes to rest at every keyframe (minimum-jerk segments), so there
   the ZMP is the static COG, and the COG QP keeps the ZMP ``cog_margin_m`` inside the region
   along its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
-- (sagittal) its gravity torques within the motors;
+- its gravity torques within the share of the motors a plan may use
+  (``exotraj.reference.capability``: the rest is the closed loop's reserve), where statics
+  decide them: sagittal, and the frontal keyframes that end a single-stance phase (one foot
+  on the ground; in double stance the split between the feet is the plan's);
 
 and each phase long enough for the minimum-jerk move between its keyframes at the motors'
 speeds; and, if the last phase states no posture, its ZMP target (where the plan ends at rest)
@@ -32,18 +35,15 @@ from exotraj.errors import InfeasiblePlan
 from exotraj.model import Robot
 from exotraj.model.exoskeleton import within_joint_range
 from exotraj.protocol import Protocol
+from exotraj.reference.capability import (
+    PLANNED_TORQUE_FRACTION,
+    torque_shortfall,
+    torque_suggestion,
+)
 from exotraj.reference.layout import PlanLayout
 from exotraj.reference.minimum_jerk import minimum_jerk_peak_speed_factor
 
 __all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds"]
-
-#: What to change when a keyframe's gravity torque exceeds a motor, per joint kind.
-_TORQUE_SUGGESTIONS = {
-    "ankle_pitch": "bring the COG back over the ankle (less ankle_pitch or trunk lean)",
-    "knee_pitch": "bend the knee less (knee_pitch closer to 0)",
-    "hip_pitch": "lean the trunk less (hip_pitch closer to the thigh's tilt)",
-}
-
 
 @dataclass(frozen=True, slots=True)
 class PrecheckProblem:
@@ -108,11 +108,15 @@ def _keyframe_phase(protocol: Protocol, i: int) -> tuple[int, str, str]:
 
 
 def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
-                       cog_margin_m: float, zmp_margin_m: float) -> tuple[PrecheckProblem, ...]:
+                       cog_margin_m: float, zmp_margin_m: float, mass_kg: float,
+                       torque_fraction: float = PLANNED_TORQUE_FRACTION
+                       ) -> tuple[PrecheckProblem, ...]:
     """The keyframe problems of ``protocol`` on ``robot`` (module docstring); () if none.
 
     cog_margin_m: the COG QP's margin along the plan's axis [m]; zmp_margin_m: the joint NLP's
-    margin of the stance foot's centre of pressure, along the other axis [m].
+    margin of the stance foot's centre of pressure, along the other axis [m]; mass_kg: the
+    patient's body mass [kg]; torque_fraction: the share of each motor's limit a plan may
+    use [-].
     """
     problems: list[PrecheckProblem] = []
     data = robot.model.createData()
@@ -141,16 +145,18 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
             if not low <= com[axis] <= high:
                 problems.append(_cog_problem(head, path, protocol, layout, axis, com[axis],
                                              (low, high), margins[axis]))
-        if layout.free_foot is None:
+        if layout.free_foot is None or (i > 0 and not layout.double[i - 1]):
             tau = pin.computeGeneralizedGravity(robot.model, data, key)
             for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
-                if abs(t) > limit:
+                available = torque_fraction * limit
+                if abs(t) > available:
                     problems.append(PrecheckProblem(
-                        *head, f"{name} gravity torque", abs(float(t)), float(limit), "N m",
-                        path, f"|torque| <= {limit:.0f} N m",
-                        f"holding the posture against gravity needs {abs(t):.0f} N m at "
-                        f"{name}, above its motors' {limit:.0f} N m",
-                        _TORQUE_SUGGESTIONS.get(name, f"move {name} less")))
+                        *head, f"{name} gravity torque", abs(float(t)), float(available),
+                        "N m", path, f"|torque| <= {available:.0f} N m",
+                        "holding the posture against gravity needs "
+                        + torque_shortfall(name, abs(float(t)), float(limit), mass_kg,
+                                           torque_fraction),
+                        torque_suggestion(name, static=True)))
     return tuple(problems) + _end_target(protocol, layout, cog_margin_m)
 
 

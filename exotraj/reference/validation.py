@@ -74,7 +74,7 @@ def validate_protocol(path: str | os.PathLike[str], patient: Patient | None = No
     who = patient or patient_for(protocol, height_m, mass_kg)
     layout, _, robot = build_plan_robot(protocol, who, exo)
     return ValidationReport(os.fspath(path), protocol, who,
-                            precheck_plan(protocol, robot, layout, settings))
+                            precheck_plan(protocol, robot, layout, settings, who))
 
 
 def validation_data(paths: Iterable[str | os.PathLike[str]], patient: Patient | None = None, *,

@@ -56,8 +56,18 @@ STATIC = {
     "cog_outside_margin": [r"phases\[1\] 'lower' \(t = 4\.00 s\): " + _COG_BEHIND,
                            r"phases\[2\] 'hold' \(t = 6\.00 s\): " + _COG_BEHIND],
     "torque_heavy_squat": [r"phases\[1\] 'squat' \(t = 4\.00 s\): holding the posture against "
-                           r"gravity needs 495 N m at knee_pitch, above its motors' 400 N m; "
-                           r"bend the knee less \(knee_pitch closer to 0\)$"],
+                           r"gravity needs 495 N m \(1\.98 N m/kg\) at knee_pitch, above the "
+                           r"340 N m \(1\.36 N m/kg\) its motors give the plan \(85 % of 400 "
+                           r"N m, the rest a reserve for feedback, EMG and noise\); bend the "
+                           r"knee less \(knee_pitch closer to 0\), or another exercise for this "
+                           r"patient$",
+                           # the hip's 375 N m fits its 400 N m motors, not the plan's 85 %
+                           r"phases\[1\] 'squat' \(t = 4\.00 s\): holding the posture against "
+                           r"gravity needs 375 N m \(1\.50 N m/kg\) at hip_pitch, above the "
+                           r"340 N m \(1\.36 N m/kg\) its motors give the plan \(85 % of 400 "
+                           r"N m, the rest a reserve for feedback, EMG and noise\); lean the "
+                           r"trunk less \(hip_pitch closer to the thigh's tilt\), or another "
+                           r"exercise for this patient$"],
     "too_fast_minimum_jerk": [r"phases\[1\] 'dip' \(t = 1\.00 s\): knee_pitch moves 30 deg in "
                               r"0\.15 s, a peak of 6\.54 rad/s on the minimum-jerk path, above "
                               r"its motor's 5\.00 rad/s; make duration_s at least 0\.2 s or move "
@@ -150,9 +160,12 @@ def test_validate_pre_checks_for_the_patient_given(capsys: pytest.CaptureFixture
     assert main(["validate", str(AT_LIMIT), "--mass-kg", "250"]) == 2
     err = capsys.readouterr().err
     assert re.search(r"phases\[1\] 'squat' \(t = 4\.00 s\): holding the posture against gravity "
-                     r"needs \d+ N m at knee_pitch, above its motors' 400 N m", err), err
+                     r"needs \d+ N m \(\d\.\d\d N m/kg\) at knee_pitch, above the 340 N m "
+                     r"\(1\.36 N m/kg\) its motors give the plan \(85 % of 400 N m", err), err
     report = validate_protocol(AT_LIMIT, Patient(mass_kg=250.0))
-    assert [p.phase_index for p in report.problems] == [1, 2]  # the squat and its hold
+    # the squat and its hold, each at the knee and at the hip (375 N m: over the plan's 85 %)
+    assert [(p.phase_index, p.quantity) for p in report.problems] == [
+        (i, f"{joint} gravity torque") for i in (1, 2) for joint in ("knee_pitch", "hip_pitch")]
 
 
 def test_the_cli_prints_the_same_lines(capsys: pytest.CaptureFixture) -> None:

@@ -1,0 +1,150 @@
+"""The device's capability at plan time (``exotraj.reference.capability``): the plan keeps a
+torque reserve for the closed loop, and refuses, with the torque in N m and N m/kg, what the
+motors cannot carry with it.
+
+The reserve's measurement (``PLANNED_TORQUE_FRACTION``): the largest |simulated motor torque
+- planned torque| of ``exotraj check``'s nominal run (postural loop, inhibitor, EMG noise
+seed 0), default patient, is 2.0 % of the motor in the sagittal exercises and 14.3 % in the
+frontal ones (``test_the_closed_loop_adds_less_than_the_reserve``, acceptance tier).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from exotraj.errors import InfeasiblePlan
+from exotraj.model import Exoskeleton, Patient, robot_from_xml
+from exotraj.protocol import find_exercise, list_exercises, load_exercise
+from exotraj.reference.capability import (
+    PLANNED_TORQUE_FRACTION,
+    TORQUE_SAMPLING_SLACK,
+    check_torque_fraction,
+)
+from exotraj.reference.joint_plan import JointPlanInfeasible, JointPlanSettings
+from exotraj.reference.layout import plan_layout
+from exotraj.reference.plan import PlanSettings
+from exotraj.reference.plan_failures import (
+    MotorShare,
+    explain_joint_failure,
+    explain_torque_excess,
+)
+from exotraj.reference.validation import validate_protocol
+from tests import cache
+
+EXERCISES = [name for name, _ in list_exercises()]
+#: Pinocchio's RNEA on the plan's own samples against the plan's torques: round-off [N m].
+RNEA_TOL_NM = 1e-6
+#: "N m (x.xx N m/kg)": a torque in both units, as the refusals state it.
+_BOTH_UNITS = r"\d+ N m \(\d+\.\d\d N m/kg\)"
+
+
+def rnea_torques(plan) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The motor torques of ``plan`` from its joint samples alone [N m]: Pinocchio's RNEA +
+    joint damping, minus the free foot's contact force through its Jacobian (frontal)."""
+    protocol = plan.protocol
+    layout = plan_layout(protocol, Exoskeleton())
+    robot = robot_from_xml(plan.urdf_xml, layout.model)
+    data = robot.model.createData()
+    foot = robot.frame_id(layout.free_foot) if layout.free_foot else None
+    out = np.empty_like(plan.angle_rad)
+    for k, (q, v, a) in enumerate(zip(plan.angle_rad, plan.velocity_rad_s,
+                                      plan.acceleration_rad_s2, strict=True)):
+        tau = pin.rnea(robot.model, data, q, v, a) + robot.damping_nms_rad * v
+        if foot is not None:
+            pin.computeJointJacobians(robot.model, data, q)
+            pin.updateFramePlacements(robot.model, data)
+            jac = pin.getFrameJacobian(robot.model, data, foot,
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+            tau = tau - jac.T @ plan.contact_force_n[k]
+        out[k] = tau
+    return out
+
+
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_the_default_patients_plans_keep_the_reserve(exercise: str) -> None:
+    """Every shipped exercise planned for the default patient: the torques that realise the
+    planned motion (RNEA, not the plan's stored column) use at most the plan's share of each
+    motor, and equal the plan's column."""
+    plan = cache.plan(exercise)
+    robot = robot_from_xml(plan.urdf_xml, plan_layout(plan.protocol, Exoskeleton()).model)
+    torque = rnea_torques(plan)
+    np.testing.assert_allclose(torque, plan.torque_nm, atol=RNEA_TOL_NM)
+    use = np.abs(torque).max(axis=0) / robot.max_torque_nm
+    assert use.max() <= PLANNED_TORQUE_FRACTION + TORQUE_SAMPLING_SLACK, dict(
+        zip(plan.joint_names, use.round(3), strict=True))
+
+
+def test_a_tighter_share_binds_the_joint_nlp() -> None:
+    """sit_to_stand's knee uses 44 % of its motors when planned freely (175 N m of 400); its
+    keyframes hold at most 40.6 % against gravity. With a 42 % share the NLP must find another
+    motion whose RNEA knee torque stays within it (plus the sampling slack)."""
+    share = 0.42
+    settings = PlanSettings(joint=JointPlanSettings(torque_fraction=share))
+    free = cache.plan("sit_to_stand")
+    bound = cache.plan("sit_to_stand", None, settings)
+    knee = free.joint_names.index("knee_pitch")
+    limit = 2 * Exoskeleton().joint("knee_pitch").max_torque_nm  # the paired sagittal legs
+    assert np.abs(rnea_torques(free)[:, knee]).max() / limit > share
+    assert np.abs(rnea_torques(bound)[:, knee]).max() / limit <= share + TORQUE_SAMPLING_SLACK
+
+
+def test_validate_refuses_a_single_stance_the_hip_roll_cannot_hold() -> None:
+    """step_machine for 1.94 m / 160 kg: standing on the right foot holds the body on the right
+    hip roll motor; Pinocchio's gravity torque there (178 N m at the end of the weight shift)
+    exceeds the 170 N m that 85 % of its 200 N m leaves the plan, and validate says so, with
+    both units and what to change."""
+    report = validate_protocol(find_exercise("step_machine"), Patient(1.94, 160.0))
+    first = report.problems[0]
+    assert (first.phase_index, first.quantity, first.unit) == (
+        1, "right_hip_roll gravity torque", "N m")
+    assert first.bound == pytest.approx(PLANNED_TORQUE_FRACTION * 200.0)
+    assert first.value > first.bound
+    assert re.search(rf"needs {_BOTH_UNITS} at right_hip_roll, above the 170 N m "
+                     r"\(1\.06 N m/kg\) its motors give the plan \(85 % of 200 N m, the rest a "
+                     r"reserve for feedback, EMG and noise\); a smaller lift", first.message)
+
+
+def test_a_torque_excess_names_phase_time_joint_and_both_units() -> None:
+    """A sampled plan over the share: the sample using its motor the most, 190 N m of a 200 N m
+    motor (0.95 of it) for a 100 kg patient: required 190 N m (1.90 N m/kg), available 170 N m
+    (1.70 N m/kg)."""
+    protocol = load_exercise("step_machine")
+    time_s = np.array([0.0, 3.5, 4.0])
+    torque = np.array([[0.0, 100.0, 0, 0, 0], [0.0, 150.0, 0, 0, 0], [0.0, -190.0, 0, 0, 0]])
+    motors = MotorShare(protocol.joint_names, np.array([150.0, 200, 200, 200, 200]), 100.0)
+    err = explain_torque_excess(protocol, time_s, torque, motors)
+    assert isinstance(err, InfeasiblePlan)
+    assert re.search(r"phases\[2\] 'raise the left foot by knee and hip' \(t = 4\.00 s\): the "
+                     r"plan needs 190 N m \(1\.90 N m/kg\) at right_hip_roll, above the 170 N m "
+                     r"\(1\.70 N m/kg\) its motors give the plan \(85 % of 200 N m.*; make the "
+                     r"phase slower \(a longer duration_s\), a smaller lift", str(err)), str(err)
+    (problem,) = err.problems
+    assert (problem.value, problem.bound, problem.unit) == (190.0, 170.0, "N m")
+    within = torque * (0.85 + TORQUE_SAMPLING_SLACK) * 200.0 / 190.0
+    assert explain_torque_excess(protocol, time_s, within, motors) is None
+
+
+def test_the_nlps_torque_failure_is_given_in_newton_metres() -> None:
+    """Ipopt's last iterate exceeds the knee's share by 0.1 of its 400 N m: the closest motion
+    needs (0.85 + 0.1) x 400 = 380 N m, 5.07 N m/kg for 75 kg, of 340 N m available."""
+    protocol = load_exercise("sit_to_stand")
+    motors = MotorShare(protocol.joint_names, np.array([300.0, 400.0, 400.0]), 75.0)
+    joint = JointPlanInfeasible("Ipopt says Infeasible_Problem_Detected", time_s=1.5,
+                                quantity="knee_pitch torque", excess=0.1)
+    err = explain_joint_failure(joint, protocol, 0.01, motors)
+    assert re.search(r"\(t = 1\.50 s\): no joint motion keeps the torques within the motors' "
+                     r"share: the closest needs 380 N m \(5\.07 N m/kg\) at knee_pitch, above "
+                     r"the 340 N m \(4\.53 N m/kg\)", str(err)), str(err)
+    assert err.problems[0].value == pytest.approx(380.0)
+
+
+@pytest.mark.parametrize("fraction", [0.0, -0.1, 1.01, float("nan")])
+def test_a_share_outside_zero_to_one_is_refused(fraction: float) -> None:
+    with pytest.raises(ValueError, match="a fraction of the motor limit"):
+        check_torque_fraction(fraction)
+    with pytest.raises(ValueError, match="torque_fraction"):
+        JointPlanSettings(torque_fraction=fraction)
