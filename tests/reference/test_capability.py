@@ -148,3 +148,21 @@ def test_a_share_outside_zero_to_one_is_refused(fraction: float) -> None:
         check_torque_fraction(fraction)
     with pytest.raises(ValueError, match="torque_fraction"):
         JointPlanSettings(torque_fraction=fraction)
+
+
+def test_plan_exits_1_naming_the_limiting_torque(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``exotraj plan`` for a patient the hip roll cannot carry in single stance: exit 1 (the
+    job ran, the result is infeasible), the phase, time, joint and both torques in N m and
+    N m/kg on stderr, no folder written; ``validate`` says the same (exit 2, invalid input)."""
+    from exotraj.cli import main
+
+    argv = ["--exercise", "step_machine", "--height-m", "1.94", "--mass-kg", "160"]
+    assert main(["plan", *argv, "--out", str(tmp_path / "plan")]) == 1
+    err = capsys.readouterr().err
+    assert re.search(r"exotraj plan: infeasible: .*step_machine\.toml: phases\[1\] 'single "
+                     rf"stance on the right foot' \(t = 3\.00 s\): holding the posture against "
+                     rf"gravity needs {_BOTH_UNITS} at right_hip_roll, above the 170 N m", err), err
+    assert not (tmp_path / "plan").exists()
+    path = str(find_exercise("step_machine"))
+    assert main(["validate", path, "--height-m", "1.94", "--mass-kg", "160"]) == 2
+    assert "at right_hip_roll, above the 170 N m (1.06 N m/kg)" in capsys.readouterr().err

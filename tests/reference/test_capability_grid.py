@@ -1,0 +1,80 @@
+"""Acceptance: the plan's torque reserve against the closed loop, over the shipped exercises
+and a grid of patients (issue 12, item 7). Minutes: ``pytest -m acceptance``.
+
+- For every patient of the grid (height 1.5-2.0 m, BMI 18.5-32, both sexes) and every shipped
+  exercise, ``exotraj check``'s nominal run either is refused by the plan, with the limiting
+  torque in N m, or passes all its checks: a plan that succeeds never leaves ``check`` to
+  fail on the motors.
+- On the default patient, the nominal closed loop adds less torque to the plan than the
+  reserve (``PLANNED_TORQUE_FRACTION``) leaves: the measurement that chose it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exotraj.checks.run import check_frontal, simulate_and_check
+from exotraj.errors import InfeasiblePlan
+from exotraj.model import Exoskeleton, Patient, robot_from_xml
+from exotraj.protocol import list_exercises, load_exercise
+from exotraj.reference.capability import PLANNED_TORQUE_FRACTION
+from exotraj.reference.layout import plan_layout
+from exotraj.simulation import SimulationSettings, simulate
+from exotraj.simulation.frontal.scenarios import simulate_plan
+from exotraj.simulation.sagittal.scenarios import ScenarioOptions, problem_from_plan
+from tests import cache
+
+EXERCISES = [name for name, _ in list_exercises()]
+HEIGHTS_M = (1.5, 1.75, 2.0)
+BMIS_KG_M2 = (18.5, 25.0, 32.0)
+SEXES = ("male", "female")
+PATIENTS = [Patient(h, round(bmi * h * h, 1), sex=sex)
+            for h in HEIGHTS_M for bmi in BMIS_KG_M2 for sex in SEXES]
+
+
+def _check(exercise: str, patient: Patient):  # type: ignore[no-untyped-def]
+    """``exotraj check --exercise EXERCISE`` for ``patient`` (nominal): its report."""
+    protocol, exo = load_exercise(exercise), Exoskeleton()
+    if protocol.plane == "frontal":
+        return check_frontal(protocol, patient, "nominal", inhibitor=True, exoskeleton=exo,
+                             seed=0)[1]
+    settings = SimulationSettings(posture_control=True, inhibitor=True)
+    return simulate_and_check(protocol, patient, "nominal", None, settings, ScenarioOptions(),
+                              exo)[2]
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("patient", PATIENTS,
+                         ids=[f"{p.height_m}m-{p.mass_kg}kg-{p.sex}" for p in PATIENTS])
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_plan_refuses_or_check_passes(exercise: str, patient: Patient) -> None:
+    try:
+        report = _check(exercise, patient)
+    except InfeasiblePlan as err:
+        assert " N m (" in str(err) and "N m/kg" in str(err), str(err)
+        return
+    failed = {c.name: c.detail for c in report.checks if not c.passed}
+    assert not failed, failed
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_the_closed_loop_adds_less_than_the_reserve(exercise: str) -> None:
+    """max |simulated motor torque - planned torque| / motor limit < 1 - the plan's share,
+    default patient, every joint, while the plan runs (measured: 2.0 % sagittal, 14.3 %
+    frontal)."""
+    plan = cache.plan(exercise)
+    protocol = plan.protocol
+    if protocol.plane == "frontal":
+        result = cache.run(simulate_plan, plan, "nominal", seed=0)
+    else:
+        settings = SimulationSettings(posture_control=True, inhibitor=True)
+        result = cache.run(simulate, problem_from_plan(plan, "nominal"), settings)
+    robot = robot_from_xml(plan.urdf_xml, plan_layout(protocol, Exoskeleton()).model)
+    running = result.time_s <= plan.time_s[-1]
+    for j, joint in enumerate(plan.joint_names):
+        planned = np.interp(result.time_s[running], plan.time_s, plan.torque_nm[:, j])
+        simulated = result.motor_torque_nm[running, list(result.joint_names).index(joint)]
+        added = np.abs(simulated - planned).max() / robot.max_torque_nm[j]
+        assert added < 1.0 - PLANNED_TORQUE_FRACTION, (joint, added)
