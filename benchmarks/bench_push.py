@@ -32,8 +32,9 @@ from exotraj.simulation import SimulationSettings, build_problem, simulate
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.scenarios import SOFT_ANKLE
 
-#: Push peaks [N m]: from below the size the ZMP notices to well past the patent's.
-DEFAULT_SIZES_NM = (2.0, 5.0, 10.0, 20.0, 35.0, 50.0, 70.0, 100.0)
+#: Push peaks [N m]: none (the push-free margin), then from below the smallest push lost
+#: without the postural loop to past the largest kept with it.
+DEFAULT_SIZES_NM = (0.0, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 35.0, 50.0, 70.0, 100.0)
 #: Push starts [s]: standing, the patent's (0.3 s into the forward lean, where
 #: ``ankle_push`` puts it), late in the lean, seated, while rising.
 DEFAULT_TIMES_S = (0.5, 1.3, 2.2, 4.3, 5.3)
@@ -91,8 +92,9 @@ def summary(runs: list[PushRun]) -> dict[float, tuple[float | None, float | None
     out: dict[float, tuple[float | None, float | None]] = {}
     for at in sorted({r.time_s for r in runs}):
         lost = [r.size_nm for r in runs if r.time_s == at and not r.posture_control
-                and not r.kept]
-        kept = [r.size_nm for r in runs if r.time_s == at and r.posture_control and r.kept]
+                and not r.kept and r.size_nm > 0]
+        kept = [r.size_nm for r in runs if r.time_s == at and r.posture_control and r.kept
+                and r.size_nm > 0]
         out[at] = (min(lost) if lost else None, max(kept) if kept else None)
     return out
 

@@ -17,7 +17,10 @@
   bell over 0.6 s during the forward lean, with the therapist's soft ankle setting
   (``SOFT_ANKLE``: the patient is allowed to move the ankle; a stiff primary loop would just
   reject the push). The postural loop then uses the hip strategy weights: the knee and hip
-  correct what the patient does at the ankle.
+  correct what the patient does at the ankle. Why 35 N m: in sit_stand_cycle at 1.3 s the
+  open loop loses a push from 3 N m, the postural loop keeps one up to 50 N m
+  (``benchmarks/bench_push.py``, docs/ankle_push.md): 35 N m shows the loop's effect with a
+  margin on both sides.
 - ``push``: a bell-shaped external torque disturbance on a joint (amplitude, time, joint).
 
 ``--references keyframe|planned``: the scenario's default is "planned" (``exotraj plan``'s
