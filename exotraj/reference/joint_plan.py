@@ -12,8 +12,8 @@ Pinocchio-derived CasADi model:
   in double stance the bound free foot takes a contact force ``lambda`` (a decision variable,
   vertical component >= 0, inside a friction cone), the stance foot the rest. With one foot
   (or the paired sagittal feet) on the ground, this is the ZMP itself;
-- joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
-  J_foot^T lambda);
+- joint ranges, motor speed limits and ``torque_fraction`` of the motor torque limits (inverse
+  dynamics + joint damping - J_foot^T lambda; the rest is the reserve of ``capability``);
 - the keyframe angles the protocol states, the start at rest, the end at rest;
 - the free foot's position where the protocol binds it (on its footplate in double stance,
   at its lift height above it in single stance);
@@ -270,9 +270,8 @@ def _foot_constraints(problem: JointProblem, settings: JointPlanSettings, foot_p
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
                        n_eq: int, n_friction: int, n_margin: int,
                        n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within
-    ``torque_fraction`` of the motor limits (a passive joint's within
-    +-``passive_torque_band_nm``)."""
+    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within ``torque_fraction``
+    of the motor limits (a passive joint's within +-``passive_torque_band_nm``)."""
     n = robot.nq
     tau_ub = np.full((n_nodes, n), settings.torque_fraction)
     tau_lb = -tau_ub

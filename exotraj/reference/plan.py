@@ -4,7 +4,8 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
 
 1. dimension the patient + exoskeleton model (URDF -> Pinocchio -> CasADi);
 2. check the protocol against the model before any solver runs (static COG of every keyframe
-   over its support, static torques under the motor limits, transitions the motor speeds
+   over its support, static torques within the plan's share of the motors (85 %, the rest a
+   reserve for the closed loop: ``capability``), transitions the motor speeds
    allow) and say exactly what is wrong;
 3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
    that where a phase fixes the posture its target is that posture's static COG (at rest the
