@@ -12,7 +12,7 @@ shipped exercises, default patient (1.75 m, 75 kg), is 2.0 % of the motor in the
 exercises (ankle_pitch, 5.9 N m of 300 N m) and 14.3 % in the frontal ones (right_hip_roll,
 28.7 N m of 200 N m, where weight_shift and step_machine load the left foot again: the
 closed loop splits the double-stance load otherwise than the plan). 15 % covers both; the
-measurement is in tests/reference/test_capability.py and CHANGELOG.md.
+measurement is tests/reference/test_capability_grid.py's (acceptance).
 
 When the motors cannot carry the patient through the exercise with that reserve, the plan
 raises an `InfeasiblePlan` (``exotraj.reference.precheck`` for the static postures,
@@ -35,7 +35,8 @@ __all__ = ["PLANNED_TORQUE_FRACTION", "TORQUE_SAMPLING_SLACK", "check_torque_fra
 PLANNED_TORQUE_FRACTION = 0.85
 #: The NLP bounds the torques at its nodes (every 20 ms sagittal, 40 ms frontal); the plan,
 #: sampled at the protocol's rate between them, may exceed the bound by this fraction of the
-#: motor's limit [-] (the reserve stays above 14 %).
+#: motor's limit [-] (the reserve stays above 14 %; sit_to_stand's knee held to 41 % by the
+#: NLP peaks at 41.01 % between the nodes).
 TORQUE_SAMPLING_SLACK = 0.01
 
 #: What to change, in the therapist's words, per joint kind (a plan needs the torque either
