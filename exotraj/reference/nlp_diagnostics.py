@@ -17,13 +17,19 @@ __all__ = ["noting_interrupts", "worst_inequality"]
 
 #: Violations of the last iterate below this are round-off, not where the plan fails [-].
 _VIOLATION_FLOOR = 1e-6
+#: A torque row this close to its bound (a fraction of its motor) is at it [-].
+_ACTIVE_TORQUE = 1e-3
+#: Torque rows bound tighter than this (a fraction of the motor) are passive joints [-].
+_PASSIVE_BOUND = 0.05
 
 
 def worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int,
                      n_margin: int, n_nodes: int, h: float, joints: tuple[str, ...]
                      ) -> tuple[float | None, str, float]:
     """(time [s], quantity, excess) of the most violated CoP margin, else torque, row of ``g``
-    (the margins start at ``start``, then the torques); (None, "", 0) if none is violated."""
+    (the margins start at ``start``, then the torques); if none is violated, the motor torque
+    row at its bound (excess 0: where the motors' share stops the motion, while equalities
+    fail), else (None, "", 0)."""
     excess = np.clip(np.maximum(lbg - g, g - ubg), 0.0, None)
     margins, torques = excess[start:start + n_margin], excess[start + n_margin:]
     rows = n_margin // n_nodes
@@ -34,6 +40,12 @@ def worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int
     if torques.size and torques.max() > _VIOLATION_FLOOR:
         i = int(np.argmax(torques))
         return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", float(torques[i])
+    rows = slice(start + n_margin, None)
+    slack = np.minimum(ubg[rows] - g[rows], g[rows] - lbg[rows])
+    slack[ubg[rows] < _PASSIVE_BOUND] = np.inf  # a passive joint's band, not a motor
+    if slack.size and slack.min() < _ACTIVE_TORQUE:
+        i = int(np.argmin(slack))
+        return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", 0.0
     return None, "", 0.0
 
 

@@ -106,9 +106,16 @@ def explain_joint_failure(err: JointPlanInfeasible, protocol: Protocol,
         joint = err.quantity.removesuffix(" torque")
         limit = float(motors.max_torque_nm[motors.joint_names.index(joint)])
         required = (motors.fraction + err.excess) * limit  # the closest motion Ipopt found
-        what = ("no joint motion keeps the torques within the motors' share: the closest "
-                "needs " + torque_shortfall(joint, required, limit, motors.mass_kg,
-                                            motors.fraction))
+        if err.excess > 0.0:
+            what = ("no joint motion keeps the torques within the motors' share: the closest "
+                    "needs " + torque_shortfall(joint, required, limit, motors.mass_kg,
+                                                motors.fraction))
+        else:  # the torque at its bound while the keyframes or the COG plan are missed
+            what = (f"no joint motion meets the keyframes and the COG plan within the motors' "
+                    f"share: the closest holds {joint} at {required:.0f} N m "
+                    f"({required / motors.mass_kg:.2f} N m/kg), all that its motors give the "
+                    f"plan ({100 * motors.fraction:.0f} % of {limit:.0f} N m, the rest a "
+                    "reserve for feedback, EMG and noise)")
         return _failure(protocol, err, err.time_s, err.quantity, required,
                         motors.fraction * limit, "N m",
                         f"|torque| <= {motors.fraction * limit:.0f} N m", what,

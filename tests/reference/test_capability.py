@@ -166,3 +166,26 @@ def test_plan_exits_1_naming_the_limiting_torque(tmp_path, capsys) -> None:  # t
     path = str(find_exercise("step_machine"))
     assert main(["validate", path, "--height-m", "1.94", "--mass-kg", "160"]) == 2
     assert "at right_hip_roll, above the 170 N m (1.06 N m/kg)" in capsys.readouterr().err
+
+
+def test_an_nlp_stopped_at_the_torque_share_names_it() -> None:
+    """Ipopt's last iterate violates only equalities (the keyframes) while a motor torque row
+    sits at its share: that torque is where the motors stop the motion, and it is named."""
+    from exotraj.reference.nlp_diagnostics import worst_inequality
+
+    joints = ("right_ankle_roll", "right_hip_roll")
+    # rows: 1 equality, 2 margins (one node each), then 2 nodes x 2 torques
+    g = np.array([0.3, 0.01, 0.02, 0.0, 0.5, 0.0, 0.8496])
+    lbg = np.array([0.0, 0, 0, -2.5e-4, -0.85, -2.5e-4, -0.85])
+    ubg = np.array([0.0, np.inf, np.inf, 2.5e-4, 0.85, 2.5e-4, 0.85])
+    assert worst_inequality(g, lbg, ubg, 1, 2, 2, 0.04, joints) == (
+        0.04, "right_hip_roll torque", 0.0)
+    g[-1] = 0.5  # no torque at its bound: nothing to name
+    assert worst_inequality(g, lbg, ubg, 1, 2, 2, 0.04, joints) == (None, "", 0.0)
+    protocol = load_exercise("step_machine")
+    motors = MotorShare(protocol.joint_names, np.array([150.0, 200, 200, 200, 200]), 128.0)
+    joint = JointPlanInfeasible("Ipopt says Infeasible_Problem_Detected", time_s=4.5,
+                                quantity="right_hip_roll torque", excess=0.0)
+    err = explain_joint_failure(joint, protocol, 0.01, motors)
+    assert re.search(r"the closest holds right_hip_roll at 170 N m \(1\.33 N m/kg\), all that "
+                     r"its motors give the plan \(85 % of 200 N m", str(err)), str(err)
