@@ -29,8 +29,10 @@ EXERCISES = [name for name, _ in list_exercises()]
 HEIGHTS_M = (1.5, 1.75, 2.0)
 BMIS_KG_M2 = (18.5, 25.0, 32.0)
 SEXES = ("male", "female")
+#: The grid's corners and middles, and the issue's case (1.94 m / 112 kg, BMI 29.8: its
+#: step_machine planned and then failed ``check`` on the stance hip roll).
 PATIENTS = [Patient(h, round(bmi * h * h, 1), sex=sex)
-            for h in HEIGHTS_M for bmi in BMIS_KG_M2 for sex in SEXES]
+            for h in HEIGHTS_M for bmi in BMIS_KG_M2 for sex in SEXES] + [Patient(1.94, 112.0)]
 
 
 def _check(exercise: str, patient: Patient):  # type: ignore[no-untyped-def]
