@@ -40,9 +40,9 @@ def worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int
     if torques.size and torques.max() > _VIOLATION_FLOOR:
         i = int(np.argmax(torques))
         return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", float(torques[i])
-    rows = slice(start + n_margin, None)
-    slack = np.minimum(ubg[rows] - g[rows], g[rows] - lbg[rows])
-    slack[ubg[rows] < _PASSIVE_BOUND] = np.inf  # a passive joint's band, not a motor
+    tau = slice(start + n_margin, None)
+    slack = np.minimum(ubg[tau] - g[tau], g[tau] - lbg[tau])
+    slack[ubg[tau] < _PASSIVE_BOUND] = np.inf  # a passive joint's band, not a motor
     if slack.size and slack.min() < _ACTIVE_TORQUE:
         i = int(np.argmin(slack))
         return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", 0.0
