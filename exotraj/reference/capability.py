@@ -14,6 +14,16 @@ exercises (ankle_pitch, 5.9 N m of 300 N m) and 14.3 % in the frontal ones (righ
 closed loop splits the double-stance load otherwise than the plan). 15 % covers both; the
 measurement is tests/reference/test_capability_grid.py's (acceptance).
 
+The frontal closed loop adds torque in proportion to the body it carries: where the load
+passes between the feet (the loop's double-stance split differs from the plan's, and the
+stance hip roll takes the free leg's share at lift-off) it added 28.7 N m for 75 kg
+(0.38 N m/kg) and 45.5 N m at the lift-off of weight_shift for 2.0 m / 128 kg (0.36 N m/kg,
+23 % of the hip roll motor). A frontal plan may therefore keep, besides the 15 %, a reserve
+per kg of the patient on its largest motor, the stance hip roll (`planned_torque_fraction`;
+``PlanSettings.frontal_reserve_nm_per_kg``, off by default): with
+``FRONTAL_RESERVE_NM_PER_KG`` 85 % of each motor up to 75 kg, 78 % for 112 kg, 74 % for
+128 kg.
+
 When the motors cannot carry the patient through the exercise with that reserve, the plan
 raises an `InfeasiblePlan` (``exotraj.reference.precheck`` for the static postures,
 ``exotraj.reference.plan_failures`` for the motion) that names the phase, the time, the
@@ -28,11 +38,15 @@ import numpy as np
 
 from exotraj.errors import PatientError
 
-__all__ = ["PLANNED_TORQUE_FRACTION", "TORQUE_SAMPLING_SLACK", "check_torque_fraction",
-           "torque_shortfall", "torque_suggestion"]
+__all__ = ["FRONTAL_RESERVE_NM_PER_KG", "PLANNED_TORQUE_FRACTION", "TORQUE_SAMPLING_SLACK",
+           "check_torque_fraction", "planned_torque_fraction", "torque_shortfall",
+           "torque_suggestion"]
 
 #: The fraction of each motor's torque limit a plan may use [-] (module docstring).
 PLANNED_TORQUE_FRACTION = 0.85
+#: The frontal closed loop's added torque per kg of the patient's body mass [N m/kg]
+#: (module docstring: 0.38 and 0.36 N m/kg measured), for ``frontal_reserve_nm_per_kg``.
+FRONTAL_RESERVE_NM_PER_KG = 0.4
 #: The NLP bounds the torques at its nodes (every 20 ms sagittal, 40 ms frontal); the plan,
 #: sampled at the protocol's rate between them, may exceed the bound by this fraction of the
 #: motor's limit [-] (the reserve stays above 14 %; sit_to_stand's knee held to 41 % by the
@@ -56,6 +70,19 @@ def check_torque_fraction(fraction: float, name: str = "torque_fraction") -> flo
     if not (np.isfinite(fraction) and 0.0 < fraction <= 1.0):
         raise PatientError(name, fraction, "a fraction of the motor limit in (0, 1]")
     return float(fraction)
+
+
+def planned_torque_fraction(plane: str, mass_kg: float, max_torque_nm: np.ndarray,
+                            fraction: float = PLANNED_TORQUE_FRACTION,
+                            frontal_reserve_nm_per_kg: float = 0.0) -> float:
+    """The share of each motor a plan of ``plane`` may use for a patient of ``mass_kg`` [kg]:
+    ``fraction``, and in the frontal plane at most 1 - ``frontal_reserve_nm_per_kg``
+    [N m/kg] x mass / the largest of ``max_torque_nm`` [N m] (module docstring) [-]."""
+    if plane != "frontal" or frontal_reserve_nm_per_kg == 0.0:
+        return fraction
+    largest = float(np.max(max_torque_nm))
+    return check_torque_fraction(min(fraction, 1.0 - frontal_reserve_nm_per_kg * mass_kg
+                                     / largest), "frontal torque share")
 
 
 def torque_suggestion(joint: str, static: bool) -> str:

@@ -39,6 +39,7 @@ import pinocchio as pin
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
+from exotraj.reference.capability import planned_torque_fraction
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import (
@@ -82,12 +83,15 @@ class PlanSettings:
     stance with a passive stance ankle roll ([0074]): its torque bound to zero at the NLP's
     single-stance nodes (``JointPlanSettings.passive_torque_band_nm``) and the free foot
     unloaded at the lift-off node; on by default, as the frontal loop's default passive ankle
-    (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``."""
+    (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``.
+    ``frontal_reserve_nm_per_kg``: a frontal plan's further torque reserve per kg of the
+    patient [N m/kg] (``capability.planned_torque_fraction``; 0: none)."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
     frontal_interval_s: float = 0.04
     passive_stance_ankle: bool = True
+    frontal_reserve_nm_per_kg: float = 0.0
 
 
 #: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).
@@ -124,12 +128,23 @@ def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
     (whose mass the torques are also given per kg of; default `patient_for(protocol)`): ()
     if none. No solver runs; `plan_protocol` raises them as one InfeasiblePlan before its
     solvers."""
-    settings = settings or PlanSettings()
     mass_kg = (patient or patient_for(protocol)).mass_kg
+    settings = _with_reserve(settings or PlanSettings(), protocol.plane, mass_kg, robot)
     return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
                                zmp_margin_m=settings.joint.zmp_margin_m, mass_kg=mass_kg,
                                torque_fraction=settings.joint.torque_fraction)
             + precheck_speeds(protocol, robot))
+
+
+def _with_reserve(settings: PlanSettings, plane: str, mass_kg: float, robot: Robot
+                  ) -> PlanSettings:
+    """``settings`` with the share of the motors a plan of ``plane`` may use for ``mass_kg``
+    [kg] (``capability.planned_torque_fraction``)."""
+    fraction = planned_torque_fraction(plane, mass_kg, robot.max_torque_nm,
+                                       settings.joint.torque_fraction,
+                                       settings.frontal_reserve_nm_per_kg)
+    return dataclasses.replace(settings, joint=dataclasses.replace(
+        settings.joint, torque_fraction=fraction))
 
 
 def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
@@ -149,6 +164,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     t0 = time.perf_counter()
     layout, urdf, robot = build_plan_robot(protocol, patient, exo)
     problems = precheck_plan(protocol, robot, layout, settings, patient)
+    settings = _with_reserve(settings, protocol.plane, patient.mass_kg, robot)
     if problems:
         raise precheck_error(problems)
     sym = SymbolicModel(robot)

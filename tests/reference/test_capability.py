@@ -189,3 +189,23 @@ def test_an_nlp_stopped_at_the_torque_share_names_it() -> None:
     err = explain_joint_failure(joint, protocol, 0.01, motors)
     assert re.search(r"the closest holds right_hip_roll at 170 N m \(1\.33 N m/kg\), all that "
                      r"its motors give the plan \(85 % of 200 N m", str(err)), str(err)
+
+
+def test_the_frontal_reserve_per_kg_lowers_the_share_with_the_patients_mass() -> None:
+    """1 - 0.4 N m/kg x m / 200 N m: 0.85 up to 75 kg (the 15 % rules), 0.776 for 112 kg,
+    0.744 for 128 kg; never in the sagittal plane, nor when off; validate uses it."""
+    from exotraj.reference.capability import FRONTAL_RESERVE_NM_PER_KG, planned_torque_fraction
+
+    limits = np.array([150.0, 200, 200, 200, 200])
+    k = FRONTAL_RESERVE_NM_PER_KG
+    assert planned_torque_fraction("frontal", 60.0, limits, 0.85, k) == 0.85
+    assert planned_torque_fraction("frontal", 112.0, limits, 0.85, k) == pytest.approx(0.776)
+    assert planned_torque_fraction("frontal", 128.0, limits, 0.85, k) == pytest.approx(0.744)
+    assert planned_torque_fraction("frontal", 128.0, limits) == 0.85
+    assert planned_torque_fraction("sagittal", 128.0, limits, 0.85, k) == 0.85
+    settings = PlanSettings(frontal_reserve_nm_per_kg=k)
+    report = validate_protocol(find_exercise("weight_shift"), Patient(2.0, 128.0),
+                               settings=settings)
+    assert report.problems and all(p.bound == pytest.approx(0.744 * 200.0)
+                                   for p in report.problems)
+    assert "(74 % of 200 N m" in report.problems[0].message
