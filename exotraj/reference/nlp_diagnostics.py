@@ -27,7 +27,8 @@ def worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int
                      n_margin: int, n_nodes: int, h: float, joints: tuple[str, ...]
                      ) -> tuple[float | None, str, float]:
     """(time [s], quantity, excess) of the most violated CoP margin, else torque, row of ``g``
-    (the margins start at ``start``, then the torques); if none is violated, the motor torque
+    (the margins start at ``start``, then the torques; a passive joint's is named ``<joint>
+    passive torque``); if none is violated, the motor torque
     row at its bound (excess 0: where the motors' share stops the motion, while equalities
     fail), else (None, "", 0)."""
     excess = np.clip(np.maximum(lbg - g, g - ubg), 0.0, None)
@@ -39,7 +40,10 @@ def worst_inequality(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, start: int
         return (i // rows) * h, f"centre of pressure {names[i % rows]}", float(margins[i])
     if torques.size and torques.max() > _VIOLATION_FLOOR:
         i = int(np.argmax(torques))
-        return (i // len(joints)) * h, f"{joints[i % len(joints)]} torque", float(torques[i])
+        passive = ubg[start + n_margin + i] < _PASSIVE_BOUND  # a passive joint's band
+        return ((i // len(joints)) * h,
+                f"{joints[i % len(joints)]} {'passive ' if passive else ''}torque",
+                float(torques[i]))
     tau = slice(start + n_margin, None)
     slack = np.minimum(ubg[tau] - g[tau], g[tau] - lbg[tau])
     slack[ubg[tau] < _PASSIVE_BOUND] = np.inf  # a passive joint's band, not a motor

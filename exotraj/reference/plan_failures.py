@@ -102,6 +102,15 @@ def explain_joint_failure(err: JointPlanInfeasible, protocol: Protocol,
             f"the COG plan with every joint inside its range, motor speed and torque and the "
             f"centre of pressure {100 * zmp_margin_m:g} cm inside the stance footplate; "
             f"{_SLOWER.replace('the phase', 'the fastest phases')}", detail=str(err))
+    if err.quantity.endswith(" passive torque") and motors is not None:
+        joint = err.quantity.removesuffix(" passive torque")
+        need = err.excess * float(motors.max_torque_nm[motors.joint_names.index(joint)])
+        what = (f"no joint motion balances the body over the passive {joint} (the closest "
+                f"leaves {need:.0f} N m ({need / motors.mass_kg:.2f} N m/kg) on it, which "
+                "has no motor there)")
+        return _failure(protocol, err, err.time_s, err.quantity, need, 0.0, "N m",
+                        "|torque| <= the passive band", what,
+                        torque_suggestion(joint, static=False))
     if err.quantity.endswith("torque") and motors is not None:
         joint = err.quantity.removesuffix(" torque")
         limit = float(motors.max_torque_nm[motors.joint_names.index(joint)])

@@ -209,3 +209,25 @@ def test_the_frontal_reserve_per_kg_lowers_the_share_with_the_patients_mass() ->
     assert report.problems and all(p.bound == pytest.approx(0.744 * 200.0)
                                    for p in report.problems)
     assert "(74 % of 200 N m" in report.problems[0].message
+
+
+def test_a_passive_joints_torque_is_named_as_such() -> None:
+    """A violated passive band (frontal single stance, the stance ankle roll) is not a motor's
+    share: it is named passive, with the torque the closest motion leaves on it."""
+    from exotraj.reference.nlp_diagnostics import worst_inequality
+
+    joints = ("right_ankle_roll", "right_hip_roll")
+    g = np.array([0.0, 0.01, 0.02, 0.1, 0.5])
+    lbg = np.array([0.0, 0, 0, -2.5e-4, -0.85])
+    ubg = np.array([0.0, np.inf, np.inf, 2.5e-4, 0.85])
+    when, quantity, excess = worst_inequality(g, lbg, ubg, 1, 2, 1, 0.04, joints)
+    assert (when, quantity) == (0.0, "right_ankle_roll passive torque")
+    assert excess == pytest.approx(0.1 - 2.5e-4)
+    protocol = load_exercise("step_machine")
+    motors = MotorShare(protocol.joint_names, np.array([150.0, 200, 200, 200, 200]), 110.0)
+    joint = JointPlanInfeasible("Ipopt says Infeasible_Problem_Detected", time_s=5.65,
+                                quantity=quantity, excess=excess)
+    err = explain_joint_failure(joint, protocol, 0.01, motors)
+    assert re.search(r"phases\[3\] 'hold the foot up' \(t = 5\.65 s\): no joint motion balances "
+                     r"the body over the passive right_ankle_roll \(the closest leaves 15 N m "
+                     r"\(0\.14 N m/kg\) on it", str(err)), str(err)
