@@ -12,8 +12,8 @@ Pinocchio-derived CasADi model:
   in double stance the bound free foot takes a contact force ``lambda`` (a decision variable,
   vertical component >= 0, inside a friction cone; ``foot_contact``), the stance foot the
   rest. With one foot (or the paired sagittal feet) on the ground, this is the ZMP itself;
-- joint ranges, motor speed limits and motor torque limits (inverse dynamics + joint damping -
-  J_foot^T lambda);
+- joint ranges, motor speed limits and ``torque_fraction`` of the motor torque limits (inverse
+  dynamics + joint damping - J_foot^T lambda; the rest is the reserve of ``capability``);
 - the keyframe angles the protocol states; rest (zero velocity and acceleration) at the start,
   the end and the ``rest`` nodes, and no motion at all through the ``still`` intervals (the
   holds; ``joint_motion``);
@@ -43,6 +43,7 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan, PatientError
 from exotraj.model.robot import Robot
 from exotraj.model.symbolic import SymbolicModel
+from exotraj.reference.capability import PLANNED_TORQUE_FRACTION, check_torque_fraction
 from exotraj.reference.foot_contact import (
     FRICTION_COEFFICIENT,
     FootBinding,
@@ -90,7 +91,9 @@ class JointPlanSettings:
     next to the COG's 1 cm); jerk_scale_rad_s3: the jerk that costs one unit [rad/s^3];
     passive_torque_band_nm: the torque a passive joint may carry at the nodes [N m] (0.05:
     below the 0.5 N m EMG tone of the simulated patient and the joints' Coulomb-free
-    damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); tolerance,
+    damping at 0.1 rad/s; an exact zero makes Ipopt's multipliers stiff); torque_fraction:
+    the fraction of each motor's limit the torques may use at the nodes [-], the rest a
+    reserve for the closed loop (``exotraj.reference.capability``); tolerance,
     max_iterations and print_level (0 silent .. 5 every iteration): Ipopt's.
     """
 
@@ -103,6 +106,7 @@ class JointPlanSettings:
     ankle_roll_torque_nm: float = 1.0
     jerk_scale_rad_s3: float = 30.0
     passive_torque_band_nm: float = 0.05
+    torque_fraction: float = PLANNED_TORQUE_FRACTION
     tolerance: float = 1e-8
     max_iterations: int = 500
     print_level: int = 0
@@ -115,6 +119,7 @@ class JointPlanSettings:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise PatientError(f"JointPlanSettings.{name}", value, "a number > 0")
+        check_torque_fraction(self.torque_fraction, "JointPlanSettings.torque_fraction")
         if not 0.0 <= self.zmp_margin_m < 0.1:
             raise PatientError("JointPlanSettings.zmp_margin_m", self.zmp_margin_m,
                                "a margin in 0..0.1 m")
@@ -228,10 +233,11 @@ def _tracking_cost(robot: Robot, problem: JointProblem, settings: JointPlanSetti
 def _constraint_bounds(robot: Robot, problem: JointProblem, settings: JointPlanSettings,
                        n_eq: int, n_friction: int, n_margin: int,
                        n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within the motor limits
-    (a passive joint's within +-``passive_torque_band_nm``)."""
+    """(lbg, ubg): equalities, friction and CoP margins >= 0, torques within ``torque_fraction``
+    of the motor limits (a passive joint's within +-``passive_torque_band_nm``)."""
     n = robot.nq
-    tau_lb, tau_ub = -np.ones((n_nodes, n)), np.ones((n_nodes, n))
+    tau_ub = np.full((n_nodes, n), settings.torque_fraction)
+    tau_lb = -tau_ub
     if problem.passive is not None:
         held = np.asarray(problem.passive, dtype=bool)
         if held.shape != (n_nodes, n):

@@ -16,7 +16,7 @@ from exotraj.protocol import Protocol
 from exotraj.protocol.rules import support_region_m
 from exotraj.reference.seat import SeatLayout, resolve_seat, seat_layout
 
-__all__ = ["PlanLayout", "build_plan_robot", "plan_layout"]
+__all__ = ["GRID_STEPS_S", "PlanLayout", "build_plan_robot", "grid_interval", "plan_layout"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,3 +77,16 @@ def build_plan_robot(protocol: Protocol, patient: Patient, exo: Exoskeleton
         raise ModelError(f"model {layout.model} has joints {robot.joint_names}, the protocol "
                          f"{protocol.joint_names}")
     return layout, urdf, robot
+
+
+#: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).
+GRID_STEPS_S = (0.05, 0.04, 0.025, 0.02, 0.0125, 0.01, 0.005)
+
+
+def grid_interval(preferred_s: float, keyframe_times_s: np.ndarray, rate_hz: float) -> float:
+    """The largest step up to 1.25 x ``preferred_s`` that puts every keyframe on a node [s]."""
+    for h in (step for step in GRID_STEPS_S if step <= 1.25 * preferred_s):
+        ratios = np.asarray(keyframe_times_s) / h
+        if np.all(np.abs(ratios - np.round(ratios)) < 1e-6):
+            return h
+    return 1.0 / rate_hz

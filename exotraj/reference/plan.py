@@ -2,21 +2,20 @@
 
 Pipeline, for the sagittal and the frontal / step-machine exercises alike:
 
-1. dimension the patient + exoskeleton model (URDF -> Pinocchio -> CasADi);
+1. dimension the patient + exoskeleton model (URDF -> Pinocchio -> CasADi; a seat: ``seat``);
 2. check the protocol against the model before any solver runs (static COG of every keyframe
-   over its support, static torques under the motor limits, transitions the motor speeds
-   allow) and say exactly what is wrong;
+   over its support, static torques within the plan's share of the motors (85 %, the rest a
+   reserve for the closed loop: ``capability``), transitions the motor speeds allow) and say
+   exactly what is wrong;
 3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
    that where a phase fixes the posture, and through every hold, its target is that posture's
-   static COG (at rest the ZMP is below the COG; a differing protocol target is reported as a
-   note). The motion is at rest only at the rest keyframes (``rests``: start, end, holds,
-   ``stop = true``); the keyframes between are way-points of one movement;
-4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being
-   the COG height along the keyframe path, sample by sample ([0100]-[0103]), passing through
-   the static
-   COG of every keyframe that fixes the whole posture (else the joint NLP would have to jerk
-   the COG onto the keyframe: a ZMP spike of 0.1 m at a via posture, measured), at rest at
-   the rest keyframes;
+   static COG (a differing protocol target is reported as a note). The motion rests only at
+   the rest keyframes (``rests``: start, end, holds, ``stop = true``); the keyframes between
+   are way-points of one movement;
+4. the COG reference by the bounded whole-trajectory QP on the cart-table model, z_c being the
+   COG height along the keyframe path ([0100]-[0103]), through the static COG of every
+   keyframe that fixes the whole posture (else the joint NLP would jerk the COG onto it: a
+   ZMP spike of 0.1 m at a via posture), at rest at the rest keyframes;
 5. the joint references by the joint-space NLP (``joint_plan``), tracking that COG with the
    exact multibody ZMP as a hard constraint, every joint at rest through the holds and at the
    rest keyframes; frontal: the free foot bound to its footplate in double stance, at its
@@ -26,10 +25,10 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
 
 Frontal reading ([0067]-[0076]): in double stance the chain is closed through the bound free
 foot, a one-DOF mechanism, so a double-stance keyframe fixes only the stance ankle's roll and
-the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid here: the
-hips are closer than the ankles). At rest on a passive stance ankle (single stance) the COG
-is over that ankle, so there the ZMP target of a rest keyframe is the ankle (and, in the planes
-of ``JOINT_REST_PLANES``, its stance ankle roll is left to the plan).
+the closure sets the hips (the shipped "parallelogram" keyframes are a trapezoid: the hips are
+closer than the ankles). At rest on a passive stance ankle (single stance) the COG is over
+that ankle, so there the ZMP target of a rest keyframe is the ankle (and, in the planes of
+``JOINT_REST_PLANES``, its stance ankle roll is left to the plan).
 """
 
 from __future__ import annotations
@@ -43,6 +42,7 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
+from exotraj.reference.capability import planned_torque_fraction
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import (
@@ -52,12 +52,14 @@ from exotraj.reference.joint_plan import (
     JointProblem,
     solve_joint_nlp,
 )
-from exotraj.reference.layout import PlanLayout, build_plan_robot
+from exotraj.reference.layout import PlanLayout, build_plan_robot, grid_interval
 from exotraj.reference.minimum_jerk import minimum_jerk
 from exotraj.reference.plan_arrays import pinocchio_arrays
 from exotraj.reference.plan_failures import (
+    MotorShare,
     explain_cog_failure,
     explain_joint_failure,
+    explain_torque_excess,
     phase_at,
 )
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
@@ -102,25 +104,15 @@ class PlanSettings:
     stance with a passive stance ankle roll ([0074]): its torque bound to zero at the NLP's
     single-stance nodes (``JointPlanSettings.passive_torque_band_nm``) and the free foot
     unloaded at the lift-off node; on by default, as the frontal loop's default passive ankle
-    (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``."""
+    (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``.
+    ``frontal_reserve_nm_per_kg``: a frontal plan's further torque reserve per kg of the
+    patient [N m/kg] (``capability.planned_torque_fraction``; 0: none)."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
     frontal_interval_s: float = 0.04
     passive_stance_ankle: bool = True
-
-
-#: Grid steps tried, largest first [s]: each divides common phase durations (0.5 s, 1.5 s, ...).
-_GRID_STEPS_S = (0.05, 0.04, 0.025, 0.02, 0.0125, 0.01, 0.005)
-
-
-def _grid_interval(preferred_s: float, keyframe_times_s: np.ndarray, rate_hz: float) -> float:
-    """The largest step up to 1.25 x ``preferred_s`` that puts every keyframe on a node [s]."""
-    for h in (step for step in _GRID_STEPS_S if step <= 1.25 * preferred_s):
-        ratios = np.asarray(keyframe_times_s) / h
-        if np.all(np.abs(ratios - np.round(ratios)) < 1e-6):
-            return h
-    return 1.0 / rate_hz
+    frontal_reserve_nm_per_kg: float = 0.0
 
 
 def patient_for(protocol: Protocol, height_m: float | None = None,
@@ -137,18 +129,34 @@ def patient_for(protocol: Protocol, height_m: float | None = None,
 
 
 def precheck_plan(protocol: Protocol, robot: Robot, layout: PlanLayout,
-                  settings: PlanSettings | None = None) -> tuple[PrecheckProblem, ...]:
+                  settings: PlanSettings | None = None, patient: Patient | None = None
+                  ) -> tuple[PrecheckProblem, ...]:
     """The static pre-check problems of planning ``protocol`` on ``robot`` (its ``layout``,
-    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``): () if none. No
-    solver runs; `plan_protocol` raises them as one InfeasiblePlan before its solvers."""
-    settings = settings or PlanSettings()
+    `build_plan_robot`) with ``settings`` (``exotraj.reference.precheck``) for ``patient``
+    (whose mass the torques are also given per kg of; default `patient_for(protocol)`): ()
+    if none. No solver runs; `plan_protocol` raises them as one InfeasiblePlan before its
+    solvers."""
+    mass_kg = (patient or patient_for(protocol)).mass_kg
+    settings = _with_reserve(settings or PlanSettings(), protocol.plane, mass_kg, robot)
     try:  # the seated postures on the seat (`exotraj.reference.seat`)
         protocol = fit_to_seat(protocol, robot, layout.seat)[0]
     except InfeasiblePlan as err:
         return (seat_fit_problem(protocol, err),)
     return (precheck_keyframes(protocol, robot, layout, cog_margin_m=settings.cog_margin_m,
-                               zmp_margin_m=settings.joint.zmp_margin_m)
+                               zmp_margin_m=settings.joint.zmp_margin_m, mass_kg=mass_kg,
+                               torque_fraction=settings.joint.torque_fraction)
             + precheck_speeds(protocol, robot))
+
+
+def _with_reserve(settings: PlanSettings, plane: str, mass_kg: float, robot: Robot
+                  ) -> PlanSettings:
+    """``settings`` with the share of the motors a plan of ``plane`` may use for ``mass_kg``
+    [kg] (``capability.planned_torque_fraction``)."""
+    fraction = planned_torque_fraction(plane, mass_kg, robot.max_torque_nm,
+                                       settings.joint.torque_fraction,
+                                       settings.frontal_reserve_nm_per_kg)
+    return dataclasses.replace(settings, joint=dataclasses.replace(
+        settings.joint, torque_fraction=fraction))
 
 
 def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
@@ -167,7 +175,8 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     layout, urdf, robot = build_plan_robot(protocol, patient, exo)
-    problems = precheck_plan(protocol, robot, layout, settings)
+    problems = precheck_plan(protocol, robot, layout, settings, patient)
+    settings = _with_reserve(settings, protocol.plane, patient.mass_kg, robot)
     if problems:
         raise precheck_error(problems)
     protocol, seat_notes = fit_to_seat(protocol, robot, layout.seat)
@@ -188,10 +197,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     targets, notes = _zmp_targets(protocol, robot, layout, settings.passive_stance_ankle)
     notes = list(seat_notes) + notes
 
-    region = _per_sample(layout.regions, phase_starts, time_s)
-    lower = region[:, [0, 2]]
-    lower[:, 0] = ramp_seat_bound(layout.seat, key_t, time_s, lower[:, 0], layout.stance_region[0])
-    upper = region[:, [1, 3]]
+    lower, upper = _support(layout, key_t, phase_starts, time_s)
     zmp_ref = minimum_jerk(key_t, targets[:, None], time_s)[0]
     path_q = keyframe_path(protocol, time_s)[0]
     # The cart-table's COG height follows the keyframe path (sit-to-stand: ~0.6 to ~0.95 m).
@@ -212,12 +218,15 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                                   lower[:, [axis]], upper[:, [axis]], 1.0 / rate) from err
     timings.append(("cog_reference_s", time.perf_counter() - t1))
 
+    motors = MotorShare(robot.joint_names, robot.max_torque_nm, patient.mass_kg,
+                        settings.joint.torque_fraction)
     problem, joint_settings = _joint_problem(protocol, layout, robot, settings, mask, time_s,
                                              cog.com_m[:, 0])
     try:
         nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
     except JointPlanInfeasible as err:
-        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m) from err
+        raise explain_joint_failure(err, protocol, joint_settings.zmp_margin_m,
+                                    motors) from err
     timings += [("joint_nlp_build_s", nodes.build_time_s),
                 ("joint_nlp_solve_s", nodes.solve_time_s)]
 
@@ -234,20 +243,30 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                 arrays["pelvis_attitude"], arrays["foot"], contact,
                 _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
                 tuple(timings), tuple(notes), seat)
-    _postcheck(plan, robot)
+    _postcheck(plan, motors)
     return plan
+
+
+def _support(layout: PlanLayout, key_t: np.ndarray, phase_starts: np.ndarray,
+             time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The support region's (x, y) lower and upper bounds [m] at each sample (seated: the
+    seat's and the feet's, ramped back to the heel before seat-off)."""
+    region = _per_sample(layout.regions, phase_starts, time_s)
+    lower, upper = region[:, [0, 2]], region[:, [1, 3]]
+    lower[:, 0] = ramp_seat_bound(layout.seat, key_t, time_s, lower[:, 0], layout.stance_region[0])
+    return lower, upper
 
 
 def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, settings: PlanSettings,
                    mask: np.ndarray, time_s: np.ndarray, com_ref_m: np.ndarray
                    ) -> tuple[JointProblem, JointPlanSettings]:
-    """The joint NLP on its own grid (``_grid_interval``): keyframes, the minimum-jerk path,
+    """The joint NLP on its own grid (``layout.grid_interval``): keyframes, the minimum-jerk path,
     the COG reference ``com_ref_m`` [m] on ``time_s`` [s], the support, the equilibrium
     strategy's loose joints, and the free foot's binding (frontal)."""
     axis, key_t, keys = layout.axis, protocol.keyframe_times_s, protocol.keyframes_rad
     joints = robot.joint_names
     preferred = settings.joint.interval_s if axis == 0 else settings.frontal_interval_s
-    h = _grid_interval(preferred, key_t, protocol.rate_hz)
+    h = grid_interval(preferred, key_t, protocol.rate_hz)
     n_nodes = int(round(protocol.duration_s / h)) + 1
     t_nodes = np.arange(n_nodes) * h
     # The stance ankle's height above its sole: the free ankle's above its sole point too.
@@ -359,7 +378,7 @@ def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], 
                         np.array([0.0, 0.0, ankle_height_m])), fixed, passive)
 
 
-def _postcheck(plan: Plan, robot: Robot) -> None:
+def _postcheck(plan: Plan, motors: MotorShare) -> None:
     protocol = plan.protocol
     where = protocol.source or protocol.name
 
@@ -374,10 +393,6 @@ def _postcheck(plan: Plan, robot: Robot) -> None:
         raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
                              f"ZMP leaves the support region ({'xy'[axis]} = "
                              f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
-    over = np.abs(plan.torque_nm) > robot.max_torque_nm * (1 + 1e-6)
-    if np.any(over):
-        k, j = np.argwhere(over)[0]
-        raise InfeasiblePlan(f"{where}: {phase(k)} (t = {plan.time_s[k]:.3f} s): "
-                             f"{robot.joint_names[j]} needs {abs(plan.torque_nm[k, j]):.0f} N m,"
-                             f" above its {robot.max_torque_nm[j]:.0f} N m; make the phase "
-                             "slower")
+    over = explain_torque_excess(protocol, plan.time_s, plan.torque_nm, motors)
+    if over is not None:
+        raise over

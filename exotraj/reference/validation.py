@@ -78,7 +78,7 @@ def validate_protocol(path: str | os.PathLike[str], patient: Patient | None = No
     except InfeasiblePlan as err:  # a seated posture that cannot reach the seat's height
         return ValidationReport(os.fspath(path), protocol, who, (seat_fit_problem(protocol, err),))
     return ValidationReport(os.fspath(path), protocol, who,
-                            precheck_plan(protocol, robot, layout, settings))
+                            precheck_plan(protocol, robot, layout, settings, who))
 
 
 def validation_data(paths: Iterable[str | os.PathLike[str]], patient: Patient | None = None, *,
