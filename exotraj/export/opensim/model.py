@@ -68,6 +68,11 @@ class Joint:
     child_offset: np.ndarray
     axes: tuple[TransformAxis, ...]
 
+    @property
+    def child_inverse(self) -> np.ndarray:
+        """The child body's pose in the joint frame M (4x4)."""
+        return _inverse(self.child_offset)
+
 
 @dataclass(frozen=True, slots=True)
 class Coupler:
@@ -98,6 +103,13 @@ class OsimModel:
         """The model has ``coordinate`` and does not lock it."""
         c = self.coordinates.get(coordinate)
         return c is not None and not c.locked
+
+
+def _inverse(x: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = x[:3, :3].T
+    out[:3, 3] = -x[:3, :3].T @ x[:3, 3]
+    return out
 
 
 def _vec(text: str | None, n: int, where: str) -> np.ndarray:
