@@ -26,6 +26,7 @@ from exotraj.cli.common import (
     claim_output,
     writing,
 )
+from exotraj.cli.options import add_osim_model_argument, load_osim_model_option
 from exotraj.errors import ExotrajError, InfeasiblePlan, Terminated
 from exotraj.jsonio import dumps_strict
 
@@ -124,6 +125,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         controller = read_plan_controller(args.controller, protocol)
         if controller.note is not None:
             print(controller.note, file=sys.stderr)
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / protocol.name
     if controller is not None:
         controller.refuse_out_inside(out)
@@ -133,7 +135,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo, settings)
     with writing(target) as folder:
-        write_plan_files(plan, folder, controller)
+        write_plan_files(plan, folder, controller, osim_model)
         plot_plan(plan, folder / "plan.png")
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
     if protocol.plane == "frontal":
@@ -150,8 +152,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
     for note in plan.notes:
         print(f"note: {note}")
-    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, metadata.json, "
-          "model.urdf, plan.png" + (", controller/" if controller else "") + ")")
+    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, grf.mot, "
+          "external_loads.xml, metadata.json, model.urdf, plan.png"
+          + (", controller/" if controller else "") + ")")
     return EXIT_OK
 
 
@@ -227,6 +230,7 @@ def _parser() -> argparse.ArgumentParser:
                       "--plane frontal) to validate for this exercise and copy into the plan "
                       "folder as controller/, recorded in metadata.json")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
+    add_osim_model_argument(plan)
     plan.set_defaults(run=_cmd_plan)
 
     listing = sub.add_parser("list", help="list the shipped exercises")

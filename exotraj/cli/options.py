@@ -196,3 +196,20 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the built-in admittance law; a frontal design, `--plane frontal`, runs the "
         "frontal exercises' single stance)",
     )
+
+
+def add_osim_model_argument(parser: argparse.ArgumentParser) -> None:
+    """``--osim-model``: the OpenSim model the .mot is fitted onto (plan and simulate)."""
+    parser.add_argument(
+        "--osim-model", default="gait2392", metavar="gait2392|rajagopal|FILE.osim",
+        help="OpenSim model that reference.mot / simulation.mot, grf.mot and "
+        "external_loads.xml are written for: the stock gait2392 or Rajagopal 2016 model, or "
+        "an OpenSim 4 .osim file with gait2392's coordinate names (default gait2392)")
+
+
+def load_osim_model_option(args: argparse.Namespace) -> Any:
+    """The ``--osim-model`` read and checked before anything is computed (exit 2 if bad)."""
+    from exotraj.export.opensim.model import load_osim_model
+
+    return load_osim_model(args.osim_model)
+

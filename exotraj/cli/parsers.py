@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from exotraj.cli.common import holding_outputs
-from exotraj.cli.options import add_common_arguments
+from exotraj.cli.options import add_common_arguments, add_osim_model_argument
 from exotraj.simulation.names import REFERENCE_KINDS
 
 __all__ = ["add_check_parser", "add_simulate_parser"]
@@ -67,6 +67,7 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
     )
+    add_osim_model_argument(parser)
     parser.set_defaults(run=holding_outputs(_run_simulate))
     return parser
 

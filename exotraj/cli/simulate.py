@@ -40,13 +40,14 @@ from exotraj.cli.options import (
     EXIT_OK,
     SimulationInputError,
     load_exercise_for,
+    load_osim_model_option,
     load_protocol_for,
     resolve_patient,
     resolve_scenario,
 )
 from exotraj.control.load import describe_designed_controller
 from exotraj.jsonio import dumps_strict
-from exotraj.model import Exoskeleton, Patient
+from exotraj.model import Exoskeleton, Patient, build_urdf
 from exotraj.protocol import Protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions
 from exotraj.simulation.sagittal.simulator import (
@@ -58,6 +59,10 @@ __all__ = [
     "PUSH_OPTIONS",
     "run_simulate",
 ]
+
+#: The files ``exotraj simulate`` writes.
+WRITTEN = ("simulation.csv, simulation.npz, simulation.mot, grf.mot, external_loads.xml, "
+           "metadata.json, simulation.png")
 
 #: The push options and the (sagittal) scenarios each applies to.
 PUSH_OPTIONS = {
@@ -151,6 +156,7 @@ def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) 
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
     from exotraj.export.simulation_files import write_simulation_files
     from exotraj.plots.sagittal.simulation import plot_simulation
 
@@ -174,6 +180,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     settings = SimulationSettings(
         posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
     )
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
     if not args.json:
@@ -197,6 +204,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
     with writing(target) as folder:
+        motion = motion_of_sagittal_run(result, build_urdf("sagittal", patient, exo).xml)
+        metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
     timings["write_s"] = time.perf_counter() - t0
@@ -218,13 +227,14 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ ({WRITTEN})")
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.export.opensim.files import motion_of_frontal_run, write_opensim_files
     from exotraj.export.simulation_files import write_frontal_simulation_files
     from exotraj.plots.frontal.simulation import plot_frontal
 
@@ -232,6 +242,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         raise SimulationInputError(
             "--no-posture-control and --references keyframe are sagittal options: in the "
             "frontal plane postural control is the dynamics' own stability ([0076])")
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
     if not args.json:
@@ -255,6 +266,10 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         "checks": report.to_json()["checks"],
     }
     with writing(target) as folder:
+        stance = protocol.stance or "right"
+        urdf = build_urdf(f"frontal_{stance}", patient, exo).xml
+        motion = motion_of_frontal_run(result, urdf, stance)
+        metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
     summary = report.to_json() | {"out": str(out)}
@@ -268,6 +283,6 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
               f"{', '.join(f'{t:.3f}' for t in result.switch_times_s)} s")
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ ({WRITTEN})")
     return EXIT_OK if report.passed else EXIT_FAILED
 

@@ -3,8 +3,8 @@
 Columns of reference.csv (first row: names with units as suffixes): ``time_s``; per joint
 ``<joint>_rad``, ``<joint>_rad_s``, ``<joint>_rad_s2``, ``<joint>_nm`` (motor torque that realises
 the reference); ``com_x_m``, ``com_z_m``, ``zmp_x_m`` (ZMP of the full model, Pinocchio),
-``zmp_ref_x_m`` (the ZMP reference). reference.mot is the same motion for OpenSim in degrees,
-with gait2392's coordinate names (see ``MOT_COORDINATES``).
+``zmp_ref_x_m`` (the ZMP reference). reference.mot is the same motion fitted onto an OpenSim
+model, with grf.mot and external_loads.xml (``exotraj.export.opensim.files``).
 """
 
 from __future__ import annotations
@@ -16,32 +16,17 @@ import numpy as np
 
 from exotraj._version import __version__
 from exotraj.export.columns import write_columns_csv
-from exotraj.export.opensim import write_opensim_table
+from exotraj.export.opensim.files import (
+    DEFAULT_OSIM_MODEL,
+    motion_of_plan,
+    write_opensim_files,
+)
+from exotraj.export.opensim.model import OsimModel
 from exotraj.export.plan_controller import PlanController
 from exotraj.jsonio import dumps_strict
 from exotraj.reference.plan import Plan
 
-__all__ = ["MOT_COORDINATES", "plan_columns", "plan_summary", "write_plan_files"]
-
-#: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
-#: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
-#: roll joints map to hip_adduction / subtalar_angle with exotraj's sign (check in OpenSim).
-MOT_COORDINATES = {
-    "ankle_pitch": "ankle_angle",
-    "knee_pitch": "knee_angle",
-    "hip_pitch": "hip_flexion",
-    "hip_roll": "hip_adduction",
-    "ankle_roll": "subtalar_angle",
-}
-
-
-def _mot_names(joint: str) -> tuple[str, ...]:
-    for side, suffix in (("right_", "_r"), ("left_", "_l")):
-        if joint.startswith(side):
-            return (MOT_COORDINATES[joint.removeprefix(side)] + suffix,)
-    stem = MOT_COORDINATES[joint]
-    return (f"{stem}_r", f"{stem}_l")
-
+__all__ = ["plan_columns", "plan_summary", "write_plan_files"]
 
 def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
     """The reference.csv columns, name -> (n_samples,)."""
@@ -133,30 +118,13 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
     }
 
 
-def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
-    """OpenSim turns about +Z (right) and +X (forward); exotraj's pitch is about +y (left):
-    pelvis_tilt = -pitch, pelvis_list = roll. OpenSim's Y is up: pelvis_ty = z."""
-    cols: dict[str, np.ndarray] = {
-        "pelvis_tilt": -np.degrees(plan.pelvis_attitude_rad[:, 0]),
-        "pelvis_list": np.degrees(plan.pelvis_attitude_rad[:, 1]),
-        "pelvis_tx": plan.hip_position_m[:, 0],
-        "pelvis_ty": plan.hip_position_m[:, 2],
-        "pelvis_tz": -plan.hip_position_m[:, 1],
-    }
-    deg = np.degrees(plan.angle_rad)
-    for j, name in enumerate(plan.joint_names):
-        for coordinate in _mot_names(name):
-            cols[coordinate] = deg[:, j]
-    cols["lumbar_extension"] = np.zeros_like(plan.time_s)
-    return cols
-
-
-def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None
-                     ) -> None:
+def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None,
+                     osim_model: str | Path | OsimModel = DEFAULT_OSIM_MODEL) -> None:
     """Write the plan's data files into ``folder`` (which the caller owns, see
     ``exotraj.export.output_folder``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
-    ``metadata.json`` (``exotraj.export.plan_controller``)."""
+    ``metadata.json`` (``exotraj.export.plan_controller``); ``osim_model``: the OpenSim model
+    reference.mot is fitted onto (gait2392, rajagopal or an .osim file)."""
     cols = plan_columns(plan)
     names = list(cols)
     tmp = Path(folder)
@@ -166,11 +134,9 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
                         **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]
                         joint_names=np.array(plan.joint_names),
                         cog_com_ref_m=plan.cog.com_m, cog_zmp_m=plan.cog.zmp_m)
-    write_opensim_table(tmp / "reference.mot", "Coordinates", plan.time_s,
-                        _mot_columns(plan), in_degrees=True,
-                        comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
+    opensim = write_opensim_files(tmp, "reference", motion_of_plan(plan), osim_model)
     (tmp / "model.urdf").write_text(plan.urdf_xml)
-    metadata = _metadata(plan, names)
+    metadata = _metadata(plan, names) | {"opensim": opensim}
     if controller is not None:
         controller.copy_into(tmp)
         metadata["controller"] = controller.metadata

@@ -1,4 +1,4 @@
-"""exotraj's joint angles in clinical terms, and each OpenSim coordinate's sign, read from the model.
+"""exotraj's joint angles in clinical terms; each OpenSim coordinate's sign, read from the model.
 
 exotraj's links give, per sample, the clinical angles of each leg (hip flexion and adduction,
 knee flexion, ankle dorsiflexion) and the pelvis's forward lean and roll, from their world

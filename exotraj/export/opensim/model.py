@@ -32,7 +32,8 @@ STOCK_MODELS = {"gait2392": "gait2392_thelen2003muscle.osim.gz",
 
 @dataclass(frozen=True, slots=True)
 class Coordinate:
-    """A generalized coordinate: default and range in its unit ([rad] or [m]), locked?"""
+    """A generalized coordinate: default and range in its unit ([rad] or [m]), locked?,
+    rotational (it turns a body: [rad], written in degrees) or translational ([m])."""
 
     name: str
     joint: str
@@ -217,10 +218,13 @@ def parse_osim(text: str, source: str) -> OsimModel:
         child, m_pose = _frame(frames, j.findtext("socket_child_frame") or "", where)
         axes = _axes(j, j.tag, where)
         joints[child] = Joint(name, j.tag, parent, child, f_pose, m_pose, axes)
-        kinds = {c: a.rotation for a in axes for c in a.coordinates}
         for c in j.iter("Coordinate"):
-            coordinates[c.get("name", "")] = _coordinate(c, name, kinds.get(c.get("name", ""),
-                                                                             True))
+            # rotational (in degrees in a .mot) unless it only translates (OpenSim converts
+            # its Rotational and Coupled coordinates, such as knee_angle_r_beta, alike)
+            cname = c.get("name", "")
+            turns = any(a.rotation for a in axes if cname in a.coordinates)
+            moves = any(cname in a.coordinates for a in axes)
+            coordinates[cname] = _coordinate(c, name, turns or not moves)
     couplers = tuple(
         Coupler(c.findtext("dependent_coordinate_name", "").strip(),
                 c.findtext("independent_coordinate_names", "").strip(),
@@ -232,7 +236,7 @@ def parse_osim(text: str, source: str) -> OsimModel:
 
 
 def load_osim_model(model: str | Path) -> OsimModel:
-    """A stock model by name (``gait2392``, ``rajagopal``) or an ``.osim`` file (or ``.osim.gz``)."""
+    """A stock model by name (``gait2392``, ``rajagopal``) or an ``.osim`` (``.osim.gz``) file."""
     if str(model) in STOCK_MODELS:
         data = resources.files("exotraj").joinpath("data/osim", STOCK_MODELS[str(model)])
         return parse_osim(gzip.decompress(data.read_bytes()).decode(), str(model))

@@ -138,8 +138,8 @@ def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds
     free = np.flatnonzero(stage.free)
     nv = len(free)
     lam = np.full(f, 1e-3)
-    cost = _cost(_residuals(problem, frames, x[:, None], stage.positions, stage.cap,
-                                    stage.track)[:, 0])
+    weights = (stage.positions, stage.cap, stage.track)
+    cost = _cost(_residuals(problem, frames, x[:, None], *weights)[:, 0])
     active = np.ones(f, dtype=bool)
     iterations = np.zeros(f, dtype=int)
     eye = np.eye(nv)
@@ -149,8 +149,7 @@ def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds
             break
         steps = np.zeros((nv + 1, x.shape[1]))
         steps[1 + np.arange(nv), free] = _STEP
-        res = _residuals(problem, frames[idx], x[idx, None] + steps[None], stage.positions, stage.cap,
-                                    stage.track)
+        res = _residuals(problem, frames[idx], x[idx, None] + steps[None], *weights)
         jac = np.swapaxes((res[:, 1:] - res[:, :1]) / _STEP, 1, 2)  # (a, n_res, nv)
         # A variable on a bound that the step would push outward is held for this step (the
         # held set grows until no step pushes outward).
@@ -164,8 +163,7 @@ def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds
             held |= out
         trial = x[idx].copy()
         trial[:, free] = np.clip(trial[:, free] + step, lower[free], upper[free])
-        c_trial = _cost(_residuals(problem, frames[idx], trial[:, None], stage.positions, stage.cap,
-                                    stage.track)[:, 0])
+        c_trial = _cost(_residuals(problem, frames[idx], trial[:, None], *weights)[:, 0])
         better = c_trial < cost[idx]
         moved = idx[better]
         x[moved], cost[moved] = trial[better], c_trial[better]
@@ -221,9 +219,6 @@ def solve_ik(problem: IkProblem, stride: int = 10, max_iterations: int = 60) -> 
     guess = np.column_stack([np.interp(np.arange(n), coarse, x[:, i])
                              for i in range(len(problem.variables))])
     values, cost, iterations = _solve_frames(problem, np.arange(n), guess, bounds,
-                                             _Stage(every_variable(problem)), max_iterations)
+                                             _Stage(np.ones(len(problem.variables), bool)),
+                                             max_iterations)
     return IkSolution(problem.variables, values, cost, iterations)
-
-
-def every_variable(problem: IkProblem) -> np.ndarray:
-    return np.ones(len(problem.variables), dtype=bool)
