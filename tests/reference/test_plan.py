@@ -22,6 +22,9 @@ EXERCISES = [name for name, _ in list_exercises()]
 PATIENTS = {"default": Patient(), "small": Patient(1.55, 50.0), "large": Patient(1.95, 110.0)}
 #: The CSV is written with 9 significant digits.
 CSV_TOL = 1e-8
+#: reference.mot's knee (fitted onto gait2392) against exotraj's [deg]: gait2392's oblique ankle
+#: axis (and its subtalar) make the fit trade a few tenths of a degree (0.38 deg measured).
+MOT_KNEE_TOL_DEG = 1.0
 
 
 @pytest.fixture(scope="module")
@@ -100,8 +103,10 @@ def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None
         np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau, atol=1e-5)
     header, labels, mot = read_opensim_table(out / "reference.mot")
     assert header["inDegrees"] == "yes" and int(header["nRows"]) == q.shape[0]
+    # fitted onto gait2392 (whose knee, like exotraj's, is negative in flexion): the knee
+    # follows exotraj's within what the two models' segment lengths make differ
     np.testing.assert_allclose(mot[:, labels.index("knee_angle_r")], np.degrees(q[:, 1]),
-                               atol=1e-6)
+                               atol=MOT_KNEE_TOL_DEG)
     assert meta["protocol"]["name"] == "sit_to_stand" and len(meta["protocol"]["sha256"]) == 64
     assert meta["columns"][0] == "time_s"
 
@@ -128,8 +133,8 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
         assert key in summary
     assert summary["feasible"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
-         "plan.png", ".exotraj-output.json"])
+        ["reference.csv", "reference.npz", "reference.mot", "grf.mot", "external_loads.xml",
+         "metadata.json", "model.urdf", "plan.png", ".exotraj-output.json"])
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:

@@ -175,47 +175,57 @@ def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds
     return x, cost, iterations
 
 
-def _path(problem: IkProblem, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
-          ) -> np.ndarray:
-    """Solutions (f, nv) at ``frames``, walked along the motion: the frame nearest the model's
-    neutral pose is solved from its guess in stages (the orientations alone; the root
-    translations alone; everything, the weights capped at 10, 100, then as given), then each
-    neighbour from the one before it, forward and backward in time. Walking keeps the planted
-    feet on the branch where they are planted as the model's ranges bind (Rajagopal's ankle
-    stops at 30 deg of dorsiflexion, short of gait2392's seated posture)."""
+def _staged(problem: IkProblem, frames: np.ndarray, x: np.ndarray, bounds: np.ndarray,
+            max_iterations: int) -> np.ndarray:
+    """``frames`` solved at once from ``x`` (f, nv) in stages: the orientations alone; the
+    root translations alone; then everything, the weights capped at 10, 100, then as given
+    (a penalty continuation: the stiff planted-foot targets do not stall the first steps)."""
     coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
     root = np.array([not coords[v].rotational and coords[v].joint == coords[
         problem.variables[0]].joint for v in problem.variables])
+    for stage in (_Stage(every, positions=False), _Stage(root),
+                  *(_Stage(every, cap=c) for c in (10.0, 100.0, np.inf))):
+        x, _, _ = _solve_frames(problem, frames, x, bounds, stage, max_iterations)
+    return x
+
+
+def _walked(problem: IkProblem, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
+            ) -> np.ndarray:
+    """``frames`` solved along the motion: the one nearest the model's neutral pose staged,
+    then each neighbour from the one before it, forward and backward in time. Walking keeps
+    the planted feet on the branch where they are planted as the model's ranges bind
+    (Rajagopal's ankle stops at 30 deg of dorsiflexion, short of the seated posture)."""
+    coords = problem.model.coordinates
+    every = np.ones(len(problem.variables), dtype=bool)
     rotational = np.array([coords[v].rotational for v in problem.variables])
     start = problem.initial[frames]
     first = int(np.argmin(np.abs(start[:, rotational]).sum(axis=1)))
-    x = start[first:first + 1]
-    for stage in (_Stage(every, positions=False), _Stage(root),
-                  *(_Stage(every, cap=c) for c in (10.0, 100.0, np.inf))):
-        x, _, _ = _solve_frames(problem, frames[first:first + 1], x, bounds, stage,
-                                max_iterations)
     out = np.empty_like(start)
-    out[first] = x[0]
+    out[first] = _staged(problem, frames[first:first + 1], start[first:first + 1], bounds,
+                         max_iterations)[0]
     for order in (range(first + 1, len(frames)), range(first - 1, -1, -1)):
         previous = out[first]
         for j in order:
-            guess = previous.copy()
-            x, _, _ = _solve_frames(problem, frames[j:j + 1], guess[None], bounds,
+            x, _, _ = _solve_frames(problem, frames[j:j + 1], previous[None], bounds,
                                     _Stage(every), max_iterations)
             out[j] = previous = x[0]
     return out
 
 
 def solve_ik(problem: IkProblem, stride: int = 10, max_iterations: int = 60) -> IkSolution:
-    """Solve every ``stride``-th frame along the motion (``_path``), then every frame at once
-    from the linear interpolation of those solutions."""
+    """Solve every ``stride``-th frame (``_staged`` from its guess and ``_walked``, the better
+    of the two), then every frame at once from the linear interpolation of those solutions."""
     coords = problem.model.coordinates
     bounds = np.array([[coords[v].lower for v in problem.variables],
                        [coords[v].upper for v in problem.variables]])
     n = len(problem.targets[0].rotation_weight)
     coarse = np.unique(np.r_[np.arange(0, n, stride), n - 1])
-    x = _path(problem, coarse, bounds, max_iterations)
+    # two ways to the coarse frames; each frame keeps the one of lower cost
+    candidates = (_staged(problem, coarse, problem.initial[coarse], bounds, max_iterations),
+                  _walked(problem, coarse, bounds, max_iterations))
+    costs = [_cost(_residuals(problem, coarse, c[:, None])[:, 0]) for c in candidates]
+    x = np.where((costs[0] <= costs[1])[:, None], *candidates)
     guess = np.column_stack([np.interp(np.arange(n), coarse, x[:, i])
                              for i in range(len(problem.variables))])
     values, cost, iterations = _solve_frames(problem, np.arange(n), guess, bounds,
