@@ -11,8 +11,11 @@ sample, on the files as ``exotraj plan`` writes them.
 from __future__ import annotations
 
 import dataclasses
+import gzip
 import json
+import os
 import re
+import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -210,3 +213,53 @@ def test_external_loads_apply_grf_to_the_feet(tmp_path: Path) -> None:
             stem = force.findtext(tag)
             assert all(f"{stem}{axis}" in labels for axis in "xyz")
     assert sorted(bodies) == ["calcn_l", "calcn_r"] and all(b in fk.joints for b in bodies)
+
+
+def _opensim_python() -> str | None:
+    """An interpreter with OpenSim's ``opensim`` package: ``$EXOTRAJ_OPENSIM_PYTHON`` or the
+    repository's ``.venv-opensim`` (which .ci/run installs)."""
+    for candidate in (os.environ.get("EXOTRAJ_OPENSIM_PYTHON"),
+                      str(osim_fk.REPO / ".venv-opensim/bin/python")):
+        if candidate and Path(candidate).is_file():
+            return candidate
+    return None
+
+
+def _model_mass_kg(osim_text: str) -> float:
+    bodies = ET.fromstring(osim_text).find("Model").find("BodySet").find("objects")
+    return sum(float(body.findtext("mass")) for body in bodies)
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("exercise", EXERCISES)
+def test_opensim_itself_keeps_the_feet_planted(tmp_path: Path, exercise: str, model: str) -> None:
+    """OpenSim 4.6 (its own process) loads the stock model and reference.mot and places the
+    feet: each planted foot within 1 cm and 2 deg; its Inverse Dynamics runs with
+    external_loads.xml, and at rest (the last sample) its pelvis vertical residual force is
+    the model's weight less grf.mot's (patient + exoskeleton) weight."""
+    python = _opensim_python()
+    if python is None:
+        pytest.skip("no interpreter with OpenSim's opensim package: set EXOTRAJ_OPENSIM_PYTHON "
+                    "or `python3 -m venv .venv-opensim && .venv-opensim/bin/pip install opensim`")
+    folder, _ = _files(tmp_path, exercise, model, 1)
+    text = gzip.decompress(osim_fk.STOCK[model].read_bytes()).decode()
+    (tmp_path / "model.osim").write_text(text)
+    out = tmp_path / "opensim.json"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_LIBRARY_PATH")}
+    subprocess.run([python, str(Path(__file__).with_name("opensim_playback.py")),
+                    str(tmp_path / "model.osim"), str(folder / "reference.mot"),
+                    str(folder / "external_loads.xml"), str(out)],
+                   check=True, env=env, capture_output=True, timeout=900, cwd=tmp_path)
+    played = json.loads(out.read_text())
+    planted = np.array(json.loads((folder / "planted.json").read_text()), dtype=bool)
+    for i, body in enumerate(("calcn_r", "calcn_l")):
+        poses = np.array(played["poses"][body])
+        full = np.zeros((len(poses), 4, 4))
+        full[:, :3, :], full[:, 3, 3] = poses, 1.0
+        shift, turn = _foot_motion(full, planted[:, i])
+        assert shift <= FOOT_SHIFT_M and turn <= FOOT_TURN_DEG, (body, shift, turn)
+    assert played["id_ran"]
+    weight = _urdf_mass_kg(cache.plan(exercise).urdf_xml) * G
+    residual = played["id"]["pelvis_ty_force"][-1]
+    assert residual == pytest.approx(_model_mass_kg(text) * G - weight, abs=0.02 * weight)
