@@ -65,6 +65,9 @@ def test_simulate_writes_the_files_and_the_json(
         ".exotraj-output.json",  # exotraj's marker: the folder is its own output
         "simulation.csv",
         "simulation.npz",
+        "simulation.mot",
+        "grf.mot",
+        "external_loads.xml",
         "metadata.json",
         "simulation.png",
     }

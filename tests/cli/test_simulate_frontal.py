@@ -66,8 +66,10 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     assert table["foot_z_m"].max() == pytest.approx(0.04, abs=PASSIVE_LIFT_ERROR_M)
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
     assert sorted(p.name for p in out.iterdir()) == [".exotraj-output.json",  # the marker
+                                                    "external_loads.xml", "grf.mot",
                                                     "metadata.json", "simulation.csv",
-                                                    "simulation.npz", "simulation.png"]
+                                                    "simulation.mot", "simulation.npz",
+                                                    "simulation.png"]
 
 
 def test_a_sagittal_scenario_on_a_frontal_exercise_is_invalid(capsys: pytest.CaptureFixture

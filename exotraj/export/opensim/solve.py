@@ -77,15 +77,10 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
     return axis * scale[..., None]
 
 
-def _weight(w: np.ndarray, cap: float, track: float) -> np.ndarray:
-    """Weights capped at ``cap``, those below ``PLANTED_WEIGHT`` scaled by ``track``."""
-    return np.minimum(np.where(w < PLANTED_WEIGHT, track * w, w), cap)[:, None, None]
-
-
 def _residuals(problem: IkProblem, frames: np.ndarray, x: np.ndarray, positions: bool = True,
-               cap: float = np.inf, track: float = 1.0) -> np.ndarray:
+               cap: float = np.inf) -> np.ndarray:
     """(f, m, n_res) residuals of ``frames`` (f,) at m candidate points each, ``x`` (f, m, nv);
-    ``positions`` False: the orientation targets alone; weights as ``_weight``."""
+    ``positions`` False: the orientation targets alone; no weight above ``cap``."""
     f, m, _ = x.shape
     q = {name: np.repeat(values[frames], m) for name, values in problem.fixed.items()}
     q |= {name: x[:, :, i].reshape(-1) for i, name in enumerate(problem.variables)}
@@ -96,10 +91,10 @@ def _residuals(problem: IkProblem, frames: np.ndarray, x: np.ndarray, positions:
         if t.rotation is not None:
             target = np.swapaxes(t.rotation[frames], -1, -2)[:, None]
             err = rotation_vector(target @ pose[..., :3, :3])
-            parts.append(_weight(t.rotation_weight[frames], cap, track) * err)
+            parts.append(np.minimum(t.rotation_weight[frames], cap)[:, None, None] * err)
         if positions and t.position is not None and t.position_weight is not None:
             err = (pose[..., :3, 3] - t.position[frames, None]) / LENGTH_SCALE_M
-            parts.append(_weight(t.position_weight[frames], cap, track) * err)
+            parts.append(np.minimum(t.position_weight[frames], cap)[:, None, None] * err)
     return np.concatenate(parts, axis=2)
 
 
@@ -123,7 +118,6 @@ class _Stage:
     free: np.ndarray
     positions: bool = True
     cap: float = np.inf
-    track: float = 1.0
 
 
 def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds: np.ndarray,
@@ -138,7 +132,7 @@ def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds
     free = np.flatnonzero(stage.free)
     nv = len(free)
     lam = np.full(f, 1e-3)
-    weights = (stage.positions, stage.cap, stage.track)
+    weights = (stage.positions, stage.cap)
     cost = _cost(_residuals(problem, frames, x[:, None], *weights)[:, 0])
     active = np.ones(f, dtype=bool)
     iterations = np.zeros(f, dtype=int)
