@@ -241,7 +241,8 @@ def test_opensim_itself_keeps_the_feet_planted(tmp_path: Path, exercise: str, mo
     python = _opensim_python()
     if python is None:
         pytest.skip("no interpreter with OpenSim's opensim package: set EXOTRAJ_OPENSIM_PYTHON "
-                    "or `python3 -m venv .venv-opensim && .venv-opensim/bin/pip install opensim numpy`")
+                    "or `python3 -m venv .venv-opensim && .venv-opensim/bin/pip install "
+                    "opensim numpy`")
     folder, _ = _files(tmp_path, exercise, model, 1)
     text = gzip.decompress(osim_fk.STOCK[model].read_bytes()).decode()
     (tmp_path / "model.osim").write_text(text)
