@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from exotraj.errors import ExotrajError
 from exotraj.export.opensim.exo_motion import ExoMotion
 from exotraj.export.opensim.kinematics import body_poses
 from exotraj.export.opensim.model import OsimModel
 
-__all__ = ["clinical_angles", "clinical_signs"]
+__all__ = ["clinical_angles", "clinical_signs", "exo_link"]
 
 _DQ = 1e-4  # finite-difference step [rad]
 
@@ -31,19 +32,24 @@ def _roll(r: np.ndarray) -> np.ndarray:
     return np.arctan2(-r[:, 1, 2], r[:, 2, 2])
 
 
-def _link(motion: ExoMotion, *names: str) -> np.ndarray:
-    return next(motion.rotation[n] for n in names if n in motion.rotation)
+def exo_link(motion: ExoMotion, *names: str) -> np.ndarray:
+    """The world rotations (n, 3, 3) of the first of exotraj's links ``names`` the model has
+    (sagittal models pair the legs: ``thighs``; frontal ones name them: ``left_thigh``)."""
+    for name in names:
+        if name in motion.rotation:
+            return motion.rotation[name]
+    raise ExotrajError(f"exotraj's model has none of the links {names}")
 
 
 def clinical_angles(motion: ExoMotion) -> dict[str, np.ndarray]:
     """Clinical angles (n,) [rad] by the gait2392 coordinate names they correspond to (the
     pelvis: ``pelvis_tilt`` is the forward lean, ``pelvis_list`` the roll to the right)."""
-    pelvis = _link(motion, "pelvis", "trunk")
+    pelvis = exo_link(motion, "pelvis", "trunk")
     out = {"pelvis_tilt": _pitch(pelvis), "pelvis_list": _roll(pelvis)}
     for side, x, lateral in (("right", "_r", 1.0), ("left", "_l", -1.0)):
-        thigh = _link(motion, f"{side}_thigh", f"{side}_leg", "thighs")
-        shank = _link(motion, f"{side}_shank", f"{side}_leg", "shanks")
-        foot = _link(motion, f"{side}_foot", "feet")
+        thigh = exo_link(motion, f"{side}_thigh", f"{side}_leg", "thighs")
+        shank = exo_link(motion, f"{side}_shank", f"{side}_leg", "shanks")
+        foot = exo_link(motion, f"{side}_foot", "feet")
         out[f"hip_flexion{x}"] = _pitch(pelvis) - _pitch(thigh)
         out[f"hip_adduction{x}"] = lateral * (_roll(thigh) - _roll(pelvis))
         out[f"knee_angle{x}"] = _pitch(shank) - _pitch(thigh)

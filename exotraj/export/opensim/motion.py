@@ -23,7 +23,7 @@ import numpy as np
 from exotraj.errors import ExotrajError
 from exotraj.export.opensim.exo_motion import SIDES, ExoMotion
 from exotraj.export.opensim.kinematics import body_poses
-from exotraj.export.opensim.mapping import clinical_angles, clinical_signs
+from exotraj.export.opensim.mapping import clinical_angles, clinical_signs, exo_link
 from exotraj.export.opensim.model import OsimModel
 from exotraj.export.opensim.solve import (
     PLANTED_WEIGHT,
@@ -89,13 +89,6 @@ def neutral_pose(model: OsimModel) -> dict[str, float]:
     return q
 
 
-def _link(motion: ExoMotion, *names: str) -> np.ndarray:
-    for name in names:
-        if name in motion.rotation:
-            return motion.rotation[name]
-    raise ExotrajError(f"exotraj's model has none of the links {names}")
-
-
 def _targets(motion: ExoMotion, neutral: dict[str, np.ndarray], plates: np.ndarray
              ) -> tuple[PoseTarget, ...]:
     n = len(motion.time_s)
@@ -105,18 +98,18 @@ def _targets(motion: ExoMotion, neutral: dict[str, np.ndarray], plates: np.ndarr
         return a @ link @ a.T @ neutral[body][0, :3, :3]
 
     ones = np.ones(n)
-    targets = [PoseTarget("pelvis", world(_link(motion, "pelvis", "trunk"), "pelvis"),
+    targets = [PoseTarget("pelvis", world(exo_link(motion, "pelvis", "trunk"), "pelvis"),
                           _PELVIS_WEIGHT * ones)]
     for i, s in enumerate(SIDES):
         x = _side(s)
-        targets.append(PoseTarget(f"femur{x}", world(_link(motion, f"{s}_thigh", f"{s}_leg",
+        targets.append(PoseTarget(f"femur{x}", world(exo_link(motion, f"{s}_thigh", f"{s}_leg",
                                                            "thighs"), f"femur{x}"),
                                   _THIGH_WEIGHT * ones))
-        targets.append(PoseTarget(f"tibia{x}", world(_link(motion, f"{s}_shank", f"{s}_leg",
+        targets.append(PoseTarget(f"tibia{x}", world(exo_link(motion, f"{s}_shank", f"{s}_leg",
                                                            "shanks"), f"tibia{x}"),
                                   _SHANK_WEIGHT * ones))
         planted = motion.planted[:, i]
-        foot_rotation = world(_link(motion, f"{s}_foot", "feet"), f"calcn{x}")
+        foot_rotation = world(exo_link(motion, f"{s}_foot", "feet"), f"calcn{x}")
         first = int(np.argmax(planted)) if planted.any() else 0
         lift = (motion.foot_m[:, i] - motion.foot_m[first, i]) @ a.T
         rotation = np.where(planted[:, None, None], plates[i, :3, :3], foot_rotation)
