@@ -66,8 +66,10 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     assert table["foot_z_m"].max() == pytest.approx(0.04, abs=PASSIVE_LIFT_ERROR_M)
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
     assert sorted(p.name for p in out.iterdir()) == [".exotraj-output.json",  # the marker
+                                                    "external_loads.xml", "grf.mot",
                                                     "metadata.json", "report.html",
-                                                    "simulation.csv", "simulation.npz",
+                                                    "simulation.csv", "simulation.mot",
+                                                    "simulation.npz",
                                                     "simulation.png"]
 
 
