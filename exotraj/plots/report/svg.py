@@ -172,7 +172,9 @@ def _legend(series: list[Series]) -> list[tuple[float, float, Series]]:
 
 def _ticks(lo: float, hi: float) -> np.ndarray:
     span = hi - lo
-    step = 10 ** np.floor(np.log10(span / 4)) if span > 0 else 1.0
+    if not span > 1e-9 * max(1.0, abs(lo), abs(hi)):  # a constant (a hold): one tick
+        return np.array([lo]) + 0.0
+    step = 10 ** np.floor(np.log10(span / 4))
     for factor in (1, 2, 5, 10):
         if span / (step * factor) <= 6:
             step *= factor
@@ -194,7 +196,8 @@ def chart_svg(title: str, unit: str, time_s: np.ndarray, series: list[Series],
     values = np.concatenate(finite + [np.asarray(limits, float)]
                             + ([band[0], band[1]] if band else []))
     lo, hi = float(values.min()), float(values.max())
-    pad = 0.05 * (hi - lo) if hi > lo else 1.0
+    # a constant series (a hold at rest) gets a unit band around it, not a round-off's width
+    pad = 0.05 * (hi - lo) if hi - lo > 1e-9 * max(1.0, abs(hi)) else 1.0
     lo, hi = lo - pad, hi + pad
     t0, t1 = float(time_s[0]), float(time_s[-1]) or 1.0
     legend = _legend(series)

@@ -270,3 +270,16 @@ def test_clinical_signs_are_the_named_motions(robots, model, joint, frame, axis,
     """A positive clinical angle is the motion its word names, on the model's own kinematics."""
     moved = _moved(robots[model], joint, 0.1, frame)
     assert direction * moved[axis] > 0.005, moved
+
+
+def test_a_constant_series_gets_one_tick_and_a_unit_band() -> None:
+    """A hold at rest plots a constant (round-off apart): one tick, not 1e18 of them."""
+    import numpy as np
+
+    from exotraj.plots.report.svg import Series, _ticks, chart_svg
+
+    assert list(_ticks(5.0, 5.0 + 1e-15)) == [5.0]
+    t = np.linspace(0.0, 1.0, 11)
+    svg = chart_svg("hold", "deg", t, [Series("knee", np.full(11, 5.0) + 1e-15 * t, "#000")],
+                    ())
+    assert svg.count('class="grid"') < 20
