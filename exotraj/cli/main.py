@@ -26,6 +26,7 @@ from exotraj.cli.common import (
     claim_output,
     writing,
 )
+from exotraj.cli.options import add_osim_model_argument, load_osim_model_option
 from exotraj.errors import ExotrajError, InfeasiblePlan, Terminated
 from exotraj.jsonio import dumps_strict
 
@@ -98,6 +99,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from exotraj.cli.report import write_folder_report
     from exotraj.export.plan_files import plan_summary, write_plan_files
     from exotraj.model import Exoskeleton
     from exotraj.plots.plan import plot_plan
@@ -130,6 +132,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         controller = read_plan_controller(args.controller, protocol)
         if controller.note is not None:
             print(controller.note, file=sys.stderr)
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / protocol.name
     if controller is not None:
         controller.refuse_out_inside(out)
@@ -139,8 +142,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo, settings)
     with writing(target) as folder:
-        write_plan_files(plan, folder, controller, ros2_bag=args.ros2_bag)
+        write_plan_files(plan, folder, controller, osim_model, ros2_bag=args.ros2_bag)
         plot_plan(plan, folder / "plan.png")
+        write_folder_report(folder, protocol, getattr(plan, "seat", None))
     summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
     if protocol.plane == "frontal":
         summary["stance_ankle"] = "passive" if settings.passive_stance_ankle else "actuated"
@@ -154,11 +158,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"region {plan.support_m[0]:+.2f}..{plan.support_m[1]:+.2f} m along "
           f"{summary['zmp_axis']} (margin "
           f"{plan.zmp_margin_m * 1000:.1f} mm); planned in {summary['solve_time_s']:.2f} s")
+    if plan.seat is not None:
+        chair = plan.seat
+        print(f"seat {chair.seat.height_m:.3f} m high, thighs at x = {chair.seat.x_m:+.3f} m; "
+              f"seat-off at {', '.join(f'{t:.2f} s' for t in chair.seat_off_s) or '-'}, "
+              f"touchdown at {', '.join(f'{t:.2f} s' for t in chair.touchdown_s) or '-'}")
     for note in plan.notes:
         print(f"note: {note}")
-    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, "
-          "reference_trajectory.yaml, metadata.json, model.urdf, plan.png"
-          + (", reference_trajectory_bag/" if args.ros2_bag else "")
+    print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, grf.mot, "
+          "external_loads.xml, reference_trajectory.yaml, metadata.json, model.urdf, plan.png, "
+          "report.html" + (", reference_trajectory_bag/" if args.ros2_bag else "")
           + (", controller/" if controller else "") + ")")
     return EXIT_OK
 
@@ -238,6 +247,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="also write the ROS 2 trajectory as a rosbag2 folder, "
                       "reference_trajectory_bag/ (needs: pip install rosbags)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
+    add_osim_model_argument(plan)
     plan.set_defaults(run=_cmd_plan)
 
     listing = sub.add_parser("list", help="list the shipped exercises")
@@ -265,6 +275,12 @@ def _parser() -> argparse.ArgumentParser:
 
     add_simulate_parser(sub)
     add_check_parser(sub)
+    from exotraj.cli.report import add_report_parser
+
+    add_report_parser(sub)
+    from exotraj.cli.cohort import add_cohort_parser
+
+    add_cohort_parser(sub)
     return parser
 
 

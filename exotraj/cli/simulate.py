@@ -40,13 +40,15 @@ from exotraj.cli.options import (
     EXIT_OK,
     SimulationInputError,
     load_exercise_for,
+    load_osim_model_option,
     load_protocol_for,
     resolve_patient,
     resolve_scenario,
 )
+from exotraj.cli.report import write_folder_report
 from exotraj.control.load import describe_designed_controller
 from exotraj.jsonio import dumps_strict
-from exotraj.model import Exoskeleton, Patient
+from exotraj.model import Exoskeleton, Patient, build_urdf
 from exotraj.protocol import Protocol
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions
 from exotraj.simulation.sagittal.simulator import (
@@ -58,6 +60,10 @@ __all__ = [
     "PUSH_OPTIONS",
     "run_simulate",
 ]
+
+#: The files ``exotraj simulate`` writes.
+WRITTEN = ("simulation.csv, simulation.npz, simulation.mot, grf.mot, external_loads.xml, "
+           "metadata.json, simulation.png, report.html")
 
 #: The push options and the (sagittal) scenarios each applies to.
 PUSH_OPTIONS = {
@@ -104,7 +110,10 @@ def _controller_metadata(settings: SimulationSettings) -> dict[str, object]:
 def _sagittal_metadata(args: argparse.Namespace, protocol: Protocol, scenario: str,
                        patient: Patient, settings: SimulationSettings, result: Any, report: Any,
                        timings: dict[str, float], loaded: Any) -> dict[str, object]:
-    """``metadata.json`` of a sagittal run: inputs, options, patient, controller, checks."""
+    """``metadata.json`` of a sagittal run: inputs, options, patient, controller, checks, the
+    protocol's raw ZMP targets."""
+    from exotraj.export.plan_files import zmp_targets
+
     return {
         "exercise": protocol.name,
         "scenario": scenario,
@@ -126,6 +135,7 @@ def _sagittal_metadata(args: argparse.Namespace, protocol: Protocol, scenario: s
            else describe_designed_controller(
                loaded.design, protocol, loaded.inhibited is not None)),
         "checks": report.to_json()["checks"],
+        "zmp_targets": zmp_targets(protocol),
         "timings_s": timings,
     }
 
@@ -151,6 +161,7 @@ def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) 
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
     from exotraj.export.simulation_files import write_simulation_files
     from exotraj.plots.sagittal.simulation import plot_simulation
 
@@ -174,6 +185,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     settings = SimulationSettings(
         posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
     )
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
     if not args.json:
@@ -197,8 +209,11 @@ def run_simulate(args: argparse.Namespace) -> int:
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
     with writing(target) as folder:
+        motion = motion_of_sagittal_run(result, build_urdf("sagittal", patient, exo).xml)
+        metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
+        write_folder_report(folder, protocol)
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
     if args.json:
@@ -212,19 +227,22 @@ def run_simulate(args: argparse.Namespace) -> int:
         print(
             f"{protocol.name} / {scenario} ({result.references} references): equilibrium "
             f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
-            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP tracking "
-            f"{result.zmp_rms_tracking_error_m * 1000:.1f} mm; "
+            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP error "
+            f"{result.zmp_rms_error_vs_plan_m * 1000:.1f} mm vs the plan, "
+            f"{result.zmp_rms_error_vs_reference_m * 1000:.1f} mm vs the reference; "
             f"{result.real_time_factor:.1f}x real time"
         )
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ ({WRITTEN})")
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.export.opensim.files import motion_of_frontal_run, write_opensim_files
+    from exotraj.export.plan_files import zmp_targets
     from exotraj.export.simulation_files import write_frontal_simulation_files
     from exotraj.plots.frontal.simulation import plot_frontal
 
@@ -232,6 +250,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         raise SimulationInputError(
             "--no-posture-control and --references keyframe are sagittal options: in the "
             "frontal plane postural control is the dynamics' own stability ([0076])")
+    osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
     if not args.json:
@@ -253,10 +272,16 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
                       f"; single stance: the frontal H-infinity design from "
                       f"{designed.design.source} (exotraj.control.frontal.designed)"),
         "checks": report.to_json()["checks"],
+        "zmp_targets": zmp_targets(protocol),
     }
     with writing(target) as folder:
+        stance = protocol.stance or "right"
+        urdf = build_urdf(f"frontal_{stance}", patient, exo).xml
+        motion = motion_of_frontal_run(result, urdf, stance)
+        metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
+        write_folder_report(folder, protocol, reference_rad=result.reference_rad)
     summary = report.to_json() | {"out": str(out)}
     if args.json:
         print(dumps_strict(summary, default=str))
@@ -268,6 +293,6 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
               f"{', '.join(f'{t:.3f}' for t in result.switch_times_s)} s")
         for check in report.checks:
             print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ (simulation.csv, simulation.npz, metadata.json, simulation.png)")
+        print(f"wrote {out}/ ({WRITTEN})")
     return EXIT_OK if report.passed else EXIT_FAILED
 

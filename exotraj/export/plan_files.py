@@ -4,9 +4,14 @@ metadata.json, model.urdf, plan.png.
 
 Columns of reference.csv (first row: names with units as suffixes): ``time_s``; per joint
 ``<joint>_rad``, ``<joint>_rad_s``, ``<joint>_rad_s2``, ``<joint>_nm`` (motor torque that realises
-the reference); ``com_x_m``, ``com_z_m``, ``zmp_x_m`` (ZMP of the full model, Pinocchio),
-``zmp_ref_x_m`` (the ZMP reference). reference.mot is the same motion for OpenSim in degrees,
-with gait2392's coordinate names (see ``MOT_COORDINATES``).
+the reference); ``com_x_m``, ``com_z_m``, ``zmp_x_m`` (ZMP of the full model, Pinocchio: the
+plan's ZMP), ``zmp_ref_x_m`` (the ZMP reference the plan was made to follow: the protocol's
+targets joined by their transitions, fixed postures at their static ZMP; ``metadata.json``
+keeps the protocol's raw targets under ``zmp_targets``); the feet's loads
+(``exotraj.reference.foot_loads``): ``feet_force_z_n`` (sagittal, both feet) or, frontal,
+``<side>_foot_force_z_n`` [N] and ``<side>_foot_cop_x_m`` / ``_cop_y_m`` (NaN where the foot
+carries no load). reference.mot is the same motion fitted onto an OpenSim model, with grf.mot
+and external_loads.xml (``exotraj.export.opensim.files``).
 """
 
 from __future__ import annotations
@@ -18,7 +23,12 @@ import numpy as np
 
 from exotraj._version import __version__
 from exotraj.export.columns import write_columns_csv
-from exotraj.export.opensim import write_opensim_table
+from exotraj.export.opensim.files import (
+    DEFAULT_OSIM_MODEL,
+    motion_of_plan,
+    write_opensim_files,
+)
+from exotraj.export.opensim.model import OsimModel
 from exotraj.export.plan_controller import PlanController
 from exotraj.export.ros2 import (
     BAG_TOPIC,
@@ -28,33 +38,15 @@ from exotraj.export.ros2 import (
     write_ros2_trajectory,
 )
 from exotraj.jsonio import dumps_strict
+from exotraj.protocol import Protocol
+from exotraj.reference.foot_loads import plan_foot_loads
 from exotraj.reference.plan import Plan
 
-__all__ = ["MOT_COORDINATES", "ROS2_BAG_DIR", "plan_columns", "plan_summary",
-           "write_plan_files"]
+__all__ = ["ROS2_BAG_DIR", "foot_load_columns", "plan_columns", "plan_summary",
+           "write_plan_files", "zmp_targets"]
 
 #: The folder of the ROS 2 bag that ``write_plan_files(..., ros2_bag=True)`` writes.
 ROS2_BAG_DIR = "reference_trajectory_bag"
-
-#: exotraj joint kind -> OpenSim (gait2392) coordinate stem; the sagittal joints pair both legs.
-#: Signs agree for the pitch joints (ankle dorsiflexion +, knee flexion -, hip flexion +); the
-#: roll joints map to hip_adduction / subtalar_angle with exotraj's sign (check in OpenSim).
-MOT_COORDINATES = {
-    "ankle_pitch": "ankle_angle",
-    "knee_pitch": "knee_angle",
-    "hip_pitch": "hip_flexion",
-    "hip_roll": "hip_adduction",
-    "ankle_roll": "subtalar_angle",
-}
-
-
-def _mot_names(joint: str) -> tuple[str, ...]:
-    for side, suffix in (("right_", "_r"), ("left_", "_l")):
-        if joint.startswith(side):
-            return (MOT_COORDINATES[joint.removeprefix(side)] + suffix,)
-    stem = MOT_COORDINATES[joint]
-    return (f"{stem}_r", f"{stem}_l")
-
 
 def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
     """The reference.csv columns, name -> (n_samples,)."""
@@ -77,7 +69,35 @@ def plan_columns(plan: Plan) -> dict[str, np.ndarray]:
         cols["double_stance"] = plan.double_stance.astype(float)
     else:
         cols["zmp_ref_x_m"] = plan.cog.zmp_ref_m[:, 0]
+    cols |= foot_load_columns(plan)
+    if plan.seat is not None:  # with a chair: the footplate's centre of pressure, the seat
+        cols["feet_zmp_x_m"] = plan.seat.feet_zmp_x_m
+        cols["seat_force_x_n"] = plan.seat.seat_force_n[:, 0]
+        cols["seat_force_z_n"] = plan.seat.seat_force_n[:, 2]
+        cols["feet_force_z_n"] = cols["feet_force_z_n"] - plan.seat.seat_force_n[:, 2]
     return cols
+
+
+def foot_load_columns(plan: Plan) -> dict[str, np.ndarray]:
+    """``feet_force_z_n`` (sagittal), or per foot (right first) ``<side>_foot_force_z_n`` [N],
+    ``<side>_foot_cop_x_m``, ``<side>_foot_cop_y_m`` [m] (frontal)."""
+    loads = plan_foot_loads(plan)
+    if plan.axis == 0:
+        return {"feet_force_z_n": loads[0].force_n[:, 2]}
+    cols: dict[str, np.ndarray] = {}
+    for load in sorted(loads, key=lambda foot: foot.side != "right"):
+        cols[f"{load.side}_foot_force_z_n"] = load.force_n[:, 2]
+        cols[f"{load.side}_foot_cop_x_m"] = load.cop_m[:, 0]
+        cols[f"{load.side}_foot_cop_y_m"] = load.cop_m[:, 1]
+    return cols
+
+
+def zmp_targets(protocol: Protocol) -> dict[str, object]:
+    """The protocol's raw ZMP targets (before a fixed posture's static ZMP replaced them), per
+    keyframe: times [s] and targets [m] along the plane's axis (metadata.json)."""
+    return {"axis": "y" if protocol.plane == "frontal" else "x",
+            "times_s": [float(t) for t in protocol.keyframe_times_s],
+            "zmp_m": [float(z) for z in protocol.zmp_targets_m]}
 
 
 def plan_summary(plan: Plan) -> dict[str, object]:
@@ -99,7 +119,18 @@ def plan_summary(plan: Plan) -> dict[str, object]:
                            for j, n in enumerate(plan.joint_names)},
         "solve_time_s": total,
         "timings_s": dict(plan.timings_s),
-    }
+    } | _seat_summary(plan)
+
+
+def _seat_summary(plan: Plan) -> dict[str, object]:
+    """With a chair: where the seat is and when the patient leaves / reaches it."""
+    if plan.seat is None:
+        return {}
+    seat = plan.seat
+    return {"seat": {"height_m": seat.seat.height_m, "x_m": seat.seat.x_m,
+                     "friction": seat.seat.friction, "seat_off_s": list(seat.seat_off_s),
+                     "touchdown_s": list(seat.touchdown_s),
+                     "seat_force_max_n": float(seat.seat_force_n[:, 2].max())}}
 
 
 def _sha256(data: bytes) -> str:
@@ -133,6 +164,7 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
         "zmp_max_m": float(plan.zmp_m[:, plan.axis].max()),
         "notes": list(plan.notes),
         "zmp_margin_m": plan.zmp_margin_m,
+        "zmp_targets": zmp_targets(protocol),
         "solver": {
             "cog_reference": {"method": plan.cog.method, "status": list(plan.cog.solver_status),
                               "solve_time_s": plan.cog.solve_time_s},
@@ -143,34 +175,18 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
                           "solve_time_s": plan.nodes.solve_time_s},
         },
         "timings_s": dict(plan.timings_s),
-    }
-
-
-def _mot_columns(plan: Plan) -> dict[str, np.ndarray]:
-    """OpenSim turns about +Z (right) and +X (forward); exotraj's pitch is about +y (left):
-    pelvis_tilt = -pitch, pelvis_list = roll. OpenSim's Y is up: pelvis_ty = z."""
-    cols: dict[str, np.ndarray] = {
-        "pelvis_tilt": -np.degrees(plan.pelvis_attitude_rad[:, 0]),
-        "pelvis_list": np.degrees(plan.pelvis_attitude_rad[:, 1]),
-        "pelvis_tx": plan.hip_position_m[:, 0],
-        "pelvis_ty": plan.hip_position_m[:, 2],
-        "pelvis_tz": -plan.hip_position_m[:, 1],
-    }
-    deg = np.degrees(plan.angle_rad)
-    for j, name in enumerate(plan.joint_names):
-        for coordinate in _mot_names(name):
-            cols[coordinate] = deg[:, j]
-    cols["lumbar_extension"] = np.zeros_like(plan.time_s)
-    return cols
+    } | _seat_summary(plan)
 
 
 def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None,
+                     osim_model: str | Path | OsimModel = DEFAULT_OSIM_MODEL,
                      ros2_bag: bool = False) -> None:
     """Write the plan's data files into ``folder`` (which the caller owns, see
     ``exotraj.export.output_folder``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
-    ``metadata.json`` (``exotraj.export.plan_controller``); ``ros2_bag``: also the ROS 2 bag
-    ``ROS2_BAG_DIR`` (needs ``rosbags``)."""
+    ``metadata.json`` (``exotraj.export.plan_controller``); ``osim_model``: the OpenSim model
+    reference.mot is fitted onto (gait2392, rajagopal or an .osim file); ``ros2_bag``: also
+    the ROS 2 bag ``ROS2_BAG_DIR`` (needs ``rosbags``)."""
     cols = plan_columns(plan)
     names = list(cols)
     tmp = Path(folder)
@@ -180,9 +196,7 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
                         **{k: np.asarray(v) for k, v in cols.items()},  # type: ignore[arg-type]
                         joint_names=np.array(plan.joint_names),
                         cog_com_ref_m=plan.cog.com_m, cog_zmp_m=plan.cog.zmp_m)
-    write_opensim_table(tmp / "reference.mot", "Coordinates", plan.time_s,
-                        _mot_columns(plan), in_degrees=True,
-                        comments=(f"exotraj {__version__} plan of {plan.protocol.name}",))
+    opensim = write_opensim_files(tmp, "reference", motion_of_plan(plan), osim_model)
     (tmp / "model.urdf").write_text(plan.urdf_xml)
     trajectory = device_trajectory(plan)
     write_ros2_trajectory(trajectory, tmp, comments=(
@@ -190,7 +204,7 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
         "JointTrajectory for the joints of exotraj_device.urdf",))
     if ros2_bag:
         write_ros2_bag(trajectory, tmp / ROS2_BAG_DIR)
-    metadata = _metadata(plan, names)
+    metadata = _metadata(plan, names) | {"opensim": opensim}
     metadata["ros2"] = {"trajectory": TRAJECTORY_FILE, "joint_names": list(trajectory.joint_names),
                         "bag": ROS2_BAG_DIR if ros2_bag else None, "bag_topic": BAG_TOPIC}
     if controller is not None:

@@ -8,9 +8,8 @@ otherwise are standing upright (every joint at 0) with the ZMP at the plane's or
 
 Frames ([0024], Fig. 2-3): sagittal ZMP along x from the ankle axis, forward positive [m];
 frontal ZMP along y from the midpoint between the two ankles, left positive [m] (the right
-ankle is at -ankle_separation/2). Angles are URDF joint angles [rad], with the signs of
-`exotraj.model.exoskeleton` (knee flexion negative, hip flexion and ankle dorsiflexion
-positive).
+ankle is at -ankle_separation/2). Angles are URDF joint angles [rad], signed as in
+`exotraj.model.exoskeleton` (knee flexion negative, hip flexion, ankle dorsiflexion positive).
 
 These classes check what they can check alone (types, allowed sets, signs, which fields a plane
 allows); the checks against a device (joint ranges, support region, motor speeds) need an
@@ -49,6 +48,7 @@ from exotraj.protocol.rules import (
     plane_joint_names,
     posture_pairs,
 )
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SeatSpec, seat_problems
 
 __all__ = ["Compliance", "PatientOverrides", "Phase", "Protocol"]
 
@@ -60,8 +60,7 @@ class Compliance:
     beta_o theta_o' + k_o theta_o = C_o: ``stiffness_nm_rad`` k_o [N m/rad] and
     ``viscosity_nms_rad`` beta_o [N m s/rad] of the URDF joint ``joint``, inside the
     therapist's ranges ``STIFFNESS_RANGE_NM_RAD`` (1..1e5) and ``VISCOSITY_RANGE_NMS_RAD``
-    (0.1..1e4). Set per joint ("vectorial" compliance, [0026], [0037]): stiff to block a joint,
-    soft to let the patient move it.
+    (0.1..1e4). Set per joint ("vectorial" compliance, [0026], [0037]).
     """
 
     joint: str
@@ -132,11 +131,11 @@ class Phase:
     posture_rad: (URDF joint name, angle [rad]) pairs reached at the END of the phase; a joint
     not named holds its previous angle. zmp_target_m: sagittal ZMP target along x from the
     ankle [m]; zmp_target_y_m: frontal ZMP target along y from the midpoint between the
-    ankles, left positive [m]. support: frontal only, "double" or "single" (on the protocol's
-    stance foot) during the whole phase. foot_lift_m: frontal only, height of the free foot
-    above its footplate at the end of the phase [m] (0 in double support). None holds the
-    previous value. The ``start_*`` fields, allowed in the first phase only, state the values
-    at t = 0.
+    ankles, left positive [m]. support: frontal "double" or "single" (stance foot), sagittal
+    "feet" (None) or "seat" (`protocol.seat`), the whole phase. foot_lift_m: frontal only, the
+    free foot above its footplate at the end of the phase [m] (0 in double support). None holds
+    the previous value. stop: the motion rests at the end of the phase (else its posture is a
+    way-point, passed with velocity). ``start_*`` (first phase only): the values at t = 0.
     """
 
     duration_s: float
@@ -146,6 +145,7 @@ class Phase:
     zmp_target_y_m: float | None = None
     support: str | None = None
     foot_lift_m: float | None = None
+    stop: bool = False
     start_posture_rad: tuple[tuple[str, float], ...] = ()
     start_zmp_target_m: float | None = None
     start_zmp_target_y_m: float | None = None
@@ -162,7 +162,9 @@ class Phase:
             if getattr(self, name) is not None:
                 check_number(problems, f"Phase.{name}", getattr(self, name), unit="[m]")
         if self.support is not None:
-            check_choice(problems, "Phase.support", self.support, SUPPORTS)
+            check_choice(problems, "Phase.support", self.support, SUPPORTS + SAGITTAL_SUPPORTS)
+        if not isinstance(self.stop, bool):
+            problems.append(f"Phase.stop = {self.stop!r} is invalid: expected True or False")
         if self.foot_lift_m is not None:
             check_number(problems, "Phase.foot_lift_m", self.foot_lift_m,
                          low=FOOT_LIFT_RANGE_M[0], high=FOOT_LIFT_RANGE_M[1], unit="m")
@@ -181,6 +183,11 @@ class Phase:
         return dict(self.posture_rad)
 
 
+def _ordered(pairs: tuple[tuple[str, float], ...], order: dict[str, int]
+             ) -> tuple[tuple[str, float], ...]:
+    return tuple(sorted(pairs, key=lambda pair: order[pair[0]]))
+
+
 @dataclass(frozen=True, slots=True)
 class Protocol:
     """One exercise, validated: what the reference stage plans and the simulation runs.
@@ -190,7 +197,7 @@ class Protocol:
     redundancy enforces ([0110]); phases: at least one `Phase`; compliance: one `Compliance`
     per joint of `joint_names` (stored in that order); stance: frontal only, the foot ("right"
     or "left") the weight moves to; rate_hz: output sample rate [Hz]; patient: overrides;
-    source: where it was read from (for messages), "" if built in code.
+    source: where it was read from, "" if built in code; seat: sagittal, the chair or None.
     """
 
     name: str
@@ -203,6 +210,7 @@ class Protocol:
     rate_hz: float = DEFAULT_RATE_HZ
     patient: PatientOverrides = PatientOverrides()
     source: str = ""
+    seat: SeatSpec | None = None
 
     def __post_init__(self) -> None:
         problems: list[str] = []
@@ -231,6 +239,7 @@ class Protocol:
             problems.append(f"Protocol.phases = {self.phases!r} is invalid: expected one or "
                             "more Phase")
             phases = ()
+        problems += seat_problems(self.plane, [phase.support for phase in phases], self.seat)
         if problems:
             raise ProtocolError(problems)
         joints = plane_joint_names(self.plane, self.stance)
@@ -267,16 +276,17 @@ class Protocol:
                        joints: tuple[str, ...]) -> Phase:
         key = f"Protocol.phases[{index}]"
         frontal = self.plane == "frontal"
-        allowed = {"zmp_target_y_m", "support", "foot_lift_m"} if frontal else {"zmp_target_m"}
+        allowed = {"zmp_target_y_m", "foot_lift_m", "support"} if frontal else {"zmp_target_m",
+                                                                               "support"}
         plane_only = {"zmp_target_m", "zmp_target_y_m", "support", "foot_lift_m"} - allowed
         for name in sorted(plane_only):
             stated = (getattr(phase, name), getattr(phase, f"start_{name}", None))
             if any(value is not None for value in stated):
                 problems.append(f"{key}.{name} is invalid with plane {self.plane!r}: expected "
                                 "None")
-        if frontal and phase.support is None:
-            problems.append(f"{key}.support = None is invalid with plane 'frontal': expected "
-                            f"one of {SUPPORTS}")
+        if frontal and phase.support not in SUPPORTS:
+            problems.append(f"{key}.support = {phase.support!r} is invalid with plane 'frontal':"
+                            f" expected one of {SUPPORTS}")
         if index > 0 and (phase.start_posture_rad or phase.start_zmp_target_m is not None
                           or phase.start_zmp_target_y_m is not None):
             problems.append(f"{key}: start_* values are invalid after the first phase")
@@ -288,12 +298,8 @@ class Protocol:
         if problems:
             return phase
         order = {joint: i for i, joint in enumerate(joints)}
-        return dataclasses.replace(
-            phase,
-            posture_rad=tuple(sorted(phase.posture_rad, key=lambda pair: order[pair[0]])),
-            start_posture_rad=tuple(sorted(phase.start_posture_rad,
-                                           key=lambda pair: order[pair[0]])),
-        )
+        return dataclasses.replace(phase, posture_rad=_ordered(phase.posture_rad, order),
+                                   start_posture_rad=_ordered(phase.start_posture_rad, order))
 
     # -- what the protocol moves ------------------------------------------------------------
 
@@ -305,9 +311,7 @@ class Protocol:
     @property
     def free_side(self) -> str | None:
         """Frontal: the side of the free (lifted) foot; sagittal: None."""
-        if self.stance is None:
-            return None
-        return "left" if self.stance == "right" else "right"
+        return None if self.stance is None else {"right": "left", "left": "right"}[self.stance]
 
     @property
     def zmp_axis(self) -> str:
@@ -341,15 +345,12 @@ class Protocol:
     @property
     def phase_start_times_s(self) -> np.ndarray:
         """Start time of each phase [s], shape (n_phases,), read-only; the first is 0."""
-        return frozen_array(np.concatenate(([0.0], np.cumsum(self._durations())[:-1])))
+        return frozen_array(self.keyframe_times_s[:-1])
 
     @property
     def keyframe_times_s(self) -> np.ndarray:
         """Times of the keyframes [s], shape (n_phases + 1,): 0, then each phase's end."""
-        return frozen_array(np.concatenate(([0.0], np.cumsum(self._durations()))))
-
-    def _durations(self) -> list[float]:
-        return [phase.duration_s for phase in self.phases]
+        return frozen_array(np.concatenate(([0.0], np.cumsum([p.duration_s for p in self.phases]))))
 
     # -- keyframes, resolved ----------------------------------------------------------------
 

@@ -8,15 +8,19 @@ of each phase) is checked on the patient's model:
 - each joint inside its range, limits included (`within_joint_range`, the rule the protocol
   files follow; it only catches protocols built in code, a file never gets this far);
 - its static COG (= the ZMP at rest) inside the phase's support region shrunk by the planning
-  margin: the keyframe path comes to rest at every keyframe (minimum-jerk segments), so there
-  the ZMP is the static COG, and the COG QP keeps the ZMP ``cog_margin_m`` inside the region
-  along its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
-- (sagittal) its gravity torques within the motors;
+  margin: the COG passes through it, at rest at the rest keyframes (``rests``: there the ZMP
+  is the static COG), and the COG QP keeps the ZMP ``cog_margin_m`` inside the region along
+  its axis, the joint NLP ``zmp_margin_m`` inside the stance foot along the other;
+- its gravity torques within the share of the motors a plan may use
+  (``exotraj.reference.capability``: the rest is the closed loop's reserve), where statics
+  decide them: sagittal, and the frontal keyframes that end a single-stance phase (one foot
+  on the ground; in double stance the split between the feet is the plan's);
 
-and each phase long enough for the minimum-jerk move between its keyframes at the motors'
-speeds; and, if the last phase states no posture, its ZMP target (where the plan ends at rest)
-inside the planning margin. A `PrecheckProblem` says which phase, when, what, the bound and
-what to change; `exotraj.reference.plan_failures` uses the same form for the solvers' failures.
+and each phase long enough for the keyframe path (``rests.keyframe_path``: minimum jerk between
+rest points) at the motors' speeds; and, if the last phase states no posture, its ZMP target
+(where the plan ends at rest) inside the planning margin. A `PrecheckProblem` says which
+phase, when, what, the bound and what to change; `exotraj.reference.plan_failures` uses the
+same form for the solvers' failures.
 """
 
 from __future__ import annotations
@@ -32,17 +36,21 @@ from exotraj.errors import InfeasiblePlan
 from exotraj.model import Robot
 from exotraj.model.exoskeleton import within_joint_range
 from exotraj.protocol import Protocol
+from exotraj.reference.capability import (
+    PLANNED_TORQUE_FRACTION,
+    torque_shortfall,
+    torque_suggestion,
+)
 from exotraj.reference.layout import PlanLayout
-from exotraj.reference.minimum_jerk import minimum_jerk_peak_speed_factor
+from exotraj.reference.rests import keyframe_path
+from exotraj.reference.seat import seated_gravity_torque
 
-__all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds"]
+__all__ = ["PrecheckProblem", "precheck_error", "precheck_keyframes", "precheck_speeds",
+           "seat_fit_problem"]
 
-#: What to change when a keyframe's gravity torque exceeds a motor, per joint kind.
-_TORQUE_SUGGESTIONS = {
-    "ankle_pitch": "bring the COG back over the ankle (less ankle_pitch or trunk lean)",
-    "knee_pitch": "bend the knee less (knee_pitch closer to 0)",
-    "hip_pitch": "lean the trunk less (hip_pitch closer to the thigh's tilt)",
-}
+#: Samples of the keyframe path per phase for its peak speed (odd: a lone minimum-jerk
+#: segment peaks at its middle sample).
+_SPEED_SAMPLES = 101
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,11 +116,15 @@ def _keyframe_phase(protocol: Protocol, i: int) -> tuple[int, str, str]:
 
 
 def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
-                       cog_margin_m: float, zmp_margin_m: float) -> tuple[PrecheckProblem, ...]:
+                       cog_margin_m: float, zmp_margin_m: float, mass_kg: float,
+                       torque_fraction: float = PLANNED_TORQUE_FRACTION
+                       ) -> tuple[PrecheckProblem, ...]:
     """The keyframe problems of ``protocol`` on ``robot`` (module docstring); () if none.
 
     cog_margin_m: the COG QP's margin along the plan's axis [m]; zmp_margin_m: the joint NLP's
-    margin of the stance foot's centre of pressure, along the other axis [m].
+    margin of the stance foot's centre of pressure, along the other axis [m]; mass_kg: the
+    patient's body mass [kg]; torque_fraction: the share of each motor's limit a plan may
+    use [-].
     """
     problems: list[PrecheckProblem] = []
     data = robot.model.createData()
@@ -136,22 +148,41 @@ def precheck_keyframes(protocol: Protocol, robot: Robot, layout: PlanLayout, *,
             continue  # the model is not evaluated outside its ranges
         com = robot.com(key, data)
         region = layout.regions[phase]
+        if layout.seat is not None and layout.seat.touchdown[i]:  # the seat catches the COG
+            region = layout.regions[i]
         for axis in (0, 1):
             low, high = region[2 * axis] + margins[axis], region[2 * axis + 1] - margins[axis]
             if not low <= com[axis] <= high:
                 problems.append(_cog_problem(head, path, protocol, layout, axis, com[axis],
                                              (low, high), margins[axis]))
-        if layout.free_foot is None:
+        if layout.free_foot is None or (i > 0 and not layout.double[i - 1]):
             tau = pin.computeGeneralizedGravity(robot.model, data, key)
+            if layout.seat is not None and layout.seat.on_seat[i]:  # the legs rest
+                tau = seated_gravity_torque(robot, key)[0]
             for name, t, limit in zip(robot.joint_names, tau, robot.max_torque_nm, strict=True):
-                if abs(t) > limit:
+                available = torque_fraction * limit
+                if abs(t) > available:
                     problems.append(PrecheckProblem(
-                        *head, f"{name} gravity torque", abs(float(t)), float(limit), "N m",
-                        path, f"|torque| <= {limit:.0f} N m",
-                        f"holding the posture against gravity needs {abs(t):.0f} N m at "
-                        f"{name}, above its motors' {limit:.0f} N m",
-                        _TORQUE_SUGGESTIONS.get(name, f"move {name} less")))
+                        *head, f"{name} gravity torque", abs(float(t)), float(available),
+                        "N m", path, f"|torque| <= {available:.0f} N m",
+                        "holding the posture against gravity needs "
+                        + torque_shortfall(name, abs(float(t)), float(limit), mass_kg,
+                                           torque_fraction),
+                        torque_suggestion(name, static=True)))
     return tuple(problems) + _end_target(protocol, layout, cog_margin_m)
+
+
+def seat_fit_problem(protocol: Protocol, err: InfeasiblePlan) -> PrecheckProblem:
+    """The pre-check problem of a seated posture that cannot reach the seat (``err``:
+    `exotraj.reference.seat.fit_to_seat`'s)."""
+    text = str(err).removeprefix(f"{_where(protocol)}: ")
+    key, _, rest = text.partition(": ")
+    what, _, suggestion = rest.rpartition("; ")
+    index = int(key.split("]")[0].removeprefix("phases[")) if key.startswith("phases[") else 0
+    time_s = float(protocol.keyframe_times_s[index + (0 if "start_posture" in key else 1)])
+    return PrecheckProblem(_where(protocol), index, protocol.phases[index].label, time_s,
+                           "seated posture", math.nan, math.nan, "deg", key,
+                           "a seated posture whose thighs reach the seat", what, suggestion)
 
 
 def _end_target(protocol: Protocol, layout: PlanLayout, margin_m: float
@@ -221,19 +252,20 @@ def _cog_suggestion(protocol: Protocol, axis: int, high_side: bool) -> str:
 
 
 def precheck_speeds(protocol: Protocol, robot: Robot) -> tuple[PrecheckProblem, ...]:
-    """The phases too short for the minimum-jerk move between their keyframes at the motors'
-    speeds (its peak speed is ``minimum_jerk_peak_speed_factor`` times the average)."""
+    """The phases too short for the keyframe path at the motors' speeds: its peak speed in the
+    phase (sampled at ``_SPEED_SAMPLES`` points; on a lone minimum-jerk segment 1.875 times
+    the average) above a motor's, and the duration that scales it down to the limit."""
     problems: list[PrecheckProblem] = []
     times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
-    factor = minimum_jerk_peak_speed_factor()
     for i in range(1, len(keys)):
         span = float(times[i] - times[i - 1])
         move = np.abs(keys[i] - keys[i - 1])
-        for name, moved, limit in zip(robot.joint_names, move, robot.max_speed_rad_s,
-                                      strict=True):
-            peak = factor * moved / span
+        speeds = np.abs(keyframe_path(protocol, np.linspace(times[i - 1], times[i],
+                                                            _SPEED_SAMPLES))[1]).max(axis=0)
+        for name, moved, peak, limit in zip(robot.joint_names, move, speeds,
+                                            robot.max_speed_rad_s, strict=True):
             if peak > limit:
-                needed = math.ceil(100.0 * factor * moved / limit) / 100.0
+                needed = math.ceil(100.0 * span * peak / limit) / 100.0
                 problems.append(PrecheckProblem(
                     _where(protocol), i - 1, protocol.phases[i - 1].label, float(times[i - 1]),
                     "duration_s", span, needed, "s", f"phases[{i - 1}].duration_s",

@@ -84,6 +84,11 @@ CASES = {
     "missing_compliance_joint": r"compliance\.hip_pitch is missing: every joint of the sagittal "
                                 r"model needs",
     "missing_stance": r'stance is missing \(required with plane = "frontal"\): .*"right", "left"',
+    "seat_height": r"seat\.height_m = 1\.2 is outside the allowed range 0\.3\.\.0\.8 m$",
+    "seat_support_unknown": r'phases\[0\]\.support = "sear" is not allowed: expected one of '
+                            r'"feet", "seat" \(did you mean "seat"\?\)',
+    "seat_in_frontal": r'seat = .* is not a key of a protocol file with plane = "frontal" '
+                       r'\(it is for plane = "sagittal"\)',
     "missing_support": r'phases\[0\]\.support is missing \(required with plane = "frontal"\): '
                        r'.*"double", "single"',
     "stiffness_too_high": r"compliance\.knee_pitch\.stiffness_nm_rad = 1000000000000\.0 is "
@@ -112,6 +117,8 @@ CASES = {
     "stance_unknown": r'stance = "centre" is not allowed: expected one of "right", "left"',
     "name_invalid": r'name = "Sit To Stand" is not allowed: expected lowercase letters',
     "description_multiline": r"description = .* is not allowed: expected one line of text",
+    "stop_not_boolean": r'phases\[0\]\.stop = "yes" has the wrong type: expected a boolean '
+                        r"\(true or false\), got a string$",
     "patient_height": r"patient\.height_m = 3\.1 is outside the allowed range 1\.\.2\.3 m",
     "patient_mass": r"patient\.mass_kg = 10\.0 is outside the allowed range 20\.\.250 kg",
     "patient_sex": r'patient\.sex = "unknown" is not allowed: expected one of "male", "female"',

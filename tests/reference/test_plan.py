@@ -22,6 +22,9 @@ EXERCISES = [name for name, _ in list_exercises()]
 PATIENTS = {"default": Patient(), "small": Patient(1.55, 50.0), "large": Patient(1.95, 110.0)}
 #: The CSV is written with 9 significant digits.
 CSV_TOL = 1e-8
+#: reference.mot's knee (fitted onto gait2392) against exotraj's [deg]: gait2392's oblique ankle
+#: axis (and its subtalar) make the fit trade a few tenths of a degree (0.38 deg measured).
+MOT_KNEE_TOL_DEG = 1.0
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +45,13 @@ def test_every_exercise_plans_inside_the_support_region(exercise: str, who: str,
                                                         plans: dict) -> None:
     plan = _plan(plans, exercise, who)
     lo, hi = Exoskeleton().footplate.sagittal_support_m
-    assert np.all(plan.support_lower_m[:, 0] == lo) and np.all(plan.support_upper_m[:, 0] == hi)
+    feet = np.ones(len(plan.time_s), bool) if plan.seat is None else ~plan.seat.seated
+    assert np.all(plan.support_lower_m[feet, 0] == lo) and np.all(plan.support_upper_m[:, 0] == hi)
+    if plan.seat is not None:  # seated: the combined support reaches back to the seat
+        assert np.all(plan.support_lower_m[~feet, 0] >= min(plan.seat.seat.x_m, lo))
+        assert np.all(plan.support_lower_m[~feet, 0] <= lo)
+        assert np.all(plan.seat.feet_zmp_x_m >= lo - ZMP_SAMPLING_SLACK_M)
+        assert np.all(plan.seat.feet_zmp_x_m <= hi + ZMP_SAMPLING_SLACK_M)
     # The full-model ZMP (Pinocchio RNEA) inside the region, x and y, at every output sample.
     assert np.all(plan.zmp_m >= plan.support_lower_m - ZMP_SAMPLING_SLACK_M)
     assert np.all(plan.zmp_m <= plan.support_upper_m + ZMP_SAMPLING_SLACK_M)
@@ -79,7 +88,9 @@ def plan_limits(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
 
 def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None:
     """com_* columns = Pinocchio's COG of the URDF named in metadata.json, at the planned
-    angles; the .mot is the same motion in degrees."""
+    angles; the torques its RNEA less the seat's force on the thighs (sit_to_stand sits on a
+    chair: the URDF has its frames, the CSV the force); the .mot is the same motion in
+    degrees."""
     plan = _plan(plans, "sit_to_stand", "default")
     out = tmp_path / "sts"
     out.mkdir()
@@ -97,11 +108,17 @@ def test_written_files_agree_with_pinocchio(plans: dict, tmp_path: Path) -> None
         v = np.column_stack([table[f"{j}_rad_s"] for j in joints])[k]
         a = np.column_stack([table[f"{j}_rad_s2"] for j in joints])[k]
         tau = pin.rnea(robot.model, data, q[k], v, a) + robot.damping_nms_rad * v
-        np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau, atol=1e-5)
+        seat = np.array([table["seat_force_x_n"][k], 0.0, table["seat_force_z_n"][k]])
+        jac = pin.computeFrameJacobian(robot.model, data, q[k], robot.frame_id("seat_contact"),
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        np.testing.assert_allclose([table[f"{j}_nm"][k] for j in joints], tau - jac.T @ seat,
+                                   atol=1e-5)
     header, labels, mot = read_opensim_table(out / "reference.mot")
     assert header["inDegrees"] == "yes" and int(header["nRows"]) == q.shape[0]
+    # fitted onto gait2392 (whose knee, like exotraj's, is negative in flexion): the knee
+    # follows exotraj's within what the two models' segment lengths make differ
     np.testing.assert_allclose(mot[:, labels.index("knee_angle_r")], np.degrees(q[:, 1]),
-                               atol=1e-6)
+                               atol=MOT_KNEE_TOL_DEG)
     assert meta["protocol"]["name"] == "sit_to_stand" and len(meta["protocol"]["sha256"]) == 64
     assert meta["columns"][0] == "time_s"
 
@@ -129,9 +146,9 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
         assert key in summary
     assert summary["feasible"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["reference.csv", "reference.npz", "reference.mot", "metadata.json", "model.urdf",
-         "plan.png", ".exotraj-output.json", "reference_trajectory.yaml",
-         "reference_trajectory_bag"])
+        ["reference.csv", "reference.npz", "reference.mot", "grf.mot", "external_loads.xml",
+         "metadata.json", "model.urdf", "plan.png", "report.html", ".exotraj-output.json",
+         "reference_trajectory.yaml", "reference_trajectory_bag"])
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:
@@ -192,14 +209,14 @@ def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict
     keyframe path than with the hip strategy, and the ankle more."""
     import dataclasses
 
-    from exotraj.reference.minimum_jerk import minimum_jerk
+    from exotraj.reference.rests import keyframe_path
 
     base = load_exercise("sit_to_stand")
     deviation = {}
     for strategy in ("ankle", "hip"):
         protocol = dataclasses.replace(base, strategy=strategy)
         plan = plan_protocol(protocol, Patient())
-        path = minimum_jerk(protocol.keyframe_times_s, protocol.keyframes_rad, plan.time_s)[0]
+        path = keyframe_path(protocol, plan.time_s)[0]
         deviation[strategy] = np.abs(plan.angle_rad - path).max(axis=0)
     ankle, hip = 0, 2
     assert deviation["ankle"][hip] < deviation["hip"][hip]

@@ -29,6 +29,7 @@ run (the fall) and is reported as ``lost_at_s`` and ``lost_direction`` ("left"/"
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.control.frontal.controller import FrontalController
+from exotraj.control.frontal.external import ExternalFrontalLaw
 from exotraj.control.frontal.inhibitor import FrontalInhibitor
 from exotraj.model.frontal.dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
 from exotraj.simulation.frontal.result import LIFT_HOLD_FRACTION, STANCE_CODES, FrontalResult
@@ -67,6 +69,11 @@ TOUCHDOWN_PRESS_M = 1e-3
 #: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
 #: single-stance torque over to the double-stance one after an impact.
 LIFTOFF_HOLD_S = 0.02
+
+
+#: What the loop runs: exotraj's frontal law, or a user's ``Controller`` inside
+#: ``ExternalFrontalLaw`` (both answer the loop's questions of stance and references).
+FrontalLaw = FrontalController | ExternalFrontalLaw
 
 
 def _zero(t: float) -> float:
@@ -104,7 +111,7 @@ PROGRESS_STEPS = 500
 
 #: The logged quantities of a run, one list each, one entry per sample (``_new_log``).
 _LOG_KEYS = ("t", "q", "v", "tau", "ref", "stance", "com", "zmp", "szmp", "cp", "foot",
-             "foot_ref", "force", "sfz", "ffz", "dist", "inh", "support", "zmp_ref")
+             "foot_ref", "force", "sfz", "ffz", "dist", "inh", "support", "zmp_plan")
 
 
 @dataclass(slots=True)
@@ -119,7 +126,7 @@ class _State:
     pull_since: float | None = None
 
 
-def _initial_state(dyn: FrontalDynamics, controller: FrontalController) -> _State:
+def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
     """The plan's first sample; in double stance the free foot anchored where it stands; the
     controller primed with it."""
     ref = controller.ref
@@ -138,7 +145,7 @@ def _new_log() -> dict[str, list]:
 
 def run_frontal(
     dyn: FrontalDynamics,
-    controller: FrontalController,
+    controller: FrontalLaw,
     inputs: FrontalInputs,
     *,
     inhibitor: FrontalInhibitor | None,
@@ -175,11 +182,15 @@ def run_frontal(
             progress(k / n_steps)
     if progress is not None:
         progress(1.0)
-    return _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
-                   time.perf_counter() - wall_start)
+    plan = controller.ref.plan
+    rows["zmp_ref_y"] = list(np.interp(rows["t"], plan.time_s, plan.cog.zmp_ref_m[:, 0]))
+    result = _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
+                     time.perf_counter() - wall_start)
+    return dataclasses.replace(result, planned_touchdowns_s=tuple(
+        float(t) for t in controller.ref.touchdown_times_s))
 
 
-def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
+def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
                 inhibitor: FrontalInhibitor | None, state: _State, rows: dict[str, list],
                 t: float, half_width_m: float, external: np.ndarray
                 ) -> tuple[tuple[float, float], tuple[float, float, float]]:
@@ -232,7 +243,7 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalController, inputs: Fro
     rows["dist"].append(inputs.ankle_disturbance_nm(t))
     rows["inh"].append(active)
     rows["support"].append((lo, hi))
-    rows["zmp_ref"].append(ref.sample("zmp", t)[:2])
+    rows["zmp_plan"].append(ref.sample("zmp", t)[:2])
     zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
     return (lo, hi), (com[1], cp, zmp_y)
 
@@ -248,7 +259,7 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
     return None
 
 
-def _step(dyn: FrontalDynamics, controller: FrontalController, state: _State, t: float,
+def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
           external: np.ndarray) -> None:
     """The controller's command and one RK4 step of the plant (command and the ``external``
     joint torques [N m] held over it)."""
@@ -257,7 +268,7 @@ def _step(dyn: FrontalDynamics, controller: FrontalController, state: _State, t:
                                              state.double)
 
 
-def _switch_stance(dyn: FrontalDynamics, controller: FrontalController, inputs: FrontalInputs,
+def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
                    state: _State, t_end: float) -> str | None:
     """The contact after a step (module docstring): lift-off ("double->single"), touchdown
     or set-down ("single->double", plastic impact), or None."""
@@ -324,7 +335,8 @@ def _result(dyn: FrontalDynamics, rows: dict[str, list], switches: list[tuple[fl
         equilibrium_kept=lost is None,
         lost_at_s=None if lost is None else lost[0],
         lost_direction=None if lost is None else lost[1],
-        zmp_ref_m=np.array(rows["zmp_ref"]),
+        zmp_plan_m=np.array(rows["zmp_plan"]),
+        zmp_ref_y_m=np.array(rows["zmp_ref_y"]),
         wall_time_s=wall_time_s,
     )
 

@@ -10,8 +10,8 @@ __all__ = ["SimulationResult"]
 
 _ARRAYS = ("time_s", "angle_rad", "velocity_rad_s", "motor_torque_nm", "patient_torque_nm",
            "emg_nm", "external_torque_nm", "reference_angle_rad", "delta_rad", "offset_rad",
-           "com_m", "zmp_x_m", "zmp_est_x_m", "zmp_ref_x_m", "com_ref_x_m", "ground_force_n",
-           "inhibitor_on")
+           "com_m", "zmp_x_m", "zmp_est_x_m", "zmp_ref_x_m", "zmp_plan_x_m", "com_ref_x_m",
+           "ground_force_n", "inhibitor_on")
 
 
 @dataclass(frozen=True, slots=True)
@@ -22,10 +22,15 @@ class SimulationResult:
     angle_rad, velocity_rad_s [rad, rad/s]; motor_torque_nm C_m, patient_torque_nm C_o,
     emg_nm y_o, external_torque_nm t [N m]; reference_angle_rad theta_ref, delta_rad the
     postural perturbation, offset_rad the compliant offset theta_o [rad]: all (n, n_joints).
-    com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) [N]; zmp_x_m, zmp_est_x_m,
-    zmp_ref_x_m, com_ref_x_m: (n, 1) [m]; inhibitor_on: (n,) bool. lost_at_s / lost_direction
+    com_m: whole-body COG (x, z) [m]; ground_force_n: (F_x, F_z) on both feet [N]; zmp_x_m,
+    zmp_est_x_m, com_ref_x_m: (n, 1) [m]; zmp_ref_x_m: (n, 1) the exercise's ZMP reference [m]
+    and zmp_plan_x_m: (n, 1) the ZMP the postural loop tracks (the plan's) [m]
+    (``references.SimulationReference``); inhibitor_on: (n,) bool. lost_at_s / lost_direction
     ("backward" below the heel edge, "forward" beyond the toe edge) are None when kept.
-    real_time_factor: simulated time / wall time of the loop.
+    real_time_factor: simulated time / wall time of the loop. With a chair, zmp_x_m and
+    ground_force_n are the feet's (the footplate's centre of pressure, what tips it),
+    seat_contact (n, 5): the seat's force on the thighs (f_x, f_z) [N], the contact point
+    (x, z) [m] and its penetration below the seat [m] (None: no chair).
     """
 
     exercise: str
@@ -50,6 +55,7 @@ class SimulationResult:
     zmp_x_m: np.ndarray
     zmp_est_x_m: np.ndarray
     zmp_ref_x_m: np.ndarray
+    zmp_plan_x_m: np.ndarray
     com_ref_x_m: np.ndarray
     ground_force_n: np.ndarray
     inhibitor_on: np.ndarray
@@ -57,6 +63,7 @@ class SimulationResult:
     lost_direction: str | None
     real_time_factor: float
     seed: int
+    seat_contact: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -67,6 +74,37 @@ class SimulationResult:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
+        if self.seat_contact is not None:
+            seat = np.array(self.seat_contact, dtype=float).reshape(n, 5)
+            seat.setflags(write=False)
+            object.__setattr__(self, "seat_contact", seat)
+
+    @property
+    def whole_zmp_x_m(self) -> np.ndarray:
+        """(n, 1) the centre of pressure of the whole ground reaction, feet and seat [m] (the
+        plan's ZMP and the cart-table's; = zmp_x_m without a chair)."""
+        if self.seat_contact is None:
+            return self.zmp_x_m
+        fx, fz, x, z = self.seat_contact[:, :4].T
+        feet_z = self.ground_force_n[:, 1]
+        moment = -self.zmp_x_m[:, 0] * feet_z + z * fx - x * fz
+        return (-moment / (feet_z + fz))[:, None]
+
+    @property
+    def seat_off_s(self) -> tuple[float, ...]:
+        """The times the seat's contact was released [s] (the patient left the seat)."""
+        if self.seat_contact is None:
+            return ()
+        loaded = self.seat_contact[:, 1] > 0.0
+        return tuple(float(self.time_s[k]) for k in np.flatnonzero(loaded[:-1] & ~loaded[1:]) + 1)
+
+    @property
+    def touchdown_s(self) -> tuple[float, ...]:
+        """The times the seat's contact was made [s] (the patient reached the seat)."""
+        if self.seat_contact is None:
+            return ()
+        loaded = self.seat_contact[:, 1] > 0.0
+        return tuple(float(self.time_s[k]) for k in np.flatnonzero(~loaded[:-1] & loaded[1:]) + 1)
 
     @property
     def equilibrium_kept(self) -> bool:
@@ -86,14 +124,31 @@ class SimulationResult:
 
     @property
     def zmp_margin_m(self) -> float:
-        """Smallest distance of the ZMP to an edge of the support region [m] (< 0: outside)."""
+        """Smallest distance of the ZMP to an edge of the support region [m] (< 0: outside):
+        on the feet alone, the feet's ZMP in the footplate; seated (the seat's contact
+        loaded), the whole reaction's ZMP in the combined support, from the seat's contact to
+        the toe edge."""
         lo, hi = self.support_m
-        return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
+        if self.seat_contact is None:
+            return float(min(self.zmp_min_m - lo, hi - self.zmp_max_m))
+        seated = self.seat_contact[:, 1] > 0.0
+        feet = self.zmp_x_m[~seated, 0]
+        whole = self.whole_zmp_x_m[seated, 0]
+        back = np.minimum(self.seat_contact[seated, 2], lo)
+        margins = [np.min(feet - lo), np.min(hi - feet)] if feet.size else []
+        if whole.size:
+            margins += [np.min(whole - back), np.min(hi - whole)]
+        return float(min(margins))
 
     @property
-    def zmp_rms_tracking_error_m(self) -> float:
-        """RMS of ZMP - ZMP reference over the run [m]."""
-        return float(np.sqrt(np.mean((self.zmp_x_m - self.zmp_ref_x_m) ** 2)))
+    def zmp_rms_error_vs_plan_m(self) -> float:
+        """RMS of ZMP - the plan's ZMP (what the postural loop tracks) over the run [m]."""
+        return float(np.sqrt(np.mean((self.whole_zmp_x_m - self.zmp_plan_x_m) ** 2)))
+
+    @property
+    def zmp_rms_error_vs_reference_m(self) -> float:
+        """RMS of ZMP - the exercise's ZMP reference over the run [m]."""
+        return float(np.sqrt(np.mean((self.whole_zmp_x_m - self.zmp_ref_x_m) ** 2)))
 
     @property
     def angle_rms_tracking_error_rad(self) -> np.ndarray:
@@ -117,10 +172,14 @@ class SimulationResult:
             "equilibrium_kept": self.equilibrium_kept,
             "lost_at_s": self.lost_at_s,
             "lost_direction": self.lost_direction,
-            "zmp_rms_tracking_error_m": self.zmp_rms_tracking_error_m,
+            "zmp_rms_error_vs_plan_m": self.zmp_rms_error_vs_plan_m,
+            "zmp_rms_error_vs_reference_m": self.zmp_rms_error_vs_reference_m,
             "angle_rms_tracking_error_rad": dict(zip(
                 self.joint_names, map(float, self.angle_rms_tracking_error_rad), strict=True)),
             "duration_s": float(self.time_s[-1]),
             "real_time_factor": self.real_time_factor,
             "seed": self.seed,
-        }
+        } | ({} if self.seat_contact is None else {
+            "seat_off_s": list(self.seat_off_s), "touchdown_s": list(self.touchdown_s),
+            "seat_force_min_n": float(self.seat_contact[:, 1].min()),
+            "seat_penetration_max_m": float(self.seat_contact[:, 4].max())})

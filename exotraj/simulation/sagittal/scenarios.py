@@ -17,7 +17,10 @@
   bell over 0.6 s during the forward lean, with the therapist's soft ankle setting
   (``SOFT_ANKLE``: the patient is allowed to move the ankle; a stiff primary loop would just
   reject the push). The postural loop then uses the hip strategy weights: the knee and hip
-  correct what the patient does at the ankle.
+  correct what the patient does at the ankle. Why 35 N m: in sit_stand_cycle at 1.3 s the
+  open loop loses a push from 3 N m, the postural loop keeps one up to 50 N m
+  (``benchmarks/bench_push.py``, docs/ankle_push.md): 35 N m shows the loop's effect with a
+  margin on both sides.
 - ``push``: a bell-shaped external torque disturbance on a joint (amplitude, time, joint).
 
 ``--references keyframe|planned``: the scenario's default is "planned" (``exotraj plan``'s
@@ -34,9 +37,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from exotraj.errors import ExotrajError
-from exotraj.model import Exoskeleton, Patient, Robot, build_urdf, robot_from_xml
+from exotraj.model import Exoskeleton, Patient, Robot, Seat, robot_from_xml
 from exotraj.protocol import Protocol
+from exotraj.reference.layout import build_plan_robot
 from exotraj.reference.plan_result import Plan
+from exotraj.reference.seat import (
+    SeatLayout,
+    fit_to_seat,
+    seat_layout,
+    seat_share,
+    seated_gravity_torque,
+)
 from exotraj.simulation.names import SAGITTAL_SCENARIOS as SCENARIOS
 from exotraj.simulation.sagittal.patient_model import BellTorque
 from exotraj.simulation.sagittal.references import (
@@ -127,6 +138,9 @@ def _lean_forward(protocol: Protocol, robot: Robot) -> Protocol:
 
 
 def _seated_keyframes(protocol: Protocol) -> list[int]:
+    """The chair-less "seated" keyframes (knee beyond 80 deg); none on a real chair."""
+    if protocol.seat is not None or any(p.support == "seat" for p in protocol.phases):
+        return []
     knee = protocol.joint_names.index("knee_pitch")
     keys = protocol.keyframes_rad
     return [i for i in _explicit_keyframes(protocol) if keys[i][knee] <= SEATED_KNEE_RAD]
@@ -183,9 +197,10 @@ def design_postures(protocol: Protocol) -> tuple[tuple[float, ...], ...]:
 
 
 def _push_time(protocol: Protocol) -> float:
-    """Default push time: 0.3 s into the first phase that moves, else 1 s."""
+    """Default push time: 0.3 s into the first phase that moves on the feet (seated, the
+    postural loop rests: the seat holds the patient), else 1 s."""
     for start, phase in zip(protocol.phase_start_times_s, protocol.phases, strict=True):
-        if phase.posture_rad and start > 0:
+        if phase.posture_rad and start > 0 and phase.support != "seat":
             return float(start) + 0.3
     return 1.0
 
@@ -197,15 +212,34 @@ def build_problem(protocol: Protocol, patient: Patient, scenario: str = "nominal
     """The exercise + scenario as a ``SimulationProblem`` (references built here)."""
     exo = exoskeleton or Exoskeleton()
     references = _references_for(scenario, references)
-    robot = robot_from_xml(build_urdf("sagittal", patient, exo).xml, "sagittal")
-    programmed = prepare_protocol(scenario, protocol, robot)
+    layout, _, robot = build_plan_robot(protocol, patient, exo)  # with its chair, if any
+    programmed = prepare_protocol(scenario, fit_to_seat(protocol, robot, layout.seat)[0], robot)
     if references == "keyframe":
-        ref = keyframe_reference(programmed, robot, dt_s)
+        ref = _with_static_seat(keyframe_reference(programmed, robot, dt_s), programmed, robot,
+                                layout.seat)
     else:
         from exotraj.reference.plan import plan_protocol
 
         ref = planned_reference(plan_protocol(programmed, patient, exo), dt_s)
-    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+    seat = None if layout.seat is None else layout.seat.seat
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo, seat)
+
+
+def _with_static_seat(ref: SimulationReference, protocol: Protocol, robot: Robot,
+                      layout: SeatLayout | None) -> SimulationReference:
+    """Keyframe references on a chair: the seat's force by the static relaxed-legs rule at the
+    reference posture while seated (unloading before seat-off, loading after touchdown as the
+    plan's, `exotraj.reference.seat.seat_share`), so that the motors leave it to the seat."""
+    if layout is None:
+        return ref
+    starts = np.asarray(protocol.keyframe_times_s)
+    phase = np.clip(np.searchsorted(starts, ref.time_s, side="left") - 1, 0,
+                    len(layout.seated) - 1)
+    share = seat_share(layout, starts, np.asarray(ref.time_s)) * layout.seated[phase]
+    force = np.zeros((ref.n_samples, 3))
+    for k in np.flatnonzero(share > 0.0):
+        force[k] = share[k] * seated_gravity_torque(robot, ref.angle_rad[k])[1]
+    return dataclasses.replace(ref, seat_force_n=force)
 
 
 def problem_from_plan(plan: Plan, scenario: str = "nominal",
@@ -220,16 +254,19 @@ def problem_from_plan(plan: Plan, scenario: str = "nominal",
     ``build_problem`` does). ``exoskeleton``: the device the plan was made for (default)."""
     exo = exoskeleton or Exoskeleton()
     protocol = plan.protocol
-    robot = robot_from_xml(build_urdf("sagittal", plan.patient, exo).xml, "sagittal")
+    robot = robot_from_xml(plan.urdf_xml, "sagittal")  # the plan's model, with its chair
     if robot.joint_names != plan.joint_names:
         raise ScenarioError(f"plan of {protocol.name}: joints {plan.joint_names}, the sagittal "
                             f"model {robot.joint_names}")
     programmed = prepare_protocol(scenario, protocol, robot)
     if _references_for(scenario, None) == "keyframe":
-        ref = keyframe_reference(programmed, robot, dt_s)
+        chair = None if plan.seat is None else seat_layout(programmed, plan.seat.seat)
+        ref = _with_static_seat(keyframe_reference(programmed, robot, dt_s), programmed, robot,
+                                chair)
     else:
         ref = planned_reference(plan, dt_s)
-    return _problem(protocol, programmed, robot, ref, scenario, options, exo)
+    return _problem(protocol, programmed, robot, ref, scenario, options, exo,
+                    None if plan.seat is None else plan.seat.seat)
 
 
 def _references_for(scenario: str, references: str | None) -> str:
@@ -244,8 +281,8 @@ def _references_for(scenario: str, references: str | None) -> str:
 
 
 def _problem(protocol: Protocol, programmed: Protocol, robot: Robot, ref: SimulationReference,
-             scenario: str, options: ScenarioOptions | None, exo: Exoskeleton
-             ) -> SimulationProblem:
+             scenario: str, options: ScenarioOptions | None, exo: Exoskeleton,
+             seat: Seat | None = None) -> SimulationProblem:
     """The problem of ``scenario`` on ``ref``: the pushes, the strategy, the compliance of the
     ``programmed`` protocol; the PD designed on the ``protocol`` as written."""
     options = options or ScenarioOptions()
@@ -268,7 +305,7 @@ def _problem(protocol: Protocol, programmed: Protocol, robot: Robot, ref: Simula
         support_m=exo.footplate.sagittal_support_m, strategy=strategy,
         motor_time_constant_s=exo.motor_time_constant_s, intention=options.intention,
         patient_pushes=pushes, disturbances=disturbances, exercise=protocol.name,
-        scenario=scenario, design_postures_rad=design_postures(protocol))
+        scenario=scenario, design_postures_rad=design_postures(protocol), seat=seat)
 
 
 def simulate_exercise(protocol: Protocol, patient: Patient, scenario: str = "nominal",
