@@ -267,7 +267,7 @@ def test_a_full_disk_while_writing_exits_1_and_keeps_the_earlier_output(
     capsys.readouterr()
     before = snapshot(tmp_path)
 
-    def full_disk(body: object, exo: object, folder: Path) -> dict[str, Path]:
+    def full_disk(body: object, exo: object, folder: Path, **options: object) -> dict[str, Path]:
         (folder / "exotraj_sagittal.urdf").write_text("<robot")  # half written
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(folder / "x.urdf"))
 

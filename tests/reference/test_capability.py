@@ -18,6 +18,7 @@ import pytest
 
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, robot_from_xml
+from exotraj.model.seat import SEAT_CONTACT_FRAME
 from exotraj.protocol import find_exercise, list_exercises, load_exercise
 from exotraj.reference.capability import (
     PLANNED_TORQUE_FRACTION,
@@ -44,12 +45,14 @@ _BOTH_UNITS = r"\d+ N m \(\d+\.\d\d N m/kg\)"
 
 def rnea_torques(plan) -> np.ndarray:  # type: ignore[no-untyped-def]
     """The motor torques of ``plan`` from its joint samples alone [N m]: Pinocchio's RNEA +
-    joint damping, minus the free foot's contact force through its Jacobian (frontal)."""
+    joint damping, minus the contact force through its frame's Jacobian (frontal: the free
+    foot's; sagittal with a chair: the seat's, on the thighs)."""
     protocol = plan.protocol
     layout = plan_layout(protocol, Exoskeleton())
     robot = robot_from_xml(plan.urdf_xml, layout.model)
     data = robot.model.createData()
-    foot = robot.frame_id(layout.free_foot) if layout.free_foot else None
+    frame = layout.free_foot or (SEAT_CONTACT_FRAME if plan.seat is not None else None)
+    foot = robot.frame_id(frame) if frame else None
     out = np.empty_like(plan.angle_rad)
     for k, (q, v, a) in enumerate(zip(plan.angle_rad, plan.velocity_rad_s,
                                       plan.acceleration_rad_s2, strict=True)):

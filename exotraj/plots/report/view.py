@@ -224,7 +224,9 @@ def build_view(*, title: str, kind: str, columns: dict[str, np.ndarray], robot: 
     torque_key = "nm" if kind == "plan" else "motor_nm"
     torque = np.column_stack([columns[f"{j}_{torque_key}"] for j in names])
     lo, hi = _support(columns, plane, stance, exo)
-    zmp = columns[f"zmp_{axis}_m"]
+    # With a chair the footplate's own centre of pressure is what can tip it (the whole
+    # reaction's ZMP lies behind the heel while the seat carries the body).
+    zmp = columns.get(f"feet_zmp_{axis}_m", columns[f"zmp_{axis}_m"])
     slack = np.minimum(zmp - lo, hi - zmp)
     worst = int(np.argmin(slack))
     rows = _rows(columns["time_s"])

@@ -146,16 +146,10 @@ def test_check_passes_with_the_schedule(schedule_dir, capsys) -> None:
     assert zmp["passed"] and zmp["value"] > 0  # the margin to the footplate [m]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: with the ankle_push scenario (35 N m ankle push at 1.3 s, soft ankle) "
-    "every designed controller loses sit_stand_cycle: this schedule backward at 1.69 s, ZMP "
-    "margin -2.5 mm (with its inhibited designs -2.8 mm, -2.3 mm before the torque-rate "
-    "budget; the squat design -5.4 mm, forward, also -6.4 mm designed with the scenario's "
-    "soft ankle); the default law keeps it (+14.6 mm)",
-)
 def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) -> None:
-    """`exotraj check --exercise sit_stand_cycle --scenario ankle_push --controller DIR`."""
+    """`exotraj check --exercise sit_stand_cycle --scenario ankle_push --controller DIR` keeps
+    the ZMP on the footplate (lost before stop 18 by every designed controller: -2.5 mm with
+    this schedule; kept since the holds at rest and the reserve were merged)."""
     code = main(
         [
             "check",

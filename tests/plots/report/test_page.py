@@ -130,9 +130,15 @@ def test_clinical_angles_and_margin_equal_the_plan(sit_to_stand):
     knee = view.joint_names.index("knee_pitch")
     np.testing.assert_array_equal(view.angle_rad[:, knee], -columns["knee_pitch_rad"][rows])
     np.testing.assert_array_equal(view.torque_nm[:, knee], -columns["knee_pitch_nm"][rows])
-    assert math.degrees(view.angle_rad[0, knee]) == pytest.approx(100.0, abs=1e-6)  # seated
-    metadata = json.loads((sit_to_stand / "metadata.json").read_text())
-    assert view.margin_m == pytest.approx(metadata["zmp_margin_m"], abs=CSV_DIGITS_TOLERANCE)
+    # seated: the protocol's 100 deg, fitted onto the chair (the plan's note says by how much)
+    assert math.degrees(view.angle_rad[0, knee]) == pytest.approx(
+        -math.degrees(columns["knee_pitch_rad"][0]), abs=1e-6)
+    assert 90.0 <= math.degrees(view.angle_rad[0, knee]) <= 100.0
+    # On the chair the margin is the footplate's centre of pressure's to the footplate's edges
+    # (-0.05 and 0.25 m), as the gate reads it.
+    feet = columns["feet_zmp_x_m"]
+    expected = min(float(np.min(feet + 0.05)), float(np.min(0.25 - feet)))
+    assert view.margin_m == pytest.approx(expected, abs=CSV_DIGITS_TOLERANCE)
     peak = np.abs(columns["knee_pitch_nm"]).max()
     assert view.peak_torque_nm[knee] == peak
     assert view.torque_limit_nm[knee] == 400.0  # both knee motors of the paired model
@@ -231,12 +237,21 @@ def test_simulation_folder_view_finds_its_protocol_and_reference(tmp_path):
     assert "knee flexion planned" in html and "PASS" in html
 
 
-def test_a_seat_is_drawn_only_when_the_plan_has_one(sit_to_stand):
+def test_a_seat_is_drawn_only_when_the_plan_has_one(sit_to_stand, tmp_path):
+    """sit_to_stand sits on a chair (its metadata's seat); sit_stand_cycle, the patent's
+    chair-less experiment, has none."""
     from exotraj.plots.report import render_page
 
-    assert view_from_folder(sit_to_stand).seat_m is None
-    assert 'class="seat"' not in render_page([view_from_folder(sit_to_stand)])
-    seated = view_from_folder(sit_to_stand, seat={"height_m": 0.45, "front_x_m": -0.12})
+    chair = view_from_folder(sit_to_stand)
+    metadata = json.loads((sit_to_stand / "metadata.json").read_text())
+    assert chair.seat_m is not None and chair.seat_m[0] == pytest.approx(
+        metadata["seat"]["height_m"])
+    assert 'class="seat"' in render_page([chair])
+    folder = tmp_path / "sit_stand_cycle"
+    assert cache.cli_folder(["plan", "--exercise", "sit_stand_cycle"], folder)[0] == 0
+    assert view_from_folder(folder).seat_m is None
+    assert 'class="seat"' not in render_page([view_from_folder(folder)])
+    seated = view_from_folder(folder, seat={"height_m": 0.45, "front_x_m": -0.12})
     assert seated.seat_m == (0.45, -0.12)
     assert 'class="seat"' in render_page([seated])
 
