@@ -131,7 +131,7 @@ def test_play_runs_the_animation(driver, sit_to_stand):
     slider = driver.find_element(By.CSS_SELECTOR, ".slider")
     before = _figure(driver)
     driver.find_element(By.CSS_SELECTOR, ".play").click()
-    time.sleep(1.0)
+    time.sleep(2.5)  # past the 1 s seated rest, which is now exactly still
     assert int(slider.get_attribute("value")) > 0
     assert _figure(driver) != before
 
