@@ -97,16 +97,25 @@ def test_the_same_cohort_on_a_dask_cluster_gives_the_same_table(local_run, clust
 
 
 def test_killing_a_worker_loses_and_duplicates_nothing(local_run, cluster, tmp_path):
-    """A worker is killed (SIGKILL) while it runs a job: the scheduler runs that job again
-    elsewhere; every job is written once and the table equals the local run's."""
-    address, workers = cluster
+    """A worker process is killed (SIGKILL) while it runs a job: the scheduler runs that job
+    again (its nanny restarts the worker); every job is written once and the table equals the
+    local run's."""
+    address, _ = cluster
     jobs = build_jobs(sample_patients(3, 7), read_protocols(["quiet_standing"]), seed=7)
     killed = threading.Event()
 
-    def kill_soon() -> None:  # once the jobs run (the plan takes seconds), kill one worker
-        time.sleep(8)
-        os.kill(workers[0].pid, signal.SIGKILL)
-        killed.set()
+    def kill_soon() -> None:  # kill the worker process that is running a job, once one is
+        from distributed import Client
+
+        with Client(address, timeout="60s") as client:
+            pids = client.run(os.getpid)  # worker address -> its process
+            deadline = time.monotonic() + 300
+            while time.monotonic() < deadline and not killed.is_set():
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.set()
+                time.sleep(0.05)
 
     threading.Thread(target=kill_soon, daemon=True).start()
     with CohortFolder(tmp_path / "cohort") as folder:
