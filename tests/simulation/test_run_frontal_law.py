@@ -15,6 +15,7 @@ import pytest
 
 import exotraj
 from exotraj.control.frontal.reference import FrontalReference
+from tests.simulation.test_run import NoTorque
 
 #: PD gains per frontal joint (stance ankle roll, stance hip roll, free hip roll, free hip
 #: pitch, free knee) [N m/rad]: the stance ankle's above the single-stance body's gravity
@@ -45,14 +46,6 @@ class FrontalPD:
         return (self.kp * (reference.angle_rad - measurement.angle_rad)
                 + self.kd * (reference.velocity_rad_s - measurement.velocity_rad_s)
                 + reference.feedforward_nm)
-
-
-class NoTorque:
-    def reset(self) -> None:
-        pass
-
-    def step(self, measurement: exotraj.Measurement, reference: exotraj.Reference) -> np.ndarray:
-        return np.zeros_like(measurement.angle_rad)
 
 
 @pytest.fixture(scope="module")

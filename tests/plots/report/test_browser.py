@@ -40,14 +40,6 @@ def driver():
     browser.quit()
 
 
-@pytest.fixture(scope="module")
-def sit_to_stand(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("plan") / "sit_to_stand"
-    code, _ = cache.cli_folder(["plan", "--exercise", "sit_to_stand"], folder)
-    assert code == 0
-    return folder
-
-
 def _open(driver, page: Path) -> None:
     driver.get_log("browser")  # drop what an earlier page logged
     driver.get_log("performance")

@@ -52,14 +52,6 @@ def _parse(html: str) -> _Collect:
     return parser
 
 
-@pytest.fixture(scope="module")
-def sit_to_stand(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("plan") / "sit_to_stand"
-    code, _ = cache.cli_folder(["plan", "--exercise", "sit_to_stand"], folder)
-    assert code == 0
-    return folder
-
-
 def test_plan_writes_a_self_contained_page(sit_to_stand):
     html = (sit_to_stand / "report.html").read_text(encoding="utf-8")
     page = _parse(html)
