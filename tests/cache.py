@@ -28,6 +28,7 @@ killed run leaves no half-written entry. An entry that fails to load is computed
 Location: ``$EXOTRAJ_TEST_CACHE`` or ``.pytest-exotraj-cache/`` in the repository root;
 ``EXOTRAJ_TEST_CACHE=off`` computes everything in place (no reads, no writes). Old
 generations are not pruned automatically: delete the directory to reclaim the space.
+``$EXOTRAJ_TEST_CACHE_LOG=FILE`` appends each computed entry's label and seconds to FILE.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ import platform
 import shutil
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
@@ -135,6 +137,20 @@ def _store(path: Path, value: Any) -> None:
         raise
 
 
+@contextlib.contextmanager
+def _timed(label: str) -> Iterator[None]:
+    """With ``$EXOTRAJ_TEST_CACHE_LOG`` set to a file: append a line per computed entry (its
+    label, wall and CPU seconds of this process), to see which shared computations a cold
+    run spends its time on."""
+    log = os.environ.get("EXOTRAJ_TEST_CACHE_LOG")
+    wall, cpu = time.perf_counter(), time.process_time()
+    yield
+    if log:
+        with open(log, "a", encoding="utf-8") as handle:
+            handle.write(f"{label}\t{time.perf_counter() - wall:.2f}\t"
+                         f"{time.process_time() - cpu:.2f}\n")
+
+
 def _entry_name(label: str, key: bytes) -> str:
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in label)[:60]
     return f"{safe}-{hashlib.sha256(key).hexdigest()[:24]}"
@@ -153,7 +169,8 @@ def cached(label: str, key: bytes, compute: Callable[[], T]) -> T:
         found, value = _load(path)  # the other worker may have written it meanwhile
         if found:
             return value
-        value = compute()
+        with _timed(label):
+            value = compute()
         with contextlib.suppress(pickle.PicklingError, TypeError, AttributeError):
             _store(path, value)  # a result that does not pickle is simply not kept
     return value
@@ -196,7 +213,8 @@ def _build_into(build: Callable[..., T], args: tuple, entry: Path, record: Path)
     shutil.rmtree(entry, ignore_errors=True)
     work = Path(tempfile.mkdtemp(dir=entry.parent, prefix=entry.name + ".tmp-"))
     try:
-        value = build(work / "out", *args)
+        with _timed(entry.name):
+            value = build(work / "out", *args)
         os.rename(work, entry)
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
