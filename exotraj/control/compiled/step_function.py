@@ -35,7 +35,13 @@ from exotraj.control.sagittal.posture import STRATEGY_WEIGHTS, _build_clik_step
 from exotraj.control.sagittal.primary import _build_motor_command
 from exotraj.model import GRAVITY_M_S2, SymbolicModel
 
-__all__ = ["ANGLE_RANGE_MARGIN_RAD", "build_step_function", "initial_state", "input_ranges"]
+__all__ = [
+    "ANGLE_RANGE_MARGIN_RAD",
+    "build_reset_function",
+    "build_step_function",
+    "initial_state",
+    "input_ranges",
+]
 
 #: How far outside its joint range a measured or referenced angle may be before it is a
 #: fault [rad] (the encoders' range, not the exercise's).
@@ -221,3 +227,14 @@ def initial_state(spec: StepSpec, com_x_m: float) -> np.ndarray:
     x[lay.posture] = com_x_m
     x[lay.posture + 1 + lay.n:lay.posture + 1 + 2 * lay.n] = 1.0
     return x
+
+
+def build_reset_function(spec: StepSpec) -> ca.Function:
+    """``exotraj_reset(theta_rad) -> x0``: ``initial_state`` at the whole-body COG x of the
+    posture ``theta_rad`` [rad] (the plan's first reference sample, as the loop resets)."""
+    theta = ca.SX.sym("theta", spec.robot.nq)
+    com_x = SymbolicModel(spec.robot).com(theta)[0]
+    lay = spec.layout
+    x = [ca.SX(v) for v in initial_state(spec, 0.0)]
+    x[lay.kalman] = x[lay.posture] = com_x
+    return ca.Function("exotraj_reset", [theta], [ca.vertcat(*x)], ["theta_rad"], ["x0"])
