@@ -11,6 +11,7 @@ step (``exotraj.control.compiled.layout``), and the spec (``step_spec``) of the 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import time
 from collections.abc import Sequence
 
@@ -31,7 +32,7 @@ from exotraj.simulation.sagittal.problem import (
 from exotraj.simulation.sagittal.result import SimulationResult
 from exotraj.simulation.sagittal.simulator import _result, _run_loop
 
-__all__ = ["record_step_log", "step_spec"]
+__all__ = ["record_step_log", "reference_hash", "step_spec"]
 
 
 def step_spec(problem: SimulationProblem, settings: SimulationSettings,
@@ -115,3 +116,17 @@ def record_step_log(problem: SimulationProblem, settings: SimulationSettings | N
     r = np.hstack([rows[:count, :3], ref.angle_rad[:count], ref.velocity_rad_s[:count],
                    rows[:count, i_ff:i_emg], seat])
     return StepLog(ref.time_s[:count], m, r), result
+
+
+def reference_hash(problem: SimulationProblem) -> str:
+    """SHA-256 of the references a step follows (the plan's samples: time, joint angles,
+    rates, accelerations, COG and ZMP references, planned seat force) and its model."""
+    ref = problem.reference
+    digest = hashlib.sha256()
+    arrays = (ref.time_s, ref.angle_rad, ref.velocity_rad_s, ref.acceleration_rad_s2,
+              ref.com_x_m, ref.com_vel_x_m_s, ref.zmp_plan_x_m, ref.seat_force_n)
+    for array in arrays:
+        if array is not None:
+            digest.update(np.ascontiguousarray(array, dtype=float).tobytes())
+    digest.update(repr(problem.robot.joint_names).encode())
+    return digest.hexdigest()
