@@ -281,6 +281,9 @@ def _parser() -> argparse.ArgumentParser:
     from exotraj.cli.cohort import add_cohort_parser
 
     add_cohort_parser(sub)
+    from exotraj.cli.codegen import add_codegen_parser
+
+    add_codegen_parser(sub)
     return parser
 
 

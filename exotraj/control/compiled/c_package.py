@@ -17,7 +17,7 @@ from exotraj.control.compiled.readme import c_readme
 from exotraj.control.compiled.spec import StepSpec
 from exotraj.control.compiled.step_function import build_reset_function, build_step_function
 
-__all__ = ["LOG_FILE", "c_sources", "write_c_package"]
+__all__ = ["LOG_FILE", "c_sources", "command_columns", "write_c_package"]
 
 #: The recorded input log in the package, replayed by ``make replay``.
 LOG_FILE = "step_log.csv"
@@ -54,6 +54,14 @@ def _work(function: ca.Function) -> tuple[str, str, str]:
     return "\n".join(lines), iw, w
 
 
+def command_columns(joints: tuple[str, ...]) -> list[str]:
+    """The columns of the harness's output: k, time_s, u, flags, diag (layout)."""
+    return (["k", "time_s"] + [f"{j}_u_nm" for j in joints] + ["inhibitor_on"]
+            + [f"{j}_saturated" for j in joints] + ["fault", "com_x_m", "com_x_m_s",
+                                                     "com_x_m_s2", "zmp_x_m", "level"]
+            + [f"{j}_delta_rad" for j in joints] + [f"{j}_offset_rad" for j in joints])
+
+
 def c_sources(spec: StepSpec, log: StepLog | None = None) -> dict[str, str]:
     """File name -> text of the C package of ``spec`` (module docstring)."""
     step = _renamed(build_step_function(spec), "exotraj_step_core")
@@ -63,10 +71,7 @@ def c_sources(spec: StepSpec, log: StepLog | None = None) -> dict[str, str]:
     reset_work, reset_iw, reset_w = _work(reset)
     law = _renamed(build_law_function(spec), "exotraj_law_core")
     law_work, law_iw, law_w = _work(law)
-    columns = ([f"{j}_u_nm" for j in joints] + ["inhibitor_on"]
-               + [f"{j}_saturated" for j in joints] + ["fault", "com_x_m", "com_x_m_s",
-                                                        "com_x_m_s2", "zmp_x_m", "level"]
-               + [f"{j}_delta_rad" for j in joints] + [f"{j}_offset_rad" for j in joints])
+    columns = command_columns(joints)[2:]
     files = _generated(step, reset, law)
     files["exotraj_step.h"] = HEADER_H.substitute(
         n=lay.n, n_state=lay.n_state, n_measurement=lay.n_measurement,
