@@ -175,6 +175,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     patient = resolve_patient(protocol, args)
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
+    if protocol.plane == "frontal" and getattr(args, "compiled", None) is not None:
+        raise SimulationInputError(f"--compiled {args.compiled}: {protocol.name} is frontal; "
+                                   "the compiled step is the sagittal one (for now)")
     if protocol.plane == "frontal":
         designed = load_frontal_design(args, [protocol.name])
         return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
@@ -194,17 +197,26 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{patient.mass_kg:g} kg ...",
             file=sys.stderr,
         )
-    _, result, report, timings = simulate_and_check(
-        protocol,
-        patient,
-        scenario,
-        args.references,
-        settings,
-        _options(args),
-        exo,
-        None if loaded is None else loaded.runner,
-        None if loaded is None else loaded.inhibited,
-    )
+    compiled = None
+    if getattr(args, "compiled", None) is not None:  # --compiled controller
+        from exotraj.cli.compiled_option import simulate_compiled_and_check
+
+        result, report, timings, compiled = simulate_compiled_and_check(
+            protocol, patient, scenario, args.references, settings, _options(args), exo,
+            None if loaded is None else loaded.runner,
+            None if loaded is None else loaded.inhibited)
+    else:
+        _, result, report, timings = simulate_and_check(
+            protocol,
+            patient,
+            scenario,
+            args.references,
+            settings,
+            _options(args),
+            exo,
+            None if loaded is None else loaded.runner,
+            None if loaded is None else loaded.inhibited,
+        )
     t0 = time.perf_counter()
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
@@ -216,6 +228,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         write_folder_report(folder, protocol)
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
+    if compiled is not None:
+        summary["compiled"] = compiled
     if args.json:
         print(dumps_strict(summary))
     else:

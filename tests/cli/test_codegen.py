@@ -53,3 +53,22 @@ def test_codegen_refuses_a_frontal_exercise(tmp_path, capsys):
     assert main(["codegen", "--exercise", "weight_shift", "--out", str(tmp_path / "c")]) == 2
     assert "sagittal step only" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+def test_simulate_compiled_refuses_a_frontal_exercise(tmp_path, capsys):
+    argv = ["simulate", "--exercise", "weight_shift", "--compiled", "controller", "--out",
+            str(tmp_path / "s")]
+    assert main(argv) == 2
+    assert "sagittal" in capsys.readouterr().err
+
+
+@pytest.mark.acceptance
+@pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+def test_simulate_compiled_controller_sit_to_stand(tmp_path):
+    """``exotraj simulate --compiled controller`` runs the C law and passes its checks."""
+    code, stdout = cache.cli_folder(["simulate", "--exercise", "sit_to_stand", "--compiled",
+                                     "controller", "--json"], tmp_path / "s")
+    assert code == 0
+    summary = json.loads(stdout.splitlines()[-1])
+    assert summary["compiled"]["faults"] == 0
+    assert summary["compiled"]["library"].endswith("libexotraj_step.so")
