@@ -19,8 +19,9 @@ pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc)
 #: 1e-9 N m is 30 x that and still 1e-11 of the motors' limits: any differing event
 #: (a sample's inhibitor switch, a saturation) would move the commands by far more.
 COMMAND_ATOL_NM = 1e-9
+#: The shipped sagittal exercises (step_machine and weight_shift are frontal).
 SAGITTAL_EXERCISES = ("limits_of_equilibrium", "quiet_standing", "sit_stand_cycle",
-                      "sit_to_stand", "stand_to_sit", "step_machine")
+                      "sit_to_stand", "stand_to_sit")
 
 
 class Recording:
