@@ -21,8 +21,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from exotraj.cli.common import EXIT_OK, claim_output, holding_outputs, writing
 
 __all__ = ["add_codegen_parser", "run_codegen"]
@@ -56,6 +54,8 @@ def add_codegen_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _expected(spec: Any, log: Any) -> str:
     """The Python step's outputs on ``log`` in the harness's CSV format (``main.c``)."""
+    import numpy as np
+
     from exotraj.control.compiled.c_package import command_columns
     from exotraj.control.compiled.python_step import PythonStep
 

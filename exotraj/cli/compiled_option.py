@@ -22,7 +22,7 @@ from exotraj.simulation.sagittal.result import SimulationResult
 from exotraj.simulation.sagittal.scenarios import ScenarioOptions, build_problem
 from exotraj.simulation.sagittal.simulator import SimulationSettings, simulate
 
-__all__ = ["COMPILED_CHOICES", "simulate_compiled_and_check"]
+__all__ = ["COMPILED_CHOICES", "run_sagittal", "simulate_compiled_and_check"]
 
 #: What ``--compiled`` may compile: the primary law (the plant's right-hand side is not yet).
 COMPILED_CHOICES = ("controller",)
@@ -50,3 +50,24 @@ def simulate_compiled_and_check(
                 "plan_sha256": law.spec.plan_hash, "faults": len(law.faults)}
     return result, report, {"build_s": t1 - t0, "compile_s": t2 - t1,
                             "simulate_s": t3 - t2}, compiled
+
+
+def run_sagittal(args: Any, protocol: Protocol, patient: Patient, scenario: str,
+                 settings: SimulationSettings, options: ScenarioOptions,
+                 exoskeleton: Exoskeleton, loaded: Any
+                 ) -> tuple[SimulationResult, ExerciseReport, dict[str, float],
+                            dict[str, object] | None]:
+    """``exotraj simulate``'s sagittal run: ``simulate_and_check`` with the law of ``loaded``
+    (a ``--controller`` folder, or None), or with ``--compiled`` the compiled twin above;
+    (result, report, timings [s], what was compiled or None)."""
+    from exotraj.checks.run import simulate_and_check
+
+    runner = None if loaded is None else loaded.runner
+    inhibited = None if loaded is None else loaded.inhibited
+    if getattr(args, "compiled", None) is not None:
+        return simulate_compiled_and_check(protocol, patient, scenario, args.references,
+                                           settings, options, exoskeleton, runner, inhibited)
+    _, result, report, timings = simulate_and_check(protocol, patient, scenario,
+                                                    args.references, settings, options,
+                                                    exoskeleton, runner, inhibited)
+    return result, report, timings, None

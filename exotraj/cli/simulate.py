@@ -26,8 +26,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from exotraj.checks.run import check_frontal, simulate_and_check
+from exotraj.checks.run import check_frontal
 from exotraj.cli.common import claim_output, writing
+from exotraj.cli.compiled_option import run_sagittal
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -197,26 +198,8 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{patient.mass_kg:g} kg ...",
             file=sys.stderr,
         )
-    compiled = None
-    if getattr(args, "compiled", None) is not None:  # --compiled controller
-        from exotraj.cli.compiled_option import simulate_compiled_and_check
-
-        result, report, timings, compiled = simulate_compiled_and_check(
-            protocol, patient, scenario, args.references, settings, _options(args), exo,
-            None if loaded is None else loaded.runner,
-            None if loaded is None else loaded.inhibited)
-    else:
-        _, result, report, timings = simulate_and_check(
-            protocol,
-            patient,
-            scenario,
-            args.references,
-            settings,
-            _options(args),
-            exo,
-            None if loaded is None else loaded.runner,
-            None if loaded is None else loaded.inhibited,
-        )
+    result, report, timings, compiled = run_sagittal(  # --compiled: the law as C
+        args, protocol, patient, scenario, settings, _options(args), exo, loaded)
     t0 = time.perf_counter()
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
