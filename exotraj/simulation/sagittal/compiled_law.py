@@ -9,7 +9,7 @@ from pathlib import Path
 
 from exotraj.control.compiled.law import CompiledLaw
 from exotraj.control.sagittal.primary import DiscreteController, DiscreteLaw
-from exotraj.errors import ExotrajError
+from exotraj.errors import SimulationInputError
 from exotraj.simulation.sagittal.problem import SimulationProblem, SimulationSettings
 from exotraj.simulation.sagittal.step_log import reference_hash, step_spec
 
@@ -20,8 +20,9 @@ def _pair(problem: SimulationProblem, settings: SimulationSettings,
           controller: object, inhibited: DiscreteController | None
           ) -> tuple[DiscreteController | None, DiscreteController | None]:
     if controller is not None and not isinstance(controller, DiscreteController):
-        raise ExotrajError(f"--compiled controller: a {type(controller).__name__} cannot be "
-                           "compiled yet (a design folder's controller, or the default law)")
+        raise SimulationInputError(
+            f"--compiled controller: a {type(controller).__name__} cannot be compiled yet "
+            "(a design folder's controller, or the default law)")
     return controller, inhibited
 
 

@@ -50,3 +50,9 @@ def recorded(exercise: str) -> Recorded:
 @pytest.fixture(scope="session")
 def sit_to_stand() -> Recorded:
     return recorded("sit_to_stand")
+
+
+@pytest.fixture(scope="session")
+def record_exercise():
+    """``recorded``: the log of any shipped sagittal exercise."""
+    return recorded

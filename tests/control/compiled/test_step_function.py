@@ -6,6 +6,7 @@ sample by sample, and ``PythonStep`` is the loop (the run's logged delta, theta_
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from exotraj.control.compiled.python_step import PythonStep
 from exotraj.control.compiled.step_function import build_step_function, initial_state
@@ -49,6 +50,17 @@ def test_compiled_step_equals_python_step(sit_to_stand):
     diag_scale = np.max(np.abs(runs["diag"]), axis=0)
     assert np.all(np.abs(runs["diag_c"] - runs["diag"]) <= DIAG_RTOL * diag_scale + 1e-300)
     assert np.all(runs["flags_c"][:, -1] == 0.0)
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("exercise", ["limits_of_equilibrium", "quiet_standing",
+                                      "sit_stand_cycle", "stand_to_sit"])
+def test_compiled_step_equals_python_step_every_sagittal_exercise(exercise, record_exercise):
+    """The same on the other shipped sagittal exercises' logs (sit_to_stand above)."""
+    runs = _run_both(record_exercise(exercise))
+    np.testing.assert_array_equal(runs["flags_c"], runs["flags"])
+    scale = np.max(np.abs(runs["u"]), axis=0)
+    assert np.all(np.abs(runs["u_c"] - runs["u"]) <= COMMAND_RTOL * scale)
 
 
 def test_python_step_is_the_loop(sit_to_stand):
