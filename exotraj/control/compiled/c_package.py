@@ -49,7 +49,7 @@ def _work(function: ca.Function) -> tuple[str, str, str]:
         lines.append(f"    int iw[{function.sz_iw()}];")
         iw = "iw"
     if function.sz_w() > 0:
-        lines.append(f"    double w[{function.sz_w()}];")
+        lines.append(f"    exotraj_real w[{function.sz_w()}];")
         w = "w"
     return "\n".join(lines), iw, w
 

@@ -13,6 +13,14 @@ HEADER_H = Template("""\
 #ifndef EXOTRAJ_STEP_H
 #define EXOTRAJ_STEP_H
 
+/* The arithmetic type: double, or float in the single-precision build (make float:
+   -DEXOTRAJ_FLOAT -Dcasadi_real=float; README.md gives its error bound). */
+#ifdef EXOTRAJ_FLOAT
+typedef float exotraj_real;
+#else
+typedef double exotraj_real;
+#endif
+
 #define EXOTRAJ_N_JOINTS $n
 #define EXOTRAJ_N_STATE $n_state
 #define EXOTRAJ_N_MEASUREMENT $n_measurement
@@ -26,14 +34,15 @@ HEADER_H = Template("""\
 #define EXOTRAJ_PLAN_HASH "$plan_hash"
 
 /* x0 of a run: the state at rest at the posture theta_rad [rad] (the plan's first sample). */
-void exotraj_reset(const double theta_rad[EXOTRAJ_N_JOINTS], double x0[EXOTRAJ_N_STATE]);
+void exotraj_reset(const exotraj_real theta_rad[EXOTRAJ_N_JOINTS],
+                   exotraj_real x0[EXOTRAJ_N_STATE]);
 
 /* One control period: x, m, r -> x_next, u [N m], flags, diag (README.md: layouts).
    x_next must not alias x. Returns 0, or 1 on a fault (u = 0, x_next = x). */
-int exotraj_step(const double x[EXOTRAJ_N_STATE], const double m[EXOTRAJ_N_MEASUREMENT],
-                 const double r[EXOTRAJ_N_REFERENCE], double x_next[EXOTRAJ_N_STATE],
-                 double u[EXOTRAJ_N_JOINTS], double flags[EXOTRAJ_N_FLAGS],
-                 double diag[EXOTRAJ_N_DIAG]);
+int exotraj_step(const exotraj_real x[EXOTRAJ_N_STATE], const exotraj_real m[EXOTRAJ_N_MEASUREMENT],
+                 const exotraj_real r[EXOTRAJ_N_REFERENCE], exotraj_real x_next[EXOTRAJ_N_STATE],
+                 exotraj_real u[EXOTRAJ_N_JOINTS], exotraj_real flags[EXOTRAJ_N_FLAGS],
+                 exotraj_real diag[EXOTRAJ_N_DIAG]);
 
 /* The primary law alone, for a loop that runs the estimator, inhibitor and postural loop
    itself (README.md: exotraj_law): x_c, m_law, r_law -> x_c_next, u [N m], flags. */
@@ -41,10 +50,11 @@ int exotraj_step(const double x[EXOTRAJ_N_STATE], const double m[EXOTRAJ_N_MEASU
 #define EXOTRAJ_N_LAW_MEASUREMENT (3 * EXOTRAJ_N_JOINTS + 1)
 #define EXOTRAJ_N_LAW_REFERENCE (3 * EXOTRAJ_N_JOINTS)
 #define EXOTRAJ_N_LAW_FLAGS (EXOTRAJ_N_JOINTS + 1)
-int exotraj_law(const double x_c[EXOTRAJ_N_LAW_STATE],
-                const double m[EXOTRAJ_N_LAW_MEASUREMENT],
-                const double r[EXOTRAJ_N_LAW_REFERENCE], double x_c_next[EXOTRAJ_N_LAW_STATE],
-                double u[EXOTRAJ_N_JOINTS], double flags[EXOTRAJ_N_LAW_FLAGS]);
+int exotraj_law(const exotraj_real x_c[EXOTRAJ_N_LAW_STATE],
+                const exotraj_real m[EXOTRAJ_N_LAW_MEASUREMENT],
+                const exotraj_real r[EXOTRAJ_N_LAW_REFERENCE],
+                exotraj_real x_c_next[EXOTRAJ_N_LAW_STATE],
+                exotraj_real u[EXOTRAJ_N_JOINTS], exotraj_real flags[EXOTRAJ_N_LAW_FLAGS]);
 
 #endif
 """)
@@ -55,21 +65,22 @@ WRAPPER_C = Template("""\
 #include "exotraj_step.h"
 #include "exotraj_step_casadi.h"
 
-void exotraj_reset(const double theta_rad[EXOTRAJ_N_JOINTS], double x0[EXOTRAJ_N_STATE]) {
-    const double *arg[1];
-    double *res[1];
+void exotraj_reset(const exotraj_real theta_rad[EXOTRAJ_N_JOINTS],
+                   exotraj_real x0[EXOTRAJ_N_STATE]) {
+    const exotraj_real *arg[1];
+    exotraj_real *res[1];
 $reset_work
     arg[0] = theta_rad;
     res[0] = x0;
     (void) exotraj_reset_core(arg, res, $reset_iw, $reset_w, 0);
 }
 
-int exotraj_step(const double x[EXOTRAJ_N_STATE], const double m[EXOTRAJ_N_MEASUREMENT],
-                 const double r[EXOTRAJ_N_REFERENCE], double x_next[EXOTRAJ_N_STATE],
-                 double u[EXOTRAJ_N_JOINTS], double flags[EXOTRAJ_N_FLAGS],
-                 double diag[EXOTRAJ_N_DIAG]) {
-    const double *arg[3];
-    double *res[4];
+int exotraj_step(const exotraj_real x[EXOTRAJ_N_STATE], const exotraj_real m[EXOTRAJ_N_MEASUREMENT],
+                 const exotraj_real r[EXOTRAJ_N_REFERENCE], exotraj_real x_next[EXOTRAJ_N_STATE],
+                 exotraj_real u[EXOTRAJ_N_JOINTS], exotraj_real flags[EXOTRAJ_N_FLAGS],
+                 exotraj_real diag[EXOTRAJ_N_DIAG]) {
+    const exotraj_real *arg[3];
+    exotraj_real *res[4];
 $step_work
     arg[0] = x;
     arg[1] = m;
@@ -82,12 +93,13 @@ $step_work
     return flags[EXOTRAJ_N_FLAGS - 1] != 0.0;
 }
 
-int exotraj_law(const double x_c[EXOTRAJ_N_LAW_STATE],
-                const double m[EXOTRAJ_N_LAW_MEASUREMENT],
-                const double r[EXOTRAJ_N_LAW_REFERENCE], double x_c_next[EXOTRAJ_N_LAW_STATE],
-                double u[EXOTRAJ_N_JOINTS], double flags[EXOTRAJ_N_LAW_FLAGS]) {
-    const double *arg[3];
-    double *res[3];
+int exotraj_law(const exotraj_real x_c[EXOTRAJ_N_LAW_STATE],
+                const exotraj_real m[EXOTRAJ_N_LAW_MEASUREMENT],
+                const exotraj_real r[EXOTRAJ_N_LAW_REFERENCE],
+                exotraj_real x_c_next[EXOTRAJ_N_LAW_STATE],
+                exotraj_real u[EXOTRAJ_N_JOINTS], exotraj_real flags[EXOTRAJ_N_LAW_FLAGS]) {
+    const exotraj_real *arg[3];
+    exotraj_real *res[3];
 $law_work
     arg[0] = x_c;
     arg[1] = m;
@@ -112,13 +124,13 @@ HARNESS_C = Template("""\
 
 #define N_COLUMNS (1 + EXOTRAJ_N_MEASUREMENT + EXOTRAJ_N_REFERENCE)
 
-static double *read_log(const char *path, long *n_rows) {
+static exotraj_real *read_log(const char *path, long *n_rows) {
     FILE *file = fopen(path, "r");
     static char line[1 << 16];
     long capacity = 1024, rows = 0;
-    double *data;
+    exotraj_real *data;
     if (file == NULL) return NULL;
-    data = malloc(sizeof(double) * N_COLUMNS * capacity);
+    data = malloc(sizeof(exotraj_real) * N_COLUMNS * capacity);
     if (data == NULL || fgets(line, sizeof line, file) == NULL) {
         fclose(file);
         free(data);
@@ -128,13 +140,13 @@ static double *read_log(const char *path, long *n_rows) {
         char *p = line, *end;
         int j;
         if (rows == capacity) {
-            double *grown = realloc(data, sizeof(double) * N_COLUMNS * capacity * 2);
+            exotraj_real *grown = realloc(data, sizeof(exotraj_real) * N_COLUMNS * capacity * 2);
             if (grown == NULL) { fclose(file); free(data); return NULL; }
             data = grown;
             capacity *= 2;
         }
         for (j = 0; j < N_COLUMNS; ++j) {
-            data[rows * N_COLUMNS + j] = strtod(p, &end);
+            data[rows * N_COLUMNS + j] = (exotraj_real) strtod(p, &end);
             if (end == p) { fclose(file); free(data); return NULL; }
             p = (*end == ',') ? end + 1 : end;
         }
@@ -150,35 +162,36 @@ static int compare(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-static void replay(const double *data, long rows) {
-    double x[EXOTRAJ_N_STATE], x_next[EXOTRAJ_N_STATE], u[EXOTRAJ_N_JOINTS];
-    double flags[EXOTRAJ_N_FLAGS], diag[EXOTRAJ_N_DIAG];
+static void replay(const exotraj_real *data, long rows) {
+    exotraj_real x[EXOTRAJ_N_STATE], x_next[EXOTRAJ_N_STATE], u[EXOTRAJ_N_JOINTS];
+    exotraj_real flags[EXOTRAJ_N_FLAGS], diag[EXOTRAJ_N_DIAG];
     long k;
     int j;
     exotraj_reset(data + 1 + EXOTRAJ_N_MEASUREMENT + 3, x);
     printf("k,time_s$command_columns\\n");
     for (k = 0; k < rows; ++k) {
-        const double *row = data + k * N_COLUMNS;
+        const exotraj_real *row = data + k * N_COLUMNS;
         exotraj_step(x, row + 1, row + 1 + EXOTRAJ_N_MEASUREMENT, x_next, u, flags, diag);
         memcpy(x, x_next, sizeof x);
-        printf("%ld,%.17g", k, row[0]);
-        for (j = 0; j < EXOTRAJ_N_JOINTS; ++j) printf(",%.17g", u[j]);
-        for (j = 0; j < EXOTRAJ_N_FLAGS; ++j) printf(",%.17g", flags[j]);
-        for (j = 0; j < EXOTRAJ_N_DIAG; ++j) printf(",%.17g", diag[j]);
+        printf("%ld,%.17g", k, (double) row[0]);
+        for (j = 0; j < EXOTRAJ_N_JOINTS; ++j) printf(",%.17g", (double) u[j]);
+        for (j = 0; j < EXOTRAJ_N_FLAGS; ++j) printf(",%.17g", (double) flags[j]);
+        for (j = 0; j < EXOTRAJ_N_DIAG; ++j) printf(",%.17g", (double) diag[j]);
         printf("\\n");
     }
 }
 
-static int time_calls(const double *data, long rows, long calls) {
-    double x[EXOTRAJ_N_STATE], x_next[EXOTRAJ_N_STATE], u[EXOTRAJ_N_JOINTS];
-    double flags[EXOTRAJ_N_FLAGS], diag[EXOTRAJ_N_DIAG], sink = 0.0;
+static int time_calls(const exotraj_real *data, long rows, long calls) {
+    exotraj_real x[EXOTRAJ_N_STATE], x_next[EXOTRAJ_N_STATE], u[EXOTRAJ_N_JOINTS];
+    exotraj_real flags[EXOTRAJ_N_FLAGS], diag[EXOTRAJ_N_DIAG];
+    double sink = 0.0;
     double *elapsed = malloc(sizeof(double) * calls);
     struct timespec t0, t1;
     long i, k = 0;
     if (elapsed == NULL) return 1;
     exotraj_reset(data + 1 + EXOTRAJ_N_MEASUREMENT + 3, x);
     for (i = 0; i < calls; ++i) {
-        const double *row = data + k * N_COLUMNS;
+        const exotraj_real *row = data + k * N_COLUMNS;
         clock_gettime(CLOCK_MONOTONIC, &t0);
         exotraj_step(x, row + 1, row + 1 + EXOTRAJ_N_MEASUREMENT, x_next, u, flags, diag);
         clock_gettime(CLOCK_MONOTONIC, &t1);
@@ -201,7 +214,7 @@ static int time_calls(const double *data, long rows, long calls) {
 
 int main(int argc, char **argv) {
     long rows = 0, calls = 100000;
-    double *data;
+    exotraj_real *data;
     if (argc < 2) {
         fprintf(stderr, "usage: %s step_log.csv [CALLS]\\n", argv[0]);
         return 2;
@@ -236,8 +249,14 @@ libexotraj_step.so: $(SOURCES) exotraj_step.h exotraj_step_casadi.h
 replay: exotraj_harness
 \t./exotraj_harness step_log.csv > commands.csv
 
-clean:
-\trm -f exotraj_harness libexotraj_step.so commands.csv
+# The single-precision build (float arithmetic and state; README.md: its error bound).
+float: exotraj_harness_float
 
-.PHONY: all replay clean
+exotraj_harness_float: main.c $(SOURCES) exotraj_step.h exotraj_step_casadi.h
+\t$(CC) $(CFLAGS) -DEXOTRAJ_FLOAT -Dcasadi_real=float -o $@ main.c $(SOURCES) -lm
+
+clean:
+\trm -f exotraj_harness exotraj_harness_float libexotraj_step.so commands.csv
+
+.PHONY: all replay float clean
 """

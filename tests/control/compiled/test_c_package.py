@@ -115,3 +115,28 @@ def test_ctypes_library_and_law(sit_to_stand, tmp_path):
         x_c = np.array(x_next).ravel()
         np.testing.assert_allclose(compiled.u, expected, rtol=0, atol=C_RTOL * 1e3)
         np.testing.assert_array_equal(compiled.u, np.array(u).ravel())
+
+
+def _harness_outputs(folder, target, program):
+    built = subprocess.run(["make", target], cwd=folder, capture_output=True, text=True,
+                           check=False)
+    assert built.returncode == 0, built.stdout + built.stderr
+    done = subprocess.run([f"./{program}", LOG_FILE, "0"], cwd=folder, capture_output=True,
+                          text=True, check=True)
+    return np.array([[float(v) for v in line.split(",")] for line in done.stdout.splitlines()[1:]])
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make on PATH")
+def test_float_build_within_its_bound(sit_to_stand, package):
+    """The float build (``make float``) gives the double build's events and its commands
+    within ``float_error_bound_nm`` (``exotraj.control.compiled.precision``)."""
+    from exotraj.control.compiled.precision import float_error_bound_nm
+
+    double = _harness_outputs(package, "exotraj_harness", "exotraj_harness")
+    single = _harness_outputs(package, "float", "exotraj_harness_float")
+    n = sit_to_stand.spec.robot.nq
+    np.testing.assert_array_equal(single[:, 2 + n:4 + 2 * n], double[:, 2 + n:4 + 2 * n])
+    error = np.max(np.abs(single[:, 2:2 + n] - double[:, 2:2 + n]), axis=0)
+    bound = float_error_bound_nm(sit_to_stand.spec)
+    assert np.all(error <= bound), (error, bound)
+    assert np.all(error > 0.0)  # it is a float build
