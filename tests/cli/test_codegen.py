@@ -72,3 +72,27 @@ def test_simulate_compiled_controller_sit_to_stand(tmp_path):
     summary = json.loads(stdout.splitlines()[-1])
     assert summary["compiled"]["faults"] == 0
     assert summary["compiled"]["library"].endswith("libexotraj_step.so")
+
+
+@pytest.mark.acceptance  # about 2 min: the design and a 20 s exercise's recording
+@pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+def test_codegen_of_a_design_folder(tmp_path):
+    """``--controller DIR``: the design of ``exotraj design`` (with its inhibited variant) is
+    the package's law; its harness replays the log to that law's Python step."""
+    design = tmp_path / "design"
+    assert cache.cli_folder(cache.SAGITTAL_DESIGN, design)[0] == 0
+    out = tmp_path / "c"
+    code, stdout = cache.cli_folder(["codegen", "--exercise", "quiet_standing", "--controller",
+                                     str(design), "--json"], out)
+    assert code == 0
+    if shutil.which("make") is None:
+        pytest.skip("no make on PATH")
+    assert subprocess.run(["make", "-C", str(out), "exotraj_harness"], capture_output=True,
+                          check=False).returncode == 0
+    done = subprocess.run(["./exotraj_harness", "step_log.csv", "0"], cwd=out,
+                          capture_output=True, text=True, check=True)
+    harness = np.array([[float(v) for v in line.split(",")]
+                        for line in done.stdout.splitlines()[1:]])
+    expected = np.loadtxt(out / "expected_commands.csv", delimiter=",", skiprows=1)
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-300)
+    assert np.all(np.abs(harness - expected) <= PYTHON_RTOL * scale)

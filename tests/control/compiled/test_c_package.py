@@ -46,13 +46,19 @@ def _close(actual, expected):
 
 
 @pytest.fixture(scope="module")
+def casadi_outputs(sit_to_stand):
+    """The CasADi step's outputs on the log (its own state from reset)."""
+    return _casadi_outputs(sit_to_stand.spec, sit_to_stand.log)
+
+
+@pytest.fixture(scope="module")
 def package(sit_to_stand, tmp_path_factory):
     folder = tmp_path_factory.mktemp("c")
     write_c_package(c_sources(sit_to_stand.spec, sit_to_stand.log), folder)
     return folder
 
 
-def test_builds_and_replays_the_casadi_step(sit_to_stand, package):
+def test_builds_and_replays_the_casadi_step(sit_to_stand, package, casadi_outputs):
     make = shutil.which("make")
     command = [make, "exotraj_harness"] if make else [
         c_compiler(), "-std=c99", "-Wall", "-Werror", "-O2", "-o", "exotraj_harness", "main.c",
@@ -66,7 +72,8 @@ def test_builds_and_replays_the_casadi_step(sit_to_stand, package):
     harness = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
     log = read_step_log(package / LOG_FILE, sit_to_stand.spec.layout.n_measurement)
     np.testing.assert_array_equal(log.m, sit_to_stand.log.m)  # %.17g reads back exactly
-    expected = _casadi_outputs(sit_to_stand.spec, log)
+    np.testing.assert_array_equal(log.r, sit_to_stand.log.r)
+    expected = casadi_outputs
     assert harness.shape == (log.n_samples, 2 + expected.shape[1])
     assert _close(harness[:, 2:], expected)
 
@@ -82,7 +89,7 @@ def test_no_heap_no_static_state_hashes(sit_to_stand, package):
     assert f'EXOTRAJ_DESIGN_HASH "{sit_to_stand.spec.design_hash}"' in header
 
 
-def test_ctypes_library_and_law(sit_to_stand, tmp_path):
+def test_ctypes_library_and_law(sit_to_stand, casadi_outputs, tmp_path):
     """The library's step equals the CasADi step; its law equals ``DiscreteLaw`` + clip on
     the seam's inputs made from the log (commands to C_RTOL of their scale, same flags)."""
     spec, log = sit_to_stand.spec, sit_to_stand.log
@@ -95,7 +102,7 @@ def test_ctypes_library_and_law(sit_to_stand, tmp_path):
         compiled.m[:], compiled.r[:] = log.m[k], log.r[k]
         compiled.step()
         rows.append(np.concatenate([compiled.u, compiled.flags, compiled.diag]))
-    assert _close(np.array(rows), _casadi_outputs(spec, log))
+    assert _close(np.array(rows), casadi_outputs)
     python = DiscreteLaw(spec.nominal, spec.inhibited)
     python.reset()
     law, limit = build_law_function(spec), np.asarray(spec.robot.max_torque_nm)
