@@ -26,8 +26,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from exotraj.checks.run import check_frontal, simulate_and_check
+from exotraj.checks.run import check_frontal
 from exotraj.cli.common import claim_output, writing
+from exotraj.cli.compiled_option import run_sagittal
 from exotraj.cli.controller_options import (
     load_controller,
     load_frontal_design,
@@ -175,6 +176,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     patient = resolve_patient(protocol, args)
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
+    if protocol.plane == "frontal" and getattr(args, "compiled", None) is not None:
+        raise SimulationInputError(f"--compiled {args.compiled}: {protocol.name} is frontal; "
+                                   "the compiled step is the sagittal one (for now)")
     if protocol.plane == "frontal":
         designed = load_frontal_design(args, [protocol.name])
         return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
@@ -194,17 +198,8 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{patient.mass_kg:g} kg ...",
             file=sys.stderr,
         )
-    _, result, report, timings = simulate_and_check(
-        protocol,
-        patient,
-        scenario,
-        args.references,
-        settings,
-        _options(args),
-        exo,
-        None if loaded is None else loaded.runner,
-        None if loaded is None else loaded.inhibited,
-    )
+    result, report, timings, compiled = run_sagittal(  # --compiled: the law as C
+        args, protocol, patient, scenario, settings, _options(args), exo, loaded)
     t0 = time.perf_counter()
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
@@ -216,6 +211,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         write_folder_report(folder, protocol)
     timings["write_s"] = time.perf_counter() - t0
     summary = report.to_json() | {"out": str(out), "timings_s": timings}
+    if compiled is not None:
+        summary["compiled"] = compiled
     if args.json:
         print(dumps_strict(summary))
     else:
