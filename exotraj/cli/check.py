@@ -42,6 +42,7 @@ from exotraj.cli.controller_options import (
     reject_ankle,
     resolve_ankle,
 )
+from exotraj.cli.device_option import load_device_option
 from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_INVALID,
@@ -134,10 +135,10 @@ def _progress(i: int, n: int, outcome: Outcome, elapsed_s: float) -> None:
 
 
 def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     scenario = resolve_scenario(args.scenario)
     named = bool(args.exercise or args.protocol)
-    gate = GateReport.claim(args)  # --report: refused before anything runs
+    gate = GateReport.claim(args, exo)  # --report: refused before anything runs
     protocols = _inputs(args, scenario, exo, outcomes)
     if gate is not None:
         for problem in outcomes:  # the inputs that could not be read

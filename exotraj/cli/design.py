@@ -35,6 +35,7 @@ from exotraj.cli.common import (
     say,
     verification_exit,
 )
+from exotraj.cli.device_option import add_device_argument, load_device_option
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
 
@@ -121,6 +122,7 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
         "--out", type=Path, default=None, help="output folder (default out/design_<form>)"
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_device_argument(p)
     p.set_defaults(run=run_design)
     return p
 
@@ -211,7 +213,8 @@ def _design_pair(args: argparse.Namespace, k: np.ndarray, b: np.ndarray) -> tupl
 
     _say(f"linearizing the patient ({args.height_m} m, {args.mass_kg} kg) in the device")
     posture = None if args.posture_deg is None else np.radians(args.posture_deg)
-    problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture)
+    exo = load_device_option(args)
+    problem = prepare_sagittal(args.height_m, args.mass_kg, k, b, args.form, posture, exo)
     system = build_system(problem, args.form)
     with_nlp = not args.no_nlp
     result, tried = design_controller(system, args.order, None, _say, with_nlp)
@@ -221,7 +224,7 @@ def _design_pair(args: argparse.Namespace, k: np.ndarray, b: np.ndarray) -> tupl
     _say(f"the inhibited design ([0117]): k_o x {factor:g}, beta_o x {np.sqrt(factor):.4g}")
     t_stiff = time.perf_counter()
     s_problem = prepare_sagittal(
-        args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture
+        args.height_m, args.mass_kg, k * factor, b * np.sqrt(factor), args.form, posture, exo
     )
     s_system = build_system(s_problem, args.form)
     s_result, _ = design_controller(s_system, args.order, None, _say, with_nlp)

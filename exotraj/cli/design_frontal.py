@@ -40,6 +40,7 @@ from exotraj.cli.common import (
     say,
     verification_exit,
 )
+from exotraj.cli.device_option import load_device_option
 from exotraj.design.folder import SCHEDULE_FOLDERS, write_controller
 from exotraj.errors import ExotrajError
 from exotraj.jsonio import dumps_strict
@@ -94,13 +95,14 @@ def run_frontal_design(args: argparse.Namespace) -> int:
     target = claim_output(args, out)
     t0 = time.perf_counter()
     try:
+        exo = load_device_option(args)
         _say(f"single stance of the patient ({args.height_m} m, {args.mass_kg} kg), hips only")
         postures = [None if args.posture_deg is None else np.radians(args.posture_deg)]
         if schedule is not None:
             from exotraj.design.frontal.pipeline import lifted_hold_posture
 
-            postures.append(lifted_hold_posture(args.height_m, args.mass_kg, schedule))
-        designs = [_design_at(args, posture, k, b) for posture in postures]
+            postures.append(lifted_hold_posture(args.height_m, args.mass_kg, schedule, exo))
+        designs = [_design_at(args, posture, k, b, exo) for posture in postures]
     except ExotrajError as err:
         print(f"exotraj design: error: {err}", file=sys.stderr)
         return EXIT_INVALID
@@ -157,11 +159,11 @@ def _plane_of(name: str) -> str | None:
         return None
 
 
-def _design_at(args: argparse.Namespace, posture, k, b) -> tuple:
+def _design_at(args: argparse.Namespace, posture, k, b, exo=None) -> tuple:
     """(problem, system, result, tried, summary) of the design at ``posture`` [rad] (None:
-    the default lift-off posture)."""
+    the default lift-off posture) for the device ``exo``."""
     from exotraj.design.frontal.complete import design_frontal_at
 
     run = design_frontal_at(args.height_m, args.mass_kg, k, b, posture, order=args.order,
-                            progress=_say)
+                            progress=_say, exoskeleton=exo)
     return run.problem, run.system, run.result, run.tried, run.summary

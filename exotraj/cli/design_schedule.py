@@ -41,9 +41,10 @@ def _error(message: str) -> int:
 def run_schedule(args: argparse.Namespace) -> int:
     """``exotraj design --schedule-exercise`` (module docstring)."""
     from exotraj.cli.common import claim_output
+    from exotraj.cli.device_option import load_device_option
     from exotraj.design.sagittal.coverage import measure_coverage
     from exotraj.design.sagittal.family import design_posture_schedule
-    from exotraj.model import Exoskeleton, build_urdf, robot_from_xml
+    from exotraj.model import build_urdf, robot_from_xml
     from exotraj.protocol import find_exercise, load_protocol
     from exotraj.reference.plan import patient_for, plan_protocol
 
@@ -57,7 +58,7 @@ def run_schedule(args: argparse.Namespace) -> int:
             f"--schedule-exercise {name}: the schedule designs at the exercise's own keyframes; "
             "give one of the two"
         )
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     try:
         protocol = load_protocol(path, exo)
     except ExotrajError as err:

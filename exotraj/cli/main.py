@@ -26,6 +26,7 @@ from exotraj.cli.common import (
     claim_output,
     writing,
 )
+from exotraj.cli.device_option import add_device_argument, load_device_option
 from exotraj.cli.options import add_osim_model_argument, load_osim_model_option
 from exotraj.errors import ExotrajError, InfeasiblePlan, Terminated
 from exotraj.jsonio import dumps_strict
@@ -43,7 +44,6 @@ def _add_patient_options(parser: argparse.ArgumentParser) -> None:
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from exotraj.model import (
-        Exoskeleton,
         Patient,
         compare_with_table,
         read_urdf_patient,
@@ -52,7 +52,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     from exotraj.model.device_urdf import build_device_urdf
     from exotraj.model.from_urdf import standing_com_height_m
 
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     comparison = None
     if args.from_urdf:
         source = read_urdf_patient(args.from_urdf)
@@ -72,6 +72,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         "patient": who,
         "patient_mass_kg": body.total_mass_kg,
         "exoskeleton_mass_kg": exo.total_mass_kg,
+        "device": str(args.device) if args.device else None,
         "standing_com_height_m": standing_com_height_m(body),
         "urdf": {name: str(path) for name, path in paths.items()},
     }
@@ -83,6 +84,8 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         print(dumps_strict(summary, indent=2))
         return EXIT_OK
     print(who)
+    if args.device:
+        print(f"device {args.device}")
     print(f"patient {body.total_mass_kg:.2f} kg + exoskeleton {exo.total_mass_kg:.2f} kg; "
           f"standing COG height of the patient {summary['standing_com_height_m']:.3f} m")
     print(f"{'segment':<8}{'length m':>10}{'mass kg':>10}{'COM z m':>10}{'I_yy kg m2':>12}")
@@ -101,12 +104,11 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 def _cmd_plan(args: argparse.Namespace) -> int:
     from exotraj.cli.report import write_folder_report
     from exotraj.export.plan_files import plan_summary, write_plan_files
-    from exotraj.model import Exoskeleton
     from exotraj.plots.plan import plot_plan
     from exotraj.protocol import find_exercise, load_protocol
     from exotraj.reference.plan import PlanSettings, patient_for, plan_protocol
 
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     if (args.exercise is None) == (args.protocol is None):
         raise ExotrajUsageError("give exactly one of --exercise NAME or --protocol FILE")
     path = (find_exercise(check_exercise_name(args.exercise)) if args.exercise
@@ -139,13 +141,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     target = claim_output(args, out)
     if not args.json:
         print(f"planning {protocol.name} ({protocol.duration_s:g} s, {protocol.plane}) for "
-              f"{patient.height_m:g} m / {patient.mass_kg:g} kg ...", file=sys.stderr)
+              f"{patient.height_m:g} m / {patient.mass_kg:g} kg"
+              + (f" on the device {args.device}" if args.device else "") + " ...",
+              file=sys.stderr)
     plan = plan_protocol(protocol, patient, exo, settings)
     with writing(target) as folder:
-        write_plan_files(plan, folder, controller, osim_model, ros2_bag=args.ros2_bag)
+        write_plan_files(plan, folder, controller, osim_model, ros2_bag=args.ros2_bag,
+                         device_source=args.device)
         plot_plan(plan, folder / "plan.png")
         write_folder_report(folder, protocol, getattr(plan, "seat", None))
-    summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes)}
+    summary = plan_summary(plan) | {"out": str(out), "notes": list(plan.notes),
+                                    "device": str(args.device) if args.device else None}
     if protocol.plane == "frontal":
         summary["stance_ankle"] = "passive" if settings.passive_stance_ankle else "actuated"
     if controller is not None:
@@ -166,7 +172,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     for note in plan.notes:
         print(f"note: {note}")
     print(f"wrote {out}/ (reference.csv, reference.npz, reference.mot, grf.mot, "
-          "external_loads.xml, reference_trajectory.yaml, metadata.json, model.urdf, plan.png, "
+          "external_loads.xml, reference_trajectory.yaml, metadata.json, model.urdf, "
+          "device.toml, plan.png, "
           "report.html" + (", reference_trajectory_bag/" if args.ros2_bag else "")
           + (", controller/" if controller else "") + ")")
     return EXIT_OK
@@ -196,14 +203,35 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    """Each file: the protocol's rules, then the plan's static pre-checks for the patient the
-    plan would use; exit 2 if any file has a problem. ``--json``: one object per file."""
+    """``--device FILE`` first, its rules (an invalid device: its problems, no protocol is
+    checked against it); then each protocol file: its rules, then the plan's static pre-checks
+    for the patient the plan would use, on that device; exit 2 if any file has a problem.
+    ``--json``: one object per file (the device's first, with ``"kind": "device"``)."""
+    from exotraj.protocol.device import check_device_file
     from exotraj.reference.validation import validate_protocol
 
-    reports = [validate_protocol(path, height_m=args.height_m, mass_kg=args.mass_kg)
-               for path in args.file]
+    if not args.file and args.device is None:
+        raise ExotrajUsageError("give protocol files, --device FILE, or both")
+    exo, device_problems = (None, ()) if args.device is None else check_device_file(args.device)
+    device = [] if args.device is None else [{
+        "file": str(args.device), "kind": "device", "valid": not device_problems,
+        "problems": [problem.as_dict() for problem in device_problems]}]
+    reports = [] if device_problems else [
+        validate_protocol(path, height_m=args.height_m, mass_kg=args.mass_kg, exoskeleton=exo)
+        for path in args.file]
     if args.json:
-        print(dumps_strict([report.as_dict() for report in reports], indent=1))
+        print(dumps_strict(device + [report.as_dict() for report in reports], indent=1))
+    elif device_problems:
+        for problem in device_problems:
+            print(problem.message, file=sys.stderr)
+        if args.file:
+            print(f"exotraj validate: {len(args.file)} protocol file(s) not checked: the device "
+                  f"{args.device} is invalid", file=sys.stderr)
+        return EXIT_INVALID
+    elif args.device is not None:
+        print(f"{args.device}: valid device")
+    if device_problems:
+        return EXIT_INVALID
     for path, report in zip(args.file, reports, strict=True):
         if not report.valid:
             if not args.json:
@@ -226,6 +254,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="read the segments from a full-body URDF instead of a table")
     urdf.add_argument("--out", type=Path, default=Path("out/urdf"), help="output folder")
     urdf.add_argument("--json", action="store_true", help="print one JSON object")
+    add_device_argument(urdf)
     urdf.set_defaults(run=_cmd_urdf)
 
     plan = sub.add_parser("plan", help="plan the references of one exercise")
@@ -248,6 +277,7 @@ def _parser() -> argparse.ArgumentParser:
                       "reference_trajectory_bag/ (needs: pip install rosbags)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     add_osim_model_argument(plan)
+    add_device_argument(plan)
     plan.set_defaults(run=_cmd_plan)
 
     listing = sub.add_parser("list", help="list the shipped exercises")
@@ -256,8 +286,9 @@ def _parser() -> argparse.ArgumentParser:
                          "file}")
     listing.set_defaults(run=_cmd_list)
 
-    validate = sub.add_parser("validate", help="check protocol files without planning")
-    validate.add_argument("file", type=Path, nargs="+", help="protocol TOML files")
+    validate = sub.add_parser("validate", help="check protocol files (and a device file) "
+                              "without planning")
+    validate.add_argument("file", type=Path, nargs="*", help="protocol TOML files")
     validate.add_argument("--json", action="store_true",
                           help="print one JSON array: per file its file, valid and problems")
     validate.add_argument("--height-m", type=float, default=None,
@@ -265,6 +296,7 @@ def _parser() -> argparse.ArgumentParser:
                           "protocol's, else 1.75)")
     validate.add_argument("--mass-kg", type=float, default=None,
                           help="patient mass [kg] (default: the protocol's, else 75)")
+    add_device_argument(validate)
     validate.set_defaults(run=_cmd_validate)
 
     # The stages' own commands, each defined next to its stage.

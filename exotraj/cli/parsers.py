@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from exotraj.cli.common import holding_outputs
+from exotraj.cli.device_option import add_device_argument
 from exotraj.cli.options import add_common_arguments, add_osim_model_argument
 from exotraj.simulation.names import REFERENCE_KINDS
 
@@ -68,6 +69,7 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--out", type=Path, default=None, help="output folder (default out/<exercise>_<scenario>)"
     )
     add_osim_model_argument(parser)
+    add_device_argument(parser)
     parser.set_defaults(run=holding_outputs(_run_simulate))
     return parser
 
@@ -102,5 +104,6 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--report", type=Path, default=None, metavar="DIR",
                         help="write the gate's page DIR/report.html: the table of runs and "
                         "checks, each linking to its run's view")
+    add_device_argument(parser)
     parser.set_defaults(run=holding_outputs(_run_check))
     return parser

@@ -98,12 +98,14 @@ class GateReport:
     path: Path
     views: list[Any] = field(default_factory=list)
     rows: list[Any] = field(default_factory=list)
+    exo: Any = None
 
     @classmethod
-    def claim(cls, args: argparse.Namespace) -> GateReport | None:
+    def claim(cls, args: argparse.Namespace, exo: Any = None) -> GateReport | None:
+        """The page of ``--report`` (None without it); ``exo``: the device the runs are on."""
         if getattr(args, "report", None) is None:
             return None
-        return cls(claim_output(args, args.report), Path(args.report))
+        return cls(claim_output(args, args.report), Path(args.report), exo=exo)
 
     def add(self, outcome: Any, run: Any = None) -> None:
         """One outcome (``ExerciseReport`` or ``RunProblem``); ``run``: (protocol, patient,
@@ -114,7 +116,7 @@ class GateReport:
             self.rows.append(GateRow(outcome.label, False, getattr(outcome, "message", ""),
                                      None))
             return
-        view = _run_view(outcome, *run)
+        view = _run_view(self.exo, outcome, *run)
         self.views.append(view)
         detail = "\n".join(f"{c.name} {'ok' if c.passed else 'FAIL'}: {c.detail}"
                             for c in outcome.checks)  # one line each on the page
@@ -130,8 +132,9 @@ class GateReport:
         return self.path / REPORT_FILE
 
 
-def _run_view(outcome: Any, protocol: Any, patient: Any, result: Any) -> Any:
-    """The view of one checked run held in memory (sagittal or frontal result)."""
+def _run_view(exo: Any, outcome: Any, protocol: Any, patient: Any, result: Any) -> Any:
+    """The view of one checked run held in memory (sagittal or frontal result) on the device
+    ``exo`` (None: the default)."""
     from exotraj.export.simulation_files import simulation_columns
     from exotraj.plots.report.sources import view_from_record
 
@@ -142,6 +145,6 @@ def _run_view(outcome: Any, protocol: Any, patient: Any, result: Any) -> Any:
                             "sex": patient.sex, "table": patient.table},
                 "checks": outcome.to_json()["checks"]}
     return view_from_record(kind="simulation", columns=columns, metadata=metadata,
-                            protocol=protocol, title=outcome.label,
+                            protocol=protocol, title=outcome.label, exo=exo,
                             reference_rad=result.reference_rad if frontal
                             else result.reference_angle_rad)

@@ -35,6 +35,7 @@ from exotraj.cli.controller_options import (
     reject_ankle,
     resolve_ankle,
 )
+from exotraj.cli.device_option import load_device_option
 from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
@@ -63,7 +64,7 @@ __all__ = [
 
 #: The files ``exotraj simulate`` writes.
 WRITTEN = ("simulation.csv, simulation.npz, simulation.mot, grf.mot, external_loads.xml, "
-           "metadata.json, simulation.png, report.html")
+           "metadata.json, device.toml, simulation.png, report.html")
 
 #: The push options and the (sagittal) scenarios each applies to.
 PUSH_OPTIONS = {
@@ -161,11 +162,12 @@ def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) 
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.export.device_file import write_device_file
     from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
     from exotraj.export.simulation_files import write_simulation_files
     from exotraj.plots.sagittal.simulation import plot_simulation
 
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     scenario = resolve_scenario(args.scenario)
     if args.seed < 0:
         raise SimulationInputError(f"--seed {args.seed}: expected an integer >= 0")
@@ -211,6 +213,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     with writing(target) as folder:
         motion = motion_of_sagittal_run(result, build_urdf("sagittal", patient, exo).xml)
         metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
+        metadata["device"] = write_device_file(folder, exo, args.device)
         write_simulation_files(result, folder, metadata)
         plot_simulation(result, folder / "simulation.png")
         write_folder_report(folder, protocol)
@@ -241,6 +244,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
                           scenario: str, exo: Exoskeleton, designed: Any = None) -> int:
     """``exotraj simulate`` of a frontal exercise (``designed``: ``load_frontal_design``'s)."""
+    from exotraj.export.device_file import write_device_file
     from exotraj.export.opensim.files import motion_of_frontal_run, write_opensim_files
     from exotraj.export.plan_files import zmp_targets
     from exotraj.export.simulation_files import write_frontal_simulation_files
@@ -279,6 +283,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
         urdf = build_urdf(f"frontal_{stance}", patient, exo).xml
         motion = motion_of_frontal_run(result, urdf, stance)
         metadata["opensim"] = write_opensim_files(folder, "simulation", motion, osim_model)
+        metadata["device"] = write_device_file(folder, exo, args.device)
         write_frontal_simulation_files(result, folder, metadata)
         plot_frontal(result, folder / "simulation.png")
         write_folder_report(folder, protocol, reference_rad=result.reference_rad)

@@ -20,6 +20,7 @@ from exotraj.design.scalings import requirements_for
 from exotraj.design.synthesis import SynthesisOptions, synthesize_controller, synthesize_reduced
 from exotraj.design.verify import DISCRETE_RTOL, POLE_LIMIT_RAD_S, DesignResult, check_design
 from exotraj.errors import DesignError
+from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.linear_plant import JointSpacePlant
 
 __all__ = [
@@ -53,19 +54,22 @@ def prepare_sagittal(
     viscosity_nms_rad: np.ndarray | float = 30.0,
     form: str = "admittance",
     posture_rad: np.ndarray | None = None,
+    exoskeleton: Exoskeleton | None = None,
 ) -> SagittalProblem:
-    """The sagittal plant of a patient of ``height_m`` [m], ``mass_kg`` [kg] in the default
-    exoskeleton, linearized at ``posture_rad`` (default standing, all 0) [rad], and its
-    requirements (k_o [N m/rad], beta_o [N m s/rad]: one or per joint).
+    """The sagittal plant of a patient of ``height_m`` [m], ``mass_kg`` [kg] in ``exoskeleton``
+    (None: the default; its motor limits and lag), linearized at ``posture_rad`` (default
+    standing, all 0) [rad], and its requirements (k_o [N m/rad], beta_o [N m s/rad]: one or per
+    joint).
 
     The design holds near its posture only: a standing design loses the seated squat (its
     mass matrix there is 0.36-22.5 x the standing one, far outside the verified 0.7-1.3
     spread); design at the exercise's posture, e.g. the seated squat for sit-to-stand."""
-    from exotraj.model import Exoskeleton, Patient, build_urdf, linearize, robot_from_xml
+    from exotraj.model import Patient, build_urdf, linearize, robot_from_xml
 
+    exo = exoskeleton or Exoskeleton()
     patient = Patient(height_m, mass_kg)
-    robot = robot_from_xml(build_urdf("sagittal", patient, Exoskeleton()).xml, "sagittal")
-    plant = linearize(robot, posture_rad)
+    robot = robot_from_xml(build_urdf("sagittal", patient, exo).xml, "sagittal")
+    plant = linearize(robot, posture_rad, exo.motor_time_constant_s)
     req = requirements_for(
         plant, mass_kg, robot.max_torque_nm, stiffness_nm_rad, viscosity_nms_rad, form
     )

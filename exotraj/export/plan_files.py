@@ -1,6 +1,6 @@
 """The files of ``exotraj plan``: reference.csv/.npz/.mot, reference_trajectory.yaml (ROS 2,
 ``exotraj.export.ros2``; with ``ros2_bag`` also the bag reference_trajectory_bag/),
-metadata.json, model.urdf, plan.png.
+metadata.json, model.urdf, device.toml (the device, ``exotraj.export.device_file``), plan.png.
 
 Columns of reference.csv (first row: names with units as suffixes): ``time_s``; per joint
 ``<joint>_rad``, ``<joint>_rad_s``, ``<joint>_rad_s2``, ``<joint>_nm`` (motor torque that realises
@@ -23,6 +23,7 @@ import numpy as np
 
 from exotraj._version import __version__
 from exotraj.export.columns import write_columns_csv
+from exotraj.export.device_file import write_device_file
 from exotraj.export.opensim.files import (
     DEFAULT_OSIM_MODEL,
     motion_of_plan,
@@ -180,13 +181,16 @@ def _metadata(plan: Plan, columns: list[str]) -> dict[str, object]:
 
 def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None = None,
                      osim_model: str | Path | OsimModel = DEFAULT_OSIM_MODEL,
-                     ros2_bag: bool = False) -> None:
+                     ros2_bag: bool = False,
+                     device_source: str | Path | None = None) -> None:
     """Write the plan's data files into ``folder`` (which the caller owns, see
     ``exotraj.export.output_folder``; the figure ``plan.png`` is drawn by ``exotraj.plots.plan``).
     ``controller``: a validated design folder copied in as ``controller/`` and recorded in
     ``metadata.json`` (``exotraj.export.plan_controller``); ``osim_model``: the OpenSim model
     reference.mot is fitted onto (gait2392, rajagopal or an .osim file); ``ros2_bag``: also
-    the ROS 2 bag ``ROS2_BAG_DIR`` (needs ``rosbags``)."""
+    the ROS 2 bag ``ROS2_BAG_DIR`` (needs ``rosbags``); ``device_source``: the device file the
+    plan's exoskeleton was read from (None: the default device), recorded with the folder's
+    ``device.toml`` (``exotraj.export.device_file``)."""
     cols = plan_columns(plan)
     names = list(cols)
     tmp = Path(folder)
@@ -205,6 +209,7 @@ def write_plan_files(plan: Plan, folder: Path, controller: PlanController | None
     if ros2_bag:
         write_ros2_bag(trajectory, tmp / ROS2_BAG_DIR)
     metadata = _metadata(plan, names) | {"opensim": opensim}
+    metadata["device"] = write_device_file(tmp, plan.exoskeleton, device_source)
     metadata["ros2"] = {"trajectory": TRAJECTORY_FILE, "joint_names": list(trajectory.joint_names),
                         "bag": ROS2_BAG_DIR if ros2_bag else None, "bag_topic": BAG_TOPIC}
     if controller is not None:

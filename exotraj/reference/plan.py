@@ -242,7 +242,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
                 arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
                 arrays["pelvis_attitude"], arrays["foot"], contact,
                 _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
-                tuple(timings), tuple(notes), seat)
+                tuple(timings), tuple(notes), seat, exo)
     _postcheck(plan, motors)
     return plan
 

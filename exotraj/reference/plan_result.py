@@ -7,11 +7,11 @@ check the plan against its own support region.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from exotraj.model import Patient
+from exotraj.model import Exoskeleton, Patient
 from exotraj.protocol import Protocol
 from exotraj.reference.cog_reference import CogReference
 from exotraj.reference.joint_plan import JointNodes
@@ -36,7 +36,8 @@ class Plan:
     cog: the cart-table COG/ZMP reference along the plane's axis; support_lower_m /
     support_upper_m: the ZMP region along x and y at each sample [m] (seated: the combined
     support of seat and feet); seat: the chair's forces, the feet's ZMP and seat-off (None
-    without a chair; then contact_force_n is the free foot's, else the seat's).
+    without a chair; then contact_force_n is the free foot's, else the seat's); exoskeleton: the
+    device it was planned for, whose limits it keeps (and its files hold).
     """
 
     protocol: Protocol
@@ -63,6 +64,7 @@ class Plan:
     timings_s: tuple[tuple[str, float], ...]
     notes: tuple[str, ...] = ()
     seat: SeatPlan | None = None
+    exoskeleton: Exoskeleton = field(default_factory=Exoskeleton)
 
     @property
     def axis(self) -> int:

@@ -23,6 +23,7 @@ from exotraj.design.frontal.responses import dc_foot_admittance, dc_hip_admittan
 from exotraj.design.frontal.system import balance_foot_map, build_frontal_system
 from exotraj.design.pipeline import check_design, design_controller
 from exotraj.design.verify import DesignResult, result_summary
+from exotraj.model.exoskeleton import Exoskeleton
 
 __all__ = ["FrontalDesignRun", "design_frontal_at"]
 
@@ -52,15 +53,16 @@ def design_frontal_at(
     stance: str = "right",
     exercise: str = "weight_shift",
     progress: Callable[[str], None] | None = None,
+    exoskeleton: Exoskeleton | None = None,
 ) -> FrontalDesignRun:
     """The design of the patient (``height_m`` [m], ``mass_kg`` [kg]) on the ``stance`` foot
     for the hips' k_o ``stiffness_nm_rad`` [N m/rad] and beta_o ``viscosity_nms_rad``
     [N m s/rad] at ``posture_rad`` [rad] (None: where ``exercise`` enters single stance);
-    ``progress`` is told each step's name."""
+    ``progress`` is told each step's name; ``exoskeleton``: the device (None: the default)."""
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
     problem = prepare_frontal(height_m, mass_kg, stiffness_nm_rad, viscosity_nms_rad,
-                              posture_rad, stance, exercise)
+                              posture_rad, stance, exercise, exoskeleton)
     say(f"posture {np.round(np.degrees(problem.posture_rad[:3]), 2).tolist()} deg")
     system = build_frontal_system(problem.plant, problem.requirements)
     result, tried = design_controller(system, order, None, say, with_nlp=with_nlp)

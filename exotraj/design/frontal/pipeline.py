@@ -51,6 +51,7 @@ from exotraj.design.scalings import (
 )
 from exotraj.design.verify import DesignResult
 from exotraj.errors import DesignError
+from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.frontal.plant import (
     Controllability,
     controllability,
@@ -203,6 +204,7 @@ def prepare_frontal(
     posture_rad: np.ndarray | None = None,
     stance: str = "right",
     exercise: str = "weight_shift",
+    exoskeleton: Exoskeleton | None = None,
     **overrides: object,
 ) -> FrontalProblem:
     """The single-stance plant of a patient of ``height_m`` [m], ``mass_kg`` [kg] on the
@@ -211,8 +213,10 @@ def prepare_frontal(
     posture_rad: the start of the balance search, (stance ankle roll, stance hip roll, free
     hip roll) [rad] with the free leg straight, or all five joints; default: where
     ``exercise`` enters single stance. The design posture is that start moved along the
-    parallelogram until the passive ankle is balanced (``single_stance_posture``)."""
-    robot = frontal_robot(height_m, mass_kg, stance)
+    parallelogram until the passive ankle is balanced (``single_stance_posture``).
+    exoskeleton: the device (None: the default), its motor limits and lag."""
+    exo = exoskeleton or Exoskeleton()
+    robot = frontal_robot(height_m, mass_kg, stance, exo)
     start = None
     if posture_rad is not None:
         start = np.zeros(robot.nq)
@@ -224,7 +228,7 @@ def prepare_frontal(
             )
         start[: given.size] = given
     posture = single_stance_posture(robot, start, exercise)
-    plant = linearize_single_stance(robot, posture)
+    plant = linearize_single_stance(robot, posture, exo.motor_time_constant_s)
     limits = np.asarray(robot.max_torque_nm, dtype=float)[[1, 2]]
     req = frontal_requirements_for(
         plant, mass_kg, limits, stiffness_nm_rad, viscosity_nms_rad, **overrides
@@ -254,7 +258,8 @@ def design_frontal(
 
 
 def lifted_hold_posture(
-    height_m: float = 1.75, mass_kg: float = 75.0, exercise: str = "weight_shift"
+    height_m: float = 1.75, mass_kg: float = 75.0, exercise: str = "weight_shift",
+    exoskeleton: Exoskeleton | None = None,
 ) -> np.ndarray:
     """The posture [rad] (all five joints: the step machine folds the free leg) of
     ``exercise``'s passive-ankle plan (``PlanSettings(passive_stance_ankle=True)``) for the
@@ -265,7 +270,8 @@ def lifted_hold_posture(
     from exotraj.reference.plan import PlanSettings, plan_protocol
 
     settings = PlanSettings(passive_stance_ankle=True)
-    plan = plan_protocol(load_exercise(exercise), Patient(height_m, mass_kg), None, settings)
+    exo = exoskeleton or Exoskeleton()
+    plan = plan_protocol(load_exercise(exercise, exo), Patient(height_m, mass_kg), exo, settings)
     single = ~np.asarray(plan.double_stance)
     lift = np.where(single, np.asarray(plan.foot_m)[:, 2], -np.inf)
     held = np.flatnonzero(lift >= lift.max() - HOLD_LIFT_BAND_M)

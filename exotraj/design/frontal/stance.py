@@ -16,18 +16,21 @@ from __future__ import annotations
 import numpy as np
 
 from exotraj.errors import DesignError
+from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.frontal.plant import balance_along_parallelogram
 from exotraj.model.robot import Robot
 
 __all__ = ["frontal_robot", "protocol_single_stance", "single_stance_posture"]
 
 
-def frontal_robot(height_m: float = 1.75, mass_kg: float = 75.0, stance: str = "right") -> Robot:
-    """The single-stance Pinocchio model of a patient in the default exoskeleton."""
-    from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
+def frontal_robot(height_m: float = 1.75, mass_kg: float = 75.0, stance: str = "right",
+                  exoskeleton: Exoskeleton | None = None) -> Robot:
+    """The single-stance Pinocchio model of a patient in ``exoskeleton`` (None: the default)."""
+    from exotraj.model import Patient, build_urdf, robot_from_xml
 
     name = f"frontal_{stance}"
-    return robot_from_xml(build_urdf(name, Patient(height_m, mass_kg), Exoskeleton()).xml, name)
+    device = exoskeleton or Exoskeleton()
+    return robot_from_xml(build_urdf(name, Patient(height_m, mass_kg), device).xml, name)
 
 
 def protocol_single_stance(robot: Robot, exercise: str = "weight_shift") -> np.ndarray:

@@ -4,7 +4,8 @@ held in memory with the same columns and metadata (``view_from_record``).
 The figure is drawn on the run's own model: a plan folder's ``model.urdf``; for a simulation,
 the URDF that exotraj builds for the patient in its ``metadata.json`` (the simulation's model).
 The protocol (phase labels) is the file named in the metadata, else the shipped exercise of
-that name, else none (the page then says so).
+that name, else none (the page then says so). The device (footplates, motor limits) is the
+folder's ``device.toml``, else the default one.
 """
 
 from __future__ import annotations
@@ -17,9 +18,11 @@ import numpy as np
 
 from exotraj._version import __version__
 from exotraj.errors import ExotrajError
+from exotraj.export.device_file import DEVICE_FILE
 from exotraj.model import Exoskeleton, Patient, build_urdf, robot_from_xml
 from exotraj.plots.report.view import ReportView, build_view, own_checks
 from exotraj.protocol import Protocol, find_exercise, load_protocol
+from exotraj.protocol.device import load_device
 
 __all__ = ["read_columns", "view_from_folder", "view_from_record"]
 
@@ -63,6 +66,9 @@ def _facts(kind: str, metadata: dict, protocol: Protocol | None, patient: Patien
              ("protocol file", protocol.source if protocol is not None and protocol.source
               else "(not found: no phase labels)"),
              ("protocol SHA-256", _sha256(protocol, metadata))]
+    device = metadata.get("device")
+    if isinstance(device, dict):
+        facts.append(("device", str(device.get("source") or "exotraj's default device")))
     if kind == "simulation":
         facts.append(("scenario", str(metadata.get("scenario", "?"))))
     facts.append(("made by", f"exotraj {metadata.get('exotraj_version', __version__)}"
@@ -78,11 +84,13 @@ def _checks(metadata: dict) -> tuple[tuple[str, bool, str], ...]:
 def view_from_record(*, kind: str, columns: dict[str, np.ndarray], metadata: dict,
                      protocol: Protocol | None = None, urdf_xml: str | None = None,
                      reference_rad: np.ndarray | None = None, seat: object = None,
-                     title: str | None = None) -> ReportView:
+                     title: str | None = None, exo: Exoskeleton | None = None
+                     ) -> ReportView:
     """The view of one run: ``kind`` "plan" or "simulation", its CSV ``columns`` and
     ``metadata.json`` content; ``urdf_xml``: the model it ran on (None: built from the patient
-    in ``metadata``); ``reference_rad``: a simulation's planned angles (n_samples, n_joints)."""
-    exo = Exoskeleton()
+    in ``metadata``); ``reference_rad``: a simulation's planned angles (n_samples, n_joints);
+    ``exo``: the device it ran on (None: the default)."""
+    exo = exo or Exoskeleton()
     protocol = protocol or _protocol(metadata, exo)
     p = metadata.get("patient") or {}
     patient = Patient(float(p.get("height_m", 1.75)), float(p.get("mass_kg", 75.0)),
@@ -125,12 +133,14 @@ def view_from_folder(folder: str | Path, protocol: Protocol | None = None,
         raise ExotrajError(f"{folder}: no metadata.json: expected an output folder of "
                            "`exotraj plan` or `exotraj simulate`")
     metadata = json.loads(meta_path.read_text(encoding="utf-8"))
+    device = folder / DEVICE_FILE
+    exo = load_device(device) if device.is_file() else None
     if (folder / "reference.csv").is_file():
         urdf = folder / "model.urdf"
         return view_from_record(kind="plan", columns=read_columns(folder / "reference.csv"),
                                 metadata=metadata, protocol=protocol,
                                 urdf_xml=urdf.read_text() if urdf.is_file() else None,
-                                seat=seat)
+                                seat=seat, exo=exo)
     if (folder / "simulation.csv").is_file():
         reference = reference_rad
         npz = folder / "simulation.npz"
@@ -141,6 +151,6 @@ def view_from_folder(folder: str | Path, protocol: Protocol | None = None,
         return view_from_record(kind="simulation",
                                 columns=read_columns(folder / "simulation.csv"),
                                 metadata=metadata, protocol=protocol, reference_rad=reference,
-                                seat=seat)
+                                seat=seat, exo=exo)
     raise ExotrajError(f"{folder}: neither reference.csv nor simulation.csv: expected an "
                        "output folder of `exotraj plan` or `exotraj simulate`")
