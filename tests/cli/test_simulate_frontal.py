@@ -66,6 +66,7 @@ def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
     assert table["foot_z_m"].max() == pytest.approx(0.04, abs=PASSIVE_LIFT_ERROR_M)
     assert set(np.unique(table["stance"])) == {0.0, 1.0}  # double, then right stance
     assert sorted(p.name for p in out.iterdir()) == [".exotraj-output.json",  # the marker
+                                                    "device.toml",
                                                     "external_loads.xml", "grf.mot",
                                                     "metadata.json", "report.html",
                                                     "simulation.csv", "simulation.mot",

@@ -15,6 +15,7 @@ from exotraj.export.opensim import read_opensim_table
 from exotraj.export.plan_files import write_plan_files
 from exotraj.model import Exoskeleton, Patient, load_robot
 from exotraj.protocol import list_exercises, load_exercise
+from exotraj.protocol.device import load_device
 from exotraj.reference.plan import ZMP_SAMPLING_SLACK_M, Plan, plan_protocol
 from tests import cache
 
@@ -148,7 +149,11 @@ def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["reference.csv", "reference.npz", "reference.mot", "grf.mot", "external_loads.xml",
          "metadata.json", "model.urdf", "plan.png", "report.html", ".exotraj-output.json",
-         "reference_trajectory.yaml", "reference_trajectory_bag"])
+         "reference_trajectory.yaml", "reference_trajectory_bag", "device.toml"])
+    # Without --device, the folder's device is the default one, and says so.
+    assert load_device(out / "device.toml") == Exoskeleton()
+    device = json.loads((out / "metadata.json").read_text())["device"]
+    assert device["default"] is True and device["source"] is None
 
 
 def _write_bad(tmp_path: Path, text: str) -> Path:
