@@ -56,7 +56,8 @@ def design_controller(
     ``viscosity_nms_rad`` [N m s/rad]: the compliance (None: the plan's protocol's, or 150 and
     30 for a bare patient); sagittal only: ``posture_rad`` (ankle, knee, hip; default
     standing), ``form`` ("admittance" or "impedance"), ``inhibited`` (also the [0117]
-    variant; the frontal inhibitor freezes the compliance itself). Raises ``DesignError`` if
+    variant; the frontal inhibitor freezes the compliance itself). ``exoskeleton``: the device
+    (None: a plan's own, ``Plan.exoskeleton``, else the default). Raises ``DesignError`` if
     no design can be posed."""
     if isinstance(subject, Patient):
         return design_primary_law(
@@ -68,6 +69,7 @@ def design_controller(
         raise DesignError(f"design_controller: expected a Plan (exotraj.plan_protocol) or a "
                           f"Patient, got {type(subject).__name__}")
     protocol = subject.protocol
+    exoskeleton = exoskeleton or subject.exoskeleton
     k = np.asarray(protocol.stiffness_nm_rad if stiffness_nm_rad is None else stiffness_nm_rad,
                    dtype=float)
     b = np.asarray(protocol.viscosity_nms_rad if viscosity_nms_rad is None
@@ -81,7 +83,7 @@ def design_controller(
         raise DesignError("design_controller: posture_rad and form are sagittal options; a "
                           "frontal design is the hips' admittance at the plan's single-stance "
                           "posture ([0077]-[0082] describe no impedance variant)")
-    return _frontal(subject, _hips(k), _hips(b), order, with_nlp, progress)
+    return _frontal(subject, _hips(k), _hips(b), order, with_nlp, progress, exoskeleton)
 
 
 def _hips(value: np.ndarray) -> np.ndarray:
@@ -90,7 +92,8 @@ def _hips(value: np.ndarray) -> np.ndarray:
 
 
 def _frontal(plan: Plan, k: np.ndarray, b: np.ndarray, order: int, with_nlp: bool,
-             progress: Callable[[float], None] | None) -> FrontalDesign:
+             progress: Callable[[float], None] | None,
+             exoskeleton: Exoskeleton | None = None) -> FrontalDesign:
     """The frontal design of ``plan``'s patient, written and read back (module docstring)."""
     say = progress or (lambda fraction: None)
     say(0.0)
@@ -101,7 +104,8 @@ def _frontal(plan: Plan, k: np.ndarray, b: np.ndarray, order: int, with_nlp: boo
     patient = plan.patient
     run = design_frontal_at(patient.height_m, patient.mass_kg, k, b,
                             np.asarray(plan.angle_rad)[single[0]], order=order,
-                            with_nlp=with_nlp, stance=plan.protocol.stance or "right")
+                            with_nlp=with_nlp, stance=plan.protocol.stance or "right",
+                            exoskeleton=exoskeleton)
     with tempfile.TemporaryDirectory(prefix="exotraj-design-") as folder:
         write_controller(Path(folder), run.system, run.result, run.summary)
         design = read_frontal_design(folder)
