@@ -120,8 +120,9 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
              exoskeleton: Exoskeleton | None = None) -> Simulation:
     """Simulate ``scenario`` on ``plan`` with ``controller`` (module docstring); ``seed``: the
     sensor and EMG noise; ``progress``: told the fraction done (0..1); ``exoskeleton``: the
-    device the plan was made for (default device)."""
-    exo = exoskeleton or Exoskeleton()
+    device the plan was made for (default: the plan's own, ``Plan.exoskeleton``)."""
+    own = plan.exoskeleton if isinstance(plan, Plan) else None
+    exo = exoskeleton or own or Exoskeleton()
     if not isinstance(plan, Plan):
         raise SimulationInputError(f"plan: expected a Plan (exotraj.plan_protocol), got "
                                    f"{type(plan).__name__}")
