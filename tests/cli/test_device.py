@@ -187,3 +187,21 @@ def test_the_plan_folder_holds_its_device(tmp_path: Path,
     meta = json.loads((out / "metadata.json").read_text())["device"]
     assert meta["source"] == str(device) and meta["default"] is False
     assert str(device) in (out / "report.html").read_text(encoding="utf-8")
+
+
+def test_the_design_is_made_for_the_devices_motors(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """A slower motor (lag 0.02 s) and a weaker knee (150 N m per leg): the designed plant has
+    that lag and the knee's actuator budget is both legs' motors, 2 x 150 N m (the ankle's and
+    hip's stay 2 x 150 and 2 x 200 N m). Whether that design verifies is the design's verdict
+    (exit 0 or 1), not an input error."""
+    device = _device(tmp_path, "slow", _knee(torque_nm="150"),
+                     ("motor_time_constant_s = 0.01", "motor_time_constant_s = 0.02"))
+    out = tmp_path / "design"
+    code = main(["design", "--no-nlp", "--no-inhibited-design", "--device", str(device),
+                 "--out", str(out)])
+    capsys.readouterr()
+    assert code in (EXIT_OK, EXIT_FAILED)
+    written = json.loads((out / "controller.json").read_text())
+    assert written["plant"]["motor_time_constant_s"] == 0.02
+    assert written["requirements"]["actuator_budget_nm"] == [2 * 150.0, 2 * 150.0, 2 * 200.0]
