@@ -18,11 +18,16 @@ The frontal closed loop adds torque in proportion to the body it carries: where 
 passes between the feet (the loop's double-stance split differs from the plan's, and the
 stance hip roll takes the free leg's share at lift-off) it added 28.7 N m for 75 kg
 (0.38 N m/kg) and 45.5 N m at the lift-off of weight_shift for 2.0 m / 128 kg (0.36 N m/kg,
-23 % of the hip roll motor). A frontal plan may therefore keep, besides the 15 %, a reserve
-per kg of the patient on its largest motor, the stance hip roll (`planned_torque_fraction`;
-``PlanSettings.frontal_reserve_nm_per_kg``, off by default): with
-``FRONTAL_RESERVE_NM_PER_KG`` 85 % of each motor up to 75 kg, 78 % for 112 kg, 74 % for
-128 kg.
+23 % of the hip roll motor). That addition comes on top of the torque that holds the body on
+one foot, so a frontal plan's static postures (the pre-check: ``validate`` and ``plan``) keep,
+besides the 15 %, a reserve per kg of the patient on its largest motor, the stance hip roll
+(`planned_torque_fraction`; ``PlanSettings.frontal_reserve_nm_per_kg``, by default
+``FRONTAL_RESERVE_NM_PER_KG``): 85 % of each motor up to 75 kg, 78 % for 112 kg, 74 % for
+128 kg. 2.0 m / 128 kg weight_shift and step_machine are refused (150 N m needed to stand on
+the right hip roll, 149 N m available), 1.94 m / 112 kg and 1.95 m / 110 kg plan. The motion
+(the joint NLP) keeps the 85 %: with the per-kg share there too the NLP refused the
+1.95 m / 110 kg step_machine (the passive stance ankle cannot be balanced in the hold at
+78 %).
 
 When the motors cannot carry the patient through the exercise with that reserve, the plan
 raises an `InfeasiblePlan` (``exotraj.reference.precheck`` for the static postures,
@@ -45,7 +50,7 @@ __all__ = ["FRONTAL_RESERVE_NM_PER_KG", "PLANNED_TORQUE_FRACTION", "TORQUE_SAMPL
 #: The fraction of each motor's torque limit a plan may use [-] (module docstring).
 PLANNED_TORQUE_FRACTION = 0.85
 #: The frontal closed loop's added torque per kg of the patient's body mass [N m/kg]
-#: (module docstring: 0.38 and 0.36 N m/kg measured), for ``frontal_reserve_nm_per_kg``.
+#: (module docstring: 0.38 and 0.36 N m/kg measured), ``frontal_reserve_nm_per_kg``'s default.
 FRONTAL_RESERVE_NM_PER_KG = 0.4
 #: The NLP bounds the torques at its nodes (every 20 ms sagittal, 40 ms frontal); the plan,
 #: sampled at the protocol's rate between them, may exceed the bound by this fraction of the

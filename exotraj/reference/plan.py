@@ -5,7 +5,8 @@ Pipeline, for the sagittal and the frontal / step-machine exercises alike:
 1. dimension the patient + exoskeleton model (URDF -> Pinocchio -> CasADi; a seat: ``seat``);
 2. check the protocol against the model before any solver runs (static COG of every keyframe
    over its support, static torques within the plan's share of the motors (85 %, the rest a
-   reserve for the closed loop: ``capability``), transitions the motor speeds allow) and say
+   reserve for the closed loop; frontal, less for a heavy patient: ``capability``),
+   transitions the motor speeds allow) and say
    exactly what is wrong;
 3. the ZMP reference: the protocol's ZMP targets joined by minimum-jerk transitions, except
    that where a phase fixes the posture, and through every hold, its target is that posture's
@@ -42,7 +43,7 @@ import numpy as np
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel
 from exotraj.protocol import Protocol
-from exotraj.reference.capability import planned_torque_fraction
+from exotraj.reference.capability import FRONTAL_RESERVE_NM_PER_KG, planned_torque_fraction
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import (
@@ -105,14 +106,16 @@ class PlanSettings:
     single-stance nodes (``JointPlanSettings.passive_torque_band_nm``) and the free foot
     unloaded at the lift-off node; on by default, as the frontal loop's default passive ankle
     (``frontal_scenarios.DEFAULT_ANKLE``); off: the plan of ``--ankle actuated``.
-    ``frontal_reserve_nm_per_kg``: a frontal plan's further torque reserve per kg of the
-    patient [N m/kg] (``capability.planned_torque_fraction``; 0: none)."""
+    ``frontal_reserve_nm_per_kg``: the further torque reserve per kg of the patient that a
+    frontal plan's static postures keep [N m/kg] (the pre-check's share,
+    ``capability.planned_torque_fraction``; the motion keeps ``joint.torque_fraction``; 0:
+    none)."""
 
     joint: JointPlanSettings = field(default_factory=JointPlanSettings)
     cog_margin_m: float = 0.02
     frontal_interval_s: float = 0.04
     passive_stance_ankle: bool = True
-    frontal_reserve_nm_per_kg: float = 0.0
+    frontal_reserve_nm_per_kg: float = FRONTAL_RESERVE_NM_PER_KG
 
 
 def patient_for(protocol: Protocol, height_m: float | None = None,
@@ -176,7 +179,6 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     t0 = time.perf_counter()
     layout, urdf, robot = build_plan_robot(protocol, patient, exo)
     problems = precheck_plan(protocol, robot, layout, settings, patient)
-    settings = _with_reserve(settings, protocol.plane, patient.mass_kg, robot)
     if problems:
         raise precheck_error(problems)
     protocol, seat_notes = fit_to_seat(protocol, robot, layout.seat)

@@ -27,7 +27,7 @@ from exotraj.reference.capability import (
 )
 from exotraj.reference.joint_plan import JointPlanInfeasible, JointPlanSettings
 from exotraj.reference.layout import plan_layout
-from exotraj.reference.plan import PlanSettings
+from exotraj.reference.plan import PlanSettings, plan_protocol
 from exotraj.reference.plan_failures import (
     MotorShare,
     explain_joint_failure,
@@ -100,7 +100,8 @@ def test_validate_refuses_a_single_stance_the_hip_roll_cannot_hold() -> None:
     hip roll motor; Pinocchio's gravity torque there (178 N m at the end of the weight shift)
     exceeds the 170 N m that 85 % of its 200 N m leaves the plan, and validate says so, with
     both units and what to change."""
-    report = validate_protocol(find_exercise("step_machine"), Patient(1.94, 160.0))
+    report = validate_protocol(find_exercise("step_machine"), Patient(1.94, 160.0),
+                               settings=PlanSettings(frontal_reserve_nm_per_kg=0.0))
     first = report.problems[0]
     assert (first.phase_index, first.quantity, first.unit) == (
         1, "right_hip_roll gravity torque", "N m")
@@ -156,7 +157,9 @@ def test_a_share_outside_zero_to_one_is_refused(fraction: float) -> None:
 def test_plan_exits_1_naming_the_limiting_torque(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     """``exotraj plan`` for a patient the hip roll cannot carry in single stance: exit 1 (the
     job ran, the result is infeasible), the phase, time, joint and both torques in N m and
-    N m/kg on stderr, no folder written; ``validate`` says the same (exit 2, invalid input)."""
+    N m/kg on stderr, no folder written; ``validate`` says the same (exit 2, invalid input).
+    The share is the frontal one for 160 kg: 1 - 0.4 N m/kg x 160 kg / 200 N m = 68 %, 136 N m
+    (0.85 N m/kg)."""
     from exotraj.cli import main
 
     argv = ["--exercise", "step_machine", "--height-m", "1.94", "--mass-kg", "160"]
@@ -164,11 +167,11 @@ def test_plan_exits_1_naming_the_limiting_torque(tmp_path, capsys) -> None:  # t
     err = capsys.readouterr().err
     assert re.search(r"exotraj plan: infeasible: .*step_machine\.toml: phases\[1\] 'single "
                      rf"stance on the right foot' \(t = 3\.00 s\): holding the posture against "
-                     rf"gravity needs {_BOTH_UNITS} at right_hip_roll, above the 170 N m", err), err
+                     rf"gravity needs {_BOTH_UNITS} at right_hip_roll, above the 136 N m", err), err
     assert not (tmp_path / "plan").exists()
     path = str(find_exercise("step_machine"))
     assert main(["validate", path, "--height-m", "1.94", "--mass-kg", "160"]) == 2
-    assert "at right_hip_roll, above the 170 N m (1.06 N m/kg)" in capsys.readouterr().err
+    assert "at right_hip_roll, above the 136 N m (0.85 N m/kg)" in capsys.readouterr().err
 
 
 def test_an_nlp_stopped_at_the_torque_share_names_it() -> None:
@@ -196,7 +199,8 @@ def test_an_nlp_stopped_at_the_torque_share_names_it() -> None:
 
 def test_the_frontal_reserve_per_kg_lowers_the_share_with_the_patients_mass() -> None:
     """1 - 0.4 N m/kg x m / 200 N m: 0.85 up to 75 kg (the 15 % rules), 0.776 for 112 kg,
-    0.744 for 128 kg; never in the sagittal plane, nor when off; validate uses it."""
+    0.744 for 128 kg; never in the sagittal plane, nor when off; validate uses it by default,
+    and plan refuses that patient with the same numbers."""
     from exotraj.reference.capability import FRONTAL_RESERVE_NM_PER_KG, planned_torque_fraction
 
     limits = np.array([150.0, 200, 200, 200, 200])
@@ -206,12 +210,14 @@ def test_the_frontal_reserve_per_kg_lowers_the_share_with_the_patients_mass() ->
     assert planned_torque_fraction("frontal", 128.0, limits, 0.85, k) == pytest.approx(0.744)
     assert planned_torque_fraction("frontal", 128.0, limits) == 0.85
     assert planned_torque_fraction("sagittal", 128.0, limits, 0.85, k) == 0.85
-    settings = PlanSettings(frontal_reserve_nm_per_kg=k)
-    report = validate_protocol(find_exercise("weight_shift"), Patient(2.0, 128.0),
-                               settings=settings)
+    assert PlanSettings().frontal_reserve_nm_per_kg == k
+    report = validate_protocol(find_exercise("weight_shift"), Patient(2.0, 128.0))
     assert report.problems and all(p.bound == pytest.approx(0.744 * 200.0)
                                    for p in report.problems)
+    assert all(p.value > p.bound for p in report.problems)
     assert "(74 % of 200 N m" in report.problems[0].message
+    with pytest.raises(InfeasiblePlan, match=r"N m \(\d\.\d\d N m/kg\) at right_hip_roll"):
+        plan_protocol(load_exercise("weight_shift"), Patient(2.0, 128.0))
 
 
 def test_a_passive_joints_torque_is_named_as_such() -> None:

@@ -34,12 +34,11 @@ BMIS_KG_M2 = (18.5, 32.0)
 #: sexes (``Patient``: sex selects de Leva's rows only). Each case plans and simulates.
 PATIENTS = [Patient(h, round(bmi * h * h, 1)) for h in HEIGHTS_M for bmi in BMIS_KG_M2] + [
     Patient(1.94, 112.0)]
-#: Known failures, open (issue 12 item 5, the frontal contact events; CHANGELOG): the plan
-#: succeeds and ``check`` fails at 100 % of the stance hip roll. Strict: once fixed, it says so.
-#: (1.94 m / 112 kg step_machine, such a failure before the load split and the holds at rest
-#: were merged, passes since.)
-KNOWN_FAILURES = {("weight_shift", 2.0, 128.0): "the closed loop adds 45 N m (23 % of the "
-                  "hip roll motor) at the lift-off, over the 15 % reserve"}
+#: Known failures, open: the plan succeeds and ``check`` fails. Strict: once fixed, it says
+#: so. (1.94 m / 112 kg step_machine passes since the load split and the holds at rest; 2.0 m
+#: / 128 kg weight_shift, whose closed loop added 45 N m (23 % of the hip roll motor) at the
+#: lift-off, is refused by the frontal reserve per kg, ``capability``.)
+KNOWN_FAILURES: dict[tuple[str, float, float], str] = {}
 #: Open: with the double-stance load split priced by the ankle roll torques (the plan now
 #: holds the stance ankle roll near 0 N m in double stance), the frontal closed loop adds
 #: 15.3 % (step_machine) and 15.5 % (weight_shift) of the right_ankle_roll motor to the plan,
