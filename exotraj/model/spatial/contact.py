@@ -1,0 +1,117 @@
+"""The ground holding the feet: a 6-D contact per stance foot, made and released at will.
+
+Each stance sole is held by a ``pin.RigidConstraintModel`` ``CONTACT_6D`` (position and
+orientation, LOCAL frame: the wrench is the ground's on the sole, at the sole point, in the
+sole's axes), anchored where the sole is when the contact is made (a foot set down is held
+there). Forward dynamics with contacts is ``pin.constraintDynamics`` (the exact KKT solution,
+proximal ``mu`` > 0 as pin 4.1 needs, Baumgarte drift correction set); with no contact, the
+device flies (``pin.aba``).
+
+``GroundWrench`` is what the contacts carry at one instant: per stance foot the wrench and its
+centre of pressure, and the whole reaction's ZMP on the floor (x, y) [m]: the point of the
+plane z = 0 about which the ground's moment has no horizontal part.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.model.spatial.device import SpatialDevice
+
+__all__ = ["BAUMGARTE_KD", "BAUMGARTE_KP", "CONTACT_MU", "FootContacts", "GroundWrench"]
+
+#: Proximal regularisation of the contact solver (> 0: 0 gives NaN in pin 4.1); the contact
+#: rows are independent (two feet: 12 of 16 DOF), so the solution is exact to ~1e-10 relative.
+CONTACT_MU = 1e-12
+#: Baumgarte drift correction [1/s^2], [1/s]: critically damped at 10 rad/s, as the frontal
+#: model's contact (``exotraj.model.frontal.dynamics``).
+BAUMGARTE_KP = 100.0
+BAUMGARTE_KD = 20.0
+
+
+@dataclass(frozen=True, slots=True)
+class GroundWrench:
+    """The ground's reaction: ``wrench`` side -> [force (3) [N], moment (3) [N m]] in world
+    axes at the world origin; ``cop_m`` side -> that foot's centre of pressure (x, y) [m];
+    ``zmp_m``: the whole reaction's ZMP (x, y) [m]; ``force_n``: its force [N]."""
+
+    wrench: dict[str, np.ndarray]
+    cop_m: dict[str, np.ndarray]
+    zmp_m: np.ndarray
+    force_n: np.ndarray
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+class FootContacts:
+    """The stance feet's 6-D contacts of one ``SpatialDevice`` (module docstring)."""
+
+    def __init__(self, device: SpatialDevice) -> None:
+        self.device = device
+        self.model = device.model
+        self.data = self.model.createData()
+        self.sides: tuple[str, ...] = ()
+        self._cmodels: list[pin.RigidConstraintModel] = []
+        self._cdatas: list[pin.RigidConstraintData] = []
+        self._prox = pin.ProximalSettings(1e-14, CONTACT_MU, 3)
+        self.anchors: dict[str, pin.SE3] = {}
+
+    def hold(self, sides: Iterable[str], q: np.ndarray) -> None:
+        """Hold ``sides``' soles where they are at ``q`` (a sole already held keeps its anchor);
+        release the others."""
+        sides = tuple(sides)
+        anchors = {}
+        for side in sides:
+            anchors[side] = self.anchors.get(side) or self.device.sole_placement(q, side)
+        self.anchors = anchors
+        self.sides = sides
+        self._cmodels = [self._constraint(side, anchors[side]) for side in sides]
+        self._cdatas = [c.createData() for c in self._cmodels]
+        if self._cmodels:
+            pin.initConstraintDynamics(self.model, self.data, self._cmodels, self._cdatas)
+
+    def _constraint(self, side: str, anchor: pin.SE3) -> pin.RigidConstraintModel:
+        frame = self.model.frames[self.device.sole_frames[side]]
+        cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, self.model, frame.parentJoint,
+                                      frame.placement, 0, anchor, pin.ReferenceFrame.LOCAL)
+        gains = cm.m_baumgarte_parameters
+        gains.Kp, gains.Kd = BAUMGARTE_KP, BAUMGARTE_KD
+        cm.m_baumgarte_parameters = gains
+        return cm
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The accelerations [m/s^2, rad/s^2] (nv) under the generalized forces ``tau`` (nv;
+        the pelvis's six are zero: it is not actuated) with the held feet still."""
+        if not self._cmodels:
+            return np.array(pin.aba(self.model, self.data, q, v, tau))
+        return np.array(pin.constraintDynamics(self.model, self.data, q, v, tau, self._cmodels,
+                                               self._cdatas, self._prox))
+
+    def local_wrenches(self) -> dict[str, np.ndarray]:
+        """The last ``acceleration``'s contact wrenches, each in its sole's LOCAL frame."""
+        lam = np.array(self.data.lambda_c)
+        return {side: lam[6 * i:6 * i + 6] for i, side in enumerate(self.sides)}
+
+    def ground_wrench(self, q: np.ndarray) -> GroundWrench:
+        """The ground's reaction after ``acceleration`` at ``q`` (module docstring)."""
+        wrench, cop = {}, {}
+        total_f, total_m = np.zeros(3), np.zeros(3)
+        for side, local in self.local_wrenches().items():
+            placement = self.device.sole_placement(q, side, self.data)
+            rot = placement.rotation
+            force, moment = rot @ local[:3], rot @ local[3:]
+            point = placement.translation
+            fz = local[2] if abs(local[2]) > 1e-9 else 1e-9
+            cop[side] = (point + rot @ np.array([-local[4] / fz, local[3] / fz, 0.0]))[:2]
+            wrench[side] = np.concatenate([force, moment + _cross(point, force)])
+            total_f += force
+            total_m += wrench[side][3:]
+        fz = total_f[2] if abs(total_f[2]) > 1e-9 else 1e-9
+        return GroundWrench(wrench, cop, np.array([-total_m[1] / fz, total_m[0] / fz]), total_f)
