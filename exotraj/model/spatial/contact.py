@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from exotraj.model.spatial.device import SpatialDevice
 
-__all__ = ["BAUMGARTE_KD", "BAUMGARTE_KP", "CONTACT_MU", "FootContacts", "GroundWrench"]
+__all__ = ["BAUMGARTE_KD", "BAUMGARTE_KP", "CONTACT_MU", "SEAT_MU", "FootContacts", "GroundWrench"]
 
 #: Proximal regularisation of the contact solver (> 0: 0 gives NaN in pin 4.1); the contact
 #: rows are independent (two feet: 12 of 16 DOF), so the solution is exact to ~1e-10 relative.
@@ -31,6 +31,8 @@ CONTACT_MU = 1e-12
 #: model's contact (``exotraj.model.frontal.dynamics``).
 BAUMGARTE_KP = 100.0
 BAUMGARTE_KD = 20.0
+#: The regularisation when seated (redundant rows: ``FootContacts.hold``).
+SEAT_MU = 1e-8
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,10 +64,13 @@ class FootContacts:
         self._cdatas: list[pin.RigidConstraintData] = []
         self._prox = pin.ProximalSettings(1e-14, CONTACT_MU, 3)
         self.anchors: dict[str, pin.SE3] = {}
+        self.seated = False
+        self._seat_anchors: dict[str, np.ndarray] = {}
 
-    def hold(self, sides: Iterable[str], q: np.ndarray) -> None:
-        """Hold ``sides``' soles where they are at ``q`` (a sole already held keeps its anchor);
-        release the others."""
+    def hold(self, sides: Iterable[str], q: np.ndarray, seated: bool = False) -> None:
+        """Hold ``sides``' soles where they are at ``q`` (a sole already held keeps its anchor),
+        release the others; ``seated``: the thighs' seat points held too (3-D point contacts
+        where they are, ``SpatialDevice.seat_frames``)."""
         sides = tuple(sides)
         anchors = {}
         for side in sides:
@@ -73,9 +78,41 @@ class FootContacts:
         self.anchors = anchors
         self.sides = sides
         self._cmodels = [self._constraint(side, anchors[side]) for side in sides]
+        self.seated = seated and bool(self.device.seat_frames)
+        if self.seated:
+            data = self.model.createData()
+            pin.framesForwardKinematics(self.model, data, q)
+            for side, frame in self.device.seat_frames.items():
+                if side not in self._seat_anchors:
+                    self._seat_anchors[side] = np.array(data.oMf[frame].translation)
+                self._cmodels.append(self._point(frame, self._seat_anchors[side]))
+        else:
+            self._seat_anchors = {}
         self._cdatas = [c.createData() for c in self._cmodels]
+        # seated, the thighs' six rows are three too many (the rigid pelvis): a larger
+        # regularisation and a few proximal iterations give the least-norm (symmetric) share
+        self._prox = (pin.ProximalSettings(1e-12, SEAT_MU, 20) if self.seated
+                      else pin.ProximalSettings(1e-14, CONTACT_MU, 3))
         if self._cmodels:
             pin.initConstraintDynamics(self.model, self.data, self._cmodels, self._cdatas)
+
+    def _point(self, frame_id: int, anchor_m: np.ndarray) -> pin.RigidConstraintModel:
+        frame = self.model.frames[frame_id]
+        cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, self.model, frame.parentJoint,
+                                      frame.placement, 0, pin.SE3(np.eye(3), anchor_m),
+                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        gains = cm.m_baumgarte_parameters
+        gains.Kp, gains.Kd = BAUMGARTE_KP, BAUMGARTE_KD
+        cm.m_baumgarte_parameters = gains
+        return cm
+
+    def seat_force_n(self) -> np.ndarray:
+        """The seat's force on the thighs (world axes, both thighs) [N] of the last
+        ``acceleration`` (zero when not seated)."""
+        if not self.seated:
+            return np.zeros(3)
+        lam = np.array(self.data.lambda_c)[6 * len(self.sides):]
+        return lam.reshape(-1, 3).sum(axis=0)
 
     def _constraint(self, side: str, anchor: pin.SE3) -> pin.RigidConstraintModel:
         frame = self.model.frames[self.device.sole_frames[side]]
@@ -98,6 +135,23 @@ class FootContacts:
         """The last ``acceleration``'s contact wrenches, each in its sole's LOCAL frame."""
         lam = np.array(self.data.lambda_c)
         return {side: lam[6 * i:6 * i + 6] for i, side in enumerate(self.sides)}
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The held rows' Jacobian at ``q`` (6 per sole LOCAL, 3 per seat point world axes)."""
+        rows = [pin.computeFrameJacobian(self.model, self.data, q, self.device.sole_frames[s],
+                                         pin.ReferenceFrame.LOCAL) for s in self.sides]
+        if self.seated:
+            rows += [pin.computeFrameJacobian(self.model, self.data, q, f,
+                                              pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+                     for f in self.device.seat_frames.values()]
+        return np.vstack(rows) if rows else np.zeros((0, self.model.nv))
+
+    def seat_points_m(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """The thighs' seat points at ``q`` (world) [m]."""
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, q)
+        return {side: np.array(data.oMf[f].translation)
+                for side, f in self.device.seat_frames.items()}
 
     def ground_wrench(self, q: np.ndarray) -> GroundWrench:
         """The ground's reaction after ``acceleration`` at ``q`` (module docstring)."""

@@ -28,6 +28,7 @@ from exotraj.errors import ModelError
 from exotraj.model.device_urdf import DEVICE_JOINT_NAMES, DEVICE_SIDES, build_device_urdf
 from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.patient import Patient
+from exotraj.model.seat import SEAT_CONTACT_DEPTH_FRACTION
 
 __all__ = ["BASE_NQ", "BASE_NV", "Asymmetry", "SpatialDevice", "build_spatial_device"]
 
@@ -64,7 +65,8 @@ class SpatialDevice:
     joint_names: the ten joints in q order (``DEVICE_JOINT_NAMES``); max_torque_nm: one motor
     per joint [N m]; damping_nms_rad [N m s/rad]; lower_rad/upper_rad: ranges [rad];
     sole_frames: side -> the Pinocchio frame id of its sole; ankle_separation_m: the footplates'
-    ankle distance [m]; total_mass_kg [kg].
+    ankle distance [m]; total_mass_kg [kg]; seat_frames: side -> the frame on that thigh where
+    a chair's seat touches it (the sagittal model's ``seat_contact``, on each thigh).
     """
 
     model: pin.Model
@@ -76,6 +78,7 @@ class SpatialDevice:
     sole_frames: dict[str, int]
     ankle_separation_m: float
     total_mass_kg: float
+    seat_frames: dict[str, int]
 
     @property
     def nq(self) -> int:
@@ -116,6 +119,26 @@ class SpatialDevice:
         base = sole * in_pelvis.inverse()
         q[:BASE_NQ] = pin.SE3ToXYZQUAT(base)
         return q
+
+    def start_posture(self, joints_rad: np.ndarray, side: str = "left",
+                      iterations: int = 20) -> np.ndarray:
+        """The configuration nearest ``joints_rad`` [rad] with both soles flat at their home
+        (``side``'s placed exactly, the other's reached by least-norm Newton steps on the
+        joints): equal legs stand on ``joints_rad``; unequal ones need the rolls or a knee
+        to give."""
+        other = "right" if side == "left" else "left"
+        goal = pin.SE3(np.eye(3), self.sole_home_m(other))
+        joints = np.array(joints_rad, dtype=float)
+        for _ in range(iterations):
+            q = self.place(joints, side)
+            error = pin.log6(goal.actInv(self.sole_placement(q, other))).vector
+            if np.abs(error).max() < 1e-12:
+                break
+            jac = pin.computeFrameJacobian(self.model, self.model.createData(), q,
+                                           self.sole_frames[other], pin.ReferenceFrame.LOCAL)
+            step = jac @ self.held_basis(q, side)
+            joints = joints - np.linalg.pinv(step, rcond=1e-9) @ error
+        return self.place(joints, side)
 
     def held_velocity(self, q: np.ndarray, joint_rates: np.ndarray, side: str,
                       data: pin.Data | None = None) -> np.ndarray:
@@ -180,6 +203,16 @@ def build_spatial_device(patient: Patient | None = None, exo: Exoskeleton | None
         soles[side] = model.addFrame(pin.Frame(f"{side}_sole", foot.parentJoint,
                                                model.getFrameId(f"{side}_foot"), placement,
                                                pin.FrameType.OP_FRAME))
+    seats = {}
+    for side in DEVICE_SIDES:
+        thigh = model.frames[model.getFrameId(f"{side}_thigh")]
+        # the sagittal model's seat_contact: SEAT_CONTACT_DEPTH_FRACTION of the thigh behind
+        # the thigh's axis at the hip (``exotraj.model.seat.seat_contact_offset_m``)
+        behind = np.array([-SEAT_CONTACT_DEPTH_FRACTION * body.thigh.length_m, 0.0, 0.0])
+        seats[side] = model.addFrame(pin.Frame(f"{side}_seat_contact", thigh.parentJoint,
+                                               model.getFrameId(f"{side}_thigh"),
+                                               thigh.placement * pin.SE3(np.eye(3), behind),
+                                               pin.FrameType.OP_FRAME))
     names = tuple(model.names[2:])
     if names != DEVICE_JOINT_NAMES:
         raise ModelError(f"the device URDF's joints {names}: expected {DEVICE_JOINT_NAMES}")
@@ -191,4 +224,5 @@ def build_spatial_device(patient: Patient | None = None, exo: Exoskeleton | None
         upper_rad=np.array(model.upperPositionLimit[BASE_NQ:]),
         sole_frames=soles, ankle_separation_m=exo.footplate.ankle_separation_m,
         total_mass_kg=float(sum(model.inertias[i].mass for i in range(model.njoints))),
+        seat_frames=seats,
     )

@@ -1,0 +1,100 @@
+"""The per-sample record of a 3-D run and the equilibrium rule, shared by both plans' loops.
+
+Equilibrium in 3-D ([0076] and [0098] in the floor's two axes): the feet's ZMP must stay in
+the stance footplates' hull; seated, the x rule is the sagittal loop's (the whole reaction's
+ZMP, seat included, between the seat's contact and the toe edge), the y rule the feet's hull.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from exotraj.model.exoskeleton import Footplate
+from exotraj.model.linear_plant import GRAVITY_M_S2
+from exotraj.model.spatial.contact import GroundWrench
+from exotraj.simulation.spatial.planes import support_box
+from exotraj.simulation.spatial.plant import SpatialPlant
+from exotraj.simulation.spatial.result import SpatialResult
+
+__all__ = ["Recorder"]
+
+
+class Recorder:
+    """Logs one sample at a time (``sample``), decides the loss of equilibrium, and gives the
+    ``SpatialResult`` (``result``)."""
+
+    def __init__(self, plant: SpatialPlant, plate: Footplate,
+                 sagittal_support_m: tuple[float, float] | None = None) -> None:
+        self.plant = plant
+        self.plate = plate
+        self.sagittal_support_m = sagittal_support_m
+        self._data = plant.model.createData()
+        self.rows: dict[str, list] = {k: [] for k in (
+            "t", "q", "tau", "com", "zmp", "cp", "box", "stance", "seated", "seat")}
+        self.lost: tuple[float, str] | None = None
+        self.start = time.perf_counter()
+
+    def sample(self, t: float, q: np.ndarray, v: np.ndarray, motor: np.ndarray,
+               wrench: GroundWrench) -> bool:
+        """Log the sample; True when equilibrium is lost at it."""
+        plant, rows = self.plant, self.rows
+        model, data = plant.model, self._data
+        pin.centerOfMass(model, data, q, v)
+        com, vcom = np.array(data.com[0]), np.array(data.vcom[0])
+        omega = np.sqrt(GRAVITY_M_S2 / com[2])
+        box = np.array(support_box(plant.device, q, plant.stance, self.plate))
+        if self.sagittal_support_m is not None and len(plant.stance) == 2:
+            box[0], box[1] = self.sagittal_support_m  # the sagittal run's own support
+        seat = plant.contacts.seat_force_n()
+        rows["t"].append(t)
+        rows["q"].append(q[7:].copy())
+        rows["tau"].append(motor.copy())
+        rows["com"].append(com)
+        rows["zmp"].append(wrench.zmp_m)
+        rows["cp"].append(com[:2] + vcom[:2] / omega)
+        rows["box"].append(box)
+        rows["stance"].append("double" if len(plant.stance) == 2 else plant.stance[0]
+                              if plant.stance else "none")
+        rows["seated"].append(plant.seated)
+        rows["seat"].append(seat)
+        zmp = wrench.zmp_m
+        if not box[2] <= zmp[1] <= box[3]:
+            self.lost = (t, "left" if zmp[1] > box[3] else "right")
+        elif plant.seated:
+            whole_x = self.whole_zmp_x(q, wrench, seat)
+            back = min(box[0], float(np.mean([p[0] for p in
+                                              plant.contacts.seat_points_m(q).values()])))
+            if not back <= whole_x <= box[1]:
+                self.lost = (t, "backward" if whole_x < back else "forward")
+        elif not box[0] <= zmp[0] <= box[1]:
+            self.lost = (t, "backward" if zmp[0] < box[0] else "forward")
+        return self.lost is not None
+
+    def whole_zmp_x(self, q: np.ndarray, wrench: GroundWrench, seat: np.ndarray) -> float:
+        """The whole reaction's (feet and seat) ZMP along x [m]."""
+        points = self.plant.contacts.seat_points_m(q)
+        force = wrench.force_n + seat
+        moment_y = sum(w[4] for w in wrench.wrench.values())
+        share = seat / max(len(points), 1)
+        for p in points.values():
+            moment_y += p[2] * share[0] - p[0] * share[2]
+        return float(-moment_y / force[2])
+
+    def result(self, plane: str, exercise: str, scenario: str, dt_s: float) -> SpatialResult:
+        rows = self.rows
+        wall = time.perf_counter() - self.start
+        simulated = rows["t"][-1] + (dt_s if self.lost is None else 0.0)
+        return SpatialResult(
+            plane=plane, exercise=exercise, scenario=scenario,
+            joint_names=self.plant.device.joint_names, time_s=np.array(rows["t"]),
+            angle_rad=np.array(rows["q"]), motor_torque_nm=np.array(rows["tau"]),
+            com_m=np.array(rows["com"]), zmp_m=np.array(rows["zmp"]),
+            capture_point_m=np.array(rows["cp"]), support_m=np.array(rows["box"]),
+            stance=tuple(rows["stance"]), seated=np.array(rows["seated"], dtype=bool),
+            seat_force_n=np.array(rows["seat"]), equilibrium_kept=self.lost is None,
+            lost_at_s=None if self.lost is None else self.lost[0],
+            lost_direction=None if self.lost is None else self.lost[1],
+            real_time_factor=simulated / wall if wall > 0 else float("inf"), loop_wall_s=wall)
