@@ -7,9 +7,13 @@
   free hip pitch and knee pitch, read and driven directly.
 - **Held joints**: those no plan drives (a sagittal plan's rolls; a frontal plan's stance
   pitch joints and free ankle, which the frontal model takes as rigid) are held at their rest
-  posture by a joint PD whose gains put each joint at ``HOLD_BANDWIDTH_RAD_S`` (critically
-  damped) on its inertia with the stance feet held (the diagonal of N^T M N, N the feet-still
-  basis), far below the motors' 100 rad/s.
+  posture by a joint PD whose gain matrices put the held joints' modes at
+  ``HOLD_BANDWIDTH_RAD_S`` (critically damped) on their inertia with the stance feet held
+  (``HoldLaw.set_stance``), far below the motors' 100 rad/s. A held ankle whose foot is on
+  the floor (the frontal plan's free ankle in double stance: the frontal model's free foot
+  turns on its point contact, the device's lies flat) is left to the ground: no gain (the PD
+  would fight the legs' parallelogram) and no gravity torque (the frontal model's point
+  contact carries no moment).
 - **Support**: the footplates of the stance feet, a rectangle each (``heel_m`` behind the
   ankle, ``toe_m`` ahead, ``width_m`` wide about the ankle), their hull in double stance; the
   margin of a point is its distance to the nearest edge (< 0: outside).
@@ -28,8 +32,9 @@ from exotraj.model.spatial.device import BASE_NQ, BASE_NV, SpatialDevice
 __all__ = ["HOLD_BANDWIDTH_RAD_S", "PITCH_JOINTS", "HoldLaw", "PlanarView", "support_box"]
 
 PITCH_JOINTS = ("ankle_pitch", "knee_pitch", "hip_pitch")
-#: The held joints' closed-loop bandwidth [rad/s]: a tenth of the motor lag's pole.
-HOLD_BANDWIDTH_RAD_S = 10.0
+#: The held joints' closed-loop bandwidth [rad/s]: a third of the motor lag's pole (its phase
+#: lag there, 17 deg, leaves the critically damped PD 60 deg of margin).
+HOLD_BANDWIDTH_RAD_S = 30.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,32 +88,56 @@ class PlanarView:
 class HoldLaw:
     """The held joints' PD about ``rest_rad`` (module docstring), gains set per stance."""
 
-    def __init__(self, device: SpatialDevice, held: np.ndarray, rest_rad: np.ndarray) -> None:
+    def __init__(self, device: SpatialDevice, held: np.ndarray, rest_rad: np.ndarray,
+                 grounded: dict[str, np.ndarray] | None = None) -> None:
         self.device = device
         self.held = np.asarray(held, dtype=int)
+        self.grounded = grounded or {}
         self.rest_rad = np.array(rest_rad, dtype=float)
-        self.kp = np.zeros(len(self.held))
-        self.kd = np.zeros(len(self.held))
+        self.kp = np.zeros((len(self.held), len(self.held)))
+        self.kd = np.zeros((len(self.held), len(self.held)))
+        self.sides: tuple[str, ...] = ("left",)
+        self._weighted = np.ones(len(self.held))
+        self._data = device.model.createData()
 
     def set_stance(self, q: np.ndarray, stance: tuple[str, ...]) -> None:
-        """The gains for the stance feet ``stance`` at ``q`` (double: the larger inertia of
-        either foot held, the stiffer of the two closed chains)."""
+        """The gains for the stance feet ``stance`` at ``q``: K = w^2 M_h, D = 2 w M_h with
+        M_h the held joints' block of N^T M N (N: the stance sole still; double stance: the
+        mean of either sole held), so that every mode of the held joints is at w, however
+        strongly they couple (a diagonal gain puts coupled modes far above w)."""
         model, data = self.device.model, self.device.model.createData()
         mass = pin.crba(model, data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T
-        inertia = np.zeros(10)
-        for side in stance or ("left",):
-            basis = self.device.held_basis(q, side)
-            inertia = np.maximum(inertia, np.diag(basis.T @ mass @ basis))
+        sides = stance or ("left",)
+        block = np.zeros((len(self.held), len(self.held)))
+        for side in sides:
+            basis = self.device.held_basis(q, side)[:, self.held]
+            block += basis.T @ mass @ basis / len(sides)
         w = HOLD_BANDWIDTH_RAD_S
-        self.kp = inertia[self.held] * w * w
-        self.kd = inertia[self.held] * 2.0 * w
+        self.kp = block * w * w
+        self.kd = block * 2.0 * w
+        self.sides = sides
+        self._weighted = np.ones(len(self.held))
+        for side, joints in self.grounded.items():
+            if side in stance:  # the foot is flat on the floor: the ground holds its joints
+                rows = np.isin(self.held, joints)
+                for gain in (self.kp, self.kd):
+                    gain[rows, :] = 0.0
+                    gain[:, rows] = 0.0
+                self._weighted[rows] = 0.0
 
     def torques(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The held joints' command [N m] (ten, zero on the others)."""
+        """The held joints' command [N m] (ten, zero on the others): the PD plus the gravity
+        torque at ``q`` with the stance feet held (N^T g; double stance: the mean of either
+        sole carrying the weight, itself a static solution), which cancels the gravity's
+        negative stiffness of the straight stance leg."""
         out = np.zeros(10)
         err = self.rest_rad[self.held] - q[BASE_NQ:][self.held]
-        out[self.held] = self.kp * err - self.kd * v[BASE_NV:][self.held]
+        gravity = pin.computeGeneralizedGravity(self.device.model, self._data, q)
+        weight = sum(self.device.held_basis(q, side, self._data).T @ gravity
+                     for side in self.sides) / len(self.sides)
+        out[self.held] = (self._weighted * weight[self.held] + self.kp @ err
+                          - self.kd @ v[BASE_NV:][self.held])
         return out
 
 

@@ -1,7 +1,8 @@
 """The per-sample record of a 3-D run and the equilibrium rule, shared by both plans' loops.
 
 Equilibrium in 3-D ([0076] and [0098] in the floor's two axes): the feet's ZMP must stay in
-the stance footplates' hull; seated, the x rule is the sagittal loop's (the whole reaction's
+the stance footplates' hull (for a frontal plan, as its planar loop asks, the COG's and the
+capture point's y too); seated, the x rule is the sagittal loop's (the whole reaction's
 ZMP, seat included, between the seat's contact and the toe edge), the y rule the feet's hull.
 """
 
@@ -27,8 +28,12 @@ class Recorder:
     ``SpatialResult`` (``result``)."""
 
     def __init__(self, plant: SpatialPlant, plate: Footplate,
-                 sagittal_support_m: tuple[float, float] | None = None) -> None:
+                 sagittal_support_m: tuple[float, float] | None = None,
+                 watch_capture_point: bool = False) -> None:
         self.plant = plant
+        self.watch_capture_point = watch_capture_point
+        self.last_com_m = np.zeros(3)
+        self.last_capture_point_m = np.zeros(2)
         self.plate = plate
         self.sagittal_support_m = sagittal_support_m
         self._data = plant.model.createData()
@@ -49,20 +54,24 @@ class Recorder:
         if self.sagittal_support_m is not None and len(plant.stance) == 2:
             box[0], box[1] = self.sagittal_support_m  # the sagittal run's own support
         seat = plant.contacts.seat_force_n()
+        cp = com[:2] + vcom[:2] / omega
+        self.last_com_m, self.last_capture_point_m = com, cp
         rows["t"].append(t)
         rows["q"].append(q[7:].copy())
         rows["tau"].append(motor.copy())
         rows["com"].append(com)
         rows["zmp"].append(wrench.zmp_m)
-        rows["cp"].append(com[:2] + vcom[:2] / omega)
+        rows["cp"].append(cp)
         rows["box"].append(box)
         rows["stance"].append("double" if len(plant.stance) == 2 else plant.stance[0]
                               if plant.stance else "none")
         rows["seated"].append(plant.seated)
         rows["seat"].append(seat)
         zmp = wrench.zmp_m
-        if not box[2] <= zmp[1] <= box[3]:
-            self.lost = (t, "left" if zmp[1] > box[3] else "right")
+        watched_y = [zmp[1], com[1], cp[1]] if self.watch_capture_point else [zmp[1]]
+        outside = [y for y in watched_y if not box[2] <= y <= box[3]]
+        if outside:
+            self.lost = (t, "left" if outside[0] > box[3] else "right")
         elif plant.seated:
             whole_x = self.whole_zmp_x(q, wrench, seat)
             back = min(box[0], float(np.mean([p[0] for p in
