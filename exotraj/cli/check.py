@@ -139,6 +139,10 @@ def _check(args: argparse.Namespace, outcomes: list[Outcome]) -> int:
     named = bool(args.exercise or args.protocol)
     gate = GateReport.claim(args)  # --report: refused before anything runs
     protocols = _inputs(args, scenario, exo, outcomes)
+    if args.model == "3d":
+        from exotraj.cli.spatial import run_check_3d
+
+        return run_check_3d(args, protocols, scenario, exo)
     if gate is not None:
         for problem in outcomes:  # the inputs that could not be read
             gate.add(problem)

@@ -9,7 +9,7 @@ never an ``assert``.
 
 ``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
 either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
-``--json``, ``--ankle`` and ``--controller`` (resolved by ``controller_options``).
+``--json``, ``--ankle``, ``--model`` (planar or 3d: ``cli/spatial.py``) and ``--controller`` (resolved by ``controller_options``).
 ``--exercise NAME`` resolves only in the shipped catalogue (``load_exercise_for``); an author's
 file is ``--protocol FILE`` (``load_protocol_for``).
 """
@@ -187,6 +187,13 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("actuated", "passive"),
         default=None,
         help=_ANKLE_HELP,
+    )
+    parser.add_argument(
+        "--model",
+        choices=("planar", "3d"),
+        default="planar",
+        help="planar: the exercise's plane alone (the patent's decoupled models); 3d: the "
+        "plan's planar laws, unchanged, on the whole device in 3-D (default planar)",
     )
     parser.add_argument(
         "--controller",

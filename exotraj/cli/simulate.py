@@ -173,6 +173,10 @@ def run_simulate(args: argparse.Namespace) -> int:
                 else load_protocol_for(args.protocol, scenario, exo))
     _check_options(args, scenario, protocol)
     patient = resolve_patient(protocol, args)
+    if args.model == "3d":
+        from exotraj.cli.spatial import run_simulate_3d
+
+        return run_simulate_3d(args, protocol, patient, scenario, exo)
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
     if protocol.plane == "frontal":

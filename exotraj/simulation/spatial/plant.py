@@ -25,7 +25,12 @@ from exotraj.model.seat import Seat
 from exotraj.model.spatial.contact import FootContacts, GroundWrench
 from exotraj.model.spatial.device import BASE_NV, SpatialDevice
 
-__all__ = ["SpatialPlant"]
+__all__ = ["SEAT_CUSHION_M", "SpatialPlant"]
+
+#: Seated, both thighs rest on the seat when one touches it and the other is within this of
+#: it [m]: a cushion's give (unequal legs tilt the pelvis: 1 cm over the hips' 0.16 m puts the
+#: thighs' seat points 8 mm apart in height).
+SEAT_CUSHION_M = 0.02
 
 
 class SpatialPlant:
@@ -49,8 +54,9 @@ class SpatialPlant:
     def _on_seat(self, q: np.ndarray) -> bool:
         if self.seat is None:
             return False
-        points = self.contacts.seat_points_m(q)
-        return all(p[2] <= self.seat.height_m + 1e-6 for p in points.values())
+        heights = [p[2] for p in self.contacts.seat_points_m(q).values()]
+        return (min(heights) <= self.seat.height_m + 1e-6
+                and max(heights) <= self.seat.height_m + SEAT_CUSHION_M)
 
     @property
     def stance(self) -> tuple[str, ...]:

@@ -1,0 +1,82 @@
+"""``exotraj simulate --model 3d`` and ``exotraj check --model 3d``: the plan's planar laws,
+unchanged, on the device in 3-D (``exotraj.simulation.spatial``).
+
+``simulate``: plans the exercise, runs it in 3-D, writes ``spatial.csv`` and ``spatial.json``
+into ``--out`` (default ``out/<exercise>_<scenario>_3d``) and prints the ZMP's margins (x and
+y). ``check``: runs every exercise asked (default: every shipped one) in 3-D; an exercise
+passes when equilibrium is kept and the ZMP stayed inside the footplates. Exit 0: all pass.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from exotraj.cli.common import EXIT_FAILED, EXIT_OK, claim_output, writing
+from exotraj.jsonio import dumps_strict
+from exotraj.model import Exoskeleton, Patient
+from exotraj.protocol import Protocol
+
+__all__ = ["run_check_3d", "run_simulate_3d"]
+
+
+def _run(protocol: Protocol, patient: Patient, scenario: str, seed: int, exo: Exoskeleton):
+    from exotraj.reference.plan import plan_protocol
+    from exotraj.simulation.spatial.simulator import simulate_spatial
+
+    plan = plan_protocol(protocol, patient, exo)
+    return simulate_spatial(plan, scenario, seed, exoskeleton=exo)
+
+
+def _line(result) -> str:
+    margin_x, margin_y = result.zmp_margin_xy_m
+    kept = "kept" if result.equilibrium_kept else (
+        f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")
+    return (f"{result.exercise} / {result.scenario} (3-D): equilibrium {kept}; ZMP margin "
+            f"{margin_x * 1000:.1f} mm along x, {margin_y * 1000:.1f} mm along y; "
+            f"{result.real_time_factor:.2f}x real time")
+
+
+def _passed(result) -> bool:
+    return bool(result.equilibrium_kept and result.zmp_margin_m > 0.0)
+
+
+def run_simulate_3d(args: argparse.Namespace, protocol: Protocol, patient: Patient,
+                    scenario: str, exo: Exoskeleton) -> int:
+    """``exotraj simulate --model 3d`` (module docstring)."""
+    from exotraj.export.spatial import spatial_summary, write_spatial_files
+
+    out = args.out or Path("out") / f"{protocol.name}_{scenario}_3d"
+    target = claim_output(args, out)
+    if not args.json:
+        print(f"simulating {protocol.name} / {scenario} in 3-D for {patient.height_m:g} m / "
+              f"{patient.mass_kg:g} kg ...", file=sys.stderr)
+    result = _run(protocol, patient, scenario, args.seed, exo)
+    with writing(target) as folder:
+        write_spatial_files(result, folder)
+    if args.json:
+        print(dumps_strict(spatial_summary(result) | {"out": str(out)}))
+    else:
+        print(_line(result))
+        print(f"wrote {out}/ (spatial.csv, spatial.json)")
+    return EXIT_OK if _passed(result) else EXIT_FAILED
+
+
+def run_check_3d(args: argparse.Namespace, protocols: list[Protocol], scenario: str,
+                 exo: Exoskeleton) -> int:
+    """``exotraj check --model 3d`` (module docstring)."""
+    from exotraj.export.spatial import spatial_summary
+    from exotraj.reference.plan import patient_for
+
+    summaries, passed = [], True
+    for protocol in protocols:
+        patient = patient_for(protocol, args.height_m, args.mass_kg)
+        result = _run(protocol, patient, scenario, getattr(args, "seed", 0), exo)
+        passed = passed and _passed(result)
+        summaries.append(spatial_summary(result))
+        if not args.json:
+            print(f"{'ok  ' if _passed(result) else 'FAIL'} {_line(result)}", flush=True)
+    if args.json:
+        print(dumps_strict({"model": "3d", "passed": passed, "exercises": summaries}))
+    return EXIT_OK if passed else EXIT_FAILED

@@ -1,0 +1,90 @@
+"""The planar laws on the device in 3-D reproduce the planar runs where the motion is planar.
+
+Default patient, nominal scenario, the same seed as the planar run (the same sensor and EMG
+noise). The 3-D device differs from the planar models (``tests/model/spatial/
+test_reduction.py``: equal to 1e-9 where the motion is planar) only by what a planar model
+cannot have:
+
+- sit_to_stand: the chair's seat holds the thighs' points in 3-D (no sliding), the planar
+  seat lets them slide at Coulomb's limit (|f_x| = 0.5 f_z, reached at ~1.77 s): until then
+  the ZMPs are equal to round-off (``STICKING_ZMP_TOL_M``); a second after the seat-off the
+  closed loops have forgotten the difference (``SETTLED_ZMP_TOL_M``); the frontal ZMP stays 0
+  (mirror symmetry: round-off);
+- weight_shift: the frontal model takes the stance leg's pitch joints and the free ankle as
+  rigid, the device holds them with a PD (``planes.HoldLaw``: 30 rad/s) and lays the free foot
+  flat; with the contacts unchanged (double stance before the lift-off, single stance half a
+  second after it) the ZMPs agree to ``HELD_ZMP_TOL_M``; at the lift-off they do not (the 3-D
+  foot leaves ~0.2 s earlier and bounces once: the flat foot's unloading is not the point
+  contact's).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exotraj.model import Exoskeleton
+from exotraj.simulation.frontal.scenarios import simulate_plan
+from exotraj.simulation.sagittal.scenarios import problem_from_plan
+from exotraj.simulation.sagittal.simulator import SimulationSettings, simulate
+from exotraj.simulation.spatial.simulator import simulate_spatial
+from tests import cache
+
+#: Both models equal (1e-9 relative) and the same noise: round-off through a closed loop
+#: (1.1e-11 m measured) [m].
+STICKING_ZMP_TOL_M = 1e-9
+#: A second after the seat-off: the sliding's transient (6 mm at the seat-off) decayed.
+SETTLED_ZMP_TOL_M = 2e-4
+#: The frontal model's rigid joints against the device's held ones [m].
+HELD_ZMP_TOL_M = 1e-3
+SEAT_FRICTION = 0.5
+
+
+def _planar_sagittal(plan):
+    return simulate(problem_from_plan(plan, "nominal"), SimulationSettings(seed=0))
+
+
+@pytest.fixture(scope="module")
+def sit_to_stand():
+    plan = cache.plan("sit_to_stand")
+    return cache.run(simulate_spatial, plan), cache.run(_planar_sagittal, plan)
+
+
+def test_sit_to_stand_in_3d_keeps_the_zmp_inside_and_equals_the_planar_run(sit_to_stand
+                                                                           ) -> None:
+    spatial, planar = sit_to_stand
+    assert spatial.equilibrium_kept and planar.equilibrium_kept
+    assert spatial.zmp_margin_m > 0.0
+    t = spatial.time_s
+    np.testing.assert_array_equal(t, planar.time_s)
+    seat = planar.seat_contact  # (f_x, f_z, ...) per sample
+    sliding = (seat[:, 1] > 0) & (np.abs(seat[:, 0]) >= SEAT_FRICTION * seat[:, 1] - 1e-6)
+    first_slide = int(np.argmax(sliding))
+    assert 0 < first_slide < len(t)
+    gap = spatial.zmp_m[:, 0] - planar.zmp_x_m[:, 0]
+    assert np.abs(gap[:first_slide]).max() < STICKING_ZMP_TOL_M
+    seat_off = float(t[np.argmax(~spatial.seated)])
+    assert abs(seat_off - float(t[np.argmax(seat[:, 1] <= 0)])) < 0.01
+    assert np.abs(gap[t >= seat_off + 1.0]).max() < SETTLED_ZMP_TOL_M
+    assert np.abs(spatial.zmp_m[:, 1]).max() < 1e-6
+
+
+def _planar_frontal(plan):
+    return simulate_plan(plan, "nominal", exo=Exoskeleton(), seed=0)
+
+
+@pytest.mark.acceptance
+def test_weight_shift_in_3d_keeps_the_zmp_inside_and_equals_the_planar_run() -> None:
+    plan = cache.plan("weight_shift")
+    spatial, planar = cache.run(simulate_spatial, plan), cache.run(_planar_frontal, plan)
+    assert spatial.equilibrium_kept and planar.equilibrium_kept
+    assert spatial.zmp_margin_m > 0.0
+    single = np.array([s != "double" for s in planar.stance])
+    planar_y = np.where(single, planar.stance_zmp_m[:, 1], planar.zmp_m[:, 1])
+    n = min(len(planar_y), len(spatial.time_s))
+    t, gap = spatial.time_s[:n], np.abs(spatial.zmp_m[:n, 1] - planar_y[:n])
+    lift_3d = float(t[np.argmax(np.array(spatial.stance[:n]) != "double")])
+    lift, down = planar.switch_times_s[0], planar.switch_times_s[1]
+    assert abs(lift_3d - lift) < 0.25
+    assert gap[t < min(lift, lift_3d)].max() < HELD_ZMP_TOL_M
+    assert gap[(t > lift + 0.5) & (t < down)].max() < HELD_ZMP_TOL_M
