@@ -9,7 +9,8 @@ never an ``assert``.
 
 ``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
 either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
-``--json``, ``--ankle``, ``--model`` (planar or 3d: ``cli/spatial.py``) and ``--controller`` (resolved by ``controller_options``).
+``--json``, ``--ankle``, ``--model`` (planar or 3d: ``cli/spatial.py``) and ``--controller``
+(resolved by ``controller_options``).
 ``--exercise NAME`` resolves only in the shipped catalogue (``load_exercise_for``); an author's
 file is ``--protocol FILE`` (``load_protocol_for``).
 """

@@ -159,6 +159,13 @@ def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) 
             f"{protocol.duration_s:g} s ({protocol.name} lasts {protocol.duration_s:g} s)")
 
 
+def _simulate_3d(args: argparse.Namespace, protocol: Protocol, patient: Patient,
+                 scenario: str, exo: Exoskeleton) -> int:
+    from exotraj.cli.spatial import run_simulate_3d
+
+    return run_simulate_3d(args, protocol, patient, scenario, exo)
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
     from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
@@ -173,10 +180,8 @@ def run_simulate(args: argparse.Namespace) -> int:
                 else load_protocol_for(args.protocol, scenario, exo))
     _check_options(args, scenario, protocol)
     patient = resolve_patient(protocol, args)
-    if args.model == "3d":
-        from exotraj.cli.spatial import run_simulate_3d
-
-        return run_simulate_3d(args, protocol, patient, scenario, exo)
+    if args.model == "3d":  # the plan's laws on the whole device (cli/spatial.py)
+        return _simulate_3d(args, protocol, patient, scenario, exo)
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
     if protocol.plane == "frontal":

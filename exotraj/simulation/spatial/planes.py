@@ -134,8 +134,9 @@ class HoldLaw:
         out = np.zeros(10)
         err = self.rest_rad[self.held] - q[BASE_NQ:][self.held]
         gravity = pin.computeGeneralizedGravity(self.device.model, self._data, q)
-        weight = sum(self.device.held_basis(q, side, self._data).T @ gravity
-                     for side in self.sides) / len(self.sides)
+        weight = np.zeros(10)
+        for side in self.sides:
+            weight += self.device.held_basis(q, side, self._data).T @ gravity / len(self.sides)
         out[self.held] = (self._weighted * weight[self.held] + self.kp @ err
                           - self.kd @ v[BASE_NV:][self.held])
         return out

@@ -67,30 +67,47 @@ class Recorder:
                               if plant.stance else "none")
         rows["seated"].append(plant.seated)
         rows["seat"].append(seat)
-        zmp = wrench.zmp_m
+        if plant.seated:
+            self._seated_rule(t, q, wrench, seat, box)
+        else:
+            self._feet_rule(t, wrench.zmp_m, com, cp, box)
+        return self.lost is not None
+
+    def _feet_rule(self, t: float, zmp: np.ndarray, com: np.ndarray, cp: np.ndarray,
+                   box: np.ndarray) -> None:
         watched_y = [zmp[1], com[1], cp[1]] if self.watch_capture_point else [zmp[1]]
         outside = [y for y in watched_y if not box[2] <= y <= box[3]]
         if outside:
             self.lost = (t, "left" if outside[0] > box[3] else "right")
-        elif plant.seated:
-            whole_x = self.whole_zmp_x(q, wrench, seat)
-            back = min(box[0], float(np.mean([p[0] for p in
-                                              plant.contacts.seat_points_m(q).values()])))
-            if not back <= whole_x <= box[1]:
-                self.lost = (t, "backward" if whole_x < back else "forward")
         elif not box[0] <= zmp[0] <= box[1]:
             self.lost = (t, "backward" if zmp[0] < box[0] else "forward")
-        return self.lost is not None
+
+    def _seated_rule(self, t: float, q: np.ndarray, wrench: GroundWrench, seat: np.ndarray,
+                     box: np.ndarray) -> None:
+        """Seated: the whole reaction's ZMP (feet and seat) between the seat's contact and
+        the toe edge, and within the feet's width (the seat's points lie inside it)."""
+        whole_x, whole_y = self.whole_zmp(q, wrench, seat)
+        points = self.plant.contacts.seat_points_m(q).values()
+        back = min(box[0], float(np.mean([p[0] for p in points])))
+        if not back <= whole_x <= box[1]:
+            self.lost = (t, "backward" if whole_x < back else "forward")
+        elif not box[2] <= whole_y <= box[3]:
+            self.lost = (t, "left" if whole_y > box[3] else "right")
+
+    def whole_zmp(self, q: np.ndarray, wrench: GroundWrench, seat: np.ndarray
+                  ) -> tuple[float, float]:
+        """The whole reaction's (feet and seat) ZMP (x, y) [m]."""
+        points = self.plant.contacts.seat_points_m(q)
+        force = wrench.force_n + seat
+        moment = sum((w[3:] for w in wrench.wrench.values()), np.zeros(3))
+        share = seat / max(len(points), 1)
+        for p in points.values():
+            moment = moment + np.cross(p, share)
+        return float(-moment[1] / force[2]), float(moment[0] / force[2])
 
     def whole_zmp_x(self, q: np.ndarray, wrench: GroundWrench, seat: np.ndarray) -> float:
         """The whole reaction's (feet and seat) ZMP along x [m]."""
-        points = self.plant.contacts.seat_points_m(q)
-        force = wrench.force_n + seat
-        moment_y = sum(w[4] for w in wrench.wrench.values())
-        share = seat / max(len(points), 1)
-        for p in points.values():
-            moment_y += p[2] * share[0] - p[0] * share[2]
-        return float(-moment_y / force[2])
+        return self.whole_zmp(q, wrench, seat)[0]
 
     def result(self, plane: str, exercise: str, scenario: str, dt_s: float) -> SpatialResult:
         rows = self.rows

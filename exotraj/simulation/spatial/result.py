@@ -63,9 +63,10 @@ class SpatialResult:
     @property
     def margin_m(self) -> np.ndarray:
         """(n, 2): the ZMP's distance to the support's nearest x and y edges [m]; seated,
-        the feet carry only part of the weight, and the x margin is not counted (nan)."""
+        the seat carries the patient and the feet's ZMP is not counted (nan: the sagittal
+        run's margin is the feet's on their own, too)."""
         margin = box_margin_m(self.zmp_m, self.support_m)
-        margin[self.seated, 0] = np.nan
+        margin[self.seated] = np.nan
         return margin
 
     @property
