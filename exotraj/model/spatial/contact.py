@@ -5,7 +5,10 @@ orientation, LOCAL frame: the wrench is the ground's on the sole, at the sole po
 sole's axes), anchored where the sole is when the contact is made (a foot set down is held
 there). Forward dynamics with contacts is ``pin.constraintDynamics`` (the exact KKT solution,
 proximal ``mu`` > 0 as pin 4.1 needs, Baumgarte drift correction set); with no contact, the
-device flies (``pin.aba``).
+device flies (``pin.aba``). Seated, the middle of the thighs' seat points is held along x and
+z (the sagittal model's one seat point, its force shared by the thighs; the chair gives no
+sideways hold; holding each thigh's point would repeat rows through the rigid pelvis) and the
+exact KKT system is solved directly (Pinocchio has no 2-D contact).
 
 ``GroundWrench`` is what the contacts carry at one instant: per stance foot the wrench and its
 centre of pressure, and the whole reaction's ZMP on the floor (x, y) [m]: the point of the
@@ -22,7 +25,7 @@ import pinocchio as pin
 
 from exotraj.model.spatial.device import SpatialDevice
 
-__all__ = ["BAUMGARTE_KD", "BAUMGARTE_KP", "CONTACT_MU", "SEAT_MU", "FootContacts", "GroundWrench"]
+__all__ = ["BAUMGARTE_KD", "BAUMGARTE_KP", "CONTACT_MU", "FootContacts", "GroundWrench"]
 
 #: Proximal regularisation of the contact solver (> 0: 0 gives NaN in pin 4.1); the contact
 #: rows are independent (two feet: 12 of 16 DOF), so the solution is exact to ~1e-10 relative.
@@ -31,8 +34,6 @@ CONTACT_MU = 1e-12
 #: model's contact (``exotraj.model.frontal.dynamics``).
 BAUMGARTE_KP = 100.0
 BAUMGARTE_KD = 20.0
-#: The regularisation when seated (redundant rows: ``FootContacts.hold``).
-SEAT_MU = 1e-8
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,11 +66,12 @@ class FootContacts:
         self._prox = pin.ProximalSettings(1e-14, CONTACT_MU, 3)
         self.anchors: dict[str, pin.SE3] = {}
         self.seated = False
-        self._seat_anchors: dict[str, np.ndarray] = {}
+        self._lambda = np.zeros(0)
+        self._seat_anchor: np.ndarray | None = None
 
     def hold(self, sides: Iterable[str], q: np.ndarray, seated: bool = False) -> None:
         """Hold ``sides``' soles where they are at ``q`` (a sole already held keeps its anchor),
-        release the others; ``seated``: the thighs' seat points held too (3-D point contacts
+        release the others; ``seated``: the thighs' seat points held too (along x and z,
         where they are, ``SpatialDevice.seat_frames``)."""
         sides = tuple(sides)
         anchors = {}
@@ -79,40 +81,28 @@ class FootContacts:
         self.sides = sides
         self._cmodels = [self._constraint(side, anchors[side]) for side in sides]
         self.seated = seated and bool(self.device.seat_frames)
-        if self.seated:
-            data = self.model.createData()
-            pin.framesForwardKinematics(self.model, data, q)
-            for side, frame in self.device.seat_frames.items():
-                if side not in self._seat_anchors:
-                    self._seat_anchors[side] = np.array(data.oMf[frame].translation)
-                self._cmodels.append(self._point(frame, self._seat_anchors[side]))
-        else:
-            self._seat_anchors = {}
+        if self.seated and self._seat_anchor is None:
+            self._seat_anchor = np.mean(list(self.seat_points_m(q).values()), axis=0)
+        elif not self.seated:
+            self._seat_anchor = None
         self._cdatas = [c.createData() for c in self._cmodels]
-        # seated, the thighs' six rows are three too many (the rigid pelvis): a larger
-        # regularisation and a few proximal iterations give the least-norm (symmetric) share
-        self._prox = (pin.ProximalSettings(1e-12, SEAT_MU, 20) if self.seated
-                      else pin.ProximalSettings(1e-14, CONTACT_MU, 3))
         if self._cmodels:
             pin.initConstraintDynamics(self.model, self.data, self._cmodels, self._cdatas)
 
-    def _point(self, frame_id: int, anchor_m: np.ndarray) -> pin.RigidConstraintModel:
-        frame = self.model.frames[frame_id]
-        cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, self.model, frame.parentJoint,
-                                      frame.placement, 0, pin.SE3(np.eye(3), anchor_m),
-                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        gains = cm.m_baumgarte_parameters
-        gains.Kp, gains.Kd = BAUMGARTE_KP, BAUMGARTE_KD
-        cm.m_baumgarte_parameters = gains
-        return cm
+    def seat_forces_n(self) -> dict[str, np.ndarray]:
+        """The seat's force on each thigh (world axes) [N] of the last ``acceleration``."""
+        if not self.seated:
+            return {}
+        total = self.seat_force_n()
+        return {side: total / len(self.device.seat_frames) for side in self.device.seat_frames}
 
     def seat_force_n(self) -> np.ndarray:
         """The seat's force on the thighs (world axes, both thighs) [N] of the last
         ``acceleration`` (zero when not seated)."""
         if not self.seated:
             return np.zeros(3)
-        lam = np.array(self.data.lambda_c)[6 * len(self.sides):]
-        return lam.reshape(-1, 3).sum(axis=0)
+        seat = self._lambda[6 * len(self.sides):]  # [x, z] of the thighs' middle
+        return np.array([seat[0], 0.0, seat[1]])
 
     def _constraint(self, side: str, anchor: pin.SE3) -> pin.RigidConstraintModel:
         frame = self.model.frames[self.device.sole_frames[side]]
@@ -126,14 +116,63 @@ class FootContacts:
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The accelerations [m/s^2, rad/s^2] (nv) under the generalized forces ``tau`` (nv;
         the pelvis's six are zero: it is not actuated) with the held feet still."""
+        if self.seated:
+            return self._seated_acceleration(q, v, tau)
         if not self._cmodels:
             return np.array(pin.aba(self.model, self.data, q, v, tau))
         return np.array(pin.constraintDynamics(self.model, self.data, q, v, tau, self._cmodels,
                                                self._cdatas, self._prox))
 
+    def _rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Seated: the held rows' Jacobian J and their acceleration target -J'v - Baumgarte
+        (soles 6-D LOCAL, seat points x and z in world axes)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        jacs, targets = [], []
+        for side in self.sides:
+            frame = self.device.sole_frames[side]
+            jac = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL)
+            drift = pin.getFrameAcceleration(model, data, frame, pin.ReferenceFrame.LOCAL)
+            error = pin.log6(self.anchors[side].actInv(data.oMf[frame])).vector
+            jacs.append(jac)
+            targets.append(-drift.vector - BAUMGARTE_KP * error - BAUMGARTE_KD * (jac @ v))
+        frames = list(self.device.seat_frames.values())
+        share = 1.0 / len(frames)
+        jac = share * np.sum([pin.getFrameJacobian(model, data, f,
+                                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[[0, 2]]
+                              for f in frames], axis=0)
+        drift = share * np.sum([pin.getFrameClassicalAcceleration(
+            model, data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear[[0, 2]]
+            for f in frames], axis=0)
+        middle = np.mean([data.oMf[f].translation for f in frames], axis=0)
+        anchor = middle if self._seat_anchor is None else self._seat_anchor
+        error = (middle - anchor)[[0, 2]]
+        jacs.append(jac)
+        targets.append(-drift - BAUMGARTE_KP * error - BAUMGARTE_KD * (jac @ v))
+        return np.vstack(jacs), np.concatenate(targets)
+
+    def _seated_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+                             ) -> np.ndarray:
+        """Seated: the exact KKT system [[M, -J^T], [J, 0]] [a; f] = [tau - h; target]
+        (least squares: exact where it is regular, the least-norm forces near a
+        singularity)."""
+        model, data = self.model, self.data
+        mass = pin.crba(model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        h = pin.nonLinearEffects(model, data, q, v)
+        jac, target = self._rows(q, v)
+        n, m = model.nv, jac.shape[0]
+        kkt = np.zeros((n + m, n + m))
+        kkt[:n, :n], kkt[:n, n:], kkt[n:, :n] = mass, -jac.T, jac
+        sol = np.linalg.lstsq(kkt, np.concatenate([tau - h, target]), rcond=1e-12)[0]
+        self._lambda = sol[n:]
+        return sol[:n]
+
     def local_wrenches(self) -> dict[str, np.ndarray]:
         """The last ``acceleration``'s contact wrenches, each in its sole's LOCAL frame."""
-        lam = np.array(self.data.lambda_c)
+        lam = self._lambda if self.seated else np.array(self.data.lambda_c)
         return {side: lam[6 * i:6 * i + 6] for i, side in enumerate(self.sides)}
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
@@ -141,9 +180,10 @@ class FootContacts:
         rows = [pin.computeFrameJacobian(self.model, self.data, q, self.device.sole_frames[s],
                                          pin.ReferenceFrame.LOCAL) for s in self.sides]
         if self.seated:
-            rows += [pin.computeFrameJacobian(self.model, self.data, q, f,
-                                              pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-                     for f in self.device.seat_frames.values()]
+            frames = list(self.device.seat_frames.values())
+            rows.append(np.mean([pin.computeFrameJacobian(
+                self.model, self.data, q, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[[0, 2]]
+                for f in frames], axis=0))
         return np.vstack(rows) if rows else np.zeros((0, self.model.nv))
 
     def seat_points_m(self, q: np.ndarray) -> dict[str, np.ndarray]:

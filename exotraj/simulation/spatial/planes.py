@@ -126,16 +126,17 @@ class HoldLaw:
                     gain[:, rows] = 0.0
                 self._weighted[rows] = 0.0
 
-    def torques(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def torques(self, q: np.ndarray, v: np.ndarray, seated: bool = False) -> np.ndarray:
         """The held joints' command [N m] (ten, zero on the others): the PD plus the gravity
         torque at ``q`` with the stance feet held (N^T g; double stance: the mean of either
         sole carrying the weight, itself a static solution), which cancels the gravity's
-        negative stiffness of the straight stance leg."""
+        negative stiffness of the straight stance leg; ``seated``: the PD alone (the seat
+        carries the weight)."""
         out = np.zeros(10)
         err = self.rest_rad[self.held] - q[BASE_NQ:][self.held]
         gravity = pin.computeGeneralizedGravity(self.device.model, self._data, q)
         weight = np.zeros(10)
-        for side in self.sides:
+        for side in () if seated else self.sides:
             weight += self.device.held_basis(q, side, self._data).T @ gravity / len(self.sides)
         out[self.held] = (self._weighted * weight[self.held] + self.kp @ err
                           - self.kd @ v[BASE_NV:][self.held])

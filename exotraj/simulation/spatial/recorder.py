@@ -98,12 +98,11 @@ class Recorder:
                   ) -> tuple[float, float]:
         """The whole reaction's (feet and seat) ZMP (x, y) [m]."""
         points = self.plant.contacts.seat_points_m(q)
-        force = wrench.force_n + seat
+        total = wrench.force_n + seat
         moment = sum((w[3:] for w in wrench.wrench.values()), np.zeros(3))
-        share = seat / max(len(points), 1)
-        for p in points.values():
-            moment = moment + np.cross(p, share)
-        return float(-moment[1] / force[2]), float(moment[0] / force[2])
+        for side, on_thigh in self.plant.contacts.seat_forces_n().items():
+            moment = moment + np.cross(points[side], on_thigh)
+        return float(-moment[1] / total[2]), float(moment[0] / total[2])
 
     def whole_zmp_x(self, q: np.ndarray, wrench: GroundWrench, seat: np.ndarray) -> float:
         """The whole reaction's (feet and seat) ZMP along x [m]."""

@@ -96,6 +96,6 @@ def run_sagittal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
                                       row[i_v:i_meas], offset)
         offset = primary(k, row, emg, level, delta, delta_rate, theta, rate, theta_m, x_hat,
                          p_hat)
-        u = view.torques(np.array(command)) + hold.torques(q, v)
+        u = view.torques(np.array(command)) + hold.torques(q, v, plant.seated)
         q, v, motor = plant.step(q, v, motor, u, other, a, base)
     return recorder.result("sagittal", problem.exercise, scenario, ref.dt_s)
