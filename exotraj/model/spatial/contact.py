@@ -60,6 +60,7 @@ class FootContacts:
         self.device = device
         self.model = device.model
         self.data = self.model.createData()
+        self._kinematics = self.model.createData()  # for the kinematics between solves
         self.sides: tuple[str, ...] = ()
         self._cmodels: list[pin.RigidConstraintModel] = []
         self._cdatas: list[pin.RigidConstraintData] = []
@@ -155,9 +156,8 @@ class FootContacts:
 
     def _seated_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
                              ) -> np.ndarray:
-        """Seated: the exact KKT system [[M, -J^T], [J, 0]] [a; f] = [tau - h; target]
-        (least squares: exact where it is regular, the least-norm forces near a
-        singularity)."""
+        """Seated: the exact KKT system [[M, -J^T], [J, 0]] [a; f] = [tau - h; target], the
+        least-norm forces where rows are (near-)dependent."""
         model, data = self.model, self.data
         mass = pin.crba(model, data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T
@@ -166,6 +166,8 @@ class FootContacts:
         n, m = model.nv, jac.shape[0]
         kkt = np.zeros((n + m, n + m))
         kkt[:n, :n], kkt[:n, n:], kkt[n:, :n] = mass, -jac.T, jac
+        # least squares: the soles' rows are near-dependent (the legs have no yaw joint), a
+        # plain solve of the near-singular system loses the forces' balance (measured)
         sol = np.linalg.lstsq(kkt, np.concatenate([tau - h, target]), rcond=1e-12)[0]
         self._lambda = sol[n:]
         return sol[:n]
@@ -188,7 +190,7 @@ class FootContacts:
 
     def seat_points_m(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """The thighs' seat points at ``q`` (world) [m]."""
-        data = self.model.createData()
+        data = self._kinematics
         pin.framesForwardKinematics(self.model, data, q)
         return {side: np.array(data.oMf[f].translation)
                 for side, f in self.device.seat_frames.items()}

@@ -133,7 +133,7 @@ def _lands(plant: SpatialPlant, q: np.ndarray, v: np.ndarray, free: str,
     """The planar loop's touchdown rule (module docstring) on the free sole."""
     device = plant.device
     frame = device.sole_frames[free]
-    data = plant.model.createData()
+    data = plant.data
     pin.forwardKinematics(plant.model, data, q, v)
     height = float(pin.updateFramePlacement(plant.model, data, frame).translation[2])
     speed = float(pin.getFrameVelocity(plant.model, data, frame,

@@ -144,9 +144,10 @@ class HoldLaw:
 
 
 def support_box(device: SpatialDevice, q: np.ndarray, stance: tuple[str, ...],
-                plate: Footplate) -> tuple[float, float, float, float]:
+                plate: Footplate, data: pin.Data | None = None
+                ) -> tuple[float, float, float, float]:
     """(x_lo, x_hi, y_lo, y_hi) [m] of the stance footplates' hull (module docstring)."""
-    data = device.model.createData()
+    data = data or device.model.createData()
     pin.framesForwardKinematics(device.model, data, q)
     xs, ys = [], []
     for side in stance:

@@ -50,7 +50,7 @@ class Recorder:
         pin.centerOfMass(model, data, q, v)
         com, vcom = np.array(data.com[0]), np.array(data.vcom[0])
         omega = np.sqrt(GRAVITY_M_S2 / com[2])
-        box = np.array(support_box(plant.device, q, plant.stance, self.plate))
+        box = np.array(support_box(plant.device, q, plant.stance, self.plate, data))
         if self.sagittal_support_m is not None and len(plant.stance) == 2:
             box[0], box[1] = self.sagittal_support_m  # the sagittal run's own support
         seat = plant.contacts.seat_force_n()
