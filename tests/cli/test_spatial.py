@@ -1,0 +1,49 @@
+"""``--model`` of ``simulate`` and ``check``: 3d selects the 3-D run (``cli/spatial.py``), an
+unknown model is invalid input; the 3-D run's files hold what ``spatial.json`` reports."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exotraj.cli import EXIT_INVALID, main
+from exotraj.export.spatial import SPATIAL_COLUMNS, write_spatial_files
+from exotraj.simulation.spatial.result import SpatialResult
+
+
+@pytest.mark.parametrize("command", ["simulate", "check"])
+def test_an_unknown_model_is_invalid_input(command: str, capsys: pytest.CaptureFixture) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, "--exercise", "sit_to_stand", "--model", "4d"])
+    assert exit_info.value.code == EXIT_INVALID
+    assert "--model" in capsys.readouterr().err
+
+
+def _result(n: int = 4) -> SpatialResult:
+    t = np.arange(n) * 1e-3
+    zmp = np.column_stack([np.linspace(0.0, 0.02, n), np.zeros(n)])
+    box = np.tile([-0.05, 0.25, -0.15, 0.15], (n, 1))
+    return SpatialResult(
+        plane="sagittal", exercise="x", scenario="nominal",
+        joint_names=tuple(f"j{i}" for i in range(10)), time_s=t,
+        angle_rad=np.zeros((n, 10)), motor_torque_nm=np.zeros((n, 10)),
+        com_m=np.zeros((n, 3)), zmp_m=zmp, capture_point_m=np.zeros((n, 2)),
+        support_m=box, stance=("double",) * n, seated=np.zeros(n, dtype=bool),
+        seat_force_n=np.zeros((n, 3)), equilibrium_kept=True, lost_at_s=None,
+        lost_direction=None, real_time_factor=1.0, loop_wall_s=0.004)
+
+
+def test_spatial_files_hold_the_margins_the_summary_reports(tmp_path: Path) -> None:
+    """The ZMP at 0..20 mm ahead of the ankle, 50 mm in front of the heel edge at the start:
+    the x margin is 50 mm, the y margin 150 mm (half the hull of two 0.10 m plates 0.20 m
+    apart)."""
+    write_spatial_files(_result(), tmp_path)
+    summary = json.loads((tmp_path / "spatial.json").read_text())
+    assert summary["zmp_margin_x_m"] == pytest.approx(0.05)
+    assert summary["zmp_margin_y_m"] == pytest.approx(0.15)
+    header = (tmp_path / "spatial.csv").read_text().splitlines()[0].split(",")
+    assert tuple(header[:len(SPATIAL_COLUMNS)]) == SPATIAL_COLUMNS
+    assert len(header) == len(SPATIAL_COLUMNS) + 20
