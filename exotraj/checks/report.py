@@ -124,7 +124,17 @@ def evaluate_run(
         check_joint_limits(result, lower_rad, upper_rad),
         check_torque_limits(result, max_torque_nm),
     )
-    return ExerciseReport(result.exercise, result.scenario, result.summary(), checks, wall_time_s)
+    summary = result.summary()
+    if "outcome" in summary:  # a supervised or faulted run: its outcome, a broken limit lost
+        summary["outcome"] = outcome_of(result.run_outcome, all(c.passed for c in checks))
+    return ExerciseReport(result.exercise, result.scenario, summary, checks, wall_time_s)
+
+
+def outcome_of(run_outcome: str, checks_passed: bool) -> str:
+    """A run's outcome with its checks: "lost" when a check failed (equilibrium lost or a
+    limit broken), else the run's own ("kept" or "safe_stop", ``SimulationResult.run_outcome``).
+    """
+    return run_outcome if checks_passed else "lost"
 
 
 Outcome = ExerciseReport | RunProblem
@@ -150,6 +160,8 @@ def format_table(reports: Sequence[Outcome]) -> str:
         )
         failed = [c.name for c in r.checks if not c.passed]
         verdict = "PASS" if not failed else "FAIL (" + ", ".join(failed) + ")"
+        if r.summary.get("outcome") == "safe_stop":
+            verdict = f"SAFE STOP at {r.summary['stopped_at_s']:.3f} s ({r.summary['stop_reason']})"
         lines.append(
             f"{r.exercise:<{width}}  {r.scenario:<16}{zmp_min:>+10.4f}"
             f"{zmp_max:>+10.4f}{margin * 1000:>11.1f}  "

@@ -46,6 +46,7 @@ from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_INVALID,
     EXIT_OK,
+    fault_option,
     list_scenarios_of,
     load_exercise_for,
     load_protocol_for,
@@ -93,6 +94,7 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
     """One exercise's run and checks, or why it has none (an infeasible plan, an error); with
     the (protocol, patient, result) of a run, for ``--report``."""
     from exotraj.checks.run import check_frontal
+    from exotraj.control.supervisor import SelfTestRefused
 
     start = time.perf_counter()
     patient_label = ""
@@ -100,6 +102,7 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
         patient = resolve_patient(protocol, args)
         patient_label = f"{patient.height_m:g} m {patient.mass_kg:g} kg"
         if protocol.plane == "frontal":
+            fault_option(args, "frontal")
             result, report = check_frontal(protocol, patient, scenario,
                                            inhibitor=not args.no_inhibitor, exoskeleton=exo,
                                            seed=0, designed=designed,
@@ -107,13 +110,15 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
         else:
             if loaded is not None:
                 note_compliance(loaded.design, protocol)
-            settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor)
+            settings = SimulationSettings(posture_control=True, inhibitor=not args.no_inhibitor,
+                                          fault=fault_option(args),
+                                          supervisor=not args.no_supervisor)
             _, result, report, _ = simulate_and_check(  # type: ignore[assignment]
                 protocol, patient, scenario, None, settings, ScenarioOptions(), exo,
                 None if loaded is None else loaded.runner,
                 None if loaded is None else loaded.inhibited,
             )
-    except InfeasiblePlan as err:
+    except (InfeasiblePlan, SelfTestRefused) as err:  # refused: the device cannot carry it
         return RunProblem(protocol.name, scenario, "failure", str(err),
                           time.perf_counter() - start, patient_label), None
     except ExotrajError as err:

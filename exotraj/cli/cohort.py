@@ -3,15 +3,18 @@
 Patients from ``--patients-csv FILE`` or ``--sample N`` (a seeded Latin hypercube over
 ``--height-m LOW:HIGH`` and ``--bmi LOW:HIGH``, both sexes); exercises ``--exercise NAME ...``
 and/or ``--protocol FILE ...`` (default: every shipped exercise); ``--scenario NAME ...``
-(default nominal; each exercise runs those of its plane that apply to it). ``--workers N``
+(default nominal; each exercise runs those of its plane that apply to it); ``--fault
+NAME[:SIZE] ...`` (on the nominal scenario, or on each named scenario; sagittal exercises);
+``--no-supervisor`` runs without the safety supervisor. ``--workers N``
 local worker processes (default: the cores), or ``--scheduler tcp://HOST:PORT`` for an
 existing Dask cluster. The folder ``--out`` (default ``out/cohort``) holds one file per
 finished job, so the same command again resumes where it stopped; at the end it holds
 results.csv, results.parquet, summary.json and report.html, and ``runs/`` with the files of
 the runs not kept (of every run with ``--keep-all``).
 
-Exit codes: 0 every row kept or refused at plan time (the device cannot carry that patient,
-with the reason); 1 a row lost its equilibrium, broke a limit or hit an error; 2 invalid input
+Exit codes: 0 every row kept, stopped safely by the supervisor, or refused (at plan time or
+by the self-test: the device cannot carry that patient, with the reason); 1 a row lost its
+equilibrium, broke a limit or hit an error; 2 invalid input
 (the message names the file, row and column, or the option); 130 Ctrl-C and 143 SIGTERM (the
 finished jobs are kept: rerun to resume).
 """
@@ -55,6 +58,10 @@ def add_cohort_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="protocol TOML files (the author's own)")
     parser.add_argument("--scenario", nargs="+", default=["nominal"], metavar="NAME",
                         help="scenarios (default nominal)")
+    parser.add_argument("--fault", nargs="+", default=[], metavar="NAME[:SIZE]",
+                        help="faults, each run on every scenario (sagittal exercises)")
+    parser.add_argument("--no-supervisor", action="store_true",
+                        help="run without the run-time safety supervisor")
     parser.add_argument("--workers", type=int, default=None,
                         help="local Dask worker processes (default: the cores)")
     parser.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
@@ -112,7 +119,8 @@ def run_cohort_command(args: argparse.Namespace) -> int:
     patients = (read_patients_csv(args.patients_csv) if args.patients_csv is not None
                 else sample_patients(args.sample, args.seed, args.height_m, args.bmi))
     protocols = read_protocols(args.exercise, [str(p) for p in args.protocol])
-    jobs = build_jobs(patients, protocols, args.scenario, args.seed, args.keep_all)
+    jobs = build_jobs(patients, protocols, args.scenario, args.seed, args.keep_all,
+                      args.fault, not args.no_supervisor)
     progress = _Progress()
     print(f"exotraj cohort: {len(patients)} patients x {len(protocols)} exercises = "
           f"{len(jobs)} jobs -> {args.out}", file=sys.stderr, flush=True)

@@ -9,7 +9,8 @@ never an ``assert``.
 
 ``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
 either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
-``--json``, ``--ankle`` and ``--controller`` (resolved by ``controller_options``).
+``--json``, ``--ankle``, ``--controller`` (resolved by ``controller_options``), ``--fault
+NAME[:SIZE]`` (``exotraj.simulation.faults``, sagittal) and ``--no-supervisor``.
 ``--exercise NAME`` resolves only in the shipped catalogue (``load_exercise_for``); an author's
 file is ``--protocol FILE`` (``load_protocol_for``).
 """
@@ -37,6 +38,7 @@ __all__ = [
     "EXIT_OK",
     "SimulationInputError",
     "add_common_arguments",
+    "fault_option",
     "list_scenarios_of",
     "load_exercise_for",
     "load_protocol_for",
@@ -182,6 +184,14 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
+        "--fault", default=None, metavar="NAME[:SIZE]",
+        help="sagittal exercises: inject a fault (emg_dropout, emg_spike, sensor_noise, "
+        "force_bias, inertia_mismatch, motor_weak, latency; SIZE: its size, default the "
+        "clinic's; onset from --seed)")
+    parser.add_argument(
+        "--no-supervisor", action="store_true",
+        help="run without the run-time safety supervisor (sagittal)")
+    parser.add_argument(
         "--ankle",
         action=_AnkleAction,
         choices=("actuated", "passive"),
@@ -196,6 +206,18 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the built-in admittance law; a frontal design, `--plane frontal`, runs the "
         "frontal exercises' single stance)",
     )
+
+
+def fault_option(args: argparse.Namespace, plane: str = "sagittal") -> Any:
+    """``--fault`` as a ``Fault`` (None without it); refused for a frontal exercise (exit 2)."""
+    if getattr(args, "fault", None) is None:
+        return None
+    if plane == "frontal":
+        raise SimulationInputError(f"--fault {args.fault}: the frontal loop has no fault "
+                                   "injection yet (sagittal exercises only)")
+    from exotraj.simulation.faults import parse_fault
+
+    return parse_fault(args.fault)
 
 
 def add_osim_model_argument(parser: argparse.ArgumentParser) -> None:

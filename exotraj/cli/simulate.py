@@ -39,6 +39,7 @@ from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
     SimulationInputError,
+    fault_option,
     load_exercise_for,
     load_osim_model_option,
     load_protocol_for,
@@ -161,6 +162,7 @@ def _check_options(args: argparse.Namespace, scenario: str, protocol: Protocol) 
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.control.supervisor import SelfTestRefused
     from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
     from exotraj.export.simulation_files import write_simulation_files
     from exotraj.plots.sagittal.simulation import plot_simulation
@@ -176,6 +178,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     if protocol.plane != "frontal":
         reject_ankle(args, [protocol.name])
     if protocol.plane == "frontal":
+        fault_option(args, "frontal")
         designed = load_frontal_design(args, [protocol.name])
         return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
     load_frontal_design(args, [], [protocol.name])
@@ -183,8 +186,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     if loaded is not None:
         note_compliance(loaded.design, protocol)
     settings = SimulationSettings(
-        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
-    )
+        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor,
+        seed=args.seed, fault=fault_option(args), supervisor=not args.no_supervisor)
     osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
@@ -194,17 +197,14 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{patient.mass_kg:g} kg ...",
             file=sys.stderr,
         )
-    _, result, report, timings = simulate_and_check(
-        protocol,
-        patient,
-        scenario,
-        args.references,
-        settings,
-        _options(args),
-        exo,
-        None if loaded is None else loaded.runner,
-        None if loaded is None else loaded.inhibited,
-    )
+    try:
+        _, result, report, timings = simulate_and_check(
+            protocol, patient, scenario, args.references, settings, _options(args), exo,
+            None if loaded is None else loaded.runner,
+            None if loaded is None else loaded.inhibited)
+    except SelfTestRefused as err:  # the outcome refused: no run, nothing written
+        print(f"{protocol.name} / {scenario}: REFUSED: {err}")
+        return EXIT_FAILED
     t0 = time.perf_counter()
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)

@@ -1,17 +1,22 @@
 """One cohort job: a patient and an exercise, planned once and run in each scenario.
 
 A job is a pure function of its inputs (``Job``: the patient, the protocol's text and hash,
-the scenarios, the noise seed, exotraj's version and the versions of its numerical libraries):
+the scenarios, the faults (``exotraj.simulation.faults``; each fault's onset from the seed),
+whether the supervisor watches, the noise seed, exotraj's version and the versions of its
+numerical libraries):
 ``run_job`` gives the same rows (every column but the timings) wherever and whenever it runs,
 provided the BLAS runs single-threaded (Dask's workers set ``OMP_NUM_THREADS``,
 ``OPENBLAS_NUM_THREADS`` and ``MKL_NUM_THREADS`` to 1 before they start). ``Job.key`` is the
 SHA-256 of those inputs: the name of the job's file in the cohort folder, so that a rerun
 skips what is done.
 
-Outcomes of a row (the supervisor's "safe stop" comes with the run-time supervisor):
+Outcomes of a row (the four of a run, ``exotraj.control.supervisor``, and ``error``):
 
 - ``kept``: the run completed and every check passed;
-- ``refused``: the plan refused the patient (an infeasible plan: the reason is its message);
+- ``safe_stop``: the safety supervisor stopped the run safely (the reason and the time are
+  recorded) and every check passed up to the end of the run;
+- ``refused``: the plan refused the patient (an infeasible plan: the reason is its message),
+  or the device's self-test refused the start (a weak motor that cannot carry the plan);
 - ``lost``: the run lost its equilibrium or broke a limit (the failed checks are named);
 - ``error``: exotraj refused an input for this patient (the message says which).
 
@@ -38,7 +43,7 @@ __all__ = ["OUTCOMES", "CheckValue", "CohortRow", "Job", "JobResult", "library_v
            "run_job"]
 
 #: The outcomes of a row (module docstring), in order of severity.
-OUTCOMES = ("kept", "refused", "lost", "error")
+OUTCOMES = ("kept", "safe_stop", "refused", "lost", "error")
 #: The libraries whose versions make a job's numbers what they are.
 NUMERICAL_LIBRARIES = ("numpy", "scipy", "casadi", "pin", "osqp", "filterpy", "control")
 
@@ -59,8 +64,10 @@ class Job:
     """One patient x one exercise and its scenarios (module docstring). ``protocol_text``:
     the protocol file's TOML; ``source``: where it came from (for messages only; not part of
     the key: the same text is the same job); ``seed``: the sensor and EMG noise of every
-    scenario; ``versions``: ``library_versions()`` of the cohort's process; ``keep_files``:
-    return the files of every row, not only of those not kept (not part of the key)."""
+    scenario; ``faults``: ``name:size`` labels, each run in every scenario (none: the
+    scenarios alone); ``supervisor``: the run-time safety supervisor on; ``versions``:
+    ``library_versions()`` of the cohort's process; ``keep_files``: return the files of
+    every row, not only of those not kept (not part of the key)."""
 
     patient: CohortPatient
     exercise: str
@@ -70,6 +77,13 @@ class Job:
     versions: tuple[tuple[str, str], ...]
     source: str = ""
     keep_files: bool = False
+    faults: tuple[str, ...] = ()
+    supervisor: bool = True
+
+    @property
+    def runs(self) -> tuple[tuple[str, str], ...]:
+        """(scenario, fault label) of every run of the job ("" : no fault)."""
+        return tuple((s, f) for s in self.scenarios for f in (self.faults or ("",)))
 
     @property
     def protocol_sha256(self) -> str:
@@ -81,7 +95,8 @@ class Job:
         p = self.patient
         inputs = {"patient": [p.id, p.height_m, p.mass_kg, p.sex, p.table],
                   "exercise": self.exercise, "protocol_sha256": self.protocol_sha256,
-                  "scenarios": list(self.scenarios), "seed": self.seed,
+                  "scenarios": list(self.scenarios), "faults": list(self.faults),
+                  "supervisor": self.supervisor, "seed": self.seed,
                   "versions": [list(v) for v in self.versions]}
         return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
 
@@ -100,9 +115,11 @@ class CheckValue:
 
 @dataclass(frozen=True, slots=True)
 class CohortRow:
-    """One patient x exercise x scenario: inputs, ``outcome`` (module docstring), the
-    smallest ZMP / equilibrium margin [m] (NaN without a run), the checks, ``reason`` (why it
-    is not kept; empty if it is), the plan's and the simulation's wall times [s]."""
+    """One patient x exercise x scenario (x fault): inputs, ``outcome`` (module docstring),
+    the smallest ZMP / equilibrium margin [m] (NaN without a run), the checks, ``reason`` (why
+    it is not kept; empty if it is), the plan's and the simulation's wall times [s];
+    ``fault`` its label ("" none), ``stopped_at_s`` when the supervisor stopped it (NaN:
+    it did not)."""
 
     job_key: str
     patient_id: str
@@ -122,6 +139,14 @@ class CohortRow:
     plan_time_s: float
     simulation_time_s: float
     checks: tuple[CheckValue, ...] = ()
+    fault: str = ""
+    stopped_at_s: float = float("nan")
+
+    @property
+    def run_label(self) -> str:
+        """The run's name in the cohort folder and the report: the scenario, then the
+        fault's name (``nominal_motor_weak``)."""
+        return self.scenario if not self.fault else f"{self.scenario}_{self.fault.split(':')[0]}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,12 +209,56 @@ def _template(job: Job, plane: str) -> CohortRow:
                      plan_time_s=nan, simulation_time_s=nan)
 
 
+def _outcome(simulation, report) -> tuple[str, str, float]:
+    """(outcome, reason, stopped at [s] or NaN) of a run and its checks (module docstring)."""
+    result = simulation.result
+    stopped = getattr(result, "stopped_at_s", None)
+    failed = [c for c in report.checks if not c.passed]
+    reason = "; ".join(f"{c.name}: {c.detail}" for c in failed)
+    if not simulation.equilibrium_kept:
+        reason = f"equilibrium lost at {simulation.lost_at_s:.3f} s" + (
+            f"; {reason}" if reason else "")
+    if failed or not simulation.equilibrium_kept:
+        return "lost", reason, float("nan") if stopped is None else stopped
+    if stopped is not None:
+        return "safe_stop", f"safe stop at {stopped:.3f} s: {result.stop_reason}", stopped
+    return "kept", "", float("nan")
+
+
+def _run_row(job: Job, plan, template: CohortRow, scenario: str, fault: str
+             ) -> tuple[CohortRow, dict[str, bytes]]:
+    """One scenario (with one fault) of the job's plan: its row, and its files if kept not."""
+    from exotraj.checks.run import check
+    from exotraj.control.supervisor import SelfTestRefused
+    from exotraj.simulation.faults import parse_fault
+    from exotraj.simulation.run import simulate
+
+    t0 = time.perf_counter()
+    row = replace(template, scenario=scenario, fault=fault)
+    try:
+        simulation = simulate(plan, scenario=scenario, seed=job.seed,
+                              fault=parse_fault(fault) if fault else None,
+                              supervisor=job.supervisor)
+        report = check(simulation)
+    except SelfTestRefused as err:
+        return replace(row, outcome="refused", reason=str(err),
+                       simulation_time_s=time.perf_counter() - t0), {}
+    except ExotrajError as err:
+        return replace(row, reason=str(err), simulation_time_s=time.perf_counter() - t0), {}
+    outcome, reason, stopped = _outcome(simulation, report)
+    row = replace(row, outcome=outcome, zmp_margin_m=report.margin_m, reason=reason,
+                  simulation_time_s=time.perf_counter() - t0, stopped_at_s=stopped,
+                  checks=tuple(CheckValue(c.name, c.passed, c.value, c.limit)
+                               for c in report.checks))
+    if row.outcome == "kept" and not job.keep_files:
+        return row, {}
+    return row, _run_files(plan, simulation, row.run_label)
+
+
 def run_job(job: Job) -> JobResult:
     """Plan the job's exercise for its patient and run every scenario (module docstring)."""
-    from exotraj.checks.run import check
     from exotraj.protocol import parse_protocol
     from exotraj.reference.plan import plan_protocol
-    from exotraj.simulation.run import simulate
 
     _check_worker(job)
     start = time.perf_counter()
@@ -201,31 +270,13 @@ def run_job(job: Job) -> JobResult:
         outcome = "refused" if isinstance(err, InfeasiblePlan) else "error"
         elapsed = time.perf_counter() - start
         return JobResult(job.key, tuple(
-            replace(template, scenario=s, outcome=outcome, reason=str(err),
-                    plan_time_s=elapsed) for s in job.scenarios))
+            replace(template, scenario=s, fault=f, outcome=outcome, reason=str(err),
+                    plan_time_s=elapsed) for s, f in job.runs))
     template = replace(template, plan_time_s=time.perf_counter() - start)
     rows: list[CohortRow] = []
     files: dict[str, bytes] = {}
-    for scenario in job.scenarios:
-        t0 = time.perf_counter()
-        try:
-            simulation = simulate(plan, scenario=scenario, seed=job.seed)
-            report = check(simulation)
-        except ExotrajError as err:
-            rows.append(replace(template, scenario=scenario, reason=str(err),
-                                simulation_time_s=time.perf_counter() - t0))
-            continue
-        failed = [c for c in report.checks if not c.passed]
-        reason = "; ".join(f"{c.name}: {c.detail}" for c in failed)
-        if not simulation.equilibrium_kept:
-            reason = f"equilibrium lost at {simulation.lost_at_s:.3f} s" + (
-                f"; {reason}" if reason else "")
-        row = replace(template, scenario=scenario, outcome="kept" if report.passed else "lost",
-                      zmp_margin_m=report.margin_m, reason=reason,
-                      simulation_time_s=time.perf_counter() - t0,
-                      checks=tuple(CheckValue(c.name, c.passed, c.value, c.limit)
-                                   for c in report.checks))
+    for scenario, fault in job.runs:
+        row, row_files = _run_row(job, plan, template, scenario, fault)
         rows.append(row)
-        if row.outcome != "kept" or job.keep_files:
-            files |= _run_files(plan, simulation, scenario)
+        files |= row_files
     return JobResult(job.key, tuple(rows), files)

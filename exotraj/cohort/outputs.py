@@ -48,7 +48,7 @@ def write_outputs(folder: CohortFolder, rows: Sequence[CohortRow]) -> CohortSumm
     for row in rows:
         where = folder.runs_of(row)
         if where is not None:
-            links[(row.patient_id, row.exercise, row.scenario)] = where
+            links[(row.patient_id, row.exercise, row.run_label)] = where
     folder.add_file("results.csv", to_csv(rows))
     folder.add_file("results.parquet", to_parquet(rows))
     folder.add_file("summary.json",

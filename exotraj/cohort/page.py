@@ -21,8 +21,8 @@ __all__ = ["cohort_page"]
 #: Okabe-Ito colours (colour-blind safe).
 COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442",
            "#000000")
-OUTCOME_COLOURS = {"kept": "#cfe8d8", "refused": "#f3e0b5", "lost": "#f4c7c3",
-                   "error": "#dddddd"}
+OUTCOME_COLOURS = {"kept": "#cfe8d8", "safe_stop": "#d7e3f4", "refused": "#f3e0b5",
+                   "lost": "#f4c7c3", "error": "#dddddd"}
 _STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em;color:#222}
 table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px}
 th{background:#eee}td.c{text-align:center}h1{font-size:1.4em}svg{margin:0.5em 1em 0 0}
@@ -64,15 +64,15 @@ def _scatter(rows: Sequence[CohortRow], attr: str, label: str, exercises: list[s
         colour = COLOURS[exercises.index(r.exercise) % len(COLOURS)]
         parts.append(f'<circle cx="{px(x):.1f}" cy="{py(y):.1f}" r="3.5" fill="{colour}">'
                      f"<title>{html.escape(r.patient_id)} {html.escape(r.exercise)} "
-                     f"{html.escape(r.scenario)}: {y:.1f} mm</title></circle>")
+                     f"{html.escape(r.run_label)}: {y:.1f} mm</title></circle>")
     parts.append("</svg>")
     return "".join(parts)
 
 
 def _matrix(rows: Sequence[CohortRow], links: dict[tuple[str, str, str], str]) -> str:
-    columns = list(dict.fromkeys((r.exercise, r.scenario) for r in rows))
+    columns = list(dict.fromkeys((r.exercise, r.run_label) for r in rows))
     patients = list(dict.fromkeys(r.patient_id for r in rows))
-    cell = {(r.patient_id, r.exercise, r.scenario): r for r in rows}
+    cell = {(r.patient_id, r.exercise, r.run_label): r for r in rows}
     head = "".join(f"<th>{html.escape(e)}<br>{html.escape(s)}</th>" for e, s in columns)
     body = []
     for pid in patients:

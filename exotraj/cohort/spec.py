@@ -5,7 +5,10 @@ before anything runs: an invalid one is a ``CohortInputError`` naming the file a
 problem); ``build_jobs`` crosses them with the patients, one job per patient x exercise
 holding every scenario that exists in the exercise's plane and applies to it (the sagittal
 ``chair_posture`` needs a seated keyframe), as ``exotraj check`` chooses them; a scenario that
-applies to none of the exercises is an input error.
+applies to none of the exercises is an input error. Faults (``--fault NAME[:SIZE]``) run on
+the nominal scenario unless scenarios are named too, then on each of them (their cross
+product); the frontal loop has no fault injection yet, so a faulted cohort runs its
+sagittal exercises only.
 """
 
 from __future__ import annotations
@@ -77,8 +80,18 @@ def _applies(scenario: str, protocol: Protocol) -> bool:
 
 def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProtocol],
                scenarios: Sequence[str] = ("nominal",), seed: int = 0,
-               keep_files: bool = False) -> tuple[Job, ...]:
-    """One job per patient x exercise (module docstring), patients outermost."""
+               keep_files: bool = False, faults: Sequence[str] = (),
+               supervisor: bool = True) -> tuple[Job, ...]:
+    """One job per patient x exercise (module docstring), patients outermost; ``faults``
+    as ``NAME[:SIZE]``."""
+    from exotraj.simulation.faults import parse_fault
+
+    labels = []
+    for text in faults:
+        try:
+            labels.append(parse_fault(text).label)
+        except ExotrajError as err:
+            raise CohortInputError([f"--fault {text}: {err}"]) from err
     known = set(SAGITTAL_SCENARIOS) | set(FRONTAL_SCENARIOS)
     problems = [f"--scenario {s}: expected one of {', '.join(sorted(known))}"
                 for s in scenarios if s not in known]
@@ -93,7 +106,8 @@ def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProt
     for patient in patients:
         for entry in protocols:
             own = tuple(s for s in scenarios if _applies(s, entry.protocol))
-            if own:
+            if own and not (labels and entry.protocol.plane == "frontal"):
                 jobs.append(Job(patient, entry.protocol.name, entry.text, own, seed,
-                                versions, entry.source, keep_files))
+                                versions, entry.source, keep_files, tuple(labels),
+                                supervisor))
     return tuple(jobs)

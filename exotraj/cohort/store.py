@@ -97,7 +97,7 @@ class CohortFolder:
 
     def runs_of(self, row: CohortRow) -> str | None:
         """The folder (relative) holding the files of ``row``'s run, if it has one."""
-        where = f"runs/{_safe(row.patient_id)}_{_safe(row.exercise)}/{row.scenario}"
+        where = f"runs/{_safe(row.patient_id)}_{_safe(row.exercise)}/{row.run_label}"
         return where if any(f.startswith(where + "/") for f in self._folder.files) else None
 
 

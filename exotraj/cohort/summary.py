@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exotraj.cohort.jobs import CohortRow
+from exotraj.cohort.jobs import OUTCOMES, CohortRow
 
 __all__ = ["CohortSummary", "Trend", "summarize", "wilson_interval"]
 
@@ -77,13 +77,13 @@ class CohortSummary:
 def summarize(rows: Sequence[CohortRow]) -> CohortSummary:
     """The summary of ``rows`` (module docstring)."""
     outcomes = {name: sum(r.outcome == name for r in rows)
-                for name in ("kept", "refused", "lost", "error")}
+                for name in OUTCOMES}
     judged = [r for r in rows if r.outcome != "error"]
     kept = sum(r.outcome == "kept" for r in judged)
     worst, refused, by_height, by_bmi = {}, {}, {}, {}
     for exercise in dict.fromkeys(r.exercise for r in rows):
-        ran = [r for r in rows if r.exercise == exercise and r.outcome in ("kept", "lost")
-               and math.isfinite(r.zmp_margin_m)]
+        ran = [r for r in rows if r.exercise == exercise
+               and r.outcome in ("kept", "safe_stop", "lost") and math.isfinite(r.zmp_margin_m)]
         if ran:
             low = min(ran, key=lambda r: r.zmp_margin_m)
             worst[exercise] = (low.patient_id, low.zmp_margin_m)

@@ -29,6 +29,7 @@ from exotraj.control.sagittal.scheduled import ScheduledController
 from exotraj.errors import ExotrajError, SimulationInputError
 from exotraj.model import Exoskeleton, build_urdf
 from exotraj.reference.plan_result import Plan
+from exotraj.simulation.faults import Fault
 from exotraj.simulation.frontal.designed import DesignedFrontal
 from exotraj.simulation.frontal.scenarios import simulate_plan
 from exotraj.simulation.frontal.simulator import FrontalResult
@@ -84,7 +85,8 @@ def _frontal_margin_m(result: FrontalResult) -> float:
 
 
 def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskeleton,
-              progress: Callable[[float], None] | None) -> SimulationResult:
+              progress: Callable[[float], None] | None, fault: Fault | None = None,
+              supervisor: bool = False) -> SimulationResult:
     inhibited = None
     if isinstance(controller, PrimaryDesign):
         controller, inhibited = controller.nominal, controller.inhibited
@@ -95,7 +97,8 @@ def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoske
             "PrimaryDesign (exotraj.design_controller), a DiscreteController, a "
             "ScheduledController or a Controller")
     problem = problem_from_plan(plan, scenario, exoskeleton=exo)
-    return simulate_sagittal(problem, SimulationSettings(seed=seed), controller=controller,
+    settings = SimulationSettings(seed=seed, fault=fault, supervisor=supervisor)
+    return simulate_sagittal(problem, settings, controller=controller,
                              inhibited_controller=inhibited, progress=progress)
 
 
@@ -117,10 +120,13 @@ def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskel
 
 def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed: int = 0,
              progress: Callable[[float], None] | None = None, *,
-             exoskeleton: Exoskeleton | None = None) -> Simulation:
+             exoskeleton: Exoskeleton | None = None, fault: Fault | None = None,
+             supervisor: bool = False) -> Simulation:
     """Simulate ``scenario`` on ``plan`` with ``controller`` (module docstring); ``seed``: the
     sensor and EMG noise; ``progress``: told the fraction done (0..1); ``exoskeleton``: the
-    device the plan was made for (default device)."""
+    device the plan was made for (default device); ``fault``: injected
+    (``exotraj.simulation.faults``); ``supervisor``: the run-time safety supervisor watches
+    (sagittal; ``SelfTestRefused`` if the self-test refuses the start)."""
     exo = exoskeleton or Exoskeleton()
     if not isinstance(plan, Plan):
         raise SimulationInputError(f"plan: expected a Plan (exotraj.plan_protocol), got "
@@ -129,9 +135,12 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
     start = time.perf_counter()
     result: SimulationResult | FrontalResult
     if plan.protocol.plane == "sagittal":
-        result = _sagittal(plan, controller, scenario, seed, exo, progress)
+        result = _sagittal(plan, controller, scenario, seed, exo, progress, fault, supervisor)
         margin = result.zmp_margin_m
     elif plan.protocol.plane == "frontal":
+        if fault is not None:
+            raise SimulationInputError(f"fault {fault.name}: the frontal loop has no fault "
+                                       "injection yet (sagittal exercises only)")
         result = _frontal(plan, controller, scenario, seed, exo, progress)
         margin = _frontal_margin_m(result)
     else:  # pragma: no cover - Protocol admits these two planes only

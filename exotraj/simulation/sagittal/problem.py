@@ -18,6 +18,7 @@ from exotraj.control import (
     design_admittance_controller,
 )
 from exotraj.model import Robot, Seat
+from exotraj.simulation.faults import Fault
 from exotraj.simulation.sagittal.patient_model import BellTorque, MuscleSettings
 from exotraj.simulation.sagittal.references import SimulationReference
 
@@ -58,7 +59,10 @@ class SimulationProblem:
 class SimulationSettings:
     """How to simulate. Sensor noise std: angle_noise_rad [rad], velocity_noise_rad_s
     [rad/s], zmp_noise_m [m]; seed: of every noise generator; stop_on_loss: end the run when
-    the ZMP leaves the support region."""
+    the ZMP leaves the support region; fault: injected into the run
+    (``exotraj.simulation.faults``, None: none); supervisor: the run-time safety supervisor
+    (``exotraj.control.supervisor``) watches every control cycle (on in ``exotraj simulate``,
+    ``check`` and ``cohort`` unless ``--no-supervisor``)."""
 
     posture_control: bool = True
     inhibitor: bool = True
@@ -72,6 +76,8 @@ class SimulationSettings:
     zmp_noise_m: float = 3e-3
     seed: int = 0
     stop_on_loss: bool = True
+    fault: Fault | None = None
+    supervisor: bool = False
 
 
 #: How much stiffer the admittance is while the inhibitor is on [-] ([0117]).

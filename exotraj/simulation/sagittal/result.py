@@ -30,7 +30,10 @@ class SimulationResult:
     real_time_factor: simulated time / wall time of the loop. With a chair, zmp_x_m and
     ground_force_n are the feet's (the footplate's centre of pressure, what tips it),
     seat_contact (n, 5): the seat's force on the thighs (f_x, f_z) [N], the contact point
-    (x, z) [m] and its penetration below the seat [m] (None: no chair).
+    (x, z) [m] and its penetration below the seat [m] (None: no chair). fault: the injected
+    fault as ``name:size`` ("" none); supervisor: whether the safety supervisor watched;
+    stopped_at_s / stop_reason: when and why it made a safe stop (None, "": it did not);
+    stop_settled_at_s: when every joint speed was under 0.1 rad/s after it [s].
     """
 
     exercise: str
@@ -64,6 +67,11 @@ class SimulationResult:
     real_time_factor: float
     seed: int
     seat_contact: np.ndarray | None = None
+    fault: str = ""
+    supervisor: bool = False
+    stopped_at_s: float | None = None
+    stop_reason: str = ""
+    stop_settled_at_s: float | None = None
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -109,6 +117,13 @@ class SimulationResult:
     @property
     def equilibrium_kept(self) -> bool:
         return self.lost_at_s is None
+
+    @property
+    def run_outcome(self) -> str:
+        """"lost" (equilibrium lost), "safe_stop" (the supervisor stopped it) or "kept"; a
+        broken limit makes a run lost too (``exotraj.checks.report.outcome_of``)."""
+        return ("lost" if self.lost_at_s is not None else
+                "safe_stop" if self.stopped_at_s is not None else "kept")
 
     @property
     def n_samples(self) -> int:
@@ -182,4 +197,8 @@ class SimulationResult:
         } | ({} if self.seat_contact is None else {
             "seat_off_s": list(self.seat_off_s), "touchdown_s": list(self.touchdown_s),
             "seat_force_min_n": float(self.seat_contact[:, 1].min()),
-            "seat_penetration_max_m": float(self.seat_contact[:, 4].max())})
+            "seat_penetration_max_m": float(self.seat_contact[:, 4].max())}) | ({} if not (
+                self.fault or self.supervisor) else {
+            "fault": self.fault, "supervisor": self.supervisor, "outcome": self.run_outcome,
+            "stopped_at_s": self.stopped_at_s, "stop_reason": self.stop_reason,
+            "stop_settled_at_s": self.stop_settled_at_s})

@@ -37,6 +37,7 @@ import pinocchio as pin
 from exotraj.control import DiscreteController
 from exotraj.control.interface import Controller
 from exotraj.control.sagittal.scheduled import ScheduledController, ScheduledRunner
+from exotraj.simulation.sagittal.faults import inject_fault
 from exotraj.simulation.sagittal.loop_parts import (
     LoopParts,
     build_parts,
@@ -52,6 +53,7 @@ from exotraj.simulation.sagittal.problem import (
     build_controllers,
 )
 from exotraj.simulation.sagittal.result import SimulationResult
+from exotraj.simulation.sagittal.safe_stop import StopRecord, Watch, build_watch, self_test_run
 
 __all__ = [
     "INHIBITED_STIFFNESS_FACTOR",
@@ -101,11 +103,16 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     ``Measurement`` and the ``Reference`` (``_law_step``). ``progress``: told the fraction of
     the run done (0..1) every ``PROGRESS_SAMPLES`` samples and at the end."""
     settings = settings or SimulationSettings()
-    parts = build_parts(problem, settings, controller, inhibited_controller)
+    parts = inject_fault(problem, settings,  # settings.fault: exotraj.simulation.faults
+                         build_parts(problem, settings, controller, inhibited_controller))
+    if settings.supervisor:  # the motors' self-test: SelfTestRefused before the start
+        self_test_run(problem, parts)
     start = time.perf_counter()  # the per-run preparation below is timed with the loop
     rows = known_rows(problem, parts)
-    run = _run_loop(problem, settings, parts, rows, progress)
-    return _result(problem, settings, parts, run, start)
+    watch, record = (build_watch(problem, parts, rows) if settings.supervisor
+                     else (None, StopRecord()))
+    run = _run_loop(problem, settings, parts, rows, progress, watch)
+    return _result(problem, settings, parts, run, start, record)
 
 def _new_logs(n_steps: int) -> tuple[list, ...]:
     """The loop's logs: references to each sample's (new) angle, velocity and motor arrays;
@@ -125,7 +132,8 @@ def _whole_com_terms(problem: SimulationProblem) -> tuple[float, float, float]:
 
 
 def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts,
-              rows: np.ndarray, progress: Callable[[float], None] | None) -> _Run:
+              rows: np.ndarray, progress: Callable[[float], None] | None,
+              watch: Watch | None = None) -> _Run:
     """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local."""
     robot, ref = problem.robot, problem.reference
     n_steps, n = ref.n_samples, robot.nq
@@ -181,7 +189,7 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         # sensors and the estimator
         add(q, noise_q[k], out=theta_m)
         com_x_m, _, com_z_m = center_of_mass(model, meas_data, theta_m).tolist()
-        x_hat, _, _, p_hat = estimate(share * com_x_m + fixed_x, plant.whole_zmp_m + row[3],
+        x_hat, xd_hat, _, p_hat = estimate(share * com_x_m + fixed_x, plant.whole_zmp_m + row[3],
                                       share * com_z_m + fixed_z)
         est_log[k] = p_hat
         if schedule is not None:  # the posture schedule's weights from the measured angles
@@ -194,6 +202,9 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         log_delta(delta)
         log_offset(offset)
         offset = primary(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat)
+        if watch is not None:  # the safety supervisor (``safe_stop``): measurements only
+            watch(k, theta_m, v + parts.noise_v[k], emg, x_hat, xd_hat, share * com_z_m + fixed_z,
+                  p_hat, plant.whole_zmp_m + row[3], share * com_x_m + fixed_x, not plant.seated)
         q, v, motor = plant_step(q, v, motor, command, other, a)
         if k == report_at:
             progress(k / n_steps)  # type: ignore[misc]
@@ -205,7 +216,7 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
 
 
 def _result(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts, run: _Run,
-            start: float) -> SimulationResult:
+            start: float, record: StopRecord) -> SimulationResult:
     """The logs of ``run`` as a ``SimulationResult`` (up to the sample where it stopped)."""
     ref, robot, n, m = problem.reference, problem.robot, problem.robot.nq, run.k + 1
     angle_arr, velocity_arr, motor_arr = (np.array(log[:m]) for log in (run.angle, run.velocity,
@@ -232,4 +243,7 @@ def _result(problem: SimulationProblem, settings: SimulationSettings, parts: Loo
         lost_at_s=run.lost_at_s, lost_direction=run.direction,
         seat_contact=None if parts.plant.seat is None else np.array(parts.plant.seat.log)[:m],
         real_time_factor=simulated / wall if wall > 0 else float("inf"), seed=settings.seed,
+        fault="" if settings.fault is None else settings.fault.label,
+        supervisor=settings.supervisor, stopped_at_s=record.stopped_at_s,
+        stop_reason=record.reason, stop_settled_at_s=record.settled_at_s,
     )
