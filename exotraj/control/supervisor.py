@@ -13,9 +13,11 @@ truth) and returns the reason of the first violation (None while all is well):
 - ``joint_limits``: a measured angle beyond its range by more than ``joint_tolerance_rad``;
 - ``torque_saturation``: a motor commanded at its limit for ``saturation_s`` running;
 - ``zmp_margin``: on the feet (for ``feet_settle_s`` running: after a seat-off, the filter's
-  estimate first converges from the seat's share), the estimated ZMP p^ within
-  ``zmp_margin_m`` of a
-  footplate edge, or the capture point x^ + x'^ / omega (omega = sqrt(g / z), the
+  estimate first converges from the seat's share), the footplate's measured ZMP, low-passed
+  over ``zmp_filter_s``, within ``zmp_margin_m`` of a footplate edge (0: outside it; the last
+  resort: the Kalman filter's p^ = x^ - z x''^ / g is no witness here, it left the footplate
+  by 0.7 mm in the nominal planned sit-stand cycle, whose true ZMP kept 4.6 mm), or the
+  capture point x^ + x'^ / omega (omega = sqrt(g / z), the
   linear-inverted-pendulum's: where the ZMP must go to bring the COG to rest) within
   ``capture_margin_m`` of an edge: past it the body cannot stop over the footplate, so the
   supervisor stops the device while it still can (measured, the patent's runs without the
@@ -60,7 +62,8 @@ class SupervisorSettings:
 
     joint_tolerance_rad: float = 0.02
     saturation_s: float = 0.05
-    zmp_margin_m: float = 0.003
+    zmp_margin_m: float = 0.0
+    zmp_filter_s: float = 0.02
     capture_margin_m: float = 0.025
     emg_range_nm: float = 300.0
     emg_rate_nm_s: float = 3.0e4
@@ -76,8 +79,9 @@ class SupervisorSettings:
     def __post_init__(self) -> None:
         for name in self.__slots__:  # type: ignore[attr-defined]
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ExotrajError(f"SupervisorSettings.{name} = {value!r}: expected > 0")
+            if not (math.isfinite(value) and (value > 0 or name == "zmp_margin_m" and value == 0)):
+                raise ExotrajError(f"SupervisorSettings.{name} = {value!r}: expected > 0 "
+                                   "(zmp_margin_m >= 0)")
 
 
 def self_test(required_nm: np.ndarray, available_nm: np.ndarray,
@@ -121,20 +125,27 @@ class Supervisor:
         self._last_emg: list[float] | None = None
         self._alpha = 1.0 - math.exp(-dt_s / s.consistency_s)
         self._gap = 0.0
+        self._zmp_alpha = 1.0 - math.exp(-dt_s / s.zmp_filter_s)
+        self._zmp: float | None = None
         self._on_feet = 0
         self._settle = int(round(s.feet_settle_s / dt_s))
 
     def watch(self, angle: list[float], command: list[float], emg: list[float],
-              com: tuple[float, float, float], zmp_m: float, zmp_hat_m: float,
-              com_enc_x_m: float, on_feet: bool) -> str | None:
+              com: tuple[float, float, float], zmp_m: float, com_enc_x_m: float,
+              on_feet: bool) -> str | None:
         """The first violation of this cycle (None: none). ``angle`` measured [rad];
         ``command`` the motors' [N m]; ``emg`` y_o [N m]; ``com``: the filter's x^ [m], x'^
-        [m/s] and the COG height [m]; ``zmp_m`` the footplate's measured ZMP, ``zmp_hat_m``
-        the filter's [m]; ``com_enc_x_m`` the COG of the encoders' kinematics [m];
-        ``on_feet``: not seated (the seat then holds the patient)."""
+        [m/s] and the COG height [m]; ``zmp_m`` the footplate's measured ZMP [m];
+        ``com_enc_x_m`` the COG of the encoders' kinematics [m]; ``on_feet``: not seated (the
+        seat then holds the patient)."""
         self._on_feet = self._on_feet + 1 if on_feet else 0
+        if on_feet:
+            last = zmp_m if self._zmp is None else self._zmp
+            self._zmp = last + self._zmp_alpha * (zmp_m - last)
+        else:
+            self._zmp = None
         return (self._joints(angle) or self._torques(command) or self._emg(emg)
-                or (self._balance(com, zmp_m, zmp_hat_m, com_enc_x_m)
+                or (self._balance(com, zmp_m, com_enc_x_m)
                     if self._on_feet > self._settle else None))
 
     def _joints(self, angle: list[float]) -> str | None:
@@ -166,11 +177,12 @@ class Supervisor:
                 return f"emg_flat: channel {i} flat for {self.settings.flat_s:g} s"
         return None
 
-    def _balance(self, com: tuple[float, float, float], zmp_m: float, zmp_hat_m: float,
+    def _balance(self, com: tuple[float, float, float], zmp_m: float,
                  com_enc_x_m: float) -> str | None:
         s, lo, hi = self.settings, self._lo, self._hi
-        if not lo + s.zmp_margin_m <= zmp_hat_m <= hi - s.zmp_margin_m:
-            return f"zmp_margin: estimated ZMP {1000 * zmp_hat_m:+.1f} mm at the support's edge"
+        zmp = zmp_m if self._zmp is None else self._zmp
+        if not lo + s.zmp_margin_m <= zmp <= hi - s.zmp_margin_m:
+            return f"zmp_margin: measured ZMP {1000 * zmp:+.1f} mm at the support's edge"
         x, xd, z = com
         capture = x + xd / math.sqrt(GRAVITY_M_S2 / max(z, 0.1))
         if not lo + s.capture_margin_m <= capture <= hi - s.capture_margin_m:

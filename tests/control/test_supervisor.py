@@ -33,7 +33,7 @@ def _quiet(s: Supervisor, n: int, **change) -> list[str | None]:  # type: ignore
     for _ in range(n):
         values = {"angle": [0.0, 0.0, 0.0], "command": [10.0, 10.0, 10.0],
                   "emg": list(rng.normal(0.0, 0.3, 3)), "com": (0.05, 0.0, 0.9),
-                  "zmp_m": 0.05, "zmp_hat_m": 0.05, "com_enc_x_m": 0.05, "on_feet": True}
+                  "zmp_m": 0.05, "com_enc_x_m": 0.05, "on_feet": True}
         values |= {k: (v() if callable(v) else v) for k, v in change.items()}
         out.append(s.watch(**values))
     return out
@@ -55,10 +55,10 @@ def test_a_flat_emg_channel_trips_after_flat_s() -> None:
 @pytest.mark.parametrize(("step_nm", "trips"), [(29.0, False), (31.0, True)])
 def test_an_emg_jump_faster_than_the_rate_trips(step_nm: float, trips: bool) -> None:
     s = _supervisor()
-    assert s.watch([0.0] * 3, [0.0] * 3, [0.0, 0.0, 0.1], (0.05, 0.0, 0.9), 0.05, 0.05, 0.05,
+    assert s.watch([0.0] * 3, [0.0] * 3, [0.0, 0.0, 0.1], (0.05, 0.0, 0.9), 0.05, 0.05,
                    True) is None
     reason = s.watch([0.0] * 3, [0.0] * 3, [step_nm, 0.0, 0.2], (0.05, 0.0, 0.9), 0.05, 0.05,
-                     0.05, True)
+                     True)
     assert (reason is not None and reason.startswith("emg_rate")) is trips
 
 
@@ -112,3 +112,12 @@ def test_self_test_refuses_a_patient_heavier_than_the_model() -> None:
     self_test(need, limit, ("a", "k", "h"), 80.0, 87.9)
     with pytest.raises(SelfTestRefused, match=r"\+30 %"):
         self_test(need, limit, ("a", "k", "h"), 80.0, 104.0)
+
+
+def test_the_measured_zmp_outside_the_footplate_trips_once_settled() -> None:
+    inside = _quiet(_supervisor(), 600, zmp_m=SUPPORT[0] + 0.001, com_enc_x_m=SUPPORT[0])
+    assert set(inside) == {None}
+    outside = _quiet(_supervisor(), 600, zmp_m=SUPPORT[0] - 0.001, com_enc_x_m=SUPPORT[0])
+    first = next(i for i, r in enumerate(outside) if r is not None)
+    assert first == int(round(SETTINGS.feet_settle_s / DT))
+    assert outside[first].startswith("zmp_margin: measured ZMP")

@@ -15,10 +15,10 @@ references of the postural loop) are replaced by a stop reference from the refer
 the body's lean moves the ZMP towards the capture point, x''/omega^2 = (x - p), and a step in
 the deceleration (an exponential stop, T = 0.1 s) moved it 70 mm at once and tipped the
 footplate in the patent's chair-posture run. Then held, the COG and ZMP references those of
-the held posture (statically balanced over the footplate), the known EMG zeroed (the held device no longer follows the patient). The
-primary law, the postural loop and the inhibitor keep running on it, the torque saturated at
-the motors' limits as always. The seat's controlled descent is not modelled: on a chair the
-stop holds the posture too.
+the held posture (statically balanced over the footplate), the known EMG zeroed (the held
+device no longer follows the patient). The primary law, the postural loop and the inhibitor
+keep running on it, the torque saturated at the motors' limits as always. The seat's
+controlled descent is not modelled: on a chair the stop holds the posture too.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from exotraj.simulation.sagittal.problem import SimulationProblem
 __all__ = ["StopRecord", "Watch", "build_watch", "self_test_run"]
 
 #: The loop's call each cycle: (k, measured angles, measured speeds, EMG, x^, x'^, COG
-#: height, p^, measured ZMP, the encoders' COG x, on the feet).
+#: height, measured ZMP, the encoders' COG x, on the feet).
 Watch = Callable[..., None]
 
 
@@ -119,10 +119,10 @@ def build_watch(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
     record, command, time_s = StopRecord(), parts.feedforward.output, ref.time_s
     watch_cycle, slow = supervisor.watch, settings.stop_speed_rad_s
 
-    def watch(k, theta_m, v_m, emg, x_hat, xd_hat, com_z, p_hat, zmp_m, com_enc_x, on_feet):
+    def watch(k, theta_m, v_m, emg, x_hat, xd_hat, com_z, zmp_m, com_enc_x, on_feet):
         if record.stopped_at_s is None:
             reason = watch_cycle(theta_m.tolist(), command.tolist(), emg,
-                                 (x_hat, xd_hat, com_z), zmp_m, p_hat, com_enc_x, on_feet)
+                                 (x_hat, xd_hat, com_z), zmp_m, com_enc_x, on_feet)
             if reason is not None:
                 record.stopped_at_s, record.reason = float(time_s[k]), reason
                 _stop_rows(problem, parts, rows, k, settings.stop_time_constant_s)

@@ -204,7 +204,7 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         offset = primary(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat)
         if watch is not None:  # the safety supervisor (``safe_stop``): measurements only
             watch(k, theta_m, v + parts.noise_v[k], emg, x_hat, xd_hat, share * com_z_m + fixed_z,
-                  p_hat, plant.whole_zmp_m + row[3], share * com_x_m + fixed_x, not plant.seated)
+                  plant.whole_zmp_m + row[3], share * com_x_m + fixed_x, not plant.seated)
         q, v, motor = plant_step(q, v, motor, command, other, a)
         if k == report_at:
             progress(k / n_steps)  # type: ignore[misc]
