@@ -102,11 +102,11 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
         patient = resolve_patient(protocol, args)
         patient_label = f"{patient.height_m:g} m {patient.mass_kg:g} kg"
         if protocol.plane == "frontal":
-            fault_option(args, "frontal")
             result, report = check_frontal(protocol, patient, scenario,
                                            inhibitor=not args.no_inhibitor, exoskeleton=exo,
                                            seed=0, designed=designed,
-                                           ankle="passive" if designed else resolve_ankle(args))
+                                           ankle="passive" if designed else resolve_ankle(args),
+                                           fault=fault_option(args, "frontal"))
         else:
             if loaded is not None:
                 note_compliance(loaded.design, protocol)

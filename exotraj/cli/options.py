@@ -209,15 +209,20 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def fault_option(args: argparse.Namespace, plane: str = "sagittal") -> Any:
-    """``--fault`` as a ``Fault`` (None without it); refused for a frontal exercise (exit 2)."""
+    """``--fault`` as a ``Fault`` (None without it); a fault the frontal loop does not model
+    is refused for a frontal exercise (exit 2)."""
     if getattr(args, "fault", None) is None:
         return None
-    if plane == "frontal":
-        raise SimulationInputError(f"--fault {args.fault}: the frontal loop has no fault "
-                                   "injection yet (sagittal exercises only)")
     from exotraj.simulation.faults import parse_fault
 
-    return parse_fault(args.fault)
+    fault = parse_fault(args.fault)
+    if plane == "frontal":
+        from exotraj.simulation.frontal.faults import FRONTAL_FAULTS
+
+        if fault.name not in FRONTAL_FAULTS:
+            raise SimulationInputError(f"--fault {args.fault}: not modelled in the frontal "
+                                       f"loop; its faults: {', '.join(FRONTAL_FAULTS)}")
+    return fault
 
 
 def add_osim_model_argument(parser: argparse.ArgumentParser) -> None:

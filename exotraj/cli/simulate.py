@@ -259,7 +259,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     ankle = "passive" if designed is not None else resolve_ankle(args)
     result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
                                    exoskeleton=exo, seed=args.seed, ankle=ankle,
-                                   designed=designed)
+                                   designed=designed, fault=fault_option(args, "frontal"))
     metadata: dict[str, object] = {
         "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
         "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,

@@ -7,8 +7,8 @@ holding every scenario that exists in the exercise's plane and applies to it (th
 ``chair_posture`` needs a seated keyframe), as ``exotraj check`` chooses them; a scenario that
 applies to none of the exercises is an input error. Faults (``--fault NAME[:SIZE]``) run on
 the nominal scenario unless scenarios are named too, then on each of them (their cross
-product); the frontal loop has no fault injection yet, so a faulted cohort runs its
-sagittal exercises only.
+product); a frontal exercise runs the faults its loop models
+(``exotraj.simulation.frontal.faults.FRONTAL_FAULTS``), and no job if none is.
 """
 
 from __future__ import annotations
@@ -78,6 +78,15 @@ def _applies(scenario: str, protocol: Protocol) -> bool:
     return scenario in SAGITTAL_SCENARIOS and scenario_applies(scenario, protocol)
 
 
+def _faults_of(labels: Sequence[str], protocol: Protocol) -> tuple[str, ...]:
+    """The fault labels that the loop of ``protocol``'s plane models."""
+    if protocol.plane != "frontal":
+        return tuple(labels)
+    from exotraj.simulation.frontal.faults import FRONTAL_FAULTS
+
+    return tuple(f for f in labels if f.split(":")[0] in FRONTAL_FAULTS)
+
+
 def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProtocol],
                scenarios: Sequence[str] = ("nominal",), seed: int = 0,
                keep_files: bool = False, faults: Sequence[str] = (),
@@ -106,8 +115,8 @@ def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProt
     for patient in patients:
         for entry in protocols:
             own = tuple(s for s in scenarios if _applies(s, entry.protocol))
-            if own and not (labels and entry.protocol.plane == "frontal"):
+            own_faults = _faults_of(labels, entry.protocol)
+            if own and not (labels and not own_faults):
                 jobs.append(Job(patient, entry.protocol.name, entry.text, own, seed,
-                                versions, entry.source, keep_files, tuple(labels),
-                                supervisor))
+                                versions, entry.source, keep_files, own_faults, supervisor))
     return tuple(jobs)

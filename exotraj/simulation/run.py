@@ -103,19 +103,20 @@ def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoske
 
 
 def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskeleton,
-             progress: Callable[[float], None] | None) -> FrontalResult:
+             progress: Callable[[float], None] | None, fault: Fault | None = None
+             ) -> FrontalResult:
     if isinstance(controller, FrontalDesign):
         controller = DesignedFrontal(controller)
     if isinstance(controller, Controller) and not isinstance(controller, DesignedFrontal):
         return simulate_plan(plan, scenario, exo=exo, seed=seed, law=controller,
-                             progress=progress)
+                             progress=progress, fault=fault)
     if controller is not None and not isinstance(controller, DesignedFrontal):
         raise SimulationInputError(
             f"controller {type(controller).__name__} for the frontal plane: expected None, "
             "a frontal design (DesignedFrontal, FrontalDesign) or a Controller (reset(), "
             "step(Measurement, Reference) -> motor torques)")
     return simulate_plan(plan, scenario, exo=exo, seed=seed, designed=controller,
-                         progress=progress)
+                         progress=progress, fault=fault)
 
 
 def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed: int = 0,
@@ -138,10 +139,7 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
         result = _sagittal(plan, controller, scenario, seed, exo, progress, fault, supervisor)
         margin = result.zmp_margin_m
     elif plan.protocol.plane == "frontal":
-        if fault is not None:
-            raise SimulationInputError(f"fault {fault.name}: the frontal loop has no fault "
-                                       "injection yet (sagittal exercises only)")
-        result = _frontal(plan, controller, scenario, seed, exo, progress)
+        result = _frontal(plan, controller, scenario, seed, exo, progress, fault)
         margin = _frontal_margin_m(result)
     else:  # pragma: no cover - Protocol admits these two planes only
         raise ExotrajError(f"plane {plan.protocol.plane!r}: expected sagittal or frontal")

@@ -1,5 +1,6 @@
-"""Faults in a cohort: ``--fault`` crosses the scenarios (sagittal exercises), a bad fault is
-exit 2, a job's key holds its faults and the supervisor; the rows carry the four outcomes."""
+"""Faults in a cohort: ``--fault`` crosses the scenarios (a frontal exercise runs those its
+loop models), a bad fault is exit 2, a job's key holds its faults and the supervisor; the rows
+carry the four outcomes."""
 
 from __future__ import annotations
 
@@ -29,8 +30,12 @@ def test_faults_run_on_every_scenario_of_the_sagittal_exercises():
     patients = sample_patients(1, seed=1)
     protocols = read_protocols(["quiet_standing", "weight_shift"])
     jobs = build_jobs(patients, protocols, ["nominal"], faults=["latency", "motor_weak:0.6"])
-    assert [j.exercise for j in jobs] == ["quiet_standing"]  # no frontal fault injection yet
+    assert [j.exercise for j in jobs] == ["quiet_standing", "weight_shift"]
     assert jobs[0].runs == (("nominal", "latency:0.002"), ("nominal", "motor_weak:0.6"))
+    frontal_only = build_jobs(patients, protocols, ["nominal"], faults=["force_bias"])
+    assert [j.exercise for j in frontal_only] == ["quiet_standing"]  # not modelled frontal
+    frontal_only = build_jobs(patients, protocols, ["nominal"], faults=["force_bias"])
+    assert [j.exercise for j in frontal_only] == ["quiet_standing"]  # not modelled frontal
     both = build_jobs(patients, protocols[:1], ["nominal", "push"], faults=["latency"])
     assert both[0].runs == (("nominal", "latency:0.002"), ("push", "latency:0.002"))
     with pytest.raises(CohortInputError):

@@ -64,11 +64,13 @@ from exotraj.control.frontal.controller import (
 from exotraj.control.frontal.external import ExternalFrontalLaw
 from exotraj.control.frontal.inhibitor import INHIBIT_MARGIN_M, FrontalInhibitor
 from exotraj.control.interface import Controller
-from exotraj.errors import ExotrajError
+from exotraj.errors import ExotrajError, SimulationInputError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.frontal.dynamics import FrontalDynamics, build_frontal_dynamics
 from exotraj.protocol import load_exercise
 from exotraj.reference.plan import Plan, PlanSettings, plan_protocol
+from exotraj.simulation.faults import Fault
+from exotraj.simulation.frontal.faults import inject_fault
 from exotraj.simulation.frontal.noise import (
     EMG_FOOT_NOISE_N,
     EMG_NOISE_NM,
@@ -277,18 +279,22 @@ def simulate_plan(
     designed=None,
     progress: Callable[[float], None] | None = None,
     law: Controller | None = None,
+    fault: Fault | None = None,
 ) -> FrontalResult:
     """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
     options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
     the H-infinity design in single stance, which needs ``ankle="passive"``; ``progress``:
     told the fraction of the run done, 0..1; ``law``: a user's ``Controller`` in place of
-    exotraj's frontal law, ``exotraj.control.frontal.external``)."""
+    exotraj's frontal law, ``exotraj.control.frontal.external``); ``fault``: injected
+    (``exotraj.simulation.frontal.faults``, exotraj's law only)."""
     reference = _check_options(plan, scenario, ankle, reference, designed)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
-    if law is not None:
+    if law is not None and fault is None:
         return _run_external(plan, dyn, exo, law, scenario, inhibitor, seed, duration_s,
                              progress)
+    if law is not None:
+        raise SimulationInputError("a fault runs with exotraj's frontal law only")
     ctrl = _build_controller(plan, dyn, exo, ankle, reference, inhibitor)
     clean = _scenario_inputs(scenario, ctrl.admittance)  # without the EMG noise (``designed``)
     span = (duration_s or ctrl.ref.duration_s) + 1.0
@@ -296,6 +302,7 @@ def simulate_plan(
     inhib = _inhibitor_for(plan, dyn, exo, ankle, inhibitor)
     if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
         ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
+    inputs = inject_fault(fault, ctrl, dyn, inputs, seed)  # None: as they are
     return run_frontal(
         dyn,
         ctrl,

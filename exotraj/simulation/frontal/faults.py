@@ -1,0 +1,119 @@
+"""A ``Fault`` (``exotraj.simulation.faults``) in the frontal closed loop (``inject_fault``),
+put around the loop's parts before it runs; the loop itself is unchanged:
+
+- ``emg_dropout`` / ``emg_spike``: the patient's EMG-derived intentions (stance-ankle torque
+  [N m], free-foot force [N], ``FrontalInputs``) read zero over [onset, onset + size), or get
+  five 10 ms raised-cosine spikes of +-size (N m on the ankle; the same number in N on the
+  foot) in the 0.5 s after the onset;
+- ``sensor_noise``: the controller reads the joint angles and speeds with encoder noise of
+  ``size`` times the sagittal loop's nominal (1e-4 rad, 2e-3 rad/s; the frontal loop's
+  encoders are otherwise exact), from the onset;
+- ``motor_weak``: the motors' saturation (``FrontalDynamics.tau_max``) at size x the limit;
+- ``latency``: the command the plant receives is the one computed ``round(size / 1 ms)``
+  control cycles earlier, from the onset.
+
+``force_bias`` and ``inertia_mismatch`` are not modelled in the frontal loop (its controller
+and plant share one model): ``FRONTAL_FAULTS`` lists those that are.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from exotraj.errors import SimulationInputError
+from exotraj.model.frontal.dynamics import STEP_S, FrontalDynamics
+from exotraj.simulation.faults import Fault, onset_of
+from exotraj.simulation.frontal.simulator import FrontalInputs
+
+__all__ = ["FRONTAL_FAULTS", "inject_fault"]
+
+FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "motor_weak", "latency")
+#: The sagittal loop's nominal encoder noise [rad], [rad/s] (``SimulationSettings``).
+ENCODER_NOISE = (1e-4, 2e-3)
+#: emg_spike: how many spikes, how long each [s], over how long after the onset [s].
+SPIKES, SPIKE_S, SPIKE_WINDOW_S = 5, 0.01, 0.5
+
+
+def _spikes(fault: Fault, onset_s: float, seed: int) -> Callable[[float], float]:
+    rng = np.random.default_rng([seed, 7919])
+    starts = rng.uniform(onset_s, onset_s + SPIKE_WINDOW_S, SPIKES)
+    signs = rng.choice((-1.0, 1.0), SPIKES)
+
+    def spike(t: float) -> float:
+        phase = (t - starts) / SPIKE_S
+        inside = (phase >= 0.0) & (phase <= 1.0)
+        return float(np.sum(np.where(inside, signs * fault.magnitude * 0.5
+                                     * (1.0 - np.cos(2.0 * np.pi * phase)), 0.0)))
+
+    return spike
+
+
+def _emg(inputs: FrontalInputs, fault: Fault, onset_s: float, seed: int) -> FrontalInputs:
+    ankle, foot = inputs.patient_ankle_nm, inputs.patient_foot_force_n
+    if fault.name == "emg_dropout":
+        end = onset_s + fault.magnitude
+
+        def dropped_ankle(t: float) -> float:
+            return 0.0 if onset_s <= t < end else ankle(t)
+
+        def dropped_foot(t: float) -> np.ndarray:
+            return np.zeros(2) if onset_s <= t < end else foot(t)
+
+        return dataclasses.replace(inputs, patient_ankle_nm=dropped_ankle,
+                                   patient_foot_force_n=dropped_foot)
+    spike = _spikes(fault, onset_s, seed)
+    return dataclasses.replace(inputs, patient_ankle_nm=lambda t: ankle(t) + spike(t),
+                               patient_foot_force_n=lambda t: foot(t) + spike(t))
+
+
+def _wrap_command(controller, fault: Fault, onset_s: float, seed: int) -> None:  # type: ignore[no-untyped-def]
+    """The controller's ``command`` with the sensor noise or the late cycle (module
+    docstring), in place."""
+    inner = controller.command
+    rng = np.random.default_rng([seed, 104729])
+    if fault.name == "sensor_noise":
+        angle_std, speed_std = (fault.magnitude * s for s in ENCODER_NOISE)
+
+        def noisy(t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
+            if t < onset_s:
+                return inner(t, q, v, double)
+            return inner(t, q + rng.normal(0.0, angle_std, q.shape),
+                         v + rng.normal(0.0, speed_std, v.shape), double)
+
+        controller.command = noisy
+        return
+    delay = int(round(fault.magnitude / STEP_S))
+    sent: deque[np.ndarray] = deque(maxlen=delay + 1)
+
+    def late(t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
+        sent.append(np.array(inner(t, q, v, double), dtype=float))
+        return sent[0] if t >= onset_s else sent[-1]
+
+    controller.command = late
+
+
+def inject_fault(fault: Fault | None, controller, dyn: FrontalDynamics,  # type: ignore[no-untyped-def]
+                 inputs: FrontalInputs, seed: int | None) -> FrontalInputs:
+    """The run's inputs with ``fault`` (module docstring); the controller's command and the
+    plant's saturation changed in place. None: as they were."""
+    if fault is None:
+        return inputs
+    if fault.name not in FRONTAL_FAULTS:
+        raise SimulationInputError(f"fault {fault.name}: not modelled in the frontal loop; "
+                                   f"its faults: {', '.join(FRONTAL_FAULTS)}")
+    if fault.joint is not None:
+        raise SimulationInputError(f"fault {fault.name}: the frontal loop's faults hit every "
+                                   "joint (no joint=)")
+    seed = 0 if seed is None else seed
+    onset = onset_of(fault, float(controller.ref.duration_s), seed)
+    if fault.name in ("emg_dropout", "emg_spike"):
+        return _emg(inputs, fault, onset, seed)
+    if fault.name == "motor_weak":
+        dyn.tau_max = fault.magnitude * np.asarray(dyn.tau_max, dtype=float)
+        return inputs
+    _wrap_command(controller, fault, onset, seed)
+    return inputs
