@@ -5,7 +5,7 @@ onset_s, joint)``, one per run, with a default size a clinic would meet.
 name                   what happens from the onset                 size (default)
 =====================  ==========================================  ===========================
 ``emg_dropout``        the EMG channel(s) read zero                how long [s] (0.5)
-``emg_spike``          motion-artefact spikes on the EMG           their peak [N m] (40)
+``emg_spike``          2 ms motion-artefact spikes on the EMG      their size [N m] (40)
 ``sensor_noise``       encoder and force-sensor noise multiplied   the factor [-] (3)
 ``force_bias``         an offset on the footplate's toe sensor     the offset [N] (25)
 ``inertia_mismatch``   every segment of the plant heavier          the relative error [-]

@@ -70,8 +70,15 @@ def _model_name(plan: Plan) -> str:
 
 
 def _check_device(plan: Plan, exoskeleton: Exoskeleton) -> None:
-    """The plan must have been made for this patient in this device (its URDF)."""
-    if build_urdf(_model_name(plan), plan.patient, exoskeleton).xml != plan.urdf_xml:
+    """The plan must have been made for this patient in this device (its URDF, with the
+    plan's chair where it has one: ``build_plan_robot``)."""
+    from exotraj.reference.layout import build_plan_robot
+
+    if plan.seat is not None:
+        urdf = build_plan_robot(plan.protocol, plan.patient, exoskeleton)[1]
+    else:
+        urdf = build_urdf(_model_name(plan), plan.patient, exoskeleton)
+    if urdf.xml != plan.urdf_xml:
         raise SimulationInputError(
             f"plan of {plan.protocol.name}: it was made for another exoskeleton than the one "
             "given (pass the plan's own as exoskeleton=)")

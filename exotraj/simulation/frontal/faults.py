@@ -3,8 +3,8 @@ put around the loop's parts before it runs; the loop itself is unchanged:
 
 - ``emg_dropout`` / ``emg_spike``: the patient's EMG-derived intentions (stance-ankle torque
   [N m], free-foot force [N], ``FrontalInputs``) read zero over [onset, onset + size), or get
-  five 10 ms raised-cosine spikes of +-size (N m on the ankle; the same number in N on the
-  foot) in the 0.5 s after the onset;
+  five 2 ms spikes of +-size (N m on the ankle; the same number in N on the foot) in the 0.5 s
+  after the onset (``exotraj.simulation.sagittal.faults``);
 - ``sensor_noise``: the controller reads the joint angles and speeds with encoder noise of
   ``size`` times the sagittal loop's nominal (1e-4 rad, 2e-3 rad/s; the frontal loop's
   encoders are otherwise exact), from the onset;
@@ -35,7 +35,7 @@ FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "motor_weak", "lat
 #: The sagittal loop's nominal encoder noise [rad], [rad/s] (``SimulationSettings``).
 ENCODER_NOISE = (1e-4, 2e-3)
 #: emg_spike: how many spikes, how long each [s], over how long after the onset [s].
-SPIKES, SPIKE_S, SPIKE_WINDOW_S = 5, 0.01, 0.5
+SPIKES, SPIKE_S, SPIKE_WINDOW_S = 5, 0.002, 0.5
 
 
 def _spikes(fault: Fault, onset_s: float, seed: int) -> Callable[[float], float]:
@@ -44,10 +44,8 @@ def _spikes(fault: Fault, onset_s: float, seed: int) -> Callable[[float], float]
     signs = rng.choice((-1.0, 1.0), SPIKES)
 
     def spike(t: float) -> float:
-        phase = (t - starts) / SPIKE_S
-        inside = (phase >= 0.0) & (phase <= 1.0)
-        return float(np.sum(np.where(inside, signs * fault.magnitude * 0.5
-                                     * (1.0 - np.cos(2.0 * np.pi * phase)), 0.0)))
+        inside = (t >= starts) & (t < starts + SPIKE_S)
+        return float(np.sum(np.where(inside, signs * fault.magnitude, 0.0)))
 
     return spike
 

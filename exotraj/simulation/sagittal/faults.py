@@ -2,8 +2,9 @@
 (``inject_fault``), before the loop reads them; the loop itself is unchanged:
 
 - ``emg_dropout`` / ``emg_spike``: the measured EMG y_o (``PatientModel.emg_log``, which the
-  loop reads, and records) zeroed over [onset, onset + size), or given five 10 ms
-  raised-cosine spikes of +-size [N m] in the 0.5 s after the onset (signs from the seed);
+  loop reads, and records) zeroed over [onset, onset + size), or given five 2 ms spikes of
+  +-size [N m] in the 0.5 s after the onset (signs from the seed: a motion artefact is a step
+  of the electrode's potential, far faster than a muscle's 50 ms activation);
 - ``sensor_noise``: the encoder and ZMP noise of every sample from the onset times size;
 - ``force_bias``: an offset of size [N] on the footplate's toe-edge force sensor (lever
   ``support_m[1]`` from the ankle) shifts the measured ZMP by size x lever / weight (the
@@ -32,7 +33,7 @@ from exotraj.simulation.sagittal.problem import SimulationProblem, SimulationSet
 __all__ = ["FaultyPlant", "inject_fault", "scaled_robot"]
 
 #: emg_spike: how many spikes, how long each [s], over how long after the onset [s].
-SPIKES, SPIKE_S, SPIKE_WINDOW_S = 5, 0.01, 0.5
+SPIKES, SPIKE_S, SPIKE_WINDOW_S = 5, 0.002, 0.5
 
 
 def scaled_robot(robot: Robot, ratio: float) -> Robot:
@@ -88,12 +89,10 @@ def _emg(patient: PatientModel, fault: Fault, start: int, dt: float, seed: int,
         mask[start:start + int(round(fault.magnitude / dt)), joints] = 0.0
     else:
         rng = np.random.default_rng([seed, 7919])
-        width = int(round(SPIKE_S / dt))
-        bell = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.arange(width) / width))
+        width = max(1, int(round(SPIKE_S / dt)))
         for at in rng.integers(start, start + int(SPIKE_WINDOW_S / dt), SPIKES):
             rows = slice(int(at), min(int(at) + width, n_steps))
-            sign = rng.choice((-1.0, 1.0))
-            spikes[rows, joints] += sign * fault.magnitude * bell[:rows.stop - rows.start, None]
+            spikes[rows, joints] += rng.choice((-1.0, 1.0)) * fault.magnitude
     if patient.idle:  # the loop reads the known EMG from the log
         patient.emg_log *= mask
         patient.emg_log += spikes

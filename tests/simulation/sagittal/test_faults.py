@@ -99,7 +99,8 @@ def test_emg_spikes_reach_their_size() -> None:
     _, clean = _parts(Fault("sensor_noise", 1.0, onset_s=0.0))
     _, spiked = _parts(Fault("emg_spike", 40.0, onset_s=0.2))
     extra = spiked.patient.emg_log - clean.patient.emg_log
-    assert np.max(np.abs(extra)) == pytest.approx(40.0, rel=0.05)  # a raised cosine's top
+    assert np.max(np.abs(extra)) == pytest.approx(40.0, rel=1e-12)  # (no two overlap here)
+    assert np.count_nonzero(np.any(extra != 0.0, axis=1)) <= 5 * 2  # five 2 ms spikes
     np.testing.assert_array_equal(extra[:200], 0.0)
 
 
