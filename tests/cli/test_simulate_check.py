@@ -111,6 +111,7 @@ def test_simulate_exits_1_when_equilibrium_is_lost_and_still_writes(
             "--scenario",
             "chair_posture",
             "--no-posture-control",
+            "--no-supervisor",  # the patent's run (Fig. 22-23); supervised: a safe stop
             "--out",
             str(out),
             "--json",
@@ -167,14 +168,16 @@ def test_check_fails_when_an_exercise_fails(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
     """The gate can fail: with the postural loop forced off, the chair keyframes lose
-    equilibrium backward (Fig. 22-23): the table says FAIL and the exit code is 1."""
+    equilibrium backward (Fig. 22-23): the table says FAIL and the exit code is 1 (without
+    the supervisor, which would stop it safely)."""
     import exotraj.cli.check as commands
 
     original = commands.SimulationSettings
     monkeypatch.setattr(
         commands, "SimulationSettings", lambda **kw: original(**(kw | {"posture_control": False}))
     )
-    code = _run(["check", "--exercise", "sit_stand_cycle", "--scenario", "chair_posture"])
+    code = _run(["check", "--exercise", "sit_stand_cycle", "--scenario", "chair_posture",
+                 "--no-supervisor"])
     out = capsys.readouterr().out.splitlines()
     assert code == EXIT_FAILED
     assert out[0].startswith("exercise") and "FAIL (zmp_region)" in out[1]

@@ -37,9 +37,13 @@ from exotraj.simulation.sagittal.problem import SimulationProblem
 
 __all__ = ["StopRecord", "Watch", "build_watch", "self_test_run"]
 
-#: The loop's call each cycle: (k, measured angles, measured speeds, EMG, x^, x'^, COG
-#: height, measured ZMP, the encoders' COG x, on the feet).
+#: The loop's call each cycle: (k, measured angles, true speeds, EMG, x^, x'^, the moving
+#: bodies' COG x and z from the measured angles, the sample's ZMP noise).
 Watch = Callable[..., None]
+
+
+def no_watch(*_args: object) -> None:
+    """The loop's call without the supervisor."""
 
 
 @dataclass(slots=True)
@@ -118,11 +122,19 @@ def build_watch(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
                             np.asarray(robot.max_torque_nm), problem.support_m, ref.dt_s)
     record, command, time_s = StopRecord(), parts.feedforward.output, ref.time_s
     watch_cycle, slow = supervisor.watch, settings.stop_speed_rad_s
+    plant, noise_v = parts.plant, parts.noise_v
+    # the whole body's COG from the moving bodies' (as the loop's estimator reads it)
+    share = (robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg
+    fixed_x, _, fixed_z = (robot.fixed_mass_kg * np.asarray(robot.fixed_com_m)
+                           / robot.total_mass_kg).tolist()
 
-    def watch(k, theta_m, v_m, emg, x_hat, xd_hat, com_z, zmp_m, com_enc_x, on_feet):
+    def watch(k, theta_m, v, emg, x_hat, xd_hat, com_x, com_z, zmp_noise):
+        v_m = v + noise_v[k]
         if record.stopped_at_s is None:
             reason = watch_cycle(theta_m.tolist(), command.tolist(), emg,
-                                 (x_hat, xd_hat, com_z), zmp_m, com_enc_x, on_feet)
+                                 (x_hat, xd_hat, share * com_z + fixed_z),
+                                 plant.whole_zmp_m + zmp_noise, share * com_x + fixed_x,
+                                 not plant.seated)
             if reason is not None:
                 record.stopped_at_s, record.reason = float(time_s[k]), reason
                 _stop_rows(problem, parts, rows, k, settings.stop_time_constant_s)

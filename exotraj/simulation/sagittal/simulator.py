@@ -53,7 +53,13 @@ from exotraj.simulation.sagittal.problem import (
     build_controllers,
 )
 from exotraj.simulation.sagittal.result import SimulationResult
-from exotraj.simulation.sagittal.safe_stop import StopRecord, Watch, build_watch, self_test_run
+from exotraj.simulation.sagittal.safe_stop import (
+    StopRecord,
+    Watch,
+    build_watch,
+    no_watch,
+    self_test_run,
+)
 
 __all__ = [
     "INHIBITED_STIFFNESS_FACTOR",
@@ -110,7 +116,7 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     start = time.perf_counter()  # the per-run preparation below is timed with the loop
     rows = known_rows(problem, parts)
     watch, record = (build_watch(problem, parts, rows) if settings.supervisor
-                     else (None, StopRecord()))
+                     else (no_watch, StopRecord()))
     run = _run_loop(problem, settings, parts, rows, progress, watch)
     return _result(problem, settings, parts, run, start, record)
 
@@ -132,8 +138,7 @@ def _whole_com_terms(problem: SimulationProblem) -> tuple[float, float, float]:
 
 
 def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts,
-              rows: np.ndarray, progress: Callable[[float], None] | None,
-              watch: Watch | None = None) -> _Run:
+              rows: np.ndarray, progress: Callable[[float], None] | None, watch: Watch) -> _Run:
     """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local."""
     robot, ref = problem.robot, problem.reference
     n_steps, n = ref.n_samples, robot.nq
@@ -202,9 +207,7 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
         log_delta(delta)
         log_offset(offset)
         offset = primary(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat)
-        if watch is not None:  # the safety supervisor (``safe_stop``): measurements only
-            watch(k, theta_m, v + parts.noise_v[k], emg, x_hat, xd_hat, share * com_z_m + fixed_z,
-                  plant.whole_zmp_m + row[3], share * com_x_m + fixed_x, not plant.seated)
+        watch(k, theta_m, v, emg, x_hat, xd_hat, com_x_m, com_z_m, row[3])  # the supervisor
         q, v, motor = plant_step(q, v, motor, command, other, a)
         if k == report_at:
             progress(k / n_steps)  # type: ignore[misc]
