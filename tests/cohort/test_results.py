@@ -50,7 +50,7 @@ def test_summary_counts_worst_and_the_trend_of_a_known_line():
             for i, h in enumerate(heights)]
     rows += [_row(9, outcome="refused", height=2.0), _row(10, outcome="error")]
     s = summarize(rows)
-    assert s.outcomes == {"kept": 5, "refused": 1, "lost": 0, "error": 1}
+    assert s.outcomes == {"kept": 5, "safe_stop": 0, "refused": 1, "lost": 0, "error": 1}
     assert s.pass_rate == pytest.approx(5 / 6)  # the error row is not a verdict
     assert s.pass_rate_ci95 == wilson_interval(5, 6)
     assert s.worst["quiet_standing"] == ("p4", pytest.approx(0.05 - 0.02 * 0.4))
