@@ -9,8 +9,9 @@ never an ``assert``.
 
 ``add_common_arguments`` defines the options of both commands: ``--scenario`` (a scenario of
 either plane, ``resolve_scenario``), ``--no-inhibitor``, ``--height-m``, ``--mass-kg``,
-``--json``, ``--ankle``, ``--model`` (planar or 3d: ``cli/spatial.py``) and ``--controller``
-(resolved by ``controller_options``).
+``--json``, ``--ankle``, ``--model`` (planar or 3d: ``cli/spatial.py``), ``--controller``
+(resolved by ``controller_options``), ``--fault NAME[:SIZE]`` (``exotraj.simulation.faults``,
+sagittal) and ``--no-supervisor``.
 ``--exercise NAME`` resolves only in the shipped catalogue (``load_exercise_for``); an author's
 file is ``--protocol FILE`` (``load_protocol_for``).
 """
@@ -38,6 +39,7 @@ __all__ = [
     "EXIT_OK",
     "SimulationInputError",
     "add_common_arguments",
+    "fault_option",
     "list_scenarios_of",
     "load_exercise_for",
     "load_protocol_for",
@@ -183,6 +185,14 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
+        "--fault", default=None, metavar="NAME[:SIZE]",
+        help="sagittal exercises: inject a fault (emg_dropout, emg_spike, sensor_noise, "
+        "force_bias, inertia_mismatch, motor_weak, latency; SIZE: its size, default the "
+        "clinic's; onset from --seed)")
+    parser.add_argument(
+        "--no-supervisor", action="store_true",
+        help="run without the run-time safety supervisor (sagittal)")
+    parser.add_argument(
         "--ankle",
         action=_AnkleAction,
         choices=("actuated", "passive"),
@@ -204,6 +214,23 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the built-in admittance law; a frontal design, `--plane frontal`, runs the "
         "frontal exercises' single stance)",
     )
+
+
+def fault_option(args: argparse.Namespace, plane: str = "sagittal") -> Any:
+    """``--fault`` as a ``Fault`` (None without it); a fault the frontal loop does not model
+    is refused for a frontal exercise (exit 2)."""
+    if getattr(args, "fault", None) is None:
+        return None
+    from exotraj.simulation.faults import parse_fault
+
+    fault = parse_fault(args.fault)
+    if plane == "frontal":
+        from exotraj.simulation.frontal.faults import FRONTAL_FAULTS
+
+        if fault.name not in FRONTAL_FAULTS:
+            raise SimulationInputError(f"--fault {args.fault}: not modelled in the frontal "
+                                       f"loop; its faults: {', '.join(FRONTAL_FAULTS)}")
+    return fault
 
 
 def add_osim_model_argument(parser: argparse.ArgumentParser) -> None:

@@ -41,6 +41,7 @@ from exotraj.cli.options import (
     EXIT_FAILED,
     EXIT_OK,
     SimulationInputError,
+    fault_option,
     load_exercise_for,
     load_osim_model_option,
     load_protocol_for,
@@ -170,6 +171,7 @@ def _simulate_3d(args: argparse.Namespace, protocol: Protocol, patient: Patient,
 
 def run_simulate(args: argparse.Namespace) -> int:
     """``exotraj simulate`` (module docstring)."""
+    from exotraj.control.supervisor import SelfTestRefused
     from exotraj.export.device_file import write_device_file
     from exotraj.export.opensim.files import motion_of_sagittal_run, write_opensim_files
     from exotraj.export.simulation_files import write_simulation_files
@@ -191,6 +193,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         raise SimulationInputError(f"--compiled {args.compiled}: {protocol.name} is frontal; "
                                    "the compiled step is the sagittal one (for now)")
     if protocol.plane == "frontal":
+        fault_option(args, "frontal")
         designed = load_frontal_design(args, [protocol.name])
         return _run_simulate_frontal(args, protocol, patient, scenario, exo, designed)
     load_frontal_design(args, [], [protocol.name])
@@ -198,8 +201,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     if loaded is not None:
         note_compliance(loaded.design, protocol)
     settings = SimulationSettings(
-        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor, seed=args.seed
-    )
+        posture_control=not args.no_posture_control, inhibitor=not args.no_inhibitor,
+        seed=args.seed, fault=fault_option(args), supervisor=not args.no_supervisor)
     osim_model = load_osim_model_option(args)
     out = args.out or Path("out") / f"{protocol.name}_{scenario}"
     target = claim_output(args, out)
@@ -209,8 +212,12 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{patient.mass_kg:g} kg ...",
             file=sys.stderr,
         )
-    result, report, timings, compiled = run_sagittal(  # --compiled: the law as C
-        args, protocol, patient, scenario, settings, _options(args), exo, loaded)
+    try:
+        result, report, timings, compiled = run_sagittal(  # --compiled: the law as C
+            args, protocol, patient, scenario, settings, _options(args), exo, loaded)
+    except SelfTestRefused as err:  # the outcome refused: no run, nothing written
+        print(f"{protocol.name} / {scenario}: REFUSED: {err}")
+        return EXIT_FAILED
     t0 = time.perf_counter()
     metadata = _sagittal_metadata(args, protocol, scenario, patient, settings, result, report,
                                   timings, loaded)
@@ -228,23 +235,28 @@ def run_simulate(args: argparse.Namespace) -> int:
     if args.json:
         print(dumps_strict(summary))
     else:
-        kept = (
-            "kept"
-            if result.equilibrium_kept
-            else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s"
-        )
-        print(
-            f"{protocol.name} / {scenario} ({result.references} references): equilibrium "
-            f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
-            f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP error "
-            f"{result.zmp_rms_error_vs_plan_m * 1000:.1f} mm vs the plan, "
-            f"{result.zmp_rms_error_vs_reference_m * 1000:.1f} mm vs the reference; "
-            f"{result.real_time_factor:.1f}x real time"
-        )
-        for check in report.checks:
-            print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
-        print(f"wrote {out}/ ({WRITTEN})")
+        _print_sagittal(protocol.name, scenario, result, report, out)
     return EXIT_OK if report.passed else EXIT_FAILED
+
+
+def _print_sagittal(name: str, scenario: str, result: Any, report: Any, out: Path) -> None:
+    """The human summary of a sagittal ``exotraj simulate``."""
+    kept = (
+        "kept"
+        if result.equilibrium_kept
+        else f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s"
+    )
+    print(
+        f"{name} / {scenario} ({result.references} references): equilibrium "
+        f"{kept}; ZMP {result.zmp_min_m:+.4f}..{result.zmp_max_m:+.4f} m (margin "
+        f"{result.zmp_margin_m * 1000:.1f} mm), RMS ZMP error "
+        f"{result.zmp_rms_error_vs_plan_m * 1000:.1f} mm vs the plan, "
+        f"{result.zmp_rms_error_vs_reference_m * 1000:.1f} mm vs the reference; "
+        f"{result.real_time_factor:.1f}x real time"
+    )
+    for check in report.checks:
+        print(f"  {'ok  ' if check.passed else 'FAIL'} {check.name}: {check.detail}")
+    print(f"wrote {out}/ ({WRITTEN})")
 
 
 def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient: Patient,
@@ -269,7 +281,7 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     ankle = "passive" if designed is not None else resolve_ankle(args)
     result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
                                    exoskeleton=exo, seed=args.seed, ankle=ankle,
-                                   designed=designed)
+                                   designed=designed, fault=fault_option(args, "frontal"))
     metadata: dict[str, object] = {
         "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
         "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,

@@ -29,6 +29,7 @@ from exotraj.control.sagittal.scheduled import ScheduledController
 from exotraj.errors import ExotrajError, SimulationInputError
 from exotraj.model import Exoskeleton, build_urdf
 from exotraj.reference.plan_result import Plan
+from exotraj.simulation.faults import Fault
 from exotraj.simulation.frontal.designed import DesignedFrontal
 from exotraj.simulation.frontal.scenarios import simulate_plan
 from exotraj.simulation.frontal.simulator import FrontalResult
@@ -69,8 +70,15 @@ def _model_name(plan: Plan) -> str:
 
 
 def _check_device(plan: Plan, exoskeleton: Exoskeleton) -> None:
-    """The plan must have been made for this patient in this device (its URDF)."""
-    if build_urdf(_model_name(plan), plan.patient, exoskeleton).xml != plan.urdf_xml:
+    """The plan must have been made for this patient in this device (its URDF, with the
+    plan's chair where it has one: ``build_plan_robot``)."""
+    from exotraj.reference.layout import build_plan_robot
+
+    if plan.seat is not None:
+        urdf = build_plan_robot(plan.protocol, plan.patient, exoskeleton)[1]
+    else:
+        urdf = build_urdf(_model_name(plan), plan.patient, exoskeleton)
+    if urdf.xml != plan.urdf_xml:
         raise SimulationInputError(
             f"plan of {plan.protocol.name}: it was made for another exoskeleton than the one "
             "given (pass the plan's own as exoskeleton=)")
@@ -84,7 +92,8 @@ def _frontal_margin_m(result: FrontalResult) -> float:
 
 
 def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskeleton,
-              progress: Callable[[float], None] | None) -> SimulationResult:
+              progress: Callable[[float], None] | None, fault: Fault | None = None,
+              supervisor: bool = False) -> SimulationResult:
     inhibited = None
     if isinstance(controller, PrimaryDesign):
         controller, inhibited = controller.nominal, controller.inhibited
@@ -95,32 +104,37 @@ def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoske
             "PrimaryDesign (exotraj.design_controller), a DiscreteController, a "
             "ScheduledController or a Controller")
     problem = problem_from_plan(plan, scenario, exoskeleton=exo)
-    return simulate_sagittal(problem, SimulationSettings(seed=seed), controller=controller,
+    settings = SimulationSettings(seed=seed, fault=fault, supervisor=supervisor)
+    return simulate_sagittal(problem, settings, controller=controller,
                              inhibited_controller=inhibited, progress=progress)
 
 
 def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskeleton,
-             progress: Callable[[float], None] | None) -> FrontalResult:
+             progress: Callable[[float], None] | None, fault: Fault | None = None
+             ) -> FrontalResult:
     if isinstance(controller, FrontalDesign):
         controller = DesignedFrontal(controller)
     if isinstance(controller, Controller) and not isinstance(controller, DesignedFrontal):
         return simulate_plan(plan, scenario, exo=exo, seed=seed, law=controller,
-                             progress=progress)
+                             progress=progress, fault=fault)
     if controller is not None and not isinstance(controller, DesignedFrontal):
         raise SimulationInputError(
             f"controller {type(controller).__name__} for the frontal plane: expected None, "
             "a frontal design (DesignedFrontal, FrontalDesign) or a Controller (reset(), "
             "step(Measurement, Reference) -> motor torques)")
     return simulate_plan(plan, scenario, exo=exo, seed=seed, designed=controller,
-                         progress=progress)
+                         progress=progress, fault=fault)
 
 
 def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed: int = 0,
              progress: Callable[[float], None] | None = None, *,
-             exoskeleton: Exoskeleton | None = None) -> Simulation:
+             exoskeleton: Exoskeleton | None = None, fault: Fault | None = None,
+             supervisor: bool = False) -> Simulation:
     """Simulate ``scenario`` on ``plan`` with ``controller`` (module docstring); ``seed``: the
     sensor and EMG noise; ``progress``: told the fraction done (0..1); ``exoskeleton``: the
-    device the plan was made for (default: the plan's own, ``Plan.exoskeleton``)."""
+    device the plan was made for (default: the plan's own, ``Plan.exoskeleton``); ``fault``:
+    injected (``exotraj.simulation.faults``); ``supervisor``: the run-time safety supervisor
+    watches (sagittal; ``SelfTestRefused`` if the self-test refuses the start)."""
     own = plan.exoskeleton if isinstance(plan, Plan) else None
     exo = exoskeleton or own or Exoskeleton()
     if not isinstance(plan, Plan):
@@ -130,10 +144,10 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
     start = time.perf_counter()
     result: SimulationResult | FrontalResult
     if plan.protocol.plane == "sagittal":
-        result = _sagittal(plan, controller, scenario, seed, exo, progress)
+        result = _sagittal(plan, controller, scenario, seed, exo, progress, fault, supervisor)
         margin = result.zmp_margin_m
     elif plan.protocol.plane == "frontal":
-        result = _frontal(plan, controller, scenario, seed, exo, progress)
+        result = _frontal(plan, controller, scenario, seed, exo, progress, fault)
         margin = _frontal_margin_m(result)
     else:  # pragma: no cover - Protocol admits these two planes only
         raise ExotrajError(f"plane {plan.protocol.plane!r}: expected sagittal or frontal")
