@@ -1,7 +1,8 @@
 """``--controller PATH`` and ``--ankle`` of ``exotraj plan``, ``simulate`` and ``check``.
 
 ``--controller``: the folder of ``exotraj design`` that runs as the primary law
-(``exotraj.control.load`` reads it; here it is taken from argv and its notes printed).
+(``exotraj.control.load`` reads it; here it is taken from argv, refused if it was designed for
+another device than ``--device``, and its notes printed).
 ``--ankle actuated|passive``: the stance ankle of the frontal exercises in single stance
 (``resolve_ankle``; default ``simulation.frontal.scenarios.DEFAULT_ANKLE``); invalid input for
 the sagittal exercises (``reject_ankle``) and, as ``actuated``, with a frontal design.
@@ -31,8 +32,10 @@ __all__ = [
 
 def load_controller(args: argparse.Namespace) -> LoadedController | None:
     """The sagittal design of ``--controller`` (``control.load.load_controller``)."""
+    from exotraj.cli.device_option import check_controller_device
     from exotraj.control.load import load_controller as load
 
+    check_controller_device(args)
     return load(getattr(args, "controller", None))
 
 
@@ -40,9 +43,11 @@ def load_frontal_design(args: argparse.Namespace, frontal: Sequence[str],
                         sagittal: Sequence[str] = ()) -> Any:
     """The frontal design of ``--controller`` wrapped for a run (``DesignedFrontal``), or None
     without it or for a sagittal design (``control.load.load_frontal_design``)."""
+    from exotraj.cli.device_option import check_controller_device
     from exotraj.control.load import load_frontal_design as load
     from exotraj.simulation.frontal.designed import DesignedFrontal
 
+    check_controller_device(args)
     design = load(getattr(args, "controller", None), frontal, sagittal,
                   getattr(args, "ankle", None))
     return None if design is None else DesignedFrontal(design)

@@ -191,7 +191,7 @@ def run_design(args: argparse.Namespace) -> int:
     except ExotrajError as err:
         return _error(str(err))
     summary, stiff_summary, problems = _summaries(args, k, b, nominal, stiff, t0)
-    _write_design_folder(target, out, nominal, stiff, summary, stiff_summary, problems)
+    _write_design_folder(target, out, nominal, stiff, (summary, stiff_summary), problems, args)
     summary["total_time_s"] = time.perf_counter() - t0
     result = nominal[1]
     if args.json:
@@ -279,18 +279,24 @@ def _summaries(args, k, b, nominal, stiff, t0: float) -> tuple[dict, dict | None
     return summary, stiff_summary, problems + [f"inhibited design: {x}" for x in s_problems]
 
 
-def _write_design_folder(target, out: Path, nominal, stiff, summary, stiff_summary, problems
-                         ) -> None:
-    """The design's files, figures and report.md, atomically in ``out`` (``target``: its
-    ``OutputTarget``, claimed before the design)."""
+def _write_design_folder(target, out: Path, nominal, stiff, summaries: tuple, problems,
+                         args: argparse.Namespace) -> None:
+    """The design's files, figures, report.md and the device it was designed for
+    (``device.toml``), atomically in ``out`` (``target``: its ``OutputTarget``, claimed
+    before the design)."""
     from exotraj.cli.common import writing
+    from exotraj.cli.device_option import record_device
     from exotraj.design.folder import write_controller
     from exotraj.export.design_report import design_report, inhibited_report
     from exotraj.plots.sagittal.design import plot_design
 
     system, result, tried = nominal
     _say(f"writing {out}")
+    summary, stiff_summary = summaries
     with writing(target) as tmp:
+        summary["device"] = record_device(tmp, args, load_device_option(args))
+        if stiff_summary is not None:
+            stiff_summary["device"] = summary["device"]
         write_controller(tmp, system, result, summary)
         plot_design(system, (result.A, result.B, result.C, result.D), tmp)
         dc = np.array(summary["dc_admittance_rad_per_nm"])

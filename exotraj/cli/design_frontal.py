@@ -114,7 +114,7 @@ def run_frontal_design(args: argparse.Namespace) -> int:
         summary["schedule_exercise"] = schedule
         summary["schedule_posture_deg"] = [d[-1]["posture_deg"] for d in designs[1:]]
     summary["design_time_s"] = time.perf_counter() - t0
-    _write_frontal_folder(target, out, designs, summary)
+    _write_frontal_folder(target, out, designs, summary, (args, exo))
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
         print(dumps_strict(summary, indent=2))
@@ -131,15 +131,19 @@ def run_frontal_design(args: argparse.Namespace) -> int:
     return verification_exit(problems)
 
 
-def _write_frontal_folder(target, out: Path, designs: list[tuple], summary: dict) -> None:
+def _write_frontal_folder(target, out: Path, designs: list[tuple], summary: dict,
+                          device: tuple) -> None:
     """Each design's files and report.md (the first in ``out``, the scheduled ones in
-    ``SCHEDULE_FOLDERS``), the first's figures, atomically in ``out``."""
+    ``SCHEDULE_FOLDERS``), the first's figures, and the device they were designed for
+    (``device.toml`` of ``device``, (args, exoskeleton)), atomically in ``out``."""
     from exotraj.cli.common import writing
+    from exotraj.cli.device_option import record_device
     from exotraj.export.design_report import frontal_design_report
     from exotraj.plots.frontal.design import plot_frontal_design
 
     _say(f"writing {out}")
     with writing(target) as tmp:
+        summary["device"] = record_device(tmp, *device)
         for i, (problem, system, result, tried, doc) in enumerate(designs):
             folder = tmp if i == 0 else tmp / SCHEDULE_FOLDERS[i - 1]
             folder.mkdir(exist_ok=True)

@@ -102,7 +102,7 @@ def run_schedule(args: argparse.Namespace) -> int:
         return _error(str(err))
     problems = _problems(schedule, coverage)
     summary = _summary(name, schedule, coverage, problems, time.perf_counter() - t0)
-    _write(target, out, schedule, summary)
+    _write(target, out, schedule, summary, (args, exo))
     summary["total_time_s"] = time.perf_counter() - t0
     if args.json:
         print(dumps_strict(summary, indent=2))
@@ -186,12 +186,16 @@ def _summary(name, schedule, coverage, problems, elapsed) -> dict:
     }
 
 
-def _write(target, out: Path, schedule, summary: dict) -> None:
+def _write(target, out: Path, schedule, summary: dict, device: tuple) -> None:
+    """The schedule's folder, its report and the device it was designed for (``device.toml``
+    of ``device``, (args, exoskeleton))."""
     from exotraj.cli.common import writing
+    from exotraj.cli.device_option import record_device
     from exotraj.design.folder import write_schedule
     from exotraj.export.design_report import schedule_report
 
     _say(f"writing {out}")
     with writing(target) as tmp:
+        summary["device"] = record_device(tmp, *device)
         write_schedule(tmp, schedule, summary)
         (tmp / "report.md").write_text(schedule_report(summary))
