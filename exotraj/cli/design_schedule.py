@@ -92,10 +92,12 @@ def run_schedule(args: argparse.Namespace) -> int:
             args.order,
             factor,
             not args.no_nlp,
+            exo.motor_time_constant_s,
         )
         _say(f"{len(schedule.points)} designs in {schedule.total_time_s:.2f} s; coverage")
         plan = plan_protocol(protocol, patient, exo)
-        coverage = measure_coverage(schedule, robot, plan.time_s, plan.angle_rad)
+        coverage = measure_coverage(schedule, robot, plan.time_s, plan.angle_rad,
+                                    motor_time_constant_s=exo.motor_time_constant_s)
     except InfeasiblePlan:
         raise  # the job ran and failed: main's exit 1, not invalid input
     except ExotrajError as err:

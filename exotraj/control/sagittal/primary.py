@@ -229,7 +229,9 @@ class AdmittanceDesign:
     design_posture_rad: the posture where M_0, K_0 are taken [rad] (None: standing);
     design_postures_rad: if given, M_0, K_0 are the MEAN of the plants at these postures
     [rad] (module docstring; ``exotraj.simulation`` passes standing and the exercise's most
-    crouched keyframe); dt_s: sample time [s].
+    crouched keyframe); dt_s: sample time [s]; motor_time_constant_s: the device's motor lag
+    T [s] (``Exoskeleton.motor_time_constant_s``; ``exotraj.simulation`` passes its problem's):
+    the plants' lag, with which the PD's error loop must stay stable (``lagged_loop_abscissa``).
     """
 
     bandwidth_rad_s: float = 12.0
@@ -237,6 +239,7 @@ class AdmittanceDesign:
     design_posture_rad: tuple[float, ...] | None = None
     dt_s: float = 1e-3
     design_postures_rad: tuple[tuple[float, ...], ...] = ()
+    motor_time_constant_s: float = 0.01
 
     def __post_init__(self) -> None:
         postures = tuple(tuple(float(a) for a in p) for p in self.design_postures_rad)
@@ -245,10 +248,30 @@ class AdmittanceDesign:
             raise DesignError("AdmittanceDesign.design_postures_rad: expected finite postures "
                               f"of one length, got {self.design_postures_rad!r}")
         object.__setattr__(self, "design_postures_rad", postures)
-        for name in ("bandwidth_rad_s", "damping_ratio", "dt_s"):
+        for name in ("bandwidth_rad_s", "damping_ratio", "dt_s", "motor_time_constant_s"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise DesignError(f"AdmittanceDesign.{name} = {value!r}: expected > 0")
+
+
+def lagged_loop_abscissa(robot: Robot, design: AdmittanceDesign, kp: np.ndarray,
+                         kd: np.ndarray) -> float:
+    """The largest real part [1/s] of the PD's error loop over the design postures with the
+    motor lag T between command and torque: theta'' = M^-1 (tau_m - K_0 theta - D_0 theta'),
+    T tau_m' = -K_p theta - K_d theta' - tau_m. Without the lag its poles are at omega, zeta;
+    the lag destabilizes it well before the gravity-free bound omega T < 2 zeta (Routh), since
+    the gravity stiffness acts at once while its cancellation in K_p comes one lag late."""
+    n, lag = robot.nq, design.motor_time_constant_s
+    eye, zero = np.eye(n), np.zeros((n, n))
+    worst = -np.inf
+    for posture in _design_postures(design):
+        plant = linearize(robot, posture, lag)
+        m_inv = np.linalg.inv(plant.mass_matrix)
+        a = np.block([[zero, eye, zero],
+                      [-m_inv @ plant.gravity_stiffness, -m_inv @ plant.damping, m_inv],
+                      [-kp / lag, -kd / lag, -eye / lag]])
+        worst = max(worst, float(np.max(np.linalg.eigvals(a).real)))
+    return worst
 
 
 def _names(robot: Robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -259,15 +282,17 @@ def _names(robot: Robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return inputs, outputs
 
 
+def _design_postures(design: AdmittanceDesign) -> list[np.ndarray | None]:
+    if design.design_postures_rad:
+        return [np.array(p) for p in design.design_postures_rad]
+    return [None if design.design_posture_rad is None
+            else np.array(design.design_posture_rad, dtype=float)]
+
+
 def pd_gains(robot: Robot, design: AdmittanceDesign) -> tuple[np.ndarray, np.ndarray]:
     """K_p [N m/rad] and K_d [N m s/rad] placing the linear error poles at omega, zeta."""
-    postures: list[np.ndarray | None]
-    if design.design_postures_rad:
-        postures = [np.array(p) for p in design.design_postures_rad]
-    else:
-        postures = [None if design.design_posture_rad is None
-                    else np.array(design.design_posture_rad, dtype=float)]
-    plants = [linearize(robot, posture) for posture in postures]
+    plants = [linearize(robot, posture, design.motor_time_constant_s)
+              for posture in _design_postures(design)]
     mass = np.mean([plant.mass_matrix for plant in plants], axis=0)
     stiffness = np.mean([plant.gravity_stiffness for plant in plants], axis=0)
     w, z = design.bandwidth_rad_s, design.damping_ratio
@@ -296,6 +321,13 @@ def design_admittance_controller(
     a = np.block([[zero, eye], [np.diag(-k / j_v), np.diag(-beta / j_v)]])
     b = np.block([[zero, zero, zero], [np.diag(1.0 / j_v), zero, zero]])
     kp, kd = pd_gains(robot, design)
+    abscissa = lagged_loop_abscissa(robot, design, kp, kd)
+    if abscissa >= 0:
+        raise DesignError(
+            f"the default primary law's error poles ({design.bandwidth_rad_s:g} rad/s, zeta "
+            f"{design.damping_ratio:g}) are too fast for the device's "
+            f"{design.motor_time_constant_s:g} s motor lag: with it the error loop has a pole "
+            f"at Re s = {abscissa:+.3g} 1/s (unstable); a slower bandwidth or a faster motor")
     c = np.block([[kp, kd], [eye, zero]])
     d = np.block([[-eye, kp, kd], [zero, zero, zero]])
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), design.dt_s, method="zoh")

@@ -36,7 +36,7 @@ from exotraj.design.sagittal.responses import dc_admittance
 from exotraj.design.scalings import requirements_for
 from exotraj.design.verify import DesignResult
 from exotraj.errors import DesignError
-from exotraj.model import Robot, linearize
+from exotraj.model import Exoskeleton, Robot, linearize
 
 __all__ = [
     "INHIBITED_STIFFNESS_FACTOR",
@@ -56,6 +56,8 @@ __all__ = [
 INHIBITED_STIFFNESS_FACTOR = 3.0
 #: Two keyframes closer than this in every joint are one design posture [rad] (1 degree).
 SAME_POSTURE_RAD = np.radians(1.0)
+#: The default device's motor lag [s]; a device file's is passed in (``docs/device.md``).
+DEFAULT_MOTOR_LAG_S = Exoskeleton().motor_time_constant_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,15 +126,17 @@ def design_point(
     form: str = "admittance",
     order: int = 12,
     with_nlp: bool = True,
+    motor_time_constant_s: float = DEFAULT_MOTOR_LAG_S,
 ) -> DesignPoint:
     """The design for the patient of ``mass_kg`` [kg] in ``robot`` linearized at
-    ``posture_rad`` [rad] (default standing), timed from the linearization on;
-    ``with_nlp=False``: the balanced truncation only (``design_controller``)."""
+    ``posture_rad`` [rad] (default standing) with the device's motor lag
+    ``motor_time_constant_s`` [s], timed from the linearization on; ``with_nlp=False``: the
+    balanced truncation only (``design_controller``)."""
     n = robot.nq
     k = _per_joint(stiffness_nm_rad, "stiffness_nm_rad", n)
     beta = _per_joint(viscosity_nms_rad, "viscosity_nms_rad", n)
     start = time.perf_counter()
-    plant = linearize(robot, posture_rad)
+    plant = linearize(robot, posture_rad, motor_time_constant_s)
     req = requirements_for(plant, mass_kg, robot.max_torque_nm, k, beta, form)
     system = build_extended_system(plant, req, form)
     result, _ = design_controller(system, order, with_nlp=with_nlp)
@@ -155,7 +159,7 @@ def design_inhibited(
     with_nlp: bool = True,
 ) -> DesignPoint:
     """The inhibited design of [0117] beside ``nominal``: same patient, posture and form,
-    k_o x ``factor``, beta_o x sqrt(``factor``)."""
+    k_o x ``factor``, beta_o x sqrt(``factor``), on the same plant (its motor lag too)."""
     if not (np.isfinite(factor) and factor > 1):
         raise DesignError(f"inhibited stiffness factor = {factor!r}: expected > 1 (stiffer)")
     return design_point(
@@ -167,6 +171,7 @@ def design_inhibited(
         nominal.system.form,
         nominal.result.controller_order,
         with_nlp,
+        nominal.system.plant.motor_time_constant_s,
     )
 
 
@@ -328,16 +333,19 @@ def design_posture_schedule(
     order: int = 12,
     inhibited_factor: float | None = None,
     with_nlp: bool = True,
+    motor_time_constant_s: float = DEFAULT_MOTOR_LAG_S,
 ) -> PostureSchedule:
     """One design per distinct posture of ``postures_rad`` (n, n_joints) [rad], e.g. the
     protocol's keyframes, scheduled by ``scheduling_joint``; with ``inhibited_factor`` a stiff
-    variant of each (``design_inhibited``)."""
+    variant of each (``design_inhibited``); every plant with the device's motor lag
+    ``motor_time_constant_s`` [s] (``Exoskeleton.motor_time_constant_s``)."""
     start = time.perf_counter()
     postures = distinct_postures(postures_rad)
     j = scheduling_joint(postures)
     postures = postures[np.argsort(postures[:, j])]
     points = tuple(
-        design_point(robot, mass_kg, q, stiffness_nm_rad, viscosity_nms_rad, form, order, with_nlp)
+        design_point(robot, mass_kg, q, stiffness_nm_rad, viscosity_nms_rad, form, order, with_nlp,
+                     motor_time_constant_s)
         for q in postures
     )
     stiff = (

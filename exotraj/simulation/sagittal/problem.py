@@ -119,7 +119,8 @@ def build_controllers(problem: SimulationProblem, settings: SimulationSettings
     trips it at 1.85 s, ZMP min -36.8 mm against -36.6 mm without the inhibitor.)"""
     k, beta = problem.stiffness_nm_rad, problem.viscosity_nms_rad
     factor = INHIBITED_STIFFNESS_FACTOR
-    design = settings.admittance
+    design = dataclasses.replace(settings.admittance,  # the device's motor lag
+                                 motor_time_constant_s=problem.motor_time_constant_s)
     if (problem.design_postures_rad and not design.design_postures_rad
             and design.design_posture_rad is None):
         design = dataclasses.replace(design, design_postures_rad=problem.design_postures_rad)
