@@ -5,7 +5,9 @@ Patients from ``--patients-csv FILE`` or ``--sample N`` (a seeded Latin hypercub
 and/or ``--protocol FILE ...`` (default: every shipped exercise); ``--scenario NAME ...``
 (default nominal; each exercise runs those of its plane that apply to it); ``--fault
 NAME[:SIZE] ...`` (on the nominal scenario, or on each named scenario; sagittal exercises);
-``--no-supervisor`` runs without the safety supervisor. ``--workers N``
+``--no-supervisor`` runs without the safety supervisor; ``--device FILE`` every job on that
+device (``docs/device.md``: its text in each job, its checksum in the job's key and in the
+results' ``device_sha256`` column). ``--workers N``
 local worker processes (default: the cores), or ``--scheduler tcp://HOST:PORT`` for an
 existing Dask cluster. The folder ``--out`` (default ``out/cohort``) holds one file per
 finished job, so the same command again resumes where it stopped; at the end it holds
@@ -26,6 +28,8 @@ import math
 import sys
 from pathlib import Path
 from typing import Any
+
+from exotraj.cli.device_option import add_device_argument, load_device_option
 
 __all__ = ["add_cohort_parser", "run_cohort_command"]
 
@@ -71,6 +75,7 @@ def add_cohort_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--keep-all", action="store_true",
                         help="keep every run's files in runs/, not only those not kept")
     parser.add_argument("--json", action="store_true", help="print summary.json")
+    add_device_argument(parser)
     parser.set_defaults(run=run_cohort_command)
     return parser
 
@@ -111,6 +116,7 @@ def run_cohort_command(args: argparse.Namespace) -> int:
     from exotraj.cohort.store import CohortFolder
     from exotraj.export.output_guard import terminate_as_exception
     from exotraj.jsonio import dumps_strict
+    from exotraj.protocol.device import device_toml
 
     if args.workers is not None and args.workers < 1:
         raise CohortInputError([f"--workers {args.workers}: expected at least 1"])
@@ -118,9 +124,11 @@ def run_cohort_command(args: argparse.Namespace) -> int:
         raise CohortInputError(["--workers with --scheduler: the cluster has its own workers"])
     patients = (read_patients_csv(args.patients_csv) if args.patients_csv is not None
                 else sample_patients(args.sample, args.seed, args.height_m, args.bmi))
-    protocols = read_protocols(args.exercise, [str(p) for p in args.protocol])
+    exo = load_device_option(args)  # every job runs on it; its file is in each job's key
+    protocols = read_protocols(args.exercise, [str(p) for p in args.protocol], exo)
+    device_text = "" if args.device is None else device_toml(exo)
     jobs = build_jobs(patients, protocols, args.scenario, args.seed, args.keep_all,
-                      args.fault, not args.no_supervisor)
+                      args.fault, not args.no_supervisor, device_text)
     progress = _Progress()
     print(f"exotraj cohort: {len(patients)} patients x {len(protocols)} exercises = "
           f"{len(jobs)} jobs -> {args.out}", file=sys.stderr, flush=True)

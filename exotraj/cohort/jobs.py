@@ -2,7 +2,8 @@
 
 A job is a pure function of its inputs (``Job``: the patient, the protocol's text and hash,
 the scenarios, the faults (``exotraj.simulation.faults``; each fault's onset from the seed),
-whether the supervisor watches, the noise seed, exotraj's version and the versions of its
+whether the supervisor watches, the device (its file's text, ``docs/device.md``; keyed by the
+checksum of its canonical form), the noise seed, exotraj's version and the versions of its
 numerical libraries):
 ``run_job`` gives the same rows (every column but the timings) wherever and whenever it runs,
 provided the BLAS runs single-threaded (Dask's workers set ``OMP_NUM_THREADS``,
@@ -38,6 +39,7 @@ from pathlib import Path
 from exotraj._version import __version__
 from exotraj.cohort.patients import CohortPatient
 from exotraj.errors import ExotrajError, InfeasiblePlan
+from exotraj.model import Exoskeleton
 
 __all__ = ["OUTCOMES", "CheckValue", "CohortRow", "Job", "JobResult", "library_versions",
            "run_job"]
@@ -67,7 +69,9 @@ class Job:
     scenario; ``faults``: ``name:size`` labels, each run in every scenario (none: the
     scenarios alone); ``supervisor``: the run-time safety supervisor on; ``versions``:
     ``library_versions()`` of the cohort's process; ``keep_files``: return the files of
-    every row, not only of those not kept (not part of the key)."""
+    every row, not only of those not kept (not part of the key); ``device_text``: the device
+    file (``docs/device.md``) the worker builds the exoskeleton from ("": the default
+    device), in the key by its checksum ``device_sha256``."""
 
     patient: CohortPatient
     exercise: str
@@ -79,6 +83,7 @@ class Job:
     keep_files: bool = False
     faults: tuple[str, ...] = ()
     supervisor: bool = True
+    device_text: str = ""
 
     @property
     def runs(self) -> tuple[tuple[str, str], ...]:
@@ -90,6 +95,27 @@ class Job:
         return hashlib.sha256(self.protocol_text.encode()).hexdigest()
 
     @property
+    def device_sha256(self) -> str:
+        """The SHA-256 of the device's file in its canonical form (``device_toml``; the
+        default device's when ``device_text`` is empty): the ``device.toml`` checksum of the
+        device's output folders."""
+        return hashlib.sha256(self.exoskeleton_text().encode()).hexdigest()
+
+    def exoskeleton_text(self) -> str:
+        """The canonical device file of the job's exoskeleton."""
+        from exotraj.protocol.device import device_toml
+
+        return device_toml(self.exoskeleton())
+
+    def exoskeleton(self) -> Exoskeleton:
+        """The `Exoskeleton` of ``device_text`` (the default one if it is empty)."""
+        from exotraj.protocol.device import parse_device
+
+        if not self.device_text:
+            return Exoskeleton()
+        return parse_device(tomllib.loads(self.device_text), "the cohort's device")
+
+    @property
     def key(self) -> str:
         """The SHA-256 of the job's inputs (module docstring)."""
         p = self.patient
@@ -97,6 +123,7 @@ class Job:
                   "exercise": self.exercise, "protocol_sha256": self.protocol_sha256,
                   "scenarios": list(self.scenarios), "faults": list(self.faults),
                   "supervisor": self.supervisor, "seed": self.seed,
+                  "device_sha256": self.device_sha256,
                   "versions": [list(v) for v in self.versions]}
         return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
 
@@ -119,7 +146,7 @@ class CohortRow:
     the smallest ZMP / equilibrium margin [m] (NaN without a run), the checks, ``reason`` (why
     it is not kept; empty if it is), the plan's and the simulation's wall times [s];
     ``fault`` its label ("" none), ``stopped_at_s`` when the supervisor stopped it (NaN:
-    it did not)."""
+    it did not), ``device_sha256`` the checksum of the device it ran on (``Job``)."""
 
     job_key: str
     patient_id: str
@@ -141,6 +168,7 @@ class CohortRow:
     checks: tuple[CheckValue, ...] = ()
     fault: str = ""
     stopped_at_s: float = float("nan")
+    device_sha256: str = ""
 
     @property
     def run_label(self) -> str:
@@ -206,7 +234,8 @@ def _template(job: Job, plane: str) -> CohortRow:
                      bmi_kg_m2=p.bmi_kg_m2, sex=p.sex, table=p.table, exercise=job.exercise,
                      plane=plane, protocol_sha256=job.protocol_sha256, scenario="",
                      seed=job.seed, outcome="error", zmp_margin_m=nan, reason="",
-                     plan_time_s=nan, simulation_time_s=nan)
+                     plan_time_s=nan, simulation_time_s=nan,
+                     device_sha256=job.device_sha256)
 
 
 def _outcome(simulation, report) -> tuple[str, str, float]:
@@ -262,10 +291,11 @@ def run_job(job: Job) -> JobResult:
 
     _check_worker(job)
     start = time.perf_counter()
-    protocol = parse_protocol(tomllib.loads(job.protocol_text), job.source or job.exercise)
+    exo = job.exoskeleton()
+    protocol = parse_protocol(tomllib.loads(job.protocol_text), job.source or job.exercise, exo)
     template = _template(job, protocol.plane)
     try:
-        plan = plan_protocol(protocol, job.patient.patient())
+        plan = plan_protocol(protocol, job.patient.patient(), exo)
     except ExotrajError as err:  # InfeasiblePlan: refused; a patient exotraj refuses: error
         outcome = "refused" if isinstance(err, InfeasiblePlan) else "error"
         elapsed = time.perf_counter() - start

@@ -38,6 +38,7 @@ def summary_json(summary: CohortSummary, rows: Sequence[CohortRow]) -> dict[str,
         "margin_trend_vs_bmi": {e: trend(t) for e, t in summary.trend_bmi.items()},
         "patients": len({r.patient_id for r in rows}),
         "exercises": list(dict.fromkeys(r.exercise for r in rows)),
+        "device_sha256": sorted({r.device_sha256 for r in rows if r.device_sha256}),
     }
 
 

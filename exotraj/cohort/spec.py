@@ -21,6 +21,7 @@ from pathlib import Path
 from exotraj.cohort.jobs import Job, library_versions
 from exotraj.cohort.patients import CohortInputError, CohortPatient
 from exotraj.errors import ExotrajError
+from exotraj.model import Exoskeleton
 from exotraj.protocol import Protocol, find_exercise, list_exercises, parse_protocol
 from exotraj.simulation.names import FRONTAL_SCENARIOS, SAGITTAL_SCENARIOS
 
@@ -36,10 +37,10 @@ class CohortProtocol:
     source: str
 
 
-def _read(path: Path, source: str) -> CohortProtocol:
+def _read(path: Path, source: str, exoskeleton: Exoskeleton) -> CohortProtocol:
     try:
         text = path.read_text(encoding="utf-8")
-        protocol = parse_protocol(tomllib.loads(text), source, stem=path.stem)
+        protocol = parse_protocol(tomllib.loads(text), source, exoskeleton, stem=path.stem)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise CohortInputError([f"{source}: cannot be read as a TOML protocol ({err})"]) from err
     except ExotrajError as err:
@@ -48,21 +49,23 @@ def _read(path: Path, source: str) -> CohortProtocol:
     return CohortProtocol(protocol, text, source)
 
 
-def read_protocols(exercises: Sequence[str] = (), files: Sequence[str] = ()
-                   ) -> tuple[CohortProtocol, ...]:
-    """The named shipped exercises then the files (default: every shipped exercise)."""
+def read_protocols(exercises: Sequence[str] = (), files: Sequence[str] = (),
+                   exoskeleton: Exoskeleton | None = None) -> tuple[CohortProtocol, ...]:
+    """The named shipped exercises then the files (default: every shipped exercise), each
+    checked against the device ``exoskeleton`` (default: the default device)."""
+    exo = exoskeleton or Exoskeleton()
     names = list(exercises)
     if not names and not files:
         names = [name for name, _ in list_exercises()]
     read, problems = [], []
     for name in names:
         try:
-            read.append(_read(find_exercise(name), str(find_exercise(name))))
+            read.append(_read(find_exercise(name), str(find_exercise(name)), exo))
         except ExotrajError as err:
             problems.extend(str(err).splitlines())
     for file in files:
         try:
-            read.append(_read(Path(file), str(file)))
+            read.append(_read(Path(file), str(file), exo))
         except CohortInputError as err:
             problems.extend(err.problems)
     if problems:
@@ -90,9 +93,10 @@ def _faults_of(labels: Sequence[str], protocol: Protocol) -> tuple[str, ...]:
 def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProtocol],
                scenarios: Sequence[str] = ("nominal",), seed: int = 0,
                keep_files: bool = False, faults: Sequence[str] = (),
-               supervisor: bool = True) -> tuple[Job, ...]:
+               supervisor: bool = True, device_text: str = "") -> tuple[Job, ...]:
     """One job per patient x exercise (module docstring), patients outermost; ``faults``
-    as ``NAME[:SIZE]``."""
+    as ``NAME[:SIZE]``; ``device_text``: the device file every job runs on ("": the default
+    device; ``Job.device_text``)."""
     from exotraj.simulation.faults import parse_fault
 
     labels = []
@@ -118,5 +122,6 @@ def build_jobs(patients: Sequence[CohortPatient], protocols: Sequence[CohortProt
             own_faults = _faults_of(labels, entry.protocol)
             if own and not (labels and not own_faults):
                 jobs.append(Job(patient, entry.protocol.name, entry.text, own, seed,
-                                versions, entry.source, keep_files, own_faults, supervisor))
+                                versions, entry.source, keep_files, own_faults, supervisor,
+                                device_text))
     return tuple(jobs)
