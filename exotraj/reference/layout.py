@@ -16,7 +16,8 @@ from exotraj.protocol import Protocol
 from exotraj.protocol.rules import support_region_m
 from exotraj.reference.seat import SeatLayout, resolve_seat, seat_layout
 
-__all__ = ["GRID_STEPS_S", "PlanLayout", "build_plan_robot", "grid_interval", "plan_layout"]
+__all__ = ["GRID_STEPS_S", "PlanLayout", "build_plan_robot", "grid_interval", "per_sample",
+           "plan_layout"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,3 +91,11 @@ def grid_interval(preferred_s: float, keyframe_times_s: np.ndarray, rate_hz: flo
         if np.all(np.abs(ratios - np.round(ratios)) < 1e-6):
             return h
     return 1.0 / rate_hz
+
+
+def per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
+                ) -> np.ndarray:
+    """A per-phase value at each time (a phase owns (start, end]; t = 0 the first phase)."""
+    index = np.clip(np.searchsorted(phase_starts, t, side="left") - 1, 0,
+                    len(values_per_phase) - 1)
+    return values_per_phase[index]

@@ -45,22 +45,21 @@ from exotraj.protocol import Protocol
 from exotraj.reference.capability import planned_torque_fraction
 from exotraj.reference.cog_plan import plan_cog_reference
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
+from exotraj.reference.free_foot import free_foot_binding
 from exotraj.reference.joint_plan import (
-    FootBinding,
     JointPlanInfeasible,
     JointPlanSettings,
     JointProblem,
     solve_joint_nlp,
 )
-from exotraj.reference.layout import PlanLayout, build_plan_robot, grid_interval
+from exotraj.reference.layout import PlanLayout, build_plan_robot, grid_interval, per_sample
 from exotraj.reference.minimum_jerk import minimum_jerk
 from exotraj.reference.plan_arrays import pinocchio_arrays
 from exotraj.reference.plan_failures import (
     MotorShare,
     explain_cog_failure,
     explain_joint_failure,
-    explain_torque_excess,
-    phase_at,
+    postcheck_plan,
 )
 from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
 from exotraj.reference.precheck import (
@@ -71,7 +70,6 @@ from exotraj.reference.precheck import (
     seat_fit_problem,
 )
 from exotraj.reference.rests import (
-    foot_lift_path,
     hold_phases,
     keyframe_path,
     known_postures,
@@ -80,6 +78,13 @@ from exotraj.reference.rests import (
     rest_samples,
 )
 from exotraj.reference.seat import fit_to_seat, ramp_seat_bound, seat_binding, seat_outputs
+from exotraj.reference.windows import (
+    Window,
+    WindowJoin,
+    join_plans,
+    reraised_in_protocol_terms,
+    split_windows,
+)
 
 __all__ = ["JOINT_REST_PLANES", "ZMP_SAMPLING_SLACK_M", "Plan", "PlanSettings", "patient_for",
            "plan_protocol", "precheck_plan"]
@@ -159,19 +164,43 @@ def _with_reserve(settings: PlanSettings, plane: str, mass_kg: float, robot: Rob
         settings.joint, torque_fraction=fraction))
 
 
-def _per_sample(values_per_phase: np.ndarray, phase_starts: np.ndarray, t: np.ndarray
-                ) -> np.ndarray:
-    """A per-phase value at each time (a phase owns (start, end]; t = 0 the first phase)."""
-    index = np.clip(np.searchsorted(phase_starts, t, side="left") - 1, 0,
-                    len(values_per_phase) - 1)
-    return values_per_phase[index]
-
-
 def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton | None = None,
                   settings: PlanSettings | None = None) -> Plan:
-    """Plan ``protocol`` for ``patient`` (module docstring)."""
+    """Plan ``protocol`` for ``patient`` (module docstring); a long one in windows joined at
+    rest at its start posture (``exotraj.reference.windows``)."""
     exo = exoskeleton or Exoskeleton()
     settings = settings or PlanSettings()
+    windows = split_windows(protocol)
+    if len(windows) == 1:
+        return _plan_window(protocol, patient, exo, settings, None)
+    layout, _, robot = build_plan_robot(protocol, patient, exo)
+    problems = precheck_plan(protocol, robot, layout, settings, patient)
+    if problems:  # all of them at once, in the whole protocol's terms
+        raise precheck_error(problems)
+    join = WindowJoin(_nlp_interval(protocol, settings), False)
+
+    def plan_window(window: Window) -> Plan:
+        last = window.end_phase == len(protocol.phases)
+        try:
+            return _plan_window(window.protocol, patient, exo, settings,
+                                dataclasses.replace(join, end_whole=not last))
+        except InfeasiblePlan as err:
+            raise reraised_in_protocol_terms(err, window) from err
+
+    return join_plans(fit_to_seat(protocol, robot, layout.seat)[0], windows, plan_window)
+
+
+def _nlp_interval(protocol: Protocol, settings: PlanSettings) -> float:
+    """The joint NLP's grid step for ``protocol`` [s] (``PlanSettings.frontal_interval_s``,
+    refined so that every keyframe falls on a node)."""
+    preferred = (settings.frontal_interval_s if protocol.plane == "frontal"
+                 else settings.joint.interval_s)
+    return grid_interval(preferred, protocol.keyframe_times_s, protocol.rate_hz)
+
+
+def _plan_window(protocol: Protocol, patient: Patient, exo: Exoskeleton, settings: PlanSettings,
+                 join: WindowJoin | None) -> Plan:
+    """Plan ``protocol`` whole; as a window of a longer one with ``join``."""
     timings: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     layout, urdf, robot = build_plan_robot(protocol, patient, exo)
@@ -193,6 +222,8 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     joints = robot.joint_names
     rest = rest_keyframes(protocol)
     mask = _keyframe_mask(protocol, layout, joints, settings.passive_stance_ankle)
+    if join is not None and join.end_whole:
+        mask[-1] = True  # the join, the next window's start posture (``windows``)
     data = robot.model.createData()
     targets, notes = _zmp_targets(protocol, robot, layout, settings.passive_stance_ankle)
     notes = list(seat_notes) + notes
@@ -221,7 +252,7 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     motors = MotorShare(robot.joint_names, robot.max_torque_nm, patient.mass_kg,
                         settings.joint.torque_fraction)
     problem, joint_settings = _joint_problem(protocol, layout, robot, settings, mask, time_s,
-                                             cog.com_m[:, 0])
+                                             cog.com_m[:, 0], join)
     try:
         nodes = solve_joint_nlp(robot, sym, problem, joint_settings)
     except JointPlanInfeasible as err:
@@ -241,9 +272,9 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     plan = Plan(protocol, patient, urdf.xml, robot.name, time_s, joints, q, v, a,
                 arrays["torque"], arrays["com"], arrays["zmp"], arrays["hip"],
                 arrays["pelvis_attitude"], arrays["foot"], contact,
-                _per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
+                per_sample(layout.double, phase_starts, time_s), cog, lower, upper, nodes,
                 tuple(timings), tuple(notes), seat)
-    _postcheck(plan, motors)
+    postcheck_plan(plan, motors)
     return plan
 
 
@@ -251,27 +282,26 @@ def _support(layout: PlanLayout, key_t: np.ndarray, phase_starts: np.ndarray,
              time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The support region's (x, y) lower and upper bounds [m] at each sample (seated: the
     seat's and the feet's, ramped back to the heel before seat-off)."""
-    region = _per_sample(layout.regions, phase_starts, time_s)
+    region = per_sample(layout.regions, phase_starts, time_s)
     lower, upper = region[:, [0, 2]], region[:, [1, 3]]
     lower[:, 0] = ramp_seat_bound(layout.seat, key_t, time_s, lower[:, 0], layout.stance_region[0])
     return lower, upper
 
 
 def _joint_problem(protocol: Protocol, layout: PlanLayout, robot: Robot, settings: PlanSettings,
-                   mask: np.ndarray, time_s: np.ndarray, com_ref_m: np.ndarray
-                   ) -> tuple[JointProblem, JointPlanSettings]:
-    """The joint NLP on its own grid (``layout.grid_interval``): keyframes, the minimum-jerk path,
-    the COG reference ``com_ref_m`` [m] on ``time_s`` [s], the support, the equilibrium
-    strategy's loose joints, and the free foot's binding (frontal)."""
+                   mask: np.ndarray, time_s: np.ndarray, com_ref_m: np.ndarray,
+                   join: WindowJoin | None) -> tuple[JointProblem, JointPlanSettings]:
+    """The joint NLP on its own grid (``_nlp_interval``; a window's: the whole protocol's):
+    keyframes, the minimum-jerk path, the COG reference ``com_ref_m`` [m] on ``time_s`` [s],
+    the support, the equilibrium strategy's loose joints, and the free foot's binding."""
     axis, key_t, keys = layout.axis, protocol.keyframe_times_s, protocol.keyframes_rad
     joints = robot.joint_names
-    preferred = settings.joint.interval_s if axis == 0 else settings.frontal_interval_s
-    h = grid_interval(preferred, key_t, protocol.rate_hz)
+    h = _nlp_interval(protocol, settings) if join is None else join.interval_s
     n_nodes = int(round(protocol.duration_s / h)) + 1
     t_nodes = np.arange(n_nodes) * h
     # The stance ankle's height above its sole: the free ankle's above its sole point too.
     ankle_height_m = float(robot.model.jointPlacements[1].translation[2])
-    foot, fixed, passive = _free_foot(protocol, layout, joints, t_nodes,
+    foot, fixed, passive = free_foot_binding(protocol, layout, joints, t_nodes,
                                       settings.passive_stance_ankle, ankle_height_m)
     relaxed = None
     if layout.seat is not None:  # the seat's contact and the seated legs
@@ -344,55 +374,3 @@ def _zmp_targets(protocol: Protocol, robot: Robot, layout: PlanLayout, passive: 
                          f"posture's static COG {static:+.3f} m: planned with {static:+.3f} m")
         targets[i] = static
     return targets, notes
-
-
-def _free_foot(protocol: Protocol, layout: PlanLayout, joints: tuple[str, ...], t_nodes: np.ndarray,
-               passive_stance_ankle: bool, ankle_height_m: float
-               ) -> tuple[FootBinding | None, np.ndarray | None, np.ndarray | None]:
-    """(foot binding, fixed joints, passive joints) on the NLP's nodes ``t_nodes`` [s]; all
-    None without a free foot (sagittal). The free foot is bound to its footplate in double
-    stance and to its lift height in single stance; its x is held through the free leg's
-    sagittal joints (fixed in double stance), y and z are bound; its ankle is
-    ``ankle_height_m`` [m] above its sole point."""
-    if layout.free_foot is None:
-        return None, None, None
-    key_t = protocol.keyframe_times_s
-    n_nodes = len(t_nodes)
-    lift = foot_lift_path(protocol, t_nodes)
-    double_nodes = _per_sample(layout.double, np.asarray(key_t), t_nodes)
-    target = np.column_stack([np.zeros(n_nodes), np.full(n_nodes, layout.free_ankle_y_m),
-                              np.where(double_nodes, 0.0, lift)])
-    bound = np.column_stack([np.zeros(n_nodes, bool), np.ones(n_nodes, bool),
-                             np.ones(n_nodes, bool)])
-    sagittal = np.array(["pitch" in j for j in joints])
-    fixed = double_nodes[:, None] & sagittal[None, :]
-    contact = double_nodes.copy()
-    passive = None
-    if passive_stance_ankle:  # joints[0]: the stance ankle roll
-        # The lift-off node too: the foot is unloaded there (no contact force), so the
-        # ankle torque is continuous into single stance.
-        liftoff = np.r_[double_nodes[:-1] & ~double_nodes[1:], False]
-        contact &= ~liftoff
-        passive = ~contact[:, None] & (np.arange(len(joints)) == 0)[None, :]
-    return (FootBinding(layout.free_foot, target, bound, contact,
-                        np.array([0.0, 0.0, ankle_height_m])), fixed, passive)
-
-
-def _postcheck(plan: Plan, motors: MotorShare) -> None:
-    protocol = plan.protocol
-    where = protocol.source or protocol.name
-
-    def phase(k: int) -> str:  # "phases[i] 'label'" of sample k
-        i = phase_at(protocol, float(plan.time_s[k]))
-        label = protocol.phases[i].label
-        return f"phases[{i}]" + (f" '{label}'" if label else "")
-
-    excess = np.maximum(plan.support_lower_m - plan.zmp_m, plan.zmp_m - plan.support_upper_m)
-    if excess.max() > ZMP_SAMPLING_SLACK_M:
-        k, axis = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
-                             f"ZMP leaves the support region ({'xy'[axis]} = "
-                             f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
-    over = explain_torque_excess(protocol, plan.time_s, plan.torque_nm, motors)
-    if over is not None:
-        raise over

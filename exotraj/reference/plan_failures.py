@@ -25,10 +25,11 @@ from exotraj.reference.capability import (
 )
 from exotraj.reference.cog_qp_scoring import CogPlanInfeasible
 from exotraj.reference.joint_plan import JointPlanInfeasible
+from exotraj.reference.plan_result import ZMP_SAMPLING_SLACK_M, Plan
 from exotraj.reference.precheck import PrecheckProblem
 
 __all__ = ["MotorShare", "explain_cog_failure", "explain_joint_failure",
-           "explain_torque_excess", "phase_at"]
+           "explain_torque_excess", "phase_at", "postcheck_plan"]
 
 _SLOWER = "make the phase slower (a longer duration_s: the COG then needs less acceleration)"
 
@@ -162,3 +163,25 @@ def explain_torque_excess(protocol: Protocol, time_s: np.ndarray, torque_nm: np.
                     motors.fraction * float(limit[j]), "N m",
                     f"|torque| <= {motors.fraction * limit[j]:.0f} N m", what,
                     torque_suggestion(joint, static=False))
+
+
+def postcheck_plan(plan: Plan, motors: MotorShare) -> None:
+    """Raise InfeasiblePlan where the sampled ``plan`` leaves its support region (beyond
+    ``ZMP_SAMPLING_SLACK_M``) or its motors' share (``explain_torque_excess``)."""
+    protocol = plan.protocol
+    where = protocol.source or protocol.name
+
+    def phase(k: int) -> str:  # "phases[i] 'label'" of sample k
+        i = phase_at(protocol, float(plan.time_s[k]))
+        label = protocol.phases[i].label
+        return f"phases[{i}]" + (f" '{label}'" if label else "")
+
+    excess = np.maximum(plan.support_lower_m - plan.zmp_m, plan.zmp_m - plan.support_upper_m)
+    if excess.max() > ZMP_SAMPLING_SLACK_M:
+        k, axis = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        raise InfeasiblePlan(f"{where}: {phase(int(k))} (t = {plan.time_s[k]:.3f} s): the planned "
+                             f"ZMP leaves the support region ({'xy'[axis]} = "
+                             f"{plan.zmp_m[k, axis]:+.4f} m); make the phase slower")
+    over = explain_torque_excess(protocol, plan.time_s, plan.torque_nm, motors)
+    if over is not None:
+        raise over
