@@ -24,7 +24,6 @@ __all__ = [
     "MASS_RANGE_KG",
     "MAX_DURATION_S",
     "NAME_PATTERN",
-    "PLANNING_MEMORY_MB_PER_S",
     "PLANES",
     "RATE_RANGE_HZ",
     "SAGITTAL_JOINTS",
@@ -81,13 +80,11 @@ STIFFNESS_RANGE_NM_RAD = (1.0, 1e5)
 #: it at all; below 0.1, the viscosity is 25 times under the device's own joint friction
 #: (2.5 N m s/rad, `Exoskeleton.joint_damping_nms_rad`) and cannot be felt.
 VISCOSITY_RANGE_NMS_RAD = (0.1, 1e4)
-#: Planning needs about this much memory per second of exercise [MB/s] (the joint NLP's
-#: grid, its CasADi graph and Ipopt's factorisation all grow with the number of nodes).
-PLANNING_MEMORY_MB_PER_S = 3.0
-#: Longest exercise [s]: 600 s plans in ~1.8 GB at PLANNING_MEMORY_MB_PER_S, within a
-#: workstation's memory (a one-hour protocol took 6 GB), and is longer than any one
-#: rehabilitation exercise (a session is a sequence of exercises: write one file each).
-MAX_DURATION_S = 600.0
+#: Longest exercise [s]: one hour. A protocol longer than 30 s is planned in windows joined
+#: at rest (`exotraj.reference.windows`), so planning time and memory grow linearly with the
+#: duration: an hour of a repeated sit-stand cycle plans in under 1 GB (benchmarks/
+#: bench_plan.py); a longer session is a sequence of exercises (write one file each).
+MAX_DURATION_S = 3600.0
 
 
 def plane_joint_names(plane: str, stance: str | None = None) -> tuple[str, ...]:
@@ -153,9 +150,8 @@ def duration_problem(duration_s: float) -> str | None:
     if duration_s <= MAX_DURATION_S:
         return None
     return (f"last {duration_s:g} s in all (the sum of their duration_s), above the maximum "
-            f"{MAX_DURATION_S:g} s: planning needs about {PLANNING_MEMORY_MB_PER_S:g} MB per "
-            f"second of exercise ({PLANNING_MEMORY_MB_PER_S * duration_s / 1000:.1f} GB here); "
-            f"split it into exercises of at most {MAX_DURATION_S:g} s")
+            f"{MAX_DURATION_S:g} s (an hour, the longest plan measured within 1 GB of "
+            f"memory); split it into exercises of at most {MAX_DURATION_S:g} s")
 
 
 def is_number(value: Any) -> bool:

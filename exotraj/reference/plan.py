@@ -180,10 +180,9 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     join = WindowJoin(_nlp_interval(protocol, settings), False)
 
     def plan_window(window: Window) -> Plan:
-        last = window.end_phase == len(protocol.phases)
         try:
             return _plan_window(window.protocol, patient, exo, settings,
-                                dataclasses.replace(join, end_whole=not last))
+                                dataclasses.replace(join, end_whole=not window.last))
         except InfeasiblePlan as err:
             raise reraised_in_protocol_terms(err, window) from err
 

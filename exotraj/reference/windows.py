@@ -30,11 +30,11 @@ from typing import Any
 import numpy as np
 
 from exotraj.errors import InfeasiblePlan
-from exotraj.protocol import Protocol
+from exotraj.protocol import Phase, Protocol
 from exotraj.reference.cog_reference import CogReference
 from exotraj.reference.joint_nodes import JointNodes
 from exotraj.reference.plan_result import Plan
-from exotraj.reference.rests import known_postures, rest_keyframes
+from exotraj.reference.rests import hold_phases, known_postures, rest_keyframes
 from exotraj.reference.seat import SeatPlan
 
 __all__ = ["MAX_WINDOW_S", "PLAN_WINDOW_S", "Window", "WindowJoin", "in_protocol_terms",
@@ -60,26 +60,52 @@ class WindowJoin:
 
 @dataclass(frozen=True, slots=True)
 class Window:
-    """Phases ``first_phase`` .. ``end_phase - 1`` of a protocol, from ``start_s`` [s], as the
-    protocol ``protocol`` that starts at rest at that keyframe."""
+    """A stretch of a protocol from ``start_s`` [s], as the protocol ``protocol`` that starts at
+    rest there; ``phase_index``: the whole protocol's index of each of its phases (a hold
+    longer than a window is planned in pieces, ``_split_holds``); ``last``: the stretch ends
+    the protocol."""
 
-    first_phase: int
-    end_phase: int
     start_s: float
     protocol: Protocol
+    phase_index: tuple[int, ...]
+    last: bool
+
+
+def _split_holds(protocol: Protocol, window_s: float) -> tuple[Protocol, tuple[int, ...]]:
+    """``protocol`` with each hold longer than ``window_s`` [s] cut into holds of ``window_s``
+    (the last one shorter), and the original index of each phase: a hold is at rest at both
+    ends, so its pieces meet at joins."""
+    phases: list[Phase] = []
+    index: list[int] = []
+    for i, (phase, hold) in enumerate(zip(protocol.phases, hold_phases(protocol), strict=True)):
+        n_pieces = int(np.ceil(phase.duration_s / window_s - 1e-9)) if hold else 1
+        for k in range(n_pieces):
+            duration = (window_s if k < n_pieces - 1
+                        else phase.duration_s - (n_pieces - 1) * window_s)
+            piece = phase if n_pieces == 1 else dataclasses.replace(
+                phase, duration_s=duration, stop=phase.stop and k == n_pieces - 1)
+            if k > 0:  # the start values belong to the first piece
+                piece = dataclasses.replace(piece, start_posture_rad=(),
+                                            start_zmp_target_m=None, start_zmp_target_y_m=None)
+            phases.append(piece)
+            index.append(i)
+    return dataclasses.replace(protocol, phases=tuple(phases)), tuple(index)
 
 
 def _joins(protocol: Protocol) -> np.ndarray:
-    """(n_keyframes,) True at the keyframes a window may end at (module docstring)."""
+    """(n_keyframes,) True at the keyframes a window may end at (module docstring): a rest
+    keyframe of a known posture, on the output grid, the foot down, in the same support on
+    both sides; frontal, also the start posture and ZMP target."""
     keys, times = protocol.keyframes_rad, protocol.keyframe_times_s
     support = [phase.support for phase in protocol.phases]
-    same_support = np.array([s == support[0] for s in support])
+    same = np.array([a == b for a, b in zip(support[:-1], support[1:], strict=True)])
     on_grid = np.abs(times * protocol.rate_hz - np.round(times * protocol.rate_hz)) < 1e-6
     join = (rest_keyframes(protocol) & known_postures(protocol) & on_grid
-            & np.all(keys == keys[0], axis=1)
-            & (protocol.zmp_targets_m == protocol.zmp_targets_m[0])
-            & (protocol.foot_lifts_m == 0.0)
-            & np.r_[False, same_support] & np.r_[same_support, False])
+            & (protocol.foot_lifts_m == 0.0) & np.r_[False, same, False])
+    if protocol.plane == "frontal":  # a double-stance keyframe fixes only the stance ankle
+        join &= (np.all(keys == keys[0], axis=1)
+                 & (protocol.zmp_targets_m == protocol.zmp_targets_m[0])
+                 & np.array([False] + [s == "double" for s in support]))
     join[[0, -1]] = False
     return join
 
@@ -100,36 +126,38 @@ def _cuts(protocol: Protocol, window_s: float) -> list[int]:
     ends = cuts[1:] + [len(times) - 1]
     for start, end in zip(cuts, ends, strict=True):
         if times[end] - times[start] > MAX_WINDOW_S:
-            where = protocol.source or protocol.name
             raise InfeasiblePlan(
-                f"{where}: phases[{start}] to phases[{end - 1}] last "
-                f"{times[end] - times[start]:g} s without a return to the start posture at rest "
-                f"(the same posture, ZMP target and support, the foot down): a plan is made in "
-                f"windows of at most {MAX_WINDOW_S:g} s between such returns; add one (a short "
-                "hold at the start posture) at least every "
+                f"{protocol.source or protocol.name}: from t = {times[start]:g} s to "
+                f"{times[end]:g} s the motion is never at rest at a known posture (frontal: at "
+                f"the start posture in double stance): a plan is made in windows of at most "
+                f"{MAX_WINDOW_S:g} s joined there; add a short hold at least every "
                 f"{MAX_WINDOW_S:g} s")
     return cuts
 
 
 def split_windows(protocol: Protocol, window_s: float | None = None) -> tuple[Window, ...]:
     """``protocol`` in windows (module docstring) of up to ``window_s`` [s] (default
-    ``PLAN_WINDOW_S``); one window, ``protocol`` itself, if it lasts at most that or has no
-    join."""
-    cuts = _cuts(protocol, PLAN_WINDOW_S if window_s is None else window_s)
-    if len(cuts) == 1:
-        return (Window(0, len(protocol.phases), 0.0, protocol),)
-    times, joints = protocol.keyframe_times_s, protocol.joint_names
-    start_posture = tuple(zip(joints, (float(x) for x in protocol.keyframes_rad[0]),
-                              strict=True))
-    target = float(protocol.zmp_targets_m[0])
-    name = "zmp_target_y_m" if protocol.plane == "frontal" else "zmp_target_m"
+    ``PLAN_WINDOW_S``); one window, ``protocol`` itself, if it lasts at most that."""
+    window_s = PLAN_WINDOW_S if window_s is None else window_s
+    if protocol.duration_s <= window_s:
+        return (Window(0.0, protocol, tuple(range(len(protocol.phases))), True),)
+    refined, index = _split_holds(protocol, window_s)
+    cuts = _cuts(refined, window_s)
+    times, joints = refined.keyframe_times_s, refined.joint_names
+    frontal = protocol.plane == "frontal"
     windows = []
-    for first, end in zip(cuts, cuts[1:] + [len(protocol.phases)], strict=True):
-        phases = list(protocol.phases[first:end])
-        phases[0] = dataclasses.replace(phases[0], start_posture_rad=start_posture,
-                                        **{f"start_{name}": target})
-        windows.append(Window(first, end, float(times[first]),
-                              dataclasses.replace(protocol, phases=tuple(phases))))
+    for first, end in zip(cuts, cuts[1:] + [len(refined.phases)], strict=True):
+        phases = list(refined.phases[first:end])
+        posture = tuple(zip(joints, (float(x) for x in refined.keyframes_rad[first]),
+                            strict=True))
+        target = float(refined.zmp_targets_m[first])
+        phases[0] = dataclasses.replace(
+            phases[0], start_posture_rad=posture,
+            start_zmp_target_m=None if frontal else target,
+            start_zmp_target_y_m=target if frontal else None)
+        windows.append(Window(float(times[first]),
+                              dataclasses.replace(protocol, phases=tuple(phases)),
+                              index[first:end], end == len(refined.phases)))
     return tuple(windows)
 
 
@@ -139,7 +167,11 @@ _TIME = re.compile(r"t = (-?\d+(?:\.\d+)?) s")
 
 def in_protocol_terms(text: str, window: Window) -> str:
     """A window's message with its phase numbers and times those of the whole protocol."""
-    text = _PHASE.sub(lambda m: f"phases[{int(m.group(1)) + window.first_phase}]", text)
+    def phase(match: re.Match[str]) -> str:
+        k = int(match.group(1))
+        return f"phases[{window.phase_index[k] if k < len(window.phase_index) else k}]"
+
+    text = _PHASE.sub(phase, text)
     return _TIME.sub(lambda m: f"t = {float(m.group(1)) + window.start_s:.3f} s", text)
 
 
@@ -168,14 +200,16 @@ def _concatenate(parts: list[dict[str, Any]], name: str, overlap: bool,
 
 def _join_nodes(nodes: list[JointNodes]) -> JointNodes:
     parts = [_fields(n) for n in nodes]
-    statuses = sorted({n.status for n in nodes})
-    return JointNodes(nodes[0].interval_s,
-                      *(_concatenate(parts, name, True) for name in
-                        ("angle_rad", "velocity_rad_s", "acceleration_rad_s2")),
-                      _concatenate(parts, "jerk_rad_s3", False),
-                      _concatenate(parts, "contact_force_n", True), ", ".join(statuses),
-                      sum(n.iterations for n in nodes), sum(n.build_time_s for n in nodes),
-                      sum(n.solve_time_s for n in nodes))
+    return JointNodes(
+        nodes[0].interval_s, angle_rad=_concatenate(parts, "angle_rad", True),
+        velocity_rad_s=_concatenate(parts, "velocity_rad_s", True),
+        acceleration_rad_s2=_concatenate(parts, "acceleration_rad_s2", True),
+        jerk_rad_s3=_concatenate(parts, "jerk_rad_s3", False),
+        contact_force_n=_concatenate(parts, "contact_force_n", True),
+        status=", ".join(sorted({n.status for n in nodes})),
+        iterations=sum(n.iterations for n in nodes),
+        build_time_s=sum(n.build_time_s for n in nodes),
+        solve_time_s=sum(n.solve_time_s for n in nodes))
 
 
 def _join_cog(cogs: list[CogReference], offsets: list[float]) -> CogReference:
@@ -189,16 +223,15 @@ def _join_cog(cogs: list[CogReference], offsets: list[float]) -> CogReference:
 
 
 def _join_seat(seats: list[SeatPlan | None], offsets: list[float]) -> SeatPlan | None:
-    present = [s for s in seats if s is not None]
+    present = [(s, o) for s, o in zip(seats, offsets, strict=True) if s is not None]
     if not present:
         return None
-    parts = [_fields(s) for s in present]
-    return SeatPlan(present[0].seat, *(_concatenate(parts, name, True) for name in
-                                       ("seat_force_n", "feet_zmp_x_m", "seated")),
-                    tuple(t + o for s, o in zip(present, offsets, strict=True)
-                          for t in s.seat_off_s),
-                    tuple(t + o for s, o in zip(present, offsets, strict=True)
-                          for t in s.touchdown_s))
+    parts = [_fields(s) for s, _ in present]
+    return SeatPlan(present[0][0].seat, seat_force_n=_concatenate(parts, "seat_force_n", True),
+                    feet_zmp_x_m=_concatenate(parts, "feet_zmp_x_m", True),
+                    seated=_concatenate(parts, "seated", True),
+                    seat_off_s=tuple(t + o for s, o in present for t in s.seat_off_s),
+                    touchdown_s=tuple(t + o for s, o in present for t in s.touchdown_s))
 
 
 #: The Plan's per-sample arrays (joined; the join sample once).

@@ -103,8 +103,8 @@ CASES = {
                      r"stem \(rename the file to sit_to_stand\.toml or set "
                      r'name = "name_not_stem"\)$',
     "too_long": r"phases last 3601 s in all \(the sum of their duration_s\), above the maximum "
-                r"600 s: planning needs about 3 MB per second of exercise \(10\.8 GB here\); "
-                r"split it into exercises of at most 600 s$",
+                r"3600 s \(an hour, the longest plan measured within 1 GB of memory\); "
+                r"split it into exercises of at most 3600 s$",
     "stiffness_zero": r"compliance\.knee_pitch\.stiffness_nm_rad = 0\.0 is not allowed: expected "
                       r"a number > 0 \[N m/rad\]",
     "viscosity_negative": r"compliance\.hip_pitch\.viscosity_nms_rad = -5\.0 is not allowed: "

@@ -183,7 +183,7 @@ def test_validation_results_are_json_data() -> None:
     assert data[0] == {"file": str(AT_LIMIT), "valid": True, "problems": []}
     (too_long,) = data[1]["problems"]
     assert too_long["key"] == "phases" and too_long["value"] == 3601.0
-    assert too_long["allowed"] == "a total duration_s <= 600 s"
+    assert too_long["allowed"] == "a total duration_s <= 3600 s"
     assert too_long["message"].startswith(f"{BAD / 'too_long.toml'}: phases last 3601 s")
     (nan,) = data[2]["problems"]
     assert (nan["key"], nan["value"], nan["allowed"]) == (
@@ -201,10 +201,10 @@ def test_a_protocol_built_in_code_follows_the_same_rules() -> None:
         with pytest.raises(ProtocolError, match=r"Compliance\.\w+ = .* is outside"):
             Compliance("knee_pitch", stiffness, viscosity)
     compliance = tuple(Compliance(joint, 300.0, 30.0) for joint in joints)
-    Protocol("any_name", "Fine", "sagittal", "ankle", (Phase(600.0),), compliance)
-    with pytest.raises(ProtocolError, match=r"Protocol\.phases last 3600 s in all .* above the "
-                                            r"maximum 600 s"):
-        Protocol("any_name", "Long", "sagittal", "ankle", (Phase(3600.0),), compliance)
+    Protocol("any_name", "Fine", "sagittal", "ankle", (Phase(3600.0),), compliance)
+    with pytest.raises(ProtocolError, match=r"Protocol\.phases last 3600\.5 s in all .* above "
+                                            r"the maximum 3600 s"):
+        Protocol("any_name", "Long", "sagittal", "ankle", (Phase(3600.5),), compliance)
 
 
 def test_a_protocol_built_in_code_outside_the_joint_ranges_fails_the_precheck() -> None:
