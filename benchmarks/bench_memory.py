@@ -5,8 +5,9 @@
 Each duration is one protocol of quiet standing held that long (the shipped quiet_standing with
 its single phase stretched), planned in a fresh subprocess; the peak resident set size of that
 subprocess (``ru_maxrss`` of the child) is printed against the duration, with the slope per
-second of exercise and the baseline of a subprocess that only imports the planning stage. The
-maximum protocol duration that ``validate`` enforces follows from this slope and a ~2 GB budget.
+second of exercise and the baseline of a subprocess that only imports the planning stage (a hold
+longer than 30 s is planned in windows: ``exotraj.reference.windows``; ``bench_plan.py`` prints
+the scaling of a repeated movement).
 """
 
 from __future__ import annotations
