@@ -97,6 +97,9 @@ ZMP_TARGET_NOTE_M = 5e-3
 #: passive stance ankle the COG must be over it, and a keyframe that states the free leg and
 #: its lift leaves no freedom for that); there only the COG reference rests (issue 12, open).
 JOINT_REST_PLANES = ("sagittal",)
+#: The last windows of a windowed plan kept for a window that repeats one of them (the same
+#: phases from the same posture: the same plan; a repeated cycle is planned once).
+RECENT_WINDOWS = 4
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,13 +181,19 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
     if problems:  # all of them at once, in the whole protocol's terms
         raise precheck_error(problems)
     join = WindowJoin(_nlp_interval(protocol, settings), False)
+    recent: dict[tuple[Protocol, bool], Plan] = {}  # a repeated cycle's windows, planned once
 
     def plan_window(window: Window) -> Plan:
-        try:
-            return _plan_window(window.protocol, patient, exo, settings,
-                                dataclasses.replace(join, end_whole=not window.last))
-        except InfeasiblePlan as err:
-            raise reraised_in_protocol_terms(err, window) from err
+        key = (window.protocol, window.last)
+        if key not in recent:
+            try:
+                recent[key] = _plan_window(window.protocol, patient, exo, settings,
+                                           dataclasses.replace(join, end_whole=not window.last))
+            except InfeasiblePlan as err:
+                raise reraised_in_protocol_terms(err, window) from err
+            if len(recent) > RECENT_WINDOWS:
+                del recent[next(iter(recent))]
+        return recent[key]
 
     return join_plans(fit_to_seat(protocol, robot, layout.seat)[0], windows, plan_window)
 
