@@ -257,11 +257,13 @@ def precheck_speeds(protocol: Protocol, robot: Robot) -> tuple[PrecheckProblem, 
     the average) above a motor's, and the duration that scales it down to the limit."""
     problems: list[PrecheckProblem] = []
     times, keys = protocol.keyframe_times_s, protocol.keyframes_rad
+    # Every phase's samples in one call: the path's cost grows with the number of phases.
+    t = np.linspace(times[:-1], times[1:], _SPEED_SAMPLES, axis=1).ravel()
+    peaks = np.abs(keyframe_path(protocol, t)[1]).reshape(len(keys) - 1, _SPEED_SAMPLES, -1)
     for i in range(1, len(keys)):
         span = float(times[i] - times[i - 1])
         move = np.abs(keys[i] - keys[i - 1])
-        speeds = np.abs(keyframe_path(protocol, np.linspace(times[i - 1], times[i],
-                                                            _SPEED_SAMPLES))[1]).max(axis=0)
+        speeds = peaks[i - 1].max(axis=0)
         for name, moved, peak, limit in zip(robot.joint_names, move, speeds,
                                             robot.max_speed_rad_s, strict=True):
             if peak > limit:
