@@ -185,15 +185,17 @@ def plan_protocol(protocol: Protocol, patient: Patient, exoskeleton: Exoskeleton
 
     def plan_window(window: Window) -> Plan:
         key = (window.protocol, window.last)
-        if key not in recent:
+        plan = recent.get(key)
+        if plan is None:
             try:
-                recent[key] = _plan_window(window.protocol, patient, exo, settings,
-                                           dataclasses.replace(join, end_whole=not window.last))
+                plan = _plan_window(window.protocol, patient, exo, settings,
+                                    dataclasses.replace(join, end_whole=not window.last))
             except InfeasiblePlan as err:
                 raise reraised_in_protocol_terms(err, window) from err
+            recent[key] = plan
             if len(recent) > RECENT_WINDOWS:
                 del recent[next(iter(recent))]
-        return recent[key]
+        return plan
 
     return join_plans(fit_to_seat(protocol, robot, layout.seat)[0], windows, plan_window)
 
