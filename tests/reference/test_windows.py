@@ -18,6 +18,7 @@ import pytest
 from exotraj.errors import InfeasiblePlan
 from exotraj.model import Patient
 from exotraj.protocol import Compliance, Phase, Protocol, list_exercises, load_exercise
+from exotraj.reference import plan as plan_module
 from exotraj.reference import windows
 from exotraj.reference.plan import Plan, plan_protocol
 from exotraj.reference.windows import Window, in_protocol_terms, split_windows
@@ -149,3 +150,24 @@ def test_the_joins_of_a_frontal_plan_cannot_be_seen() -> None:
     whole = cache.plan("weight_shift")  # each window is the shipped exercise, planned alone
     n = len(whole.time_s)
     np.testing.assert_allclose(plan.angle_rad[:n], whole.angle_rad, atol=1e-6)
+
+
+def _unshared_plan(protocol: Protocol, window_s: float) -> Plan:
+    """``_windowed_plan`` with every window planned (no reuse of a repeated one)."""
+    saved = plan_module.RECENT_WINDOWS
+    plan_module.RECENT_WINDOWS = 0
+    try:
+        return _windowed_plan(protocol, window_s)
+    finally:
+        plan_module.RECENT_WINDOWS = saved
+
+
+def test_a_repeated_window_is_planned_once_with_the_same_result() -> None:
+    protocol = load_exercise("quiet_standing")  # a 20 s hold in four pieces of 5 s
+    starts = [w.start_s for w in split_windows(protocol, 5.0)]
+    assert starts == [0.0, 5.0, 10.0, 15.0]
+    shared = cache.run(_windowed_plan, protocol, 5.0)
+    planned = cache.run(_unshared_plan, protocol, 5.0)
+    for name in ("angle_rad", "velocity_rad_s", "acceleration_rad_s2", "torque_nm", "zmp_m"):
+        np.testing.assert_array_equal(getattr(shared, name), getattr(planned, name))
+    _check_joins(planned, starts)
