@@ -198,7 +198,8 @@ def _concatenate(parts: list[dict[str, Any]], name: str, overlap: bool,
     return np.concatenate(out)
 
 
-def _join_nodes(nodes: list[JointNodes]) -> JointNodes:
+def _join_nodes(nodes: list[JointNodes], solved: list[JointNodes]) -> JointNodes:
+    """The windows' ``nodes`` joined; iterations and times of the ``solved`` ones."""
     parts = [_fields(n) for n in nodes]
     return JointNodes(
         nodes[0].interval_s, angle_rad=_concatenate(parts, "angle_rad", True),
@@ -207,9 +208,9 @@ def _join_nodes(nodes: list[JointNodes]) -> JointNodes:
         jerk_rad_s3=_concatenate(parts, "jerk_rad_s3", False),
         contact_force_n=_concatenate(parts, "contact_force_n", True),
         status=", ".join(sorted({n.status for n in nodes})),
-        iterations=sum(n.iterations for n in nodes),
-        build_time_s=sum(n.build_time_s for n in nodes),
-        solve_time_s=sum(n.solve_time_s for n in nodes))
+        iterations=sum(n.iterations for n in solved),
+        build_time_s=sum(n.build_time_s for n in solved),
+        solve_time_s=sum(n.solve_time_s for n in solved))
 
 
 def _join_cog(cogs: list[CogReference], offsets: list[float]) -> CogReference:
@@ -246,21 +247,26 @@ def join_plans(protocol: Protocol, windows: tuple[Window, ...],
     window's plan at a time is kept as its arrays, and each joined array is built while the
     windows' copies are released."""
     parts: list[dict[str, Any]] = []
+    fresh: dict[int, dict[str, Any]] = {}  # each plan once (a repeated window's is reused)
     for window in windows:
-        parts.append(_fields(plan_window(window)))
+        plan = plan_window(window)
+        parts.append(_fields(plan))
+        # keyed by its nodes, kept alive here (small): a freed plan's id could come back
+        fresh.setdefault(id(plan.nodes), {"timings_s": plan.timings_s, "nodes": plan.nodes})
     offsets = [w.start_s for w in windows]
     first = parts[0]
     time_s = _concatenate(parts, "time_s", True, offsets)
     sampled = {name: _concatenate(parts, name, True) for name in _SAMPLED}
     timings: dict[str, float] = {}
-    for part in parts:
+    for part in fresh.values():  # the time spent: each plan once
         for key, value in part["timings_s"]:
             timings[key] = timings.get(key, 0.0) + value
     notes = _unique(in_protocol_terms(note, w) for part, w in zip(parts, windows, strict=True)
                     for note in part["notes"])
     return Plan(protocol, first["patient"], first["urdf_xml"], first["robot_name"], time_s,
                 first["joint_names"], cog=_join_cog([p.pop("cog") for p in parts], offsets),
-                nodes=_join_nodes([p.pop("nodes") for p in parts]),
+                nodes=_join_nodes([p.pop("nodes") for p in parts],
+                                  [f["nodes"] for f in fresh.values()]),
                 timings_s=tuple(timings.items()), notes=notes,
                 seat=_join_seat([p.pop("seat") for p in parts], offsets), **sampled)
 

@@ -168,6 +168,7 @@ def test_a_repeated_window_is_planned_once_with_the_same_result() -> None:
     assert starts == [0.0, 5.0, 10.0, 15.0]
     shared = cache.run(_windowed_plan, protocol, 5.0)
     planned = cache.run(_unshared_plan, protocol, 5.0)
+    assert shared.nodes.iterations < planned.nodes.iterations  # two solves instead of four
     for name in ("angle_rad", "velocity_rad_s", "acceleration_rad_s2", "torque_nm", "zmp_m"):
         np.testing.assert_array_equal(getattr(shared, name), getattr(planned, name))
     _check_joins(planned, starts)
