@@ -41,9 +41,9 @@ __all__ = ["MAX_WINDOW_S", "PLAN_WINDOW_S", "Window", "WindowJoin", "in_protocol
            "join_plans", "split_windows"]
 
 #: Target length of a window [s]: a protocol up to this long is planned whole (every shipped
-#: exercise); a longer one in windows of up to this length where its joins allow. 30 s plans
-#: in about 150 MB over the planner's ~120 MB and about 0.25x its duration (benchmarks/
-#: bench_plan.py).
+#: exercise); a longer one in windows of up to this length where its joins allow. A window of
+#: up to 30 s peaks at about 90 MB over the planner's ~120 MB of imports, in about 0.13x its
+#: duration of CPU time (benchmarks/bench_plan.py; windows of 10 s: 40 MB less, the same time).
 PLAN_WINDOW_S = 30.0
 #: The longest window [s] (a stretch of protocol without a join): about 1.8 GB to plan.
 MAX_WINDOW_S = 600.0
