@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from exotraj.errors import DesignError
+from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.reference.plan import Plan
 
 __all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "smoothstep"]
@@ -39,7 +40,9 @@ def smoothstep(x: float) -> float:
 
 
 class FrontalReference:
-    """The plan sampled at any time by linear interpolation (held past its ends).
+    """The plan sampled at any time by linear interpolation (held past its ends); at the
+    loop's instants k ``STEP_S`` from a table of those samples, computed once per name with
+    the same arithmetic (read-only rows: the loop samples each name several times per step).
 
     ``overrides``: arrays (n_samples, ...) that replace the plan's, by name ("q", "v", "a",
     "tau", ...): a re-solved reference on the plan's grid (``frontal_balance``);
@@ -75,6 +78,8 @@ class FrontalReference:
         self.change_times_s = plan.time_s[changes]
         self.liftoff_times_s = plan.time_s[changes[~self.double[changes]]]
         self.touchdown_times_s = plan.time_s[changes[self.double[changes]]]
+        self._grid: dict[str, np.ndarray] = {}
+        self._grid_n = int(round(self.duration_s / STEP_S)) + 1
 
     @property
     def duration_s(self) -> float:
@@ -85,11 +90,33 @@ class FrontalReference:
         return self._arrays[name]
 
     def sample(self, name: str, t: float) -> np.ndarray:
+        """``name`` at ``t`` [s] (class docstring); do not write into the result."""
+        k = int(round(t / STEP_S))
+        if 0 <= k < self._grid_n and k * STEP_S == t:
+            table = self._grid.get(name)
+            if table is None:
+                table = self._grid[name] = self._tabulate(name)
+            return table[k]
+        return self._interpolate(name, t)
+
+    def _interpolate(self, name: str, t: float) -> np.ndarray:
         x = min(max(t * self.rate_hz, 0.0), self.n - 1.0)
         k = min(int(x), self.n - 2)
         w = x - k
         arr = self._arrays[name]
         return (1.0 - w) * arr[k] + w * arr[k + 1]
+
+    def _tabulate(self, name: str) -> np.ndarray:
+        """``_interpolate`` at every k ``STEP_S`` of the plan, elementwise the same floats."""
+        t = np.arange(self._grid_n) * STEP_S
+        x = np.minimum(np.maximum(t * self.rate_hz, 0.0), self.n - 1.0)
+        k = np.minimum(x.astype(int), self.n - 2)
+        w = x - k
+        arr = self._arrays[name]
+        w = w.reshape((-1,) + (1,) * (arr.ndim - 1))
+        table = (1.0 - w) * arr[k] + w * arr[k + 1]
+        table.setflags(write=False)
+        return table
 
     def is_double(self, t: float) -> bool:
         k = min(max(int(round(t * self.rate_hz)), 0), self.n - 1)

@@ -65,7 +65,8 @@ class GroundReaction:
     zmp_m: centre of pressure of the whole ground reaction on the floor (x, y) [m];
     stance_zmp_m: that of the stance foot's reaction alone [m]; stance_fz_n and free_fz_n:
     vertical reaction on the stance and the free foot [N]; contact_force_n: the force the
-    ground (contact or guide) applies to the free foot, world axes [N].
+    ground (contact or guide) applies to the free foot, world axes [N]; foot_m: the free
+    foot's sole point, world frame [m].
     """
 
     zmp_m: np.ndarray
@@ -73,6 +74,7 @@ class GroundReaction:
     stance_fz_n: float
     free_fz_n: float
     contact_force_n: np.ndarray
+    foot_m: np.ndarray
 
 
 class FrontalDynamics:
@@ -217,33 +219,35 @@ class FrontalDynamics:
         external: np.ndarray,
         double: bool,
         dt: float = STEP_S,
+        a_start: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One RK4 step of (q, v, tau_motor) with the motor ``command`` [N m], the
-        ``external`` joint torques [N m] (patient, disturbances) and the contact mode held."""
-        k1 = self.derivative(q, v, tau_motor, command, external, double)
-        k2 = self.derivative(
-            q + 0.5 * dt * k1[0],
-            v + 0.5 * dt * k1[1],
-            tau_motor + 0.5 * dt * k1[2],
-            command,
-            external,
-            double,
+        ``external`` joint torques [N m] (patient, disturbances) and the contact mode held;
+        ``a_start``: the accelerations at the start [rad/s^2] if already known (the loop's
+        sample computes them), so that the step makes three dynamics calls instead of four.
+        The same arithmetic as four ``derivative`` calls."""
+        u = np.clip(command, -self.tau_max, self.tau_max)
+        lag = self.motor_time_constant_s
+        half = 0.5 * dt
+        a1 = a_start
+        if a1 is None:
+            a1 = self.acceleration(q, v, tau_motor + external, double)[0]
+        d1 = (u - tau_motor) / lag
+        q2, v2, m2 = q + half * v, v + half * a1, tau_motor + half * d1
+        a2 = self.acceleration(q2, v2, m2 + external, double)[0]
+        d2 = (u - m2) / lag
+        q3, v3, m3 = q + half * v2, v + half * a2, tau_motor + half * d2
+        a3 = self.acceleration(q3, v3, m3 + external, double)[0]
+        d3 = (u - m3) / lag
+        q4, v4, m4 = q + dt * v3, v + dt * a3, tau_motor + dt * d3
+        a4 = self.acceleration(q4, v4, m4 + external, double)[0]
+        d4 = (u - m4) / lag
+        sixth = dt / 6.0
+        return (
+            q + sixth * (v + 2.0 * v2 + 2.0 * v3 + v4),
+            v + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            tau_motor + sixth * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
         )
-        k3 = self.derivative(
-            q + 0.5 * dt * k2[0],
-            v + 0.5 * dt * k2[1],
-            tau_motor + 0.5 * dt * k2[2],
-            command,
-            external,
-            double,
-        )
-        k4 = self.derivative(
-            q + dt * k3[0], v + dt * k3[1], tau_motor + dt * k3[2], command, external, double
-        )
-        out = []
-        for x, i in ((q, 0), (v, 1), (tau_motor, 2)):
-            out.append(x + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-        return out[0], out[1], out[2]
 
     def touchdown(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Bind the foot where it is (on the floor) and return the post-impact velocity of a
@@ -275,7 +279,8 @@ class FrontalDynamics:
         fz = stance_force[2] if abs(stance_force[2]) > 1e-9 else 1e-9
         stance_zmp = np.array([-stance_moment[1] / fz, stance_moment[0] / fz])
         return GroundReaction(
-            zmp, stance_zmp, float(stance_force[2]), float(contact_n[2]), np.array(contact_n)
+            zmp, stance_zmp, float(stance_force[2]), float(contact_n[2]), np.array(contact_n),
+            point,
         )
 
 

@@ -1,20 +1,18 @@
 """The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
 
 One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
-one RK4 step of the plant. After each step the contact is checked on the MEASURED state, with
-hysteresis so that the patient's EMG noise cannot make the foot chatter on the floor:
+one RK4 step of the plant. The floor contact of the free foot is unilateral (a rigid contact:
+a compliant one stiff enough for ``PENETRATION_LIMIT_M`` would need sub-steps at 1 kHz); after
+each step it is checked on the state:
 
-- double stance: the contact opens (single stance) when the vertical reaction on the free foot
-  reaches <= 0 while the controller unloads it (``FrontalController.unloading``: the planned
-  lift-off, detected at the sample where the force reaches zero), or when it stays <= 0 for
-  ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
-  motors catching up after an impact, two motor time constants, does not);
-- single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
-  the controller is setting the free foot down (``FrontalController.setting_down``) and it is
-  within ``TOUCHDOWN_DEPTH_M`` of the floor (above or below, however it moves), or when it
-  lands: ``TOUCHDOWN_DEPTH_M`` below the floor and moving down faster than
-  ``TOUCHDOWN_SPEED_M_S``, or pressed ``TOUCHDOWN_PRESS_M`` into it. A slower, shallower
-  graze is the sole's compliance brushing the floor, not a landing.
+- double stance: the contact is released (single stance) as soon as the vertical force the
+  floor must apply to keep the foot bound is <= 0 (a floor cannot pull);
+- single stance: the foot touches down when its sole reaches the floor moving down: a
+  perfectly plastic impact (``FrontalDynamics.touchdown``), the contact anchored on the floor
+  under the foot. The foot is bound only if the floor then pushes; if its force would pull,
+  the foot stays free (its velocity into the floor taken by the impact). The foot crosses the
+  floor at most one step's travel before the impact: at the shipped landing speeds (< 5 cm/s)
+  0.05 mm, within ``PENETRATION_LIMIT_M``; the anchor's drift correction lifts it back.
 
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
@@ -40,35 +38,22 @@ from exotraj.control.frontal.controller import FrontalController
 from exotraj.control.frontal.external import ExternalFrontalLaw
 from exotraj.control.frontal.inhibitor import FrontalInhibitor
 from exotraj.model.frontal.dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
+from exotraj.simulation.frontal.log import FrontalLog
 from exotraj.simulation.frontal.result import LIFT_HOLD_FRACTION, STANCE_CODES, FrontalResult
 
 __all__ = [
-    "LIFTOFF_HOLD_S",
-    "PROGRESS_STEPS",
     "LIFT_HOLD_FRACTION",
+    "PENETRATION_LIMIT_M",
+    "PROGRESS_STEPS",
     "STANCE_CODES",
-    "TOUCHDOWN_DEPTH_M",
-    "TOUCHDOWN_PRESS_M",
-    "TOUCHDOWN_SPEED_M_S",
     "FrontalInputs",
     "FrontalResult",
     "run_frontal",
 ]
 
-#: The free foot touches down when its sole is this far below the floor [m]: the compliance of
-#: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
-#: round-off, every step).
-TOUCHDOWN_DEPTH_M = 5e-4
-#: Outside a planned set-down, the foot lands when it comes down faster than this [m/s]
-#: (its slow noise-driven motion about the clearance is a few mm/s) ...
-TOUCHDOWN_SPEED_M_S = 0.02
-#: ... or is pressed this far into the floor [m] (twice the sole's compliance
-#: ``TOUCHDOWN_DEPTH_M``: the foot cannot go through the floor).
-TOUCHDOWN_PRESS_M = 1e-3
-#: Outside the controller's unloading, the contact opens when the vertical reaction stays
-#: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
-#: single-stance torque over to the double-stance one after an impact.
-LIFTOFF_HOLD_S = 0.02
+#: The free foot never goes further below the floor than this [m] (issue 12, "honest
+#: contact"): one 1 ms step of a foot landing at 10 cm/s.
+PENETRATION_LIMIT_M = 1e-4
 
 
 #: What the loop runs: exotraj's frontal law, or a user's ``Controller`` inside
@@ -109,21 +94,19 @@ def _capture_point(dyn: FrontalDynamics, q: np.ndarray, v: np.ndarray) -> tuple[
 #: ``progress`` is told the fraction done every this many steps (0.5 s).
 PROGRESS_STEPS = 500
 
-#: The logged quantities of a run, one list each, one entry per sample (``_new_log``).
-_LOG_KEYS = ("t", "q", "v", "tau", "ref", "stance", "com", "zmp", "szmp", "cp", "foot",
-             "foot_ref", "force", "sfz", "ffz", "dist", "inh", "support", "zmp_plan")
-
 
 @dataclass(slots=True)
 class _State:
     """The loop's state between samples: joints [rad, rad/s], motor torques [N m], the contact
-    (double stance or not) and since when the free foot's vertical reaction pulls [s]."""
+    (double stance or not); ``accel``: the plant's (accelerations [rad/s^2], force on the free
+    foot [N]) at this state and the next sample's inputs when the contact check already
+    computed them (None: not yet)."""
 
     q: np.ndarray
     v: np.ndarray
     tau_m: np.ndarray
     double: bool
-    pull_since: float | None = None
+    accel: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
@@ -137,10 +120,6 @@ def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
     tau_m = ref.sample("tau", 0.0).copy()
     controller.command(0.0, q, v, double)
     return _State(q, v, tau_m, double)
-
-
-def _new_log() -> dict[str, list]:
-    return {key: [] for key in _LOG_KEYS}
 
 
 def run_frontal(
@@ -157,48 +136,57 @@ def run_frontal(
     progress: Callable[[float], None] | None = None,
 ) -> FrontalResult:
     """Simulate the closed loop from the plan's first sample (module docstring); ``progress``:
-    told the fraction done (0..1) every ``PROGRESS_STEPS`` steps and at the end."""
+    told the fraction done (0..1) every ``PROGRESS_STEPS`` steps and at the end.
+
+    Each sample makes four calls of the plant's dynamics: the sample's own (its ground
+    reaction, and the first RK4 stage), three RK4 stages; the contact check after the step is
+    the next sample's."""
     wall_start = time.perf_counter()
     duration = controller.ref.duration_s if duration_s is None else duration_s
     n_steps = int(round(duration / STEP_S))
     state = _initial_state(dyn, controller)
-    rows = _new_log()
+    log = FrontalLog(n_steps + 1, dyn.model.nv)
     switches: list[tuple[float, str]] = []
     lost: tuple[float, str] | None = None
     nq = dyn.model.nv
+    external = _external(inputs, 0.0, nq)
     for k in range(n_steps + 1):
         t = k * STEP_S
-        external = _external(inputs, t, nq)  # the same for the sample and the step after it
-        support, watched = _log_sample(dyn, controller, inputs, inhibitor, state, rows, t,
-                                       half_width_m, external)
+        # ``external``: the same for the sample and the step after it
+        support, watched, a = _log_sample(dyn, controller, inputs, inhibitor, state, log, t,
+                                          half_width_m, external)
         lost = _lost_equilibrium(t, support, watched)
         if lost is not None or k == n_steps:
             break
-        _step(dyn, controller, state, t, external)
-        switch = _switch_stance(dyn, controller, inputs, state, t + STEP_S)
+        _step(dyn, controller, state, t, external, a)
+        t_next = (k + 1) * STEP_S
+        external = _external(inputs, t_next, nq)
+        switch = _switch_stance(dyn, state, external)
         if switch is not None:
-            switches.append((t + STEP_S, switch))
+            switches.append((t_next, switch))
         if progress is not None and k % PROGRESS_STEPS == 0:
             progress(k / n_steps)
     if progress is not None:
         progress(1.0)
     plan = controller.ref.plan
-    rows["zmp_ref_y"] = list(np.interp(rows["t"], plan.time_s, plan.cog.zmp_ref_m[:, 0]))
-    result = _result(dyn, rows, switches, lost, inhibitor is not None, exercise, scenario,
-                     time.perf_counter() - wall_start)
+    zmp_ref_y = np.interp(log.t[: log.n], plan.time_s, plan.cog.zmp_ref_m[:, 0])
+    result = log.result(dyn, switches, lost, inhibitor is not None, exercise, scenario,
+                        zmp_ref_y, time.perf_counter() - wall_start)
     return dataclasses.replace(result, planned_touchdowns_s=tuple(
         float(t) for t in controller.ref.touchdown_times_s))
 
 
 def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
-                inhibitor: FrontalInhibitor | None, state: _State, rows: dict[str, list],
+                inhibitor: FrontalInhibitor | None, state: _State, log: FrontalLog,
                 t: float, half_width_m: float, external: np.ndarray
-                ) -> tuple[tuple[float, float], tuple[float, float, float]]:
+                ) -> tuple[tuple[float, float], tuple[float, float, float], np.ndarray]:
     """One sample before the command: the ground reaction, the COG and capture point, the
     inhibitor and the admittance updated, everything logged; returns the support (lo, hi)
-    [m] and what must stay in it (COG y, capture point, centre of pressure y) [m]."""
+    [m], what must stay in it (COG y, capture point, centre of pressure y) [m] and the
+    plant's accelerations [rad/s^2]."""
     q, v, tau_m, double, ref = state.q, state.v, state.tau_m, state.double, controller.ref
-    a, force = dyn.acceleration(q, v, tau_m + external, double)
+    a, force = state.accel or dyn.acceleration(q, v, tau_m + external, double)
+    state.accel = None
     reaction = dyn.ground_reaction(q, v, a, force)
     com, cp = _capture_point(dyn, q, v)
     active = False
@@ -223,29 +211,22 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
         lo, hi = min(stance_y, -stance_y) - half_width_m, max(stance_y, -stance_y) + half_width_m
     else:
         lo, hi = stance_y - half_width_m, stance_y + half_width_m
-    foot_ref = (ref.sample("foot", t) + np.r_[0.0, controller.foot_offset_m]
-                + np.r_[0.0, 0.0, controller.foot_lift_m(t)])
-    rows["t"].append(t)
-    rows["q"].append(q.copy())
-    rows["v"].append(v.copy())
-    rows["tau"].append(tau_m.copy())
-    rows["ref"].append(q_ref.copy())
-    rows["stance"].append("double" if double else dyn.stance)
-    rows["com"].append(com)
-    rows["zmp"].append(reaction.zmp_m)
-    rows["szmp"].append(reaction.stance_zmp_m)
-    rows["cp"].append(cp)
-    rows["foot"].append(dyn.foot_position(q))
-    rows["foot_ref"].append(foot_ref)
-    rows["force"].append(force)
-    rows["sfz"].append(reaction.stance_fz_n)
-    rows["ffz"].append(reaction.free_fz_n)
-    rows["dist"].append(inputs.ankle_disturbance_nm(t))
-    rows["inh"].append(active)
-    rows["support"].append((lo, hi))
-    rows["zmp_plan"].append(ref.sample("zmp", t)[:2])
+    foot, offset = ref.sample("foot", t), controller.foot_offset_m
+    k = log.n
+    log.foot_ref[k] = (foot[0], foot[1] + offset[0],
+                       foot[2] + offset[1] + controller.foot_lift_m(t))
+    log.t[k] = t
+    log.q[k], log.v[k], log.tau[k], log.ref[k] = q, v, tau_m, q_ref
+    log.stance.append("double" if double else dyn.stance)
+    log.com[k], log.zmp[k], log.szmp[k], log.cp[k] = com, reaction.zmp_m, reaction.stance_zmp_m, cp
+    log.foot[k], log.force[k] = reaction.foot_m, force
+    log.sfz[k], log.ffz[k] = reaction.stance_fz_n, reaction.free_fz_n
+    log.dist[k], log.inh[k] = inputs.ankle_disturbance_nm(t), active
+    log.support[k] = lo, hi
+    log.zmp_plan[k] = ref.sample("zmp", t)[:2]
+    log.n = k + 1
     zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
-    return (lo, hi), (com[1], cp, zmp_y)
+    return (lo, hi), (com[1], cp, zmp_y), a
 
 
 def _lost_equilibrium(t: float, support: tuple[float, float],
@@ -260,85 +241,38 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
 
 
 def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
-          external: np.ndarray) -> None:
+          external: np.ndarray, a_start: np.ndarray) -> None:
     """The controller's command and one RK4 step of the plant (command and the ``external``
-    joint torques [N m] held over it)."""
+    joint torques [N m] held over it; ``a_start`` the sample's accelerations [rad/s^2])."""
     u = controller.command(t, state.q, state.v, state.double)
     state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u, external,
-                                             state.double)
+                                             state.double, a_start=a_start)
 
 
-def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
-                   state: _State, t_end: float) -> str | None:
-    """The contact after a step (module docstring): lift-off ("double->single"), touchdown
-    or set-down ("single->double", plastic impact), or None."""
+def _switch_stance(dyn: FrontalDynamics, state: _State, external: np.ndarray) -> str | None:
+    """The unilateral contact after a step, under the next sample's ``external`` torques [N m]
+    (module docstring): lift-off ("double->single"), touchdown ("single->double", plastic
+    impact), or None. Where it computes the bound dynamics that the next sample keeps, it
+    leaves them in ``state.accel``."""
     q, v = state.q, state.v
+    tau = state.tau_m + external
     if state.double:
-        _, f_end = dyn.acceleration(q, v, state.tau_m + _external(inputs, t_end, dyn.model.nv),
-                                    True)
-        pull = state.pull_since
-        state.pull_since = (pull if pull is not None else t_end) if f_end[2] <= 0.0 else None
-        if state.pull_since is not None and (
-            controller.unloading(t_end) or t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9
-        ):
-            state.double, state.pull_since = False, None
+        bound = dyn.acceleration(q, v, tau, True)
+        if bound[1][2] <= 0.0:
+            state.double = False
             return "double->single"
+        state.accel = bound
         return None
-    height = dyn.foot_position(q)[2]
-    speed = dyn.foot_velocity(q, v)[2]
-    # In a set-down, a foot within the sole's compliance of the floor is put down
-    # whichever way it moves (waiting for it to press in and move down lets the
-    # single-stance loop chase the plan's double stance, which leans on the foot's
-    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall).
-    if (controller.setting_down(t_end) and height <= TOUCHDOWN_DEPTH_M) or (
-        height <= -TOUCHDOWN_DEPTH_M
-        and speed < 0.0
-        and (speed <= -TOUCHDOWN_SPEED_M_S or height <= -TOUCHDOWN_PRESS_M)
-    ):
-        state.v = dyn.touchdown(q, v)
-        state.double = True
-        return "single->double"
-    return None
-
-
-def _result(dyn: FrontalDynamics, rows: dict[str, list], switches: list[tuple[float, str]],
-            lost: tuple[float, str] | None, inhibitor: bool, exercise: str, scenario: str,
-            wall_time_s: float) -> FrontalResult:
-    """The logs as a ``FrontalResult``."""
-    return FrontalResult(
-        exercise=exercise,
-        scenario=scenario,
-        binding=dyn.binding,
-        inhibitor=inhibitor,
-        time_s=np.array(rows["t"]),
-        joint_names=dyn.robot.joint_names,
-        angle_rad=np.array(rows["q"]),
-        velocity_rad_s=np.array(rows["v"]),
-        motor_torque_nm=np.array(rows["tau"]),
-        reference_rad=np.array(rows["ref"]),
-        stance=tuple(rows["stance"]),
-        com_m=np.array(rows["com"]),
-        zmp_m=np.array(rows["zmp"]),
-        stance_zmp_m=np.array(rows["szmp"]),
-        capture_point_y_m=np.array(rows["cp"]),
-        foot_m=np.array(rows["foot"]),
-        foot_ref_m=np.array(rows["foot_ref"]),
-        contact_force_n=np.array(rows["force"]),
-        stance_fz_n=np.array(rows["sfz"]),
-        free_fz_n=np.array(rows["ffz"]),
-        disturbance_nm=np.array(rows["dist"]),
-        inhibited=np.array(rows["inh"]),
-        support_y_m=np.array(rows["support"]),
-        stance_ankle_y_m=dyn.stance_ankle_y_m,
-        switch_times_s=tuple(s[0] for s in switches),
-        switch_kinds=tuple(s[1] for s in switches),
-        equilibrium_kept=lost is None,
-        lost_at_s=None if lost is None else lost[0],
-        lost_direction=None if lost is None else lost[1],
-        zmp_plan_m=np.array(rows["zmp_plan"]),
-        zmp_ref_y_m=np.array(rows["zmp_ref_y"]),
-        wall_time_s=wall_time_s,
-    )
+    if dyn.foot_position(q)[2] > 0.0 or dyn.foot_velocity(q, v)[2] >= 0.0:
+        return None
+    anchor, v_plus = dyn.anchor_m, dyn.touchdown(q, v)
+    state.v = v_plus
+    bound = dyn.acceleration(q, v_plus, tau, True)
+    if bound[1][2] <= 0.0:
+        dyn.set_anchor(anchor)  # the floor would pull: the foot stays free
+        return None
+    state.double, state.accel = True, bound
+    return "single->double"
 
 
 def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:

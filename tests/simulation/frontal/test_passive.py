@@ -37,7 +37,7 @@ from exotraj.simulation.frontal.scenarios import (
     FrontalScenarioError,
     simulate_plan,
 )
-from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
+from exotraj.simulation.frontal.simulator import PENETRATION_LIMIT_M
 from tests import cache
 
 #: Ipopt's constraint tolerance on the node-wise torque band (constr_viol_tol 1e-9 on the
@@ -218,7 +218,7 @@ def test_passive_ankle_lift_keeps_the_foot_off_the_floor(
     planned = float(FrontalReference(weight_shift_passive_plan).liftoff_times_s[0])
     assert abs(r.switch_times_s[0] - planned) <= LIFTOFF_TIMING_S
     s = r.single_stance
-    assert r.foot_m[s, 2].min() > -TOUCHDOWN_DEPTH_M
+    assert r.foot_m[s, 2].min() > -PENETRATION_LIMIT_M
     k0 = int(np.flatnonzero(s)[0])
     lag = build_frontal_dynamics(weight_shift_passive_plan.patient).motor_time_constant_s
     envelope = abs(r.motor_torque_nm[k0, 0]) * np.exp(-(r.time_s[s] - r.time_s[k0]) / lag)
@@ -268,7 +268,7 @@ def test_passive_lift_push_free_binding(step_machine_passive_plan) -> None:
     assert r.switch_kinds == ("double->single", "single->double")
     i = int(np.searchsorted(r.time_s, BELL_LIFT_S - 0.5))
     assert r.foot_m[i, 2] == pytest.approx(r.foot_ref_m[i, 2], abs=PASSIVE_LIFT_ERROR_M)
-    assert r.foot_m[r.single_stance, 2].min() > -TOUCHDOWN_DEPTH_M
+    assert r.foot_m[r.single_stance, 2].min() > -PENETRATION_LIMIT_M
 
 
 def test_the_guide_cannot_hold_the_posture_against_the_bell(step_machine_passive_plan) -> None:
