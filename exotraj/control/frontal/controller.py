@@ -297,8 +297,7 @@ class FrontalController:
     def _motion_part(self, q: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """``torque`` without its part J^T lambda that only loads the contact [N m]:
         b - J^T (J M^-1 J^T)^-1 J M^-1 b, so that J M^-1 b = 0 (no change of the force)."""
-        mass = pin.crba(self.dyn.model, self.dyn.data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass = self.dyn.mass_matrix(q)
         jac = self.dyn.foot_jacobian(q)
         minv_b = np.linalg.solve(mass, torque)
         minv_jt = np.linalg.solve(mass, jac.T)
@@ -308,8 +307,7 @@ class FrontalController:
         model, data, dyn = self.dyn.model, self.dyn.data, self.dyn
         q_ref, v_ref = self.references(t)
         a_des = self.ref.sample("a", t) + self.kp * (q_ref - q) + self.kd * (v_ref - v)
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass = dyn.mass_matrix(q)
         h = pin.nonLinearEffects(model, data, q, v)
         jac = dyn.foot_jacobian(q)
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))

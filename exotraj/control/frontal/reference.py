@@ -13,6 +13,7 @@ loop that far behind its reference (measured: a touchdown 0.08 s later).
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -78,6 +79,10 @@ class FrontalReference:
         self.change_times_s = plan.time_s[changes]
         self.liftoff_times_s = plan.time_s[changes[~self.double[changes]]]
         self.touchdown_times_s = plan.time_s[changes[self.double[changes]]]
+        # Python lists for the per-step look-ups (sorted times: bisect)
+        self._double_list = [bool(d) for d in self.double]
+        self._liftoffs = [float(x) for x in self.liftoff_times_s]
+        self._touchdowns = [float(x) for x in self.touchdown_times_s]
         self._grid: dict[str, np.ndarray] = {}
         self._grid_n = int(round(self.duration_s / STEP_S)) + 1
 
@@ -120,17 +125,22 @@ class FrontalReference:
 
     def is_double(self, t: float) -> bool:
         k = min(max(int(round(t * self.rate_hz)), 0), self.n - 1)
-        return bool(self.double[k])
+        return self._double_list[k]
+
+    def _next_liftoff_s(self, t: float) -> float | None:
+        """The first planned lift-off at or after ``t`` (1e-9 s tolerance) [s], None if none."""
+        i = bisect.bisect_left(self._liftoffs, t - 1e-9)
+        return self._liftoffs[i] if i < len(self._liftoffs) else None
 
     def unload_force_n(self, t: float) -> float:
         """The vertical force commanded on the free foot in double stance [N]: the plan's, at
         least ``PRELOAD_N``, blended (smoothstep over ``UNLOAD_RAMP_S``) to -``UNLOAD_PULL_N``
         at the planned lift-off; it crosses zero where the contact then opens."""
         planned = max(float(self.sample("force", t)[2]), PRELOAD_N)
-        ahead = self.liftoff_times_s[self.liftoff_times_s >= t - 1e-9]
-        if ahead.size == 0:
+        ahead = self._next_liftoff_s(t)
+        if ahead is None:
             return planned
-        s = 1.0 - (ahead[0] - t) / UNLOAD_RAMP_S
+        s = 1.0 - (ahead - t) / UNLOAD_RAMP_S
         if s <= 0.0:
             return planned
         s = smoothstep(s)
@@ -139,8 +149,8 @@ class FrontalReference:
     def in_unload_ramp(self, t: float) -> bool:
         """Whether ``t`` lies within ``UNLOAD_RAMP_S`` before a planned lift-off (the double
         stance force is being ramped through zero)."""
-        ahead = self.liftoff_times_s[self.liftoff_times_s >= t - 1e-9]
-        return bool(ahead.size and ahead[0] - t < UNLOAD_RAMP_S)
+        ahead = self._next_liftoff_s(t)
+        return ahead is not None and ahead - t < UNLOAD_RAMP_S
 
     def set_down_due(self, t: float) -> bool:
         """Whether the plan is in double stance outside an unloading ramp: a foot still in the
@@ -149,10 +159,10 @@ class FrontalReference:
 
     def until_touchdown_s(self, t: float) -> float:
         """Time to the next planned touchdown after ``t`` [s] (inf if none)."""
-        ahead = self.touchdown_times_s[self.touchdown_times_s > t + 1e-9]
-        return float(ahead.min()) - t if ahead.size else math.inf
+        i = bisect.bisect_right(self._touchdowns, t + 1e-9)
+        return self._touchdowns[i] - t if i < len(self._touchdowns) else math.inf
 
     def since_touchdown_s(self, t: float) -> float:
         """Time since the last planned touchdown at or before ``t`` [s] (inf if none)."""
-        past = self.touchdown_times_s[self.touchdown_times_s <= t + 1e-9]
-        return t - float(past.max()) if past.size else math.inf
+        i = bisect.bisect_right(self._touchdowns, t + 1e-9)
+        return t - self._touchdowns[i - 1] if i > 0 else math.inf

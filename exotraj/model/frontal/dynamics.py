@@ -101,6 +101,7 @@ class FrontalDynamics:
         self.tau_max = np.array(robot.max_torque_nm)
         self.damping = np.array(robot.damping_nms_rad)
         self.stance_ankle_y_m = float(self.model.jointPlacements[1].translation[1])
+        self._lower = np.tril_indices(self.model.nv, -1)
 
     # -- contact -----------------------------------------------------------------------------
     def set_anchor(self, anchor_m: np.ndarray) -> None:
@@ -150,6 +151,13 @@ class FrontalDynamics:
         return self.robot.com_jacobian(q, self.data) @ v
 
     # -- dynamics ----------------------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """The joint-space mass matrix M(q) [kg m^2], both triangles (``pin.crba`` fills the
+        upper one)."""
+        mass = np.array(pin.crba(self.model, self.data, q))
+        mass[self._lower] = mass.T[self._lower]
+        return mass
+
     def _guide_rows(self) -> np.ndarray:
         return np.array([0, 1])
 
@@ -175,8 +183,7 @@ class FrontalDynamics:
         [[M, J^T], [J, 0]] [a; -f] = [tau - h; -gamma - Baumgarte] (the reference the contact
         solver is tested against). Returns a [rad/s^2] and the force on the foot [N]."""
         model, data = self.model, self.data
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass = self.mass_matrix(q)
         h = pin.nonLinearEffects(model, data, q, v)
         jac = self.foot_jacobian(q)[rows]
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
