@@ -1,9 +1,12 @@
-"""The closed-loop benchmark runs (at a tiny size) so it cannot rot; no timing is asserted."""
+"""The closed-loop benchmark runs (at a tiny size, both planes) so it cannot rot; no timing is
+asserted."""
 
 from __future__ import annotations
 
 import importlib.util
 from pathlib import Path
+
+from tests import cache
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_sim.py"
 
@@ -13,7 +16,9 @@ def test_bench_sim_runs_small() -> None:
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    out = module.main(duration_s=0.2, repeats=1)
-    assert out["simulated_s"] > 0.19
-    assert out["closed_loop_real_time_factor"] > 0 and out["bare_rk4_real_time_factor"] > 0
-    assert out["ratio"] == out["closed_loop_real_time_factor"] / out["bare_rk4_real_time_factor"]
+    out = module.main(duration_s=0.2, repeats=1, plan=cache.plan("step_machine"))
+    for plane in ("", "frontal_"):
+        assert out[f"{plane}simulated_s"] > 0.19
+        closed, bare = (out[f"{plane}{k}_real_time_factor"] for k in ("closed_loop", "bare_rk4"))
+        assert closed > 0 and bare > 0
+        assert out[f"{plane}ratio"] == closed / bare

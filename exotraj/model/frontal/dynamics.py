@@ -102,6 +102,9 @@ class FrontalDynamics:
         self.damping = np.array(robot.damping_nms_rad)
         self.stance_ankle_y_m = float(self.model.jointPlacements[1].translation[1])
         self._lower = np.tril_indices(self.model.nv, -1)
+        # The welded stance foot's weight [N] and its moment about the origin [N m].
+        self._fixed_weight_n = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
+        self._fixed_moment_nm = _cross(robot.fixed_com_m, self._fixed_weight_n)
 
     # -- contact -----------------------------------------------------------------------------
     def set_anchor(self, anchor_m: np.ndarray) -> None:
@@ -263,6 +266,14 @@ class FrontalDynamics:
         jac = self.foot_jacobian(q)
         return np.array(pin.impulseDynamics(self.model, self.data, q, v, jac, 0.0, 0.0))
 
+    def floor_impact(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The post-impact velocity [rad/s] of a foot that meets the floor and leaves it again
+        at once (the floor would pull it): only the velocity into the floor is taken (a
+        frictionless impulse along z: the tangential impulse of a sticking foot is bounded by
+        friction times a normal impulse that a graze makes vanishingly small)."""
+        jac = self.foot_jacobian(q)[2:3]
+        return np.array(pin.impulseDynamics(self.model, self.data, q, v, jac, 0.0, 0.0))
+
     def ground_reaction(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
     ) -> GroundReaction:
@@ -274,10 +285,9 @@ class FrontalDynamics:
         """
         model, data = self.model, self.data
         pin.rnea(model, data, q, v, a)
-        weight = np.array([0.0, 0.0, self.robot.fixed_mass_kg * GRAVITY_M_S2])
         wrench = data.oMi[1].act(data.f[1])
-        force = wrench.linear + weight
-        moment = wrench.angular + _cross(self.robot.fixed_com_m, weight)
+        force = wrench.linear + self._fixed_weight_n
+        moment = wrench.angular + self._fixed_moment_nm
         zmp = np.array([-moment[1] / force[2], moment[0] / force[2]])
         pin.updateFramePlacement(model, data, self.foot_frame)
         point = np.array(data.oMf[self.foot_frame].translation)

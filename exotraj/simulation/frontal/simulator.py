@@ -10,7 +10,8 @@ each step it is checked on the state:
 - single stance: the foot touches down when its sole reaches the floor moving down: a
   perfectly plastic impact (``FrontalDynamics.touchdown``), the contact anchored on the floor
   under the foot. The foot is bound only if the floor then pushes; if its force would pull,
-  the foot stays free (its velocity into the floor taken by the impact). The foot crosses the
+  the foot stays free and only its velocity into the floor is taken
+  (``FrontalDynamics.floor_impact``). The foot crosses the
   floor at most one step's travel before the impact: at the shipped landing speeds (< 5 cm/s)
   0.05 mm, within ``PENETRATION_LIMIT_M``; the anchor's drift correction lifts it back.
 
@@ -28,6 +29,7 @@ run (the fall) and is reported as ``lost_at_s`` and ``lost_direction`` ("left"/"
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -88,7 +90,7 @@ class FrontalInputs:
 def _capture_point(dyn: FrontalDynamics, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
     com = dyn.com(q)
     vel = dyn.com_velocity(q, v)
-    return com, float(com[1] + vel[1] / np.sqrt(GRAVITY_M_S2 / com[2]))
+    return com, float(com[1] + vel[1] / math.sqrt(GRAVITY_M_S2 / com[2]))
 
 
 #: ``progress`` is told the fraction done every this many steps (0.5 s).
@@ -266,12 +268,12 @@ def _switch_stance(dyn: FrontalDynamics, state: _State, external: np.ndarray) ->
     if dyn.foot_position(q)[2] > 0.0 or dyn.foot_velocity(q, v)[2] >= 0.0:
         return None
     anchor, v_plus = dyn.anchor_m, dyn.touchdown(q, v)
-    state.v = v_plus
     bound = dyn.acceleration(q, v_plus, tau, True)
-    if bound[1][2] <= 0.0:
-        dyn.set_anchor(anchor)  # the floor would pull: the foot stays free
+    if bound[1][2] <= 0.0:  # the floor would pull: the foot stays free
+        dyn.set_anchor(anchor)
+        state.v = dyn.floor_impact(q, v)
         return None
-    state.double, state.accel = True, bound
+    state.v, state.double, state.accel = v_plus, True, bound
     return "single->double"
 
 
