@@ -65,7 +65,7 @@ def test_a_grazing_foot_loses_only_its_velocity_into_the_floor() -> None:
     v_plus = dyn.floor_impact(q, v)
     jac_z = dyn.foot_jacobian(q)[2:3]
     mass = dyn.mass_matrix(q)
-    assert abs(float(jac_z @ v_plus)) < IMPULSE_TOLERANCE
+    assert abs((jac_z @ v_plus)[0]) < IMPULSE_TOLERANCE
     jump = mass @ (v_plus - v)
     lam = float(jac_z[0] @ jump) / float(jac_z[0] @ jac_z[0])
     assert np.abs(jac_z[0] * lam - jump).max() < IMPULSE_TOLERANCE * np.abs(jump).max()
