@@ -44,17 +44,8 @@ y/z Jacobian together with "no change of the passive ankle's static torque" (bal
 (``floor_lift_m``): the shipped protocols hold the free foot "unloaded at lift 0" for 1 s right
 after the lift-off, and with the patient's EMG noise on the admittance such a foot would
 scrape the floor and chatter on it. The floor is blended in over ``CLEARANCE_BLEND_S`` after
-the lift-off and out over the same time before the plan's foot, coming down to land, passes
-2 ``CLEARANCE_M`` (where the floor has no effect: the plan's lifts are reached unchanged), or
-before the planned touchdown if the foot is not lifted that high: the foot's last descent is
-the plan's own, which the loop tracks (a floor flattening it there was not: the foot dipped
-3 mm under its reference and met the floor 0.4 s early).
-
-**Landing** (issue 12, "honest contact": the floor is unilateral in the simulator, a foot
-meeting it early bounces off): over the last ``LANDING_S`` before the planned touchdown the
-height reference gets a small bump (``landing_lift_m``, 4/27 v L = 0.74 mm) that ends at the
-planned touchdown moving down at ``LANDING_SPEED_M_S``, so that the foot crosses the floor at
-a definite time, pushed down by its own feedback.
+the lift-off and out over the same time before the planned touchdown; it has no effect on a
+lift above 2 ``CLEARANCE_M`` (the plan's lifts are reached unchanged).
 
 **Set-down**: whenever single stance lasts into a planned double stance (outside the unloading
 ramp before a planned lift-off), the foot's height reference is ramped over ``SET_DOWN_RAMP_S``
@@ -117,8 +108,6 @@ __all__ = [
     "CLEARANCE_M",
     "DOUBLE_STANCE_BANDWIDTH_RAD_S",
     "GRAMIAN_HORIZON_S",
-    "LANDING_SPEED_M_S",
-    "LANDING_S",
     "LEAN_LAG_S",
     "LQR_ANGLE_SCALE_RAD",
     "LQR_FOOT_SCALE_M",
@@ -141,7 +130,6 @@ __all__ = [
     "controllability_gramian",
     "design_single_stance",
     "floor_lift_m",
-    "landing_lift_m",
     "schedule_single_stance",
     "single_stance_controllability",
 ]
@@ -167,28 +155,8 @@ BUMPLESS_TIME_CONSTANT_S = 0.08
 #: The foot is commanded this far below the floor to set it down at the end of single stance.
 SET_DOWN_DEPTH_M = 0.002
 #: ... ramped in over this time [s] (a step would jerk the hips: the foot's height is
-#: reached through the pelvis tilt, about 20 deg/m): at the landing speed,
-#: ``LANDING_SPEED_M_S`` = ``SET_DOWN_DEPTH_M`` / ``SET_DOWN_RAMP_S``.
+#: reached through the pelvis tilt, about 20 deg/m).
 SET_DOWN_RAMP_S = 0.2
-#: The foot's height reference crosses the floor at the planned touchdown with this
-#: downward speed [m/s] (issue 12: a landing has a time, 1-5 cm/s), after the landing bump of
-#: ``landing_lift_m`` over the last ``LANDING_S`` [s] (0.74 mm); the set-down ramp goes on at
-#: it. (2 cm/s, a 1.5 mm bump, made the passive loop's touchdowns later, not earlier: its
-#: foot lags a moving height reference by 1-2 mm.)
-LANDING_SPEED_M_S = SET_DOWN_DEPTH_M / SET_DOWN_RAMP_S
-LANDING_S = 0.5
-
-
-def landing_lift_m(until_touchdown_s: float) -> float:
-    """The landing's correction of the foot's height reference [m], ``until_touchdown_s``
-    [s] before the planned touchdown: v L s^2 (1 - s), s = 1 - until / L over the last
-    L = ``LANDING_S``: zero with zero slope where it starts, a bump of 4/27 v L, and zero at
-    the touchdown with the downward speed v = ``LANDING_SPEED_M_S``, which the set-down ramp
-    then keeps (module docstring)."""
-    if not 0.0 <= until_touchdown_s < LANDING_S:
-        return 0.0
-    s = 1.0 - until_touchdown_s / LANDING_S
-    return LANDING_SPEED_M_S * LANDING_S * s * s * (1.0 - s)
 
 
 def floor_lift_m(height_m: float, clearance_m: float) -> float:
@@ -306,10 +274,8 @@ class FrontalController:
             ramp = min(self.ref.since_touchdown_s(t) / SET_DOWN_RAMP_S, 1.0)
             return ramp * (-z - SET_DOWN_DEPTH_M)
         fade = smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
-        floor_off = self.ref.last_above_s(t, 2.0 * CLEARANCE_M)
-        fade *= smoothstep((floor_off - t) / CLEARANCE_BLEND_S)
-        return floor_lift_m(z, CLEARANCE_M * fade) + landing_lift_m(
-            self.ref.until_touchdown_s(t))
+        fade *= smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
+        return floor_lift_m(z, CLEARANCE_M * fade)
 
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
         """The motor torque command [N m] for the measured state and contact mode."""

@@ -84,7 +84,6 @@ class FrontalReference:
         self._liftoffs = [float(x) for x in self.liftoff_times_s]
         self._touchdowns = [float(x) for x in self.touchdown_times_s]
         self._grid: dict[str, np.ndarray] = {}
-        self._above: dict[tuple[int, float], float] = {}
         self._grid_n = int(round(self.duration_s / STEP_S)) + 1
 
     @property
@@ -162,23 +161,6 @@ class FrontalReference:
         """Time to the next planned touchdown after ``t`` [s] (inf if none)."""
         i = bisect.bisect_right(self._touchdowns, t + 1e-9)
         return self._touchdowns[i] - t if i < len(self._touchdowns) else math.inf
-
-    def last_above_s(self, t: float, height_m: float) -> float:
-        """The last plan instant before the next planned touchdown after ``t`` (and after the
-        lift-off before it) at which the free foot is at least ``height_m`` high [s]; the
-        touchdown itself if it is never that high (inf if no touchdown is ahead)."""
-        i = bisect.bisect_right(self._touchdowns, t + 1e-9)
-        if i == len(self._touchdowns):
-            return math.inf
-        key = (i, height_m)
-        if key not in self._above:
-            td = self._touchdowns[i]
-            lifts = [x for x in self._liftoffs if x < td]
-            start = lifts[-1] if lifts else 0.0
-            times, z = self.plan.time_s, self._arrays["foot"][:, 2]
-            high = np.flatnonzero((times >= start) & (times < td) & (z >= height_m))
-            self._above[key] = float(times[high[-1]]) if high.size else td
-        return self._above[key]
 
     def since_touchdown_s(self, t: float) -> float:
         """Time since the last planned touchdown at or before ``t`` [s] (inf if none)."""

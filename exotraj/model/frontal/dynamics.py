@@ -266,14 +266,6 @@ class FrontalDynamics:
         jac = self.foot_jacobian(q)
         return np.array(pin.impulseDynamics(self.model, self.data, q, v, jac, 0.0, 0.0))
 
-    def floor_impact(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The post-impact velocity [rad/s] of a foot that meets the floor and leaves it again
-        at once (the floor would pull it): only the velocity into the floor is taken (a
-        frictionless impulse along z: the tangential impulse of a sticking foot is bounded by
-        friction times a normal impulse that a graze makes vanishingly small)."""
-        jac = self.foot_jacobian(q)[2:3]
-        return np.array(pin.impulseDynamics(self.model, self.data, q, v, jac, 0.0, 0.0))
-
     def ground_reaction(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
     ) -> GroundReaction:

@@ -1,19 +1,20 @@
 """The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
 
 One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
-one RK4 step of the plant. The floor contact of the free foot is unilateral (a rigid contact:
-a compliant one stiff enough for ``PENETRATION_LIMIT_M`` would need sub-steps at 1 kHz); after
-each step it is checked on the state:
+one RK4 step of the plant. After each step the contact is checked on the MEASURED state, with
+hysteresis so that the patient's EMG noise cannot make the foot chatter on the floor:
 
-- double stance: the contact is released (single stance) as soon as the vertical force the
-  floor must apply to keep the foot bound is <= 0 (a floor cannot pull);
-- single stance: the foot touches down when its sole reaches the floor moving down: a
-  perfectly plastic impact (``FrontalDynamics.touchdown``), the contact anchored on the floor
-  under the foot. The foot is bound only if the floor then pushes; if its force would pull,
-  the foot stays free and only its velocity into the floor is taken
-  (``FrontalDynamics.floor_impact``). The foot crosses the
-  floor at most one step's travel before the impact: at the shipped landing speeds (< 5 cm/s)
-  0.05 mm, within ``PENETRATION_LIMIT_M``; the anchor's drift correction lifts it back.
+- double stance: the contact opens (single stance) when the vertical reaction on the free foot
+  reaches <= 0 while the controller unloads it (``FrontalController.unloading``: the planned
+  lift-off, detected at the sample where the force reaches zero), or when it stays <= 0 for
+  ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
+  motors catching up after an impact, two motor time constants, does not);
+- single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
+  the controller is setting the free foot down (``FrontalController.setting_down``) and it is
+  within ``TOUCHDOWN_DEPTH_M`` of the floor (above or below, however it moves), or when it
+  lands: ``TOUCHDOWN_DEPTH_M`` below the floor and moving down faster than
+  ``TOUCHDOWN_SPEED_M_S``, or pressed ``TOUCHDOWN_PRESS_M`` into it. A slower, shallower
+  graze is the sole's compliance brushing the floor, not a landing.
 
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
@@ -44,18 +45,32 @@ from exotraj.simulation.frontal.log import FrontalLog
 from exotraj.simulation.frontal.result import LIFT_HOLD_FRACTION, STANCE_CODES, FrontalResult
 
 __all__ = [
+    "LIFTOFF_HOLD_S",
     "LIFT_HOLD_FRACTION",
-    "PENETRATION_LIMIT_M",
     "PROGRESS_STEPS",
     "STANCE_CODES",
+    "TOUCHDOWN_DEPTH_M",
+    "TOUCHDOWN_PRESS_M",
+    "TOUCHDOWN_SPEED_M_S",
     "FrontalInputs",
     "FrontalResult",
     "run_frontal",
 ]
 
-#: The free foot never goes further below the floor than this [m] (issue 12, "honest
-#: contact"): one 1 ms step of a foot landing at 10 cm/s.
-PENETRATION_LIMIT_M = 1e-4
+#: The free foot touches down when its sole is this far below the floor [m]: the compliance of
+#: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
+#: round-off, every step).
+TOUCHDOWN_DEPTH_M = 5e-4
+#: Outside a planned set-down, the foot lands when it comes down faster than this [m/s]
+#: (its slow noise-driven motion about the clearance is a few mm/s) ...
+TOUCHDOWN_SPEED_M_S = 0.02
+#: ... or is pressed this far into the floor [m] (twice the sole's compliance
+#: ``TOUCHDOWN_DEPTH_M``: the foot cannot go through the floor).
+TOUCHDOWN_PRESS_M = 1e-3
+#: Outside the controller's unloading, the contact opens when the vertical reaction stays
+#: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
+#: single-stance torque over to the double-stance one after an impact.
+LIFTOFF_HOLD_S = 0.02
 
 
 #: What the loop runs: exotraj's frontal law, or a user's ``Controller`` inside
@@ -100,14 +115,16 @@ PROGRESS_STEPS = 500
 @dataclass(slots=True)
 class _State:
     """The loop's state between samples: joints [rad, rad/s], motor torques [N m], the contact
-    (double stance or not); ``accel``: the plant's (accelerations [rad/s^2], force on the free
-    foot [N]) at this state and the next sample's inputs when the contact check already
-    computed them (None: not yet)."""
+    (double stance or not), since when the free foot's vertical reaction pulls [s];
+    ``accel``: the plant's (accelerations [rad/s^2], force on the free foot [N]) at this
+    state and the next sample's inputs when the contact check already computed them (None:
+    not yet)."""
 
     q: np.ndarray
     v: np.ndarray
     tau_m: np.ndarray
     double: bool
+    pull_since: float | None = None
     accel: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -163,7 +180,7 @@ def run_frontal(
         _step(dyn, controller, state, t, external, a)
         t_next = (k + 1) * STEP_S
         external = _external(inputs, t_next, nq)
-        switch = _switch_stance(dyn, state, external)
+        switch = _switch_stance(dyn, controller, state, t_next, external)
         if switch is not None:
             switches.append((t_next, switch))
         if progress is not None and k % PROGRESS_STEPS == 0:
@@ -251,30 +268,39 @@ def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
                                              state.double, a_start=a_start)
 
 
-def _switch_stance(dyn: FrontalDynamics, state: _State, external: np.ndarray) -> str | None:
-    """The unilateral contact after a step, under the next sample's ``external`` torques [N m]
-    (module docstring): lift-off ("double->single"), touchdown ("single->double", plastic
+def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
+                   t_end: float, external: np.ndarray) -> str | None:
+    """The contact after a step, under the next sample's ``external`` torques [N m] (module
+    docstring): lift-off ("double->single"), touchdown or set-down ("single->double", plastic
     impact), or None. Where it computes the bound dynamics that the next sample keeps, it
     leaves them in ``state.accel``."""
     q, v = state.q, state.v
-    tau = state.tau_m + external
     if state.double:
-        bound = dyn.acceleration(q, v, tau, True)
-        if bound[1][2] <= 0.0:
-            state.double = False
+        bound = dyn.acceleration(q, v, state.tau_m + external, True)
+        pull = state.pull_since
+        state.pull_since = (pull if pull is not None else t_end) if bound[1][2] <= 0.0 else None
+        if state.pull_since is not None and (
+            controller.unloading(t_end) or t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9
+        ):
+            state.double, state.pull_since = False, None
             return "double->single"
         state.accel = bound
         return None
-    if dyn.foot_position(q)[2] > 0.0 or dyn.foot_velocity(q, v)[2] >= 0.0:
-        return None
-    anchor, v_plus = dyn.anchor_m, dyn.touchdown(q, v)
-    bound = dyn.acceleration(q, v_plus, tau, True)
-    if bound[1][2] <= 0.0:  # the floor would pull: the foot stays free
-        dyn.set_anchor(anchor)
-        state.v = dyn.floor_impact(q, v)
-        return None
-    state.v, state.double, state.accel = v_plus, True, bound
-    return "single->double"
+    height = dyn.foot_position(q)[2]
+    speed = dyn.foot_velocity(q, v)[2]
+    # In a set-down, a foot within the sole's compliance of the floor is put down
+    # whichever way it moves (waiting for it to press in and move down lets the
+    # single-stance loop chase the plan's double stance, which leans on the foot's
+    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall).
+    if (controller.setting_down(t_end) and height <= TOUCHDOWN_DEPTH_M) or (
+        height <= -TOUCHDOWN_DEPTH_M
+        and speed < 0.0
+        and (speed <= -TOUCHDOWN_SPEED_M_S or height <= -TOUCHDOWN_PRESS_M)
+    ):
+        state.v = dyn.touchdown(q, v)
+        state.double = True
+        return "single->double"
+    return None
 
 
 def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:

@@ -21,7 +21,7 @@ from exotraj.control.frontal.controller import (
 )
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.simulation.frontal.scenarios import simulate_plan
-from exotraj.simulation.frontal.simulator import PENETRATION_LIMIT_M
+from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
 from tests import cache
 
 #: Seed 0 in the default run (its runs are shared with test_passive.py); seeds 1 and 2 of
@@ -97,7 +97,7 @@ def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise,
             "interval")))
     r = cache.run(simulate_plan, plans[exercise], "nominal", seed=seed)
     clear = _check_nominal_switching(r, plans[exercise])
-    assert r.foot_m[clear, 2].min() > -PENETRATION_LIMIT_M
+    assert r.foot_m[clear, 2].min() > -TOUCHDOWN_DEPTH_M
 
 
 @pytest.mark.parametrize("exercise", EXERCISES)

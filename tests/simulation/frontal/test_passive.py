@@ -37,7 +37,7 @@ from exotraj.simulation.frontal.scenarios import (
     FrontalScenarioError,
     simulate_plan,
 )
-from exotraj.simulation.frontal.simulator import PENETRATION_LIMIT_M
+from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
 from tests import cache
 
 #: Ipopt's constraint tolerance on the node-wise torque band (constr_viol_tol 1e-9 on the
@@ -218,7 +218,7 @@ def test_passive_ankle_lift_keeps_the_foot_off_the_floor(
     planned = float(FrontalReference(weight_shift_passive_plan).liftoff_times_s[0])
     assert abs(r.switch_times_s[0] - planned) <= LIFTOFF_TIMING_S
     s = r.single_stance
-    assert r.foot_m[s, 2].min() > -PENETRATION_LIMIT_M
+    assert r.foot_m[s, 2].min() > -TOUCHDOWN_DEPTH_M
     k0 = int(np.flatnonzero(s)[0])
     lag = build_frontal_dynamics(weight_shift_passive_plan.patient).motor_time_constant_s
     envelope = abs(r.motor_torque_nm[k0, 0]) * np.exp(-(r.time_s[s] - r.time_s[k0]) / lag)
@@ -268,7 +268,7 @@ def test_passive_lift_push_free_binding(step_machine_passive_plan) -> None:
     assert r.switch_kinds == ("double->single", "single->double")
     i = int(np.searchsorted(r.time_s, BELL_LIFT_S - 0.5))
     assert r.foot_m[i, 2] == pytest.approx(r.foot_ref_m[i, 2], abs=PASSIVE_LIFT_ERROR_M)
-    assert r.foot_m[r.single_stance, 2].min() > -PENETRATION_LIMIT_M
+    assert r.foot_m[r.single_stance, 2].min() > -TOUCHDOWN_DEPTH_M
 
 
 def test_the_guide_cannot_hold_the_posture_against_the_bell(step_machine_passive_plan) -> None:
@@ -305,11 +305,9 @@ def test_passive_lift_push_vertical_binding(step_machine_passive_plan) -> None:
 
 
 #: How late the set-down foot may touch down [s]: since the holds-at-rest, load-split and
-#: device merges of stop 18 it closed 62 ms (weight_shift) and 69 ms (step_machine) after the
-#: planned instant with a foot bound 0.5 mm above the floor; with the unilateral contact
-#: (the foot bound only where it meets the floor) and the landing's downward speed 89 ms
-#: and 92 ms: the passive loop's foot lags its moving height reference by 1-2 mm. Not within
-#: one control period (the strict test below, open).
+#: device merges of stop 18 it closes 62 ms (weight_shift) and 69 ms (step_machine) after the
+#: planned instant, no longer within one control period (the strict test below, open: issue 12
+#: item 5, a landing with a small downward speed).
 SET_DOWN_LATE_S = 0.1
 
 
@@ -321,20 +319,18 @@ def _set_down_run(name, request):  # type: ignore[no-untyped-def]
 
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
 def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
-    """Without noise the passive loop brings the foot to the floor at the planned touchdown:
-    the contact closes once, where the foot meets the floor, at most ``SET_DOWN_LATE_S``
-    after the planned instant, and the equilibrium is kept (a loop waiting for the foot to
-    press in chased the plan's double stance and fell: 1.95 m / 110 kg step_machine)."""
+    """Without noise the passive loop brings the foot to the floor at the planned touchdown
+    (within the sole's compliance, above or below): the contact closes once, at most
+    ``SET_DOWN_LATE_S`` after the planned instant, and the equilibrium is kept (a loop
+    waiting for the foot to press in chased the plan's double stance and fell: 1.95 m / 110
+    kg step_machine)."""
     r, planned = _set_down_run(name, request)
     assert r.equilibrium_kept
     assert r.switch_kinds == ("double->single", "single->double")
     assert r.switch_times_s[1] <= planned + SET_DOWN_LATE_S
-    k = int(round(r.switch_times_s[1] / STEP_S))  # the sample that closed the contact
-    assert -PENETRATION_LIMIT_M <= r.foot_m[k, 2] <= 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="open: 89-92 ms late with the unilateral contact "
-                   "(SET_DOWN_LATE_S)")
+@pytest.mark.xfail(strict=True, reason="open: 62-69 ms late since stop 18 (SET_DOWN_LATE_S)")
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
 def test_the_set_down_closes_within_one_control_period(name, request) -> None:
     r, planned = _set_down_run(name, request)

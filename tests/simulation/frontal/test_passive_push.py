@@ -18,7 +18,7 @@ from exotraj.simulation.frontal.scenarios import (
     FOOT_MOVE_Y_M,
     simulate_plan,
 )
-from exotraj.simulation.frontal.simulator import PENETRATION_LIMIT_M
+from exotraj.simulation.frontal.simulator import TOUCHDOWN_DEPTH_M
 from tests import cache
 
 #: The foot reaches its moved position within this before the bell [m] (the passive loop's
@@ -61,7 +61,7 @@ def test_passive_foot_move_push_leans_against_the_bell(weight_shift_plan) -> Non
     after = (t >= BELL_FOOT_MOVE_S) & (t < BELL_FOOT_MOVE_S + 1.0)
     late = np.flatnonzero(after & (dev > BELL_RECOVERY_BAND_M))
     assert late.size == 0 or t[late[-1]] - BELL_FOOT_MOVE_S < BELL_RECOVERY_S
-    assert r.foot_m[r.single_stance, 2].min() > -PENETRATION_LIMIT_M
+    assert r.foot_m[r.single_stance, 2].min() > -TOUCHDOWN_DEPTH_M
     assert np.all(np.abs(r.motor_torque_nm[:, 1:3]) < dyn.tau_max[1:3])
 
 
