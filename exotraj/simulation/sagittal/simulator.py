@@ -36,15 +36,14 @@ import pinocchio as pin
 
 from exotraj.control import DiscreteController
 from exotraj.control.interface import Controller
-from exotraj.control.sagittal.scheduled import ScheduledController, ScheduledRunner
-from exotraj.simulation.sagittal.faults import inject_fault
-from exotraj.simulation.sagittal.loop_parts import (
-    LoopParts,
-    build_parts,
-    known_rows,
-    primary_step,
-    row_columns,
+from exotraj.control.sagittal.scheduled import ScheduledController
+from exotraj.simulation.sagittal.control_step import (
+    ControlStep,
+    WholeStep,
+    python_control_step,
 )
+from exotraj.simulation.sagittal.faults import inject_fault
+from exotraj.simulation.sagittal.loop_parts import LoopParts, build_parts, known_rows, row_columns
 from exotraj.simulation.sagittal.problem import (
     INHIBITED_STIFFNESS_FACTOR,
     INHIBITED_VISCOSITY_FACTOR,
@@ -100,14 +99,17 @@ class _Run:
 def simulate(problem: SimulationProblem, settings: SimulationSettings | None = None,
              controller: DiscreteController | ScheduledController | Controller | None = None,
              inhibited_controller: DiscreteController | None = None,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None,
+             step: WholeStep | None = None) -> SimulationResult:
     """Run the closed loop (module docstring). ``controller`` replaces the default primary law:
     exotraj's own (the designed H-infinity ``DiscreteController``, with its
     ``inhibited_controller``, or a ``ScheduledController``: its weights are set every sample
     from the measured joint angles, before the primary step; sampled at the reference's rate)
     or any ``exotraj.control.interface.Controller``, stepped every sample with the
     ``Measurement`` and the ``Reference`` (``_law_step``). ``progress``: told the fraction of
-    the run done (0..1) every ``PROGRESS_SAMPLES`` samples and at the end."""
+    the run done (0..1) every ``PROGRESS_SAMPLES`` samples and at the end. ``step``: the whole
+    control step in place of the loop's Python parts (3.-5.; ``exotraj.simulation.sagittal.
+    compiled_step``: the compiled C step), bound to the run's parts."""
     settings = settings or SimulationSettings()
     parts = inject_fault(problem, settings,  # settings.fault: exotraj.simulation.faults
                          build_parts(problem, settings, controller, inhibited_controller))
@@ -117,8 +119,10 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
     rows = known_rows(problem, parts)
     watch, record = (build_watch(problem, parts, rows) if settings.supervisor
                      else (no_watch, StopRecord()))
-    run = _run_loop(problem, settings, parts, rows, progress, watch)
+    control = None if step is None else step.bind(problem, settings, parts)
+    run = _run_loop(problem, settings, parts, rows, progress, watch, control)
     return _result(problem, settings, parts, run, start, record)
+
 
 def _new_logs(n_steps: int) -> tuple[list, ...]:
     """The loop's logs: references to each sample's (new) angle, velocity and motor arrays;
@@ -129,45 +133,34 @@ def _new_logs(n_steps: int) -> tuple[list, ...]:
             [0.0] * n_steps, [0.0] * n_steps, [False] * n_steps)
 
 
-def _whole_com_terms(problem: SimulationProblem) -> tuple[float, float, float]:
-    """(moving mass share, fixed feet's x and z shares [m]) of the whole-body COG."""
-    robot = problem.robot
-    fixed = robot.fixed_mass_kg * np.asarray(robot.fixed_com_m) / robot.total_mass_kg
-    return ((robot.total_mass_kg - robot.fixed_mass_kg) / robot.total_mass_kg, float(fixed[0]),
-            float(fixed[2]))
-
-
 def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts,
-              rows: np.ndarray, progress: Callable[[float], None] | None, watch: Watch) -> _Run:
-    """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local."""
+              rows: np.ndarray, progress: Callable[[float], None] | None, watch: Watch,
+              control: ControlStep | None = None) -> _Run:
+    """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local;
+    ``control``: the sample's control computation, 3.-5. (``exotraj.simulation.sagittal.
+    control_step``; None: the loop's own Python parts)."""
     robot, ref = problem.robot, problem.reference
     n_steps, n = ref.n_samples, robot.nq
-    i_q, i_v, i_meas, _, i_emg = row_columns(n)
+    _, _, _, _, i_emg = row_columns(n)
     model, meas_data = robot.model, robot.model.createData()
-    share, fixed_x, fixed_z = _whole_com_terms(problem)
     lo, hi = problem.support_m
     q, v = np.array(ref.angle_rad[0]), np.array(ref.velocity_rad_s[0])
     motor = pin.computeGeneralizedGravity(model, meas_data, q) + (  # at rest, seat's share off
         0.0 if parts.seat_torque is None else parts.seat_torque[0])
-    use_posture, use_inhibitor = settings.posture_control, settings.inhibitor
     stop_on_loss, idle, external, noise_q = (settings.stop_on_loss, parts.patient.idle,
                                              parts.external, parts.noise_q)
     (angle_log, velocity_log, motor_log, delta_log, offset_log, zmp_log, est_log, fx_log, fz_log,
      cx_log, cz_log, inh_log) = _new_logs(n_steps)
     log_delta, log_offset = delta_log.extend, offset_log.extend
     zeros = [0.0] * n
-    delta, delta_rate, level, offset = zeros, zeros, 0.0, zeros
     other, total, theta_m = np.zeros(n), np.zeros(n), np.zeros(n)
     lost_at, direction = None, None
     plant, command = parts.plant, parts.feedforward.output
     acceleration, ground_reaction, plant_step = (plant.acceleration, plant.ground_reaction,
                                                  plant.step)
-    patient_step, estimate = parts.patient.step, parts.estimator.update
-    posture_advance, inhibit, hold_posture = (parts.posture.advance, parts.inhibitor.update,
-                                              parts.posture.hold)
-    schedule = parts.runner.schedule if isinstance(parts.runner, ScheduledRunner) else None
-    primary = primary_step(problem, parts)
-    add, center_of_mass = np.add, pin.centerOfMass
+    patient_step = parts.patient.step
+    control = control or python_control_step(problem, settings, parts)
+    add = np.add
     report_at = PROGRESS_SAMPLES if progress is not None else -1
     k = 0
     for k in range(n_steps):  # noqa: B007 - k is used after the loop
@@ -191,22 +184,11 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
             log_delta(zeros)
             log_offset(zeros)
             break
-        # sensors and the estimator
-        add(q, noise_q[k], out=theta_m)
-        com_x_m, _, com_z_m = center_of_mass(model, meas_data, theta_m).tolist()
-        x_hat, xd_hat, _, p_hat = estimate(share * com_x_m + fixed_x, plant.whole_zmp_m + row[3],
-                                      share * com_z_m + fixed_z)
-        est_log[k] = p_hat
-        if schedule is not None:  # the posture schedule's weights from the measured angles
-            schedule(theta_m)
-        if use_inhibitor and not plant.seated:  # seated, the seat holds the patient
-            inh_log[k], level = inhibit(p_hat)
-        if use_posture:  # seated, the seat holds the patient: no correction, restarted on x^
-            delta, delta_rate = hold_posture(x_hat, zeros) if plant.seated else posture_advance(
-                row[0], row[1], row[2], x_hat, p_hat, row[i_q:i_v], row[i_v:i_meas], offset)
+        add(q, noise_q[k], out=theta_m)  # the encoders
+        x_hat, xd_hat, est_log[k], inh_log[k], delta, offset, com_x_m, com_z_m = control(
+            k, row, emg, q, v, theta_m, plant.whole_zmp_m + row[3], plant.seated)
         log_delta(delta)
         log_offset(offset)
-        offset = primary(k, row, emg, level, delta, delta_rate, q, v, theta_m, x_hat, p_hat)
         watch(k, theta_m, v, emg, x_hat, xd_hat, com_x_m, com_z_m, row[3])  # the supervisor
         q, v, motor = plant_step(q, v, motor, command, other, a)
         if k == report_at:
