@@ -34,7 +34,13 @@ from exotraj.control.sagittal.scheduled import ScheduledRunner
 from exotraj.simulation.sagittal.loop_parts import LoopParts, primary_step, row_columns
 from exotraj.simulation.sagittal.problem import SimulationProblem, SimulationSettings
 
-__all__ = ["ControlStep", "WholeStep", "python_control_step", "whole_com_terms"]
+__all__ = [
+    "ControlStep",
+    "PythonControlStep",
+    "WholeStep",
+    "python_control_step",
+    "whole_com_terms",
+]
 
 #: (k, row, emg, q, v, theta_m, zmp_m, seated) -> (x^, x'^, p^, inhibitor on, delta,
 #: theta_o, COG x, COG z) (module docstring).
@@ -48,6 +54,15 @@ class WholeStep(Protocol):
 
     def bind(self, problem: SimulationProblem, settings: SimulationSettings,
              parts: LoopParts) -> ControlStep: ...
+
+
+class PythonControlStep:
+    """The loop's own Python parts as a ``WholeStep``: ``simulate(..., step=
+    PythonControlStep())`` is ``simulate(...)``, bit for bit (a seam for wrappers)."""
+
+    def bind(self, problem: SimulationProblem, settings: SimulationSettings,
+             parts: LoopParts) -> ControlStep:
+        return python_control_step(problem, settings, parts)
 
 
 def whole_com_terms(problem: SimulationProblem) -> tuple[float, float, float]:
