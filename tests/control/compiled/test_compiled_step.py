@@ -48,16 +48,18 @@ class Recording:
         return step
 
 
-def run_recorded(exercise: str, compiled: bool, cache_dir=None):
+def run_recorded(exercise: str, compiled: bool, cache_dir=None, scenario: str = "nominal",
+                 push_nm: float | None = None):
     """(commands (N, n) [N m], the result, the compiled step's fault times [s]) of
-    ``exercise``'s closed loop (its plan, the default law, seed 0) with the Python parts or
-    the compiled step."""
+    ``exercise``'s closed loop (its plan, ``scenario``, the default law, seed 0) with the
+    Python parts or the compiled step."""
     from exotraj.simulation.sagittal.compiled_step import compiled_control_step
     from exotraj.simulation.sagittal.control_step import PythonControlStep
-    from exotraj.simulation.sagittal.scenarios import problem_from_plan
+    from exotraj.simulation.sagittal.scenarios import ScenarioOptions, problem_from_plan
     from exotraj.simulation.sagittal.simulator import SimulationSettings, simulate
 
-    problem, settings = problem_from_plan(cache.plan(exercise)), SimulationSettings()
+    problem = problem_from_plan(cache.plan(exercise), scenario, ScenarioOptions(push_nm=push_nm))
+    settings = SimulationSettings()
     inner = (compiled_control_step(problem, settings, cache_dir=cache_dir) if compiled
              else PythonControlStep())
     recording = Recording(inner)
@@ -65,15 +67,16 @@ def run_recorded(exercise: str, compiled: bool, cache_dir=None):
     return np.array(recording.commands), result, list(getattr(inner, "faults", []))
 
 
-def python_run(exercise: str):
-    return run_recorded(exercise, compiled=False)
+def python_run(exercise: str, scenario: str = "nominal", push_nm: float | None = None):
+    return run_recorded(exercise, False, None, scenario, push_nm)
 
 
-def compare(exercise: str, cache_dir) -> dict[str, tuple]:
+def compare(exercise: str, cache_dir, scenario: str = "nominal",
+            push_nm: float | None = None) -> dict[str, tuple]:
     from exotraj.simulation.sagittal.scenarios import problem_from_plan
 
-    u_python, a, _ = cache.run(python_run, exercise)
-    u_compiled, b, faults = run_recorded(exercise, compiled=True, cache_dir=cache_dir)
+    u_python, a, _ = cache.run(python_run, exercise, scenario, push_nm)
+    u_compiled, b, faults = run_recorded(exercise, True, cache_dir, scenario, push_nm)
     limit = np.asarray(problem_from_plan(cache.plan(exercise)).robot.max_torque_nm)
     seat = [None if r.seat_contact is None else r.seat_contact[:, 1] > 0.0 for r in (a, b)]
     return {"lost": (a.lost_at_s, b.lost_at_s), "inhibitor": (a.inhibitor_on, b.inhibitor_on),
@@ -100,6 +103,15 @@ def test_compiled_step_closed_loop_sit_to_stand(tmp_path):
     runs = compare("sit_to_stand", tmp_path)
     assert np.any(runs["inhibitor"][0]) and np.any(runs["seat"][0])  # events to agree on
     assert not np.all(runs["seat"][0])  # the seat's release
+    _check(runs)
+
+
+def test_compiled_step_closed_loop_saturation_and_loss(tmp_path):
+    """A 120 N m patient push at the ankle in quiet standing: the ankle's command saturates
+    and the footplate tips, at the same samples in both loops (the plant diverges as it
+    tips and carries the round-off further: 1.6e-10 N m, measured, still within the bound)."""
+    runs = compare("quiet_standing", tmp_path, "ankle_push", 120.0)
+    assert np.any(runs["saturated"][0]) and runs["lost"][0] is not None
     _check(runs)
 
 
