@@ -49,9 +49,11 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of every noise generator")
     parser.add_argument(
-        "--compiled", choices=("controller",), default=None,
-        help="sagittal: run the primary law as generated C (built with the system C compiler, "
-        "cached by hash; see exotraj codegen) through the Controller seam",
+        "--compiled", choices=("controller", "law"), default=None,
+        help="sagittal: run the control step as generated C (built with the system C compiler, "
+        "cached by hash; see exotraj codegen): controller, the whole step (estimator, "
+        "inhibitor, postural loop, primary law, saturation) in place of the Python parts; "
+        "law, the primary law alone through the Controller seam",
     )
     parser.add_argument(
         "--push-nm",
