@@ -49,18 +49,17 @@ def simulate_compiled_and_check(
         law = compiled_law(problem, settings, controller, inhibited_controller)
         t2 = time.perf_counter()
         result = simulate(problem, settings, controller=law)
-        built, faults = law, law.faults
+        library, spec, faults = law.library, law.spec, law.faults
     else:
         step = compiled_control_step(problem, settings, controller, inhibited_controller)
         t2 = time.perf_counter()
         result = simulate(problem, settings, controller, inhibited_controller, step=step)
-        built, faults = step, step.faults
+        library, spec, faults = step.library, step.spec, step.faults
     t3 = time.perf_counter()
     robot = problem.robot
     report = evaluate_run(result, robot.lower_rad, robot.upper_rad, robot.max_torque_nm, t3 - t0)
-    what = {"runs": compiled, "library": str(built.library),
-            "design_sha256": built.spec.design_hash, "plan_sha256": built.spec.plan_hash,
-            "faults": len(faults)}
+    what = {"runs": compiled, "library": str(library), "design_sha256": spec.design_hash,
+            "plan_sha256": spec.plan_hash, "faults": len(faults)}
     return result, report, {"build_s": t1 - t0, "compile_s": t2 - t1,
                             "simulate_s": t3 - t2}, what
 

@@ -64,12 +64,15 @@ def test_simulate_compiled_refuses_a_frontal_exercise(tmp_path, capsys):
 
 @pytest.mark.acceptance
 @pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
-def test_simulate_compiled_controller_sit_to_stand(tmp_path):
-    """``exotraj simulate --compiled controller`` runs the C law and passes its checks."""
+@pytest.mark.parametrize("compiled", ["controller", "law"])
+def test_simulate_compiled_controller_sit_to_stand(compiled, tmp_path):
+    """``exotraj simulate --compiled controller`` runs the C whole step (``law``: the C law
+    alone) and passes its checks."""
     code, stdout = cache.cli_folder(["simulate", "--exercise", "sit_to_stand", "--compiled",
-                                     "controller", "--json"], tmp_path / "s")
+                                     compiled, "--json"], tmp_path / "s")
     assert code == 0
     summary = json.loads(stdout.splitlines()[-1])
+    assert summary["compiled"]["runs"] == compiled
     assert summary["compiled"]["faults"] == 0
     assert summary["compiled"]["library"].endswith("libexotraj_step.so")
 
