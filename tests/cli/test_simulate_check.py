@@ -70,6 +70,7 @@ def test_simulate_writes_the_files_and_the_json(
         "grf.mot",
         "external_loads.xml",
         "metadata.json",
+        "device.toml",  # the device the run was made with (the default here)
         "simulation.png",
         "report.html",
     }
