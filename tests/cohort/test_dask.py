@@ -31,7 +31,10 @@ DASK = str(Path(sys.executable).with_name("dask"))
 
 
 def _cli(*args: str) -> subprocess.Popen:
-    code = "import sys; from exotraj.cli import main; sys.exit(main())"
+    # Ctrl-C's default handler in the child: a suite started in the background of a shell
+    # without job control inherits SIGINT ignored, and the interrupt test would not interrupt.
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from exotraj.cli import main; sys.exit(main())")
     return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
