@@ -20,7 +20,6 @@ from __future__ import annotations
 import importlib.resources
 import math
 import os
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,6 +54,7 @@ from exotraj.protocol.device_schema import (
 from exotraj.protocol.problem import Problem
 from exotraj.protocol.rules import PLANES
 from exotraj.protocol.schema import Key, kind_of, show
+from exotraj.protocol.toml_file import read_toml
 
 __all__ = ["DeviceError", "check_device_file", "default_device_file", "device_toml",
            "load_device", "parse_device"]
@@ -75,7 +75,7 @@ def default_device_file() -> Path:
 def load_device(path: str | os.PathLike[str]) -> Exoskeleton:
     """Read, validate and build the device in the TOML file ``path``; DeviceError listing every
     problem, each line starting with ``path`` as given."""
-    return parse_device(_read(path), os.fspath(path))
+    return parse_device(read_toml(path, "a UTF-8 TOML device file", DeviceError), os.fspath(path))
 
 
 def check_device_file(path: str | os.PathLike[str]
@@ -100,21 +100,6 @@ def parse_device(mapping: Mapping[str, Any], source: str) -> Exoskeleton:
     except ExotrajError as err:  # the mapping passed every check: a gap between the two
         gap = Problem(source, "", None, "", f"is not a device exotraj can build: {err}")
         raise DeviceError([gap.message], [gap]) from err
-
-
-def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
-    source = os.fspath(path)
-    try:
-        with open(path, "rb") as file:
-            return tomllib.load(file)
-    except tomllib.TOMLDecodeError as err:
-        text = f"TOML syntax error: {err}"
-    except UnicodeDecodeError as err:
-        text = f"is not UTF-8 text ({err.reason} at byte {err.start})"
-    except OSError as err:
-        text = f"cannot be read: {err.strerror or err}"
-    problem = Problem(source, "", None, "a UTF-8 TOML device file", text)
-    raise DeviceError([problem.message], [problem])
 
 
 @dataclass(frozen=True, slots=True)

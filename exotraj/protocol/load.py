@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ from exotraj.protocol.problem import Problem
 from exotraj.protocol.protocol import Compliance, PatientOverrides, Phase, Protocol
 from exotraj.protocol.rules import DEFAULT_RATE_HZ
 from exotraj.protocol.seat import SeatSpec
+from exotraj.protocol.toml_file import read_toml
 from exotraj.protocol.validate import CheckedFile, check_mapping
 
 __all__ = ["check_protocol_file", "load_protocol", "parse_protocol", "validate_protocol_file"]
@@ -41,7 +41,7 @@ def load_protocol(path: str | os.PathLike[str],
     Raises ProtocolError listing every problem, each line starting with ``path`` as given (its
     ``details``: the same as `Problem`s). The ``name`` must be the file's stem.
     """
-    return parse_protocol(_read(path), os.fspath(path), exoskeleton, stem=Path(path).stem)
+    return parse_protocol(read_toml(path), os.fspath(path), exoskeleton, stem=Path(path).stem)
 
 
 def check_protocol_file(path: str | os.PathLike[str],
@@ -81,25 +81,6 @@ def parse_protocol(mapping: Mapping[str, Any], source: str,
     except ProtocolError as err:  # the mapping passed every check: a gap between the two
         gaps = [Problem(source, "", None, "", line) for line in err.problems]
         raise ProtocolError([gap.message for gap in gaps], gaps) from err
-
-
-def _unreadable(source: str, text: str) -> ProtocolError:
-    problem = Problem(source, "", None, "a UTF-8 TOML file", text)
-    return ProtocolError([problem.message], [problem])
-
-
-def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
-    source = os.fspath(path)
-    try:
-        with open(path, "rb") as file:
-            return tomllib.load(file)
-    except tomllib.TOMLDecodeError as err:
-        raise _unreadable(source, f"TOML syntax error: {err}") from err
-    except UnicodeDecodeError as err:
-        raise _unreadable(source, f"is not UTF-8 text ({err.reason} at byte {err.start})"
-                          ) from err
-    except OSError as err:
-        raise _unreadable(source, f"cannot be read: {err.strerror or err}") from err
 
 
 def _radians(posture_deg: Mapping[str, float]) -> tuple[tuple[str, float], ...]:
