@@ -1,7 +1,9 @@
-"""The generic half of checking a protocol file: typed tables, numbers, choices, joint names.
+"""The generic half of checking a protocol or device file: typed tables, numbers in their
+`Bounds`, choices, joint names.
 
 `Checker` collects one `Problem` per problem found, each with the file, the key path, the value
-and what is allowed; `exotraj.protocol.validate` walks a file with it.
+and what is allowed; `exotraj.protocol.validate` walks a protocol file with it,
+`exotraj.protocol.device` a device file.
 """
 
 from __future__ import annotations
@@ -99,6 +101,28 @@ class Checker:
                 self.add(join_key(path, key.name), f"is missing{where}: {key.meaning}",
                          None, key.meaning)
         return typed
+
+    def checked_table(self, path: str, table: Mapping[str, Any], keys: tuple[Key, ...],
+                      what: str) -> dict[str, Any]:
+        """`typed_table`, then `check_bounds` of its numbers."""
+        typed = self.typed_table(path, table, keys, what)
+        self.check_bounds(path, typed, keys)
+        return typed
+
+    def check_bounds(self, path: str, typed: dict[str, Any], keys: tuple[Key, ...]) -> None:
+        """Check each number of ``typed`` whose key has `Bounds`: a valid one becomes a float,
+        an invalid one is removed (so that the cross-checks skip it)."""
+        for key in keys:
+            if key.bounds is None or key.name not in typed:
+                continue
+            bounds = key.bounds
+            value = self.number(join_key(path, key.name), typed[key.name],
+                                positive=bounds.positive, low=bounds.low, high=bounds.high,
+                                unit=bounds.unit, what=bounds.what, detail=bounds.detail)
+            if value is None:
+                del typed[key.name]
+            else:
+                typed[key.name] = value
 
     def number(self, key_path: str, value: float, *, positive: bool = False,
                low: float | None = None, high: float | None = None, unit: str = "",

@@ -36,20 +36,12 @@ from exotraj.model.exoskeleton import (
 )
 from exotraj.protocol.checker import Checker
 from exotraj.protocol.device_schema import (
-    ANGLE_RANGE_DEG,
-    DAMPING_RANGE_NMS_RAD,
     DEVICE_TOP_KEYS,
     FOOTPLATE_KEYS,
-    FOOTPLATE_RANGE_M,
     FRAME_KEYS,
-    FRAME_MASS_RANGE_KG,
     FRAME_NAMES,
     HIP_HOUSING_KEYS,
-    HOUSING_SIZE_RANGE_M,
     JOINT_KEYS,
-    MOTOR_LAG_RANGE_S,
-    SPEED_RANGE_RAD_S,
-    TORQUE_RANGE_NM,
 )
 from exotraj.protocol.problem import Problem
 from exotraj.protocol.rules import PLANES
@@ -113,28 +105,6 @@ class _CheckedDevice:
     hip_housing: dict[str, Any]
 
 
-#: Why a number above its range is a slip, where the range alone does not say it.
-_DETAILS = {"max_speed_rad_s": "faster is degrees per second written as radians per second",
-            "motor_time_constant_s": "slower is milliseconds written as seconds",
-            "mass_kg": "heavier is grams written as kilograms"}
-
-#: (key, low, high, unit) of the numbers of each table; low is allowed where ``low_ok``.
-_TOP_NUMBERS = (("motor_time_constant_s", MOTOR_LAG_RANGE_S, "s", False),
-                ("joint_damping_nms_rad", DAMPING_RANGE_NMS_RAD, "N m s/rad", True))
-_FOOTPLATE_NUMBERS = tuple((key.name, FOOTPLATE_RANGE_M, "m", False) for key in FOOTPLATE_KEYS)
-_FRAME_NUMBERS = (("mass_kg", FRAME_MASS_RANGE_KG, "kg", True),
-                  ("com_fraction", (0.0, 1.0), "", True),
-                  ("radius_of_gyration_fraction", (0.0, 1.0), "", True))
-_JOINT_NUMBERS = (("lower_deg", ANGLE_RANGE_DEG, "deg", True),
-                  ("upper_deg", ANGLE_RANGE_DEG, "deg", True),
-                  ("max_torque_nm", TORQUE_RANGE_NM, "N m", False),
-                  ("max_speed_rad_s", SPEED_RANGE_RAD_S, "rad/s", False))
-_HOUSING_NUMBERS = (("pelvis_mass_fraction", (0.0, 0.5), "", True),
-                    ("lateral_offset_m", HOUSING_SIZE_RANGE_M, "m", True),
-                    ("radius_m", HOUSING_SIZE_RANGE_M, "m", False),
-                    ("width_m", HOUSING_SIZE_RANGE_M, "m", False))
-
-
 @dataclass(slots=True)
 class _DeviceChecker(Checker):
     """Walks one parsed device file (`Checker` for the generic checks)."""
@@ -148,9 +118,9 @@ class _DeviceChecker(Checker):
         for name in ("name", "description"):
             if name in top:
                 self.one_line(name, top[name], empty_ok=False)
-        self.numbers("", top, _TOP_NUMBERS)
+        self.check_bounds("", top, DEVICE_TOP_KEYS)
         footplate = self.sub_table("footplate", top.get("footplate"), FOOTPLATE_KEYS,
-                                   "the footplate table", _FOOTPLATE_NUMBERS)
+                                   "the footplate table")
         if all(isinstance(footplate.get(k), float) for k in ("width_m", "ankle_separation_m")) \
                 and footplate["ankle_separation_m"] <= footplate["width_m"]:
             value = footplate["ankle_separation_m"]
@@ -158,13 +128,13 @@ class _DeviceChecker(Checker):
                      f"more than width_m = {show(footplate['width_m'])} (the two footplates "
                      "would overlap)", value, f"> {footplate['width_m']:g} m")
         frames = self.named_tables("frames", top.get("frames"), FRAME_NAMES, FRAME_KEYS,
-                                   "a frame segment", _FRAME_NUMBERS)
+                                   "a frame segment")
         joints = self.named_tables("joints", top.get("joints"), JOINT_KINDS, JOINT_KEYS,
-                                   "a joint", _JOINT_NUMBERS)
+                                   "a joint")
         for kind, joint in joints.items():
             self.check_range(f"joints.{kind}", joint)
         housing = self.sub_table("hip_housing", top.get("hip_housing", {}), HIP_HOUSING_KEYS,
-                                 "the hip housing table", _HOUSING_NUMBERS)
+                                 "the hip housing table")
         fraction = housing.get("pelvis_mass_fraction")
         if isinstance(fraction, float) and fraction >= 0.5:
             self.add("hip_housing.pelvis_mass_fraction", f"= {show(fraction)} is not allowed: "
@@ -172,42 +142,20 @@ class _DeviceChecker(Checker):
                      fraction, "0 <= f < 0.5")
         return _CheckedDevice(top, footplate, frames, joints, housing)
 
-    def numbers(self, path: str, table: dict[str, Any],
-                ranges: tuple[tuple[str, tuple[float, float], str, bool], ...]) -> None:
-        """Check each number of ``table`` named in ``ranges``; a valid one becomes a float, an
-        invalid one is removed (so that the cross-checks skip it)."""
-        for name, (low, high), unit, low_ok in ranges:
-            if name not in table:
-                continue
-            key = f"{path}.{name}" if path else name
-            value = self.number(key, table[name], positive=not low_ok, low=low, high=high,
-                                unit=unit, detail=_DETAILS.get(name, ""))
-            if value is None:
-                del table[name]
-            else:
-                table[name] = value
-
-    def sub_table(self, path: str, table: Any, keys: tuple[Key, ...], what: str,
-                  ranges: tuple[tuple[str, tuple[float, float], str, bool], ...]
+    def sub_table(self, path: str, table: Any, keys: tuple[Key, ...], what: str
                   ) -> dict[str, Any]:
         """The typed, range-checked entries of the table at ``path`` ({} if it is absent)."""
-        if table is None:
-            return {}
-        typed = self.typed_table(path, table, keys, what)
-        self.numbers(path, typed, ranges)
-        return typed
+        return {} if table is None else self.checked_table(path, table, keys, what)
 
     def named_tables(self, path: str, table: Any, names: tuple[str, ...],
-                     keys: tuple[Key, ...], what: str,
-                     ranges: tuple[tuple[str, tuple[float, float], str, bool], ...]
-                     ) -> dict[str, dict[str, Any]]:
+                     keys: tuple[Key, ...], what: str) -> dict[str, dict[str, Any]]:
         """``[frames]`` / ``[joints]``: one sub-table per name, every name required."""
         if table is None:
             return {}
         entries = tuple(Key(name, "table", f"{what} {{ {', '.join(k.name for k in keys)} }}",
                             required_in=PLANES) for name in names)
         typed = self.typed_table(path, table, entries, f"the {path} table")
-        return {name: self.sub_table(f"{path}.{name}", entry, keys, what, ranges)
+        return {name: self.sub_table(f"{path}.{name}", entry, keys, what)
                 for name, entry in typed.items()}
 
     def check_range(self, path: str, joint: dict[str, Any]) -> None:

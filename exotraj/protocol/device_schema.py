@@ -2,8 +2,9 @@
 
 A device file (TOML, ``docs/device.md``) describes the exoskeleton as built: its joint ranges,
 motors, footplate and frame masses (`exotraj.model.exoskeleton.Exoskeleton`). Each table has a
-tuple of `exotraj.protocol.schema.Key`s, as a protocol's tables do; a key "required" in every
-plane (``required_in=PLANES``) is required in the file. The ranges here catch unit slips (grams
+tuple of `exotraj.protocol.schema.Key`s, as a protocol's tables do, built here by `_number` and
+`_table`; a key "required" in every plane (``required_in=PLANES``) is required in the file, and
+a number's `Bounds` are checked by the protocol's `Checker`. The ranges catch unit slips (grams
 written as kilograms, millimetres as metres, degrees per second as radians per second); the
 device's own rules (a joint range holds the standing posture, the plates do not overlap) are
 checked by `exotraj.protocol.device`.
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 from exotraj.model.exoskeleton import JOINT_KINDS
 from exotraj.protocol.rules import PLANES
-from exotraj.protocol.schema import Key
+from exotraj.protocol.schema import Bounds, Key
 
 __all__ = [
     "ANGLE_RANGE_DEG",
@@ -59,58 +60,74 @@ HOUSING_SIZE_RANGE_M = (0.0, 0.5)
 
 _REQUIRED = PLANES  # a device file has no plane: "required in every plane" is "required"
 
+
+def _number(name: str, meaning: str, limits: tuple[float, float], unit: str, *,
+            required: bool = True, low_ok: bool = True, detail: str = "") -> Key:
+    """A number key of a device table, in ``limits`` (``low_ok``: the lower limit included;
+    else the number must be > 0); ``detail``: why a number above the range is a slip."""
+    return Key(name, "number", meaning, required_in=_REQUIRED if required else (),
+               bounds=Bounds.of(limits, unit, positive=not low_ok, detail=detail))
+
+
+def _table(name: str, meaning: str, *, required: bool = True) -> Key:
+    return Key(name, "table", meaning, required_in=_REQUIRED if required else ())
+
+
+_FRACTION = (0.0, 1.0)
+
 DEVICE_TOP_KEYS = (
     Key("name", "string", "an optional one-line name of the device (reported by the commands)"),
     Key("description", "string", "an optional one-line description"),
-    Key("motor_time_constant_s", "number", "the motors' first-order lag [s], > 0 and <= 1",
-        required_in=_REQUIRED),
-    Key("joint_damping_nms_rad", "number",
-        "each leg joint's viscous friction [N m s/rad], 0..1000", required_in=_REQUIRED),
-    Key("footplate", "table", "the footplate { heel_m, toe_m, width_m, ankle_separation_m }",
-        required_in=_REQUIRED),
-    Key("frames", "table", f"the frame segments, one {{ mass_kg, ... }} each of "
-        f"{', '.join(FRAME_NAMES)}", required_in=_REQUIRED),
-    Key("joints", "table", "one { lower_deg, upper_deg, max_torque_nm, max_speed_rad_s } per "
-        f"joint kind: {', '.join(JOINT_KINDS)}", required_in=_REQUIRED),
-    Key("hip_housing", "table", "optional hip-pitch motor housing { pelvis_mass_fraction, "
-        "lateral_offset_m, radius_m, width_m }"),
+    _number("motor_time_constant_s", "the motors' first-order lag [s], > 0 and <= 1",
+            MOTOR_LAG_RANGE_S, "s", low_ok=False,
+            detail="slower is milliseconds written as seconds"),
+    _number("joint_damping_nms_rad", "each leg joint's viscous friction [N m s/rad], 0..1000",
+            DAMPING_RANGE_NMS_RAD, "N m s/rad"),
+    _table("footplate", "the footplate { heel_m, toe_m, width_m, ankle_separation_m }"),
+    _table("frames", f"the frame segments, one {{ mass_kg, ... }} each of "
+           f"{', '.join(FRAME_NAMES)}"),
+    _table("joints", "one { lower_deg, upper_deg, max_torque_nm, max_speed_rad_s } per "
+           f"joint kind: {', '.join(JOINT_KINDS)}"),
+    _table("hip_housing", "optional hip-pitch motor housing { pelvis_mass_fraction, "
+           "lateral_offset_m, radius_m, width_m }", required=False),
 )
 
-FOOTPLATE_KEYS = (
-    Key("heel_m", "number", "how far the plate reaches behind the ankle axis [m], > 0",
-        required_in=_REQUIRED),
-    Key("toe_m", "number", "how far it reaches ahead of the ankle axis [m], > 0",
-        required_in=_REQUIRED),
-    Key("width_m", "number", "its full width, centred on the ankle [m], > 0",
-        required_in=_REQUIRED),
-    Key("ankle_separation_m", "number", "the lateral distance between the two ankle axes in "
-        "double stance [m], more than width_m", required_in=_REQUIRED),
-)
+FOOTPLATE_KEYS = tuple(
+    _number(name, meaning, FOOTPLATE_RANGE_M, "m", low_ok=False) for name, meaning in (
+        ("heel_m", "how far the plate reaches behind the ankle axis [m], > 0"),
+        ("toe_m", "how far it reaches ahead of the ankle axis [m], > 0"),
+        ("width_m", "its full width, centred on the ankle [m], > 0"),
+        ("ankle_separation_m", "the lateral distance between the two ankle axes in double "
+         "stance [m], more than width_m")))
 
 FRAME_KEYS = (
-    Key("mass_kg", "number", "the frame segment's mass [kg], 0..100", required_in=_REQUIRED),
-    Key("com_fraction", "number", "its COM along the segment from the lower joint, a fraction "
-        "0..1 of the segment's length (default 0.5)"),
-    Key("radius_of_gyration_fraction", "number", "its radius of gyration about its COM, a "
-        "fraction 0..1 of the segment's length (default 0.3)"),
+    _number("mass_kg", "the frame segment's mass [kg], 0..100", FRAME_MASS_RANGE_KG, "kg",
+            detail="heavier is grams written as kilograms"),
+    _number("com_fraction", "its COM along the segment from the lower joint, a fraction "
+            "0..1 of the segment's length (default 0.5)", _FRACTION, "", required=False),
+    _number("radius_of_gyration_fraction", "its radius of gyration about its COM, a "
+            "fraction 0..1 of the segment's length (default 0.3)", _FRACTION, "",
+            required=False),
 )
 
 JOINT_KEYS = (
-    Key("lower_deg", "number", "the lower end stop [deg], < 0 (standing, 0, is inside)",
-        required_in=_REQUIRED),
-    Key("upper_deg", "number", "the upper end stop [deg], > 0", required_in=_REQUIRED),
-    Key("max_torque_nm", "number", "the motor's torque limit, one leg [N m], > 0",
-        required_in=_REQUIRED),
-    Key("max_speed_rad_s", "number", "the motor's speed limit [rad/s], > 0",
-        required_in=_REQUIRED),
+    _number("lower_deg", "the lower end stop [deg], < 0 (standing, 0, is inside)",
+            ANGLE_RANGE_DEG, "deg"),
+    _number("upper_deg", "the upper end stop [deg], > 0", ANGLE_RANGE_DEG, "deg"),
+    _number("max_torque_nm", "the motor's torque limit, one leg [N m], > 0", TORQUE_RANGE_NM,
+            "N m", low_ok=False),
+    _number("max_speed_rad_s", "the motor's speed limit [rad/s], > 0", SPEED_RANGE_RAD_S,
+            "rad/s", low_ok=False,
+            detail="faster is degrees per second written as radians per second"),
 )
 
 HIP_HOUSING_KEYS = (
-    Key("pelvis_mass_fraction", "number", "each housing's share of the pelvis frame's mass, "
-        "0 <= f < 0.5 (default 1/6)"),
-    Key("lateral_offset_m", "number", "its centre outward of the hip joint centre [m], >= 0 "
-        "(default 0)"),
-    Key("radius_m", "number", "its cylinder's radius [m], > 0 (default 0.05)"),
-    Key("width_m", "number", "its cylinder's width along the hip pitch axis [m], > 0 "
-        "(default 0.06)"),
+    _number("pelvis_mass_fraction", "each housing's share of the pelvis frame's mass, "
+            "0 <= f < 0.5 (default 1/6)", (0.0, 0.5), "", required=False),
+    _number("lateral_offset_m", "its centre outward of the hip joint centre [m], >= 0 "
+            "(default 0)", HOUSING_SIZE_RANGE_M, "m", required=False),
+    _number("radius_m", "its cylinder's radius [m], > 0 (default 0.05)", HOUSING_SIZE_RANGE_M,
+            "m", required=False, low_ok=False),
+    _number("width_m", "its cylinder's width along the hip pitch axis [m], > 0 "
+            "(default 0.06)", HOUSING_SIZE_RANGE_M, "m", required=False, low_ok=False),
 )

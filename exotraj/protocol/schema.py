@@ -1,8 +1,10 @@
 """The keys of a protocol file, and how problems with them are worded.
 
 Each table of the file has a tuple of `Key`s: its name (with the unit as a suffix), the TOML
-type it takes, what it means (quoted when it is missing), whether it is required, and the
-planes that accept it. `problems/README.md` documents the same keys for protocol authors.
+type it takes, what it means (quoted when it is missing), whether it is required, the planes
+that accept it and, for a number with a fixed range, its `Bounds`. `problems/README.md`
+documents the same keys for protocol authors. A device file's keys (`device_schema`) are
+`Key`s too, checked by the same `exotraj.protocol.checker.Checker`.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from exotraj.protocol import rules
 from exotraj.protocol.rules import PLANES, SEXES, STANCES, STRATEGIES, SUPPORTS, TABLES
 from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SEAT_HEIGHT_RANGE_M, SEAT_X_RANGE_M
 
@@ -22,6 +25,7 @@ __all__ = [
     "PHASE_KEYS",
     "SEAT_KEYS",
     "TOP_LEVEL_KEYS",
+    "Bounds",
     "Key",
     "closest",
     "did_you_mean",
@@ -42,11 +46,35 @@ KINDS = {
 
 
 @dataclass(frozen=True, slots=True)
+class Bounds:
+    """The values a number key allows, as `Checker.number` words them.
+
+    low, high: the closed range (None: any finite number); unit: shown in brackets;
+    positive: > 0 is required first; what: the range's name in the message; detail: why a
+    value outside is wrong, where the range alone does not say it.
+    """
+
+    low: float | None = None
+    high: float | None = None
+    unit: str = ""
+    positive: bool = False
+    what: str = "the allowed range"
+    detail: str = ""
+
+    @classmethod
+    def of(cls, limits: tuple[float, float], unit: str = "", *, positive: bool = False,
+           what: str = "the allowed range", detail: str = "") -> Bounds:
+        """The bounds ``limits[0]..limits[1]`` (a range constant of the rules)."""
+        return cls(limits[0], limits[1], unit, positive, what, detail)
+
+
+@dataclass(frozen=True, slots=True)
 class Key:
-    """One key of a protocol table.
+    """One key of a protocol (or device) table.
 
     kind: one of KINDS; meaning: what it states, with its unit or allowed values;
-    required_in: the planes where it must be given; planes: the planes that accept it.
+    required_in: the planes where it must be given; planes: the planes that accept it;
+    bounds: for a number, what `Checker.checked_table` allows (None: checked by the caller).
     """
 
     name: str
@@ -54,10 +82,13 @@ class Key:
     meaning: str
     required_in: tuple[str, ...] = ()
     planes: tuple[str, ...] = PLANES
+    bounds: Bounds | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:  # a programming error in the tables below
             raise ValueError(f"Key {self.name!r}: kind {self.kind!r} is not one of {list(KINDS)}")
+        if self.bounds is not None and self.kind != "number":
+            raise ValueError(f"Key {self.name!r}: bounds are for numbers, not {self.kind!r}")
 
 
 def _choices(values: Iterable[str]) -> str:
@@ -74,7 +105,8 @@ TOP_LEVEL_KEYS = (
         required_in=("frontal",), planes=("frontal",)),
     Key("strategy", "string", f"the equilibrium strategy, one of {_choices(STRATEGIES)}",
         required_in=PLANES),
-    Key("rate_hz", "number", "the output sample rate [Hz], 50..1000 (default 200)"),
+    Key("rate_hz", "number", "the output sample rate [Hz], 50..1000 (default 200)",
+        bounds=Bounds.of(rules.RATE_RANGE_HZ, "Hz")),
     Key("compliance", "table", "one { stiffness_nm_rad, viscosity_nms_rad } per joint",
         required_in=PLANES),
     Key("patient", "table", "optional patient overrides (height_m, mass_kg, sex, table)"),
@@ -87,7 +119,7 @@ TOP_LEVEL_KEYS = (
 PHASE_KEYS = (
     Key("label", "string", "an optional one-line label"),
     Key("duration_s", "number", "the phase duration [s], a finite number > 0",
-        required_in=PLANES),
+        required_in=PLANES, bounds=Bounds(unit="s", positive=True)),
     Key("start_posture_deg", "table",
         "first phase only: joint angles at t = 0 [deg], by URDF joint name"),
     Key("posture_deg", "table", "joint angles at the end of the phase [deg], by URDF joint name"),
@@ -108,25 +140,31 @@ PHASE_KEYS = (
         "a posture between two rest points is a way-point, passed with velocity)"),
 )
 
+_THERAPIST = "the therapist's range"
+
 COMPLIANCE_KEYS = (
     Key("stiffness_nm_rad", "number", "the joint stiffness k_o [N m/rad], > 0",
-        required_in=PLANES),
+        required_in=PLANES, bounds=Bounds.of(rules.STIFFNESS_RANGE_NM_RAD, "N m/rad",
+                                             positive=True, what=_THERAPIST)),
     Key("viscosity_nms_rad", "number", "the joint viscosity beta_o [N m s/rad], > 0",
-        required_in=PLANES),
+        required_in=PLANES, bounds=Bounds.of(rules.VISCOSITY_RANGE_NMS_RAD, "N m s/rad",
+                                             positive=True, what=_THERAPIST)),
 )
 
 SEAT_KEYS = (
     Key("height_m", "number", "the seat's height above the floor [m], "
         f"{SEAT_HEIGHT_RANGE_M[0]:g}..{SEAT_HEIGHT_RANGE_M[1]:g} (default: the patient's knee "
-        "height)"),
+        "height)", bounds=Bounds.of(SEAT_HEIGHT_RANGE_M, "m")),
     Key("x_m", "number", "where the thighs rest on the seat, from the ankle axis forward [m], "
         f"{SEAT_X_RANGE_M[0]:g}..{SEAT_X_RANGE_M[1]:g} (default: under the first seated "
-        "posture)"),
+        "posture)", bounds=Bounds.of(SEAT_X_RANGE_M, "m")),
 )
 
 PATIENT_KEYS = (
-    Key("height_m", "number", "the patient's height [m], 1.0..2.3"),
-    Key("mass_kg", "number", "the patient's mass [kg], 20..250"),
+    Key("height_m", "number", "the patient's height [m], 1.0..2.3",
+        bounds=Bounds.of(rules.HEIGHT_RANGE_M, "m")),
+    Key("mass_kg", "number", "the patient's mass [kg], 20..250",
+        bounds=Bounds.of(rules.MASS_RANGE_KG, "kg")),
     Key("sex", "string", f"one of {_choices(SEXES)}"),
     Key("table", "string", f"the anthropometric table, one of {_choices(TABLES)}"),
 )

@@ -20,19 +20,14 @@ from exotraj.protocol.checker import Checker, has_kind
 from exotraj.protocol.problem import Problem
 from exotraj.protocol.rules import (
     FOOT_LIFT_RANGE_M,
-    HEIGHT_RANGE_M,
-    MASS_RANGE_KG,
     MAX_DURATION_S,
     NAME_PATTERN,
     PLANES,
-    RATE_RANGE_HZ,
     SEXES,
     STANCES,
-    STIFFNESS_RANGE_NM_RAD,
     STRATEGIES,
     SUPPORTS,
     TABLES,
-    VISCOSITY_RANGE_NMS_RAD,
     duration_problem,
     in_joint_range,
     name_stem_problem,
@@ -49,13 +44,9 @@ from exotraj.protocol.schema import (
     kind_of,
     show,
 )
-from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SEAT_HEIGHT_RANGE_M, SEAT_X_RANGE_M
+from exotraj.protocol.seat import SAGITTAL_SUPPORTS, SEAT_X_RANGE_M
 
 __all__ = ["CheckedFile", "check_mapping"]
-
-#: The compliance keys, their unit and the therapist's range (`exotraj.protocol.rules`).
-_COMPLIANCE_RANGES = (("stiffness_nm_rad", "N m/rad", STIFFNESS_RANGE_NM_RAD),
-                      ("viscosity_nms_rad", "N m s/rad", VISCOSITY_RANGE_NMS_RAD))
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,9 +112,7 @@ class _FileChecker(Checker):
             self.stance = self.choice("stance", top["stance"], STANCES)
         if "strategy" in top:
             self.choice("strategy", top["strategy"], STRATEGIES)
-        if "rate_hz" in top:
-            self.number("rate_hz", top["rate_hz"], low=RATE_RANGE_HZ[0],
-                        high=RATE_RANGE_HZ[1], unit="Hz")
+        self.check_bounds("", top, TOP_LEVEL_KEYS)  # rate_hz
         if self.plane == "sagittal" or (self.plane == "frontal" and self.stance is not None):
             self.joints = plane_joint_names(self.plane, self.stance)
         patient = self.check_patient(top.get("patient", {}))
@@ -144,12 +133,7 @@ class _FileChecker(Checker):
             self.add("name", text, name, f'"{stem}"')
 
     def check_patient(self, table: dict[str, Any]) -> dict[str, Any]:
-        typed = self.typed_table("patient", table, PATIENT_KEYS, "the patient table")
-        for name, (low, high), unit in (("height_m", HEIGHT_RANGE_M, "m"),
-                                        ("mass_kg", MASS_RANGE_KG, "kg")):
-            if name in typed:
-                self.number(f"patient.{name}", typed[name], low=low, high=high,
-                            unit=unit)
+        typed = self.checked_table("patient", table, PATIENT_KEYS, "the patient table")
         for name, allowed in (("sex", SEXES), ("table", TABLES)):
             if name in typed:
                 self.choice(f"patient.{name}", typed[name], allowed)
@@ -159,11 +143,7 @@ class _FileChecker(Checker):
         """The [seat] table's keys and ranges; its x_m [m] if stated and valid."""
         if table is None:
             return None
-        typed = self.typed_table("seat", table, SEAT_KEYS, "the seat table")
-        checked = {name: self.number(f"seat.{name}", typed[name], low=low, high=high, unit="m")
-                   for name, (low, high) in (("height_m", SEAT_HEIGHT_RANGE_M),
-                                             ("x_m", SEAT_X_RANGE_M)) if name in typed}
-        return checked.get("x_m")
+        return self.checked_table("seat", table, SEAT_KEYS, "the seat table").get("x_m")
 
     def check_compliance(self, table: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
         if table is None:
@@ -178,12 +158,8 @@ class _FileChecker(Checker):
                 self.add(path, f"= {show(entry)} has the wrong type: expected {allowed}, got "
                          f"{kind_of(entry)}", entry, allowed)
                 continue
-            typed = self.typed_table(path, entry, COMPLIANCE_KEYS, "a compliance entry")
-            for name, unit, (low, high) in _COMPLIANCE_RANGES:
-                if name in typed:
-                    self.number(f"{path}.{name}", typed[name], positive=True, low=low,
-                                high=high, unit=unit, what="the therapist's range")
-            checked[joint] = typed
+            checked[joint] = self.checked_table(path, entry, COMPLIANCE_KEYS,
+                                                "a compliance entry")
         for joint in self.joints or ():
             if joint not in table:
                 self.add(f"compliance.{joint}", f"is missing: every joint of the "
@@ -223,11 +199,8 @@ class _FileChecker(Checker):
     def check_phase(self, index: int, raw: dict[str, Any], state: _State) -> dict[str, Any]:
         path = f"phases[{index}]"
         what = f"a {self.plane} phase" if self.plane else "a phase"
-        phase = self.typed_table(path, raw, PHASE_KEYS, what)
-        duration = None
-        if "duration_s" in phase:
-            duration = self.number(f"{path}.duration_s", phase["duration_s"], positive=True,
-                                   unit="s")
+        phase = self.checked_table(path, raw, PHASE_KEYS, what)  # duration_s
+        duration = phase.get("duration_s")
         if "label" in phase:
             self.one_line(f"{path}.label", phase["label"], empty_ok=True)
         support = None
@@ -257,7 +230,7 @@ class _FileChecker(Checker):
             end_lift = self.check_foot_lift(f"{path}.foot_lift_m", phase["foot_lift_m"], support)
         self.check_transition(path, support, state)
         if duration is not None:
-            self.check_speeds(f"{path}.duration_s", phase["duration_s"], state.posture_deg,
+            self.check_speeds(f"{path}.duration_s", raw["duration_s"], state.posture_deg,
                               end_posture)
         state.posture_deg, state.zmp_m, state.foot_lift_m = end_posture, end_zmp, end_lift
         state.support = support
