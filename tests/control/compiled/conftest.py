@@ -1,6 +1,8 @@
-"""The recorded input log of the compiled step's tests: the Python closed loop of the shipped
-sit_to_stand exercise (its plan, the default law, seed 0), recorded once per code version
-through ``tests/cache.py`` (about 10 s)."""
+"""The compiled tests' shared setup: the recorded input log of the compiled step's tests (the
+Python closed loop of the shipped sit_to_stand exercise, its plan, the default law, seed 0,
+recorded once per code version through ``tests/cache.py``, about 10 s); the C compiler's skip
+mark, the shipped sagittal exercises and the agreement of two closed loops (`check_same_run`)
+of the compiled law's and the compiled step's tests."""
 
 from __future__ import annotations
 
@@ -9,9 +11,30 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from exotraj.control.compiled.build import c_compiler
 from exotraj.control.compiled.log import StepLog
 from exotraj.control.compiled.spec import StepSpec
 from tests import cache
+
+#: Skips a module's tests where no C compiler is on PATH (``pytestmark = needs_c_compiler``).
+needs_c_compiler = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+#: The shipped sagittal exercises (step_machine and weight_shift are frontal).
+SAGITTAL_EXERCISES = ("limits_of_equilibrium", "quiet_standing", "sit_stand_cycle",
+                      "sit_to_stand", "stand_to_sit")
+
+
+def check_same_run(runs: dict, command_atol_nm: float) -> None:
+    """The Python loop and the compiled one (``runs``: name -> (python, compiled)) are lost at
+    the same sample (or kept), have the inhibitor on and the motors saturated at the same
+    samples and commands within ``command_atol_nm`` [N m] at every sample; the compiled one
+    reports no fault."""
+    assert runs["lost"][0] == runs["lost"][1]
+    np.testing.assert_array_equal(*runs["inhibitor"])
+    np.testing.assert_array_equal(*runs["saturated"])
+    u_python, u_compiled = runs["commands"]
+    assert u_python.shape == u_compiled.shape
+    assert np.max(np.abs(u_compiled - u_python)) <= command_atol_nm
+    assert runs["faults"] == []
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exotraj.control.compiled.build import c_compiler
 from tests import cache
+from tests.control.compiled.conftest import SAGITTAL_EXERCISES, check_same_run, needs_c_compiler
 
-pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+pytestmark = needs_c_compiler
 
 #: [N m]. The two laws are the same operations in a different order: each command differs by
 #: round-off (~1e-16 x |u| ~ 1e-14 N m); the plant feeds the difference back, and over the
@@ -19,9 +19,6 @@ pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc)
 #: 1e-9 N m is 30 x that and still 1e-11 of the motors' limits: any differing event
 #: (a sample's inhibitor switch, a saturation) would move the commands by far more.
 COMMAND_ATOL_NM = 1e-9
-#: The shipped sagittal exercises (step_machine and weight_shift are frontal).
-SAGITTAL_EXERCISES = ("limits_of_equilibrium", "quiet_standing", "sit_stand_cycle",
-                      "sit_to_stand", "stand_to_sit")
 
 
 class Recording:
@@ -59,13 +56,7 @@ def compare_runs(exercise: str, cache_dir) -> dict[str, object]:
 
 
 def _check(runs: dict) -> None:
-    assert runs["lost"][0] == runs["lost"][1]
-    np.testing.assert_array_equal(*runs["inhibitor"])
-    np.testing.assert_array_equal(*runs["saturated"])
-    u_python, u_compiled = runs["commands"]
-    assert u_python.shape == u_compiled.shape
-    assert np.max(np.abs(u_compiled - u_python)) <= COMMAND_ATOL_NM
-    assert runs["faults"] == []
+    check_same_run(runs, COMMAND_ATOL_NM)
 
 
 def test_compiled_law_closed_loop_sit_to_stand(tmp_path):

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exotraj.control.compiled.build import c_compiler
 from tests import cache
+from tests.control.compiled.conftest import SAGITTAL_EXERCISES, check_same_run, needs_c_compiler
 
-pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+pytestmark = needs_c_compiler
 
 #: [N m]. The C step and the Python parts are the same operations in a different order (the
 #: sums of the COG, the Kalman update, the law's matrix products): each sample's command
@@ -25,9 +25,6 @@ pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc)
 #: switch, a seat release, a saturation) moves the commands by far more (an inhibitor ramp
 #: step alone changes the law's gains by dt / ramp_s of their span).
 COMMAND_ATOL_NM = 1e-9
-#: The shipped sagittal exercises (step_machine and weight_shift are frontal).
-SAGITTAL_EXERCISES = ("limits_of_equilibrium", "quiet_standing", "sit_stand_cycle",
-                      "sit_to_stand", "stand_to_sit")
 
 
 class Recording:
@@ -82,21 +79,15 @@ def compare(exercise: str, cache_dir, scenario: str = "nominal",
     return {"lost": (a.lost_at_s, b.lost_at_s), "inhibitor": (a.inhibitor_on, b.inhibitor_on),
             "seat": tuple(seat), "saturated": (np.abs(u_python) >= limit,
                                                np.abs(u_compiled) >= limit),
-            "commands": (u_python, u_compiled), "faults": (faults,)}
+            "commands": (u_python, u_compiled), "faults": faults}
 
 
 def _check(runs: dict) -> None:
-    assert runs["lost"][0] == runs["lost"][1]
-    np.testing.assert_array_equal(*runs["inhibitor"])
+    check_same_run(runs, COMMAND_ATOL_NM)
     if runs["seat"][0] is None:
         assert runs["seat"][1] is None
     else:
         np.testing.assert_array_equal(*runs["seat"])
-    np.testing.assert_array_equal(*runs["saturated"])
-    u_python, u_compiled = runs["commands"]
-    assert u_python.shape == u_compiled.shape
-    assert np.max(np.abs(u_compiled - u_python)) <= COMMAND_ATOL_NM
-    assert runs["faults"] == ([],)
 
 
 def test_compiled_step_closed_loop_sit_to_stand(tmp_path):
