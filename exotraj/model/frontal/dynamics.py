@@ -16,7 +16,8 @@ welded to the ground; stance ankle roll, both hip rolls, the free hip pitch and 
   velocity jump of a perfectly plastic impact, ``pin.impulseDynamics`` with the contact
   Jacobian, and the contact anchored under the foot.
 - **Actuators**: a first-order motor lag T tau' = sat(u) - tau per joint, u saturated at the
-  URDF effort limit; joint viscous damping from the URDF.
+  URDF effort limit (or the ``torque_limit_nm`` the dynamics are built with, e.g. weak
+  motors: `FrontalDynamics.with_torque_limit`); joint viscous damping from the URDF.
 
 The state is (q [rad], v [rad/s], tau_motor [N m]); ``step`` is one RK4 step with the contact
 mode and the command held.
@@ -78,11 +79,21 @@ class GroundReaction:
 
 
 class FrontalDynamics:
-    """Switched frontal-plane dynamics of one ``Robot`` (module docstring)."""
+    """Switched frontal-plane dynamics of one ``Robot`` (module docstring).
 
-    def __init__(self, robot: Robot, motor_time_constant_s: float, binding: str = "free"):
+    torque_limit_nm: where each motor's command saturates [N m], one per joint (None: the
+    robot's URDF effort limits); read as ``tau_max``.
+    """
+
+    def __init__(self, robot: Robot, motor_time_constant_s: float, binding: str = "free",
+                 torque_limit_nm: np.ndarray | None = None):
         if binding not in BINDINGS:
             raise ModelError(f"binding = {binding!r}: expected one of {', '.join(BINDINGS)}")
+        limit = np.array(robot.max_torque_nm if torque_limit_nm is None else torque_limit_nm,
+                         dtype=float)
+        if limit.shape != (robot.model.nv,) or not np.all(np.isfinite(limit) & (limit > 0.0)):
+            raise ModelError(f"torque_limit_nm = {limit.tolist()}: expected {robot.model.nv} finite "
+                             "limits > 0 [N m], one per joint")
         self.robot = robot
         self.model = robot.model
         self.data = self.model.createData()
@@ -98,13 +109,21 @@ class FrontalDynamics:
         self.anchor_m = self.foot_position(np.zeros(robot.nq)) * np.array([1.0, 1.0, 0.0])
         self._contact = None
         self.set_anchor(self.anchor_m)
-        self.tau_max = np.array(robot.max_torque_nm)
+        self.tau_max = limit
         self.damping = np.array(robot.damping_nms_rad)
         self.stance_ankle_y_m = float(self.model.jointPlacements[1].translation[1])
         self._lower = np.tril_indices(self.model.nv, -1)
         # The welded stance foot's weight [N] and its moment about the origin [N m].
         self._fixed_weight_n = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
         self._fixed_moment_nm = _cross(robot.fixed_com_m, self._fixed_weight_n)
+
+    def with_torque_limit(self, torque_limit_nm: np.ndarray) -> FrontalDynamics:
+        """New dynamics of the same robot, motor lag, binding and anchor whose motors saturate
+        at ``torque_limit_nm`` [N m]; these dynamics are unchanged."""
+        other = FrontalDynamics(self.robot, self.motor_time_constant_s, self.binding,
+                                torque_limit_nm)
+        other.set_anchor(self.anchor_m)
+        return other
 
     # -- contact -----------------------------------------------------------------------------
     def set_anchor(self, anchor_m: np.ndarray) -> None:

@@ -8,7 +8,8 @@ put around the loop's parts before it runs; the loop itself is unchanged:
 - ``sensor_noise``: the controller reads the joint angles and speeds with encoder noise of
   ``size`` times the sagittal loop's nominal (1e-4 rad, 2e-3 rad/s; the frontal loop's
   encoders are otherwise exact), from the onset;
-- ``motor_weak``: the motors' saturation (``FrontalDynamics.tau_max``) at size x the limit;
+- ``motor_weak``: the plant's motors saturate at size x the limit: the loop runs on new
+  dynamics built with that limit (``plant_dynamics``), the controller's are unchanged;
 - ``latency``: the command the plant receives is the one computed ``round(size / 1 ms)``
   control cycles earlier, from the onset.
 
@@ -29,7 +30,7 @@ from exotraj.model.frontal.dynamics import STEP_S, FrontalDynamics
 from exotraj.simulation.faults import Fault, onset_of
 from exotraj.simulation.frontal.simulator import FrontalInputs
 
-__all__ = ["FRONTAL_FAULTS", "inject_fault"]
+__all__ = ["FRONTAL_FAULTS", "inject_fault", "plant_dynamics"]
 
 FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "motor_weak", "latency")
 #: The sagittal loop's nominal encoder noise [rad], [rad/s] (``SimulationSettings``).
@@ -94,10 +95,10 @@ def _wrap_command(controller, fault: Fault, onset_s: float, seed: int) -> None: 
     controller.command = late
 
 
-def inject_fault(fault: Fault | None, controller, dyn: FrontalDynamics,  # type: ignore[no-untyped-def]
+def inject_fault(fault: Fault | None, controller,  # type: ignore[no-untyped-def]
                  inputs: FrontalInputs, seed: int | None) -> FrontalInputs:
-    """The run's inputs with ``fault`` (module docstring); the controller's command and the
-    plant's saturation changed in place. None: as they were."""
+    """The run's inputs with ``fault`` (module docstring); the controller's command changed in
+    place. None: as they were. The plant's saturation (``motor_weak``): `plant_dynamics`."""
     if fault is None:
         return inputs
     if fault.name not in FRONTAL_FAULTS:
@@ -111,7 +112,14 @@ def inject_fault(fault: Fault | None, controller, dyn: FrontalDynamics,  # type:
     if fault.name in ("emg_dropout", "emg_spike"):
         return _emg(inputs, fault, onset, seed)
     if fault.name == "motor_weak":
-        dyn.tau_max = fault.magnitude * np.asarray(dyn.tau_max, dtype=float)
-        return inputs
+        return inputs  # the plant's, not the inputs': plant_dynamics
     _wrap_command(controller, fault, onset, seed)
     return inputs
+
+
+def plant_dynamics(fault: Fault | None, dyn: FrontalDynamics) -> FrontalDynamics:
+    """The dynamics the loop's plant runs on: with ``motor_weak``, new dynamics whose motors
+    saturate at size x ``dyn``'s limits (``dyn``, the controller's, unchanged); else ``dyn``."""
+    if fault is None or fault.name != "motor_weak":
+        return dyn
+    return dyn.with_torque_limit(fault.magnitude * np.asarray(dyn.tau_max, dtype=float))

@@ -70,7 +70,7 @@ from exotraj.model.frontal.dynamics import FrontalDynamics, build_frontal_dynami
 from exotraj.protocol import load_exercise
 from exotraj.reference.plan import Plan, PlanSettings, plan_protocol
 from exotraj.simulation.faults import Fault
-from exotraj.simulation.frontal.faults import inject_fault
+from exotraj.simulation.frontal.faults import inject_fault, plant_dynamics
 from exotraj.simulation.frontal.noise import (
     EMG_FOOT_NOISE_N,
     EMG_NOISE_NM,
@@ -302,9 +302,9 @@ def simulate_plan(
     inhib = _inhibitor_for(plan, dyn, exo, ankle, inhibitor)
     if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
         ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
-    inputs = inject_fault(fault, ctrl, dyn, inputs, seed)  # None: as they are
+    inputs = inject_fault(fault, ctrl, inputs, seed)  # None: as they are
     return run_frontal(
-        dyn,
+        plant_dynamics(fault, dyn),
         ctrl,
         inputs,
         inhibitor=inhib,

@@ -11,7 +11,7 @@ import pytest
 
 from exotraj.errors import SimulationInputError
 from exotraj.simulation.faults import Fault
-from exotraj.simulation.frontal.faults import inject_fault
+from exotraj.simulation.frontal.faults import inject_fault, plant_dynamics
 from exotraj.simulation.frontal.simulator import FrontalInputs
 
 
@@ -29,7 +29,7 @@ class _Law:
 
 def test_latency_hands_the_command_of_two_cycles_before() -> None:
     law = _Law()
-    inject_fault(Fault("latency", onset_s=0.005), law, types.SimpleNamespace(), FrontalInputs(), 0)
+    inject_fault(Fault("latency", onset_s=0.005), law, FrontalInputs(), 0)
     q, v = np.zeros(3), np.zeros(3)
     out = [law.command(k * 1e-3, q, v, True)[0] for k in range(10)]
     assert out[:5] == [1.0, 2.0, 3.0, 4.0, 5.0]  # before the onset: as computed
@@ -38,24 +38,73 @@ def test_latency_hands_the_command_of_two_cycles_before() -> None:
 
 def test_sensor_noise_is_three_times_the_nominal_encoder_noise() -> None:
     law = _Law()
-    inject_fault(Fault("sensor_noise", onset_s=0.0), law, types.SimpleNamespace(),
-                 FrontalInputs(), 0)
+    inject_fault(Fault("sensor_noise", onset_s=0.0), law, FrontalInputs(), 0)
     seen = np.array([law.command(0.0, np.zeros(3), np.zeros(3), True)[1:] for _ in range(4000)])
     assert np.std(seen[:, 0]) == pytest.approx(3e-4, rel=0.05)
     assert np.std(seen[:, 1]) == pytest.approx(6e-3, rel=0.05)
 
 
-def test_weak_motors_saturate_at_their_share() -> None:
-    dyn = types.SimpleNamespace(tau_max=np.array([100.0, 200.0, 300.0]))
-    inject_fault(Fault("motor_weak"), _Law(), dyn, FrontalInputs(), 0)
-    np.testing.assert_allclose(dyn.tau_max, [70.0, 140.0, 210.0])
+@pytest.fixture(scope="module")
+def dynamics():
+    """The default patient's frontal dynamics, standing on the right foot."""
+    from exotraj.model import Patient
+    from exotraj.model.frontal.dynamics import build_frontal_dynamics
+
+    return build_frontal_dynamics(Patient())
+
+
+def test_weak_motors_saturate_at_their_share(dynamics) -> None:
+    """The plant's dynamics are new ones whose command saturates at 0.7 x the limit: a motor
+    at 0.7 x its limit, commanded ten times the limit, stays there (its lag's input is the
+    saturated command, T tau' = sat(u) - tau = 0); the controller's dynamics are unchanged
+    and saturate at the URDF limit."""
+    limit = np.array(dynamics.robot.max_torque_nm, dtype=float)
+    plant = plant_dynamics(Fault("motor_weak"), dynamics)
+    assert plant is not dynamics
+    np.testing.assert_array_equal(dynamics.tau_max, limit)  # the original: untouched
+    np.testing.assert_allclose(plant.tau_max, 0.7 * limit, rtol=1e-15)
+    n = dynamics.model.nv
+    q, v, zero = np.zeros(n), np.zeros(n), np.zeros(n)
+    weak = 0.7 * limit
+    _, _, tau = plant.step(q, v, weak, 10.0 * limit, zero, True)
+    np.testing.assert_allclose(tau, weak, rtol=1e-15)
+    dtau = plant.derivative(q, v, zero, 10.0 * limit, zero, True)[2]
+    np.testing.assert_allclose(dtau * plant.motor_time_constant_s, weak, rtol=1e-12)
+    dtau = dynamics.derivative(q, v, zero, 10.0 * limit, zero, True)[2]
+    np.testing.assert_allclose(dtau * dynamics.motor_time_constant_s, limit, rtol=1e-12)
+
+
+def test_no_weak_motors_no_new_dynamics(dynamics) -> None:
+    assert plant_dynamics(None, dynamics) is dynamics
+    assert plant_dynamics(Fault("latency"), dynamics) is dynamics
+
+
+def test_a_motor_weak_run_leaves_the_controllers_dynamics_unchanged(monkeypatch) -> None:
+    """simulate_plan with motor_weak: the loop's plant saturates at 0.7 x the limits, the
+    dynamics the controller was built on keep the URDF limits (nothing patched)."""
+    from exotraj.simulation.frontal import scenarios
+    from tests import cache
+
+    built, ran = [], []
+    build, run = scenarios.build_frontal_dynamics, scenarios.run_frontal
+    monkeypatch.setattr(scenarios, "build_frontal_dynamics",
+                        lambda *a, **k: built.append(build(*a, **k)) or built[-1])
+    monkeypatch.setattr(scenarios, "run_frontal",
+                        lambda dyn, *a, **k: ran.append(dyn) or run(dyn, *a, **k))
+    result = scenarios.simulate_plan(cache.plan("weight_shift"), "nominal",
+                                     fault=Fault("motor_weak"), duration_s=0.05)
+    (original,), (plant,) = built, ran
+    limit = np.array(original.robot.max_torque_nm, dtype=float)
+    assert plant is not original and plant.robot is original.robot
+    np.testing.assert_array_equal(original.tau_max, limit)
+    np.testing.assert_allclose(plant.tau_max, 0.7 * limit, rtol=1e-15)
+    assert np.all(np.abs(result.motor_torque_nm) <= 0.7 * limit)
 
 
 def test_a_dead_electrode_zeroes_the_intentions_for_half_a_second() -> None:
     inputs = FrontalInputs(patient_ankle_nm=lambda t: 1.0,
                            patient_foot_force_n=lambda t: np.array([2.0, 3.0]))
-    faulty = inject_fault(Fault("emg_dropout", onset_s=2.0), _Law(), types.SimpleNamespace(),
-                          inputs, 0)
+    faulty = inject_fault(Fault("emg_dropout", onset_s=2.0), _Law(), inputs, 0)
     assert [faulty.patient_ankle_nm(t) for t in (1.999, 2.0, 2.499, 2.5)] == [1.0, 0, 0, 1.0]
     np.testing.assert_array_equal(faulty.patient_foot_force_n(2.2), [0.0, 0.0])
     np.testing.assert_array_equal(faulty.patient_foot_force_n(2.6), [2.0, 3.0])
@@ -64,4 +113,4 @@ def test_a_dead_electrode_zeroes_the_intentions_for_half_a_second() -> None:
 @pytest.mark.parametrize("name", ["force_bias", "inertia_mismatch"])
 def test_faults_the_frontal_loop_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(SimulationInputError, match="not modelled in the frontal loop"):
-        inject_fault(Fault(name), _Law(), types.SimpleNamespace(), FrontalInputs(), 0)
+        inject_fault(Fault(name), _Law(), FrontalInputs(), 0)
