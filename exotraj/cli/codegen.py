@@ -1,17 +1,21 @@
 """The ``exotraj codegen`` command: the C package of one sagittal exercise's 1 kHz control
 step (``exotraj.control.compiled``), for the device's control unit.
 
-``exotraj codegen --exercise NAME | --protocol FILE [--controller DIR] [--height-m H]
-[--mass-kg M] [--no-inhibitor] [--out DIR] [--json]`` plans the exercise, runs the Python
-closed loop once to record the step's input log, and writes into ``--out`` (default
+``exotraj codegen --exercise NAME | --protocol FILE [--device FILE] [--controller DIR]
+[--height-m H] [--mass-kg M] [--no-inhibitor] [--out DIR] [--json]`` plans the exercise, runs
+the Python closed loop once to record the step's input log, and writes into ``--out`` (default
 ``out/<exercise>_c``; the output-folder rule of every command, ``claim_output``): the
 generated ``exotraj_step_casadi.c/.h``, ``exotraj_step.c/.h`` (the call contract), ``main.c``
 (the replay and timing harness), ``Makefile``, ``README.md`` (units, layouts, rate),
 ``step_log.csv`` (the recorded inputs) and ``expected_commands.csv`` (the Python step's
-outputs on them, in the harness's format: ``make replay`` then compare ``commands.csv``).
-``--controller``: a design folder of ``exotraj design`` as the primary law (default: the
-built-in admittance pair). Exit 0, or 2 for invalid input (a frontal exercise, a posture
-schedule).
+outputs on them, in the harness's format: ``make replay`` then compare ``commands.csv``)
+and ``device.toml``. ``--device``: the exoskeleton, as for ``simulate --compiled controller``
+(``cli/device_option.py``): the protocol is checked, planned and recorded on it, its joint
+ranges and motor torque limits are the step's (the saturation, the postural loop's clamp) and
+its motor lag the recording's plant. ``--controller``: a design folder of ``exotraj design``
+as the primary law (default: the built-in admittance pair; one designed for another device is
+refused). Exit 0, or 2 for invalid input (a frontal exercise, a posture schedule, a bad
+device file).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from exotraj.cli.common import EXIT_OK, claim_output, holding_outputs, writing
+from exotraj.cli.device_option import add_device_argument, load_device_option, record_device
 
 __all__ = ["add_codegen_parser", "run_codegen"]
 
@@ -36,6 +41,7 @@ def add_codegen_parser(subparsers: Any) -> argparse.ArgumentParser:
     which = parser.add_mutually_exclusive_group(required=True)
     which.add_argument("--exercise", help="a shipped sagittal exercise (see `exotraj list`)")
     which.add_argument("--protocol", type=Path, help="a sagittal protocol TOML file")
+    add_device_argument(parser)
     parser.add_argument("--controller", type=Path, default=None,
                         help="primary law: the folder written by `exotraj design` (default: "
                         "the built-in admittance law)")
@@ -77,13 +83,12 @@ def run_codegen(args: argparse.Namespace) -> int:
     from exotraj.control.sagittal.primary import DiscreteController
     from exotraj.errors import SimulationInputError
     from exotraj.jsonio import dumps_strict
-    from exotraj.model import Exoskeleton
     from exotraj.reference.plan import PlanSettings, plan_protocol
     from exotraj.simulation.sagittal.scenarios import problem_from_plan
     from exotraj.simulation.sagittal.simulator import SimulationSettings
     from exotraj.simulation.sagittal.step_log import record_step_log, reference_hash, step_spec
 
-    exo = Exoskeleton()
+    exo = load_device_option(args)
     protocol = (load_exercise_for(args.exercise, "nominal", exo) if args.exercise is not None
                 else load_protocol_for(args.protocol, "nominal", exo))
     if protocol.plane != "sagittal":
@@ -110,9 +115,11 @@ def run_codegen(args: argparse.Namespace) -> int:
     files[EXPECTED_FILE] = _expected(spec, log)
     with writing(target) as folder:
         write_c_package(files, folder)
-    summary = {"out": str(out), "files": sorted(files), "samples": log.n_samples,
-               "design_sha256": spec.design_hash, "plan_sha256": spec.plan_hash,
-               "state_size": spec.layout.n_state, "dt_s": spec.dt_s}
+        device = record_device(folder, args, exo)
+    summary = {"out": str(out), "files": sorted([*files, str(device["file"])]),
+               "samples": log.n_samples, "design_sha256": spec.design_hash,
+               "plan_sha256": spec.plan_hash, "state_size": spec.layout.n_state,
+               "dt_s": spec.dt_s, "device": device}
     if args.json:
         print(dumps_strict(summary))
     else:
