@@ -92,8 +92,8 @@ class FrontalDynamics:
         limit = np.array(robot.max_torque_nm if torque_limit_nm is None else torque_limit_nm,
                          dtype=float)
         if limit.shape != (robot.model.nv,) or not np.all(np.isfinite(limit) & (limit > 0.0)):
-            raise ModelError(f"torque_limit_nm = {limit.tolist()}: expected {robot.model.nv} finite "
-                             "limits > 0 [N m], one per joint")
+            raise ModelError(f"torque_limit_nm = {limit.tolist()}: expected {robot.model.nv} "
+                             "finite limits > 0 [N m], one per joint")
         self.robot = robot
         self.model = robot.model
         self.data = self.model.createData()

@@ -74,6 +74,16 @@ def test_weak_motors_saturate_at_their_share(dynamics) -> None:
     np.testing.assert_allclose(dtau * dynamics.motor_time_constant_s, limit, rtol=1e-12)
 
 
+@pytest.mark.parametrize("limit", [[100.0, 100.0], [100.0, 100.0, 0.0, 100.0, 100.0],
+                                   [100.0, float("nan"), 100.0, 100.0, 100.0]])
+def test_a_torque_limit_is_one_finite_positive_number_per_joint(dynamics, limit) -> None:
+    from exotraj.errors import ModelError
+    from exotraj.model.frontal.dynamics import FrontalDynamics
+
+    with pytest.raises(ModelError, match="expected 5 finite limits > 0"):
+        FrontalDynamics(dynamics.robot, 0.01, torque_limit_nm=np.array(limit))
+
+
 def test_no_weak_motors_no_new_dynamics(dynamics) -> None:
     assert plant_dynamics(None, dynamics) is dynamics
     assert plant_dynamics(Fault("latency"), dynamics) is dynamics
