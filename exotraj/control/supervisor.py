@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from exotraj.control.low_pass import LowPass
 from exotraj.errors import ExotrajError
 from exotraj.model import GRAVITY_M_S2
 
@@ -123,10 +124,8 @@ class Supervisor:
         self._flat_samples = int(round(s.flat_s / dt_s))
         self._rate = s.emg_rate_nm_s * dt_s
         self._last_emg: list[float] | None = None
-        self._alpha = 1.0 - math.exp(-dt_s / s.consistency_s)
-        self._gap = 0.0
-        self._zmp_alpha = 1.0 - math.exp(-dt_s / s.zmp_filter_s)
-        self._zmp: float | None = None
+        self._gap = LowPass(s.consistency_s, dt_s, initial=0.0)
+        self._zmp = LowPass(s.zmp_filter_s, dt_s)
         self._on_feet = 0
         self._settle = int(round(s.feet_settle_s / dt_s))
 
@@ -140,10 +139,9 @@ class Supervisor:
         seat then holds the patient)."""
         self._on_feet = self._on_feet + 1 if on_feet else 0
         if on_feet:
-            last = zmp_m if self._zmp is None else self._zmp
-            self._zmp = last + self._zmp_alpha * (zmp_m - last)
+            self._zmp.update(zmp_m)
         else:
-            self._zmp = None
+            self._zmp.reset()
         return (self._joints(angle) or self._torques(command) or self._emg(emg)
                 or (self._balance(com, zmp_m, com_enc_x_m)
                     if self._on_feet > self._settle else None))
@@ -180,15 +178,16 @@ class Supervisor:
     def _balance(self, com: tuple[float, float, float], zmp_m: float,
                  com_enc_x_m: float) -> str | None:
         s, lo, hi = self.settings, self._lo, self._hi
-        zmp = zmp_m if self._zmp is None else self._zmp
+        zmp = self._zmp.value
+        zmp = zmp_m if zmp is None else zmp
         if not lo + s.zmp_margin_m <= zmp <= hi - s.zmp_margin_m:
             return f"zmp_margin: measured ZMP {1000 * zmp:+.1f} mm at the support's edge"
         x, xd, z = com
         capture = x + xd / math.sqrt(GRAVITY_M_S2 / max(z, 0.1))
         if not lo + s.capture_margin_m <= capture <= hi - s.capture_margin_m:
             return f"zmp_margin: capture point {1000 * capture:+.1f} mm at the support's edge"
-        self._gap += self._alpha * (zmp_m - com_enc_x_m - self._gap)
-        if abs(self._gap) > s.consistency_m:
-            return (f"sensor_consistency: footplate ZMP {1000 * self._gap:+.1f} mm from the "
+        gap = self._gap.update(zmp_m - com_enc_x_m)
+        if abs(gap) > s.consistency_m:
+            return (f"sensor_consistency: footplate ZMP {1000 * gap:+.1f} mm from the "
                     "encoders' COG (low-passed)")
         return None

@@ -20,11 +20,11 @@ switch). For a controller without an inhibited variant the EMG input gain is 1 -
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from exotraj.control.low_pass import LowPass
 from exotraj.errors import DesignError
 
 __all__ = ["Inhibitor", "InhibitorSettings"]
@@ -63,8 +63,7 @@ class Inhibitor:
         self._off_lo, self._off_hi = lo + settings.off_margin_m, hi - settings.off_margin_m
         self._hold = int(round(settings.hold_s / dt_s))
         self._rate = dt_s / settings.ramp_s
-        self._alpha = 1.0 - math.exp(-dt_s / settings.filter_s)
-        self._zmp: float | None = None
+        self._filter = LowPass(settings.filter_s, dt_s)
         self.on = False
         self.level = 0.0
         self._ramp = 0.0
@@ -72,12 +71,10 @@ class Inhibitor:
 
     def reset(self) -> None:
         self.on, self.level, self._ramp, self._count = False, 0.0, 0.0, 0
-        self._zmp = None
+        self._filter.reset()
 
     def update(self, zmp_x_m: float) -> tuple[bool, float]:
-        zmp = self._zmp
-        zmp = zmp_x_m if zmp is None else zmp + self._alpha * (zmp_x_m - zmp)
-        self._zmp = zmp_x_m = zmp
+        zmp_x_m = self._filter.update(zmp_x_m)
         if self.on:
             self._count += 1
             if self._off_lo < zmp_x_m < self._off_hi and self._count >= self._hold:
