@@ -1,5 +1,5 @@
 """The supervisor in the sagittal loop (``exotraj.control.supervisor``): the self-test before
-the start (``self_test_run``) and the per-cycle watch and safe stop (``build_watch``).
+the start (``self_test_run``) and the per-cycle watch and safe stop (``supervised``).
 
 The safe stop: from the cycle after the violation the references that the loop tracks
 (``known_rows``: the joint references, their lagged copy for the feedforward, the COG and ZMP
@@ -24,27 +24,18 @@ controlled descent is not modelled: on a chair the stop holds the posture too.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from exotraj.control.supervisor import Supervisor, SupervisorSettings, self_test
+from exotraj.simulation.sagittal.control_step import ControlStep
 from exotraj.simulation.sagittal.faults import FaultyPlant
 from exotraj.simulation.sagittal.loop_parts import LoopParts, row_columns
 from exotraj.simulation.sagittal.problem import SimulationProblem
 
-__all__ = ["StopRecord", "Watch", "build_watch", "self_test_run"]
-
-#: The loop's call each cycle: (k, measured angles, true speeds, EMG, x^, x'^, the moving
-#: bodies' COG x and z from the measured angles, the sample's ZMP noise).
-Watch = Callable[..., None]
-
-
-def no_watch(*_args: object) -> None:
-    """The loop's call without the supervisor."""
-
+__all__ = ["StopRecord", "self_test_run", "supervised"]
 
 @dataclass(slots=True)
 class StopRecord:
@@ -113,9 +104,12 @@ def _stop_profile(q_s: np.ndarray, v_s: np.ndarray, t: np.ndarray, time_constant
             -v_s * t / tau**2 * decay)
 
 
-def build_watch(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
-                settings: SupervisorSettings | None = None) -> tuple[Watch, StopRecord]:
-    """The loop's per-cycle call (``Watch``) and the record it fills (module docstring)."""
+def supervised(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
+               control: ControlStep, settings: SupervisorSettings | None = None
+               ) -> tuple[ControlStep, StopRecord]:
+    """``control`` followed, each sample, by the supervisor's watch (module docstring), as
+    one ``ControlStep`` (the loop calls it in place of ``control``: without the supervisor
+    the loop calls ``control`` itself, no per-sample watch), and the record it fills."""
     settings = settings or SupervisorSettings()
     robot, ref = problem.robot, problem.reference
     supervisor = Supervisor(settings, robot.lower_rad, robot.upper_rad,
@@ -128,20 +122,20 @@ def build_watch(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
     fixed_x, _, fixed_z = (robot.fixed_mass_kg * np.asarray(robot.fixed_com_m)
                            / robot.total_mass_kg).tolist()
 
-    def watch(k, theta_m, v, emg, x_hat, xd_hat, com_x, com_z, zmp_noise):
-        v_m = v + noise_v[k]
+    def watched(k, row, emg, q, v, theta_m, zmp_m, seated):
+        out = control(k, row, emg, q, v, theta_m, zmp_m, seated)
         if record.stopped_at_s is None:
             reason = watch_cycle(theta_m.tolist(), command.tolist(), emg,
-                                 (x_hat, xd_hat, share * com_z + fixed_z),
-                                 plant.whole_zmp_m + zmp_noise, share * com_x + fixed_x,
-                                 not plant.seated)
+                                 (out[0], out[1], share * out[7] + fixed_z),
+                                 zmp_m, share * out[6] + fixed_x, not plant.seated)
             if reason is not None:
                 record.stopped_at_s, record.reason = float(time_s[k]), reason
                 _stop_rows(problem, parts, rows, k, settings.stop_time_constant_s)
-        elif record.settled_at_s is None and max(map(abs, v_m.tolist())) < slow:
+        elif record.settled_at_s is None and max(map(abs, (v + noise_v[k]).tolist())) < slow:
             record.settled_at_s = float(time_s[k])
+        return out
 
-    return watch, record
+    return watched, record
 
 
 def stop_met(record: StopRecord, stop_time_s: float) -> bool:

@@ -52,13 +52,7 @@ from exotraj.simulation.sagittal.problem import (
     build_controllers,
 )
 from exotraj.simulation.sagittal.result import SimulationResult
-from exotraj.simulation.sagittal.safe_stop import (
-    StopRecord,
-    Watch,
-    build_watch,
-    no_watch,
-    self_test_run,
-)
+from exotraj.simulation.sagittal.safe_stop import StopRecord, self_test_run, supervised
 
 __all__ = [
     "INHIBITED_STIFFNESS_FACTOR",
@@ -117,10 +111,12 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
         self_test_run(problem, parts)
     start = time.perf_counter()  # the per-run preparation below is timed with the loop
     rows = known_rows(problem, parts)
-    watch, record = (build_watch(problem, parts, rows) if settings.supervisor
-                     else (no_watch, StopRecord()))
-    control = None if step is None else step.bind(problem, settings, parts)
-    run = _run_loop(problem, settings, parts, rows, progress, watch, control)
+    control = (python_control_step(problem, settings, parts) if step is None
+               else step.bind(problem, settings, parts))
+    record = StopRecord()
+    if settings.supervisor:  # the watch rides on the control step: none when it is off
+        control, record = supervised(problem, parts, rows, control)
+    run = _run_loop(problem, settings, parts, rows, progress, control)
     return _result(problem, settings, parts, run, start, record)
 
 
@@ -134,11 +130,12 @@ def _new_logs(n_steps: int) -> tuple[list, ...]:
 
 
 def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: LoopParts,
-              rows: np.ndarray, progress: Callable[[float], None] | None, watch: Watch,
+              rows: np.ndarray, progress: Callable[[float], None] | None,
               control: ControlStep | None = None) -> _Run:
     """The 1 kHz loop (module docstring, 1.-6.), every per-sample call bound to a local;
     ``control``: the sample's control computation, 3.-5. (``exotraj.simulation.sagittal.
-    control_step``; None: the loop's own Python parts)."""
+    control_step``; None: the loop's own Python parts), with the supervisor's watch when it
+    is on (``safe_stop.supervised``: chosen once, before the loop)."""
     robot, ref = problem.robot, problem.reference
     n_steps, n = ref.n_samples, robot.nq
     _, _, _, _, i_emg = row_columns(n)
@@ -185,11 +182,10 @@ def _run_loop(problem: SimulationProblem, settings: SimulationSettings, parts: L
             log_offset(zeros)
             break
         add(q, noise_q[k], out=theta_m)  # the encoders
-        x_hat, xd_hat, est_log[k], inh_log[k], delta, offset, com_x_m, com_z_m = control(
+        _, _, est_log[k], inh_log[k], delta, offset, _, _ = control(
             k, row, emg, q, v, theta_m, plant.whole_zmp_m + row[3], plant.seated)
         log_delta(delta)
         log_offset(offset)
-        watch(k, theta_m, v, emg, x_hat, xd_hat, com_x_m, com_z_m, row[3])  # the supervisor
         q, v, motor = plant_step(q, v, motor, command, other, a)
         if k == report_at:
             progress(k / n_steps)  # type: ignore[misc]

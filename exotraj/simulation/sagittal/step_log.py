@@ -30,7 +30,7 @@ from exotraj.simulation.sagittal.problem import (
     build_controllers,
 )
 from exotraj.simulation.sagittal.result import SimulationResult
-from exotraj.simulation.sagittal.safe_stop import StopRecord, no_watch
+from exotraj.simulation.sagittal.safe_stop import StopRecord
 from exotraj.simulation.sagittal.simulator import _result, _run_loop
 
 __all__ = ["record_step_log", "reference_hash", "step_spec"]
@@ -103,7 +103,7 @@ def record_step_log(problem: SimulationProblem, settings: SimulationSettings | N
     parts = dataclasses.replace(parts, estimator=estimator, posture=posture)
     start = time.perf_counter()
     rows = known_rows(problem, parts)
-    run = _run_loop(problem, settings, parts, rows, None, no_watch)  # a log: no supervisor
+    run = _run_loop(problem, settings, parts, rows, None)  # a log: no supervisor
     result = _result(problem, settings, parts, run, start, StopRecord())
     count = len(estimator.zmp_m)
     n = robot.nq

@@ -46,6 +46,18 @@ def test_nominal_runs_never_fire(seed: int) -> None:
     assert result.stopped_at_s is None and result.supervisor
 
 
+def test_the_supervisor_only_reads_a_run_it_does_not_stop() -> None:
+    # the watch rides on the control step only when the supervisor is on
+    # (``safe_stop.supervised``); silent, it leaves every motor command bit for bit
+    prob = cache.run(build_problem, load_exercise("sit_to_stand"), Patient(), "nominal",
+                     "keyframe")
+    off = cache.run(simulate, prob, SimulationSettings(supervisor=False))
+    on = cache.run(simulate, prob, SimulationSettings(supervisor=True))
+    assert on.stopped_at_s is None and on.supervisor and not off.supervisor
+    assert np.array_equal(on.motor_torque_nm, off.motor_torque_nm)
+    assert np.array_equal(on.angle_rad, off.angle_rad)
+
+
 @pytest.mark.parametrize("scenario", ["chair_posture", "wrong_references"])
 def test_patent_runs_without_postural_control_lost_off_safe_stop_on(scenario: str) -> None:
     off = _run(scenario, False, False)
