@@ -22,6 +22,14 @@ truth) and returns the reason of the first violation (None while all is well):
   ``capture_margin_m`` of an edge: past it the body cannot stop over the footplate, so the
   supervisor stops the device while it still can (measured, the patent's runs without the
   postural loop: the capture point leaves the footplate 0.05-0.2 s before the ZMP does);
+  A ZMP nearer than ``plan_zone_m`` to an edge and more than ``plan_excess_m`` nearer it
+  than the plan's ZMP reference p_r (the ZMP the planned motion demands) is a violation too:
+  the planner kept its margin on p_r, so a measured ZMP that eats into the last centimetres
+  beyond the plan is driven by something the plan does not know (a push, a model error), and
+  it can reach the edge in tens of milliseconds while the COG stays put (measured, the
+  patent's ankle push without the postural loop: the filtered ZMP 20 mm from the heel edge
+  and 35 mm beyond p_r 12 ms before the footplate tips, the capture point 77 mm inside; the
+  nominal runs come within 8 mm of the heel but never more than 10 mm beyond p_r);
 - ``emg_range`` / ``emg_rate`` / ``emg_flat``: an EMG channel beyond +-``emg_range_nm``,
   changing faster than ``emg_rate_nm_s`` (a motion artefact: the muscles' activation time
   constant keeps a real torque far slower), or reading the same value for ``flat_s``
@@ -29,7 +37,14 @@ truth) and returns the reason of the first violation (None while all is well):
 - ``sensor_consistency``: the footplate's ZMP against the COG of the encoders' kinematics,
   low-passed over ``consistency_s``: at rest, and on average over any motion that starts and
   ends at rest (p = x - z x'' / g), they agree; a gap over ``consistency_m`` is a sensor
-  that lies.
+  that lies;
+- ``sensor_noise``: the encoders' noise, the rms of the measured angles' second difference
+  theta[k] - 2 theta[k-1] + theta[k-2] (sqrt(6) sigma for a white noise sigma; a motion's
+  own part, theta'' dt^2, is under 5e-5 rad at 1 kHz) low-passed over ``noise_filter_s``,
+  beyond ``noise_factor`` times what the encoders' specified noise ``encoder_noise_rad``
+  gives: an encoder out of its specification (measured, 3x the noise made the planned
+  sit-stand cycle's true ZMP jitter by +-13 mm about a plan 10 mm inside the heel edge: it
+  tipped with nothing else to read).
 
 The support region is the footplate's (``exotraj.model.Footplate.sagittal_support_m``), the
 one ``exotraj.checks`` scores. The thresholds sit outside what nominal runs reach (20 noise
@@ -66,6 +81,8 @@ class SupervisorSettings:
     zmp_margin_m: float = 0.0
     zmp_filter_s: float = 0.02
     capture_margin_m: float = 0.025
+    plan_zone_m: float = 0.02
+    plan_excess_m: float = 0.02
     emg_range_nm: float = 300.0
     emg_rate_nm_s: float = 3.0e4
     flat_s: float = 0.05
@@ -76,6 +93,9 @@ class SupervisorSettings:
     stop_time_s: float = 1.0
     stop_time_constant_s: float = 0.2
     weight_tolerance: float = 0.1
+    encoder_noise_rad: float = 1e-4
+    noise_factor: float = 2.0
+    noise_filter_s: float = 0.1
 
     def __post_init__(self) -> None:
         for name in self.__slots__:  # type: ignore[attr-defined]
@@ -128,23 +148,43 @@ class Supervisor:
         self._zmp = LowPass(s.zmp_filter_s, dt_s)
         self._on_feet = 0
         self._settle = int(round(s.feet_settle_s / dt_s))
+        # the mean square of the angles' second difference, from the specification's
+        self._noise = LowPass(s.noise_filter_s, dt_s, initial=6.0 * s.encoder_noise_rad**2)
+        self._noise_limit = 6.0 * (s.noise_factor * s.encoder_noise_rad) ** 2
+        self._last_angles: tuple[list[float], list[float]] | None = None
 
     def watch(self, angle: list[float], command: list[float], emg: list[float],
               com: tuple[float, float, float], zmp_m: float, com_enc_x_m: float,
-              on_feet: bool) -> str | None:
+              on_feet: bool, zmp_ref_m: float | None = None) -> str | None:
         """The first violation of this cycle (None: none). ``angle`` measured [rad];
         ``command`` the motors' [N m]; ``emg`` y_o [N m]; ``com``: the filter's x^ [m], x'^
         [m/s] and the COG height [m]; ``zmp_m`` the footplate's measured ZMP [m];
         ``com_enc_x_m`` the COG of the encoders' kinematics [m]; ``on_feet``: not seated (the
-        seat then holds the patient)."""
+        seat then holds the patient); ``zmp_ref_m``: the plan's ZMP reference p_r [m] (None:
+        no plan rule)."""
         self._on_feet = self._on_feet + 1 if on_feet else 0
         if on_feet:
             self._zmp.update(zmp_m)
         else:
             self._zmp.reset()
         return (self._joints(angle) or self._torques(command) or self._emg(emg)
-                or (self._balance(com, zmp_m, com_enc_x_m)
+                or self._encoder_noise(angle)
+                or (self._balance(com, zmp_m, com_enc_x_m, zmp_ref_m)
                     if self._on_feet > self._settle else None))
+
+    def _encoder_noise(self, angle: list[float]) -> str | None:
+        last = self._last_angles
+        self._last_angles = (angle, last[0]) if last is not None else (angle, angle)
+        if last is None:
+            return None
+        one, two = last
+        square = sum((a - 2.0 * b + c) ** 2 for a, b, c in zip(angle, one, two, strict=True))
+        mean_square = self._noise.update(square / len(angle))
+        if mean_square > self._noise_limit:
+            factor = math.sqrt(mean_square / 6.0) / self.settings.encoder_noise_rad
+            return (f"sensor_noise: the encoders' noise {factor:.1f} times their "
+                    "specification")
+        return None
 
     def _joints(self, angle: list[float]) -> str | None:
         for i, (a, lo, hi) in enumerate(zip(angle, self._lower, self._upper, strict=True)):
@@ -176,12 +216,17 @@ class Supervisor:
         return None
 
     def _balance(self, com: tuple[float, float, float], zmp_m: float,
-                 com_enc_x_m: float) -> str | None:
+                 com_enc_x_m: float, zmp_ref_m: float | None) -> str | None:
         s, lo, hi = self.settings, self._lo, self._hi
         zmp = self._zmp.value
         zmp = zmp_m if zmp is None else zmp
         if not lo + s.zmp_margin_m <= zmp <= hi - s.zmp_margin_m:
             return f"zmp_margin: measured ZMP {1000 * zmp:+.1f} mm at the support's edge"
+        if zmp_ref_m is not None and (
+                zmp < lo + s.plan_zone_m and zmp_ref_m - zmp > s.plan_excess_m
+                or zmp > hi - s.plan_zone_m and zmp - zmp_ref_m > s.plan_excess_m):
+            return (f"zmp_margin: measured ZMP {1000 * zmp:+.1f} mm near the support's edge, "
+                    f"{1000 * abs(zmp - zmp_ref_m):.1f} mm beyond the plan's")
         x, xd, z = com
         capture = x + xd / math.sqrt(GRAVITY_M_S2 / max(z, 0.1))
         if not lo + s.capture_margin_m <= capture <= hi - s.capture_margin_m:

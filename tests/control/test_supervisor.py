@@ -121,3 +121,37 @@ def test_the_measured_zmp_outside_the_footplate_trips_once_settled() -> None:
     first = next(i for i, r in enumerate(outside) if r is not None)
     assert first == int(round(SETTINGS.feet_settle_s / DT))
     assert outside[first].startswith("zmp_margin: measured ZMP")
+
+
+@pytest.mark.parametrize(("zmp_m", "zmp_ref_m", "trips"), [
+    (-0.035, -0.035, False),  # 15 mm from the heel edge, as planned
+    (-0.035, -0.020, False),  # 15 mm beyond the plan's ZMP: within plan_excess_m
+    (-0.035, -0.010, True),  # 25 mm beyond it, inside plan_zone_m of the edge
+    (-0.025, +0.010, False),  # 35 mm beyond it, but 25 mm from the edge: outside the zone
+    (+0.235, +0.200, True),  # the toe edge alike
+])
+def test_a_zmp_near_an_edge_far_beyond_the_plan_trips(zmp_m: float, zmp_ref_m: float,
+                                                       trips: bool) -> None:
+    s = _supervisor()
+    settle = int(round(SETTINGS.feet_settle_s / DT))
+    out = _quiet(s, settle + 50, zmp_m=zmp_m, com_enc_x_m=zmp_m, zmp_ref_m=zmp_ref_m,
+                 com=(0.05 if zmp_m < 0.1 else 0.2, 0.0, 0.9))
+    assert set(out[:settle]) == {None}  # on the feet for feet_settle_s first
+    reasons = {r for r in out if r is not None}
+    assert bool(reasons) is trips
+    assert all(r.startswith("zmp_margin: measured ZMP") and "beyond the plan" in r
+               for r in reasons)
+
+
+@pytest.mark.parametrize(("factor", "trips"), [(1.0, False), (1.5, False), (3.0, True)])
+def test_encoders_noisier_than_their_specification_trip(factor: float, trips: bool) -> None:
+    # white encoder noise sigma: the second difference's rms is sqrt(6) sigma; the rule
+    # fires beyond noise_factor (2) times the specified sigma
+    rng = np.random.default_rng(1)
+    sigma = factor * SETTINGS.encoder_noise_rad
+    out = _quiet(_supervisor(), 3000, angle=lambda: list(rng.normal(0.0, sigma, 3)))
+    reasons = [r for r in out if r is not None]
+    assert bool(reasons) is trips
+    if trips:
+        assert reasons[0].startswith("sensor_noise")
+        assert out.index(reasons[0]) < 0.3 / DT  # within three filter time constants

@@ -77,8 +77,8 @@ class CompiledControlStep:
         write_r = struct.Struct(f"{compiled.r.size}d").pack_into
         u, flags, diag = compiled.u, compiled.flags, compiled.diag
         command = parts.feedforward.output
-        seat = (np.zeros((ref.n_samples, n)) if parts.seat_torque is None
-                else parts.seat_torque).tolist()
+        # read live: a safe stop freezes the seat's share from its sample on
+        seat = np.zeros((ref.n_samples, n)) if parts.seat_torque is None else parts.seat_torque
         noise_v, step, copy = parts.noise_v, compiled.step, np.copyto
         model, data, center_of_mass = robot.model, robot.model.createData(), pin.centerOfMass
         use_inhibitor = settings.inhibitor
@@ -89,7 +89,7 @@ class CompiledControlStep:
             write_m(m_view, 0, *theta_m.tolist(), *(v + noise_v[k]).tolist(), *emg, zmp_m,
                     1.0 if seated else 0.0)
             # r: x_r, x'_r, p_r | theta_ref, theta'_ref | one lag ahead | the seat's torque
-            write_r(r_view, 0, *row[:3], *row[i_q:i_meas], *row[i_ff:i_emg], *seat[k])
+            write_r(r_view, 0, *row[:3], *row[i_q:i_meas], *row[i_ff:i_emg], *seat[k].tolist())
             if step():
                 faults.append(float(time_s[k]))
             copy(command, u)

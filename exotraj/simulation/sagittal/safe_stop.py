@@ -15,9 +15,14 @@ references of the postural loop) are replaced by a stop reference from the refer
 the body's lean moves the ZMP towards the capture point, x''/omega^2 = (x - p), and a step in
 the deceleration (an exponential stop, T = 0.1 s) moved it 70 mm at once and tipped the
 footplate in the patent's chair-posture run. Then held, the COG and ZMP references those of
-the held posture (statically balanced over the footplate), the known EMG zeroed (the held
-device no longer follows the patient). The primary law, the postural loop and the inhibitor
-keep running on it, the torque saturated at the motors' limits as always. The seat's
+the held posture (statically balanced over the footplate), and the EMG the primary law reads
+zeroed, the known and the live patient's alike (the held device no longer follows the
+patient: in the patent's ankle push without the postural loop, an admittance still fed the
+push carried the ZMP over the heel 12-30 ms after the stop, whenever it came). The primary
+law, the postural loop and the inhibitor keep running on it, the torque saturated at the
+motors' limits as always. Seated, the seat keeps the share of the weight it carried at the
+stop (the motors' planned seat-force share frozen there: followed on, it lifted the held
+patient off the seat at the planned seat-off and tipped him backward). The seat's
 controlled descent is not modelled: on a chair the stop holds the posture too.
 """
 
@@ -92,6 +97,8 @@ def _stop_rows(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray, k
     rows[future, i_ff + n:i_ff + 2 * n] = v_ahead
     rows[future, i_ff + 2 * n:i_emg] = a_ahead
     rows[future, i_emg:] = 0.0
+    if parts.seat_torque is not None:  # the seat keeps the share it carries at the stop
+        parts.seat_torque[future] = parts.seat_torque[k]
 
 
 def _stop_profile(q_s: np.ndarray, v_s: np.ndarray, t: np.ndarray, time_constant_s: float
@@ -122,12 +129,16 @@ def supervised(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray,
     fixed_x, _, fixed_z = (robot.fixed_mass_kg * np.asarray(robot.fixed_com_m)
                            / robot.total_mass_kg).tolist()
 
+    zeros = [0.0] * robot.nq
+
     def watched(k, row, emg, q, v, theta_m, zmp_m, seated):
+        if record.stopped_at_s is not None:
+            emg = zeros  # the held device no longer follows the patient
         out = control(k, row, emg, q, v, theta_m, zmp_m, seated)
         if record.stopped_at_s is None:
             reason = watch_cycle(theta_m.tolist(), command.tolist(), emg,
                                  (out[0], out[1], share * out[7] + fixed_z),
-                                 zmp_m, share * out[6] + fixed_x, not plant.seated)
+                                 zmp_m, share * out[6] + fixed_x, not plant.seated, row[2])
             if reason is not None:
                 record.stopped_at_s, record.reason = float(time_s[k]), reason
                 _stop_rows(problem, parts, rows, k, settings.stop_time_constant_s)

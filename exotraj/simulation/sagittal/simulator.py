@@ -37,6 +37,7 @@ import pinocchio as pin
 from exotraj.control import DiscreteController
 from exotraj.control.interface import Controller
 from exotraj.control.sagittal.scheduled import ScheduledController
+from exotraj.control.supervisor import SupervisorSettings
 from exotraj.simulation.sagittal.control_step import (
     ControlStep,
     WholeStep,
@@ -115,7 +116,9 @@ def simulate(problem: SimulationProblem, settings: SimulationSettings | None = N
                else step.bind(problem, settings, parts))
     record = StopRecord()
     if settings.supervisor:  # the watch rides on the control step: none when it is off
-        control, record = supervised(problem, parts, rows, control)
+        spec = (SupervisorSettings(encoder_noise_rad=settings.angle_noise_rad)
+                if settings.angle_noise_rad > 0 else None)  # the encoders' specification
+        control, record = supervised(problem, parts, rows, control, spec)
     run = _run_loop(problem, settings, parts, rows, progress, control)
     return _result(problem, settings, parts, run, start, record)
 

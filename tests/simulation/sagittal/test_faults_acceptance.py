@@ -37,12 +37,10 @@ def test_the_supervisor_never_fires_in_a_nominal_run(exercise: str, seed: int) -
     assert outcome == "kept", reason
 
 
-#: Measured, open: the planned sit-stand cycle keeps only 3.6-4.6 mm of heel margin after its
-#: seat-off (nominal, seeds 0-2); with 3x the sensor noise its ZMP crosses the heel edge at
-#: 3.893 s with no earlier sign the supervisor reads (capture point inside its margin).
-THIN = {("sit_stand_cycle", "sensor_noise")}
-CASES = [pytest.param(e, f, marks=pytest.mark.xfail(strict=True, reason="thin heel margin"))
-         if (e, f) in THIN else (e, f) for e in SAGITTAL for f in FAULTS]
+#: (The planned sit-stand cycle keeps only 3.6-4.6 mm of heel margin after its seat-off; 3x
+#: the sensor noise made its true ZMP cross the heel edge with the filtered ZMP as planned:
+#: the supervisor now reads the encoders' noise itself, ``sensor_noise``.)
+CASES = [(e, f) for e in SAGITTAL for f in FAULTS]
 
 
 @pytest.mark.parametrize(("exercise", "fault"), CASES)

@@ -1,8 +1,9 @@
 """The supervisor in the sagittal loop: silent in nominal runs; the patent's runs without the
-postural loop (Fig. 22-27: the chair posture and the wrong references, keyframe sit-stand
-cycle) end lost without it and in a safe stop with it, which brings every joint under
-0.1 rad/s within 1 s with the ZMP inside the footplate and the torques within the limits; a
-dead EMG electrode stops the device; a motor that cannot carry the plan refuses the start."""
+postural loop (Fig. 22-27: the chair posture, the wrong references and the ankle push,
+keyframe sit-stand cycle) end lost without it and in a safe stop with it, which brings every
+joint under 0.1 rad/s within 1 s with the ZMP inside the footplate and the torques within the
+limits; a dead EMG electrode stops the device; a motor that cannot carry the plan refuses the
+start."""
 
 from __future__ import annotations
 
@@ -58,6 +59,13 @@ def test_the_supervisor_only_reads_a_run_it_does_not_stop() -> None:
     assert np.array_equal(on.angle_rad, off.angle_rad)
 
 
+#: The first sign each patent run gives: the chair posture's COG falls behind the heel (the
+#: capture point); the forward-leaning final keyframe throws the COG forward, its ZMP dips
+#: to the heel first, 20 mm from the edge and far beyond the plan's ZMP.
+FIRST_SIGN = {"chair_posture": "zmp_margin: capture point",
+              "wrong_references": "zmp_margin: measured ZMP"}
+
+
 @pytest.mark.parametrize("scenario", ["chair_posture", "wrong_references"])
 def test_patent_runs_without_postural_control_lost_off_safe_stop_on(scenario: str) -> None:
     off = _run(scenario, False, False)
@@ -65,14 +73,19 @@ def test_patent_runs_without_postural_control_lost_off_safe_stop_on(scenario: st
     on = _run(scenario, False, True)
     _assert_safe_stop(on)
     assert on.stopped_at_s < off.lost_at_s
-    assert on.stop_reason.startswith("zmp_margin: capture point")
+    assert on.stop_reason.startswith(FIRST_SIGN[scenario])
 
 
-@pytest.mark.xfail(strict=True, reason="open: the ankle push moves the ZMP to the heel in "
-                   "0.1 s with a steady COG (capture point 53 mm inside), the ZMP rule trips "
-                   "20 ms before the loss: the safe stop cannot bring it back in time")
 def test_patent_ankle_push_without_postural_control_safe_stop_on() -> None:
-    _assert_safe_stop(_run("ankle_push", False, True))
+    # the push moves the ZMP to the heel with a steady COG (the capture point stays inside):
+    # the ZMP rule beyond the plan's ZMP stops the device, which then stops following the
+    # patient's EMG (else its admittance carries the push on: lost 12 ms after the stop)
+    off = _run("ankle_push", False, False)
+    assert off.run_outcome == "lost"
+    on = _run("ankle_push", False, True)
+    _assert_safe_stop(on)
+    assert on.stopped_at_s < off.lost_at_s
+    assert on.stop_reason.startswith("zmp_margin: measured ZMP")
 
 
 def test_a_dead_emg_electrode_stops_the_device() -> None:
