@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from exotraj.checks.joint_limits import check_joint_limits
-from exotraj.checks.report import ExerciseReport
+from exotraj.checks.report import ExerciseReport, outcome_of
 from exotraj.checks.result import CheckResult
 from exotraj.checks.torque_limits import check_torque_limits
 
@@ -83,4 +83,6 @@ def evaluate_frontal_run(result: FrontalResult, lower_rad: np.ndarray, upper_rad
     )
     summary = result.summary()
     summary["zmp_margin_m"] = checks[0].value
+    if "outcome" in summary:  # a faulted run: its outcome, a broken limit lost
+        summary["outcome"] = outcome_of(result.run_outcome, all(c.passed for c in checks))
     return ExerciseReport(result.exercise, result.scenario, summary, checks, wall_time_s)

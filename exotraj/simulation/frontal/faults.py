@@ -1,5 +1,6 @@
 """A ``Fault`` (``exotraj.simulation.faults``) in the frontal closed loop (``inject_fault``),
-put around the loop's parts before it runs; the loop itself is unchanged:
+put around the loop's parts before it runs (the law inside a ``FaultyFrontalLaw``, new inputs,
+new plant dynamics: nothing is patched); the loop itself is unchanged:
 
 - ``emg_dropout`` / ``emg_spike``: the patient's EMG-derived intentions (stance-ankle torque
   [N m], free-foot force [N], ``FrontalInputs``) read zero over [onset, onset + size), or get
@@ -30,7 +31,7 @@ from exotraj.model.frontal.dynamics import STEP_S, FrontalDynamics
 from exotraj.simulation.faults import Fault, onset_of
 from exotraj.simulation.frontal.simulator import FrontalInputs
 
-__all__ = ["FRONTAL_FAULTS", "inject_fault", "plant_dynamics"]
+__all__ = ["FRONTAL_FAULTS", "FaultyFrontalLaw", "inject_fault", "plant_dynamics"]
 
 FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "motor_weak", "latency")
 #: The sagittal loop's nominal encoder noise [rad], [rad/s] (``SimulationSettings``).
@@ -69,38 +70,48 @@ def _emg(inputs: FrontalInputs, fault: Fault, onset_s: float, seed: int) -> Fron
                                patient_foot_force_n=lambda t: foot(t) + spike(t))
 
 
-def _wrap_command(controller, fault: Fault, onset_s: float, seed: int) -> None:  # type: ignore[no-untyped-def]
-    """The controller's ``command`` with the sensor noise or the late cycle (module
-    docstring), in place."""
-    inner = controller.command
-    rng = np.random.default_rng([seed, 104729])
-    if fault.name == "sensor_noise":
-        angle_std, speed_std = (fault.magnitude * s for s in ENCODER_NOISE)
+class FaultyFrontalLaw:
+    """The run's frontal law read through a sensor fault or a late cycle (module docstring):
+    ``command`` is the wrapped law's, with the encoder noise (``sensor_noise``) on what it
+    reads or the command of ``round(size / STEP_S)`` cycles before (``latency``) handed on,
+    from ``onset_s`` [s]; everything else the loop asks or sets (references, stance, the
+    inhibitor's override) is the wrapped law's own. ``seed``: the noise's stream."""
 
-        def noisy(t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
-            if t < onset_s:
+    def __init__(self, law, fault: Fault, onset_s: float, seed: int) -> None:  # type: ignore[no-untyped-def]
+        if fault.name not in ("sensor_noise", "latency"):
+            raise SimulationInputError(f"fault {fault.name}: not a fault of the law's command")
+        own = self.__dict__
+        own["law"], own["fault"], own["onset_s"] = law, fault, onset_s
+        own["_rng"] = np.random.default_rng([seed, 104729])
+        own["_std"] = tuple(fault.magnitude * s for s in ENCODER_NOISE)
+        delay = int(round(fault.magnitude / STEP_S))
+        own["_sent"] = deque(maxlen=delay + 1)
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        return getattr(self.__dict__["law"], name)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        setattr(self.law, name, value)  # the loop sets the law's own state (ankle_override)
+
+    def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
+        inner = self.law.command
+        if self.fault.name == "sensor_noise":
+            if t < self.onset_s:
                 return inner(t, q, v, double)
-            return inner(t, q + rng.normal(0.0, angle_std, q.shape),
-                         v + rng.normal(0.0, speed_std, v.shape), double)
-
-        controller.command = noisy
-        return
-    delay = int(round(fault.magnitude / STEP_S))
-    sent: deque[np.ndarray] = deque(maxlen=delay + 1)
-
-    def late(t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
-        sent.append(np.array(inner(t, q, v, double), dtype=float))
-        return sent[0] if t >= onset_s else sent[-1]
-
-    controller.command = late
+            angle_std, speed_std = self._std
+            return inner(t, q + self._rng.normal(0.0, angle_std, q.shape),
+                         v + self._rng.normal(0.0, speed_std, v.shape), double)
+        self._sent.append(np.array(inner(t, q, v, double), dtype=float))
+        return self._sent[0] if t >= self.onset_s else self._sent[-1]
 
 
 def inject_fault(fault: Fault | None, controller,  # type: ignore[no-untyped-def]
-                 inputs: FrontalInputs, seed: int | None) -> FrontalInputs:
-    """The run's inputs with ``fault`` (module docstring); the controller's command changed in
-    place. None: as they were. The plant's saturation (``motor_weak``): `plant_dynamics`."""
+                 inputs: FrontalInputs, seed: int | None):
+    """(law, inputs) of the run with ``fault`` (module docstring): the controller, or a
+    ``FaultyFrontalLaw`` around it, and the inputs; None: both as they were. The plant's
+    saturation (``motor_weak``): `plant_dynamics`."""
     if fault is None:
-        return inputs
+        return controller, inputs
     if fault.name not in FRONTAL_FAULTS:
         raise SimulationInputError(f"fault {fault.name}: not modelled in the frontal loop; "
                                    f"its faults: {', '.join(FRONTAL_FAULTS)}")
@@ -110,11 +121,10 @@ def inject_fault(fault: Fault | None, controller,  # type: ignore[no-untyped-def
     seed = 0 if seed is None else seed
     onset = onset_of(fault, float(controller.ref.duration_s), seed)
     if fault.name in ("emg_dropout", "emg_spike"):
-        return _emg(inputs, fault, onset, seed)
+        return controller, _emg(inputs, fault, onset, seed)
     if fault.name == "motor_weak":
-        return inputs  # the plant's, not the inputs': plant_dynamics
-    _wrap_command(controller, fault, onset, seed)
-    return inputs
+        return controller, inputs  # the plant's, not the inputs': plant_dynamics
+    return FaultyFrontalLaw(controller, fault, onset, seed), inputs
 
 
 def plant_dynamics(fault: Fault | None, dyn: FrontalDynamics) -> FrontalDynamics:

@@ -33,7 +33,8 @@ class FrontalResult:
     switch_kinds ("double->single", "single->double"); support_y_m (n, 2) the region checked;
     zmp_plan_m (n, 2) the plan's ZMP (what the loop follows) [m]; zmp_ref_y_m (n,) the
     exercise's ZMP reference the plan was made for (``Plan.cog.zmp_ref_m``) [m]; wall_time_s
-    the run's wall-clock time [s]; planned_touchdowns_s: the plan's touchdown times [s].
+    the run's wall-clock time [s]; planned_touchdowns_s: the plan's touchdown times [s];
+    fault: the injected fault as ``name:size`` ("" none).
     ``summary()`` and ``columns()`` are the command line's report and CSV.
     """
 
@@ -71,6 +72,7 @@ class FrontalResult:
     planned_touchdowns_s: tuple[float, ...] = ()
     wall_time_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    fault: str = ""
 
     def __post_init__(self) -> None:
         for name in (
@@ -154,6 +156,12 @@ class FrontalResult:
         return self.joint_names[0].split("_")[0]
 
     @property
+    def run_outcome(self) -> str:
+        """"lost" (equilibrium lost) or "kept", as ``SimulationResult.run_outcome`` reads (a
+        broken limit makes a run lost too: ``exotraj.checks.report.outcome_of``)."""
+        return "lost" if self.lost_at_s is not None else "kept"
+
+    @property
     def single_stance(self) -> np.ndarray:
         return np.array([s != "double" for s in self.stance])
 
@@ -196,7 +204,9 @@ class FrontalResult:
             "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
             **self.contact_summary(),
             "real_time_factor": simulated / self.wall_time_s if self.wall_time_s > 0 else None,
-        }
+        } | ({"fault": self.fault, "supervisor": False, "outcome": self.run_outcome,
+              "stopped_at_s": None, "stop_reason": "", "stop_settled_at_s": None}
+             if self.fault else {})
 
     def columns(self) -> dict[str, np.ndarray]:
         """CSV columns, each (n_samples,): time_s; per joint <joint>_rad, <joint>_rad_s,

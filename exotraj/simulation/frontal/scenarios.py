@@ -47,6 +47,8 @@ Options of ``simulate_plan`` / ``simulate_frontal``:
 
 from __future__ import annotations
 
+import dataclasses
+
 import difflib
 import math
 from collections.abc import Callable
@@ -302,8 +304,8 @@ def simulate_plan(
     inhib = _inhibitor_for(plan, dyn, exo, ankle, inhibitor)
     if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
         ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
-    inputs = inject_fault(fault, ctrl, inputs, seed)  # None: as they are
-    return run_frontal(
+    ctrl, inputs = inject_fault(fault, ctrl, inputs, seed)  # None: as they are
+    result = run_frontal(
         plant_dynamics(fault, dyn),
         ctrl,
         inputs,
@@ -314,6 +316,7 @@ def simulate_plan(
         half_width_m=exo.footplate.frontal_half_width_m,
         progress=progress,
     )
+    return result if fault is None else dataclasses.replace(result, fault=fault.label)
 
 
 def _run_external(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, law: Controller,

@@ -21,6 +21,7 @@ class _Law:
     def __init__(self) -> None:
         self.ref = types.SimpleNamespace(duration_s=10.0)
         self.calls = 0
+        self.ankle_override = None
 
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
         self.calls += 1
@@ -28,8 +29,7 @@ class _Law:
 
 
 def test_latency_hands_the_command_of_two_cycles_before() -> None:
-    law = _Law()
-    inject_fault(Fault("latency", onset_s=0.005), law, FrontalInputs(), 0)
+    law, _ = inject_fault(Fault("latency", onset_s=0.005), _Law(), FrontalInputs(), 0)
     q, v = np.zeros(3), np.zeros(3)
     out = [law.command(k * 1e-3, q, v, True)[0] for k in range(10)]
     assert out[:5] == [1.0, 2.0, 3.0, 4.0, 5.0]  # before the onset: as computed
@@ -37,8 +37,7 @@ def test_latency_hands_the_command_of_two_cycles_before() -> None:
 
 
 def test_sensor_noise_is_three_times_the_nominal_encoder_noise() -> None:
-    law = _Law()
-    inject_fault(Fault("sensor_noise", onset_s=0.0), law, FrontalInputs(), 0)
+    law, _ = inject_fault(Fault("sensor_noise", onset_s=0.0), _Law(), FrontalInputs(), 0)
     seen = np.array([law.command(0.0, np.zeros(3), np.zeros(3), True)[1:] for _ in range(4000)])
     assert np.std(seen[:, 0]) == pytest.approx(3e-4, rel=0.05)
     assert np.std(seen[:, 1]) == pytest.approx(6e-3, rel=0.05)
@@ -114,7 +113,7 @@ def test_a_motor_weak_run_leaves_the_controllers_dynamics_unchanged(monkeypatch)
 def test_a_dead_electrode_zeroes_the_intentions_for_half_a_second() -> None:
     inputs = FrontalInputs(patient_ankle_nm=lambda t: 1.0,
                            patient_foot_force_n=lambda t: np.array([2.0, 3.0]))
-    faulty = inject_fault(Fault("emg_dropout", onset_s=2.0), _Law(), inputs, 0)
+    _, faulty = inject_fault(Fault("emg_dropout", onset_s=2.0), _Law(), inputs, 0)
     assert [faulty.patient_ankle_nm(t) for t in (1.999, 2.0, 2.499, 2.5)] == [1.0, 0, 0, 1.0]
     np.testing.assert_array_equal(faulty.patient_foot_force_n(2.2), [0.0, 0.0])
     np.testing.assert_array_equal(faulty.patient_foot_force_n(2.6), [2.0, 3.0])
@@ -124,3 +123,24 @@ def test_a_dead_electrode_zeroes_the_intentions_for_half_a_second() -> None:
 def test_faults_the_frontal_loop_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(SimulationInputError, match="not modelled in the frontal loop"):
         inject_fault(Fault(name), _Law(), FrontalInputs(), 0)
+
+
+def test_a_command_fault_wraps_the_law_it_does_not_patch_it() -> None:
+    """The sensor noise is a law object of its own around the run's law: the law's
+    ``command`` untouched, what the loop sets lands on the law, and what the wrapped law
+    reads is the law's input plus the draws of the fault's own stream (seed, 104729),
+    bitwise, as the in-place patch drew them."""
+    from exotraj.simulation.frontal.faults import FaultyFrontalLaw
+
+    inner = _Law()
+    law, _ = inject_fault(Fault("sensor_noise", onset_s=0.0), inner, FrontalInputs(), 3)
+    assert isinstance(law, FaultyFrontalLaw) and law.law is inner
+    assert "command" not in vars(inner)  # the method of the class, not a patched one
+    law.ankle_override = (1.0, 2.0)
+    assert inner.ankle_override == (1.0, 2.0) and law.ref is inner.ref
+    rng = np.random.default_rng([3, 104729])
+    q, v = np.linspace(0.1, 0.5, 5), np.linspace(-1.0, 1.0, 5)
+    for _ in range(3):
+        got = law.command(0.1, q, v, True)
+        np.testing.assert_array_equal(got[1:], [q[0] + rng.normal(0.0, 3e-4, 5)[0],
+                                                v[0] + rng.normal(0.0, 6e-3, 5)[0]])
