@@ -153,6 +153,11 @@ class Supervisor:
         self._noise_limit = 6.0 * (s.noise_factor * s.encoder_noise_rad) ** 2
         self._last_angles: tuple[list[float], list[float]] | None = None
 
+    def set_support(self, support_m: tuple[float, float]) -> None:
+        """The support's (lo, hi) edges from now on [m] (the frontal loop's changes with its
+        contact mode)."""
+        self._lo, self._hi = support_m
+
     def watch(self, angle: list[float], command: list[float], emg: list[float],
               com: tuple[float, float, float], zmp_m: float, com_enc_x_m: float,
               on_feet: bool, zmp_ref_m: float | None = None) -> str | None:

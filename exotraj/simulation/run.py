@@ -110,8 +110,8 @@ def _sagittal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoske
 
 
 def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskeleton,
-             progress: Callable[[float], None] | None, fault: Fault | None = None
-             ) -> FrontalResult:
+             progress: Callable[[float], None] | None, fault: Fault | None = None,
+             supervisor: bool = False) -> FrontalResult:
     if isinstance(controller, FrontalDesign):
         controller = DesignedFrontal(controller)
     if isinstance(controller, Controller) and not isinstance(controller, DesignedFrontal):
@@ -123,7 +123,7 @@ def _frontal(plan: Plan, controller: Any, scenario: str, seed: int, exo: Exoskel
             "a frontal design (DesignedFrontal, FrontalDesign) or a Controller (reset(), "
             "step(Measurement, Reference) -> motor torques)")
     return simulate_plan(plan, scenario, exo=exo, seed=seed, designed=controller,
-                         progress=progress, fault=fault)
+                         progress=progress, fault=fault, supervisor=supervisor)
 
 
 def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed: int = 0,
@@ -134,7 +134,8 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
     sensor and EMG noise; ``progress``: told the fraction done (0..1); ``exoskeleton``: the
     device the plan was made for (default: the plan's own, ``Plan.exoskeleton``); ``fault``:
     injected (``exotraj.simulation.faults``); ``supervisor``: the run-time safety supervisor
-    watches (sagittal; ``SelfTestRefused`` if the self-test refuses the start)."""
+    watches (sagittal; frontal: its self-test only; ``SelfTestRefused`` if the self-test
+    refuses the start)."""
     own = plan.exoskeleton if isinstance(plan, Plan) else None
     exo = exoskeleton or own or Exoskeleton()
     if not isinstance(plan, Plan):
@@ -147,7 +148,7 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
         result = _sagittal(plan, controller, scenario, seed, exo, progress, fault, supervisor)
         margin = result.zmp_margin_m
     elif plan.protocol.plane == "frontal":
-        result = _frontal(plan, controller, scenario, seed, exo, progress, fault)
+        result = _frontal(plan, controller, scenario, seed, exo, progress, fault, supervisor)
         margin = _frontal_margin_m(result)
     else:  # pragma: no cover - Protocol admits these two planes only
         raise ExotrajError(f"plane {plan.protocol.plane!r}: expected sagittal or frontal")

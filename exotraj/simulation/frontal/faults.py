@@ -11,11 +11,14 @@ new plant dynamics: nothing is patched); the loop itself is unchanged:
   encoders are otherwise exact), from the onset;
 - ``motor_weak``: the plant's motors saturate at size x the limit: the loop runs on new
   dynamics built with that limit (``plant_dynamics``), the controller's are unchanged;
+- ``inertia_mismatch``: the plant's every moving segment (1 + size) x heavier, mass and
+  rotational inertia (``exotraj.simulation.sagittal.faults.scaled_robot``): the loop runs on
+  new dynamics of that robot, the controller keeps its model (``plant_dynamics``);
 - ``latency``: the command the plant receives is the one computed ``round(size / 1 ms)``
   control cycles earlier, from the onset.
 
-``force_bias`` and ``inertia_mismatch`` are not modelled in the frontal loop (its controller
-and plant share one model): ``FRONTAL_FAULTS`` lists those that are.
+``force_bias`` is not modelled in the frontal loop (exotraj's frontal law reads no footplate
+force sensor): ``FRONTAL_FAULTS`` lists those that are.
 """
 
 from __future__ import annotations
@@ -30,10 +33,12 @@ from exotraj.errors import SimulationInputError
 from exotraj.model.frontal.dynamics import STEP_S, FrontalDynamics
 from exotraj.simulation.faults import Fault, onset_of
 from exotraj.simulation.frontal.simulator import FrontalInputs
+from exotraj.simulation.sagittal.faults import scaled_robot
 
 __all__ = ["FRONTAL_FAULTS", "FaultyFrontalLaw", "inject_fault", "plant_dynamics"]
 
-FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "motor_weak", "latency")
+FRONTAL_FAULTS = ("emg_dropout", "emg_spike", "sensor_noise", "inertia_mismatch",
+                  "motor_weak", "latency")
 #: The sagittal loop's nominal encoder noise [rad], [rad/s] (``SimulationSettings``).
 ENCODER_NOISE = (1e-4, 2e-3)
 #: emg_spike: how many spikes, how long each [s], over how long after the onset [s].
@@ -99,8 +104,9 @@ class FaultyFrontalLaw:
             if t < self.onset_s:
                 return inner(t, q, v, double)
             angle_std, speed_std = self._std
-            return inner(t, q + self._rng.normal(0.0, angle_std, q.shape),
-                         v + self._rng.normal(0.0, speed_std, v.shape), double)
+            q = q + self._rng.normal(0.0, angle_std, q.shape)
+            self.__dict__["measured_q"] = q  # what the encoders read (the supervisor's too)
+            return inner(t, q, v + self._rng.normal(0.0, speed_std, v.shape), double)
         self._sent.append(np.array(inner(t, q, v, double), dtype=float))
         return self._sent[0] if t >= self.onset_s else self._sent[-1]
 
@@ -122,14 +128,22 @@ def inject_fault(fault: Fault | None, controller,  # type: ignore[no-untyped-def
     onset = onset_of(fault, float(controller.ref.duration_s), seed)
     if fault.name in ("emg_dropout", "emg_spike"):
         return controller, _emg(inputs, fault, onset, seed)
-    if fault.name == "motor_weak":
+    if fault.name in ("motor_weak", "inertia_mismatch"):
         return controller, inputs  # the plant's, not the inputs': plant_dynamics
     return FaultyFrontalLaw(controller, fault, onset, seed), inputs
 
 
 def plant_dynamics(fault: Fault | None, dyn: FrontalDynamics) -> FrontalDynamics:
     """The dynamics the loop's plant runs on: with ``motor_weak``, new dynamics whose motors
-    saturate at size x ``dyn``'s limits (``dyn``, the controller's, unchanged); else ``dyn``."""
-    if fault is None or fault.name != "motor_weak":
+    saturate at size x ``dyn``'s limits; with ``inertia_mismatch``, new dynamics of the robot
+    with every moving segment (1 + size) x heavier (``dyn``, the controller's, unchanged in
+    both); else ``dyn``."""
+    if fault is None or fault.name not in ("motor_weak", "inertia_mismatch"):
         return dyn
-    return dyn.with_torque_limit(fault.magnitude * np.asarray(dyn.tau_max, dtype=float))
+    if fault.name == "motor_weak":
+        return dyn.with_torque_limit(fault.magnitude * np.asarray(dyn.tau_max, dtype=float))
+    other = FrontalDynamics(scaled_robot(dyn.robot, 1.0 + fault.magnitude),
+                            dyn.motor_time_constant_s, dyn.binding,
+                            np.asarray(dyn.tau_max, dtype=float))
+    other.set_anchor(dyn.anchor_m)
+    return other

@@ -17,6 +17,9 @@ STANCE_CODES = {"double": 0.0, "right": 1.0, "left": 2.0}
 #: The lift error is measured where the foot's reference is at least this fraction of its
 #: highest (the hold at the top, not the moving ramps) [-].
 LIFT_HOLD_FRACTION = 0.95
+#: A safe stop brings every joint under the stop speed within this long [s] (the
+#: supervisor's ``SupervisorSettings.stop_time_s``).
+STOP_TIME_S = 1.0
 #: A run lifts the foot if its reference rises at least this high [m].
 _MIN_LIFT_M = 1e-3
 
@@ -34,7 +37,10 @@ class FrontalResult:
     zmp_plan_m (n, 2) the plan's ZMP (what the loop follows) [m]; zmp_ref_y_m (n,) the
     exercise's ZMP reference the plan was made for (``Plan.cog.zmp_ref_m``) [m]; wall_time_s
     the run's wall-clock time [s]; planned_touchdowns_s: the plan's touchdown times [s];
-    fault: the injected fault as ``name:size`` ("" none).
+    fault: the injected fault as ``name:size`` ("" none); supervisor: whether the safety
+    supervisor watched (``exotraj.simulation.frontal.safe_stop``); stopped_at_s, stop_reason,
+    stop_settled_at_s: its safe stop (None, "": none), when every joint speed was first under
+    the stop speed after it [s] (None: never).
     ``summary()`` and ``columns()`` are the command line's report and CSV.
     """
 
@@ -73,6 +79,10 @@ class FrontalResult:
     wall_time_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
     fault: str = ""
+    supervisor: bool = False
+    stopped_at_s: float | None = None
+    stop_reason: str = ""
+    stop_settled_at_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -157,9 +167,17 @@ class FrontalResult:
 
     @property
     def run_outcome(self) -> str:
-        """"lost" (equilibrium lost) or "kept", as ``SimulationResult.run_outcome`` reads (a
-        broken limit makes a run lost too: ``exotraj.checks.report.outcome_of``)."""
-        return "lost" if self.lost_at_s is not None else "kept"
+        """"lost" (equilibrium lost, or a safe stop whose joints were not under the stop
+        speed within ``STOP_TIME_S``), "safe_stop" (the supervisor stopped it) or "kept", as
+        ``SimulationResult.run_outcome`` reads (a broken limit makes a run lost too:
+        ``exotraj.checks.report.outcome_of``)."""
+        if self.lost_at_s is not None:
+            return "lost"
+        if self.stopped_at_s is None:
+            return "kept"
+        settled = self.stop_settled_at_s
+        return ("safe_stop" if settled is not None and settled - self.stopped_at_s <= STOP_TIME_S
+                else "lost")
 
     @property
     def single_stance(self) -> np.ndarray:
@@ -204,9 +222,10 @@ class FrontalResult:
             "inhibitor_active_s": float(np.count_nonzero(self.inhibited) * STEP_S),
             **self.contact_summary(),
             "real_time_factor": simulated / self.wall_time_s if self.wall_time_s > 0 else None,
-        } | ({"fault": self.fault, "supervisor": False, "outcome": self.run_outcome,
-              "stopped_at_s": None, "stop_reason": "", "stop_settled_at_s": None}
-             if self.fault else {})
+        } | ({"fault": self.fault, "supervisor": self.supervisor, "outcome": self.run_outcome,
+              "stopped_at_s": self.stopped_at_s, "stop_reason": self.stop_reason,
+              "stop_settled_at_s": self.stop_settled_at_s}
+             if self.fault or self.supervisor else {})
 
     def columns(self) -> dict[str, np.ndarray]:
         """CSV columns, each (n_samples,): time_s; per joint <joint>_rad, <joint>_rad_s,

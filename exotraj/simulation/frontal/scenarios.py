@@ -48,7 +48,6 @@ Options of ``simulate_plan`` / ``simulate_frontal``:
 from __future__ import annotations
 
 import dataclasses
-
 import difflib
 import math
 from collections.abc import Callable
@@ -78,6 +77,8 @@ from exotraj.simulation.frontal.noise import (
     EMG_NOISE_NM,
     emg_noise,
 )
+from exotraj.simulation.frontal.safe_stop import FrontalWatch
+from exotraj.simulation.frontal.self_test import self_test_frontal
 from exotraj.simulation.frontal.simulator import FrontalInputs, FrontalResult, run_frontal
 from exotraj.simulation.names import ANKLE_MODES, DEFAULT_ANKLE
 from exotraj.simulation.names import FRONTAL_SCENARIOS as SCENARIOS
@@ -282,13 +283,15 @@ def simulate_plan(
     progress: Callable[[float], None] | None = None,
     law: Controller | None = None,
     fault: Fault | None = None,
+    supervisor: bool = False,
 ) -> FrontalResult:
     """Run ``scenario`` on an already computed frontal ``plan`` (module docstring for the
     options; ``seed`` None: no EMG noise; ``designed``: a ``frontal_designed.DesignedFrontal``,
     the H-infinity design in single stance, which needs ``ankle="passive"``; ``progress``:
     told the fraction of the run done, 0..1; ``law``: a user's ``Controller`` in place of
     exotraj's frontal law, ``exotraj.control.frontal.external``); ``fault``: injected
-    (``exotraj.simulation.frontal.faults``, exotraj's law only)."""
+    (``exotraj.simulation.frontal.faults``, exotraj's law only); ``supervisor``: the
+    supervisor's self-test before the start (``exotraj.simulation.frontal.self_test``)."""
     reference = _check_options(plan, scenario, ankle, reference, designed)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
@@ -305,8 +308,15 @@ def simulate_plan(
     if designed is not None:  # the Fig. 12 design in single stance (``frontal_designed``)
         ctrl, inputs = designed.attach(ctrl, inputs, clean, dyn, span, seed)
     ctrl, inputs = inject_fault(fault, ctrl, inputs, seed)  # None: as they are
+    plant = plant_dynamics(fault, dyn)
+    watch = None
+    if supervisor:
+        self_test_frontal(plan, dyn, plant)  # SelfTestRefused: the outcome refused
+        robot = dyn.robot
+        watch = FrontalWatch.build(np.asarray(robot.lower_rad), np.asarray(robot.upper_rad),
+                                   np.asarray(plant.tau_max))
     result = run_frontal(
-        plant_dynamics(fault, dyn),
+        plant,
         ctrl,
         inputs,
         inhibitor=inhib,
@@ -315,8 +325,10 @@ def simulate_plan(
         duration_s=duration_s,
         half_width_m=exo.footplate.frontal_half_width_m,
         progress=progress,
+        watch=watch,
     )
-    return result if fault is None else dataclasses.replace(result, fault=fault.label)
+    return dataclasses.replace(result, fault="" if fault is None else fault.label,
+                               supervisor=supervisor)
 
 
 def _run_external(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, law: Controller,

@@ -43,6 +43,7 @@ from exotraj.control.frontal.inhibitor import FrontalInhibitor
 from exotraj.model.frontal.dynamics import GRAVITY_M_S2, STEP_S, FrontalDynamics
 from exotraj.simulation.frontal.log import FrontalLog
 from exotraj.simulation.frontal.result import LIFT_HOLD_FRACTION, STANCE_CODES, FrontalResult
+from exotraj.simulation.frontal.safe_stop import FrontalWatch
 
 __all__ = [
     "LIFTOFF_HOLD_S",
@@ -153,9 +154,12 @@ def run_frontal(
     half_width_m: float = 0.05,
     ankle_stiffness_nm_rad: float | None = None,
     progress: Callable[[float], None] | None = None,
+    watch: FrontalWatch | None = None,
 ) -> FrontalResult:
     """Simulate the closed loop from the plan's first sample (module docstring); ``progress``:
-    told the fraction done (0..1) every ``PROGRESS_STEPS`` steps and at the end.
+    told the fraction done (0..1) every ``PROGRESS_STEPS`` steps and at the end; ``watch``:
+    the supervisor's, each cycle after the command (``exotraj.simulation.frontal.safe_stop``:
+    from its stop on, the patient's intentions read zero).
 
     Each sample makes four calls of the plant's dynamics: the sample's own (its ground
     reaction, and the first RK4 stage), three RK4 stages; the contact check after the step is
@@ -177,7 +181,14 @@ def run_frontal(
         lost = _lost_equilibrium(t, support, watched)
         if lost is not None or k == n_steps:
             break
-        _step(dyn, controller, state, t, external, a)
+        q, v = state.q, state.v
+        u = _step(dyn, controller, state, t, external, a)
+        if watch is not None:
+            stopped = watch.stopped
+            watch.cycle(controller, t, q, v, u, support, watched)
+            if watch.stopped and not stopped:
+                inputs = dataclasses.replace(inputs, patient_ankle_nm=_zero,
+                                             patient_foot_force_n=_zero2)
         t_next = (k + 1) * STEP_S
         external = _external(inputs, t_next, nq)
         switch = _switch_stance(dyn, controller, state, t_next, external)
@@ -191,8 +202,13 @@ def run_frontal(
     zmp_ref_y = np.interp(log.t[: log.n], plan.time_s, plan.cog.zmp_ref_m[:, 0])
     result = log.result(dyn, switches, lost, inhibitor is not None, exercise, scenario,
                         zmp_ref_y, time.perf_counter() - wall_start)
-    return dataclasses.replace(result, planned_touchdowns_s=tuple(
+    result = dataclasses.replace(result, planned_touchdowns_s=tuple(
         float(t) for t in controller.ref.touchdown_times_s))
+    if watch is None:
+        return result
+    record = watch.record
+    return dataclasses.replace(result, stopped_at_s=record.stopped_at_s,
+                               stop_reason=record.reason, stop_settled_at_s=record.settled_at_s)
 
 
 def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
@@ -260,12 +276,14 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
 
 
 def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
-          external: np.ndarray, a_start: np.ndarray) -> None:
-    """The controller's command and one RK4 step of the plant (command and the ``external``
-    joint torques [N m] held over it; ``a_start`` the sample's accelerations [rad/s^2])."""
+          external: np.ndarray, a_start: np.ndarray) -> np.ndarray:
+    """The controller's command [N m], returned, and one RK4 step of the plant (command and
+    the ``external`` joint torques [N m] held over it; ``a_start`` the sample's
+    accelerations [rad/s^2])."""
     u = controller.command(t, state.q, state.v, state.double)
     state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u, external,
                                              state.double, a_start=a_start)
+    return u
 
 
 def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,

@@ -40,7 +40,7 @@ from exotraj.simulation.sagittal.faults import FaultyPlant
 from exotraj.simulation.sagittal.loop_parts import LoopParts, row_columns
 from exotraj.simulation.sagittal.problem import SimulationProblem
 
-__all__ = ["StopRecord", "self_test_run", "supervised"]
+__all__ = ["StopRecord", "self_test_run", "stop_profile", "supervised"]
 
 @dataclass(slots=True)
 class StopRecord:
@@ -84,8 +84,8 @@ def _stop_rows(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray, k
     dt, lead = ref.dt_s, int(round(problem.motor_time_constant_s / ref.dt_s))
     q_s, v_s = np.asarray(ref.angle_rad[k]), np.asarray(ref.velocity_rad_s[k])
     t = (np.arange(1, ref.n_samples - k) * dt)[:, None]
-    q, v, _ = _stop_profile(q_s, v_s, t, time_constant_s)
-    q_ahead, v_ahead, a_ahead = _stop_profile(q_s, v_s, t + lead * dt, time_constant_s)
+    q, v, _ = stop_profile(q_s, v_s, t, time_constant_s)
+    q_ahead, v_ahead, a_ahead = stop_profile(q_s, v_s, t + lead * dt, time_constant_s)
     com_x = float(robot.com(q[-1])[0])
     future = slice(k + 1, ref.n_samples)
     rows[future, 0:3] = (com_x, 0.0, com_x)
@@ -101,7 +101,7 @@ def _stop_rows(problem: SimulationProblem, parts: LoopParts, rows: np.ndarray, k
         parts.seat_torque[future] = parts.seat_torque[k]
 
 
-def _stop_profile(q_s: np.ndarray, v_s: np.ndarray, t: np.ndarray, time_constant_s: float
+def stop_profile(q_s: np.ndarray, v_s: np.ndarray, t: np.ndarray, time_constant_s: float
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The critically damped stop (module docstring) at the times ``t`` (m, 1) [s]: angles,
     speeds and accelerations (m, n) [rad, rad/s, rad/s^2]."""

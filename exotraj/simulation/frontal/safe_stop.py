@@ -1,0 +1,120 @@
+"""The supervisor's per-cycle watch and safe stop in the frontal loop
+(``exotraj.control.supervisor``, the sagittal loop's rules; ``FrontalWatch``).
+
+The watch reads what the device measures: the angles the law reads (with a sensor fault, the
+noisy ones: ``FaultyFrontalLaw.measured_q``), the law's command, and the capture point, the
+centre of pressure and the COG against the support of the contact mode (the stance foot in
+single stance, the two feet's hull in double: ``exotraj.simulation.frontal.simulator``). Its
+rules are the supervisor's: joint ranges, sustained torque saturation, the encoders' noise,
+the capture point within ``capture_margin_m`` of a support edge, the footplates' centre of
+pressure against the COG (the EMG rules are not read: the frontal intentions are forces and
+torques the admittance filters, not raw channels).
+
+The safe stop: from the cycle after the violation the law tracks a stop reference
+(``StopReference``): the joint references brake from the reference state at the violation,
+critically damped (``exotraj.simulation.sagittal.safe_stop.stop_profile``, T =
+``stop_time_constant_s``), everything else the law reads of its plan (torques, contact mode,
+foot, unloading) held at the violation: the contact mode stays what it was (a planned lift-off
+or touchdown does not come), and the patient's intentions are no longer followed (the loop
+zeroes them). Then held to the plan's end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from exotraj.control.supervisor import Supervisor, SupervisorSettings
+from exotraj.model.frontal.dynamics import STEP_S
+from exotraj.simulation.sagittal.safe_stop import StopRecord, stop_profile
+
+__all__ = ["FrontalWatch", "StopReference"]
+
+#: The stop reference's joint profiles; the other names are held at the violation.
+_MOVING = ("q", "v", "a")
+
+
+class StopReference:
+    """``reference`` (a ``FrontalReference``) with the safe stop from ``t_s`` [s] (module
+    docstring); ``time_constant_s`` [s]."""
+
+    def __init__(self, reference, t_s: float, time_constant_s: float) -> None:  # type: ignore[no-untyped-def]
+        self.inner, self.t_s, self.time_constant_s = reference, t_s, time_constant_s
+        self.q_s = np.array(reference.sample("q", t_s), dtype=float)
+        self.v_s = np.array(reference.sample("v", t_s), dtype=float)
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        return getattr(self.__dict__["inner"], name)
+
+    def sample(self, name: str, t: float) -> np.ndarray:
+        if t <= self.t_s:
+            return self.inner.sample(name, t)
+        if name not in _MOVING:
+            return self.inner.sample(name, self.t_s)
+        profile = stop_profile(self.q_s, self.v_s, np.array([[t - self.t_s]]),
+                               self.time_constant_s)
+        return profile[_MOVING.index(name)][0]
+
+    def _held(self, t: float) -> float:
+        return min(t, self.t_s)
+
+    def is_double(self, t: float) -> bool:
+        return bool(self.inner.is_double(self._held(t)))
+
+    def unload_force_n(self, t: float) -> float:
+        return float(self.inner.unload_force_n(self._held(t)))
+
+    def in_unload_ramp(self, t: float) -> bool:
+        return bool(self.inner.in_unload_ramp(self._held(t)))
+
+    def set_down_due(self, t: float) -> bool:
+        return bool(self.inner.set_down_due(self._held(t)))
+
+    def until_touchdown_s(self, t: float) -> float:
+        return float(self.inner.until_touchdown_s(self._held(t)))
+
+    def since_touchdown_s(self, t: float) -> float:
+        return float(self.inner.since_touchdown_s(self._held(t)))
+
+
+@dataclass(slots=True)
+class FrontalWatch:
+    """The supervisor of one frontal run (module docstring): ``supervisor`` built on the
+    robot's ranges and limits; ``record``: what it did (``StopRecord``)."""
+
+    supervisor: Supervisor
+    settings: SupervisorSettings
+    record: StopRecord
+
+    @classmethod
+    def build(cls, lower_rad: np.ndarray, upper_rad: np.ndarray, limit_nm: np.ndarray,
+              settings: SupervisorSettings | None = None) -> FrontalWatch:
+        s = settings or SupervisorSettings()
+        return cls(Supervisor(s, lower_rad, upper_rad, limit_nm, (-1.0, 1.0), STEP_S), s,
+                   StopRecord())
+
+    @property
+    def stopped(self) -> bool:
+        return self.record.stopped_at_s is not None
+
+    def cycle(self, controller, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray,  # type: ignore[no-untyped-def]
+              support: tuple[float, float], watched: tuple[float, float, float]) -> None:
+        """One cycle after the command ``u`` [N m] at ``t`` [s]: the watch, the stop on its
+        first violation (``controller.ref`` becomes a ``StopReference``), the settling."""
+        record = self.record
+        if self.stopped:
+            if record.settled_at_s is None and float(np.max(np.abs(v))) < \
+                    self.settings.stop_speed_rad_s:
+                record.settled_at_s = t
+            return
+        measured = getattr(controller, "measured_q", None)
+        angle = (q if measured is None else measured).tolist()
+        com_y, capture_y, cop_y = watched
+        self.supervisor.set_support(support)
+        reason = self.supervisor.watch(angle, list(map(float, u)), [], (capture_y, 0.0, 1.0),
+                                       cop_y, com_y, True)
+        if reason is not None:
+            record.stopped_at_s, record.reason = t, reason
+            controller.ref = StopReference(controller.ref, t,
+                                           self.settings.stop_time_constant_s)
