@@ -119,7 +119,7 @@ def test_a_dead_electrode_zeroes_the_intentions_for_half_a_second() -> None:
     np.testing.assert_array_equal(faulty.patient_foot_force_n(2.6), [2.0, 3.0])
 
 
-@pytest.mark.parametrize("name", ["force_bias", "inertia_mismatch"])
+@pytest.mark.parametrize("name", ["force_bias"])
 def test_faults_the_frontal_loop_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(SimulationInputError, match="not modelled in the frontal loop"):
         inject_fault(Fault(name), _Law(), FrontalInputs(), 0)
@@ -144,3 +144,56 @@ def test_a_command_fault_wraps_the_law_it_does_not_patch_it() -> None:
         got = law.command(0.1, q, v, True)
         np.testing.assert_array_equal(got[1:], [q[0] + rng.normal(0.0, 3e-4, 5)[0],
                                                 v[0] + rng.normal(0.0, 6e-3, 5)[0]])
+
+
+def test_a_heavier_patient_is_a_heavier_plant_the_controller_keeps_its_model(dynamics) -> None:
+    """inertia_mismatch +0.3: the plant's moving segments 1.3 x heavier (the robot's total
+    mass: fixed + 1.3 x moving), same limits and anchor; the controller's dynamics untouched."""
+    robot = dynamics.robot
+    plant = plant_dynamics(Fault("inertia_mismatch"), dynamics)
+    moving = robot.total_mass_kg - robot.fixed_mass_kg
+    assert plant.robot.total_mass_kg == pytest.approx(robot.fixed_mass_kg + 1.3 * moving)
+    assert dynamics.robot is robot and plant.robot is not robot
+    np.testing.assert_array_equal(plant.tau_max, dynamics.tau_max)
+    np.testing.assert_array_equal(plant.anchor_m, dynamics.anchor_m)
+    law, inputs = inject_fault(Fault("inertia_mismatch"), _Law(), FrontalInputs(), 0)
+    assert isinstance(law, _Law)  # the law as it was: it keeps its model
+
+
+def test_the_self_test_refuses_a_weak_motor_and_a_heavier_patient(dynamics) -> None:
+    """The frontal self-test (the supervisor's rule): a plan asking 100 N m of a motor that
+    delivers 0.7 x 100 N m, or a plant 29 % heavier than the model, refuses the start."""
+    import types
+
+    from exotraj.control.supervisor import SelfTestRefused
+    from exotraj.simulation.frontal.self_test import self_test_frontal
+
+    n = dynamics.model.nv
+    plan = types.SimpleNamespace(protocol=types.SimpleNamespace(rate_hz=100.0),
+                                 torque_nm=np.full((50, n), 0.5) * np.asarray(dynamics.tau_max))
+    self_test_frontal(plan, dynamics, dynamics)  # the nominal device: no refusal
+    with pytest.raises(SelfTestRefused, match="cannot carry the plan"):
+        self_test_frontal(plan, dynamics, dynamics.with_torque_limit(0.4 * dynamics.tau_max))
+    with pytest.raises(SelfTestRefused, match="enter the patient's real mass"):
+        self_test_frontal(plan, dynamics, plant_dynamics(Fault("inertia_mismatch"), dynamics))
+
+
+def test_the_stop_reference_brakes_under_the_stop_speed_within_a_second() -> None:
+    """The frontal stop reference (critically damped, T = 0.2 s): from 1.5 rad/s the speed
+    is (1 + t/T) exp(-t/T) x 1.5 (under 0.1 rad/s at 1 s: 6 x e^-5 x 1.5 = 0.061), the angle
+    ends 2 T x 1.5 = 0.6 rad further, and what is not a joint profile is held at the stop."""
+    from exotraj.simulation.frontal.safe_stop import StopReference
+
+    class _Ref:
+        def sample(self, name: str, t: float) -> np.ndarray:
+            return np.array([1.5 if name == "v" else t])
+
+        def is_double(self, t: float) -> bool:
+            return t < 2.0
+
+    stop = StopReference(_Ref(), 1.0, 0.2)
+    assert stop.sample("v", 2.0)[0] == pytest.approx(1.5 * 6.0 * np.exp(-5.0), rel=1e-12)
+    assert stop.sample("v", 2.0)[0] < 0.1
+    assert stop.sample("q", 100.0)[0] == pytest.approx(1.0 + 0.6, rel=1e-12)
+    assert stop.sample("tau", 5.0)[0] == 1.0 and stop.sample("v", 0.5)[0] == 1.5
+    assert stop.is_double(3.0)  # the contact mode of the stop, not the plan's lift-off

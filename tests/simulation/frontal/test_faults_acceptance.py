@@ -1,6 +1,7 @@
 """Acceptance (minutes): every fault on every shipped frontal exercise for the default patient
-ends kept, in a safe stop or refused, never lost, and nominal runs over a few noise seeds end
-kept (the frontal loop's outcome reads as the sagittal one's: ``exotraj.checks.run.check``)."""
+ends kept, in a safe stop or refused, never lost, and the supervisor never fires in a nominal
+run over 20 noise seeds (the frontal outcome reads as the sagittal one's:
+``exotraj.checks.run.check``)."""
 
 from __future__ import annotations
 
@@ -38,14 +39,14 @@ def test_the_shipped_frontal_exercises_are_found() -> None:
 
 
 @pytest.mark.parametrize("exercise", FRONTAL)
-@pytest.mark.parametrize("seed", range(3))
-def test_a_nominal_run_ends_kept(exercise: str, seed: int) -> None:
+@pytest.mark.parametrize("seed", range(20))
+def test_the_supervisor_never_fires_in_a_nominal_run(exercise: str, seed: int) -> None:
     outcome, reason = _outcome(exercise, seed, None)
     assert outcome == "kept", reason
 
 
-#: force_bias and inertia_mismatch are not modelled in the frontal loop (``FRONTAL_FAULTS``):
-#: the frontal loop refuses them at the input (SimulationInputError), no run.
+#: force_bias is not modelled in the frontal loop (``FRONTAL_FAULTS``): the loop refuses it at
+#: the input (SimulationInputError), no run.
 CASES = [(e, f) for e in FRONTAL for f in FAULTS if f in FRONTAL_FAULTS]
 
 
