@@ -107,7 +107,8 @@ def _run_one(protocol: Protocol, scenario: str, args: argparse.Namespace, exo: E
                                            inhibitor=not args.no_inhibitor, exoskeleton=exo,
                                            seed=0, designed=designed,
                                            ankle="passive" if designed else resolve_ankle(args),
-                                           fault=fault_option(args, "frontal"))
+                                           fault=fault_option(args, "frontal"),
+                                           supervisor=not args.no_supervisor)
         else:
             if loaded is not None:
                 note_compliance(loaded.design, protocol)

@@ -191,7 +191,7 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "clinic's; onset from --seed)")
     parser.add_argument(
         "--no-supervisor", action="store_true",
-        help="run without the run-time safety supervisor (sagittal)")
+        help="run without the run-time safety supervisor")
     parser.add_argument(
         "--ankle",
         action=_AnkleAction,
