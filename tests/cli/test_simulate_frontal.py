@@ -22,6 +22,19 @@ ACTUATED_ANKLE_MIN_NM = 1.0
 PASSIVE_LIFT_ERROR_M = 5e-3
 
 
+@pytest.mark.xfail(strict=True, reason="open (issue 14): the frontal watch trips with the "
+                   "capture point already 125 mm outside the support: lost, not stopped")
+def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor() -> None:
+    """Issue 14: the same run with the supervisor on (the default) ends in a safe stop before
+    the equilibrium is lost, with the stop's time and reason recorded."""
+    args = ["check", "--exercise", "step_machine", "--scenario", "erroneous_patient", "--json",
+            "--no-inhibitor"]
+    _, stdout = cache.cli_output(args)
+    result = json.loads(stdout)["results"][0]
+    assert result["outcome"] == "safe_stop", result.get("stop_reason")
+    assert result["stopped_at_s"] > 5.0 and result["stop_reason"]
+
+
 @pytest.mark.parametrize("inhibitor, expected", [(False, EXIT_FAILED), (True, EXIT_OK)])
 def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
                                                capsys: pytest.CaptureFixture) -> None:
@@ -29,8 +42,8 @@ def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
     past the equilibrium limits without the inhibitor (exit 1: the capture point leaves the
     foot, a negative margin), and the same command with it passes (a positive margin)."""
     args = ["check", "--exercise", "step_machine", "--scenario", "erroneous_patient", "--json"]
-    if not inhibitor:
-        args.append("--no-inhibitor")
+    if not inhibitor:  # the patent's experiment: no inhibitor and no supervisor to stop it
+        args += ["--no-inhibitor", "--no-supervisor"]
     code, stdout = cache.cli_output(args)  # once for the suite: tests/cache.py
     assert code == expected
     result = json.loads(stdout)["results"][0]
