@@ -281,7 +281,8 @@ def _run_simulate_frontal(args: argparse.Namespace, protocol: Protocol, patient:
     ankle = "passive" if designed is not None else resolve_ankle(args)
     result, report = check_frontal(protocol, patient, scenario, inhibitor=not args.no_inhibitor,
                                    exoskeleton=exo, seed=args.seed, ankle=ankle,
-                                   designed=designed, fault=fault_option(args, "frontal"))
+                                   designed=designed, fault=fault_option(args, "frontal"),
+                                   supervisor=not args.no_supervisor)
     metadata: dict[str, object] = {
         "exercise": protocol.name, "scenario": scenario, "seed": args.seed,
         "options": {"inhibitor": not args.no_inhibitor, "binding": result.binding,

@@ -86,13 +86,30 @@ class FrontalWatch:
     supervisor: Supervisor
     settings: SupervisorSettings
     record: StopRecord
+    ankle_gains: tuple[float, float] | None = None
+    lean_limit_rad: float = float("inf")
 
     @classmethod
     def build(cls, lower_rad: np.ndarray, upper_rad: np.ndarray, limit_nm: np.ndarray,
-              settings: SupervisorSettings | None = None) -> FrontalWatch:
+              settings: SupervisorSettings | None = None,
+              ankle_gains: tuple[float, float] | None = None,
+              lean_limit_rad: float = float("inf")) -> FrontalWatch:
         s = settings or SupervisorSettings()
         return cls(Supervisor(s, lower_rad, upper_rad, limit_nm, (-1.0, 1.0), STEP_S), s,
-                   StopRecord())
+                   StopRecord(), ankle_gains, lean_limit_rad)
+
+    def _lean(self, controller) -> str | None:  # type: ignore[no-untyped-def]
+        lean = float(getattr(controller, "ankle_offset_rad", 0.0))
+        if abs(lean) > self.lean_limit_rad:
+            return (f"emg_lean: the patient's ankle intention asks a lean of {lean:+.3f} rad, "
+                    f"past the {self.lean_limit_rad:.3f} rad the stance foot can carry")
+        return None
+
+    def hold(self, controller) -> None:  # type: ignore[no-untyped-def]
+        """From the stop on, the stance ankle's motor holds the ankle (``ankle_gains``: its
+        stiffness [N m/rad] and viscosity [N m s/rad]; module docstring); each sample."""
+        if self.stopped and self.ankle_gains is not None:
+            controller.ankle_override = self.ankle_gains
 
     @property
     def stopped(self) -> bool:
@@ -113,7 +130,7 @@ class FrontalWatch:
         com_y, capture_y, cop_y = watched
         self.supervisor.set_support(support)
         reason = self.supervisor.watch(angle, list(map(float, u)), [], (capture_y, 0.0, 1.0),
-                                       cop_y, com_y, True)
+                                       cop_y, com_y, True) or self._lean(controller)
         if reason is not None:
             record.stopped_at_s, record.reason = t, reason
             controller.ref = StopReference(controller.ref, t,

@@ -63,8 +63,13 @@ from exotraj.control.frontal.controller import (
     schedule_single_stance,
 )
 from exotraj.control.frontal.external import ExternalFrontalLaw
-from exotraj.control.frontal.inhibitor import INHIBIT_MARGIN_M, FrontalInhibitor
+from exotraj.control.frontal.inhibitor import (
+    INHIBIT_MARGIN_M,
+    STIFFNESS_FACTOR,
+    FrontalInhibitor,
+)
 from exotraj.control.interface import Controller
+from exotraj.control.supervisor import SupervisorSettings
 from exotraj.errors import ExotrajError, SimulationInputError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.frontal.dynamics import FrontalDynamics, build_frontal_dynamics
@@ -204,7 +209,7 @@ def _build_controller(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle:
         passive_ankle=ankle == "passive",
         inhibited_designs=(
             schedule_single_stance(dyn, ref, np.arange(dyn.model.nv))
-            if ankle == "passive" and inhibitor
+            if ankle == "passive" and inhibitor  # the inhibitor's or the safe stop's
             else None
         ),
         ankle_compliance=(
@@ -254,6 +259,20 @@ def _with_emg_noise(inputs: FrontalInputs, seed: int | None, span_s: float) -> F
     )
 
 
+def _stop_ankle_gains(plan: Plan) -> tuple[float, float]:
+    """The safe stop's hold of the stance ankle (``FrontalWatch.hold``): the protocol's
+    ankle compliance stiffened as the inhibitor's ([0117]) [N m/rad, N m s/rad]."""
+    return (STIFFNESS_FACTOR * float(plan.protocol.stiffness_nm_rad[0]),
+            STIFFNESS_FACTOR * float(plan.protocol.viscosity_nms_rad[0]))
+
+
+def _lean_limit_rad(plan: Plan, exo: Exoskeleton) -> float:
+    """The largest lean the patient's ankle intention may ask (``FrontalWatch``) [rad]: the
+    one that takes the COG, at the plan's highest, ``capture_margin_m`` from the foot's edge."""
+    height = float(np.max(np.asarray(plan.com_m)[:, 2]))
+    return (exo.footplate.frontal_half_width_m - SupervisorSettings().capture_margin_m) / height
+
+
 def _inhibitor_for(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle: str,
                    inhibitor: bool) -> FrontalInhibitor | None:
     """The frontal inhibitor of the run (None when off): its margin is the ankle mode's."""
@@ -300,7 +319,7 @@ def simulate_plan(
                              progress)
     if law is not None:
         raise SimulationInputError("a fault runs with exotraj's frontal law only")
-    ctrl = _build_controller(plan, dyn, exo, ankle, reference, inhibitor)
+    ctrl = _build_controller(plan, dyn, exo, ankle, reference, inhibitor or supervisor)
     clean = _scenario_inputs(scenario, ctrl.admittance)  # without the EMG noise (``designed``)
     span = (duration_s or ctrl.ref.duration_s) + 1.0
     inputs = _with_emg_noise(clean, seed, span)
@@ -314,7 +333,8 @@ def simulate_plan(
         self_test_frontal(plan, dyn, plant)  # SelfTestRefused: the outcome refused
         robot = dyn.robot
         watch = FrontalWatch.build(np.asarray(robot.lower_rad), np.asarray(robot.upper_rad),
-                                   np.asarray(plant.tau_max))
+                                   np.asarray(plant.tau_max), ankle_gains=_stop_ankle_gains(plan),
+                                   lean_limit_rad=_lean_limit_rad(plan, exo))
     result = run_frontal(
         plant,
         ctrl,

@@ -181,6 +181,8 @@ def run_frontal(
         lost = _lost_equilibrium(t, support, watched)
         if lost is not None or k == n_steps:
             break
+        if watch is not None:
+            watch.hold(controller)
         q, v = state.q, state.v
         u = _step(dyn, controller, state, t, external, a)
         if watch is not None:
