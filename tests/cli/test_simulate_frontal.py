@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
+from exotraj.model import Exoskeleton
 from tests import cache
 
 #: ``exotraj check``'s equilibrium margin with the inhibitor [m]: measured 32.5 mm for
@@ -22,17 +23,46 @@ ACTUATED_ANKLE_MIN_NM = 1.0
 PASSIVE_LIFT_ERROR_M = 5e-3
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 14): the frontal watch trips with the "
-                   "capture point already 125 mm outside the support: lost, not stopped")
-def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor() -> None:
-    """Issue 14: the same run with the supervisor on (the default) ends in a safe stop before
-    the equilibrium is lost, with the stop's time and reason recorded."""
-    args = ["check", "--exercise", "step_machine", "--scenario", "erroneous_patient", "--json",
-            "--no-inhibitor"]
-    _, stdout = cache.cli_output(args)
-    result = json.loads(stdout)["results"][0]
+#: The safe stop's targets (issue 14): every joint under this speed [rad/s] ...
+STOP_SPEED_RAD_S = 0.1
+#: ... from this long after the stop [s] to the end.
+STOP_TIME_S = 1.0
+
+
+def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor(
+        tmp_path: Path) -> None:
+    """Issue 14: the patent's run without the inhibitor, with the supervisor on (the default),
+    ends in a safe stop, never lost: the watch reads the patient's ankle intention asking a
+    lean the stance foot cannot carry (the lean starts at 5 s; unprotected, the capture point
+    leaves the foot 0.3-1.5 s later: ``test_erroneous_patient_needs_the_inhibitor``), and the
+    stop keeps the patient: every joint under 0.1 rad/s within 1 s and after, the stance foot's
+    centre of pressure (the whole ZMP in double stance) inside the support throughout, the
+    motors within their limits."""
+    out = tmp_path / "stop"
+    code, stdout = cache.cli_folder(["simulate", "--exercise", "step_machine", "--scenario",
+                                     "erroneous_patient", "--no-inhibitor", "--json"], out)
+    result = json.loads(stdout)
+    assert code == EXIT_OK
     assert result["outcome"] == "safe_stop", result.get("stop_reason")
-    assert result["stopped_at_s"] > 5.0 and result["stop_reason"]
+    assert result["stop_reason"].startswith("emg_lean"), result["stop_reason"]
+    stop = result["stopped_at_s"]
+    assert 5.0 < stop < 5.5
+    assert result["equilibrium_kept"] is True and result["lost_at_s"] is None
+    checks = {c["name"]: c for c in result["checks"]}
+    assert checks["torque_limits"]["passed"] and checks["torque_limits"]["value"] < 0.999
+    table = np.genfromtxt(out / "simulation.csv", delimiter=",", names=True)
+    speeds = np.abs(np.column_stack([table[n] for n in table.dtype.names
+                                     if n.endswith("_rad_s")]))
+    after = table["time_s"] >= stop + STOP_TIME_S
+    assert after.any() and speeds[after].max() < STOP_SPEED_RAD_S
+    # The support (the simulator's): the stance foot in single stance, both feet in double.
+    ankle_y, half = result["stance_ankle_y_m"], Exoskeleton().footplate.frontal_half_width_m
+    single = table["stance"] != 0.0
+    lo = np.where(single, ankle_y - half, -abs(ankle_y) - half)
+    hi = np.where(single, ankle_y + half, abs(ankle_y) + half)
+    assert np.all((lo < table["zmp_y_m"]) & (table["zmp_y_m"] < hi))
+    # The whole run's margin (COG, capture point, CoP) is positive, not only the CoP's.
+    assert checks["frontal_equilibrium"]["passed"] and checks["frontal_equilibrium"]["value"] > 0
 
 
 @pytest.mark.parametrize("inhibitor, expected", [(False, EXIT_FAILED), (True, EXIT_OK)])
