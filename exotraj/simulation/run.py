@@ -134,8 +134,7 @@ def simulate(plan: Plan, controller: Any = None, scenario: str = "nominal", seed
     sensor and EMG noise; ``progress``: told the fraction done (0..1); ``exoskeleton``: the
     device the plan was made for (default: the plan's own, ``Plan.exoskeleton``); ``fault``:
     injected (``exotraj.simulation.faults``); ``supervisor``: the run-time safety supervisor
-    watches (sagittal; frontal: its self-test only; ``SelfTestRefused`` if the self-test
-    refuses the start)."""
+    watches (both planes; ``SelfTestRefused`` if the self-test refuses the start)."""
     own = plan.exoskeleton if isinstance(plan, Plan) else None
     exo = exoskeleton or own or Exoskeleton()
     if not isinstance(plan, Plan):

@@ -7,8 +7,21 @@ centre of pressure and the COG against the support of the contact mode (the stan
 single stance, the two feet's hull in double: ``exotraj.simulation.frontal.simulator``). Its
 rules are the supervisor's: joint ranges, sustained torque saturation, the encoders' noise,
 the capture point within ``capture_margin_m`` of a support edge, the footplates' centre of
-pressure against the COG (the EMG rules are not read: the frontal intentions are forces and
-torques the admittance filters, not raw channels).
+pressure against the COG (the EMG channel rules are not read: the frontal intentions are
+forces and torques the admittance filters, not raw channels), and one of the frontal plane:
+
+- ``emg_lean``: the lean the patient's stance-ankle intention asks through the ankle's
+  compliance (``FrontalController.ankle_offset_rad``, C_o / k: the EMG read against the model)
+  beyond ``lean_limit_rad``, the lean that takes the COG at the plan's height within
+  ``capture_margin_m`` of the foot's edge (``scenarios``: (half width - capture_margin_m) /
+  z_c, 0.026 rad for the default patient). No posture so leant balances on the stance foot:
+  the intention contradicts the motion the plan can carry, and it shows before the body
+  moves (measured, the patent's erroneous patient without the inhibitor, step_machine, seed
+  0: the rule fires at 5.216 s with the capture point 46 mm inside the foot's edge; the
+  capture-point rule fired at 5.381 s, 25 mm inside, too late for a stop within the motors'
+  limits: the stance hip at 200 N m. Over 20 EMG noise seeds of weight_shift and
+  step_machine the nominal runs ask at most 0.0042 rad, a sixth of the limit; with the
+  inhibitor on, it freezes the compliance first and the rule does not fire).
 
 The safe stop: from the cycle after the violation the law tracks a stop reference
 (``StopReference``): the joint references brake from the reference state at the violation,
@@ -16,7 +29,13 @@ critically damped (``exotraj.simulation.sagittal.safe_stop.stop_profile``, T =
 ``stop_time_constant_s``), everything else the law reads of its plan (torques, contact mode,
 foot, unloading) held at the violation: the contact mode stays what it was (a planned lift-off
 or touchdown does not come), and the patient's intentions are no longer followed (the loop
-zeroes them). Then held to the plan's end.
+zeroes them). The stance ankle's motor holds the ankle (``hold``: the inhibitor's stiffened
+compliance, ``ankle_gains``, through the loop's ``ankle_override``; on a passive ankle the
+loop runs the inhibited single-stance designs and clips the ankle torque so that the centre
+of pressure stays 1 cm inside the foot): a body off its balance on a passive ankle cannot be
+held by the hips alone (measured, without the hold the stop of the erroneous patient drove
+the stance hip to its 200 N m limit). Then held to the plan's end; a single stance stays one
+(the free foot held where it is).
 """
 
 from __future__ import annotations
@@ -25,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from exotraj.control.frontal.inhibitor import STIFFNESS_FACTOR
 from exotraj.control.supervisor import Supervisor, SupervisorSettings
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.simulation.sagittal.safe_stop import StopRecord, stop_profile
@@ -97,6 +117,22 @@ class FrontalWatch:
         s = settings or SupervisorSettings()
         return cls(Supervisor(s, lower_rad, upper_rad, limit_nm, (-1.0, 1.0), STEP_S), s,
                    StopRecord(), ankle_gains, lean_limit_rad)
+
+    @classmethod
+    def for_plan(cls, plan, robot, limit_nm: np.ndarray, half_width_m: float,  # type: ignore[no-untyped-def]
+                 settings: SupervisorSettings | None = None) -> FrontalWatch:
+        """The watch of a run of ``plan`` (a ``Plan``) on ``robot`` (its joint ranges), the
+        motors saturating at ``limit_nm`` [N m], the feet ``half_width_m`` wide on each side
+        of the ankle [m]: ``ankle_gains`` the protocol's stance-ankle compliance stiffened as
+        the inhibitor's ([0117]), ``lean_limit_rad`` (module docstring) at the plan's highest
+        COG."""
+        s = settings or SupervisorSettings()
+        stiffness = float(plan.protocol.stiffness_nm_rad[0])
+        viscosity = float(plan.protocol.viscosity_nms_rad[0])
+        height_m = float(np.max(np.asarray(plan.com_m)[:, 2]))
+        return cls.build(np.asarray(robot.lower_rad), np.asarray(robot.upper_rad), limit_nm, s,
+                         ankle_gains=(STIFFNESS_FACTOR * stiffness, STIFFNESS_FACTOR * viscosity),
+                         lean_limit_rad=(half_width_m - s.capture_margin_m) / height_m)
 
     def _lean(self, controller) -> str | None:  # type: ignore[no-untyped-def]
         lean = float(getattr(controller, "ankle_offset_rad", 0.0))

@@ -63,13 +63,8 @@ from exotraj.control.frontal.controller import (
     schedule_single_stance,
 )
 from exotraj.control.frontal.external import ExternalFrontalLaw
-from exotraj.control.frontal.inhibitor import (
-    INHIBIT_MARGIN_M,
-    STIFFNESS_FACTOR,
-    FrontalInhibitor,
-)
+from exotraj.control.frontal.inhibitor import INHIBIT_MARGIN_M, FrontalInhibitor
 from exotraj.control.interface import Controller
-from exotraj.control.supervisor import SupervisorSettings
 from exotraj.errors import ExotrajError, SimulationInputError
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.frontal.dynamics import FrontalDynamics, build_frontal_dynamics
@@ -195,7 +190,8 @@ def _check_options(plan: Plan, scenario: str, ankle: str, reference: str | None,
 def _build_controller(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle: str,
                       reference: str, inhibitor: bool) -> FrontalController:
     """The gain-scheduled frontal law of ``plan`` on ``dyn`` (module docstring: ``ankle``,
-    ``reference``), with the inhibited designs when the inhibitor runs on a passive ankle."""
+    ``reference``), with the inhibited designs when the inhibitor runs on a passive ankle
+    (``inhibitor``: the inhibitor's, or the supervisor's safe stop, ``FrontalWatch.hold``)."""
     ref = FrontalReference(plan, unload_at_liftoff=ankle == "passive")
     if reference == "balanced":
         ref = balance_reference(dyn, ref)
@@ -259,20 +255,6 @@ def _with_emg_noise(inputs: FrontalInputs, seed: int | None, span_s: float) -> F
     )
 
 
-def _stop_ankle_gains(plan: Plan) -> tuple[float, float]:
-    """The safe stop's hold of the stance ankle (``FrontalWatch.hold``): the protocol's
-    ankle compliance stiffened as the inhibitor's ([0117]) [N m/rad, N m s/rad]."""
-    return (STIFFNESS_FACTOR * float(plan.protocol.stiffness_nm_rad[0]),
-            STIFFNESS_FACTOR * float(plan.protocol.viscosity_nms_rad[0]))
-
-
-def _lean_limit_rad(plan: Plan, exo: Exoskeleton) -> float:
-    """The largest lean the patient's ankle intention may ask (``FrontalWatch``) [rad]: the
-    one that takes the COG, at the plan's highest, ``capture_margin_m`` from the foot's edge."""
-    height = float(np.max(np.asarray(plan.com_m)[:, 2]))
-    return (exo.footplate.frontal_half_width_m - SupervisorSettings().capture_margin_m) / height
-
-
 def _inhibitor_for(plan: Plan, dyn: FrontalDynamics, exo: Exoskeleton, ankle: str,
                    inhibitor: bool) -> FrontalInhibitor | None:
     """The frontal inhibitor of the run (None when off): its margin is the ankle mode's."""
@@ -310,7 +292,8 @@ def simulate_plan(
     told the fraction of the run done, 0..1; ``law``: a user's ``Controller`` in place of
     exotraj's frontal law, ``exotraj.control.frontal.external``); ``fault``: injected
     (``exotraj.simulation.frontal.faults``, exotraj's law only); ``supervisor``: the
-    supervisor's self-test before the start (``exotraj.simulation.frontal.self_test``)."""
+    supervisor's self-test before the start (``exotraj.simulation.frontal.self_test``) and
+    its per-cycle watch and safe stop (``exotraj.simulation.frontal.safe_stop``)."""
     reference = _check_options(plan, scenario, ankle, reference, designed)
     exo = exo or Exoskeleton()
     dyn = build_frontal_dynamics(plan.patient, exo, plan.protocol.stance or "right", binding)
@@ -331,10 +314,8 @@ def simulate_plan(
     watch = None
     if supervisor:
         self_test_frontal(plan, dyn, plant)  # SelfTestRefused: the outcome refused
-        robot = dyn.robot
-        watch = FrontalWatch.build(np.asarray(robot.lower_rad), np.asarray(robot.upper_rad),
-                                   np.asarray(plant.tau_max), ankle_gains=_stop_ankle_gains(plan),
-                                   lean_limit_rad=_lean_limit_rad(plan, exo))
+        watch = FrontalWatch.for_plan(plan, dyn.robot, np.asarray(plant.tau_max),
+                                      exo.footplate.frontal_half_width_m)
     result = run_frontal(
         plant,
         ctrl,

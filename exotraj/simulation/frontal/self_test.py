@@ -4,8 +4,7 @@ deliver the largest torque the plan asks of it (the plan's joint torques, every 
 when the weight at rest (the plant's: what the footplate sensors sum to) differs from the
 model's that the controller was made on by more than the tolerance.
 
-The frontal loop has the self-test only: no per-cycle watch and no safe stop yet (the
-sagittal loop's ``exotraj.simulation.sagittal.safe_stop``).
+The per-cycle watch and the safe stop: ``exotraj.simulation.frontal.safe_stop``.
 """
 
 from __future__ import annotations
