@@ -1,22 +1,29 @@
 """Acceptance (minutes): every fault on every shipped frontal exercise for the default patient
 ends kept, in a safe stop or refused, never lost, and the supervisor never fires in a nominal
 run over 20 noise seeds (the frontal outcome reads as the sagittal one's:
-``exotraj.checks.run.check``)."""
+``exotraj.checks.run.check``); the patent's erroneous patient without the inhibitor is lost
+without the supervisor and ends in a safe stop with it."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from exotraj.checks.run import check
+from exotraj.checks.run import check, check_frontal
 from exotraj.control.supervisor import SelfTestRefused
 from exotraj.model import Exoskeleton
 from exotraj.protocol import find_exercise, list_exercises, load_protocol
+from exotraj.reference.plan import patient_for
 from exotraj.simulation.faults import FAULTS, Fault
 from exotraj.simulation.frontal.faults import FRONTAL_FAULTS
 from exotraj.simulation.run import simulate
 from tests import cache
 
 pytestmark = pytest.mark.acceptance
+
+#: The safe stop's targets (issue 14): every joint under this speed [rad/s] from this long
+#: after the stop [s] to the end.
+STOP_SPEED_RAD_S, STOP_TIME_S = 0.1, 1.0
 
 FRONTAL = [name for name, _ in list_exercises()
            if load_protocol(find_exercise(name), Exoskeleton()).plane == "frontal"]
@@ -59,3 +66,33 @@ CASES = [pytest.param(e, f, marks=pytest.mark.xfail(strict=True, reason="late-cy
 def test_every_fault_ends_kept_stopped_or_refused(exercise: str, fault: str) -> None:
     outcome, reason = _outcome(exercise, 0, Fault(fault))
     assert outcome in ("kept", "safe_stop", "refused"), reason
+
+
+@pytest.mark.parametrize("supervisor", [False, True])
+@pytest.mark.parametrize("exercise", FRONTAL)
+def test_the_erroneous_patient_without_the_inhibitor_ends_stopped_not_lost(
+        exercise: str, supervisor: bool) -> None:
+    """Issue 14: the patent's frontal run without its protection (the erroneous patient, no
+    inhibitor) is lost without the supervisor and ends in a safe stop with it: every joint
+    under 0.1 rad/s from 1 s after the stop to the end, the centre of pressure (the stance
+    foot's in single stance, the whole in double) inside the support throughout, the COG and
+    capture point too (the equilibrium check's margin > 0), the motors within their limits."""
+    protocol = load_protocol(find_exercise(exercise), Exoskeleton())
+    result, report = check_frontal(protocol, patient_for(protocol), "erroneous_patient",
+                                   inhibitor=False, exoskeleton=Exoskeleton(), seed=0,
+                                   supervisor=supervisor)
+    if not supervisor:
+        assert result.lost_at_s is not None and result.lost_at_s > 5.0
+        return
+    assert report.summary["outcome"] == "safe_stop", report.summary["stop_reason"]
+    assert result.stop_reason.startswith("emg_lean")
+    stop = result.stopped_at_s
+    assert stop is not None and 5.0 < stop
+    after = result.time_s >= stop + STOP_TIME_S
+    assert after.any() and np.abs(result.velocity_rad_s[after]).max() < STOP_SPEED_RAD_S
+    cop = np.where(result.single_stance, result.stance_zmp_m[:, 1], result.zmp_m[:, 1])
+    lo, hi = result.support_y_m[:, 0], result.support_y_m[:, 1]
+    assert np.all((lo < cop) & (cop < hi))
+    checks = {c.name: c for c in report.checks}
+    assert checks["frontal_equilibrium"].passed and checks["frontal_equilibrium"].value > 0.0
+    assert checks["torque_limits"].passed
