@@ -61,6 +61,7 @@ import sys
 import tempfile
 import time
 import types
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
@@ -147,16 +148,30 @@ def cached(label: str, key: bytes, compute: Callable[[], T]) -> T:
     found, value = _load(path)
     if found:
         return value
+    if path in _COMPUTING:  # flock is per open file: this process would wait on itself
+        raise RuntimeError(f"test cache: {path.name} is asked for inside its own computation")
     with _locked(path):
         found, value = _load(path)  # the other worker may have written it meanwhile
         if found:
             return value
         started = time.process_time()
-        value = compute()
+        _COMPUTING.add(path)
+        try:
+            value = compute()
+        finally:
+            _COMPUTING.discard(path)
         _log(label, time.process_time() - started)
         with contextlib.suppress(pickle.PicklingError, TypeError, AttributeError):
             _store(path, value)  # a result that does not pickle is simply not kept
+            if not _load(path)[0]:  # kept but unreadable: every later use would compute again
+                path.unlink()
+                warnings.warn(f"test cache: {label} pickles but does not load back; not kept",
+                              stacklevel=2)
     return value
+
+
+#: The entries this process is computing now.
+_COMPUTING: set[Path] = set()
 
 
 def _log(label: str, seconds: float) -> None:
@@ -409,6 +424,9 @@ def call_key(function: Callable[..., Any], /, *args: Any, **kwargs: Any) -> byte
 def run(function: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
     """``function(*args, **kwargs)`` (a plan, a design, a simulation) from the cache, under
     :func:`call_key` (computed in place if it has none)."""
+    # A stage's wrapper (a test's ``cache.plan`` inside a cached builder finds the exotraj
+    # name rebound) has its original's key: computed as the original, not through itself.
+    function = getattr(function, "__cache_original__", function)
     recipe = call_key(function, *args, **kwargs)
     if recipe is None:
         return function(*args, **kwargs)
@@ -427,6 +445,7 @@ def _from_cache(function: Callable[..., T]) -> Callable[..., T]:
     def stage(*args: Any, **kwargs: Any) -> T:
         return run(function, *args, **kwargs)
 
+    stage.__cache_original__ = function  # type: ignore[attr-defined]
     return stage
 
 

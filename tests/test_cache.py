@@ -134,3 +134,47 @@ def test_a_cached_command_takes_its_stages_from_the_cache_and_gives_them_back() 
         assert checks_run.plan_protocol is reference_plan.plan_protocol
         assert reference_plan.plan_protocol.__wrapped__ is original
     assert reference_plan.plan_protocol is original and checks_run.plan_protocol is original
+
+
+@pytest.fixture
+def fresh_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.setenv("EXOTRAJ_TEST_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache" / cache.ENTRIES
+
+
+def _builder_planning(folder: Path) -> float:
+    """A cached builder whose test helper asks for a plan (``cache.plan`` finds the stage
+    function rebound inside the builder)."""
+    folder.mkdir()
+    return float(cache.plan("quiet_standing").time_s[-1])
+
+
+def test_a_plan_asked_for_inside_a_cached_builder_is_the_tests_own_entry(
+        fresh_cache: Path, tmp_path: Path) -> None:
+    """The stage's wrapper is keyed as the stage: one entry, computed once, no wait on itself
+    (flock is per open file: a second lock in the same process would never be granted)."""
+    end_s = cache.cached_folder(_builder_planning, tmp_path / "out")
+    plans = sorted(fresh_cache.glob("plan_protocol-*.pkl"))
+    assert len(plans) == 1
+    assert cache.plan("quiet_standing").time_s[-1] == end_s
+    assert sorted(fresh_cache.glob("plan_protocol-*.pkl")) == plans
+    with pytest.raises(RuntimeError, match="inside its own computation"):
+        cache.cached("again", b"k", lambda: cache.cached("again", b"k", lambda: 1))
+
+
+def _refuse_to_load() -> None:
+    raise RuntimeError("this value does not load")
+
+
+class _DoesNotLoad:
+    def __reduce__(self) -> tuple:
+        return (_refuse_to_load, ())
+
+
+def test_an_entry_that_does_not_load_back_is_not_kept_and_says_so(fresh_cache: Path) -> None:
+    with pytest.warns(UserWarning, match="does not load back"):
+        value = cache.cached("unloadable", b"k", _DoesNotLoad)
+    assert isinstance(value, _DoesNotLoad)
+    assert not list(fresh_cache.glob("unloadable-*.pkl"))
+    assert cache.cached("loadable", b"k", lambda: 2.0) == 2.0
+    assert len(list(fresh_cache.glob("loadable-*.pkl"))) == 1

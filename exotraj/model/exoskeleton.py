@@ -241,3 +241,8 @@ class _FrozenJoints(dict):
 
     def __hash__(self) -> int:  # type: ignore[override]
         return hash(tuple(sorted(self.items())))
+
+    def __reduce__(self) -> tuple[type, tuple[dict[str, JointSpec]]]:
+        # Rebuilt from a plain dict (dict's own reduction sets the items one by one, which
+        # this class refuses): a pickled Exoskeleton, or a Plan that holds one, loads back.
+        return (_FrozenJoints, (dict(self),))
