@@ -16,12 +16,9 @@ forces and torques the admittance filters, not raw channels), and one of the fro
   ``capture_margin_m`` of the foot's edge (``scenarios``: (half width - capture_margin_m) /
   z_c, 0.026 rad for the default patient). No posture so leant balances on the stance foot:
   the intention contradicts the motion the plan can carry, and it shows before the body
-  moves (measured, the patent's erroneous patient without the inhibitor, step_machine, seed
-  0: the rule fires at 5.216 s with the capture point 46 mm inside the foot's edge; the
-  capture-point rule fired at 5.381 s, 25 mm inside, too late for a stop within the motors'
-  limits: the stance hip at 200 N m. Over 20 EMG noise seeds of weight_shift and
-  step_machine the nominal runs ask at most 0.0042 rad, a sixth of the limit; with the
-  inhibitor on, it freezes the compliance first and the rule does not fire).
+  moves, earlier than the capture point reaches its margin (the times: CHANGELOG; the
+  nominal runs' largest lean: ``tests/simulation/frontal/test_faults_acceptance.py``). With
+  the inhibitor on, the compliance is frozen first and the rule does not fire.
 
 The safe stop: from the cycle after the violation the law tracks a stop reference
 (``StopReference``): the joint references brake from the reference state at the violation,
@@ -33,9 +30,8 @@ zeroes them). The stance ankle's motor holds the ankle (``hold``: the inhibitor'
 compliance, ``ankle_gains``, through the loop's ``ankle_override``; on a passive ankle the
 loop runs the inhibited single-stance designs and clips the ankle torque so that the centre
 of pressure stays 1 cm inside the foot): a body off its balance on a passive ankle cannot be
-held by the hips alone (measured, without the hold the stop of the erroneous patient drove
-the stance hip to its 200 N m limit). Then held to the plan's end; a single stance stays one
-(the free foot held where it is).
+held by the hips alone within the hips' torque limits. Then held to the plan's end; a single
+stance stays one (the free foot held where it is).
 """
 
 from __future__ import annotations
