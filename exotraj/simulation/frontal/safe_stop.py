@@ -26,8 +26,8 @@ critically damped (``exotraj.simulation.sagittal.safe_stop.stop_profile``, T =
 ``stop_time_constant_s``), everything else the law reads of its plan (torques, contact mode,
 foot, unloading) held at the violation: the contact mode stays what it was (a planned lift-off
 or touchdown does not come), and the patient's intentions are no longer followed (the loop
-zeroes them). The stance ankle's motor holds the ankle (``hold``: the inhibitor's stiffened
-compliance, ``ankle_gains``, through the loop's ``ankle_override``; on a passive ankle the
+zeroes them). The stance ankle's motor holds the ankle (the inhibitor's stiffened
+compliance, ``ankle_gains``, set as the law's ``ankle_override`` by the loop; on a passive ankle the
 loop runs the inhibited single-stance designs and clips the ankle torque so that the centre
 of pressure stays 1 cm inside the foot): a body off its balance on a passive ankle cannot be
 held by the hips alone within the hips' torque limits. Then held to the plan's end; a single
@@ -136,12 +136,6 @@ class FrontalWatch:
             return (f"emg_lean: the patient's ankle intention asks a lean of {lean:+.3f} rad, "
                     f"past the {self.lean_limit_rad:.3f} rad the stance foot can carry")
         return None
-
-    def hold(self, controller) -> None:  # type: ignore[no-untyped-def]
-        """From the stop on, the stance ankle's motor holds the ankle (``ankle_gains``: its
-        stiffness [N m/rad] and viscosity [N m s/rad]; module docstring); each sample."""
-        if self.stopped and self.ankle_gains is not None:
-            controller.ankle_override = self.ankle_gains
 
     @property
     def stopped(self) -> bool:

@@ -173,16 +173,15 @@ def run_frontal(
     lost: tuple[float, str] | None = None
     nq = dyn.model.nv
     external = _external(inputs, 0.0, nq)
+    held: tuple[float, float] | None = None  # the safe stop's ankle gains, from the stop on
     for k in range(n_steps + 1):
         t = k * STEP_S
         # ``external``: the same for the sample and the step after it
         support, watched, a = _log_sample(dyn, controller, inputs, inhibitor, state, log, t,
-                                          half_width_m, external)
+                                          half_width_m, external, held)
         lost = _lost_equilibrium(t, support, watched)
         if lost is not None or k == n_steps:
             break
-        if watch is not None:
-            watch.hold(controller)
         q, v = state.q, state.v
         u = _step(dyn, controller, state, t, external, a)
         if watch is not None:
@@ -191,6 +190,7 @@ def run_frontal(
             if watch.stopped and not stopped:
                 inputs = dataclasses.replace(inputs, patient_ankle_nm=_zero,
                                              patient_foot_force_n=_zero2)
+                held = watch.ankle_gains  # from the next sample on
         t_next = (k + 1) * STEP_S
         external = _external(inputs, t_next, nq)
         switch = _switch_stance(dyn, controller, state, t_next, external)
@@ -215,7 +215,8 @@ def run_frontal(
 
 def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInputs,
                 inhibitor: FrontalInhibitor | None, state: _State, log: FrontalLog,
-                t: float, half_width_m: float, external: np.ndarray
+                t: float, half_width_m: float, external: np.ndarray,
+                held: tuple[float, float] | None = None
                 ) -> tuple[tuple[float, float], tuple[float, float, float], np.ndarray]:
     """One sample before the command: the ground reaction, the COG and capture point, the
     inhibitor and the admittance updated, everything logged; returns the support (lo, hi)
@@ -234,7 +235,8 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
         zmp_y = None if passive else reaction.stance_zmp_m[1]
         lean = controller.ankle_offset_rad if passive else None
         active = inhibitor.update(t, com[1], cp, double, zmp_y, lean)
-    controller.ankle_override = inhibitor.ankle_gains if active and inhibitor else None
+    # The ankle's gains: the safe stop's hold once stopped, else the inhibitor's when active.
+    controller.ankle_override = held or (inhibitor.ankle_gains if active and inhibitor else None)
     controller.update_admittance(
         inputs.patient_foot_force_n(t),
         STEP_S,
