@@ -63,7 +63,8 @@ def add_cohort_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--scenario", nargs="+", default=["nominal"], metavar="NAME",
                         help="scenarios (default nominal)")
     parser.add_argument("--fault", nargs="+", default=[], metavar="NAME[:SIZE]",
-                        help="faults, each run on every scenario (sagittal exercises)")
+                        help="faults, each run on every scenario (a frontal exercise runs "
+                             "those its loop models)")
     parser.add_argument("--no-supervisor", action="store_true",
                         help="run without the run-time safety supervisor")
     parser.add_argument("--workers", type=int, default=None,
