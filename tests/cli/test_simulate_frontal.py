@@ -11,6 +11,7 @@ import pytest
 from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
 from exotraj.model import Exoskeleton
 from tests import cache
+from tests.simulation.outcomes import STOP_SPEED_RAD_S, STOP_TIME_S
 
 #: ``exotraj check``'s equilibrium margin with the inhibitor [m]: measured 32.5 mm for
 #: the default patient; 1 cm: the capture point stays a fifth of the 5 cm half foot inside.
@@ -23,10 +24,6 @@ ACTUATED_ANKLE_MIN_NM = 1.0
 PASSIVE_LIFT_ERROR_M = 5e-3
 
 
-#: The safe stop's targets (issue 14): every joint under this speed [rad/s] ...
-STOP_SPEED_RAD_S = 0.1
-#: ... from this long after the stop [s] to the end.
-STOP_TIME_S = 1.0
 
 
 def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor(

@@ -9,36 +9,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exotraj.checks.run import check, check_frontal
-from exotraj.control.supervisor import SelfTestRefused
+from exotraj.checks.run import check_frontal
 from exotraj.model import Exoskeleton
-from exotraj.protocol import find_exercise, list_exercises, load_protocol
+from exotraj.protocol import find_exercise, load_protocol
 from exotraj.reference.plan import patient_for
 from exotraj.simulation.faults import FAULTS, Fault
 from exotraj.simulation.frontal.faults import FRONTAL_FAULTS
-from exotraj.simulation.run import simulate
-from tests import cache
+from tests.simulation.outcomes import STOP_SPEED_RAD_S, STOP_TIME_S, exercises_of, run_outcome
 
 pytestmark = pytest.mark.acceptance
 
-#: The safe stop's targets (issue 14): every joint under this speed [rad/s] from this long
-#: after the stop [s] to the end.
-STOP_SPEED_RAD_S, STOP_TIME_S = 0.1, 1.0
-
-FRONTAL = [name for name, _ in list_exercises()
-           if load_protocol(find_exercise(name), Exoskeleton()).plane == "frontal"]
-
-
-def _outcome(exercise: str, seed: int, fault: Fault | None) -> tuple[str, str]:
-    plan = cache.plan(exercise)
-    try:
-        simulation = simulate(plan, seed=seed, fault=fault, supervisor=True)
-    except SelfTestRefused as err:
-        return "refused", str(err)
-    report = check(simulation)
-    summary = report.exercise_report.summary
-    outcome = summary.get("outcome", "kept" if report.passed else "lost")
-    return str(outcome), f"{summary.get('stop_reason')}; lost at {summary.get('lost_at_s')}"
+FRONTAL = exercises_of("frontal")
 
 
 def test_the_shipped_frontal_exercises_are_found() -> None:
@@ -48,7 +29,7 @@ def test_the_shipped_frontal_exercises_are_found() -> None:
 @pytest.mark.parametrize("exercise", FRONTAL)
 @pytest.mark.parametrize("seed", range(20))
 def test_the_supervisor_never_fires_in_a_nominal_run(exercise: str, seed: int) -> None:
-    outcome, reason = _outcome(exercise, seed, None)
+    outcome, reason = run_outcome(exercise, seed, None)
     assert outcome == "kept", reason
 
 
@@ -64,7 +45,7 @@ CASES = [pytest.param(e, f, marks=pytest.mark.xfail(strict=True, reason="late-cy
 
 @pytest.mark.parametrize(("exercise", "fault"), CASES)
 def test_every_fault_ends_kept_stopped_or_refused(exercise: str, fault: str) -> None:
-    outcome, reason = _outcome(exercise, 0, Fault(fault))
+    outcome, reason = run_outcome(exercise, 0, Fault(fault))
     assert outcome in ("kept", "safe_stop", "refused"), reason
 
 

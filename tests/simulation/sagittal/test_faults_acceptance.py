@@ -6,34 +6,18 @@ from __future__ import annotations
 
 import pytest
 
-from exotraj.checks.run import check
-from exotraj.control.supervisor import SelfTestRefused
-from exotraj.model import Exoskeleton
-from exotraj.protocol import find_exercise, list_exercises, load_protocol
 from exotraj.simulation.faults import FAULTS, Fault
-from exotraj.simulation.run import simulate
-from tests import cache
+from tests.simulation.outcomes import exercises_of, run_outcome
 
 pytestmark = pytest.mark.acceptance
 
-SAGITTAL = [name for name, _ in list_exercises()
-            if load_protocol(find_exercise(name), Exoskeleton()).plane == "sagittal"]
-
-
-def _outcome(exercise: str, seed: int, fault: Fault | None) -> tuple[str, str]:
-    plan = cache.plan(exercise)
-    try:
-        simulation = simulate(plan, seed=seed, fault=fault, supervisor=True)
-    except SelfTestRefused as err:
-        return "refused", str(err)
-    report = check(simulation)
-    return str(report.exercise_report.summary["outcome"]), simulation.result.stop_reason
+SAGITTAL = exercises_of("sagittal")
 
 
 @pytest.mark.parametrize("exercise", SAGITTAL)
 @pytest.mark.parametrize("seed", range(20))
 def test_the_supervisor_never_fires_in_a_nominal_run(exercise: str, seed: int) -> None:
-    outcome, reason = _outcome(exercise, seed, None)
+    outcome, reason = run_outcome(exercise, seed, None)
     assert outcome == "kept", reason
 
 
@@ -45,5 +29,5 @@ CASES = [(e, f) for e in SAGITTAL for f in FAULTS]
 
 @pytest.mark.parametrize(("exercise", "fault"), CASES)
 def test_every_fault_ends_kept_stopped_or_refused(exercise: str, fault: str) -> None:
-    outcome, reason = _outcome(exercise, 0, Fault(fault))
+    outcome, reason = run_outcome(exercise, 0, Fault(fault))
     assert outcome in ("kept", "safe_stop", "refused"), reason
