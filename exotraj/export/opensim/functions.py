@@ -44,6 +44,22 @@ class Function:
         hi = y[-1] + (x - self.knots[-1]) * b[-1]
         return np.where(x < self.knots[0], lo, np.where(x > self.knots[-1], hi, inner))
 
+    def pieces(self) -> tuple[np.ndarray, np.ndarray]:
+        """The function as cubic pieces, for evaluating many functions at once: ``knots`` (k,)
+        and ``table`` (k + 1, 5) of (origin, y, b, c, d); at x, piece i = the number of knots
+        <= x, value ``y + h (b + h (c + h d))`` with h = x - origin. A spline's first and last
+        pieces are its end lines; a constant or linear function is one piece and no knot."""
+        if self.kind == "constant":
+            return np.zeros(0), np.array([[0.0, self.coefficients[0], 0.0, 0.0, 0.0]])
+        if self.kind == "linear":
+            slope, offset = self.coefficients
+            return np.zeros(0), np.array([[0.0, offset, slope, 0.0, 0.0]])
+        y, b, c, d = self.coefficients
+        x = self.knots
+        inner = np.column_stack([x[:-1], y[:-1], b[:-1], c[:-1], d[:-1]])
+        ends = [[x[0], y[0], b[0], 0.0, 0.0]], [[x[-1], y[-1], b[-1], 0.0, 0.0]]
+        return x, np.vstack([ends[0], inner, ends[1]])
+
 
 def _fmm_spline(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """(4, n) coefficients y, b, c, d of the FMM spline through (x, y)."""

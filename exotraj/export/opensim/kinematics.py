@@ -4,71 +4,180 @@ A joint places its child body C in its parent P as ``X_PC = X_PF X_FM(q) X_CM^-1
 the joint frames; ``X_FM``'s rotation is the body-fixed sequence of its rotation axes (each
 turned by its function of the coordinates) and its origin the sum of the translation axes
 (expressed in F) times their functions, as OpenSim's ``CustomJoint`` (Simbody's
-``MobilizedBody::FunctionBased``) defines it. Ground: x forward, y up, z right [m]. Poses are
-(rotation (n, 3, 3), origin (n, 3)) pairs; ``body_poses`` returns them as (n, 4, 4).
+``MobilizedBody::FunctionBased``) defines it. Ground: x forward, y up, z right [m].
+
+``KinematicTree`` is that chain compiled once for a set of bodies, so that one evaluation is a
+few dozen numpy operations whatever the number of joints and axes: the functions of all axes
+are evaluated together (as cubic pieces, ``Function.pieces``), all rotation matrices in one
+Rodrigues formula, all translations in one product, and the constants of consecutive joints are
+merged: the M frame of a joint is placed from its parent's M frame by the constant
+``X_CM^-1(parent) X_PF`` times ``X_FM(q)``, a body by its M frame times its ``X_CM^-1``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
-from exotraj.export.opensim.model import Joint, OsimModel
+from exotraj.export.opensim.model import OsimModel
 
-__all__ = ["body_poses", "joint_transform"]
-
-Pose = tuple[np.ndarray, np.ndarray]
+__all__ = ["KinematicTree", "body_poses", "compile_tree"]
 
 
-def _rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) rotations by ``angle`` (n,) [rad] about the unit ``axis`` (Rodrigues)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
-                  [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+def _cross(axis: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                     [-axis[1], axis[0], 0.0]])
 
 
-def joint_transform(joint: Joint, q: Mapping[str, np.ndarray], n: int) -> Pose:
-    """Pose (R (n, 3, 3), p (n, 3)) of the child body in the parent body for coordinates ``q``
-    (name -> (n,)); a coordinate missing from ``q`` is 0."""
-    rot: np.ndarray | None = None
-    pos = np.zeros((n, 3))
-    zero = np.zeros(n)
-    for ax in joint.axes:
-        value = ax.function(q.get(ax.coordinates[0], zero) if ax.coordinates else zero)
-        if ax.rotation:
-            if np.any(value != 0.0):
-                r = _rotations(ax.axis, value)
-                rot = r if rot is None else rot @ r
-        else:
-            pos += value[:, None] * ax.axis
-    f_rot, f_pos = joint.parent_offset[:3, :3], joint.parent_offset[:3, 3]
-    inv = joint.child_inverse
-    r_fc = np.broadcast_to(inv[:3, :3], (n, 3, 3)) if rot is None else rot @ inv[:3, :3]
-    p_fc = pos + (inv[:3, 3] if rot is None else rot @ inv[:3, 3])
-    return f_rot @ r_fc, p_fc @ f_rot.T + f_pos
+def _rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:
+    k = _cross(axis)
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+@dataclass(frozen=True, slots=True)
+class _JointStep:
+    """One joint, its M frame placed from its ``parent``'s (index into the tree's joints, -1:
+    ground) by ``offset`` (4x4) then its rotations (an int: that turning axis of the tree; an
+    array: a constant rotation) and its translation (row ``index`` of the tree's translations)."""
+
+    parent: int
+    offset: np.ndarray
+    rotations: tuple[int | np.ndarray, ...]
+    index: int
+
+
+@dataclass(frozen=True, slots=True)
+class KinematicTree:
+    """The compiled chain to ``bodies``; ``coordinates``: the columns of the coordinate matrix
+    it takes (the model's, in order). See the module docstring."""
+
+    coordinates: tuple[str, ...]
+    bodies: tuple[str, ...]
+    columns: np.ndarray  # (a,) the coordinate of each non-constant axis function
+    knots: np.ndarray  # (a, k) padded with +inf
+    table: np.ndarray  # (a, k + 1, 5) cubic pieces (Function.pieces)
+    turning: np.ndarray  # (b,) the functions that turn
+    cross: np.ndarray  # (b, 3, 3) their axes' cross-product matrices
+    cross2: np.ndarray  # (b, 3, 3) their squares
+    moving: np.ndarray  # (t,) the functions that translate
+    translation: np.ndarray  # (t, 3 j) their axes, into each joint's 3 columns
+    constant: np.ndarray  # (j, 3) the constant part of each joint's translation
+    steps: tuple[_JointStep, ...]
+    body_joint: np.ndarray  # (nb,) the joint of each body (-1: ground)
+    body_inverse: np.ndarray  # (nb, 4, 4) each body's X_CM^-1
+
+    def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rotations (n, nb, 3, 3) and origins (n, nb, 3) [m] in ground of the bodies, for
+        coordinate rows ``q`` (n, len(coordinates)) [rad] or [m]."""
+        n = len(q)
+        x = q[:, self.columns]
+        piece = self.table[np.arange(len(self.columns)), (x[..., None] >= self.knots).sum(-1)]
+        h = x - piece[..., 0]
+        value = piece[..., 1] + h * (piece[..., 2] + h * (piece[..., 3] + h * piece[..., 4]))
+        angle = value[:, self.turning][..., None, None]
+        turns = np.eye(3) + np.sin(angle) * self.cross + (1.0 - np.cos(angle)) * self.cross2
+        shift = (value[:, self.moving] @ self.translation).reshape(n, -1, 3) + self.constant
+        frames: list[tuple[np.ndarray, np.ndarray]] = []
+        for step in self.steps:
+            g_rot, g_pos = step.offset[:3, :3], step.offset[:3, 3]
+            if step.parent < 0:
+                rot, pos = np.broadcast_to(g_rot, (n, 3, 3)), np.broadcast_to(g_pos, (n, 3))
+            else:
+                r_parent, p_parent = frames[step.parent]
+                rot, pos = r_parent @ g_rot, p_parent + r_parent @ g_pos
+            pos = pos + (rot @ shift[:, step.index, :, None])[..., 0]
+            for r in step.rotations:
+                rot = rot @ (turns[:, r] if isinstance(r, int) else r)
+            frames.append((rot, pos))
+        identity = (np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3)))
+        out_r, out_p = [], []
+        for j, inverse in zip(self.body_joint, self.body_inverse, strict=True):
+            rot, pos = frames[j] if j >= 0 else identity
+            out_r.append(rot @ inverse[:3, :3])
+            out_p.append(pos + rot @ inverse[:3, 3])
+        return np.stack(out_r, axis=1), np.stack(out_p, axis=1)
+
+
+def _chain(model: OsimModel, bodies: Iterable[str]) -> list[str]:
+    """The joints (by child body) that place ``bodies``, parents first."""
+    order: list[str] = []
+
+    def visit(body: str) -> None:
+        if body != "ground" and body not in order:
+            visit(model.joints[body].parent)
+            order.append(body)
+
+    for b in bodies:
+        visit(b)
+    return order
+
+
+def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
+    """``model``'s chain to ``bodies`` (``"ground"`` allowed), compiled (module docstring)."""
+    bodies = tuple(bodies)
+    coordinates = tuple(model.coordinates)
+    chain = _chain(model, bodies)
+    columns, pieces, turning, cross, moving, axes = [], [], [], [], [], []
+    constant = np.zeros((len(chain), 3))
+    steps = []
+    for j, body in enumerate(chain):
+        joint = model.joints[body]
+        rotations: list[int | np.ndarray] = []
+        for ax in joint.axes:
+            coordinate = ax.coordinates[0] if ax.coordinates else None
+            if coordinate in coordinates and ax.function.kind != "constant":
+                columns.append(coordinates.index(coordinate))
+                pieces.append(ax.function.pieces())
+                if ax.rotation:
+                    rotations.append(len(turning))
+                    turning.append(len(columns) - 1)
+                    cross.append(_cross(ax.axis))
+                else:
+                    moving.append(len(columns) - 1)
+                    axes.append((j, ax.axis))
+                continue
+            value = float(ax.function(np.zeros(1))[0])  # a missing coordinate is 0
+            if ax.rotation and value != 0.0:
+                rotations.append(_rodrigues(ax.axis, value))
+            elif not ax.rotation:
+                constant[j] += value * ax.axis
+        parent = model.joints[joint.parent].child_inverse if joint.parent != "ground" \
+            else np.eye(4)
+        steps.append(_JointStep(chain.index(joint.parent) if joint.parent != "ground" else -1,
+                                parent @ joint.parent_offset, tuple(rotations), j))
+    k = max((len(kn) for kn, _ in pieces), default=0)
+    knots = np.full((len(pieces), k), np.inf)
+    table = np.zeros((len(pieces), k + 1, 5))
+    for i, (kn, tab) in enumerate(pieces):
+        knots[i, :len(kn)], table[i, :len(tab)] = kn, tab
+    translation = np.zeros((len(axes), 3 * len(chain)))
+    for i, (j, axis) in enumerate(axes):
+        translation[i, 3 * j:3 * j + 3] = axis
+    body_joint = np.array([chain.index(b) if b != "ground" else -1 for b in bodies], dtype=int)
+    body_inverse = np.array([model.joints[b].child_inverse if b != "ground" else np.eye(4)
+                             for b in bodies]).reshape(len(bodies), 4, 4)
+    cross_matrices = np.array(cross).reshape(-1, 3, 3)
+    return KinematicTree(coordinates, bodies, np.array(columns, dtype=int), knots, table,
+                         np.array(turning, dtype=int), cross_matrices,
+                         cross_matrices @ cross_matrices,
+                         np.array(moving, dtype=int), translation, constant, tuple(steps),
+                         body_joint, body_inverse)
 
 
 def body_poses(model: OsimModel, q: Mapping[str, np.ndarray], bodies: Iterable[str]
                ) -> dict[str, np.ndarray]:
     """(n, 4, 4) poses in ground of ``bodies`` for coordinates ``q`` (name -> (n,) values,
-    [rad] or [m]); each joint on the way is evaluated once."""
+    [rad] or [m]; a coordinate missing from ``q`` is 0)."""
+    tree = compile_tree(model, bodies)
     n = len(next(iter(q.values())))
-    cache: dict[str, Pose] = {"ground": (np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3)))}
-
-    def pose(name: str) -> Pose:
-        if name not in cache:
-            joint = model.joints[name]
-            r_parent, p_parent = pose(joint.parent)
-            r, p = joint_transform(joint, q, n)
-            cache[name] = (r_parent @ r, p_parent + np.einsum("nij,nj->ni", r_parent, p))
-        return cache[name]
-
+    matrix = np.column_stack([np.broadcast_to(np.asarray(q.get(c, 0.0), dtype=float), (n,))
+                              for c in tree.coordinates])
+    rot, pos = tree.poses(matrix)
     out = {}
-    for b in bodies:
-        r, p = pose(b)
+    for i, b in enumerate(tree.bodies):
         x = np.zeros((n, 4, 4))
-        x[:, :3, :3], x[:, :3, 3], x[:, 3, 3] = r, p, 1.0
+        x[:, :3, :3], x[:, :3, 3], x[:, 3, 3] = rot[:, i], pos[:, i], 1.0
         out[b] = x
     return out

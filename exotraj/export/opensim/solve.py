@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exotraj.export.opensim.kinematics import body_poses
+from exotraj.export.opensim.kinematics import compile_tree
 from exotraj.export.opensim.model import OsimModel
 
 __all__ = ["LENGTH_SCALE_M", "PLANTED_WEIGHT", "IkProblem", "IkSolution", "PoseTarget",
@@ -29,6 +29,7 @@ LENGTH_SCALE_M = 0.1
 #: The weight of a planted foot (a segment's orientation target weighs 1 to 10).
 PLANTED_WEIGHT = 1000.0
 _STEP = 1e-6  # forward-difference step [rad] or [m]
+FTOL = 1e-10
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,37 +78,48 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
     return axis * scale[..., None]
 
 
-def _residuals(problem: IkProblem, frames: np.ndarray, x: np.ndarray, positions: bool = True,
-               cap: float = np.inf) -> np.ndarray:
-    """(f, m, n_res) residuals of ``frames`` (f,) at m candidate points each, ``x`` (f, m, nv);
-    ``positions`` False: the orientation targets alone; no weight above ``cap``."""
-    f, m, _ = x.shape
-    q = {name: np.repeat(values[frames], m) for name, values in problem.fixed.items()}
-    q |= {name: x[:, :, i].reshape(-1) for i, name in enumerate(problem.variables)}
-    poses = body_poses(problem.model, q, {t.body for t in problem.targets})
-    parts = []
-    for t in problem.targets:
-        pose = poses[t.body].reshape(f, m, 4, 4)
-        if t.rotation is not None:
-            target = np.swapaxes(t.rotation[frames], -1, -2)[:, None]
-            err = rotation_vector(target @ pose[..., :3, :3])
-            parts.append(np.minimum(t.rotation_weight[frames], cap)[:, None, None] * err)
-        if positions and t.position is not None and t.position_weight is not None:
-            err = (pose[..., :3, 3] - t.position[frames, None]) / LENGTH_SCALE_M
-            parts.append(np.minimum(t.position_weight[frames], cap)[:, None, None] * err)
-    return np.concatenate(parts, axis=2)
+class _Residuals:
+    """The residuals of a problem's frames, compiled once: the kinematic tree of the target
+    bodies, the coordinate rows of each frame with the fixed coordinates in place, and the
+    targets stacked (orientations, then positions)."""
+
+    def __init__(self, problem: IkProblem) -> None:
+        self.problem = problem
+        rotated = [t for t in problem.targets if t.rotation is not None]
+        placed = [t for t in problem.targets if t.position is not None
+                  and t.position_weight is not None]
+        bodies = tuple(dict.fromkeys(t.body for t in problem.targets))
+        self.tree = compile_tree(problem.model, bodies)
+        n = len(problem.targets[0].rotation_weight)
+        self.rows = np.zeros((n, len(self.tree.coordinates)))
+        for name, values in problem.fixed.items():
+            self.rows[:, self.tree.coordinates.index(name)] = values
+        self.columns = np.array([self.tree.coordinates.index(v) for v in problem.variables])
+        self.rot_body = np.array([bodies.index(t.body) for t in rotated], dtype=int)
+        self.rot_target = np.swapaxes(np.stack([t.rotation for t in rotated], axis=1), -1, -2)
+        self.rot_weight = np.column_stack([t.rotation_weight for t in rotated])
+        self.pos_body = np.array([bodies.index(t.body) for t in placed], dtype=int)
+        self.pos_target = np.stack([t.position for t in placed], axis=1).reshape(n, -1, 3)
+        self.pos_weight = np.column_stack([t.position_weight for t in placed]).reshape(n, -1)
+
+    def __call__(self, frames: np.ndarray, x: np.ndarray, positions: bool = True,
+                 cap: float = np.inf) -> np.ndarray:
+        """(k, n_res) residuals of the rows ``x`` (k, nv) at ``frames`` (k,); ``positions``
+        False: the orientation targets alone; no weight above ``cap``."""
+        q = self.rows[frames]
+        q[:, self.columns] = x
+        rot, pos = self.tree.poses(q)
+        err = rotation_vector(self.rot_target[frames] @ rot[:, self.rot_body])
+        parts = [(np.minimum(self.rot_weight[frames], cap)[..., None] * err).reshape(len(x), -1)]
+        if positions and len(self.pos_body):
+            err = (pos[:, self.pos_body] - self.pos_target[frames]) / LENGTH_SCALE_M
+            w = np.minimum(self.pos_weight[frames], cap)[..., None]
+            parts.append((w * err).reshape(len(x), -1))
+        return np.concatenate(parts, axis=1)
 
 
 def _cost(r: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", r, r)
-
-
-def _step(jac: np.ndarray, res: np.ndarray, lam: np.ndarray, eye: np.ndarray) -> np.ndarray:
-    """Levenberg-Marquardt steps (a, nv) of Jacobians (a, n_res, nv) and residuals (a, n_res)."""
-    jtj = np.swapaxes(jac, 1, 2) @ jac
-    jtr = np.einsum("arv,ar->av", jac, res)
-    damp = lam[:, None, None] * (jtj * eye + 1e-9 * eye)
-    return np.linalg.solve(jtj + damp, -jtr[..., None])[..., 0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,88 +132,144 @@ class _Stage:
     cap: float = np.inf
 
 
-def _solve_frames(problem: IkProblem, frames: np.ndarray, x0: np.ndarray, bounds: np.ndarray,
-                  stage: _Stage, max_iterations: int
+def _held_steps(jtj: np.ndarray, jtr: np.ndarray, xf: np.ndarray, lam: np.ndarray,
+                bounds: np.ndarray) -> np.ndarray:
+    """Levenberg-Marquardt steps (a, nv) from normal equations ``jtj`` (a, nv, nv), ``jtr``
+    (a, nv) at ``xf`` (a, nv) with damping ``lam`` (a,). A variable on a bound (2, nv) that the
+    step would push outward is held (its column of the Jacobian zeroed) for this step; the held
+    set grows until no step pushes outward."""
+    lower, upper = bounds
+    eye = np.eye(jtj.shape[-1])
+    diag = jtj * eye
+    held = np.zeros(xf.shape, dtype=bool)
+    for _ in range(xf.shape[1]):
+        keep = ~held
+        a = jtj * (keep[:, :, None] & keep[:, None, :])
+        damp = lam[:, None, None] * (diag * keep[:, None, :] + 1e-9 * eye)
+        step = np.linalg.solve(a + damp, -(jtr * keep)[..., None])[..., 0]
+        out = ((xf <= lower) & (step < 0)) | ((xf >= upper) & (step > 0))
+        if not (out & ~held).any():
+            break
+        held |= out
+    return step
+
+
+def _ladder(lam: np.ndarray, fresh: np.ndarray, budget: np.ndarray) -> np.ndarray:
+    """(a, L) the damping factors each frame tries this round, nan where it tries none: a frame
+    whose last trial lowered its cost (``fresh``) tries ``lam``; one whose last trial failed
+    tries lam, 10 lam, 100 lam ... up to 1e6 at once (its Jacobian is the same), which is the
+    sequence the one-trial-per-iteration method would try, so the answer is the same; at most
+    ``budget`` (a,) trials."""
+    ladder = [lam]
+    while len(ladder) < max(int(budget.max(initial=0)), 1) and (ladder[-1] * 10.0 <= 1e6).any():
+        ladder.append(ladder[-1] * 10.0)
+    out = np.array(ladder).T
+    k = np.arange(out.shape[1])
+    keep = (k < budget[:, None]) & ((k == 0) | (~fresh[:, None] & (out <= 1e6)))
+    return np.where(keep, out, np.nan)
+
+
+def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
+                  bounds: np.ndarray, stage: _Stage, max_iterations: int
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Levenberg-Marquardt on each of ``frames`` at once, from ``x0`` (f, nv), the ``stage``'s
-    variables moving inside ``bounds`` (2, nv): (x, cost, iterations); a frame stops when its
-    step no longer lowers its cost."""
-    lower, upper = bounds
-    x = np.clip(x0, lower, upper)
-    f = x.shape[0]
+    variables moving inside ``bounds`` (2, nv): (x, cost, iterations). Each trial that lowers
+    the cost is taken and divides lambda by 10 (down to 1e-9), each that does not multiplies it
+    by 10; a frame stops when a taken step is below 1e-9 or lambda exceeds 1e6; an iteration is
+    one trial. The Jacobian (forward differences, all perturbations in one batch) is computed
+    only where the frame moved."""
+    x = np.clip(x0, *bounds)
+    f, nx = x.shape
     free = np.flatnonzero(stage.free)
     nv = len(free)
+    box = bounds[:, free]
     lam = np.full(f, 1e-3)
-    weights = (stage.positions, stage.cap)
-    cost = _cost(_residuals(problem, frames, x[:, None], *weights)[:, 0])
+
+    def res(at: np.ndarray, points: np.ndarray) -> np.ndarray:
+        return residuals(frames[at], points, stage.positions, stage.cap)
+
+    cost = _cost(res(np.arange(f), x))
     active = np.ones(f, dtype=bool)
+    fresh = np.ones(f, dtype=bool)  # the last trial was taken: the Jacobian must be computed
     iterations = np.zeros(f, dtype=int)
-    eye = np.eye(nv)
-    for _ in range(max_iterations):
+    jtj, jtr = np.zeros((f, nv, nv)), np.zeros((f, nv))
+    perturb = np.zeros((nv + 1, nx))
+    perturb[1 + np.arange(nv), free] = _STEP
+    while active.any():
         idx = np.flatnonzero(active)
-        if not len(idx):
-            break
-        steps = np.zeros((nv + 1, x.shape[1]))
-        steps[1 + np.arange(nv), free] = _STEP
-        res = _residuals(problem, frames[idx], x[idx, None] + steps[None], *weights)
-        jac = np.swapaxes((res[:, 1:] - res[:, :1]) / _STEP, 1, 2)  # (a, n_res, nv)
-        # A variable on a bound that the step would push outward is held for this step (the
-        # held set grows until no step pushes outward).
-        xf = x[idx][:, free]
-        held = np.zeros(xf.shape, dtype=bool)
-        for _ in range(nv):
-            step = _step(jac * ~held[:, None, :], res[:, 0], lam[idx], eye)
-            out = ((xf <= lower[free]) & (step < 0)) | ((xf >= upper[free]) & (step > 0))
-            if not (out & ~held).any():
-                break
-            held |= out
-        trial = x[idx].copy()
-        trial[:, free] = np.clip(trial[:, free] + step, lower[free], upper[free])
-        c_trial = _cost(_residuals(problem, frames[idx], trial[:, None], *weights)[:, 0])
-        better = c_trial < cost[idx]
-        moved = idx[better]
-        x[moved], cost[moved] = trial[better], c_trial[better]
-        lam[moved] = np.maximum(lam[moved] / 10.0, 1e-9)
-        lam[idx[~better]] *= 10.0
-        iterations[idx] += 1
-        done = (better & (np.max(np.abs(step), axis=1) < 1e-9)) | (lam[idx] > 1e6)
+        new = idx[fresh[idx]]
+        if len(new):
+            r = res(np.repeat(new, nv + 1), (x[new, None] + perturb).reshape(-1, nx))
+            r = r.reshape(len(new), nv + 1, -1)
+            jac = np.swapaxes((r[:, 1:] - r[:, :1]) / _STEP, 1, 2)  # (a, n_res, nv)
+            jtj[new] = np.swapaxes(jac, 1, 2) @ jac
+            jtr[new] = np.einsum("arv,ar->av", jac, r[:, 0])
+        ladder = _ladder(lam[idx], fresh[idx], max_iterations - iterations[idx])
+        row, k = np.nonzero(~np.isnan(ladder))
+        step = _held_steps(jtj[idx[row]], jtr[idx[row]], x[idx[row]][:, free],
+                           ladder[row, k], box)
+        trial = x[idx[row]]
+        trial[:, free] = np.clip(trial[:, free] + step, *box)
+        c_trial = np.full(ladder.shape, np.inf)
+        c_trial[row, k] = _cost(res(idx[row], trial))
+        better = c_trial < cost[idx, None]
+        first = np.argmax(better, axis=1)
+        taken = better[np.arange(len(idx)), first]
+        tried = np.where(taken, first + 1, (~np.isnan(ladder)).sum(axis=1))
+        iterations[idx] += tried
+        index = np.zeros(ladder.shape, dtype=int)
+        index[row, k] = np.arange(len(row))
+        pick = index[taken, first[taken]]
+        moved = idx[taken]
+        gain = cost[moved] - c_trial[taken, first[taken]]
+        x[moved], cost[moved] = trial[pick], c_trial[taken, first[taken]]
+        lam[moved] = np.maximum(ladder[taken, first[taken]] / 10.0, 1e-9)
+        last = ladder[~taken, tried[~taken] - 1]
+        lam[idx[~taken]] = last * 10.0
+        fresh[idx] = taken
+        small = np.zeros(len(idx), dtype=bool)
+        small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | (gain <= FTOL * (
+            cost[moved] + gain))
+        done = small | (lam[idx] > 1e6) | (iterations[idx] >= max_iterations)
         active[idx[done]] = False
     return x, cost, iterations
 
 
-def _staged(problem: IkProblem, frames: np.ndarray, x: np.ndarray, bounds: np.ndarray,
+def _staged(residuals: _Residuals, frames: np.ndarray, x: np.ndarray, bounds: np.ndarray,
             max_iterations: int) -> np.ndarray:
     """``frames`` solved at once from ``x`` (f, nv) in stages: the orientations alone; the
     root translations alone; then everything, the weights capped at 10, 100, then as given
     (a penalty continuation: the stiff planted-foot targets do not stall the first steps)."""
+    problem = residuals.problem
     coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
     root = np.array([not coords[v].rotational and coords[v].joint == coords[
         problem.variables[0]].joint for v in problem.variables])
     for stage in (_Stage(every, positions=False), _Stage(root),
                   *(_Stage(every, cap=c) for c in (10.0, 100.0, np.inf))):
-        x, _, _ = _solve_frames(problem, frames, x, bounds, stage, max_iterations)
+        x, _, _ = _solve_frames(residuals, frames, x, bounds, stage, max_iterations)
     return x
 
 
-def _walked(problem: IkProblem, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
+def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
             ) -> np.ndarray:
     """``frames`` solved along the motion: the one nearest the model's neutral pose staged,
     then each neighbour from the one before it, forward and backward in time. Walking keeps
     the planted feet on the branch where they are planted as the model's ranges bind
     (Rajagopal's ankle stops at 30 deg of dorsiflexion, short of the seated posture)."""
+    problem = residuals.problem
     coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
     rotational = np.array([coords[v].rotational for v in problem.variables])
     start = problem.initial[frames]
     first = int(np.argmin(np.abs(start[:, rotational]).sum(axis=1)))
     out = np.empty_like(start)
-    out[first] = _staged(problem, frames[first:first + 1], start[first:first + 1], bounds,
+    out[first] = _staged(residuals, frames[first:first + 1], start[first:first + 1], bounds,
                          max_iterations)[0]
     for order in (range(first + 1, len(frames)), range(first - 1, -1, -1)):
         previous = out[first]
         for j in order:
-            x, _, _ = _solve_frames(problem, frames[j:j + 1], previous[None], bounds,
+            x, _, _ = _solve_frames(residuals, frames[j:j + 1], previous[None], bounds,
                                     _Stage(every), max_iterations)
             out[j] = previous = x[0]
     return out
@@ -211,18 +279,19 @@ def solve_ik(problem: IkProblem, stride: int = 10, max_iterations: int = 60) -> 
     """Solve every ``stride``-th frame (``_staged`` from its guess and ``_walked``, the better
     of the two), then every frame at once from the linear interpolation of those solutions."""
     coords = problem.model.coordinates
+    residuals = _Residuals(problem)
     bounds = np.array([[coords[v].lower for v in problem.variables],
                        [coords[v].upper for v in problem.variables]])
     n = len(problem.targets[0].rotation_weight)
     coarse = np.unique(np.r_[np.arange(0, n, stride), n - 1])
     # two ways to the coarse frames; each frame keeps the one of lower cost
-    candidates = (_staged(problem, coarse, problem.initial[coarse], bounds, max_iterations),
-                  _walked(problem, coarse, bounds, max_iterations))
-    costs = [_cost(_residuals(problem, coarse, c[:, None])[:, 0]) for c in candidates]
+    candidates = (_staged(residuals, coarse, problem.initial[coarse], bounds, max_iterations),
+                  _walked(residuals, coarse, bounds, max_iterations))
+    costs = [_cost(residuals(coarse, c)) for c in candidates]
     x = np.where((costs[0] <= costs[1])[:, None], *candidates)
     guess = np.column_stack([np.interp(np.arange(n), coarse, x[:, i])
                              for i in range(len(problem.variables))])
-    values, cost, iterations = _solve_frames(problem, np.arange(n), guess, bounds,
+    values, cost, iterations = _solve_frames(residuals, np.arange(n), guess, bounds,
                                              _Stage(np.ones(len(problem.variables), bool)),
                                              max_iterations)
     return IkSolution(problem.variables, values, cost, iterations)
