@@ -25,6 +25,8 @@ from exotraj.export.opensim.model import OsimModel
 
 __all__ = ["KinematicTree", "body_poses", "compile_tree"]
 
+_SMALL = 64  # up to this many poses, stacked 3x3 products are faster than the expanded form
+
 
 def _cross(axis: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
@@ -61,6 +63,7 @@ class KinematicTree:
     turning: np.ndarray  # (b,) the functions that turn
     cross: np.ndarray  # (b, 3, 3) their axes' cross-product matrices
     cross2: np.ndarray  # (b, 3, 3) their squares
+    cross_both: np.ndarray  # (b, 3, 6) both side by side
     moving: np.ndarray  # (t,) the functions that translate
     translation: np.ndarray  # (t, 3 j) their axes, into each joint's 3 columns
     constant: np.ndarray  # (j, 3) the constant part of each joint's translation
@@ -76,8 +79,10 @@ class KinematicTree:
         piece = self.table[np.arange(len(self.columns)), (x[..., None] >= self.knots).sum(-1)]
         h = x - piece[..., 0]
         value = piece[..., 1] + h * (piece[..., 2] + h * (piece[..., 3] + h * piece[..., 4]))
-        angle = value[:, self.turning][..., None, None]
-        turns = np.eye(3) + np.sin(angle) * self.cross + (1.0 - np.cos(angle)) * self.cross2
+        angle = value[:, self.turning]
+        sin, versin = np.sin(angle)[..., None, None], (1.0 - np.cos(angle))[..., None, None]
+        if n <= _SMALL:
+            turns = np.eye(3) + sin * self.cross + versin * self.cross2
         shift = (value[:, self.moving] @ self.translation).reshape(n, -1, 3) + self.constant
         frames: list[tuple[np.ndarray, np.ndarray]] = []
         for step in self.steps:
@@ -86,18 +91,32 @@ class KinematicTree:
                 rot, pos = np.broadcast_to(g_rot, (n, 3, 3)), np.broadcast_to(g_pos, (n, 3))
             else:
                 r_parent, p_parent = frames[step.parent]
-                rot, pos = r_parent @ g_rot, p_parent + r_parent @ g_pos
+                rot, pos = _right(r_parent, g_rot), p_parent + r_parent @ g_pos
             pos = pos + (rot @ shift[:, step.index, :, None])[..., 0]
             for r in step.rotations:
-                rot = rot @ (turns[:, r] if isinstance(r, int) else r)
+                if not isinstance(r, int):
+                    rot = _right(rot, r)
+                elif n <= _SMALL:
+                    rot = rot @ turns[:, r]
+                else:  # R (I + s K + (1 - c) K^2), the products with the constant K's at once
+                    both = _right(rot, self.cross_both[r])
+                    rot = rot + sin[:, r] * both[..., :3] + versin[:, r] * both[..., 3:]
             frames.append((rot, pos))
         identity = (np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3)))
         out_r, out_p = [], []
         for j, inverse in zip(self.body_joint, self.body_inverse, strict=True):
             rot, pos = frames[j] if j >= 0 else identity
-            out_r.append(rot @ inverse[:3, :3])
+            out_r.append(_right(rot, inverse[:3, :3]))
             out_p.append(pos + rot @ inverse[:3, 3])
         return np.stack(out_r, axis=1), np.stack(out_p, axis=1)
+
+
+def _right(rot: np.ndarray, constant: np.ndarray) -> np.ndarray:
+    """``rot`` (n, 3, 3) times a constant (3, k) as one matrix product (n 3x3 products are
+    slower)."""
+    if len(rot) <= _SMALL:
+        return rot @ constant
+    return (np.ascontiguousarray(rot).reshape(-1, 3) @ constant).reshape(len(rot), 3, -1)
 
 
 def _chain(model: OsimModel, bodies: Iterable[str]) -> list[str]:
@@ -162,6 +181,7 @@ def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
     return KinematicTree(coordinates, bodies, np.array(columns, dtype=int), knots, table,
                          np.array(turning, dtype=int), cross_matrices,
                          cross_matrices @ cross_matrices,
+                         np.concatenate([cross_matrices, cross_matrices @ cross_matrices], axis=2),
                          np.array(moving, dtype=int), translation, constant, tuple(steps),
                          body_joint, body_inverse)
 

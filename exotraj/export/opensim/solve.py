@@ -30,6 +30,7 @@ LENGTH_SCALE_M = 0.1
 PLANTED_WEIGHT = 1000.0
 _STEP = 1e-6  # forward-difference step [rad] or [m]
 FTOL = 1e-10
+CHUNK = 1024
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +107,9 @@ class _Residuals:
                  cap: float = np.inf) -> np.ndarray:
         """(k, n_res) residuals of the rows ``x`` (k, nv) at ``frames`` (k,); ``positions``
         False: the orientation targets alone; no weight above ``cap``."""
+        if len(x) > CHUNK:
+            return np.concatenate([self(frames[i:i + CHUNK], x[i:i + CHUNK], positions, cap)
+                                   for i in range(0, len(x), CHUNK)])
         q = self.rows[frames]
         q[:, self.columns] = x
         rot, pos = self.tree.poses(q)
@@ -188,7 +192,7 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
     def res(at: np.ndarray, points: np.ndarray) -> np.ndarray:
         return residuals(frames[at], points, stage.positions, stage.cap)
 
-    cost = _cost(res(np.arange(f), x))
+    cost = np.full(f, np.inf)  # from the first Jacobian evaluation (its unperturbed point)
     active = np.ones(f, dtype=bool)
     fresh = np.ones(f, dtype=bool)  # the last trial was taken: the Jacobian must be computed
     iterations = np.zeros(f, dtype=int)
@@ -204,6 +208,7 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
             jac = np.swapaxes((r[:, 1:] - r[:, :1]) / _STEP, 1, 2)  # (a, n_res, nv)
             jtj[new] = np.swapaxes(jac, 1, 2) @ jac
             jtr[new] = np.einsum("arv,ar->av", jac, r[:, 0])
+            cost[new] = _cost(r[:, 0])
         ladder = _ladder(lam[idx], fresh[idx], max_iterations - iterations[idx])
         row, k = np.nonzero(~np.isnan(ladder))
         step = _held_steps(jtj[idx[row]], jtr[idx[row]], x[idx[row]][:, free],
@@ -266,12 +271,13 @@ def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_i
     out = np.empty_like(start)
     out[first] = _staged(residuals, frames[first:first + 1], start[first:first + 1], bounds,
                          max_iterations)[0]
-    for order in (range(first + 1, len(frames)), range(first - 1, -1, -1)):
-        previous = out[first]
-        for j in order:
-            x, _, _ = _solve_frames(residuals, frames[j:j + 1], previous[None], bounds,
-                                    _Stage(every), max_iterations)
-            out[j] = previous = x[0]
+    # forward and backward in time at once (the frames of one solve are independent)
+    after, before = list(range(first + 1, len(frames))), list(range(first - 1, -1, -1))
+    for k in range(max(len(after), len(before))):
+        at = np.array([chain[k] for chain in (after, before) if k < len(chain)], dtype=int)
+        previous = np.array([out[j - 1] if j > first else out[j + 1] for j in at])
+        out[at] = _solve_frames(residuals, frames[at], previous, bounds, _Stage(every),
+                                max_iterations)[0]
     return out
 
 
