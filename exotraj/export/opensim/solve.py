@@ -14,6 +14,7 @@ once from the interpolation of those.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ PLANTED_WEIGHT = 1000.0
 _STEP = 1e-6  # forward-difference step [rad] or [m]
 FTOL = 1e-10
 CHUNK = 1024
+SPECULATE = 400
 
 
 @dataclass(frozen=True, slots=True)
@@ -173,42 +175,49 @@ def _ladder(lam: np.ndarray, fresh: np.ndarray, budget: np.ndarray) -> np.ndarra
     return np.where(keep, out, np.nan)
 
 
+def _normal_equations(res: Callable[[np.ndarray, np.ndarray], np.ndarray], at: np.ndarray,
+                      points: np.ndarray, perturb: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost (k,), J^T J (k, nv, nv) and J^T r (k, nv) at ``points`` (k, nx) of frames ``at``:
+    the forward-difference Jacobian, all ``perturb`` (nv + 1, nx) points in one batch."""
+    r = res(np.repeat(at, len(perturb)), (points[:, None] + perturb).reshape(-1, points.shape[1]))
+    r = r.reshape(len(at), len(perturb), -1)
+    jac = np.swapaxes((r[:, 1:] - r[:, :1]) / _STEP, 1, 2)  # (k, n_res, nv)
+    return _cost(r[:, 0]), np.swapaxes(jac, 1, 2) @ jac, np.einsum("arv,ar->av", jac, r[:, 0])
+
+
 def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
                   bounds: np.ndarray, stage: _Stage, max_iterations: int
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Levenberg-Marquardt on each of ``frames`` at once, from ``x0`` (f, nv), the ``stage``'s
     variables moving inside ``bounds`` (2, nv): (x, cost, iterations). Each trial that lowers
     the cost is taken and divides lambda by 10 (down to 1e-9), each that does not multiplies it
-    by 10; a frame stops when a taken step is below 1e-9 or lambda exceeds 1e6; an iteration is
-    one trial. The Jacobian (forward differences, all perturbations in one batch) is computed
-    only where the frame moved."""
+    by 10; a frame stops when a taken step is below 1e-9, lowers the cost by less than
+    ``FTOL`` of it, or lambda exceeds 1e6; an iteration is one trial. The Jacobian is computed
+    only where the frame moved; in a small batch it is computed with the trials (``SPECULATE``:
+    the one taken needs it next), in a large one after."""
     x = np.clip(x0, *bounds)
     f, nx = x.shape
     free = np.flatnonzero(stage.free)
-    nv = len(free)
     box = bounds[:, free]
     lam = np.full(f, 1e-3)
 
     def res(at: np.ndarray, points: np.ndarray) -> np.ndarray:
         return residuals(frames[at], points, stage.positions, stage.cap)
 
-    cost = np.full(f, np.inf)  # from the first Jacobian evaluation (its unperturbed point)
+    cost = np.full(f, np.inf)
     active = np.ones(f, dtype=bool)
-    fresh = np.ones(f, dtype=bool)  # the last trial was taken: the Jacobian must be computed
+    fresh = np.ones(f, dtype=bool)  # the last trial was taken: a ladder of one
+    stale = np.ones(f, dtype=bool)  # the normal equations are not those of x
     iterations = np.zeros(f, dtype=int)
-    jtj, jtr = np.zeros((f, nv, nv)), np.zeros((f, nv))
-    perturb = np.zeros((nv + 1, nx))
-    perturb[1 + np.arange(nv), free] = _STEP
+    jtj, jtr = np.zeros((f, len(free), len(free))), np.zeros((f, len(free)))
+    perturb = np.zeros((len(free) + 1, nx))
+    perturb[1 + np.arange(len(free)), free] = _STEP
     while active.any():
         idx = np.flatnonzero(active)
-        new = idx[fresh[idx]]
+        new = idx[stale[idx]]
         if len(new):
-            r = res(np.repeat(new, nv + 1), (x[new, None] + perturb).reshape(-1, nx))
-            r = r.reshape(len(new), nv + 1, -1)
-            jac = np.swapaxes((r[:, 1:] - r[:, :1]) / _STEP, 1, 2)  # (a, n_res, nv)
-            jtj[new] = np.swapaxes(jac, 1, 2) @ jac
-            jtr[new] = np.einsum("arv,ar->av", jac, r[:, 0])
-            cost[new] = _cost(r[:, 0])
+            cost[new], jtj[new], jtr[new] = _normal_equations(res, new, x[new], perturb)
         ladder = _ladder(lam[idx], fresh[idx], max_iterations - iterations[idx])
         row, k = np.nonzero(~np.isnan(ladder))
         step = _held_steps(jtj[idx[row]], jtr[idx[row]], x[idx[row]][:, free],
@@ -216,7 +225,11 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         trial = x[idx[row]]
         trial[:, free] = np.clip(trial[:, free] + step, *box)
         c_trial = np.full(ladder.shape, np.inf)
-        c_trial[row, k] = _cost(res(idx[row], trial))
+        ahead = len(row) * len(perturb) <= SPECULATE
+        if ahead:
+            c_trial[row, k], jtj_t, jtr_t = _normal_equations(res, idx[row], trial, perturb)
+        else:
+            c_trial[row, k] = _cost(res(idx[row], trial))
         better = c_trial < cost[idx, None]
         first = np.argmax(better, axis=1)
         taken = better[np.arange(len(idx)), first]
@@ -228,15 +241,16 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         moved = idx[taken]
         gain = cost[moved] - c_trial[taken, first[taken]]
         x[moved], cost[moved] = trial[pick], c_trial[taken, first[taken]]
+        if ahead:
+            jtj[moved], jtr[moved] = jtj_t[pick], jtr_t[pick]
+        stale[moved] = not ahead
         lam[moved] = np.maximum(ladder[taken, first[taken]] / 10.0, 1e-9)
-        last = ladder[~taken, tried[~taken] - 1]
-        lam[idx[~taken]] = last * 10.0
+        lam[idx[~taken]] = ladder[~taken, tried[~taken] - 1] * 10.0
         fresh[idx] = taken
         small = np.zeros(len(idx), dtype=bool)
         small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | (gain <= FTOL * (
             cost[moved] + gain))
-        done = small | (lam[idx] > 1e6) | (iterations[idx] >= max_iterations)
-        active[idx[done]] = False
+        active[idx[small | (lam[idx] > 1e6) | (iterations[idx] >= max_iterations)]] = False
     return x, cost, iterations
 
 
