@@ -138,7 +138,12 @@ def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
     bodies = tuple(bodies)
     coordinates = tuple(model.coordinates)
     chain = _chain(model, bodies)
-    columns, pieces, turning, cross, moving, axes = [], [], [], [], [], []
+    columns: list[int] = []
+    pieces: list[tuple[np.ndarray, np.ndarray]] = []
+    turning: list[int] = []
+    cross: list[np.ndarray] = []
+    moving: list[int] = []
+    axes: list[tuple[int, np.ndarray]] = []
     constant = np.zeros((len(chain), 3))
     steps = []
     for j, body in enumerate(chain):

@@ -88,9 +88,6 @@ class _Residuals:
 
     def __init__(self, problem: IkProblem) -> None:
         self.problem = problem
-        rotated = [t for t in problem.targets if t.rotation is not None]
-        placed = [t for t in problem.targets if t.position is not None
-                  and t.position_weight is not None]
         bodies = tuple(dict.fromkeys(t.body for t in problem.targets))
         self.tree = compile_tree(problem.model, bodies)
         n = len(problem.targets[0].rotation_weight)
@@ -98,12 +95,17 @@ class _Residuals:
         for name, values in problem.fixed.items():
             self.rows[:, self.tree.coordinates.index(name)] = values
         self.columns = np.array([self.tree.coordinates.index(v) for v in problem.variables])
-        self.rot_body = np.array([bodies.index(t.body) for t in rotated], dtype=int)
-        self.rot_target = np.swapaxes(np.stack([t.rotation for t in rotated], axis=1), -1, -2)
-        self.rot_weight = np.column_stack([t.rotation_weight for t in rotated])
-        self.pos_body = np.array([bodies.index(t.body) for t in placed], dtype=int)
-        self.pos_target = np.stack([t.position for t in placed], axis=1).reshape(n, -1, 3)
-        self.pos_weight = np.column_stack([t.position_weight for t in placed]).reshape(n, -1)
+        rotated = [(bodies.index(t.body), t.rotation, t.rotation_weight)
+                   for t in problem.targets if t.rotation is not None]
+        placed = [(bodies.index(t.body), t.position, t.position_weight) for t in problem.targets
+                  if t.position is not None and t.position_weight is not None]
+        self.rot_body = np.array([b for b, _, _ in rotated], dtype=int)
+        self.rot_target = np.swapaxes(np.array([r for _, r, _ in rotated]).reshape(-1, n, 3, 3),
+                                      0, 1).swapaxes(-1, -2)
+        self.rot_weight = np.array([w for _, _, w in rotated]).reshape(-1, n).T
+        self.pos_body = np.array([b for b, _, _ in placed], dtype=int)
+        self.pos_target = np.swapaxes(np.array([p for _, p, _ in placed]).reshape(-1, n, 3), 0, 1)
+        self.pos_weight = np.array([w for _, _, w in placed]).reshape(-1, n).T
 
     def __call__(self, frames: np.ndarray, x: np.ndarray, positions: bool = True,
                  cap: float = np.inf) -> np.ndarray:
