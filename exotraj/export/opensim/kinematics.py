@@ -48,6 +48,7 @@ class _JointStep:
     offset: np.ndarray
     rotations: tuple[int | np.ndarray, ...]
     index: int
+    moves: tuple[tuple[int, np.ndarray], ...]  # (function, axis in F) of its translations
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,10 +71,33 @@ class KinematicTree:
     steps: tuple[_JointStep, ...]
     body_joint: np.ndarray  # (nb,) the joint of each body (-1: ground)
     body_inverse: np.ndarray  # (nb, 4, 4) each body's X_CM^-1
+    turn_axes: np.ndarray  # (b, 3) the turning functions' axes
+    rotates: np.ndarray  # (a,) bool: the function turns (else it translates)
+    ancestry: np.ndarray  # (nb, a) bool: the function is on the body's chain
 
     def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (n, nb, 3, 3) and origins (n, nb, 3) [m] in ground of the bodies, for
         coordinate rows ``q`` (n, len(coordinates)) [rad] or [m]."""
+        rot, pos, _ = self._evaluate(q, record=False)
+        return rot, pos
+
+    def jacobians(self, q: np.ndarray, columns: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``poses`` and the bodies' angular (n, nb, 3, c) [rad/unit] and origin (n, nb, 3, c)
+        [m/unit] velocities in ground per unit rate of the coordinates ``columns`` (c,): each
+        axis its function's slope times its direction in ground (a rotation about the M
+        frame's origin moves a body's origin by the cross product)."""
+        rot, pos, (direction, origin, slope) = self._evaluate(q, record=True)
+        scale = slope[:, None, :, None] * self.ancestry[None, :, :, None]  # (n, nb, a, 1)
+        spin = np.where(self.rotates[:, None], direction[:, None] * scale, 0.0)
+        lever = pos[:, :, None] - origin[:, None]  # (n, nb, a, 3)
+        move = np.where(self.rotates[:, None], np.cross(spin, lever), direction[:, None] * scale)
+        incidence = (self.columns[:, None] == columns[None]).astype(float)  # (a, c)
+        return (rot, pos, np.swapaxes(spin, -1, -2) @ incidence,
+                np.swapaxes(move, -1, -2) @ incidence)
+
+    def _evaluate(self, q: np.ndarray, record: bool
+                  ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
         n = len(q)
         x = q[:, self.columns]
         piece = self.table[np.arange(len(self.columns)), (x[..., None] >= self.knots).sum(-1)]
@@ -84,6 +108,8 @@ class KinematicTree:
         if n <= _SMALL:
             turns = np.eye(3) + sin * self.cross + versin * self.cross2
         shift = (value[:, self.moving] @ self.translation).reshape(n, -1, 3) + self.constant
+        if record:  # each function's axis in ground and the origin it turns about
+            direction, origin = np.zeros((n, len(self.columns), 3)), np.zeros((n, len(x.T), 3))
         frames: list[tuple[np.ndarray, np.ndarray]] = []
         for step in self.steps:
             g_rot, g_pos = step.offset[:3, :3], step.offset[:3, 3]
@@ -93,10 +119,17 @@ class KinematicTree:
                 r_parent, p_parent = frames[step.parent]
                 rot, pos = _right(r_parent, g_rot), p_parent + r_parent @ g_pos
             pos = pos + (rot @ shift[:, step.index, :, None])[..., 0]
+            if record:
+                for a, axis in step.moves:
+                    direction[:, a] = rot @ axis
             for r in step.rotations:
                 if not isinstance(r, int):
                     rot = _right(rot, r)
-                elif n <= _SMALL:
+                    continue
+                if record:
+                    direction[:, self.turning[r]] = rot @ self.turn_axes[r]
+                    origin[:, self.turning[r]] = pos
+                if n <= _SMALL:
                     rot = rot @ turns[:, r]
                 else:  # R (I + s K + (1 - c) K^2), the products with the constant K's at once
                     both = _right(rot, self.cross_both[r])
@@ -108,7 +141,10 @@ class KinematicTree:
             rot, pos = frames[j] if j >= 0 else identity
             out_r.append(_right(rot, inverse[:3, :3]))
             out_p.append(pos + rot @ inverse[:3, 3])
-        return np.stack(out_r, axis=1), np.stack(out_p, axis=1)
+        if not record:
+            return np.stack(out_r, axis=1), np.stack(out_p, axis=1), ()
+        slope = piece[..., 2] + h * (2.0 * piece[..., 3] + 3.0 * h * piece[..., 4])
+        return np.stack(out_r, axis=1), np.stack(out_p, axis=1), (direction, origin, slope)
 
 
 def _right(rot: np.ndarray, constant: np.ndarray) -> np.ndarray:
@@ -144,14 +180,16 @@ def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
     cross: list[np.ndarray] = []
     moving: list[int] = []
     axes: list[tuple[int, np.ndarray]] = []
+    owner: list[int] = []  # the joint of each function
     constant = np.zeros((len(chain), 3))
-    steps = []
+    steps: list[_JointStep] = []
     for j, body in enumerate(chain):
         joint = model.joints[body]
         rotations: list[int | np.ndarray] = []
         for ax in joint.axes:
             coordinate = ax.coordinates[0] if ax.coordinates else None
             if coordinate in coordinates and ax.function.kind != "constant":
+                owner.append(j)
                 columns.append(coordinates.index(coordinate))
                 pieces.append(ax.function.pieces())
                 if ax.rotation:
@@ -169,8 +207,9 @@ def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
                 constant[j] += value * ax.axis
         parent = model.joints[joint.parent].child_inverse if joint.parent != "ground" \
             else np.eye(4)
+        moves = tuple((a, axis) for a, (i, axis) in zip(moving, axes, strict=True) if i == j)
         steps.append(_JointStep(chain.index(joint.parent) if joint.parent != "ground" else -1,
-                                parent @ joint.parent_offset, tuple(rotations), j))
+                                parent @ joint.parent_offset, tuple(rotations), j, moves))
     k = max((len(kn) for kn, _ in pieces), default=0)
     knots = np.full((len(pieces), k), np.inf)
     table = np.zeros((len(pieces), k + 1, 5))
@@ -183,12 +222,20 @@ def compile_tree(model: OsimModel, bodies: Iterable[str]) -> KinematicTree:
     body_inverse = np.array([model.joints[b].child_inverse if b != "ground" else np.eye(4)
                              for b in bodies]).reshape(len(bodies), 4, 4)
     cross_matrices = np.array(cross).reshape(-1, 3, 3)
+    ancestry = np.zeros((len(bodies), len(columns)), dtype=bool)
+    for b, j in enumerate(body_joint):
+        while j >= 0:
+            ancestry[b] |= np.array(owner, dtype=int) == j
+            j = steps[j].parent
+    rotates = np.zeros(len(columns), dtype=bool)
+    rotates[turning] = True
     return KinematicTree(coordinates, bodies, np.array(columns, dtype=int), knots, table,
                          np.array(turning, dtype=int), cross_matrices,
                          cross_matrices @ cross_matrices,
                          np.concatenate([cross_matrices, cross_matrices @ cross_matrices], axis=2),
                          np.array(moving, dtype=int), translation, constant, tuple(steps),
-                         body_joint, body_inverse)
+                         body_joint, body_inverse, cross_matrices[:, [2, 0, 1], [1, 2, 0]],
+                         rotates, ancestry)
 
 
 def body_poses(model: OsimModel, q: Mapping[str, np.ndarray], bodies: Iterable[str]

@@ -14,7 +14,6 @@ once from the interpolation of those.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +28,6 @@ __all__ = ["LENGTH_SCALE_M", "PLANTED_WEIGHT", "IkProblem", "IkSolution", "PoseT
 LENGTH_SCALE_M = 0.1
 #: The weight of a planted foot (a segment's orientation target weighs 1 to 10).
 PLANTED_WEIGHT = 1000.0
-_STEP = 1e-6  # forward-difference step [rad] or [m]
 FTOL = 1e-10
 CHUNK = 1024
 SPECULATE = 400
@@ -126,6 +124,41 @@ class _Residuals:
         return np.concatenate(parts, axis=1)
 
 
+    def jacobian(self, frames: np.ndarray, x: np.ndarray, positions: bool, cap: float,
+                 free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``__call__``'s residuals (k, n_res) and their Jacobian (k, n_res, len(free)) in the
+        variables ``free``: an orientation error e moves with the body's angular velocity in
+        its own frame through the inverse right Jacobian of SO(3) at e."""
+        if len(x) > CHUNK:
+            parts = [self.jacobian(frames[i:i + CHUNK], x[i:i + CHUNK], positions, cap, free)
+                     for i in range(0, len(x), CHUNK)]
+            return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+        q = self.rows[frames]
+        q[:, self.columns] = x
+        rot, pos, spin, move = self.tree.jacobians(q, self.columns[free])
+        body = rot[:, self.rot_body]
+        err = rotation_vector(self.rot_target[frames] @ body)
+        w = np.minimum(self.rot_weight[frames], cap)[..., None]
+        own = np.swapaxes(body, -1, -2) @ spin[:, self.rot_body]  # (k, t, 3, c)
+        theta = np.linalg.norm(err, axis=-1)[..., None, None]
+        k = np.zeros(err.shape + (3,))
+        k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -err[..., 2], err[..., 1], -err[..., 0]
+        k -= np.swapaxes(k, -1, -2)
+        big = theta > 1e-4
+        safe = np.where(big, theta, 1.0)
+        gamma = np.where(big, 1.0 / safe**2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)),
+                         1.0 / 12.0 + theta**2 / 720.0)
+        inverse = np.eye(3) + 0.5 * k + gamma * (k @ k)
+        res = [(w * err).reshape(len(x), -1)]
+        jac = [(w[..., None] * (inverse @ own)).reshape(len(x), -1, len(free))]
+        if positions and len(self.pos_body):
+            wp = np.minimum(self.pos_weight[frames], cap)[..., None] / LENGTH_SCALE_M
+            res.append((wp * (pos[:, self.pos_body] - self.pos_target[frames])).reshape(
+                len(x), -1))
+            jac.append((wp[..., None] * move[:, self.pos_body]).reshape(len(x), -1, len(free)))
+        return np.concatenate(res, axis=1), np.concatenate(jac, axis=1)
+
+
 def _cost(r: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", r, r)
 
@@ -177,15 +210,12 @@ def _ladder(lam: np.ndarray, fresh: np.ndarray, budget: np.ndarray) -> np.ndarra
     return np.where(keep, out, np.nan)
 
 
-def _normal_equations(res: Callable[[np.ndarray, np.ndarray], np.ndarray], at: np.ndarray,
-                      points: np.ndarray, perturb: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cost (k,), J^T J (k, nv, nv) and J^T r (k, nv) at ``points`` (k, nx) of frames ``at``:
-    the forward-difference Jacobian, all ``perturb`` (nv + 1, nx) points in one batch."""
-    r = res(np.repeat(at, len(perturb)), (points[:, None] + perturb).reshape(-1, points.shape[1]))
-    r = r.reshape(len(at), len(perturb), -1)
-    jac = np.swapaxes((r[:, 1:] - r[:, :1]) / _STEP, 1, 2)  # (k, n_res, nv)
-    return _cost(r[:, 0]), np.swapaxes(jac, 1, 2) @ jac, np.einsum("arv,ar->av", jac, r[:, 0])
+def _normal_equations(residuals: _Residuals, frames: np.ndarray, points: np.ndarray,
+                      stage: _Stage) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost (k,), J^T J (k, nv, nv) and J^T r (k, nv) at ``points`` (k, nv) of ``frames``."""
+    r, jac = residuals.jacobian(frames, points, stage.positions, stage.cap,
+                                np.flatnonzero(stage.free))
+    return _cost(r), np.swapaxes(jac, 1, 2) @ jac, np.einsum("arv,ar->av", jac, r)
 
 
 def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
@@ -204,22 +234,18 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
     box = bounds[:, free]
     lam = np.full(f, 1e-3)
 
-    def res(at: np.ndarray, points: np.ndarray) -> np.ndarray:
-        return residuals(frames[at], points, stage.positions, stage.cap)
-
     cost = np.full(f, np.inf)
     active = np.ones(f, dtype=bool)
     fresh = np.ones(f, dtype=bool)  # the last trial was taken: a ladder of one
     stale = np.ones(f, dtype=bool)  # the normal equations are not those of x
     iterations = np.zeros(f, dtype=int)
     jtj, jtr = np.zeros((f, len(free), len(free))), np.zeros((f, len(free)))
-    perturb = np.zeros((len(free) + 1, nx))
-    perturb[1 + np.arange(len(free)), free] = _STEP
     while active.any():
         idx = np.flatnonzero(active)
         new = idx[stale[idx]]
         if len(new):
-            cost[new], jtj[new], jtr[new] = _normal_equations(res, new, x[new], perturb)
+            cost[new], jtj[new], jtr[new] = _normal_equations(residuals, frames[new], x[new],
+                                                              stage)
         ladder = _ladder(lam[idx], fresh[idx], max_iterations - iterations[idx])
         row, k = np.nonzero(~np.isnan(ladder))
         step = _held_steps(jtj[idx[row]], jtr[idx[row]], x[idx[row]][:, free],
@@ -227,11 +253,13 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         trial = x[idx[row]]
         trial[:, free] = np.clip(trial[:, free] + step, *box)
         c_trial = np.full(ladder.shape, np.inf)
-        ahead = len(row) * len(perturb) <= SPECULATE
+        ahead = len(row) <= SPECULATE
         if ahead:
-            c_trial[row, k], jtj_t, jtr_t = _normal_equations(res, idx[row], trial, perturb)
+            c_trial[row, k], jtj_t, jtr_t = _normal_equations(residuals, frames[idx[row]], trial,
+                                                              stage)
         else:
-            c_trial[row, k] = _cost(res(idx[row], trial))
+            c_trial[row, k] = _cost(residuals(frames[idx[row]], trial, stage.positions,
+                                              stage.cap))
         better = c_trial < cost[idx, None]
         first = np.argmax(better, axis=1)
         taken = better[np.arange(len(idx)), first]
