@@ -29,6 +29,7 @@ LENGTH_SCALE_M = 0.1
 #: The weight of a planted foot (a segment's orientation target weighs 1 to 10).
 PLANTED_WEIGHT = 1000.0
 FTOL = 1e-10
+WALK_FTOL = 1e-6
 CHUNK = 1024
 SPECULATE = 400
 
@@ -171,6 +172,7 @@ class _Stage:
     free: np.ndarray
     positions: bool = True
     cap: float = np.inf
+    ftol: float = FTOL
 
 
 def _held_steps(jtj: np.ndarray, jtr: np.ndarray, xf: np.ndarray, lam: np.ndarray,
@@ -278,7 +280,7 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         lam[idx[~taken]] = ladder[~taken, tried[~taken] - 1] * 10.0
         fresh[idx] = taken
         small = np.zeros(len(idx), dtype=bool)
-        small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | (gain <= FTOL * (
+        small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | (gain <= stage.ftol * (
             cost[moved] + gain))
         active[idx[small | (lam[idx] > 1e6) | (iterations[idx] >= max_iterations)]] = False
     return x, cost, iterations
@@ -319,9 +321,15 @@ def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_i
     after, before = list(range(first + 1, len(frames))), list(range(first - 1, -1, -1))
     for k in range(max(len(after), len(before))):
         at = np.array([chain[k] for chain in (after, before) if k < len(chain)], dtype=int)
-        previous = np.array([out[j - 1] if j > first else out[j + 1] for j in at])
-        out[at] = _solve_frames(residuals, frames[at], previous, bounds, _Stage(every),
-                                max_iterations)[0]
+        # each from the line through the two frames before it (the one before, next to
+        # the first frame)
+        back = np.where(at > first, -1, 1)
+        previous = out[at + back]
+        twice = np.clip(at + 2 * back, 0, len(frames) - 1)
+        far = np.where(((at + 2 * back - first) * back > 0)[:, None], previous, out[twice])
+        guess = 2.0 * previous - far
+        out[at] = _solve_frames(residuals, frames[at], guess, bounds,
+                                _Stage(every, ftol=WALK_FTOL), max_iterations)[0]
     return out
 
 
