@@ -7,9 +7,12 @@ Each frame is a weighted nonlinear least-squares problem in the model's free coo
 target of weight ``PLANTED_WEIGHT``, a thousand times the segments' orientation targets, so it
 acts as a constraint: the motion's trunk and thighs are kept as far as the feet allow and the
 knees and ankles take up the difference in segment lengths. Solved by Levenberg-Marquardt with
-a forward-difference Jacobian (all perturbations in one batched forward kinematics), the
-coordinates held inside the model's ranges; every ``stride``-th frame first, then all frames at
-once from the interpolation of those.
+the analytic Jacobian (``KinematicTree.jacobians``), the coordinates held inside the model's
+ranges; every ``stride``-th frame first, then all frames at once from the interpolation of
+those. A frame stops when its cost decreases by less than ``FTOL`` of itself: the problem has
+flat directions (the pelvis translation against the hips and knees, the subtalar angles), so
+the answer is defined to that tolerance (about 2e-5 rad on the stock motions), not to the
+round-off.
 """
 
 from __future__ import annotations
@@ -28,10 +31,11 @@ __all__ = ["LENGTH_SCALE_M", "PLANTED_WEIGHT", "IkProblem", "IkSolution", "PoseT
 LENGTH_SCALE_M = 0.1
 #: The weight of a planted foot (a segment's orientation target weighs 1 to 10).
 PLANTED_WEIGHT = 1000.0
+#: A frame stops when a taken step lowers its cost by less than this fraction of it.
 FTOL = 1e-10
-WALK_FTOL = 1e-6
-CHUNK = 1024
-SPECULATE = 400
+_WALK_FTOL = 1e-6  # the walk only picks the branch: the final solve polishes every frame
+_CHUNK = 1024  # poses per evaluation: larger temporaries cost more per element than they save
+_SPECULATE = 400  # up to this many trials, their Jacobians are computed with them
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,9 +114,9 @@ class _Residuals:
                  cap: float = np.inf) -> np.ndarray:
         """(k, n_res) residuals of the rows ``x`` (k, nv) at ``frames`` (k,); ``positions``
         False: the orientation targets alone; no weight above ``cap``."""
-        if len(x) > CHUNK:
-            return np.concatenate([self(frames[i:i + CHUNK], x[i:i + CHUNK], positions, cap)
-                                   for i in range(0, len(x), CHUNK)])
+        if len(x) > _CHUNK:
+            return np.concatenate([self(frames[i:i + _CHUNK], x[i:i + _CHUNK], positions, cap)
+                                   for i in range(0, len(x), _CHUNK)])
         q = self.rows[frames]
         q[:, self.columns] = x
         rot, pos = self.tree.poses(q)
@@ -130,9 +134,9 @@ class _Residuals:
         """``__call__``'s residuals (k, n_res) and their Jacobian (k, n_res, len(free)) in the
         variables ``free``: an orientation error e moves with the body's angular velocity in
         its own frame through the inverse right Jacobian of SO(3) at e."""
-        if len(x) > CHUNK:
-            parts = [self.jacobian(frames[i:i + CHUNK], x[i:i + CHUNK], positions, cap, free)
-                     for i in range(0, len(x), CHUNK)]
+        if len(x) > _CHUNK:
+            parts = [self.jacobian(frames[i:i + _CHUNK], x[i:i + _CHUNK], positions, cap, free)
+                     for i in range(0, len(x), _CHUNK)]
             return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
         q = self.rows[frames]
         q[:, self.columns] = x
@@ -203,6 +207,8 @@ def _ladder(lam: np.ndarray, fresh: np.ndarray, budget: np.ndarray) -> np.ndarra
     tries lam, 10 lam, 100 lam ... up to 1e6 at once (its Jacobian is the same), which is the
     sequence the one-trial-per-iteration method would try, so the answer is the same; at most
     ``budget`` (a,) trials."""
+    if fresh.all():
+        return lam[:, None].copy()
     ladder = [lam]
     while len(ladder) < max(int(budget.max(initial=0)), 1) and (ladder[-1] * 10.0 <= 1e6).any():
         ladder.append(ladder[-1] * 10.0)
@@ -227,8 +233,8 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
     variables moving inside ``bounds`` (2, nv): (x, cost, iterations). Each trial that lowers
     the cost is taken and divides lambda by 10 (down to 1e-9), each that does not multiplies it
     by 10; a frame stops when a taken step is below 1e-9, lowers the cost by less than
-    ``FTOL`` of it, or lambda exceeds 1e6; an iteration is one trial. The Jacobian is computed
-    only where the frame moved; in a small batch it is computed with the trials (``SPECULATE``:
+    ``stage.ftol`` of it, or lambda exceeds 1e6; an iteration is one trial. The Jacobian is computed
+    only where the frame moved; in a small batch it is computed with the trials (``_SPECULATE``:
     the one taken needs it next), in a large one after."""
     x = np.clip(x0, *bounds)
     f, nx = x.shape
@@ -255,7 +261,7 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         trial = x[idx[row]]
         trial[:, free] = np.clip(trial[:, free] + step, *box)
         c_trial = np.full(ladder.shape, np.inf)
-        ahead = len(row) <= SPECULATE
+        ahead = len(row) <= _SPECULATE
         if ahead:
             c_trial[row, k], jtj_t, jtr_t = _normal_equations(residuals, frames[idx[row]], trial,
                                                               stage)
@@ -305,7 +311,7 @@ def _staged(residuals: _Residuals, frames: np.ndarray, x: np.ndarray, bounds: np
 def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
             ) -> np.ndarray:
     """``frames`` solved along the motion: the one nearest the model's neutral pose staged,
-    then each neighbour from the one before it, forward and backward in time. Walking keeps
+    then each neighbour from the ones before it, forward and backward in time. Walking keeps
     the planted feet on the branch where they are planted as the model's ranges bind
     (Rajagopal's ankle stops at 30 deg of dorsiflexion, short of the seated posture)."""
     problem = residuals.problem
@@ -321,15 +327,15 @@ def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_i
     after, before = list(range(first + 1, len(frames))), list(range(first - 1, -1, -1))
     for k in range(max(len(after), len(before))):
         at = np.array([chain[k] for chain in (after, before) if k < len(chain)], dtype=int)
-        # each from the line through the two frames before it (the one before, next to
-        # the first frame)
+        # each from the line through the two frames before it (from the one before, next
+        # to the first frame)
         back = np.where(at > first, -1, 1)
         previous = out[at + back]
         twice = np.clip(at + 2 * back, 0, len(frames) - 1)
         far = np.where(((at + 2 * back - first) * back > 0)[:, None], previous, out[twice])
         guess = 2.0 * previous - far
         out[at] = _solve_frames(residuals, frames[at], guess, bounds,
-                                _Stage(every, ftol=WALK_FTOL), max_iterations)[0]
+                                _Stage(every, ftol=_WALK_FTOL), max_iterations)[0]
     return out
 
 
