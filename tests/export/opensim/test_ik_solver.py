@@ -17,6 +17,7 @@ import pytest
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
+from exotraj.export.opensim.kinematics import compile_tree
 from exotraj.export.opensim.model import load_osim_model
 from exotraj.export.opensim.solve import (
     LENGTH_SCALE_M,
@@ -108,3 +109,30 @@ def test_scipy_least_squares_finds_the_same_minimum(solved) -> None:
                             gtol=1e-12, diff_step=1e-7)
         assert 2.0 * ref.cost == pytest.approx(solution.cost[k], rel=1e-9)
         np.testing.assert_allclose(solution.values[k], ref.x, atol=X_TOL)
+
+
+def test_the_analytic_jacobian_is_the_independent_finite_difference() -> None:
+    """The bodies' angular and origin velocities per unit coordinate rate
+    (``KinematicTree.jacobians``) against central differences of ``osim_fk``'s poses, at
+    seeded coordinates inside the ranges, on both stock models."""
+    rng = np.random.default_rng(7)
+    bodies = ("pelvis", "femur_r", "tibia_r", "calcn_r", "tibia_l", "calcn_l")
+    for name in ("gait2392", "rajagopal"):
+        model, fk = load_osim_model(name), osim_fk.load(name)
+        tree = compile_tree(model, bodies)
+        q = np.array([[rng.uniform(max(c.lower, -1.2), min(c.upper, 1.2))
+                       for c in model.coordinates.values()]])
+        columns = np.array([tree.coordinates.index(v) for v in VARIABLES])
+        _, _, spin, move = tree.jacobians(q, columns)
+        h = 1e-6
+        for i, c in enumerate(columns):
+            plus, minus = q[0].copy(), q[0].copy()
+            plus[c] += h
+            minus[c] -= h
+            for b, body in enumerate(bodies):
+                hi = fk.pose(body, dict(zip(tree.coordinates, plus, strict=True)))
+                lo = fk.pose(body, dict(zip(tree.coordinates, minus, strict=True)))
+                turn = Rotation.from_matrix(hi[:3, :3] @ lo[:3, :3].T).as_rotvec() / (2 * h)
+                np.testing.assert_allclose(spin[0, b, :, i], turn, atol=1e-7)
+                np.testing.assert_allclose(move[0, b, :, i], (hi[:3, 3] - lo[:3, 3]) / (2 * h),
+                                           atol=1e-7)
