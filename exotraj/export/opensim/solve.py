@@ -218,6 +218,22 @@ def _ladder(lam: np.ndarray, fresh: np.ndarray, budget: np.ndarray) -> np.ndarra
     return np.where(keep, out, np.nan)
 
 
+def _converged(jtj: np.ndarray, jtr: np.ndarray, xf: np.ndarray, bounds: np.ndarray,
+               gain: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
+    """(a,) bool: a step that lowered the cost by ``gain`` (a,) from the point of normal
+    equations ``jtj``, ``jtr`` at ``xf`` ends the frame if that and the decrease the
+    undamped (Gauss-Newton) step would bring by the linear model are below ``tolerance``. A
+    damped step is short along the stiff directions' variables, so its small decrease alone
+    does not mean that the frame has converged."""
+    out = gain <= tolerance
+    if out.any():
+        d = _held_steps(jtj[out], jtr[out], xf[out], np.full(out.sum(), 1e-9), bounds)
+        within = -(2.0 * np.einsum("av,av->a", d, jtr[out])
+                   + np.einsum("av,avw,aw->a", d, jtj[out], d))
+        out[out] = within <= tolerance[out]
+    return out
+
+
 def _normal_equations(residuals: _Residuals, frames: np.ndarray, points: np.ndarray,
                       stage: _Stage) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cost (k,), J^T J (k, nv, nv) and J^T r (k, nv) at ``points`` (k, nv) of ``frames``."""
@@ -233,7 +249,8 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
     variables moving inside ``bounds`` (2, nv): (x, cost, iterations). Each trial that lowers
     the cost is taken and divides lambda by 10 (down to 1e-9), each that does not multiplies it
     by 10; a frame stops when a taken step is below 1e-9, lowers the cost by less than
-    ``stage.ftol`` of it, or lambda exceeds 1e6; an iteration is one trial. The Jacobian is computed
+    ``stage.ftol`` of it and the undamped step would too (``_converged``), or lambda exceeds
+    1e6; an iteration is one trial. The Jacobian is computed
     only where the frame moved; in a small batch it is computed with the trials (``_SPECULATE``:
     the one taken needs it next), in a large one after."""
     x = np.clip(x0, *bounds)
@@ -278,6 +295,8 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         pick = index[taken, first[taken]]
         moved = idx[taken]
         gain = cost[moved] - c_trial[taken, first[taken]]
+        converged = _converged(jtj[moved], jtr[moved], x[moved][:, free], box, gain,
+                               stage.ftol * (cost[moved] - gain))
         x[moved], cost[moved] = trial[pick], c_trial[taken, first[taken]]
         if ahead:
             jtj[moved], jtr[moved] = jtj_t[pick], jtr_t[pick]
@@ -286,8 +305,7 @@ def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
         lam[idx[~taken]] = ladder[~taken, tried[~taken] - 1] * 10.0
         fresh[idx] = taken
         small = np.zeros(len(idx), dtype=bool)
-        small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | (gain <= stage.ftol * (
-            cost[moved] + gain))
+        small[taken] = (np.max(np.abs(step[pick]), axis=1) < 1e-9) | converged
         active[idx[small | (lam[idx] > 1e6) | (iterations[idx] >= max_iterations)]] = False
     return x, cost, iterations
 
