@@ -9,10 +9,10 @@ acts as a constraint: the motion's trunk and thighs are kept as far as the feet 
 knees and ankles take up the difference in segment lengths. Solved by Levenberg-Marquardt with
 the analytic Jacobian (``KinematicTree.jacobians``), the coordinates held inside the model's
 ranges; every ``stride``-th frame first, then all frames at once from the interpolation of
-those. A frame stops when its cost decreases by less than ``FTOL`` of itself: the problem has
-flat directions (the pelvis translation against the hips and knees, the subtalar angles), so
-the answer is defined to that tolerance (about 2e-5 rad on the stock motions), not to the
-round-off.
+those. A frame stops when a step lowers its cost by less than ``FTOL`` of it and the undamped
+step would too: the problem is stiff (the planted feet) and has nearly flat directions, so the
+answer is defined to that tolerance (a few 1e-6 rad on gait2392's fits of the shipped motions),
+not to the round-off.
 """
 
 from __future__ import annotations

@@ -28,10 +28,10 @@ from exotraj.export.opensim.solve import (
 )
 from tests.export.opensim import osim_fk
 
-#: The solver stops on a relative cost decrease of 1e-10 (solve.FTOL); along the flattest
-#: direction of this problem that leaves the coordinates this close to the exact minimum
-#: [rad or m].
-X_TOL = 1e-4
+#: The solver stops on a relative cost decrease of 1e-10 (solve.FTOL, the undamped step's
+#: too); that leaves this problem's coordinates within 2e-7 of scipy's minimum (measured),
+#: asserted with a margin [rad or m].
+X_TOL = 1e-5
 N = 3
 VARIABLES = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty",
              "pelvis_tz") + tuple(f"{c}{s}" for s in ("_r", "_l") for c in (
