@@ -12,6 +12,8 @@ are evaluated together (as cubic pieces, ``Function.pieces``), all rotation matr
 Rodrigues formula, all translations in one product, and the constants of consecutive joints are
 merged: the M frame of a joint is placed from its parent's M frame by the constant
 ``X_CM^-1(parent) X_PF`` times ``X_FM(q)``, a body by its M frame times its ``X_CM^-1``.
+``KinematicTree.jacobians`` gives the bodies' velocities per coordinate from the same pass
+(the analytic Jacobian of the motion fit).
 """
 
 from __future__ import annotations
@@ -109,7 +111,7 @@ class KinematicTree:
             turns = np.eye(3) + sin * self.cross + versin * self.cross2
         shift = (value[:, self.moving] @ self.translation).reshape(n, -1, 3) + self.constant
         if record:  # each function's axis in ground and the origin it turns about
-            direction, origin = np.zeros((n, len(self.columns), 3)), np.zeros((n, len(x.T), 3))
+            direction, origin = np.zeros((n, x.shape[1], 3)), np.zeros((n, x.shape[1], 3))
         frames: list[tuple[np.ndarray, np.ndarray]] = []
         for step in self.steps:
             g_rot, g_pos = step.offset[:3, :3], step.offset[:3, 3]
