@@ -307,6 +307,17 @@ def _main(argv: list[str]) -> tuple[int, str]:
     return code, buf.getvalue()
 
 
+def main(argv: list[str]) -> int:
+    """``exotraj ARGV`` run here, for a test that looks at the command's own effects (its
+    files in the test's folders, its exit code, what it refuses and keeps): the command runs
+    unchanged, but its stages (``STAGES``: plans, simulations, designs) come from the cache,
+    as a cached command's do; the result is the one the command computes (the stages are pure)."""
+    from exotraj.cli import main as command
+
+    with _stages_from_cache():
+        return command(argv)
+
+
 def _cli(out: Path, argv: tuple[str, ...]) -> tuple[int, str]:
     return _main([*argv, "--out", str(out)])
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exotraj.cli import EXIT_INVALID, EXIT_OK, main
+from exotraj.cli import EXIT_INVALID, EXIT_OK
 from exotraj.design.folder import read_design
 from tests import cache
 
@@ -27,7 +27,7 @@ def design(tmp_path_factory) -> Path:
 
 def test_plan_copies_the_design_and_records_its_compliance(design, tmp_path, capsys) -> None:
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "sit_to_stand", "--controller", str(design),
+    assert cache.main(["plan", "--exercise", "sit_to_stand", "--controller", str(design),
                  "--out", str(out), "--json"]) == EXIT_OK
     summary = json.loads(capsys.readouterr().out)
     assert summary["controller"] == str(out / "controller")
@@ -47,10 +47,10 @@ def test_plan_copies_the_design_and_records_its_compliance(design, tmp_path, cap
 
 def test_a_missing_design_is_invalid_input_and_keeps_the_earlier_plan(tmp_path, capsys) -> None:
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
+    assert cache.main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     missing = tmp_path / "no_such_design"
-    assert main(["plan", "--exercise", "sit_to_stand", "--controller", str(missing),
+    assert cache.main(["plan", "--exercise", "sit_to_stand", "--controller", str(missing),
                  "--out", str(out)]) == EXIT_INVALID
     err = capsys.readouterr().err
     assert str(missing) in err and "exotraj design" in err
@@ -60,7 +60,7 @@ def test_a_missing_design_is_invalid_input_and_keeps_the_earlier_plan(tmp_path, 
 def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_path,
                                                                    capsys) -> None:
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "weight_shift", "--controller", str(design),
+    assert cache.main(["plan", "--exercise", "weight_shift", "--controller", str(design),
                  "--out", str(out)]) == EXIT_INVALID
     assert "frontal" in capsys.readouterr().err
     assert not out.exists()
@@ -69,7 +69,7 @@ def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_p
 def test_plan_ankle_option_is_for_frontal_exercises(tmp_path, capsys) -> None:
     """``--ankle`` on a sagittal exercise is invalid input, before anything is planned."""
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "quiet_standing", "--ankle", "passive",
+    assert cache.main(["plan", "--exercise", "quiet_standing", "--ankle", "passive",
                  "--out", str(out)]) == EXIT_INVALID
     err = capsys.readouterr().err
     assert "--ankle passive" in err and "frontal" in err and "planning" not in err
@@ -83,7 +83,7 @@ def test_frontal_plan_defaults_to_the_passive_ankle(tmp_path, capsys) -> None:
     for ankle in (None, "actuated"):
         out = tmp_path / str(ankle)
         argv = ["plan", "--exercise", "weight_shift", "--out", str(out), "--json"]
-        assert main(argv + ([] if ankle is None else ["--ankle", ankle])) == EXIT_OK
+        assert cache.main(argv + ([] if ankle is None else ["--ankle", ankle])) == EXIT_OK
         summary = json.loads(capsys.readouterr().out)
         assert summary["stance_ankle"] == (ankle or "passive")
         data = np.load(out / "reference.npz")
