@@ -278,7 +278,7 @@ def _build_into(build: Callable[..., T], args: tuple, entry: Path, record: Path)
     work = Path(tempfile.mkdtemp(dir=entry.parent, prefix=entry.name + ".tmp-"))
     try:
         started = time.process_time()
-        with _stages_from_cache():
+        with stages_from_cache():
             value = build(work / "out", *args)
         _log(f"folder-{build.__name__}-{' '.join(map(str, args))}", time.process_time() - started)
         os.rename(work, entry)
@@ -301,7 +301,7 @@ def _main(argv: list[str]) -> tuple[int, str]:
     from exotraj.cli import main
 
     buf = io.StringIO()
-    with _stages_from_cache(), contextlib.redirect_stdout(buf):
+    with stages_from_cache(), contextlib.redirect_stdout(buf):
         code = main(argv)
     _refuse_interrupted(code, argv)
     return code, buf.getvalue()
@@ -314,7 +314,7 @@ def main(argv: list[str]) -> int:
     as a cached command's do; the result is the one the command computes (the stages are pure)."""
     from exotraj.cli import main as command
 
-    with _stages_from_cache():
+    with stages_from_cache():
         return command(argv)
 
 
@@ -447,7 +447,7 @@ def run(function: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
 
 
 def _inside(function: Callable[..., T], args: tuple, kwargs: dict[str, Any]) -> T:
-    with _stages_from_cache():
+    with stages_from_cache():
         return function(*args, **kwargs)
 
 
@@ -479,10 +479,27 @@ _ACTIVE = [0]
 
 
 @contextlib.contextmanager
-def _stages_from_cache() -> Iterator[None]:
-    """While inside: the ``STAGES`` functions, wherever exotraj imported them, run through
-    :func:`run` (a module imported meanwhile takes them from their home module). Entered by
-    every cached computation, so that a design's inner design or a command's plan is shared
+def _rebound(stages: tuple[tuple[str, str], ...]) -> Iterator[None]:
+    """While inside: the ``stages`` (module, name), wherever exotraj imported them, run
+    through :func:`run` (a module imported meanwhile takes them from their home module)."""
+    wrappers: dict[int, Callable[..., Any]] = {}
+    originals: dict[int, Callable[..., Any]] = {}
+    for module_name, name in stages:
+        original = getattr(importlib.import_module(module_name), name)
+        stage = _from_cache(original)
+        wrappers[id(original)] = stage
+        originals[id(stage)] = original
+    _rebind(wrappers)
+    try:
+        yield
+    finally:
+        _rebind(originals)
+
+
+@contextlib.contextmanager
+def stages_from_cache() -> Iterator[None]:
+    """While inside: the ``STAGES`` functions come from the cache (:func:`_rebound`). Entered
+    by every cached computation, so that a design's inner design or a command's plan is shared
     too; a test's own calls outside them run exotraj unchanged."""
     if _ACTIVE[0]:
         _ACTIVE[0] += 1
@@ -491,17 +508,21 @@ def _stages_from_cache() -> Iterator[None]:
         finally:
             _ACTIVE[0] -= 1
         return
-    wrappers: dict[int, Callable[..., Any]] = {}
-    originals: dict[int, Callable[..., Any]] = {}
-    for module_name, name in STAGES:
-        original = getattr(importlib.import_module(module_name), name)
-        stage = _from_cache(original)
-        wrappers[id(original)] = stage
-        originals[id(stage)] = original
-    _rebind(wrappers)
-    _ACTIVE[0] = 1
-    try:
-        yield
-    finally:
-        _ACTIVE[0] = 0
-        _rebind(originals)
+    with _rebound(STAGES):
+        _ACTIVE[0] = 1
+        try:
+            yield
+        finally:
+            _ACTIVE[0] = 0
+
+
+#: Stages that come from the cache in the whole session, the tests' own calls included
+#: (``session_stages``, entered by tests/conftest.py): pure, and no test looks inside one
+#: (no test patches what they call). The OpenSim motion fit is the costliest of a ``plan``'s
+#: and a ``simulate``'s files, and many tests write the same plan's files.
+SESSION_STAGES = (("exotraj.export.opensim.motion", "fit_motion"),)
+
+
+def session_stages() -> contextlib.AbstractContextManager[None]:
+    """While inside: the ``SESSION_STAGES`` come from the cache."""
+    return _rebound(SESSION_STAGES)

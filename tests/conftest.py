@@ -6,6 +6,7 @@ computed once for both workers and every later run of the same code."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,13 @@ import pytest
 from exotraj.model import Exoskeleton, Patient, Robot, SymbolicModel, build_urdf, robot_from_xml
 from exotraj.reference.plan import Plan, PlanSettings
 from tests import cache
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _shared_stages() -> Iterator[None]:
+    """The OpenSim motion fit of a motion is computed once for the suite (``SESSION_STAGES``)."""
+    with cache.session_stages():
+        yield
 
 
 @pytest.fixture(scope="session")

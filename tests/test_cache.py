@@ -122,14 +122,14 @@ def _helper(x: object) -> object:
 
 
 def test_a_cached_command_takes_its_stages_from_the_cache_and_gives_them_back() -> None:
-    """Inside ``_stages_from_cache`` every exotraj module that imported a stage function
+    """Inside ``stages_from_cache`` every exotraj module that imported a stage function
     (``from ... import``) calls it through the cache; outside, the original again."""
     import exotraj.checks.run as checks_run
     import exotraj.reference.plan as reference_plan
 
     original = reference_plan.plan_protocol
     assert checks_run.plan_protocol is original
-    with cache._stages_from_cache():
+    with cache.stages_from_cache():
         assert reference_plan.plan_protocol is not original
         assert checks_run.plan_protocol is reference_plan.plan_protocol
         assert reference_plan.plan_protocol.__wrapped__ is original

@@ -14,6 +14,7 @@ import pytest
 from exotraj.cli.options import EXIT_FAILED, EXIT_OK
 from exotraj.cli.parsers import add_check_parser, add_simulate_parser
 from exotraj.errors import ExotrajError, ProtocolError, SimulationInputError
+from tests import cache
 
 JSON_FIELDS = {
     "exercise",
@@ -35,7 +36,8 @@ def _run(argv: list[str]) -> int:
     add_simulate_parser(sub)
     add_check_parser(sub)
     args = parser.parse_args(argv)
-    return int(args.run(args))
+    with cache.stages_from_cache():  # the command's plans and runs shared with other tests
+        return int(args.run(args))
 
 
 def test_simulate_writes_the_files_and_the_json(

@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from exotraj.cli import EXIT_INVALID, EXIT_OK, main
+from exotraj.cli import EXIT_INVALID, EXIT_OK
 from exotraj.design.folder import (
     ControllerFileError,
     design_files,
@@ -36,6 +36,7 @@ from exotraj.design.frontal.system import FrontalPlant
 from exotraj.errors import DesignError, ExotrajError
 from exotraj.jsonio import dumps_strict, loads_strict
 from exotraj.model.linear_plant import JointSpacePlant
+from tests import cache
 
 SAGITTAL = ("ankle_pitch", "knee_pitch", "hip_pitch")
 ROLL = ("right_ankle_roll", "right_hip_roll", "left_hip_roll")
@@ -299,7 +300,7 @@ def test_a_non_finite_matrix_is_not_written(tmp_path) -> None:
 def design(tmp_path_factory) -> Path:
     """A real design, with unrelated content beside it (a user's folder)."""
     out = tmp_path_factory.mktemp("design") / "standing"
-    assert main(["design", "--no-nlp", "--no-inhibited-design", "--out", str(out)]) == EXIT_OK
+    assert cache.main(["design", "--no-nlp", "--no-inhibited-design", "--out", str(out)]) == EXIT_OK
     (out / "unrelated").mkdir()
     (out / "unrelated" / "big.bin").write_bytes(b"\1" * 2_000_000)
     (out / "notes.txt").write_text("my notes")
@@ -317,7 +318,7 @@ def plan(design, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("plan") / "quiet_standing"
     argv = ["plan", "--exercise", "quiet_standing", "--controller",
             str(design / "controller.npz"), "--out", str(out)]
-    assert main(argv) == EXIT_OK
+    assert cache.main(argv) == EXIT_OK
     return out
 
 
@@ -336,7 +337,7 @@ def test_plan_out_inside_the_design_folder_is_refused_before_planning(design, ca
                                                                       inside) -> None:
     before = _tree(design)
     out = design / inside
-    assert main(["plan", "--exercise", "quiet_standing", "--controller", str(design),
+    assert cache.main(["plan", "--exercise", "quiet_standing", "--controller", str(design),
                  "--out", str(out)]) == EXIT_INVALID
     err = capsys.readouterr().err
     assert "inside the design folder" in err and "planning" not in err
@@ -358,7 +359,7 @@ def test_every_json_written_is_strict(design, plan, tmp_path, capsys) -> None:
     loads_strict((design / "controller.json").read_text())
     loads_strict((plan / "metadata.json").read_text())
     run = tmp_path / "run"
-    assert main(["simulate", "--exercise", "quiet_standing", "--controller",
+    assert cache.main(["simulate", "--exercise", "quiet_standing", "--controller",
                  str(plan / "controller"), "--out", str(run), "--json"]) == 0
     loads_strict((run / "metadata.json").read_text())
     loads_strict(capsys.readouterr().out)

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK, main
+from exotraj.cli import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from exotraj.export.opensim import read_opensim_table
 from exotraj.export.plan_files import write_plan_files
 from exotraj.model import Exoskeleton, Patient, load_robot
@@ -139,7 +139,7 @@ def test_sit_to_stand_torques_are_in_the_literature_range(plans: dict) -> None:
 def test_cli_plan_writes_everything_and_reports_json(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "plan"
-    assert main(["plan", "--exercise", "stand_to_sit", "--out", str(out), "--ros2-bag",
+    assert cache.main(["plan", "--exercise", "stand_to_sit", "--out", str(out), "--ros2-bag",
                  "--json"]) == EXIT_OK
     summary = json.loads(capsys.readouterr().out)
     for key in ("exercise", "duration_s", "n_samples", "zmp_min_m", "zmp_max_m",
@@ -181,11 +181,11 @@ def test_infeasible_protocol_exits_1_and_keeps_the_earlier_result(
     """A chair-sitting posture (shank vertical, trunk upright) puts the COG far behind the
     heel: caught before the solver, exit 1, the earlier good result untouched."""
     out = tmp_path / "out"
-    assert main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
+    assert cache.main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
     before = (out / "reference.csv").read_bytes()
     capsys.readouterr()
     bad = _write_bad(tmp_path, UPRIGHT)
-    assert main(["plan", "--protocol", str(bad), "--out", str(out)]) == EXIT_FAILED
+    assert cache.main(["plan", "--protocol", str(bad), "--out", str(out)]) == EXIT_FAILED
     err = capsys.readouterr().err
     assert "phases[0] (t = 3.00 s): the static COG is 47.4 cm behind the ankle, outside the 2 cm " \
         "planning margin" in err and "lean the trunk forward" in err
@@ -204,7 +204,7 @@ def test_cli_plan_invalid_input_exits_2_and_writes_nothing(args: list[str], mess
                                                           tmp_path: Path,
                                                           capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "never"
-    assert main(["plan", *args, "--out", str(out)]) == EXIT_INVALID
+    assert cache.main(["plan", *args, "--out", str(out)]) == EXIT_INVALID
     assert message in capsys.readouterr().err
     assert not out.exists()
 

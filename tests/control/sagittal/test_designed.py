@@ -37,7 +37,6 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from exotraj.cli import main
 from exotraj.control.sagittal.designed import (
     adapt_design,
     desired_admittance_filter,
@@ -234,7 +233,7 @@ def test_bad_controller_files_are_refused(standing, tmp_path, how, match) -> Non
 
 def test_cli_refuses_a_missing_controller(tmp_path) -> None:
     assert (
-        main(
+        cache.main(
             ["simulate", "--exercise", "quiet_standing", "--controller", str(tmp_path / "nothing")]
         )
         == 2
@@ -315,7 +314,7 @@ def test_why_the_standing_design_fails_the_squat(standing, squat, exo) -> None:
 
 def test_cli_sit_stand_cycle_keeps_the_zmp_with_the_squat_design(squat, tmp_path) -> None:
     out = tmp_path / "run"
-    code = main(
+    code = cache.main(
         ["simulate", "--exercise", "sit_stand_cycle", "--controller", str(squat), "--out", str(out)]
     )
     meta = json.loads((out / "metadata.json").read_text())

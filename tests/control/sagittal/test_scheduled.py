@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exotraj.cli import main
 from exotraj.control.sagittal.scheduled import (
     ScheduledController,
     ScheduledRunner,
@@ -136,7 +135,7 @@ def test_fast_switching_is_recorded_not_hidden(scheduled) -> None:
 
 
 def test_check_passes_with_the_schedule(schedule_dir, capsys) -> None:
-    code = main(
+    code = cache.main(
         ["check", "--exercise", "sit_stand_cycle", "--controller", str(schedule_dir), "--json"]
     )
     summary = json.loads(capsys.readouterr().out)
@@ -150,7 +149,7 @@ def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) 
     """`exotraj check --exercise sit_stand_cycle --scenario ankle_push --controller DIR` keeps
     the ZMP on the footplate (lost before stop 18 by every designed controller: -2.5 mm with
     this schedule; kept since the holds at rest and the reserve were merged)."""
-    code = main(
+    code = cache.main(
         [
             "check",
             "--exercise",
@@ -170,7 +169,7 @@ def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) 
 def test_simulate_records_the_schedule(schedule_dir, tmp_path) -> None:
     out = tmp_path / "run"
     with contextlib.redirect_stdout(io.StringIO()):
-        code = main(
+        code = cache.main(
             [
                 "simulate",
                 "--exercise",
@@ -223,7 +222,7 @@ def test_bad_schedules_are_refused(schedule_dir, tmp_path, how, match) -> None:
     path = _corrupt(schedule_dir, tmp_path / "schedule", how)
     with pytest.raises(ControllerFileError, match=match):
         load_scheduled_controller(path)
-    assert main(["simulate", "--exercise", "sit_stand_cycle", "--controller", str(path)]) == 2
+    assert cache.main(["simulate", "--exercise", "sit_stand_cycle", "--controller", str(path)]) == 2
 
 
 def test_a_schedule_needs_two_increasing_nodes(scheduled) -> None:
@@ -246,6 +245,6 @@ def test_a_schedule_needs_two_increasing_nodes(scheduled) -> None:
     ],
 )
 def test_bad_design_options_exit_2(argv, match, capsys, tmp_path) -> None:
-    assert main(["design", "--out", str(tmp_path / "x"), *argv]) == 2
+    assert cache.main(["design", "--out", str(tmp_path / "x"), *argv]) == 2
     assert match in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
