@@ -39,9 +39,9 @@ killed run leaves no half-written entry. An entry that fails to load is computed
 
 Location: ``$EXOTRAJ_TEST_CACHE`` or ``.pytest-exotraj-cache/`` in the repository root;
 ``EXOTRAJ_TEST_CACHE=off`` computes everything in place (no reads, no writes);
-``EXOTRAJ_TEST_CACHE_LOG=FILE`` appends one line per computed entry (process, time, CPU
-seconds, label) to FILE, to find the expensive ones. Old entries are not pruned
-automatically: delete the directory to reclaim the space.
+``EXOTRAJ_TEST_CACHE_LOG=FILE`` appends a line per use and per computation of an entry
+(``_log``) to FILE: what is expensive, and which tests need it (``tests/tiers.py``). Old
+entries are not pruned automatically: delete the directory to reclaim the space.
 """
 
 from __future__ import annotations
@@ -145,6 +145,7 @@ def cached(label: str, key: bytes, compute: Callable[[], T]) -> T:
     if root is None:
         return compute()
     path = root / (_entry_name(label, key) + ".pkl")
+    _log(path.stem)
     found, value = _load(path)
     if found:
         return value
@@ -154,13 +155,8 @@ def cached(label: str, key: bytes, compute: Callable[[], T]) -> T:
         found, value = _load(path)  # the other worker may have written it meanwhile
         if found:
             return value
-        started = time.process_time()
-        _COMPUTING.add(path)
-        try:
+        with _computing(path):
             value = compute()
-        finally:
-            _COMPUTING.discard(path)
-        _log(label, time.process_time() - started)
         with contextlib.suppress(pickle.PicklingError, TypeError, AttributeError):
             _store(path, value)  # a result that does not pickle is simply not kept
             if not _load(path)[0]:  # kept but unreadable: every later use would compute again
@@ -170,15 +166,44 @@ def cached(label: str, key: bytes, compute: Callable[[], T]) -> T:
     return value
 
 
-#: The entries this process is computing now.
-_COMPUTING: set[Path] = set()
+#: The entries this process is computing now, outermost first, and the CPU seconds of the
+#: entries computed inside each.
+_COMPUTING: list[Path] = []
+_NESTED: list[float] = []
 
 
-def _log(label: str, seconds: float) -> None:
+@contextlib.contextmanager
+def _computing(path: Path) -> Iterator[None]:
+    """While inside: this process computes the entry ``path`` (logged with its CPU seconds)."""
+    started = time.process_time()
+    _COMPUTING.append(path)
+    _NESTED.append(0.0)
+    try:
+        yield
+    finally:
+        _COMPUTING.pop()
+        nested = _NESTED.pop()
+    seconds = time.process_time() - started
+    if _NESTED:
+        _NESTED[-1] += seconds
+    _log(path.stem, (seconds, seconds - nested))
+
+
+def _log(entry: str, seconds: tuple[float, float] | None = None) -> None:
+    """One line of ``$EXOTRAJ_TEST_CACHE_LOG``, tab-separated: ``use`` or ``computed``, the
+    entry, the entry whose computation asked for it ("-": a test's own call), the test (pytest's
+    id and phase), and for ``computed`` the CPU seconds with and without the entries computed
+    inside it. ``tests/tiers.py`` reads it to choose the tiers by what each test costs."""
     log = os.environ.get("EXOTRAJ_TEST_CACHE_LOG")
-    if log:
-        with open(log, "a") as handle:
-            handle.write(f"{os.getpid()} {time.time():.1f} {seconds:.2f} {label}\n")
+    if not log:
+        return
+    parent = _COMPUTING[-1].stem if _COMPUTING else "-"
+    fields = ["use" if seconds is None else "computed", entry, parent,
+              os.environ.get("PYTEST_CURRENT_TEST", "-")]
+    if seconds is not None:
+        fields += [f"{seconds[0]:.2f}", f"{seconds[1]:.2f}"]
+    with open(log, "a") as handle:
+        handle.write("\t".join(fields) + "\n")
 
 
 def _module_name(obj: Any) -> str:
@@ -261,6 +286,7 @@ def cached_folder(build: Callable[..., T], dest: Path, /, *args: Any) -> T:
     key = _function_key(build) + b"\0" + _arguments_key(args)
     entry = root / _entry_name(f"folder-{build.__name__}", key)
     record = entry.with_name(entry.name + ".pkl")
+    _log(record.stem)
     found, value = _load(record)
     if not found:
         with _locked(record):
@@ -277,10 +303,8 @@ def _build_into(build: Callable[..., T], args: tuple, entry: Path, record: Path)
     shutil.rmtree(entry, ignore_errors=True)
     work = Path(tempfile.mkdtemp(dir=entry.parent, prefix=entry.name + ".tmp-"))
     try:
-        started = time.process_time()
-        with stages_from_cache():
+        with _computing(record), stages_from_cache():
             value = build(work / "out", *args)
-        _log(f"folder-{build.__name__}-{' '.join(map(str, args))}", time.process_time() - started)
         os.rename(work, entry)
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)

@@ -6,11 +6,14 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 from tests import cache
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_sim.py"
 
 
+@pytest.mark.acceptance
 def test_bench_sim_runs_small() -> None:
     spec = importlib.util.spec_from_file_location("bench_sim", BENCH)
     assert spec and spec.loader

@@ -13,6 +13,7 @@ BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_step.py"
 
 
 @pytest.mark.skipif(c_compiler() is None, reason="no C compiler (cc) on PATH")
+@pytest.mark.acceptance
 def test_bench_step_runs_small() -> None:
     spec = importlib.util.spec_from_file_location("bench_step", BENCH)
     assert spec and spec.loader

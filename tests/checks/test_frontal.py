@@ -89,6 +89,7 @@ def test_ankle_option_on_a_sagittal_exercise_is_invalid(
     assert "--ankle" in err and "sit_to_stand" in err and "frontal" in err
 
 
+@pytest.mark.acceptance
 def test_simulate_passive_ankle_is_recorded_and_commands_no_ankle_torque(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

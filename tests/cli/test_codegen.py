@@ -30,6 +30,7 @@ PYTHON_RTOL = 1e-12
 WEAK_KNEE_NM = 90.0
 
 
+@pytest.mark.acceptance
 def test_codegen_sit_to_stand_builds_and_replays(tmp_path):
     out = tmp_path / "c"
     code, stdout = cache.cli_folder(["codegen", "--exercise", "sit_to_stand", "--json"], out)
@@ -136,6 +137,7 @@ def _knee(csv: str) -> tuple[np.ndarray, np.ndarray]:
             table[:, columns.index("knee_pitch_saturated")])
 
 
+@pytest.mark.acceptance
 def test_codegen_device_sets_the_steps_saturation(tmp_path):
     """``--device``: the package is generated for that device: its step saturates the knee at
     the device's 2 x 90 N m where the default device's step commands 203 N m; the package holds

@@ -99,12 +99,14 @@ def test_json_summary_has_the_issue_keys(json_run):
         (["--posture-deg", "25", "20", "120"], "knee_pitch = 20.00 deg is outside its range"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_input_exits_2_with_a_message(argv, match, capsys, tmp_path):
     assert run(["design", "--out", str(tmp_path / "x"), *argv]) == EXIT_INVALID
     assert match in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.acceptance
 def test_no_nlp_keeps_the_balanced_truncation_only(json_run, tmp_path, capsys):
     """--no-nlp: one design tried (the reduction of the full-order controller, its note names
     the full order), verified, and not better than the default run, which also ran the NLP
@@ -120,6 +122,7 @@ def test_no_nlp_keeps_the_balanced_truncation_only(json_run, tmp_path, capsys):
     assert doc["hinf_norm"] >= json_run[1]["hinf_norm"]
 
 
+@pytest.mark.acceptance
 def test_design_at_the_seated_squat_linearizes_there(tmp_path):
     """--posture-deg linearizes the plant at that posture (the mass matrix of a squat differs
     from the standing one: the design is written for the posture it holds near)."""
@@ -148,6 +151,7 @@ def frontal_run(tmp_path_factory):
     return code, json.loads(stdout), out
 
 
+@pytest.mark.acceptance
 def test_frontal_design_writes_the_files_with_the_same_keys(frontal_run):
     """--plane frontal: exit 0, the sagittal JSON keys (hip admittances) plus the foot's, the
     frontal Fig. 8-11, and a controller from y = [EMG of 2 hips, 3 angles, 3 rates] to the 2

@@ -45,6 +45,7 @@ def design(tmp_path_factory) -> tuple[Path, Path]:
     return out, device
 
 
+@pytest.mark.acceptance
 def test_design_folder_holds_its_device(design) -> None:
     out, device = design
     assert load_device(out / "device.toml") == load_device(device)

@@ -115,6 +115,7 @@ def _boxes(urdf: Path) -> list[tuple[float, ...]]:
             for box in ET.parse(urdf).getroot().iter("box")]
 
 
+@pytest.mark.acceptance
 def test_a_narrower_footplate_is_the_checks_zmp_region_and_the_urdf_plates(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """toe 0.25 -> 0.18 m, width 0.10 -> 0.08 m: the sagittal ZMP check's region is
@@ -189,6 +190,7 @@ def test_the_plan_folder_holds_its_device(tmp_path: Path,
     assert str(device) in (out / "report.html").read_text(encoding="utf-8")
 
 
+@pytest.mark.acceptance
 def test_the_design_is_made_for_the_devices_motors(tmp_path: Path,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
     """A slower motor (lag 0.02 s) and a weaker knee (150 N m per leg): the designed plant has

@@ -47,6 +47,7 @@ def test_building_the_parser_imports_no_heavy_stage(tmp_path: Path) -> None:
 @pytest.mark.parametrize("argv", [["--help"], ["list"], ["plan", "--help"],
                                   ["simulate", "--help"], ["check", "--help"],
                                   ["design", "--help"], ["urdf", "--help"]])
+@pytest.mark.acceptance
 def test_help_and_list_import_no_heavy_stage(argv: list[str], tmp_path: Path) -> None:
     code = ("import contextlib, io\nfrom exotraj.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"

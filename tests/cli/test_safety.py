@@ -282,6 +282,7 @@ def test_a_full_disk_while_writing_exits_1_and_keeps_the_earlier_output(
 # check --junit: always written.
 
 
+@pytest.mark.acceptance
 def test_check_writes_junit_with_both_cases_when_a_protocol_is_infeasible(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
@@ -343,6 +344,7 @@ def test_check_writes_an_error_case_for_an_invalid_protocol_and_exits_2(
      (signal.SIGTERM, EXIT_TERMINATED, "terminated")],
     ids=["ctrl-c", "sigterm"],
 )
+@pytest.mark.acceptance
 def test_a_signal_while_planning_keeps_the_earlier_output(
     signum: int, code: int, word: str, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
@@ -428,6 +430,7 @@ MY_STANDING = LEAN_BACK.replace('name = "lean_back"', 'name = "my_standing"').re
     "ankle_pitch = -10.0", "ankle_pitch = 2.0")
 
 
+@pytest.mark.acceptance
 def test_simulate_runs_the_authors_protocol_file(tmp_path: Path,
                                                  capsys: pytest.CaptureFixture) -> None:
     """A protocol outside the catalogue runs as written (its name, its 2 s)."""

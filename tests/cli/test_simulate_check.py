@@ -40,6 +40,7 @@ def _run(argv: list[str]) -> int:
         return int(args.run(args))
 
 
+@pytest.mark.acceptance
 def test_simulate_writes_the_files_and_the_json(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
@@ -102,6 +103,7 @@ def test_simulate_writes_the_files_and_the_json(
     assert meta["patient"]["mass_kg"] == 75.0 and "controller" in meta and "timings_s" in meta
 
 
+@pytest.mark.acceptance
 def test_simulate_exits_1_when_equilibrium_is_lost_and_still_writes(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

@@ -26,6 +26,7 @@ PASSIVE_LIFT_ERROR_M = 5e-3
 
 
 
+@pytest.mark.acceptance
 def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor(
         tmp_path: Path) -> None:
     """Issue 14: the patent's run without the inhibitor, with the supervisor on (the default),
@@ -63,6 +64,7 @@ def test_the_supervisor_stops_the_erroneous_patient_without_the_inhibitor(
 
 
 @pytest.mark.parametrize("inhibitor, expected", [(False, EXIT_FAILED), (True, EXIT_OK)])
+@pytest.mark.acceptance
 def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
                                                capsys: pytest.CaptureFixture) -> None:
     """Issue 6, default (passive) stance ankle: the erroneous patient action drives the state
@@ -85,6 +87,7 @@ def test_erroneous_patient_needs_the_inhibitor(inhibitor: bool, expected: int,
         assert margin > MIN_MARGIN_M
 
 
+@pytest.mark.acceptance
 def test_simulate_weight_shift_writes_the_frontal_columns(tmp_path: Path,
                                                           capsys: pytest.CaptureFixture) -> None:
     """The default stance ankle is the passive one, recorded in the summary and metadata."""
@@ -121,6 +124,7 @@ def test_a_sagittal_scenario_on_a_frontal_exercise_is_invalid(capsys: pytest.Cap
     assert "not a scenario of the frontal exercise" in capsys.readouterr().err
 
 
+@pytest.mark.acceptance
 def test_simulate_actuated_ankle_still_runs_and_uses_the_ankle_motor(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

@@ -50,6 +50,7 @@ def test_the_key_holds_the_faults_and_the_supervisor():
     assert len(keys) == 3
 
 
+@pytest.mark.acceptance
 def test_a_weak_motor_is_refused_and_a_dead_electrode_stops_safely(tmp_path):
     csv = tmp_path / "p.csv"
     csv.write_text("id,height_m,mass_kg\np1,1.75,75\n")

@@ -27,6 +27,7 @@ def frontal_design(weight_shift_plan: exotraj.Plan) -> exotraj.FrontalDesign:
     return design
 
 
+@pytest.mark.acceptance
 def test_a_sagittal_plan_designs_the_patients_law_for_its_compliance() -> None:
     protocol = exotraj.load_exercise("quiet_standing")
     plan = exotraj.plan_protocol(protocol, exotraj.Patient())

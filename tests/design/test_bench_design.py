@@ -5,10 +5,13 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 #: No controller of any order beats the full-order gamma_opt; its bisection stops at 1e-3.
 BISECTION_RTOL = 1e-3
 
 
+@pytest.mark.acceptance
 def test_bench_design_runs_small():
     path = Path(__file__).parents[2] / "benchmarks" / "bench_design.py"
     spec = importlib.util.spec_from_file_location("bench_design", path)

@@ -322,6 +322,7 @@ def plan(design, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.acceptance
 def test_plan_copies_exactly_the_files_of_the_design(design, plan) -> None:
     copied = _tree(plan / "controller")
     assert sorted(copied) == ["controller.json", "controller.npz"]
@@ -347,6 +348,7 @@ def test_plan_out_inside_the_design_folder_is_refused_before_planning(design, ca
 # --- strict JSON ----------------------------------------------------------------------------
 
 
+@pytest.mark.acceptance
 def test_every_json_written_is_strict(design, plan, tmp_path, capsys) -> None:
     """A design (a non-finite norm is written as null), a plan with its controller and a
     simulation's metadata: each parses with NaN/Infinity refused."""

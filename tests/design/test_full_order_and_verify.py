@@ -61,6 +61,7 @@ def design(system):
     return cache.run(design_controller, system)
 
 
+@pytest.mark.acceptance
 def test_full_order_norm_matches_gamma(system, full):
     """The central controller at 1.02 gamma_opt: gamma_opt <= verified norm <= 1.02 gamma_opt."""
     result = verify_design(system, (full.A, full.B, full.C, full.D), full.gamma)
@@ -69,12 +70,14 @@ def test_full_order_norm_matches_gamma(system, full):
     assert result.hinf_norm_sweep == pytest.approx(result.hinf_norm, rel=SWEEP_RTOL)
 
 
+@pytest.mark.acceptance
 def test_slycot_agrees_where_it_accepts(system, full):
     """sb10ad (with zero disturbance columns) accepts exactly the Riccati gamma_opt here."""
     res = synthesize_full_order(system, cross_check_slycot=True)
     assert res.slycot_gamma == pytest.approx(full.gamma_opt, rel=2e-3)
 
 
+@pytest.mark.acceptance
 def test_reduced_controller_meets_the_implementation_limits(reduced):
     assert reduced.controller_order <= 12
     assert reduced.max_controller_pole_rad_s < 2 * np.pi * 100
@@ -89,11 +92,13 @@ def test_reduced_controller_meets_the_implementation_limits(reduced):
     "(copy structure + NLP) meets 5 %, see the test below",
     strict=True,
 )
+@pytest.mark.acceptance
 def test_reduced_controller_is_close_to_the_full_order_optimum(reduced):
     """Residualization + balanced truncation to 12 states costs less than 8 % of gamma."""
     assert reduced.hinf_norm <= 1.08 * reduced.reference_gamma
 
 
+@pytest.mark.acceptance
 def test_default_design_meets_the_issue_targets(design):
     """The default design: <= 12 states, verified norm <= 1.05 x gamma_opt, every check of
     ``check_design`` (poles < 2 pi 100 rad/s, 1 kHz loop within 5 %, inertia spread)."""
@@ -120,6 +125,7 @@ def test_discrete_loop_is_stable_and_within_five_percent(reduced):
     assert abs(reduced.hinf_norm_discrete / reduced.hinf_norm - 1) <= DISCRETE_RTOL
 
 
+@pytest.mark.acceptance
 def test_achieved_admittance_follows_desired_below_lambda(system, reduced, request):
     """|C_o -> theta| within 3 dB of 1 / |k_o + beta_o s| per joint, over the inertia spread.
     Met on the realistic (synthetic) plant; not on the patent's case study, whose gamma is

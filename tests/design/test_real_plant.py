@@ -129,6 +129,7 @@ def test_default_design_reaches_the_issue_targets(system, design):
     assert np.all(np.abs(20 * np.log10(dc * system.requirements.stiffness_nm_rad)) <= ADMITTANCE_DB)
 
 
+@pytest.mark.acceptance
 def test_default_design_of_the_impedance_form_reaches_the_issue_targets():
     """Fig. 7 on the same patient: 9 states (no theta_o copy), <= 1.05 x its gamma_opt (with no
     torque-rate objective: scalings.RATE_BUDGET_FORMS)."""
@@ -141,6 +142,7 @@ def test_default_design_of_the_impedance_form_reaches_the_issue_targets():
     assert best.hinf_norm <= ORDER_RATIO_TARGET * best.reference_gamma
 
 
+@pytest.mark.acceptance
 def test_stiffer_ankle_gives_a_smaller_dc_admittance_there():
     """Claim 20: re-designing for a stiffer ankle (150 -> 600 N m/rad) lowers the ankle's DC
     admittance, near 1 / k_o (within 3 dB), and leaves the other joints soft."""

@@ -25,6 +25,7 @@ def design(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.acceptance
 def test_plan_copies_the_design_and_records_its_compliance(design, tmp_path, capsys) -> None:
     out = tmp_path / "plan"
     assert cache.main(["plan", "--exercise", "sit_to_stand", "--controller", str(design),
@@ -45,6 +46,7 @@ def test_plan_copies_the_design_and_records_its_compliance(design, tmp_path, cap
     assert entry["design"]["protocol_compliance_replaced"] is True
 
 
+@pytest.mark.acceptance
 def test_a_missing_design_is_invalid_input_and_keeps_the_earlier_plan(tmp_path, capsys) -> None:
     out = tmp_path / "plan"
     assert cache.main(["plan", "--exercise", "sit_to_stand", "--out", str(out)]) == EXIT_OK
@@ -57,6 +59,7 @@ def test_a_missing_design_is_invalid_input_and_keeps_the_earlier_plan(tmp_path, 
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
+@pytest.mark.acceptance
 def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_path,
                                                                    capsys) -> None:
     out = tmp_path / "plan"
@@ -66,6 +69,7 @@ def test_a_sagittal_design_for_a_frontal_exercise_is_invalid_input(design, tmp_p
     assert not out.exists()
 
 
+@pytest.mark.acceptance
 def test_plan_ankle_option_is_for_frontal_exercises(tmp_path, capsys) -> None:
     """``--ankle`` on a sagittal exercise is invalid input, before anything is planned."""
     out = tmp_path / "plan"
@@ -76,6 +80,7 @@ def test_plan_ankle_option_is_for_frontal_exercises(tmp_path, capsys) -> None:
     assert not out.exists()
 
 
+@pytest.mark.acceptance
 def test_frontal_plan_defaults_to_the_passive_ankle(tmp_path, capsys) -> None:
     """[0074]: the default frontal plan needs no stance-ankle roll torque in single stance; the
     actuated plan leans on it (its stance-ankle torque column is far from zero there)."""

@@ -110,6 +110,7 @@ def test_sagittal_plan_moves_both_legs_alike(sit_to_stand_plan: Plan, tmp_path: 
     np.testing.assert_allclose(np.diff(times), 1.0 / rate, rtol=0, atol=2 * TIME_TOL_S)
 
 
+@pytest.mark.acceptance
 def test_frontal_plan_sets_the_rolls_and_the_swing_leg(step_machine_plan: Plan,
                                                        tmp_path: Path) -> None:
     write_plan_files(step_machine_plan, tmp_path, ros2_bag=True)

@@ -44,6 +44,7 @@ def folders(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
     return exercise, root / "plan", root / "sim", json.loads(stdout)
 
 
+@pytest.mark.acceptance
 def test_zmp_ref_is_the_same_column_in_both_files(folders: tuple[str, Path, Path, dict]
                                                   ) -> None:
     """At the samples the two files share, simulation.csv's ``zmp_ref`` equals reference.csv's
@@ -59,6 +60,7 @@ def test_zmp_ref_is_the_same_column_in_both_files(folders: tuple[str, Path, Path
     assert np.abs(sim[planned][k_sim] - plan[f"zmp_{axis}_m"][k_plan]).max() <= SAME_COLUMN_M
 
 
+@pytest.mark.acceptance
 def test_the_json_names_the_errors_by_what_they_measure(folders: tuple[str, Path, Path, dict]
                                                         ) -> None:
     """``zmp_rms_error_vs_plan_m`` / ``_vs_reference_m`` are the RMS of simulation.csv's ZMP
@@ -74,6 +76,7 @@ def test_the_json_names_the_errors_by_what_they_measure(folders: tuple[str, Path
         assert result[key] == pytest.approx(rms, rel=RMS_RELATIVE)
 
 
+@pytest.mark.acceptance
 def test_metadata_keeps_the_protocols_raw_targets(folders: tuple[str, Path, Path, dict]
                                                   ) -> None:
     """Both metadata.json files carry the protocol's ZMP targets as written, per keyframe."""
@@ -85,6 +88,7 @@ def test_metadata_keeps_the_protocols_raw_targets(folders: tuple[str, Path, Path
         assert targets["times_s"] == pytest.approx(list(protocol.keyframe_times_s), abs=0.0)
 
 
+@pytest.mark.acceptance
 def test_the_feet_loads_are_written(folders: tuple[str, Path, Path, dict]) -> None:
     """reference.csv and simulation.csv carry the feet's vertical forces (and, frontal, each
     foot's centre of pressure); at t = 0 they carry the weight the plan's COG needs at rest."""
@@ -102,6 +106,7 @@ def test_the_feet_loads_are_written(folders: tuple[str, Path, Path, dict]) -> No
     assert totals[1] == pytest.approx(totals[0], rel=1e-3)
 
 
+@pytest.mark.acceptance
 def test_frontal_runs_report_their_contact(folders: tuple[str, Path, Path, dict]) -> None:
     """A frontal run's JSON reports the free foot's contact: its smallest force while bound
     (the simulation.csv's force column over double stance), its deepest point below the

@@ -68,6 +68,7 @@ def rnea_torques(plan) -> np.ndarray:  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_the_default_patients_plans_keep_the_reserve(exercise: str) -> None:
     """Every shipped exercise planned for the default patient: the torques that realise the
     planned motion (RNEA, not the plan's stored column) use at most the plan's share of each

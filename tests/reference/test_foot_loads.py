@@ -39,6 +39,7 @@ def _weight_n(plan: Plan) -> float:
     return (pin.computeTotalMass(robot.model) + robot.fixed_mass_kg) * G_M_S2
 
 
+@pytest.mark.acceptance
 def test_the_feet_carry_the_weight_at_rest(frontal_plan: Plan) -> None:
     """At t = 0 (at rest) the two vertical forces sum to the body weight, and at every sample
     to the rate of change of momentum plus the weight (the RNEA root wrench)."""
@@ -56,6 +57,7 @@ def test_the_feet_carry_the_weight_at_rest(frontal_plan: Plan) -> None:
         assert total[k] == pytest.approx(root, abs=ROUND_OFF)
 
 
+@pytest.mark.acceptance
 def test_symmetric_stance_splits_the_weight_evenly(frontal_plan: Plan) -> None:
     """Standing symmetric at t = 0, each foot carries 45-55 % of the body weight."""
     weight = _weight_n(frontal_plan)
@@ -63,6 +65,7 @@ def test_symmetric_stance_splits_the_weight_evenly(frontal_plan: Plan) -> None:
         assert load.force_n[0, 2] / weight == pytest.approx(0.5, abs=EVEN_SPLIT_TOLERANCE)
 
 
+@pytest.mark.acceptance
 def test_double_stance_ankle_roll_torques_are_small(frontal_plan: Plan) -> None:
     """In every double-stance sample both feet's ankle roll torques are under 2 N m; the stance
     foot's is its ankle roll motor torque less the joint's damping (the welded foot's weight
@@ -77,6 +80,7 @@ def test_double_stance_ankle_roll_torques_are_small(frontal_plan: Plan) -> None:
     assert np.allclose(stance.ankle_roll_torque_nm, joint, atol=ROUND_OFF)
 
 
+@pytest.mark.acceptance
 def test_each_centre_of_pressure_stays_inside_its_footplate(frontal_plan: Plan) -> None:
     """Where a foot carries load in double stance, its centre of pressure is at least 1 cm
     inside its footplate (the plate around its ankle on the floor)."""
@@ -90,6 +94,7 @@ def test_each_centre_of_pressure_stays_inside_its_footplate(frontal_plan: Plan) 
         assert np.abs(y).max() <= plate.frontal_half_width_m - COP_INSET_M
 
 
+@pytest.mark.acceptance
 def test_the_trunk_stays_upright_in_the_weight_shift() -> None:
     """While the weight shifts in double stance the pelvis rolls less than 5 deg. (The lift
     in single stance hikes the pelvis by design: the protocol lifts the foot with the frontal

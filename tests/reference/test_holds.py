@@ -74,6 +74,7 @@ def _check_final_posture(plan: Plan) -> None:
 
 
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_every_hold_of_a_shipped_exercise_is_at_rest(exercise: str) -> None:
     plan = _plan(exercise)
     assert _check_holds(plan) >= 1  # every shipped exercise has one
@@ -83,6 +84,7 @@ def test_every_hold_of_a_shipped_exercise_is_at_rest(exercise: str) -> None:
 @pytest.mark.xfail(strict=True, reason="issue 12, open: the frontal joint NLP does not hold a "
                    "single stance at rest (JOINT_REST_PLANES): 0.3-0.7 deg, up to 1.6 mm")
 @pytest.mark.parametrize("exercise", FRONTAL)
+@pytest.mark.acceptance
 def test_a_frontal_single_stance_hold_is_at_rest(exercise: str) -> None:
     plan = _plan(exercise)
     _check_holds(plan, np.flatnonzero(hold_phases(plan.protocol) & ~_held(plan.protocol)))

@@ -42,6 +42,7 @@ def _plan(plans: dict, exercise: str, who: str) -> Plan:
 
 @pytest.mark.parametrize("who", list(PATIENTS))
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_every_exercise_plans_inside_the_support_region(exercise: str, who: str,
                                                         plans: dict) -> None:
     plan = _plan(plans, exercise, who)
@@ -209,6 +210,7 @@ def test_cli_plan_invalid_input_exits_2_and_writes_nothing(args: list[str], mess
     assert not out.exists()
 
 
+@pytest.mark.acceptance
 def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict) -> None:
     """[0110]: the same lean planned with the ankle strategy moves the hip less away from the
     keyframe path than with the hip strategy, and the ankle more."""
@@ -228,6 +230,7 @@ def test_the_strategy_chooses_which_joints_absorb_the_cog_correction(plans: dict
     assert deviation["ankle"][ankle] > deviation["hip"][ankle]
 
 
+@pytest.mark.acceptance
 @pytest.mark.parametrize("who", list(PATIENTS))
 @pytest.mark.parametrize("exercise", ["weight_shift", "step_machine"])
 def test_frontal_plans_default_to_the_passive_stance_ankle(exercise: str, who: str,

@@ -128,6 +128,7 @@ def test_messages_are_in_the_whole_protocols_terms() -> None:
         "phases[23] 'x' (t = 29.250 s): too fast")
 
 
+@pytest.mark.acceptance
 def test_the_joins_of_a_sagittal_plan_cannot_be_seen() -> None:
     protocol = _repeated("sit_stand_cycle", 3)  # 27 s in windows of <= 10 s
     plan = cache.run(_windowed_plan, protocol, 10.0)

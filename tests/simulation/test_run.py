@@ -77,6 +77,7 @@ def pd_run(plan: exotraj.Plan) -> tuple[JointPD, exotraj.Simulation, list[float]
     return law, simulation, fractions
 
 
+@pytest.mark.acceptance
 def test_user_pd_keeps_the_quiet_stance_through_a_push(pd_run) -> None:
     """A user-written PD + feedforward keeps the equilibrium, the ZMP inside the support."""
     _, simulation, fractions = pd_run
@@ -154,6 +155,7 @@ def test_simulate_refuses_what_it_cannot_run(plan: exotraj.Plan) -> None:
         exotraj.simulate("quiet_standing")  # type: ignore[arg-type]
 
 
+@pytest.mark.acceptance
 def test_a_frontal_plan_runs_through_the_same_call(weight_shift_plan: exotraj.Plan) -> None:
     """One call shape for both planes: the frontal plan as planned, with its default law; the
     ZMP margin is measured against the support the loop checked at each sample."""

@@ -59,6 +59,7 @@ def _check(runs: dict) -> None:
     check_same_run(runs, COMMAND_ATOL_NM)
 
 
+@pytest.mark.acceptance
 def test_compiled_law_closed_loop_sit_to_stand(tmp_path):
     runs = compare_runs("sit_to_stand", tmp_path)
     assert np.any(runs["inhibitor"][0])  # an event to agree on

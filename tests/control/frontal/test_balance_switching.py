@@ -83,6 +83,7 @@ def passive_schedule(weight_shift_plan):
     return dyn, ref, schedule_single_stance(dyn, ref, np.arange(1, 5))
 
 
+@pytest.mark.acceptance
 def test_other_patients_move_onto_the_stance_foot_and_stay(other_patient_run) -> None:
     """1.55 m / 50 kg and 1.95 m / 110 kg: COG, capture point and ZMP start at the midpoint,
     end single stance on the stance foot, within its width throughout; the lift is reached."""
@@ -97,6 +98,7 @@ def test_other_patients_move_onto_the_stance_foot_and_stay(other_patient_run) ->
     assert r.foot_lift_error_m < bound, r.foot_lift_error_m
 
 
+@pytest.mark.acceptance
 def test_recovery_after_the_bell(foot_move_run) -> None:
     """Actuated ankle (the passive one: ``test_frontal_passive``), the 10 N m bell at 7 s:
     the COG leaves its pre-bell value and is back within RECOVERY_BAND_M in under
@@ -114,6 +116,7 @@ def test_recovery_after_the_bell(foot_move_run) -> None:
     assert r.foot_lift_error_m < LIFT_ERROR_PUSHED_M
 
 
+@pytest.mark.acceptance
 def test_dynamics_agree_with_a_ten_times_finer_step(weight_shift_plan) -> None:
     """RK4 at STEP_S and STEP_S / 10, both stances, same held inputs: same state."""
     dyn = build_frontal_dynamics(weight_shift_plan.patient)
@@ -136,6 +139,7 @@ def test_dynamics_agree_with_a_ten_times_finer_step(weight_shift_plan) -> None:
 
 
 @pytest.mark.parametrize("which", ["schedule", "passive_schedule"])
+@pytest.mark.acceptance
 def test_dwell_time_bound_and_the_shipped_protocols_respect_it(which, request) -> None:
     """Both stance ankles: the dwell-time bound exists and every stance of both shipped
     frontal protocols lasts longer than it (actuated: 0.31 s; passive: 0.75 s, measured)."""
@@ -171,6 +175,7 @@ def test_dwell_time_bound_and_the_shipped_protocols_respect_it(which, request) -
         ),
     ],
 )
+@pytest.mark.acceptance
 def test_the_in_stance_gain_schedule_keeps_v_decreasing(which, request) -> None:
     """The single-stance gain schedule: switching between neighbouring designs every
     ``SCHEDULE_SPACING_S`` keeps the Lyapunov function decreasing (``schedule_ok``)."""
@@ -178,6 +183,7 @@ def test_the_in_stance_gain_schedule_keeps_v_decreasing(which, request) -> None:
     assert dwell_time(dyn, designs).schedule_ok
 
 
+@pytest.mark.acceptance
 def test_chattering_faster_than_the_dwell_time_breaks_the_lyapunov_argument(schedule) -> None:
     """Switching every 5 ms makes V grow over a cycle (the jumps amplify it: no common
     Lyapunov function); with stays of the bound it decreases, as guaranteed."""
@@ -189,6 +195,7 @@ def test_chattering_faster_than_the_dwell_time_breaks_the_lyapunov_argument(sche
     assert bound.jump_touchdown > 1.0
 
 
+@pytest.mark.acceptance
 def test_nominal_run_respects_the_dwell_time(weight_shift_plan, passive_schedule) -> None:
     """The default (passive) run: one lift-off, one touchdown, each stay above the bound."""
     dyn, _, designs = passive_schedule
@@ -198,6 +205,7 @@ def test_nominal_run_respects_the_dwell_time(weight_shift_plan, passive_schedule
     assert stays.min() > dwell_time(dyn, designs).dwell_s
 
 
+@pytest.mark.acceptance
 def test_summary_and_columns(foot_move_run, tmp_path) -> None:
     """summary() has the command line's keys with consistent values; columns() are (n,)."""
     r = foot_move_run
@@ -259,6 +267,7 @@ def test_bad_options_are_value_errors_with_a_hint(kwargs, match) -> None:
     assert isinstance(info.value, ValueError)
 
 
+@pytest.mark.acceptance
 def test_seed_drives_the_emg_noise(step_machine_plan) -> None:
     """Same seed: the same run; another seed or none: a different one. Run 0.3 s into single
     stance (step_machine lifts off at 2 s): with the passive ankle (the default) the

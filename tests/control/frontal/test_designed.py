@@ -112,6 +112,7 @@ def nominal(plan, design):
     return _run(plan, design)
 
 
+@pytest.mark.acceptance
 def test_design_dc_foot_admittance_matches_the_linear_closed_loop(design):
     """The json's C_o -> foot y, z at DC (from the extended system) equals the DC gain of the
     plant statics closed by the continuous controller (an independent solve)."""
@@ -153,6 +154,7 @@ def _mutate_npz(folder, key, value):
         ("npz", "input_names", np.array(["a"]), r"input_names = \['a'\]: expected"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_design_files_name_file_field_value_and_expected(
     design_dir, tmp_path, kind, key, value, match
 ):
@@ -184,6 +186,7 @@ def test_the_design_needs_the_passive_ankle(plan, design):
     ],
 )
 @pytest.mark.parametrize("command", ["simulate", "check"])
+@pytest.mark.acceptance
 def test_cli_refuses_a_design_of_the_other_plane(
     design_dir, tmp_path, capsys, command, exercise, folder, message
 ):
@@ -202,6 +205,7 @@ def test_cli_refuses_a_design_of_the_other_plane(
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.acceptance
 def test_weight_shift_keeps_equilibrium_over_the_passive_ankle(nominal):
     """COG, capture point and the stance CoP stay on the stance foot in single stance (and the
     COG / CP in the feet's hull in double stance); one lift-off and one set-down."""
@@ -221,6 +225,7 @@ def test_weight_shift_reaches_the_lift(nominal):
     assert nominal.foot_lift_error_m <= LIFT_TOLERANCE_M
 
 
+@pytest.mark.acceptance
 def test_the_linear_loop_has_the_design_dc_admittance(design, plan):
     """The 5-joint linear loop the controller closes (``linear_closed_loop``) at the design
     posture has the json's C_o -> foot y, z DC gain (an independent model of the loop)."""
@@ -238,6 +243,7 @@ def _hold_loop(design, plan, nominal):
     return linear_closed_loop(design, dyn, nominal.reference_rad[k])
 
 
+@pytest.mark.acceptance
 def test_measured_foot_admittance_follows_the_linear_loop(plan, design, nominal):
     """A slow 2 N m patient torque on the stance hip in the lifted hold moves the free foot as
     the linear closed loop at the hold posture predicts (the nonlinear run against the
@@ -259,6 +265,7 @@ def test_measured_foot_admittance_follows_the_linear_loop(plan, design, nominal)
     assert np.linalg.norm(measured - linear[-1]) <= TANGENT_RTOL * np.linalg.norm(linear[-1])
 
 
+@pytest.mark.acceptance
 def test_the_loop_keeps_its_damping_at_the_lifted_hold(design, plan, nominal):
     """The schedule's hold design at the hold posture (the lift-off design alone there:
     -0.34 +- 2.30j rad/s, damping 0.14)."""
@@ -280,6 +287,7 @@ def test_the_schedule_holds_the_lift_off_and_the_hold_designs(design, plan):
         assert weights[[x is d for x in designs].index(True)] == 1.0
 
 
+@pytest.mark.acceptance
 def test_the_blended_loop_is_stable_along_the_single_stance(design, plan):
     """The frozen loop at every 0.1 s of the plan's single stance (the lift blends the two
     designs) is stable."""
@@ -290,6 +298,7 @@ def test_the_blended_loop_is_stable_along_the_single_stance(design, plan):
         assert np.linalg.eigvals(a).real.max() < 0, plan.time_s[k]
 
 
+@pytest.mark.acceptance
 def test_a_schedule_entry_without_a_design_is_named(design_dir, tmp_path):
     folder = tmp_path / "bad_schedule"
     shutil.copytree(design_dir, folder)
@@ -301,6 +310,7 @@ def test_a_schedule_entry_without_a_design_is_named(design_dir, tmp_path):
         read_frontal_design(folder, ROLL, HELD)
 
 
+@pytest.mark.acceptance
 def test_a_frontal_schedule_refuses_a_posture(tmp_path, capsys):
     """``--schedule-exercise`` designs at the exercise's own postures: exit 2 with a posture."""
     argv = ["design", "--plane", "frontal", "--schedule-exercise", "weight_shift"]
@@ -310,6 +320,7 @@ def test_a_frontal_schedule_refuses_a_posture(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("height_m", [0.0, 0.004, 0.012, 0.03])
+@pytest.mark.acceptance
 def test_the_fold_lifts_the_foot_by_the_clearance_floor(plan, height_m):
     """The free leg's fold (hip +phi, knee -2 phi) for a planned foot height raises the
     Pinocchio foot by the smooth floor ``floor_lift_m`` (the fold fully blended in, at the
@@ -328,6 +339,7 @@ def test_the_fold_lifts_the_foot_by_the_clearance_floor(plan, height_m):
     "roll block of the mass matrix changes by 9.25e-4 kg m^2, 2.7e-5 relative; COG and "
     "gravity unchanged) the 10 N m push at 7 s in the lifted hold is lost at 8.62 s; it is "
     "kept with massless housings. The scheduled frontal design is on a knife-edge here."))
+@pytest.mark.acceptance
 def test_foot_move_push_keeps_equilibrium(plan, design):
     """The 10 N m bell at 7 s in the lifted hold, through the set-down (no EMG noise). With
     one design the swing was not over when the plan lowers the foot (8 s): it landed at
@@ -340,6 +352,7 @@ def test_foot_move_push_keeps_equilibrium(plan, design):
     assert r.switch_times_s[1] > SET_DOWN_FROM_S
 
 
+@pytest.mark.acceptance
 def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
     """``exotraj check --exercise weight_shift --controller DIR`` (the EMG noise seed 0): with
     the free leg's clearance fold the foot no longer touches down in the 1 s it is held at
@@ -348,6 +361,7 @@ def test_exotraj_check_passes_weight_shift_with_the_design(design_dir):
     assert cache.cli_output(argv, (design_dir,))[0] == 0  # main(argv), run once: tests/cache.py
 
 
+@pytest.mark.acceptance
 def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir):
     """The 10 N m bell at 6 s in the lifted hold (EMG noise seed 0): the swing takes the
     stance hip to its range (8.4 deg + 23 deg against 30 deg without the range guard: the
@@ -367,6 +381,7 @@ def test_exotraj_check_passes_weight_shift_lift_push_with_the_design(design_dir)
     "nominal and erroneous_patient pass (18.8 / 19.4 mm)",
 )
 @pytest.mark.parametrize("scenario", ["lift_push", "foot_move_push"])
+@pytest.mark.acceptance
 def test_exotraj_check_passes_step_machine_pushes_with_the_design(design_dir, scenario):
     argv = ["check", "--exercise", "step_machine", "--scenario", scenario]
     assert cache.cli_output([*argv, "--controller", str(design_dir)], (design_dir,))[0] == 0

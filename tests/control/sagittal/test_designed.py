@@ -126,6 +126,7 @@ def _write_squat_design(out: Path) -> None:
 # --- the adapter --------------------------------------------------------------------------
 
 
+@pytest.mark.acceptance
 def test_adapter_negates_the_error_inputs_and_adds_the_desired_admittance(standing) -> None:
     """Stepped on random inputs, the adapted controller's u_m is the design's u on
     [y_o, theta - theta_ref, theta'] minus K theta_o, and its theta_o is the ZOH of
@@ -153,6 +154,7 @@ def test_adapter_negates_the_error_inputs_and_adds_the_desired_admittance(standi
         theta_o = a_o * theta_o + b_o * w[:n]
 
 
+@pytest.mark.acceptance
 def test_offset_filter_is_the_zoh_of_the_desired_admittance() -> None:
     """(a, b) equal scipy's zero-order hold of 1 / (k_o + beta_o s); DC gain 1 / k_o."""
     k, beta = np.array([150.0, 400.0]), np.array([30.0, 4.0])
@@ -167,6 +169,7 @@ def test_offset_filter_is_the_zoh_of_the_desired_admittance() -> None:
     np.testing.assert_allclose(b / (1 - a), 1 / k, rtol=1e-12)
 
 
+@pytest.mark.acceptance
 def test_without_correction_u_is_the_design_output(standing) -> None:
     design = read_design(standing)
     c = adapt_design(design, feedforward_offset_correction=False)
@@ -223,6 +226,7 @@ def _corrupt(src: Path, dst: Path, how: str) -> Path:
         ("field", r"controller.npz: plant_gravity_stiffness = 'missing'"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_controller_files_are_refused(standing, tmp_path, how, match) -> None:
     """Each problem names the file, the field, the value and what was expected."""
     path = _corrupt(standing, tmp_path / "design", how)
@@ -231,6 +235,7 @@ def test_bad_controller_files_are_refused(standing, tmp_path, how, match) -> Non
     assert isinstance(err.value, DesignError) and isinstance(err.value, ValueError)
 
 
+@pytest.mark.acceptance
 def test_cli_refuses_a_missing_controller(tmp_path) -> None:
     assert (
         cache.main(
@@ -248,6 +253,7 @@ def _zmp_in_support(result) -> None:
     assert SUPPORT_M[0] < result.zmp_min_m and result.zmp_max_m < SUPPORT_M[1]
 
 
+@pytest.mark.acceptance
 def test_quiet_standing_keeps_the_zmp_with_the_designed_controller(standing, exo) -> None:
     result = simulate(
         _problem("quiet_standing", exo),
@@ -257,6 +263,7 @@ def test_quiet_standing_keeps_the_zmp_with_the_designed_controller(standing, exo
     _zmp_in_support(result)
 
 
+@pytest.mark.acceptance
 def test_standing_design_alone_loses_the_sit_stand_cycle_where_its_loop_is_unstable(
     standing, exo
 ) -> None:
@@ -296,6 +303,7 @@ def _max_real_pole(design_dir: Path, robot, posture: np.ndarray) -> float:
     return float(np.max(np.linalg.eigvals(close_loop(system, *mats)[0]).real))
 
 
+@pytest.mark.acceptance
 def test_why_the_standing_design_fails_the_squat(standing, squat, exo) -> None:
     """Frozen linearization: the standing design is unstable at the squat, the squat design is
     stable at the squat and standing; the squat's inertia leaves the verified 0.7..1.3."""
@@ -312,6 +320,7 @@ def test_why_the_standing_design_fails_the_squat(standing, squat, exo) -> None:
     assert ratio.min() < 0.7 and ratio.max() > 1.3  # measured 0.36 and 22.5
 
 
+@pytest.mark.acceptance
 def test_cli_sit_stand_cycle_keeps_the_zmp_with_the_squat_design(squat, tmp_path) -> None:
     out = tmp_path / "run"
     code = cache.main(
@@ -341,6 +350,7 @@ def _knee_admittance(problem, controller) -> tuple[float, object]:
     return float(deflection.mean() / KNEE_PUSH_NM), result
 
 
+@pytest.mark.acceptance
 def test_static_knee_admittance_is_the_designs(standing, exo) -> None:
     """A constant knee torque in quiet standing deflects the knee by the design's DC
     admittance (controller.json), ~-3 dB from 1 / k_o; the default law gives 1 / k_o."""
@@ -372,6 +382,7 @@ INHIBITED_DC_TOLERANCE_DB = 3.0
 ANKLE_PUSH_NM, ANKLE_PUSH_START_S, ANKLE_PUSH_S = -20.0, 2.0, 1.0
 
 
+@pytest.mark.acceptance
 def test_design_writes_the_inhibited_design_beside_the_nominal(standing) -> None:
     from exotraj.design.folder import read_inhibited_design
 
@@ -392,6 +403,7 @@ def test_design_writes_the_inhibited_design_beside_the_nominal(standing) -> None
     assert "## Inhibited design ([0117])" in (standing / "report.md").read_text()
 
 
+@pytest.mark.acceptance
 def test_parallel_pair_blends_the_outputs_of_both_designs(standing) -> None:
     """ControllerRunner on the pair at level s gives (1 - s) y_0 + s y_1 of the two designs,
     each stepped alone on the same inputs: both states run whatever s is."""
@@ -428,6 +440,7 @@ def test_parallel_pair_blends_the_outputs_of_both_designs(standing) -> None:
         ("softer", r"requirements.stiffness_nm_rad = \[100.0, 450.0, 450.0\]: expected stiffer"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_inhibited_designs_are_refused(standing, tmp_path, how, match) -> None:
     from exotraj.control.sagittal.inhibited_pair import load_designed_pair
 
@@ -444,6 +457,7 @@ def test_bad_inhibited_designs_are_refused(standing, tmp_path, how, match) -> No
         load_designed_pair(dst)
 
 
+@pytest.mark.acceptance
 def test_inhibitor_fires_with_the_designed_pair_and_keeps_the_zmp(standing, exo) -> None:
     """A patient ankle push during the forward lean of limits_of_equilibrium brings the ZMP to
     the inhibitor's threshold: with the designed pair blended by the inhibitor's level the ZMP

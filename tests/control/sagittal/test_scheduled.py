@@ -53,6 +53,7 @@ def scheduled(schedule_dir) -> ScheduledController:
     return load_scheduled_controller(schedule_dir)
 
 
+@pytest.mark.acceptance
 def test_design_writes_the_schedule_and_its_coverage(schedule_dir, scheduled) -> None:
     doc = json.loads((schedule_dir / SCHEDULE_FILE).read_text())
     assert is_schedule_folder(schedule_dir)
@@ -70,6 +71,7 @@ def _step_alone(controller, x, w):
     return controller.A @ x + controller.B @ w, y
 
 
+@pytest.mark.acceptance
 def test_runner_is_the_weighted_sum_of_the_designs_run_in_parallel(scheduled) -> None:
     """Stepped on random inputs with a moving scheduling angle, the runner's output is
     sum_i w_i y_i of the designs each stepped alone on the same inputs."""
@@ -134,6 +136,7 @@ def test_fast_switching_is_recorded_not_hidden(scheduled) -> None:
     assert runner.max_weight_rate_per_s == pytest.approx(1.0 / dt)
 
 
+@pytest.mark.acceptance
 def test_check_passes_with_the_schedule(schedule_dir, capsys) -> None:
     code = cache.main(
         ["check", "--exercise", "sit_stand_cycle", "--controller", str(schedule_dir), "--json"]
@@ -145,6 +148,7 @@ def test_check_passes_with_the_schedule(schedule_dir, capsys) -> None:
     assert zmp["passed"] and zmp["value"] > 0  # the margin to the footplate [m]
 
 
+@pytest.mark.acceptance
 def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) -> None:
     """`exotraj check --exercise sit_stand_cycle --scenario ankle_push --controller DIR` keeps
     the ZMP on the footplate (lost before stop 18 by every designed controller: -2.5 mm with
@@ -166,6 +170,7 @@ def test_check_ankle_push_keeps_the_zmp_with_the_schedule(schedule_dir, capsys) 
     assert code == 0 and result["zmp_margin_m"] > 0
 
 
+@pytest.mark.acceptance
 def test_simulate_records_the_schedule(schedule_dir, tmp_path) -> None:
     out = tmp_path / "run"
     with contextlib.redirect_stdout(io.StringIO()):
@@ -218,6 +223,7 @@ def _corrupt(src: Path, dst: Path, how: str) -> Path:
         ("one node", r"nodes = '1 node\(s\)': expected a list of 2 or more design nodes"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_schedules_are_refused(schedule_dir, tmp_path, how, match) -> None:
     path = _corrupt(schedule_dir, tmp_path / "schedule", how)
     with pytest.raises(ControllerFileError, match=match):
@@ -244,6 +250,7 @@ def test_a_schedule_needs_two_increasing_nodes(scheduled) -> None:
         (["--inhibited-stiffness-factor", "0.5"], "--inhibited-stiffness-factor 0.5: expected"),
     ],
 )
+@pytest.mark.acceptance
 def test_bad_design_options_exit_2(argv, match, capsys, tmp_path) -> None:
     assert cache.main(["design", "--out", str(tmp_path / "x"), *argv]) == 2
     assert match in capsys.readouterr().err

@@ -87,6 +87,7 @@ def _static_admittance(point: DesignPoint) -> np.ndarray:
     return np.diagonal(theta)
 
 
+@pytest.mark.acceptance
 def test_inhibited_design_is_verified_and_its_dc_admittance_is_one_over_factor_k(
     nominal, inhibited
 ) -> None:
@@ -103,6 +104,7 @@ def test_inhibited_design_is_verified_and_its_dc_admittance_is_one_over_factor_k
     assert np.all(inhibited.dc_admittance_rad_per_nm < nominal.dc_admittance_rad_per_nm)
 
 
+@pytest.mark.acceptance
 def test_stiffness_family_follows_each_row_per_joint(robot) -> None:
     """A vectorial grid: each design's DC admittance follows its own k_o at every joint."""
     k = np.array([[150.0, 300.0, 600.0], [600.0, 150.0, 300.0]])
@@ -137,6 +139,7 @@ def test_bad_compliance_and_factor_are_refused(robot, nominal) -> None:
 # --- the posture schedule -------------------------------------------------------------------
 
 
+@pytest.mark.acceptance
 def test_hat_weights_are_linear_interpolation() -> None:
     """Against np.interp of each node's indicator, and the loop's float implementation."""
     nodes = np.array([-1.7, -1.0, 0.0])
@@ -186,6 +189,7 @@ def sit_stand():
     return robot, schedule, coverage
 
 
+@pytest.mark.acceptance
 def test_schedule_designs_are_verified(sit_stand) -> None:
     _, schedule, _ = sit_stand
     assert schedule.joint_name == "knee_pitch"
@@ -193,6 +197,7 @@ def test_schedule_designs_are_verified(sit_stand) -> None:
     assert all(p.verified for p in schedule.points), [p.problems for p in schedule.points]
 
 
+@pytest.mark.acceptance
 def test_loop_poles_are_the_extended_systems(sit_stand) -> None:
     """The physical loop's poles are among those of the extended system's closed loop (the
     verification's loop) at a posture the design was not made for."""
@@ -205,6 +210,7 @@ def test_loop_poles_are_the_extended_systems(sit_stand) -> None:
         assert np.min(np.abs(big - pole)) < EIG_ATOL * max(1.0, abs(pole))
 
 
+@pytest.mark.acceptance
 def test_coverage_of_the_sit_stand_cycle(sit_stand) -> None:
     """The standing design alone loses the flexed postures; the flexed designs hold the whole
     exercise; the union covers it and the blend that runs is stable at every posture."""
@@ -219,6 +225,7 @@ def test_coverage_of_the_sit_stand_cycle(sit_stand) -> None:
     assert loop_abscissa(linearize(robot, q_squat), schedule.points[standing].controller) > 0
 
 
+@pytest.mark.acceptance
 def test_floquet_exponent_of_a_constant_system_is_its_abscissa(sit_stand) -> None:
     """For A held constant the monodromy is exp(A T): its exponent is max Re eig(A)."""
     robot, schedule, _ = sit_stand
@@ -230,6 +237,7 @@ def test_floquet_exponent_of_a_constant_system_is_its_abscissa(sit_stand) -> Non
     assert floquet_exponent([a] * 50, np.full(50, 0.02)) == pytest.approx(expected, rel=1e-6)
 
 
+@pytest.mark.acceptance
 def test_scheduling_too_fast_is_not_hidden(sit_stand) -> None:
     """The Floquet exponent is negative at the exercise's speed and turns positive when the
     same postures are passed through fast enough: the check can fail."""

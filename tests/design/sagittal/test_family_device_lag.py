@@ -9,6 +9,7 @@ at -100 1/s.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from exotraj.design.sagittal.family import design_point, design_posture_schedule
 
@@ -20,6 +21,7 @@ def _motor_eigenvalue_count(system, lag_s: float) -> int:
     return int(np.sum(np.isclose(eigenvalues, -1.0 / lag_s, rtol=1e-9, atol=1e-9)))
 
 
+@pytest.mark.acceptance
 def test_scheduled_designs_take_the_device_lag(robots: dict) -> None:
     robot = robots["sagittal"]
     postures = np.radians([[0.0, 0.0, 0.0], [10.0, -30.0, 30.0]])

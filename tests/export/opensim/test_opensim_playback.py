@@ -122,6 +122,7 @@ def test_the_exporter_kinematics_agree_with_the_independent_one() -> None:
 
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_stance_feet_stay_on_their_footplates(tmp_path: Path, exercise: str, model: str) -> None:
     """Replayed on the model, each planted foot moves <= 1 cm and turns <= 2 deg."""
     folder, report = _files(tmp_path, exercise, model, STEP)
@@ -145,6 +146,7 @@ def _urdf_mass_kg(urdf: str) -> float:
 
 
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_grf_sums_to_the_weight_at_rest(tmp_path: Path, exercise: str) -> None:
     """At the first and last samples (at rest) the vertical forces of both feet sum to the
     patient + exoskeleton's weight (the URDF's masses times g), pointing up, each centre of
@@ -173,6 +175,7 @@ def test_the_knee_sign_is_each_models_own(tmp_path: Path) -> None:
     assert _column(g, "ankle_angle_r")[0] > 10.0 and _column(r, "ankle_angle_r")[0] > 10.0
 
 
+@pytest.mark.acceptance
 def test_the_weight_shift_adducts_the_right_hip(tmp_path: Path) -> None:
     """Shifting onto the right foot in double stance (legs tilted 8 deg to the right, pelvis
     level, at 3 s): the right hip adducts, the left abducts, in gait2392's convention."""

@@ -136,6 +136,7 @@ def test_clinical_angles_and_margin_equal_the_plan(sit_to_stand):
     assert view.torque_limit_nm[knee] == 400.0  # both knee motors of the paired model
 
 
+@pytest.mark.acceptance
 def test_step_machine_page_size(tmp_path):
     """The longest shipped exercise (12 s at 200 Hz, 2401 rows) stays small once decimated."""
     folder = tmp_path / "step_machine"
@@ -209,6 +210,7 @@ def test_check_report_writes_the_gate_page(tmp_path):
     assert "planned" in html  # the reference against the simulated motion
 
 
+@pytest.mark.acceptance
 def test_simulation_folder_view_finds_its_protocol_and_reference(tmp_path):
     """A simulate folder read back: the exercise's phases and SHA-256, the planned angles
     (simulation.npz) against the simulated ones, the run's own checks."""
@@ -229,6 +231,7 @@ def test_simulation_folder_view_finds_its_protocol_and_reference(tmp_path):
     assert "knee flexion planned" in html and "PASS" in html
 
 
+@pytest.mark.acceptance
 def test_a_seat_is_drawn_only_when_the_plan_has_one(sit_to_stand, tmp_path):
     """sit_to_stand sits on a chair (its metadata's seat); sit_stand_cycle, the patent's
     chair-less experiment, has none."""

@@ -88,6 +88,7 @@ def test_no_weak_motors_no_new_dynamics(dynamics) -> None:
     assert plant_dynamics(Fault("latency"), dynamics) is dynamics
 
 
+@pytest.mark.acceptance
 def test_a_motor_weak_run_leaves_the_controllers_dynamics_unchanged(monkeypatch) -> None:
     """simulate_plan with motor_weak: the loop's plant saturates at 0.7 x the limits, the
     dynamics the controller was built on keep the URDF limits (nothing patched)."""

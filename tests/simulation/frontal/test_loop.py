@@ -37,6 +37,7 @@ def test_constrained_dynamics_match_exact_kkt() -> None:
         assert np.abs(f - f2).max() < KKT_AGREEMENT * 1e3  # forces are ~1e3 x larger
 
 
+@pytest.mark.acceptance
 def test_single_stance_controllable_by_the_hips_alone(weight_shift_plan) -> None:
     """[0074]: with the stance ankle passive the linearization is controllable by the hips."""
     dyn = build_frontal_dynamics(weight_shift_plan.patient)
@@ -58,6 +59,7 @@ def _check_single_stance_within_foot(r) -> None:
     ("ankle", "plan_name"),
     [("passive", "weight_shift_plan"), ("actuated", "weight_shift_actuated_plan")],
 )
+@pytest.mark.acceptance
 def test_weight_shift_nominal_switches_where_the_force_is_zero(ankle, plan_name, request) -> None:
     """Both stance ankles (passive: the default, on the default plan; actuated: on its own
     plan): COG/ZMP/CP move to the stance foot and stay on it; the lift-off happens within one
@@ -80,6 +82,7 @@ def test_weight_shift_nominal_switches_where_the_force_is_zero(ankle, plan_name,
     assert r.foot_lift_error_m < LIFT_ERROR_M
 
 
+@pytest.mark.acceptance
 def test_foot_move_push_rejects_the_bell(weight_shift_actuated_plan) -> None:
     """Fig. 14-16, actuated ankle: foot moved 4 cm in y and z; the 10 N m bell moves the COG
     < 1 cm. (The passive ankle's numbers: ``test_frontal_passive``.)"""
@@ -94,6 +97,7 @@ def test_foot_move_push_rejects_the_bell(weight_shift_actuated_plan) -> None:
 
 
 @pytest.mark.parametrize("binding", ["free", "vertical"])
+@pytest.mark.acceptance
 def test_lift_push_both_bindings(step_machine_actuated_plan, binding) -> None:
     """Fig. 18, actuated ankle: the foot reaches ~0.1 m; the bell at 6 s is rejected;
     equilibrium kept. (The passive ankle's numbers: ``test_frontal_passive``.)"""
@@ -105,6 +109,7 @@ def test_lift_push_both_bindings(step_machine_actuated_plan, binding) -> None:
     assert r.foot_m[:, 2].max() == pytest.approx(0.10, abs=LIFT_ERROR_M * 2)
 
 
+@pytest.mark.acceptance
 def test_erroneous_patient_needs_the_inhibitor(step_machine_actuated_plan) -> None:
     """Actuated ankle: without the inhibitor the patient's action loses the equilibrium;
     with it, kept. (The passive ankle, the default: ``test_frontal_passive``.)"""

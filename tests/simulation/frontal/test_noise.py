@@ -84,6 +84,7 @@ def _check_nominal_switching(r, plan) -> np.ndarray:
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise, seed,
                                                                 request) -> None:
     """Default (passive) ankle with EMG noise: the switching of ``_check_nominal_switching``;
@@ -101,6 +102,7 @@ def test_noisy_nominal_run_lifts_off_once_and_touches_down_once(plans, exercise,
 
 
 @pytest.mark.parametrize("exercise", EXERCISES)
+@pytest.mark.acceptance
 def test_noisy_actuated_run_holds_the_clearance(actuated_plans, exercise) -> None:
     """Actuated ankle with EMG noise (seed 1): the same switching, and the foot stays above
     half the clearance from its blend-in to its blend-out."""
@@ -110,6 +112,7 @@ def test_noisy_actuated_run_holds_the_clearance(actuated_plans, exercise) -> Non
 
 
 @pytest.mark.parametrize(("exercise", "scenario", "seed"), DISTURBED)
+@pytest.mark.acceptance
 def test_noisy_disturbed_runs_keep_the_equilibrium(plans, exercise, scenario, seed) -> None:
     """Default (passive) ankle with EMG noise, the bell pushes and the patient's foot move are
     rejected and the erroneous patient is held by the inhibitor: equilibrium kept, still

@@ -87,6 +87,7 @@ def _single_stance_rnea(plan) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
+@pytest.mark.acceptance
 def test_planned_single_stance_needs_no_stance_ankle_torque(name, request) -> None:
     """The plan's stance-ankle roll torque, recomputed with RNEA at the output rate: within
     the NLP's band at its nodes, and between them within the band plus the interpolation
@@ -106,6 +107,7 @@ def test_planned_single_stance_needs_no_stance_ankle_torque(name, request) -> No
     assert np.abs(plan.contact_force_n[k_lift]).max() < 1e-6
 
 
+@pytest.mark.acceptance
 def test_without_the_constraint_the_plan_leans_on_the_ankle_motor(
     weight_shift_actuated_plan,
 ) -> None:
@@ -137,6 +139,7 @@ def test_single_stance_is_controllable_by_the_hips(weight_shift_passive_plan) ->
     assert sagittal.gramian_sv[-1] < UNCONTROLLABLE_SV
 
 
+@pytest.mark.acceptance
 def test_gramian_agrees_with_quadrature(weight_shift_passive_plan) -> None:
     """Van Loan's block exponential equals int_0^T e^{At} B B^T e^{A^T t} dt by Simpson."""
     dyn = build_frontal_dynamics(weight_shift_passive_plan.patient)
@@ -153,6 +156,7 @@ def test_gramian_agrees_with_quadrature(weight_shift_passive_plan) -> None:
 
 
 @pytest.mark.parametrize("binding", ["free", "vertical"])
+@pytest.mark.acceptance
 def test_velocity_loop_cascade_is_the_torque_lqr_and_tolerates_the_motor_lag(
     weight_shift_passive_plan, binding
 ) -> None:
@@ -206,6 +210,7 @@ def passive_run(weight_shift_passive_plan):
     return cache.run(simulate_plan, weight_shift_passive_plan, "nominal", ankle="passive", seed=0)
 
 
+@pytest.mark.acceptance
 def test_passive_ankle_lift_keeps_the_foot_off_the_floor(
     passive_run, weight_shift_passive_plan
 ) -> None:
@@ -244,6 +249,7 @@ def test_passive_ankle_holds_half_the_clearance(passive_run, weight_shift_passiv
     assert r.foot_m[clear, 2].min() > 0.5 * CLEARANCE_M
 
 
+@pytest.mark.acceptance
 def test_passive_erroneous_patient_needs_the_inhibitor(step_machine_passive_plan) -> None:
     """The patient's lean: without the inhibitor the passive-ankle loop loses the
     equilibrium; with it (the lean caught at ``LEAN_LIMIT_RAD``, the ankle motor engaged)
@@ -259,6 +265,7 @@ def test_passive_erroneous_patient_needs_the_inhibitor(step_machine_passive_plan
     assert with_inhibitor.inhibited.any()
 
 
+@pytest.mark.acceptance
 def test_passive_lift_push_free_binding(step_machine_passive_plan) -> None:
     """Fig. 18 on the passive ankle (5-DOF binding): the foot reaches its 0.1 m lift before
     the bell, the bell at 6 s is rejected (the hips swing the foot, it stays up), one
@@ -291,6 +298,7 @@ def test_the_guide_cannot_hold_the_posture_against_the_bell(step_machine_passive
     assert BELL_PEAK_NM / weight < 0.5 * Exoskeleton().footplate.frontal_half_width_m
 
 
+@pytest.mark.acceptance
 def test_passive_lift_push_vertical_binding(step_machine_passive_plan) -> None:
     """Fig. 18 with the 3-DOF binding on the passive ankle: the equilibrium kept, the hips
     within their motor limits (the guided LQR leans instead of pushing on the guide), one
@@ -318,6 +326,7 @@ def _set_down_run(name, request):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
+@pytest.mark.acceptance
 def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
     """Without noise the passive loop brings the foot to the floor at the planned touchdown
     (within the sole's compliance, above or below): the contact closes once, at most
@@ -332,6 +341,7 @@ def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
 
 @pytest.mark.xfail(strict=True, reason="open: 62-69 ms late since stop 18 (SET_DOWN_LATE_S)")
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
+@pytest.mark.acceptance
 def test_the_set_down_closes_within_one_control_period(name, request) -> None:
     r, planned = _set_down_run(name, request)
     assert r.switch_times_s[1] <= planned + STEP_S + 1e-9

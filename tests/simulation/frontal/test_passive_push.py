@@ -39,6 +39,7 @@ def _posture(plan) -> np.ndarray:
     return plan.angle_rad[int(6.0 * plan.protocol.rate_hz)]
 
 
+@pytest.mark.acceptance
 def test_passive_foot_move_push_leans_against_the_bell(weight_shift_plan) -> None:
     """Fig. 14-16 on the passive ankle (the default), no noise: the foot reaches the 4 cm
     outward move before the bell; the 10 N m bell at 7 s is balanced by a lean, the COG
@@ -71,6 +72,7 @@ def large_step_machine_plan():
     return cache.plan("step_machine", Patient(1.95, 110.0))
 
 
+@pytest.mark.acceptance
 def test_the_loop_leans_where_the_hips_carry_a_large_static_load(
     weight_shift_plan, large_step_machine_plan
 ) -> None:
@@ -96,6 +98,7 @@ def test_the_loop_leans_where_the_hips_carry_a_large_static_load(
         assert lean_fraction(guided, q0, hips) == 1.0
 
 
+@pytest.mark.acceptance
 def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_machine_plan) -> None:
     """1.95 m / 110 kg, step_machine foot_move_push with EMG noise seed 0 (as ``exotraj
     check``): the foot moved 4 cm outward at the 0.1 m lift raises the stance hip's static
@@ -114,6 +117,7 @@ def test_large_patient_foot_move_push_stays_within_the_hip_limit(large_step_mach
         assert np.abs(y - r.stance_ankle_y_m).max() < Exoskeleton().footplate.frontal_half_width_m
 
 
+@pytest.mark.acceptance
 def test_large_patient_foot_move_push_without_noise(large_step_machine_plan) -> None:
     """1.95 m / 110 kg step_machine foot_move_push WITHOUT noise keeps its equilibrium. (It
     was lost while the plan's double stance leaned on the stance ankle, -48 N m at the

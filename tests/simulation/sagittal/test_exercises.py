@@ -61,6 +61,7 @@ def test_the_sagittal_catalogue_is_what_is_checked(exoskeleton) -> None:  # type
     "exercise",
     ["limits_of_equilibrium", "quiet_standing", "sit_stand_cycle", "sit_to_stand", "stand_to_sit"],
 )
+@pytest.mark.acceptance
 def test_every_sagittal_exercise_passes_for_the_default_patient(exercise: str) -> None:
     result, report = _run(exercise, 1.75, 75.0)
     assert result.equilibrium_kept, result.summary()
@@ -69,6 +70,7 @@ def test_every_sagittal_exercise_passes_for_the_default_patient(exercise: str) -
 
 
 @pytest.mark.parametrize(("height_m", "mass_kg"), [(1.55, 50.0), (1.95, 110.0)])
+@pytest.mark.acceptance
 def test_sit_stand_cycle_passes_for_small_and_large_patients(
     height_m: float, mass_kg: float
 ) -> None:
@@ -92,6 +94,7 @@ def test_planned_references_keep_the_nominal_cycle_without_the_postural_loop() -
     assert planned.zmp_rms_error_vs_plan_m < 0.3 * keyframe.zmp_rms_error_vs_plan_m
 
 
+@pytest.mark.acceptance
 def test_planned_references_still_need_the_postural_loop_for_the_ankle_push() -> None:
     """The plan cannot foresee the patient's erroneous push ([0126]): without the postural
     loop it is lost backward, with it kept (by the knee and hip)."""

@@ -69,6 +69,7 @@ def test_kept_with_postural_control(scenario_run, scenario: str) -> None:
 
 @pytest.mark.parametrize("scenario", ["nominal", "chair_posture", "wrong_references",
                                       "ankle_push"])
+@pytest.mark.acceptance
 def test_kept_with_postural_control_and_inhibitor(scenario_run, scenario: str) -> None:
     """The default configuration of ``exotraj check``: postural loop and inhibitor on."""
     result = scenario_run(scenario, posture_control=True, inhibitor=True)

@@ -50,6 +50,7 @@ def sit_to_stand():
     return cache.run(simulate_spatial, plan), cache.run(_planar_sagittal, plan)
 
 
+@pytest.mark.acceptance
 def test_sit_to_stand_in_3d_keeps_the_zmp_inside_and_equals_the_planar_run(sit_to_stand
                                                                            ) -> None:
     spatial, planar = sit_to_stand
