@@ -10,7 +10,7 @@ pitch and knee).
 **Controllability** ([0074]: "controllable by the hips"): the rank of [B, AB, ...] and the
 finite-horizon controllability Gramian W(T) = int_0^T e^{At} B B^T e^{A't} dt (the open loop
 is unstable, so the infinite-horizon Gramian does not exist), in Bryson-scaled units (states
-by ``LQR_ANGLE_SCALE_RAD`` / ``LQR_RATE_SCALE_RAD_S``, inputs by ``LQR_TORQUE_SCALE_NM``):
+by 0.02 rad / 0.3 rad/s, inputs by 40 N m: ``GRAMIAN_SCALES``):
 1 / sigma_min(W) is the input energy, in (40 N m)^2 s, that the hardest unit-scaled state
 costs to reach in T. The linear model, the rank test and the Gramian (Van Loan's block
 exponential) are those of ``model.frontal.plant``, re-exported here.
@@ -25,6 +25,13 @@ cascade realises the torque-optimal LQR: its total gain K_v (K_o + S) equals the
 directly on the torques (tested). Why 30 rad/s: a decade above the slowest closed-loop poles
 that carry the balance (a few rad/s, the passive-ankle pendulum sqrt(g/z_c) ~ 3.4 rad/s), and
 a factor 3.3 below the motors' 100 rad/s lag (17 deg of phase lag at the loop's crossover).
+
+**Latency margin**: the LQR sees neither the motors' lag nor the control period, so its rate
+and torque scales (``LQR_RATE_SCALE_RAD_S`` 0.6 rad/s, ``LQR_TORQUE_SCALE_NM`` 20 N m) are
+chosen so that every design's sampled loop with the motor lag stays stable with the command
+up to ``delay_margin.LATENCY_MARGIN_CYCLES`` (3) cycles late: the free leg's light segments
+otherwise get poles of several hundred rad/s that a 2 ms late command drives unstable
+(``delay_margin``: the numbers before and after).
 
 **Passive ankle: hold or lean** ([0074]): a torque d on the passive stance ankle (the
 patient's EMG, the bell of Fig. 14-18) is balanced either by the hips holding the posture,
@@ -46,7 +53,7 @@ joint's range after the bell).
   response) to leaning above 0.85 (30 N m), smoothstep between (``PASSIVE_LEAN_LOAD_RANGE``;
   the 110 kg step_machine hold: 156 N m, 0.78, lean 0.8; the default patient's holds: 0).
 Leaning: angle scale ``PASSIVE_LQR_ANGLE_SCALE_RAD`` (the lean is allowed), torque scale
-``PASSIVE_LQR_TORQUE_SCALE_NM`` (torque costs more); measured in the module docstring of
+``PASSIVE_LQR_TORQUE_SCALE_NM``; measured in the module docstring of
 ``frontal_scenarios`` (``bryson_scales``).
 """
 
@@ -73,6 +80,7 @@ from exotraj.model.frontal.plant import single_stance_controllability as plant_c
 
 __all__ = [
     "GRAMIAN_HORIZON_S",
+    "GRAMIAN_SCALES",
     "LQR_ANGLE_SCALE_RAD",
     "LQR_FOOT_SCALE_M",
     "LQR_RATE_SCALE_RAD_S",
@@ -97,10 +105,14 @@ __all__ = [
 ]
 
 #: LQR weights: the error scales that cost one unit: joint angle [rad], rate [rad/s], motor
-#: torque [N m] (Bryson's rule).
+#: torque [N m] (Bryson's rule; rate and torque set for the latency margin, module docstring).
 LQR_ANGLE_SCALE_RAD = 0.02
-LQR_RATE_SCALE_RAD_S = 0.3
-LQR_TORQUE_SCALE_NM = 40.0
+LQR_RATE_SCALE_RAD_S = 0.6
+LQR_TORQUE_SCALE_NM = 20.0
+#: The controllability Gramian's units (module docstring): angle [rad], rate [rad/s], torque
+#: [N m]. A measure of the plant, not of the law's cost: the LQR's first scales, kept when the
+#: LQR's rate and torque scales were set for the latency margin.
+GRAMIAN_SCALES = (0.02, 0.3, 40.0)
 #: Passive stance ankle: angle [rad] and torque [N m] scales (module docstring: lean rather
 #: than hold the posture against a torque on the ankle).
 PASSIVE_LQR_ANGLE_SCALE_RAD = 0.05
@@ -160,10 +172,9 @@ def single_stance_controllability(
     horizon_s: float = GRAMIAN_HORIZON_S,
 ) -> Controllability:
     """[0074]: controllability of the linearized single stance with only the ``actuated``
-    joints as inputs (the stance ankle passive), the Gramian in the Bryson-scaled units of the
-    LQR (``LQR_*``; module docstring; computed by ``model.frontal.plant``)."""
-    scales = (LQR_ANGLE_SCALE_RAD, LQR_RATE_SCALE_RAD_S, LQR_TORQUE_SCALE_NM)
-    return plant_controllability(dyn, q0, actuated, scales, horizon_s)
+    joints as inputs (the stance ankle passive), the Gramian in the Bryson-scaled units of
+    ``GRAMIAN_SCALES`` (module docstring; computed by ``model.frontal.plant``)."""
+    return plant_controllability(dyn, q0, actuated, GRAMIAN_SCALES, horizon_s)
 
 
 def lean_fraction(dyn: FrontalDynamics, q0: np.ndarray, actuated: np.ndarray) -> float:

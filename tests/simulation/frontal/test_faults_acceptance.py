@@ -34,13 +34,9 @@ def test_the_supervisor_never_fires_in_a_nominal_run(exercise: str, seed: int) -
 
 
 #: force_bias is not modelled in the frontal loop (``FRONTAL_FAULTS``): the loop refuses it at
-#: the input (SimulationInputError), no run.
-#: Measured, open: a 2 ms late cycle makes the free leg's hip and knee oscillate at their torque
-#: limits (about 4.5 rad/s) in single stance; no rule completes (the command crosses zero each
-#: cycle) and the stop law keeps the delay (lost at 8.69 s / 8.58 s).
-LATE = {("weight_shift", "latency"), ("step_machine", "latency")}
-CASES = [pytest.param(e, f, marks=pytest.mark.xfail(strict=True, reason="late-cycle oscillation"))
-         if (e, f) in LATE else (e, f) for e in FRONTAL for f in FAULTS if f in FRONTAL_FAULTS]
+#: the input (SimulationInputError), no run. ``latency`` is kept: the single-stance designs
+#: hold 3 cycles of delay (``exotraj.control.frontal.delay_margin``).
+CASES = [(e, f) for e in FRONTAL for f in FAULTS if f in FRONTAL_FAULTS]
 
 
 @pytest.mark.parametrize(("exercise", "fault"), CASES)
