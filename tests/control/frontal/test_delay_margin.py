@@ -28,10 +28,15 @@ FAULT_CYCLES = 2
 #: Simulated span [s] and RK4 substeps per cycle (the fastest pole, -204 rad/s, times the
 #: 0.1 ms substep: 0.02, RK4's error ~1e-9 relative per substep).
 SPAN_S, SUBSTEPS = 1.0, 10
-#: The simulated growth rate per cycle (from the state's norm over the last half of the span)
+#: Cycles per window of the envelope (the oscillating modes at 130-260 rad/s: 24-48 cycles).
+WINDOW = 50
+#: The simulated growth rate per cycle (from the state's envelope over the last half of the span)
 #: against log(spectral radius) [1/cycle]: the slowest mode dominates after 0.5 s only to
-#: within the ratio of the next one (e.g. 0.997 vs 0.985 a cycle: e^-6 after 500 cycles).
-GROWTH_AGREEMENT = 2e-4
+#: within the ratio of the next one (e.g. 0.997 vs 0.985 a cycle: e^-6 after 500 cycles), and
+#: a window's peak misses the envelope by up to the phase of the oscillation within a cycle
+#: (256 rad/s: 0.26 rad a cycle, a few % of the amplitude over a 500-cycle fit: 1e-4 a
+#: cycle): 2e-4 a cycle or 2 % of the rate, the larger.
+GROWTH_AGREEMENT, GROWTH_REL = 2e-4, 0.02
 
 
 def _schedules(plan, actuated):
@@ -81,8 +86,11 @@ def _simulated_growth(design, motor_time_constant_s: float, delay: int) -> float
             k4 = rate(state + h * k3, u)
             state = state + h * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
         norms[k] = np.linalg.norm(state[:n])
-    half = cycles // 2
-    return float(np.log(norms[-1] / norms[half]) / (cycles - 1 - half))
+    # The envelope: the largest norm of each window of WINDOW cycles (over a period of the
+    # oscillating modes), its log fitted by a line over the span's second half.
+    peaks = np.log(norms.reshape(-1, WINDOW).max(axis=1))
+    half = peaks.size // 2
+    return float(np.polyfit(np.arange(half, peaks.size) * WINDOW, peaks[half:], 1)[0])
 
 
 def test_the_eigenvalues_agree_with_a_simulation_of_the_loop(weight_shift_plan,
@@ -95,11 +103,12 @@ def test_the_eigenvalues_agree_with_a_simulation_of_the_loop(weight_shift_plan,
     rho = spectral_radius(design, lag, FAULT_CYCLES)
     assert rho < 1.0
     growth = _simulated_growth(design, lag, FAULT_CYCLES)
-    assert growth == pytest.approx(np.log(rho), abs=GROWTH_AGREEMENT) and growth < 0.0
+    assert growth == pytest.approx(np.log(rho), rel=GROWTH_REL, abs=GROWTH_AGREEMENT) and growth < 0.0
     monkeypatch.setattr(lqr, "LQR_RATE_SCALE_RAD_S", 0.3)
     monkeypatch.setattr(lqr, "LQR_TORQUE_SCALE_NM", 40.0)
     former = lqr.design_single_stance(dyn, design.posture_rad)
     rho_former = spectral_radius(former, lag, FAULT_CYCLES)
     assert rho_former > 1.0
     growth = _simulated_growth(former, lag, FAULT_CYCLES)
-    assert growth == pytest.approx(np.log(rho_former), abs=GROWTH_AGREEMENT) and growth > 0.0
+    assert growth == pytest.approx(np.log(rho_former), rel=GROWTH_REL,
+                                   abs=GROWTH_AGREEMENT) and growth > 0.0

@@ -323,11 +323,6 @@ def test_the_fold_lifts_the_foot_by_the_clearance_floor(plan, height_m):
         assert abs(rise - floor_lift_m(height_m, CLEARANCE_M)) <= FOLD_RISE_TOL_M
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "open (issue 13): with the hip motor housings (1 kg each, centred at the hip joints: the "
-    "roll block of the mass matrix changes by 9.25e-4 kg m^2, 2.7e-5 relative; COG and "
-    "gravity unchanged) the 10 N m push at 7 s in the lifted hold is lost at 8.62 s; it is "
-    "kept with massless housings. The scheduled frontal design is on a knife-edge here."))
 def test_foot_move_push_keeps_equilibrium(plan, design):
     """The 10 N m bell at 7 s in the lifted hold, through the set-down (no EMG noise). With
     one design the swing was not over when the plan lowers the foot (8 s): it landed at
