@@ -103,7 +103,8 @@ def test_the_eigenvalues_agree_with_a_simulation_of_the_loop(weight_shift_plan,
     rho = spectral_radius(design, lag, FAULT_CYCLES)
     assert rho < 1.0
     growth = _simulated_growth(design, lag, FAULT_CYCLES)
-    assert growth == pytest.approx(np.log(rho), rel=GROWTH_REL, abs=GROWTH_AGREEMENT) and growth < 0.0
+    assert growth == pytest.approx(np.log(rho), rel=GROWTH_REL, abs=GROWTH_AGREEMENT)
+    assert growth < 0.0
     monkeypatch.setattr(lqr, "LQR_RATE_SCALE_RAD_S", 0.3)
     monkeypatch.setattr(lqr, "LQR_TORQUE_SCALE_NM", 40.0)
     former = lqr.design_single_stance(dyn, design.posture_rad)
