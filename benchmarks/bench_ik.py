@@ -15,9 +15,10 @@ planning them.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from pathlib import Path
 from unittest import mock
 
 import numpy as np
@@ -29,7 +30,9 @@ from exotraj.export.opensim.solve import (
     LENGTH_SCALE_M,
     IkProblem,
     IkSolution,
+    Stage,
     rotation_vector,
+    stages,
 )
 
 _STEP = 1e-6
@@ -111,13 +114,6 @@ def _step(jac, res, lam, eye):
     return np.linalg.solve(jtj + damp, -jtr[..., None])[..., 0]
 
 
-@dataclass(frozen=True)
-class _Stage:
-    free: np.ndarray
-    positions: bool = True
-    cap: float = np.inf
-
-
 def old_solve_frames(problem, frames, x0, bounds, stage, max_iterations):
     lower, upper = bounds
     x = np.clip(x0, lower, upper)
@@ -161,12 +157,7 @@ def old_solve_frames(problem, frames, x0, bounds, stage, max_iterations):
 
 
 def old_staged(problem, frames, x, bounds, max_iterations):
-    coords = problem.model.coordinates
-    every = np.ones(len(problem.variables), dtype=bool)
-    root = np.array([not coords[v].rotational and coords[v].joint == coords[
-        problem.variables[0]].joint for v in problem.variables])
-    for stage in (_Stage(every, positions=False), _Stage(root),
-                  *(_Stage(every, cap=c) for c in (10.0, 100.0, np.inf))):
+    for stage in stages(problem):  # the stages are unchanged: shared with today's solver
         x, _, _ = old_solve_frames(problem, frames, x, bounds, stage, max_iterations)
     return x
 
@@ -184,7 +175,7 @@ def old_walked(problem, frames, bounds, max_iterations):
         previous = out[first]
         for j in order:
             x, _, _ = old_solve_frames(problem, frames[j:j + 1], previous[None], bounds,
-                                       _Stage(every), max_iterations)
+                                       Stage(every), max_iterations)
             out[j] = previous = x[0]
     return out
 
@@ -202,13 +193,14 @@ def old_solve_ik(problem: IkProblem, stride: int = 10, max_iterations: int = 60)
     guess = np.column_stack([np.interp(np.arange(n), coarse, x[:, i])
                              for i in range(len(problem.variables))])
     values, cost, iterations = old_solve_frames(problem, np.arange(n), guess, bounds,
-                                                _Stage(np.ones(len(problem.variables), bool)),
+                                                Stage(np.ones(len(problem.variables), bool)),
                                                 max_iterations)
     return IkSolution(problem.variables, values, cost, iterations)
 
 
 def _plan(exercise: str, cached: bool):
-    if cached:
+    if cached:  # the repository's test cache, wherever the script is run from
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
         from tests import cache
         return cache.plan(exercise)
     from exotraj.model import Exoskeleton

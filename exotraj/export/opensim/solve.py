@@ -25,7 +25,7 @@ from exotraj.export.opensim.kinematics import compile_tree
 from exotraj.export.opensim.model import OsimModel
 
 __all__ = ["LENGTH_SCALE_M", "PLANTED_WEIGHT", "IkProblem", "IkSolution", "PoseTarget",
-           "rotation_vector", "solve_ik"]
+           "Stage", "rotation_vector", "solve_ik", "stages"]
 
 #: A position error of this length weighs as 1 rad of orientation error [m].
 LENGTH_SCALE_M = 0.1
@@ -169,7 +169,7 @@ def _cost(r: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, slots=True)
-class _Stage:
+class Stage:
     """Which variables move (nv,) bool, whether the position targets count, the largest
     weight."""
 
@@ -235,7 +235,7 @@ def _converged(jtj: np.ndarray, jtr: np.ndarray, xf: np.ndarray, bounds: np.ndar
 
 
 def _normal_equations(residuals: _Residuals, frames: np.ndarray, points: np.ndarray,
-                      stage: _Stage) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                      stage: Stage) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cost (k,), J^T J (k, nv, nv) and J^T r (k, nv) at ``points`` (k, nv) of ``frames``."""
     r, jac = residuals.jacobian(frames, points, stage.positions, stage.cap,
                                 np.flatnonzero(stage.free))
@@ -243,7 +243,7 @@ def _normal_equations(residuals: _Residuals, frames: np.ndarray, points: np.ndar
 
 
 def _solve_frames(residuals: _Residuals, frames: np.ndarray, x0: np.ndarray,
-                  bounds: np.ndarray, stage: _Stage, max_iterations: int
+                  bounds: np.ndarray, stage: Stage, max_iterations: int
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Levenberg-Marquardt on each of ``frames`` at once, from ``x0`` (f, nv), the ``stage``'s
     variables moving inside ``bounds`` (2, nv): (x, cost, iterations). Each trial that lowers
@@ -315,15 +315,20 @@ def _staged(residuals: _Residuals, frames: np.ndarray, x: np.ndarray, bounds: np
     """``frames`` solved at once from ``x`` (f, nv) in stages: the orientations alone; the
     root translations alone; then everything, the weights capped at 10, 100, then as given
     (a penalty continuation: the stiff planted-foot targets do not stall the first steps)."""
-    problem = residuals.problem
+    for stage in stages(residuals.problem):
+        x, _, _ = _solve_frames(residuals, frames, x, bounds, stage, max_iterations)
+    return x
+
+
+def stages(problem: IkProblem) -> tuple[Stage, ...]:
+    """The stages of ``_staged``: the orientations alone, the root joint's translations alone,
+    then every variable with the weights capped at 10, 100 and as given."""
     coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
     root = np.array([not coords[v].rotational and coords[v].joint == coords[
         problem.variables[0]].joint for v in problem.variables])
-    for stage in (_Stage(every, positions=False), _Stage(root),
-                  *(_Stage(every, cap=c) for c in (10.0, 100.0, np.inf))):
-        x, _, _ = _solve_frames(residuals, frames, x, bounds, stage, max_iterations)
-    return x
+    return (Stage(every, positions=False), Stage(root),
+            *(Stage(every, cap=c) for c in (10.0, 100.0, np.inf)))
 
 
 def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
@@ -353,7 +358,7 @@ def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_i
         far = np.where(((at + 2 * back - first) * back > 0)[:, None], previous, out[twice])
         guess = 2.0 * previous - far
         out[at] = _solve_frames(residuals, frames[at], guess, bounds,
-                                _Stage(every, ftol=_WALK_FTOL), max_iterations)[0]
+                                Stage(every, ftol=_WALK_FTOL), max_iterations)[0]
     return out
 
 
@@ -374,6 +379,6 @@ def solve_ik(problem: IkProblem, stride: int = 10, max_iterations: int = 60) -> 
     guess = np.column_stack([np.interp(np.arange(n), coarse, x[:, i])
                              for i in range(len(problem.variables))])
     values, cost, iterations = _solve_frames(residuals, np.arange(n), guess, bounds,
-                                             _Stage(np.ones(len(problem.variables), bool)),
+                                             Stage(np.ones(len(problem.variables), bool)),
                                              max_iterations)
     return IkSolution(problem.variables, values, cost, iterations)
