@@ -11,13 +11,9 @@ commands as states give a discrete loop whose spectral radius says whether it is
 (< 1).
 
 ``LATENCY_MARGIN_CYCLES``: what the designs must tolerate, the ``latency`` fault's 2 cycles
-and one more. The LQR's Bryson scales before (rate 0.3 rad/s, torque 40 N m) gave the free
-leg's light segments a closed-loop pole at -826 rad/s, past the motors' 100 rad/s lag: the
-default patient's weight_shift schedule had a spectral radius of 0.9970 without delay but
-1.0090 at 1 cycle and 1.0379 at 2 (a 256 rad/s oscillation growing by 3.8 % a cycle; the
-run with the fault oscillated at the joints' torque limits and was lost at 8.69 s). With
-``lqr.LQR_RATE_SCALE_RAD_S`` 0.6 rad/s and ``lqr.LQR_TORQUE_SCALE_NM`` 20 N m the fastest
-pole is at -204 rad/s and the radius stays 0.9970 up to 3 cycles (1.003 at 4).
+and one more. The margin is set by the LQR's rate and torque scales (``lqr``): a design whose
+free-leg poles lie far beyond the motors' 100 rad/s lag loses stability with one late cycle
+(the numbers before and after the scales were set: CHANGELOG).
 """
 
 from __future__ import annotations
