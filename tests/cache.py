@@ -321,11 +321,10 @@ def _refuse_interrupted(code: int, argv: tuple[str, ...] | list[str]) -> None:
 
 
 def _main(argv: list[str]) -> tuple[int, str]:
-    """``exotraj ARGV`` in this process, its stages from the cache: (exit code, stdout)."""
-    from exotraj.cli import main
-
+    """``exotraj ARGV`` in this process, its stages from the cache (:func:`main`): (exit
+    code, stdout)."""
     buf = io.StringIO()
-    with stages_from_cache(), contextlib.redirect_stdout(buf):
+    with contextlib.redirect_stdout(buf):
         code = main(argv)
     _refuse_interrupted(code, argv)
     return code, buf.getvalue()
