@@ -189,11 +189,9 @@ def test_check_fails_when_an_exercise_fails(
 
 
 def test_the_cli_dispatches_to_the_commands(tmp_path: Path) -> None:
-    """Once wired into ``exotraj.cli``: invalid input exits 2 with the message on stderr."""
+    """``exotraj.cli.main``: invalid input exits 2 with the message on stderr."""
     from exotraj import cli
 
-    if "add_simulate_parser" not in Path(cli.__file__).read_text():
-        pytest.skip("exotraj.cli does not wire the simulate command yet")
     assert cli.main(["simulate", "--exercise", "weight_shift", "--scenario", "chair_posture"]
                     ) == cli.EXIT_INVALID
     assert cli.main(["check", "--exercise", "nope"]) == cli.EXIT_INVALID
