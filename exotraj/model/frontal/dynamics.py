@@ -285,6 +285,18 @@ class FrontalDynamics:
         jac = self.foot_jacobian(q)
         return np.array(pin.impulseDynamics(self.model, self.data, q, v, jac, 0.0, 0.0))
 
+    def floor_impact(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The velocity after the floor stops the free foot's fall without holding it [rad/s]:
+        a plastic impulse along the floor's normal alone, v+ = v - M^-1 n^T (n M^-1 n^T)^-1
+        n v with n the vertical row of the foot's Jacobian (the foot's vertical velocity
+        becomes 0 with the least impulse in the kinetic-energy metric; on the vertical guide,
+        whose rows already hold x and y, n is the whole Jacobian). The simulator answers a
+        touchdown with this where the ground would not then push on the foot."""
+        jac = self.foot_jacobian(q)
+        normal = jac[2:3] if self.binding == "free" else jac
+        minv_nt = np.linalg.solve(self.mass_matrix(q), normal.T)
+        return v - minv_nt @ np.linalg.solve(normal @ minv_nt, normal @ v)
+
     def ground_reaction(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
     ) -> GroundReaction:

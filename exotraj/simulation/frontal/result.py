@@ -10,13 +10,16 @@ import numpy as np
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.reference.foot_loads import UNLOADED_N
 
-__all__ = ["LIFT_HOLD_FRACTION", "STANCE_CODES", "FrontalResult"]
+__all__ = ["LIFT_HOLD_FRACTION", "STANCE_CODES", "TOUCHDOWN_TOLERANCE_S", "FrontalResult"]
 
 #: The ``stance`` CSV column: 0 double stance, 1 on the right foot, 2 on the left foot.
 STANCE_CODES = {"double": 0.0, "right": 1.0, "left": 2.0}
 #: The lift error is measured where the foot's reference is at least this fraction of its
 #: highest (the hold at the top, not the moving ramps) [-].
 LIFT_HOLD_FRACTION = 0.95
+#: A touchdown within this of the planned one is on time (issue 12, "honest contact") [s];
+#: the summary says why of any other (``touchdown_notes``).
+TOUCHDOWN_TOLERANCE_S = 0.05
 #: A safe stop brings every joint under the stop speed within this long [s] (the
 #: supervisor's ``SupervisorSettings.stop_time_s``).
 STOP_TIME_S = 1.0
@@ -146,19 +149,51 @@ class FrontalResult:
     def contact_summary(self) -> dict[str, object]:
         """The free foot's contact (issue 12, "honest contact"): its smallest vertical force
         while bound in double stance [N] (< 0: the floor pulls), its deepest point below the
-        floor [m], and each simulated touchdown minus the nearest planned one [s]."""
+        floor [m], each simulated touchdown minus the nearest planned one [s], and for each
+        one more than ``TOUCHDOWN_TOLERANCE_S`` off, why (``touchdown_notes``)."""
         double = ~self.single_stance
         landed = [t for t, kind in zip(self.switch_times_s, self.switch_kinds, strict=True)
                   if kind == "single->double"]
         planned = np.asarray(self.planned_touchdowns_s, dtype=float)
+        pairs = [(t, float(planned[np.argmin(np.abs(planned - t))])) for t in landed
+                 ] if planned.size else []
         return {
             "free_foot_min_force_n": float(self.free_fz_n[double].min()) if double.any()
             else None,
             "free_foot_max_penetration_m": float(max(0.0, -self.foot_m[:, 2].min()))
             if self.n_samples else 0.0,
-            "touchdown_vs_plan_s": [float(t - planned[np.argmin(np.abs(planned - t))])
-                                    for t in landed] if planned.size else [],
+            "touchdown_vs_plan_s": [float(t - p) for t, p in pairs],
+            "touchdown_notes": [self._touchdown_note(t, p) for t, p in pairs
+                                if abs(t - p) > TOUCHDOWN_TOLERANCE_S],
         }
+
+    def _touchdown_note(self, touchdown_s: float, planned_s: float) -> str:
+        """Why a touchdown at ``touchdown_s`` is off the plan's ``planned_s`` [s]: where the
+        foot and its height reference were (late: at the planned instant; early: where the
+        foot first met the floor, ``floor_met_index``)."""
+        if touchdown_s > planned_s:
+            k = min(int(round(planned_s / STEP_S)), self.n_samples - 1)
+            z, z_ref = 1e3 * self.foot_m[k, 2], 1e3 * self.foot_ref_m[k, 2]
+            return (f"touchdown {touchdown_s - planned_s:+.3f} s: at the planned {planned_s:.3f}"
+                    f" s the foot was {z:.2f} mm above the floor, its height reference "
+                    f"{z_ref:.2f} mm (the loop's foot lags its reference)")
+        k = self.floor_met_index(touchdown_s)
+        z, z_ref = 1e3 * self.foot_m[k, 2], 1e3 * self.foot_ref_m[k, 2]
+        return (f"touchdown {touchdown_s - planned_s:+.3f} s: the foot met the floor at "
+                f"{k * STEP_S:.3f} s with its height reference {z_ref:.2f} mm above it (the "
+                f"loop's foot ran {z_ref - z:.2f} mm under its reference)")
+
+    def floor_met_index(self, touchdown_s: float) -> int:
+        """The sample where the free foot came down to the floor for the touchdown at
+        ``touchdown_s`` [s]: the first at or below the floor after the last one above it in
+        the single stance that ends there (a foot that met the floor while the floor would
+        not hold it is set down a few samples later), else the touchdown's sample."""
+        end = min(int(round(touchdown_s / STEP_S)), self.n_samples - 1)
+        start = end
+        while start > 0 and self.single_stance[start - 1]:
+            start -= 1
+        above = np.flatnonzero(self.foot_m[start:end + 1, 2] > 0.0)
+        return start + int(above[-1]) + 1 if above.size and start + above[-1] < end else end
 
     @property
     def stance_side(self) -> str:

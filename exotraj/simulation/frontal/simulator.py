@@ -48,6 +48,7 @@ from exotraj.simulation.frontal.safe_stop import FrontalWatch
 __all__ = [
     "LIFTOFF_HOLD_S",
     "LIFT_HOLD_FRACTION",
+    "PENETRATION_LIMIT_M",
     "PROGRESS_STEPS",
     "STANCE_CODES",
     "TOUCHDOWN_DEPTH_M",
@@ -58,16 +59,20 @@ __all__ = [
     "run_frontal",
 ]
 
+#: The deepest the free foot may go below the floor [m] (issue 12, "honest contact"): the
+#: touchdown rules below make it at most ``TOUCHDOWN_PRESS_M`` plus one step's travel under
+#: ``TOUCHDOWN_SPEED_M_S`` (20 um), or ``TOUCHDOWN_DEPTH_M`` plus one step at up to 5 cm/s.
+PENETRATION_LIMIT_M = 1e-4
 #: The free foot touches down when its sole is this far below the floor [m]: the compliance of
 #: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
 #: round-off, every step).
-TOUCHDOWN_DEPTH_M = 5e-4
+TOUCHDOWN_DEPTH_M = 5e-5
 #: Outside a planned set-down, the foot lands when it comes down faster than this [m/s]
 #: (its slow noise-driven motion about the clearance is a few mm/s) ...
 TOUCHDOWN_SPEED_M_S = 0.02
-#: ... or is pressed this far into the floor [m] (twice the sole's compliance
-#: ``TOUCHDOWN_DEPTH_M``: the foot cannot go through the floor).
-TOUCHDOWN_PRESS_M = 1e-3
+#: ... or is pressed this far into the floor [m] (the foot does not go through the floor:
+#: this plus one slow step stays within ``PENETRATION_LIMIT_M``).
+TOUCHDOWN_PRESS_M = 8e-5
 #: Outside the controller's unloading, the contact opens when the vertical reaction stays
 #: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
 #: single-stance torque over to the double-stance one after an impact.
@@ -125,6 +130,7 @@ class _State:
     v: np.ndarray
     tau_m: np.ndarray
     double: bool
+    told_double: bool
     pull_since: float | None = None
     accel: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -139,7 +145,7 @@ def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
         dyn.set_anchor(dyn.foot_position(q) * np.array([1.0, 1.0, 0.0]))
     tau_m = ref.sample("tau", 0.0).copy()
     controller.command(0.0, q, v, double)
-    return _State(q, v, tau_m, double)
+    return _State(q, v, tau_m, double, double)
 
 
 def run_frontal(
@@ -284,7 +290,7 @@ def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
     """The controller's command [N m], returned, and one RK4 step of the plant (command and
     the ``external`` joint torques [N m] held over it; ``a_start`` the sample's
     accelerations [rad/s^2])."""
-    u = controller.command(t, state.q, state.v, state.double)
+    u = controller.command(t, state.q, state.v, state.told_double)
     state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u, external,
                                              state.double, a_start=a_start)
     return u
@@ -299,28 +305,40 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
     q, v = state.q, state.v
     if state.double:
         bound = dyn.acceleration(q, v, state.tau_m + external, True)
-        pull = state.pull_since
-        state.pull_since = (pull if pull is not None else t_end) if bound[1][2] <= 0.0 else None
-        if state.pull_since is not None and (
-            controller.unloading(t_end) or t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9
-        ):
-            state.double, state.pull_since = False, None
+        if bound[1][2] <= 0.0:  # the floor would pull: the foot leaves it
+            state.double = False
+            if controller.unloading(t_end):  # the lift-off the law meant
+                state.told_double, state.pull_since = False, None
             return "double->single"
         state.accel = bound
         return None
     height = dyn.foot_position(q)[2]
     speed = dyn.foot_velocity(q, v)[2]
+    if state.told_double:  # a bounce: the law learns of it if the foot stays up
+        if height <= TOUCHDOWN_DEPTH_M:
+            state.pull_since = None
+        elif state.pull_since is None:
+            state.pull_since = t_end
+        elif t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9:
+            state.told_double, state.pull_since = False, None
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
-    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall).
-    if (controller.setting_down(t_end) and height <= TOUCHDOWN_DEPTH_M) or (
+    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall); after a
+    # bounce, while the law still presses it down, once it comes down.
+    if ((controller.setting_down(t_end) or (state.told_double and speed < 0.0))
+            and height <= TOUCHDOWN_DEPTH_M) or (
         height <= -TOUCHDOWN_DEPTH_M
         and speed < 0.0
         and (speed <= -TOUCHDOWN_SPEED_M_S or height <= -TOUCHDOWN_PRESS_M)
     ):
-        state.v = dyn.touchdown(q, v)
-        state.double = True
+        landed = dyn.touchdown(q, v)
+        bound = dyn.acceleration(q, landed, state.tau_m + external, True)
+        state.told_double, state.pull_since = True, None
+        if bound[1][2] <= 0.0:  # the floor would pull: it only stops the fall
+            state.v = dyn.floor_impact(q, v)
+            return None
+        state.v, state.double, state.accel = landed, True, bound
         return "single->double"
     return None
 
