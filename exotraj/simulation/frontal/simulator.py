@@ -1,20 +1,24 @@
 """The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
 
 One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
-one RK4 step of the plant. After each step the contact is checked on the MEASURED state, with
-hysteresis so that the patient's EMG noise cannot make the foot chatter on the floor:
+one RK4 step of the plant. After each step the contact is checked on the MEASURED state. The
+floor is unilateral (issue 12, "honest contact"): it pushes and never pulls, and the foot goes
+at most ``PENETRATION_LIMIT_M`` into it.
 
-- double stance: the contact opens (single stance) when the vertical reaction on the free foot
-  reaches <= 0 while the controller unloads it (``FrontalController.unloading``: the planned
-  lift-off, detected at the sample where the force reaches zero), or when it stays <= 0 for
-  ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
-  motors catching up after an impact, two motor time constants, does not);
-- single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
-  the controller is setting the free foot down (``FrontalController.setting_down``) and it is
-  within ``TOUCHDOWN_DEPTH_M`` of the floor (above or below, however it moves), or when it
+- double stance: the contact opens (single stance) as soon as the vertical reaction on the
+  free foot would be <= 0. Where the controller unloads it (``FrontalController.unloading``)
+  that is the lift-off; otherwise it is a bounce: the law is still told double stance (the
+  footplate's contact switch, debounced) while the foot stays within ``TOUCHDOWN_DEPTH_M`` of
+  the floor, and learns of the lift-off once it has been above that for ``LIFTOFF_HOLD_S``;
+- single stance: the foot meets the floor (plastic impact, ``FrontalDynamics.touchdown``) when
+  the controller is setting it down (``FrontalController.setting_down``) or, after a bounce,
+  still presses it down, and it is within ``TOUCHDOWN_DEPTH_M`` of the floor; or when it
   lands: ``TOUCHDOWN_DEPTH_M`` below the floor and moving down faster than
   ``TOUCHDOWN_SPEED_M_S``, or pressed ``TOUCHDOWN_PRESS_M`` into it. A slower, shallower
-  graze is the sole's compliance brushing the floor, not a landing.
+  graze is the sole's compliance brushing the floor, not a landing. Where the ground would not
+  then push on the bound foot (the motors still lift it) the floor only stops its fall
+  (``FrontalDynamics.floor_impact``: its vertical velocity taken) and the law is told of the
+  contact, as after a bounce; the contact is made where the foot comes down again.
 
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
@@ -73,9 +77,10 @@ TOUCHDOWN_SPEED_M_S = 0.02
 #: ... or is pressed this far into the floor [m] (the foot does not go through the floor:
 #: this plus one slow step stays within ``PENETRATION_LIMIT_M``).
 TOUCHDOWN_PRESS_M = 8e-5
-#: Outside the controller's unloading, the contact opens when the vertical reaction stays
-#: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
-#: single-stance torque over to the double-stance one after an impact.
+#: After a bounce (the floor would pull outside the controller's unloading), the law learns
+#: of the lift-off once the foot has been above ``TOUCHDOWN_DEPTH_M`` this long [s]: two motor
+#: time constants (10 ms), the time the motors take to hand the single-stance torque over to
+#: the double-stance one after an impact.
 LIFTOFF_HOLD_S = 0.02
 
 
@@ -121,7 +126,8 @@ PROGRESS_STEPS = 500
 @dataclass(slots=True)
 class _State:
     """The loop's state between samples: joints [rad, rad/s], motor torques [N m], the contact
-    (double stance or not), since when the free foot's vertical reaction pulls [s];
+    (double stance or not), what the law is told of it (``told_double``: double stance through
+    a bounce), since when the foot is above the floor's compliance after a bounce [s];
     ``accel``: the plant's (accelerations [rad/s^2], force on the free foot [N]) at this
     state and the next sample's inputs when the contact check already computed them (None:
     not yet)."""
@@ -131,7 +137,7 @@ class _State:
     tau_m: np.ndarray
     double: bool
     told_double: bool
-    pull_since: float | None = None
+    above_since: float | None = None
     accel: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -308,7 +314,7 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
         if bound[1][2] <= 0.0:  # the floor would pull: the foot leaves it
             state.double = False
             if controller.unloading(t_end):  # the lift-off the law meant
-                state.told_double, state.pull_since = False, None
+                state.told_double, state.above_since = False, None
             return "double->single"
         state.accel = bound
         return None
@@ -316,11 +322,11 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
     speed = dyn.foot_velocity(q, v)[2]
     if state.told_double:  # a bounce: the law learns of it if the foot stays up
         if height <= TOUCHDOWN_DEPTH_M:
-            state.pull_since = None
-        elif state.pull_since is None:
-            state.pull_since = t_end
-        elif t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9:
-            state.told_double, state.pull_since = False, None
+            state.above_since = None
+        elif state.above_since is None:
+            state.above_since = t_end
+        elif t_end - state.above_since >= LIFTOFF_HOLD_S - 1e-9:
+            state.told_double, state.above_since = False, None
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
@@ -334,7 +340,7 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
     ):
         landed = dyn.touchdown(q, v)
         bound = dyn.acceleration(q, landed, state.tau_m + external, True)
-        state.told_double, state.pull_since = True, None
+        state.told_double, state.above_since = True, None
         if bound[1][2] <= 0.0:  # the floor would pull: it only stops the fall
             state.v = dyn.floor_impact(q, v)
             return None
