@@ -20,6 +20,11 @@ at most ``PENETRATION_LIMIT_M`` into it.
   (``FrontalDynamics.floor_impact``: its vertical velocity taken) and the law is told of the
   contact, as after a bounce; the contact is made where the foot comes down again.
 
+The stance that the loop logs, checks the support of and reports switches of is the law's:
+a foot on the floor within the sole's compliance is in double stance whether the floor holds
+it (pushing) or it is free for a few samples of a bounce (no force); its switches are where
+the foot meets the floor and where the law's lift-off, or a foot that stays up, leaves it.
+
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
 hold of ``MIN_DWELL_S`` after an early touchdown, every stay outlasts the dwell-time bound of
@@ -234,8 +239,8 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
     inhibitor and the admittance updated, everything logged; returns the support (lo, hi)
     [m], what must stay in it (COG y, capture point, centre of pressure y) [m] and the
     plant's accelerations [rad/s^2]."""
-    q, v, tau_m, double, ref = state.q, state.v, state.tau_m, state.double, controller.ref
-    a, force = state.accel or dyn.acceleration(q, v, tau_m + external, double)
+    q, v, tau_m, double, ref = state.q, state.v, state.tau_m, state.told_double, controller.ref
+    a, force = state.accel or dyn.acceleration(q, v, tau_m + external, state.double)
     state.accel = None
     reaction = dyn.ground_reaction(q, v, a, force)
     com, cp = _capture_point(dyn, q, v)
@@ -305,28 +310,31 @@ def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
 def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
                    t_end: float, external: np.ndarray) -> str | None:
     """The contact after a step, under the next sample's ``external`` torques [N m] (module
-    docstring): lift-off ("double->single"), touchdown or set-down ("single->double", plastic
-    impact), or None. Where it computes the bound dynamics that the next sample keeps, it
-    leaves them in ``state.accel``."""
+    docstring) as the law knows it: lift-off ("double->single"), touchdown or set-down
+    ("single->double", where the foot meets the floor), or None (also through a bounce).
+    Where it computes the bound dynamics that the next sample keeps, it leaves them in
+    ``state.accel``."""
     q, v = state.q, state.v
     if state.double:
         bound = dyn.acceleration(q, v, state.tau_m + external, True)
-        if bound[1][2] <= 0.0:  # the floor would pull: the foot leaves it
-            state.double = False
-            if controller.unloading(t_end):  # the lift-off the law meant
-                state.told_double, state.above_since = False, None
-            return "double->single"
-        state.accel = bound
-        return None
+        if bound[1][2] > 0.0:
+            state.accel = bound
+            return None
+        state.double = False  # the floor would pull: the foot leaves it
+        if not controller.unloading(t_end):
+            return None  # a bounce: the law learns of it if the foot stays up
+        state.told_double, state.above_since = False, None
+        return "double->single"
     height = dyn.foot_position(q)[2]
-    speed = dyn.foot_velocity(q, v)[2]
-    if state.told_double:  # a bounce: the law learns of it if the foot stays up
+    if state.told_double:  # after a bounce
         if height <= TOUCHDOWN_DEPTH_M:
             state.above_since = None
         elif state.above_since is None:
             state.above_since = t_end
         elif t_end - state.above_since >= LIFTOFF_HOLD_S - 1e-9:
             state.told_double, state.above_since = False, None
+            return "double->single"
+    speed = dyn.foot_velocity(q, v)[2]
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
@@ -340,12 +348,12 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
     ):
         landed = dyn.touchdown(q, v)
         bound = dyn.acceleration(q, landed, state.tau_m + external, True)
-        state.told_double, state.above_since = True, None
-        if bound[1][2] <= 0.0:  # the floor would pull: it only stops the fall
+        was_double, state.told_double, state.above_since = state.told_double, True, None
+        if bound[1][2] > 0.0:
+            state.v, state.double, state.accel = landed, True, bound
+        else:  # the floor would pull: it only stops the fall
             state.v = dyn.floor_impact(q, v)
-            return None
-        state.v, state.double, state.accel = landed, True, bound
-        return "single->double"
+        return None if was_double else "single->double"
     return None
 
 

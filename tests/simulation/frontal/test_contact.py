@@ -90,9 +90,11 @@ def test_double_stance_feet_carry_the_weight(step_machine_runs, step_machine_pla
         accel[1:-1] = (z[2:] - 2.0 * z[1:-1] + z[:-2]) / STEP_S**2
         double = ~r.single_stance
         near_switch = np.zeros(r.n_samples, dtype=bool)
-        for t in r.switch_times_s:
+        held = r.free_fz_n > 0.0  # double stance with the floor holding the foot (a bounce: 0)
+        changes = np.flatnonzero(held[1:] != held[:-1]) * STEP_S
+        for t in (*r.switch_times_s, *changes):
             k = int(round(t / STEP_S))
-            near_switch[max(k - 3, 0):k + 3] = True
+            near_switch[max(k - 3, 0):k + 4] = True
         rows = double & ~near_switch & np.isfinite(accel)
         total = r.stance_fz_n + r.free_fz_n
         newton = mass * (GRAVITY_M_S2 + accel)

@@ -313,9 +313,9 @@ def test_passive_lift_push_vertical_binding(step_machine_passive_plan) -> None:
 
 
 #: How late the set-down foot may touch down [s]: since the holds-at-rest, load-split and
-#: device merges of stop 18 it closes 62 ms (weight_shift) and 69 ms (step_machine) after the
-#: planned instant, no longer within one control period (the strict test below, open: issue 12
-#: item 5, a landing with a small downward speed).
+#: device merges of stop 18 it closed 62 ms (weight_shift) and 69 ms (step_machine) after the
+#: planned instant; with the unilateral floor (a touchdown where the foot meets the floor)
+#: within one control period again (the test below).
 SET_DOWN_LATE_S = 0.1
 
 
@@ -339,7 +339,6 @@ def test_a_foot_being_set_down_touches_down_at_the_floor(name, request) -> None:
     assert r.switch_times_s[1] <= planned + SET_DOWN_LATE_S
 
 
-@pytest.mark.xfail(strict=True, reason="open: 62-69 ms late since stop 18 (SET_DOWN_LATE_S)")
 @pytest.mark.parametrize("name", ["weight_shift", "step_machine"])
 @pytest.mark.acceptance
 def test_the_set_down_closes_within_one_control_period(name, request) -> None:
