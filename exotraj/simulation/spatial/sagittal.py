@@ -8,7 +8,9 @@ taken from the 3-D device: the paired joint angles (the mean of both legs', plus
 noise), the feet's ZMP along x from the 3-D ground reaction (force sensors, plus their noise);
 the COG from the law's own model of the measured angles, as on the device. The paired command
 drives both legs' motors half each; the patient's paired torque acts half on each leg. The
-roll joints, which no sagittal plan drives, are held at 0 (``planes.HoldLaw``).
+roll joints, which no sagittal plan drives, are held at 0 (``planes.HoldLaw``); the legs'
+difference, which the paired law cannot see, at its start value (``legs.DifferenceLaw``: its
+torques add nothing to the paired mean).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from exotraj.simulation.sagittal.loop_parts import (
 )
 from exotraj.simulation.sagittal.scenarios import problem_from_plan
 from exotraj.simulation.sagittal.simulator import SimulationSettings
+from exotraj.simulation.spatial.legs import DifferenceLaw
 from exotraj.simulation.spatial.planes import PITCH_JOINTS, HoldLaw, PlanarView
 from exotraj.simulation.spatial.plant import SpatialPlant
 from exotraj.simulation.spatial.pushes import Push, push_force
@@ -56,6 +59,7 @@ def run_sagittal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
     held = np.setdiff1d(np.arange(10), view.owned)
     hold = HoldLaw(device, held, q[7:])
     hold.set_stance(q, plant.stance)
+    legs = DifferenceLaw(device, q)
     meas_data = robot.model.createData()
     recorder = Recorder(plant, exo.footplate, problem.support_m)
     motor = view.torques(pin.computeGeneralizedGravity(robot.model, meas_data,
@@ -96,6 +100,7 @@ def run_sagittal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
                                       row[i_v:i_meas], offset)
         offset = primary(k, row, emg, level, delta, delta_rate, theta, rate, theta_m, x_hat,
                          p_hat)
-        u = view.torques(np.array(command)) + hold.torques(q, v, plant.seated)
+        u = (view.torques(np.array(command)) + hold.torques(q, v, plant.seated)
+             + legs.torques(q, v, plant.stance))
         q, v, motor = plant.step(q, v, motor, u, other, a, base)
     return recorder.result("sagittal", problem.exercise, scenario, ref.dt_s)
