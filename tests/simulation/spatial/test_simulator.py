@@ -9,7 +9,10 @@ cannot have:
   seat lets them slide at Coulomb's limit (|f_x| = 0.5 f_z, reached at ~1.77 s): until then
   the ZMPs are equal to round-off (``STICKING_ZMP_TOL_M``); a second after the seat-off the
   closed loops have forgotten the difference (``SETTLED_ZMP_TOL_M``); the frontal ZMP stays 0
-  (mirror symmetry: round-off);
+  (mirror symmetry: round-off); the legs move alike: their pitch joints' difference and the
+  difference of their motors' torques (what the difference law, ``legs.DifferenceLaw``, adds:
+  +t/2 and -t/2, through the motors' lag) stay at round-off (``LEGS_ALIKE_RAD``,
+  ``LEGS_ALIKE_NM``), so the paired mode runs exactly as the planar law was designed for;
 - weight_shift: the frontal model takes the stance leg's pitch joints and the free ankle as
   rigid, the device holds them with a PD (``planes.HoldLaw``: 30 rad/s) and lays the free foot
   flat; with the contacts unchanged (double stance before the lift-off, single stance half a
@@ -38,6 +41,12 @@ SETTLED_ZMP_TOL_M = 2e-4
 #: The frontal model's rigid joints against the device's held ones [m].
 HELD_ZMP_TOL_M = 1e-3
 SEAT_FRICTION = 0.5
+#: Mirror-symmetric legs, plan and noise: the two legs' pitch joints differ by the round-off of
+#: Pinocchio's sums over the two branches (1e-15 rad measured) [rad].
+LEGS_ALIKE_RAD = 1e-12
+#: That round-off through the difference law's gains (2 w^2 M_d ~ 1e3 N m/rad) [N m].
+LEGS_ALIKE_NM = 1e-8
+PITCH_JOINTS = ("ankle_pitch", "knee_pitch", "hip_pitch")
 
 
 def _planar_sagittal(plan):
@@ -68,6 +77,13 @@ def test_sit_to_stand_in_3d_keeps_the_zmp_inside_and_equals_the_planar_run(sit_t
     assert abs(seat_off - float(t[np.argmax(seat[:, 1] <= 0)])) < 0.01
     assert np.abs(gap[t >= seat_off + 1.0]).max() < SETTLED_ZMP_TOL_M
     assert np.abs(spatial.zmp_m[:, 1]).max() < 1e-6
+    for name in PITCH_JOINTS:
+        left = spatial.joint_names.index(f"left_{name}")
+        right = spatial.joint_names.index(f"right_{name}")
+        apart = spatial.angle_rad[:first_slide, left] - spatial.angle_rad[:first_slide, right]
+        assert np.abs(apart).max() < LEGS_ALIKE_RAD
+        torque = spatial.motor_torque_nm[:first_slide]
+        assert np.abs(torque[:, left] - torque[:, right]).max() < LEGS_ALIKE_NM
 
 
 def _planar_frontal(plan):
