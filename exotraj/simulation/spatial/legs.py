@@ -22,11 +22,11 @@ M_d, so every subspace of d has the same Rayleigh quotients) at w, critically da
 
 The bandwidth w is ``HOLD_BANDWIDTH_RAD_S`` (30 rad/s): a third of the motors' 100 rad/s
 lag pole (17 deg of phase lag there, 60 deg of phase margin left to the critically damped PD),
-and well above what it must overcome: the straight legs' difference grows under gravity at
-about 12 rad/s (the run without it: 13 mrad to 140 mrad in 0.2 s), a negative stiffness of
-(12/30)^2 = 16 % of the PD's. Away from the straight legs the chain holds d and the PD's
-torque is an internal force of the closed chain (equal and opposite wrenches on the two feet:
-the whole ZMP does not move). The gains follow the posture: M_d is computed at every sample.
+and well above what it must overcome: unheld, the straight legs' difference grows at about
+12 rad/s (docs/spatial.md), a negative stiffness of (12/30)^2 = 16 % of the PD's. Away from
+the straight legs the chain holds d and the PD's torque is an internal force of the closed
+chain (equal and opposite wrenches on the two feet: the whole ZMP does not move). The gains
+follow the posture: M_d is computed at every sample.
 """
 
 from __future__ import annotations
