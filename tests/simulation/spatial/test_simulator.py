@@ -13,6 +13,10 @@ cannot have:
   difference of their motors' torques (what the difference law, ``legs.DifferenceLaw``, adds:
   +t/2 and -t/2, through the motors' lag) stay at round-off (``LEGS_ALIKE_RAD``,
   ``LEGS_ALIKE_NM``), so the paired mode runs exactly as the planar law was designed for;
+- limits_of_equilibrium: standing throughout, the legs straight (where their difference is
+  free and only ``legs.DifferenceLaw`` holds it: without it the legs parted at 3.1 s and the
+  run was lost at 3.81 s): equilibrium kept, the legs alike to round-off and the ZMP equal to
+  the planar run's over the whole 14 s (``STANDING_ZMP_TOL_M``);
 - weight_shift: the frontal model takes the stance leg's pitch joints and the free ankle as
   rigid, the device holds them with a PD (``planes.HoldLaw``: 30 rad/s) and lays the free foot
   flat; with the contacts unchanged (double stance before the lift-off, single stance half a
@@ -47,6 +51,11 @@ LEGS_ALIKE_RAD = 1e-12
 #: That round-off through the difference law's gains (2 w^2 M_d ~ 1e3 N m/rad) [N m].
 LEGS_ALIKE_NM = 1e-8
 PITCH_JOINTS = ("ankle_pitch", "knee_pitch", "hip_pitch")
+#: Standing, the one difference of the models is the ankle yokes' inertia (the planar model
+#: turns them with the shanks, the device with the feet: 2 x 0.4 m r^2, ``tests/model/spatial/
+#: test_reduction.py``), which the straight legs' small motion barely excites (2.0e-8 m
+#: measured over limits_of_equilibrium) [m].
+STANDING_ZMP_TOL_M = 1e-7
 
 
 def _planar_sagittal(plan):
@@ -84,6 +93,29 @@ def test_sit_to_stand_in_3d_keeps_the_zmp_inside_and_equals_the_planar_run(sit_t
         assert np.abs(apart).max() < LEGS_ALIKE_RAD
         torque = spatial.motor_torque_nm[:first_slide]
         assert np.abs(torque[:, left] - torque[:, right]).max() < LEGS_ALIKE_NM
+
+
+def _legs_apart_rad(result) -> float:
+    """The largest left-minus-right of the pitch joints over the run [rad]."""
+    apart = 0.0
+    for name in PITCH_JOINTS:
+        left = result.joint_names.index(f"left_{name}")
+        right = result.joint_names.index(f"right_{name}")
+        apart = max(apart, float(np.abs(result.angle_rad[:, left]
+                                        - result.angle_rad[:, right]).max()))
+    return apart
+
+
+@pytest.mark.acceptance
+def test_limits_of_equilibrium_in_3d_keeps_its_equilibrium_with_the_legs_alike() -> None:
+    plan = cache.plan("limits_of_equilibrium")
+    spatial, planar = cache.run(simulate_spatial, plan), cache.run(_planar_sagittal, plan)
+    assert spatial.equilibrium_kept and planar.equilibrium_kept
+    np.testing.assert_array_equal(spatial.time_s, planar.time_s)
+    assert _legs_apart_rad(spatial) < LEGS_ALIKE_RAD
+    gap = np.abs(spatial.zmp_m[:, 0] - planar.zmp_x_m[:, 0])
+    assert gap.max() < STANDING_ZMP_TOL_M
+    assert abs(spatial.zmp_margin_xy_m[0] - planar.zmp_margin_m) < STANDING_ZMP_TOL_M
 
 
 def _planar_frontal(plan):
