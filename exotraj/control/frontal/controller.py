@@ -71,6 +71,8 @@ controller asks for a ``MIN_DWELL_S`` stay after an early touchdown before unloa
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -171,6 +173,11 @@ def floor_lift_m(height_m: float, clearance_m: float) -> float:
     return c + height_m * height_m / (4.0 * c) - height_m
 
 
+#: What ``FrontalController.references`` depends on besides the plan: t [s], the design, the
+#: admittance's offset (the array object), the lean and the ankle offset [rad].
+_ReferenceKey = tuple[float, SingleStanceDesign, np.ndarray, float, float]
+
+
 @dataclass(frozen=True, slots=True)
 class FootAdmittance:
     """diag(1/(k_f + b_f s)) from the intended foot force [N] to the foot offset [m]."""
@@ -197,9 +204,12 @@ class FrontalController:
         self.ref = reference
         self.designs = designs
         self._design_times = np.array([d[0] for d in designs])
+        self._design_list = [float(d[0]) for d in designs]
+        self._design_sorted = all(a <= b for a, b in itertools.pairwise(self._design_list))
         self.design = designs[0][1]
         self.admittance = admittance
         self.foot_offset_m = np.zeros(2)
+        self._references: tuple[_ReferenceKey, tuple[np.ndarray, np.ndarray]] | None = None
         self._double: bool | None = None
         self._last_u = np.zeros(dyn.model.nv)
         self._bump = np.zeros(dyn.model.nv)
@@ -234,10 +244,11 @@ class FrontalController:
         (measured: a touchdown 0.05 s after the lift-off)."""
         k = self.admittance.stiffness_n_m * (stiffness_factor if frozen else 1.0)
         bound = self.passive_ankle and self._double is not False
-        f = np.zeros(2) if frozen or bound else np.asarray(force_n, dtype=float)
-        self.foot_offset_m = (
-            self.foot_offset_m + dt * (f - k * self.foot_offset_m) / self.admittance.viscosity_ns_m
-        )
+        fy, fz = (0.0, 0.0) if frozen or bound else (float(force_n[0]), float(force_n[1]))
+        y, z = self.foot_offset_m.tolist()
+        b = self.admittance.viscosity_ns_m
+        # elementwise as floats: the same arithmetic as on the 2-vectors, a fraction of the cost
+        self.foot_offset_m = np.array([y + dt * (fy - k * y) / b, z + dt * (fz - k * z) / b])
         # The stance ankle's compliance ([0044]): beta theta_o' + k theta_o = C_o.
         k_a = self.ankle_compliance[0] * (stiffness_factor if frozen else 1.0)
         c_o = 0.0 if frozen or bound else ankle_torque_nm
@@ -245,12 +256,26 @@ class FrontalController:
         self.ankle_lean_rad += dt * (self.ankle_offset_rad - self.ankle_lean_rad) / LEAN_LAG_S
 
     def references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The joint reference (q_ref [rad], v_ref [rad/s]) at ``t``: the plan's, moved by the
+        admittance and the ankle compliance. Read-only: the loop asks it twice per sample
+        (its log and the command), the second time from the first's result while the
+        design, the offsets and ``t`` are the same."""
+        key = (t, self.design, self.foot_offset_m, self.ankle_lean_rad, self.ankle_offset_rad)
+        cached = self._references
+        if cached is not None:  # the same design and offset objects, the same numbers
+            (t0, design, offset, lean, ankle), out = cached
+            if (t0 == t and design is self.design and offset is self.foot_offset_m
+                    and lean == self.ankle_lean_rad and ankle == self.ankle_offset_rad):
+                return out
         q_ref = self.ref.sample("q", t) + self.design.foot_gain @ self.foot_offset_m
         if self.passive_ankle:  # the hips lean the body, the foot stays (module docstring)
             q_ref += self.design.ankle_gain * self.ankle_lean_rad
         else:
             q_ref[0] += self.ankle_offset_rad
-        return q_ref, self.ref.sample("v", t)
+        q_ref.setflags(write=False)
+        out = (q_ref, self.ref.sample("v", t))
+        self._references = (key, out)
+        return out
 
     def unloading(self, t: float) -> bool:
         """Whether, in double stance at ``t``, the free foot's force is being ramped through
@@ -304,18 +329,22 @@ class FrontalController:
         return torque - jac.T @ np.linalg.solve(jac @ minv_jt, jac @ minv_b)
 
     def _double_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Inverse dynamics on the contact manifold (module docstring), in the form
+        tau = M a_des + h - J^T (lambda + f_des) + D v with lambda = X^-1 (J a_des + gamma),
+        X = J M^-1 J^T: the same law as M a_c + h + D v - J^T f_des with
+        a_c = a_des - M^-1 J^T lambda, in one RNEA, one M^-1 and a 3x3 solve."""
         model, data, dyn = self.dyn.model, self.dyn.data, self.dyn
         q_ref, v_ref = self.references(t)
         a_des = self.ref.sample("a", t) + self.kp * (q_ref - q) + self.kd * (v_ref - v)
-        mass = dyn.mass_matrix(q)
-        h = pin.nonLinearEffects(model, data, q, v)
-        jac = dyn.foot_jacobian(q)
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        gamma = pin.getFrameClassicalAcceleration(
+        pin.forwardKinematics(model, data, q, v, a_des)
+        drift = pin.getFrameClassicalAcceleration(  # J a_des + gamma
             model, data, dyn.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        ).linear
-        minv_jt = np.linalg.solve(mass, jac.T)
-        a_c = a_des - minv_jt @ np.linalg.solve(jac @ minv_jt, jac @ a_des + gamma)
+        ).linear.tolist()
+        jac_t = pin.computeFrameJacobian(
+            model, data, q, dyn.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:3].T
+        minv_jt = pin.computeMinverse(model, data, q) @ jac_t
+        lam = _solve_spd3((jac_t.T @ minv_jt).tolist(), drift)
         # After a touchdown the foot keeps PRELOAD_N for MIN_DWELL_S, then is unloaded again
         # if the plan wants it (an early touchdown, or one within the unloading ramp).
         s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
@@ -325,14 +354,26 @@ class FrontalController:
             fz = after_dwell
         elif self.ref.in_unload_ramp(t):
             fz = max(fz, after_dwell)
-        force = np.array([0.0, 0.0, fz])
-        return mass @ a_c + h + dyn.damping * v - jac.T @ force
+        tau = pin.rnea(model, data, q, v, a_des) + dyn.damping * v
+        return tau - jac_t @ np.array([lam[0], lam[1], lam[2] + fz])
+
+    def _nearest_design(self, t: float) -> int:
+        """The index of the design nearest ``t`` in time (the first of two as near)."""
+        times = self._design_list
+        if not self._design_sorted:
+            return int(np.argmin(np.abs(self._design_times - t)))
+        i = bisect.bisect_left(times, t)
+        if i == 0:
+            return 0
+        if i == len(times) or abs(times[i - 1] - t) <= abs(times[i] - t):
+            return i - 1
+        return i
 
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         schedule = self.designs
         if self.ankle_override is not None and self.inhibited_designs is not None:
             schedule = self.inhibited_designs  # the inhibitor's ankle motor on
-        self.design = schedule[int(np.argmin(np.abs(self._design_times - t)))][1]
+        self.design = schedule[self._nearest_design(t)][1]
         q_ref, v_ref = self.references(t)
         q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
         x = np.concatenate([q - q_ref, v - v_ref])
@@ -350,3 +391,19 @@ class FrontalController:
         if self.passive_ankle:  # an ankle torque the stance foot can carry
             u[0] = min(max(u[0], -self.ankle_limit_nm), self.ankle_limit_nm)
         return u
+
+
+def _solve_spd3(a: list[list[float]], b: list[float]) -> list[float]:
+    """x with a x = b for a symmetric positive definite 3x3 ``a`` (rows), by Cholesky in
+    floats (a 3x3 ``np.linalg.solve`` costs more than the whole law's arithmetic)."""
+    l00 = math.sqrt(a[0][0])
+    l10, l20 = a[1][0] / l00, a[2][0] / l00
+    l11 = math.sqrt(a[1][1] - l10 * l10)
+    l21 = (a[2][1] - l20 * l10) / l11
+    l22 = math.sqrt(a[2][2] - l20 * l20 - l21 * l21)
+    y0 = b[0] / l00
+    y1 = (b[1] - l10 * y0) / l11
+    y2 = (b[2] - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    return [(y0 - l10 * x1 - l20 * x2) / l00, x1, x2]

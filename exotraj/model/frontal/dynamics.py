@@ -67,7 +67,8 @@ class GroundReaction:
     stance_zmp_m: that of the stance foot's reaction alone [m]; stance_fz_n and free_fz_n:
     vertical reaction on the stance and the free foot [N]; contact_force_n: the force the
     ground (contact or guide) applies to the free foot, world axes [N]; foot_m: the free
-    foot's sole point, world frame [m].
+    foot's sole point, world frame [m]; com_m and com_velocity_m_s: the whole-body COG
+    (welded stance foot included, ``Robot.com``) and its velocity [m], [m/s].
     """
 
     zmp_m: np.ndarray
@@ -76,6 +77,8 @@ class GroundReaction:
     free_fz_n: float
     contact_force_n: np.ndarray
     foot_m: np.ndarray
+    com_m: np.ndarray
+    com_velocity_m_s: np.ndarray
 
 
 class FrontalDynamics:
@@ -114,8 +117,15 @@ class FrontalDynamics:
         self.stance_ankle_y_m = float(self.model.jointPlacements[1].translation[1])
         self._lower = np.tril_indices(self.model.nv, -1)
         # The welded stance foot's weight [N] and its moment about the origin [N m].
-        self._fixed_weight_n = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
-        self._fixed_moment_nm = _cross(robot.fixed_com_m, self._fixed_weight_n)
+        weight = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
+        self._fixed_weight_z_n = float(weight[2])
+        self._fixed_moment_nm = _cross(robot.fixed_com_m, weight).tolist()
+        moving_kg = float(pin.computeTotalMass(self.model))
+        self._moving_weight_n = moving_kg * GRAVITY_M_S2
+        # whole-body COG = share * moving bodies' COG + fixed (``Robot.com``)
+        self._moving_share = moving_kg / robot.total_mass_kg
+        self._fixed_com_share = (robot.fixed_mass_kg * np.asarray(robot.fixed_com_m)
+                                 / robot.total_mass_kg).tolist()
 
     def with_torque_limit(self, torque_limit_nm: np.ndarray) -> FrontalDynamics:
         """New dynamics of the same robot, motor lag, binding and anchor whose motors saturate
@@ -164,6 +174,16 @@ class FrontalDynamics:
 
     def foot_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return self.foot_jacobian(q) @ v
+
+    def foot_height_and_speed(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """The free foot's sole point's height [m] and vertical velocity [m/s], world frame
+        (one forward-kinematics pass: the contact check of every single-stance sample)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v)
+        height = pin.updateFramePlacement(model, data, self.foot_frame).translation[2]
+        speed = pin.getFrameVelocity(model, data, self.foot_frame,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear[2]
+        return float(height), float(speed)
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """Whole-body COG (fixed stance foot included) [m]."""
@@ -290,25 +310,41 @@ class FrontalDynamics:
     ) -> GroundReaction:
         """The ground reaction given the motion (q, v, a) and the force on the free foot [N].
 
-        The whole reaction is the rate of change of momentum minus gravity (the RNEA root
-        wrench plus the welded foot's weight); the free foot's share is ``contact_n`` at the
-        foot's sole point; the stance foot carries the rest.
+        The whole reaction is the rate of change of momentum minus gravity: the moving bodies'
+        m a_com + m g z about their COG (``pin.computeCentroidalMomentumTimeVariation``, one
+        call that also gives the COG and its velocity), moved to the origin, plus the welded
+        foot's weight; the free foot's share is ``contact_n`` at the foot's sole point; the
+        stance foot carries the rest. Scalar arithmetic: the 3-vectors cost more as arrays.
         """
         model, data = self.model, self.data
-        pin.rnea(model, data, q, v, a)
-        wrench = data.oMi[1].act(data.f[1])
-        force = wrench.linear + self._fixed_weight_n
-        moment = wrench.angular + self._fixed_moment_nm
-        zmp = np.array([-moment[1] / force[2], moment[0] / force[2]])
+        dhg = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+        lx, ly, lz = dhg.linear.tolist()
+        ax, ay, az = dhg.angular.tolist()
+        cx, cy, cz = data.com[0].tolist()
+        vx, vy, vz = data.vcom[0].tolist()
+        lz += self._moving_weight_n  # the moving bodies' reaction: m a_com + m g z
+        wz, (mx0, my0, _) = self._fixed_weight_z_n, self._fixed_moment_nm
+        fx, fy, fz = lx, ly, lz + wz
+        mx = ax + cy * lz - cz * ly + mx0
+        my = ay + cz * lx - cx * lz + my0
         pin.updateFramePlacement(model, data, self.foot_frame)
-        point = np.array(data.oMf[self.foot_frame].translation)
-        stance_force = force - contact_n
-        stance_moment = moment - _cross(point, contact_n)
-        fz = stance_force[2] if abs(stance_force[2]) > 1e-9 else 1e-9
-        stance_zmp = np.array([-stance_moment[1] / fz, stance_moment[0] / fz])
+        point = data.oMf[self.foot_frame].translation.copy()
+        px, py, pz = point.tolist()
+        nx, ny, nz = contact_n.tolist()
+        sfz = fz - nz
+        smx = mx - (py * nz - pz * ny)
+        smy = my - (pz * nx - px * nz)
+        sfz_div = sfz if abs(sfz) > 1e-9 else 1e-9
+        share, fixed = self._moving_share, self._fixed_com_share
         return GroundReaction(
-            zmp, stance_zmp, float(stance_force[2]), float(contact_n[2]), np.array(contact_n),
+            np.array([-my / fz, mx / fz]),
+            np.array([-smy / sfz_div, smx / sfz_div]),
+            sfz,
+            nz,
+            np.array(contact_n),
             point,
+            np.array([share * cx + fixed[0], share * cy + fixed[1], share * cz + fixed[2]]),
+            np.array([share * vx, share * vy, share * vz]),
         )
 
 

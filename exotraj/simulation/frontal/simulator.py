@@ -103,10 +103,10 @@ class FrontalInputs:
     patient_joint_nm: Callable[[float], np.ndarray | float] = _zero
 
 
-def _capture_point(dyn: FrontalDynamics, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
-    com = dyn.com(q)
-    vel = dyn.com_velocity(q, v)
-    return com, float(com[1] + vel[1] / math.sqrt(GRAVITY_M_S2 / com[2]))
+def _capture_point(com_m: np.ndarray, com_velocity_m_s: np.ndarray) -> float:
+    """y_c + y_c' / omega, omega = sqrt(g / z_c) [m] (module docstring)."""
+    _, y, z = com_m.tolist()
+    return y + float(com_velocity_m_s[1]) / math.sqrt(GRAVITY_M_S2 / z)
 
 
 #: ``progress`` is told the fraction done every this many steps (0.5 s).
@@ -226,7 +226,8 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
     a, force = state.accel or dyn.acceleration(q, v, tau_m + external, double)
     state.accel = None
     reaction = dyn.ground_reaction(q, v, a, force)
-    com, cp = _capture_point(dyn, q, v)
+    com = reaction.com_m
+    cp = _capture_point(com, reaction.com_velocity_m_s)
     active = False
     if inhibitor is not None:
         # A passive ankle's CoP only shows the motor's lag at the lift-off, not a patient's
@@ -308,8 +309,7 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
             return "double->single"
         state.accel = bound
         return None
-    height = dyn.foot_position(q)[2]
-    speed = dyn.foot_velocity(q, v)[2]
+    height, speed = dyn.foot_height_and_speed(q, v)
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
