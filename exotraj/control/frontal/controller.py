@@ -210,6 +210,10 @@ class FrontalController:
         self.admittance = admittance
         self.foot_offset_m = np.zeros(2)
         self._references: tuple[_ReferenceKey, tuple[np.ndarray, np.ndarray]] | None = None
+        self._foot_lift: tuple[float, float, np.ndarray, float] | None = None
+        #: per design (by id: the schedules hold them): its actuated joints as a slice where
+        #: they are contiguous (cheaper than an index array), and whether the ankle is one
+        self._actuation: dict[int, tuple[slice | np.ndarray, bool]] = {}
         self._double: bool | None = None
         self._last_u = np.zeros(dyn.model.nv)
         self._bump = np.zeros(dyn.model.nv)
@@ -291,16 +295,26 @@ class FrontalController:
 
     def foot_lift_m(self, t: float) -> float:
         """The single-stance correction of the foot's height reference at ``t`` [m]: the
-        clearance floor, or the set-down depth (module docstring); 0 in double stance."""
+        clearance floor, or the set-down depth (module docstring); 0 in double stance.
+        Computed once for the same ``t``, stance, last switch and admittance offset (the
+        loop's log and the command ask it)."""
         if self._double is not False:
             return 0.0
+        key = (t, self._switch_t, self.foot_offset_m)
+        cached = self._foot_lift
+        if cached is not None and cached[0] == t and cached[1] == self._switch_t and (
+                cached[2] is self.foot_offset_m):
+            return cached[3]
         z = float(self.ref.sample("foot", t)[2]) + float(self.foot_offset_m[1])
         if self.setting_down(t):  # the clearance has faded out at the planned touchdown
             ramp = min(self.ref.since_touchdown_s(t) / SET_DOWN_RAMP_S, 1.0)
-            return ramp * (-z - SET_DOWN_DEPTH_M)
-        fade = smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
-        fade *= smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
-        return floor_lift_m(z, CLEARANCE_M * fade)
+            lift = ramp * (-z - SET_DOWN_DEPTH_M)
+        else:
+            fade = smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
+            fade *= smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
+            lift = floor_lift_m(z, CLEARANCE_M * fade)
+        self._foot_lift = (*key, lift)
+        return lift
 
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
         """The motor torque command [N m] for the measured state and contact mode."""
@@ -315,7 +329,8 @@ class FrontalController:
                 self._bump = self._motion_part(q, self._bump)
             elif self.passive_ankle:
                 self._bump[0] = 0.0  # no ankle torque handed over to a passive ankle
-        u = u + self._bump * math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
+        if self._switch_t != -math.inf:  # (no switch yet: no bump)
+            u = u + self._bump * math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
         self._last_u = u
         return u
 
@@ -369,6 +384,17 @@ class FrontalController:
             return i - 1
         return i
 
+    def _actuation_of(self, design: SingleStanceDesign) -> tuple[slice | np.ndarray, bool]:
+        """``design``'s actuated joints (a slice where contiguous) and whether the stance
+        ankle (joint 0) is one of them."""
+        found = self._actuation.get(id(design))
+        if found is None:
+            act = np.asarray(design.actuated)
+            contiguous = act.size > 0 and np.array_equal(act, np.arange(act[0], act[0] + act.size))
+            index = slice(int(act[0]), int(act[0]) + act.size) if contiguous else act
+            found = self._actuation[id(design)] = (index, bool(0 in act))
+        return found
+
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         schedule = self.designs
         if self.ankle_override is not None and self.inhibited_designs is not None:
@@ -378,12 +404,12 @@ class FrontalController:
         q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
         x = np.concatenate([q - q_ref, v - v_ref])
         u = np.zeros(self.dyn.model.nv)
-        act = self.design.actuated
+        act, ankle = self._actuation_of(self.design)
         tau_ff = self.ref.sample("tau", t)
-        u[act] = self.design.torque(tau_ff, x, v, v_ref)
-        if self.ankle_feedforward and 0 not in act:
+        u[act] = self.design.torque(tau_ff, x, v, v_ref, act)
+        if self.ankle_feedforward and not ankle:
             u[0] = tau_ff[0]
-        if self.passive_ankle and 0 not in act:
+        if self.passive_ankle and not ankle:
             u[0] = 0.0
         if self.ankle_override is not None and schedule is self.designs:
             k, beta = self.ankle_override  # (passive: the inhibited design drives the ankle)

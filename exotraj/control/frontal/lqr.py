@@ -156,11 +156,13 @@ class SingleStanceDesign:
                 value.setflags(write=False)
 
     def torque(
-        self, tau_ff: np.ndarray, x: np.ndarray, velocity: np.ndarray, velocity_ref: np.ndarray
+        self, tau_ff: np.ndarray, x: np.ndarray, velocity: np.ndarray, velocity_ref: np.ndarray,
+        actuated: slice | np.ndarray | None = None,
     ) -> np.ndarray:
         """The actuated joints' torques [N m]: the outer loop's velocity command
-        v_cmd = v_ref - K_o x, then the local loops tau_ff + k_v (v_cmd - v)."""
-        act = self.actuated
+        v_cmd = v_ref - K_o x, then the local loops tau_ff + k_v (v_cmd - v); ``actuated``:
+        the same joints as ``actuated`` as a slice, if they are contiguous (the loop's)."""
+        act = self.actuated if actuated is None else actuated
         command = velocity_ref[act] - self.outer_gain @ x
         return tau_ff[act] + self.velocity_gain * (command - velocity[act])
 
