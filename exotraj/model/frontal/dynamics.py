@@ -38,12 +38,17 @@ __all__ = [
     "BAUMGARTE_KP",
     "BINDINGS",
     "CONTACT_MU",
+    "REACTION_VALUES",
     "STEP_S",
     "FrontalDynamics",
     "GroundReaction",
     "build_frontal_dynamics",
 ]
 
+#: The names of ``FrontalDynamics.ground_reaction_values``'s floats, in order.
+REACTION_VALUES = ("zmp_x_m", "zmp_y_m", "stance_zmp_x_m", "stance_zmp_y_m", "stance_fz_n",
+                   "free_fz_n", "foot_x_m", "foot_y_m", "foot_z_m", "com_x_m", "com_y_m",
+                   "com_z_m", "com_vel_x_m_s", "com_vel_y_m_s", "com_vel_z_m_s")
 #: Integration step [s]: RK4 at 1 ms (the fastest pole, the motor lag, is at 100 rad/s).
 STEP_S = 1e-3
 #: Proximal regularisation of the contact solver: > 0 (0 gives NaN in pin 4.1), small enough
@@ -120,6 +125,9 @@ class FrontalDynamics:
         weight = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
         self._fixed_weight_z_n = float(weight[2])
         self._fixed_moment_nm = _cross(robot.fixed_com_m, weight).tolist()
+        # Pinocchio's COG and its velocity, read after each centroidal call (held: indexing
+        # ``data.com`` anew costs more than the call)
+        self._com_vector, self._vcom_vector = self.data.com, self.data.vcom
         moving_kg = float(pin.computeTotalMass(self.model))
         self._moving_weight_n = moving_kg * GRAVITY_M_S2
         # whole-body COG = share * moving bodies' COG + fixed (``Robot.com``)
@@ -308,7 +316,19 @@ class FrontalDynamics:
     def ground_reaction(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
     ) -> GroundReaction:
-        """The ground reaction given the motion (q, v, a) and the force on the free foot [N].
+        """The ground reaction given the motion (q, v, a) and the force on the free foot [N]
+        (``ground_reaction_values``)."""
+        r = self.ground_reaction_values(q, v, a, contact_n)
+        return GroundReaction(np.array(r[0:2]), np.array(r[2:4]), r[4], r[5],
+                              np.array(contact_n), np.array(r[6:9]), np.array(r[9:12]),
+                              np.array(r[12:15]))
+
+    def ground_reaction_values(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
+    ) -> tuple[float, ...]:
+        """``ground_reaction`` as 15 floats (``REACTION_VALUES``, what the loop logs per
+        sample): zmp x, y, stance zmp x, y [m], stance and free fz [N], the foot's sole point
+        [m] (3), the whole-body COG [m] (3) and its velocity [m/s] (3).
 
         The whole reaction is the rate of change of momentum minus gravity: the moving bodies'
         m a_com + m g z about their COG (``pin.computeCentroidalMomentumTimeVariation``, one
@@ -319,33 +339,23 @@ class FrontalDynamics:
         model, data = self.model, self.data
         dhg = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
         lx, ly, lz = dhg.linear.tolist()
-        ax, ay, az = dhg.angular.tolist()
-        cx, cy, cz = data.com[0].tolist()
-        vx, vy, vz = data.vcom[0].tolist()
+        ax, ay, _ = dhg.angular.tolist()
+        cx, cy, cz = self._com_vector[0].tolist()
+        vx, vy, vz = self._vcom_vector[0].tolist()
         lz += self._moving_weight_n  # the moving bodies' reaction: m a_com + m g z
-        wz, (mx0, my0, _) = self._fixed_weight_z_n, self._fixed_moment_nm
-        fx, fy, fz = lx, ly, lz + wz
+        (mx0, my0, _), fz = self._fixed_moment_nm, lz + self._fixed_weight_z_n
         mx = ax + cy * lz - cz * ly + mx0
         my = ay + cz * lx - cx * lz + my0
-        pin.updateFramePlacement(model, data, self.foot_frame)
-        point = data.oMf[self.foot_frame].translation.copy()
-        px, py, pz = point.tolist()
+        px, py, pz = pin.updateFramePlacement(model, data, self.foot_frame).translation.tolist()
         nx, ny, nz = contact_n.tolist()
         sfz = fz - nz
         smx = mx - (py * nz - pz * ny)
         smy = my - (pz * nx - px * nz)
-        sfz_div = sfz if abs(sfz) > 1e-9 else 1e-9
-        share, fixed = self._moving_share, self._fixed_com_share
-        return GroundReaction(
-            np.array([-my / fz, mx / fz]),
-            np.array([-smy / sfz_div, smx / sfz_div]),
-            sfz,
-            nz,
-            np.array(contact_n),
-            point,
-            np.array([share * cx + fixed[0], share * cy + fixed[1], share * cz + fixed[2]]),
-            np.array([share * vx, share * vy, share * vz]),
-        )
+        div = sfz if abs(sfz) > 1e-9 else 1e-9
+        share, (fx, fy, fz0) = self._moving_share, self._fixed_com_share
+        return (-my / fz, mx / fz, -smy / div, smx / div, sfz, nz, px, py, pz,
+                share * cx + fx, share * cy + fy, share * cz + fz0,
+                share * vx, share * vy, share * vz)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -103,12 +103,6 @@ class FrontalInputs:
     patient_joint_nm: Callable[[float], np.ndarray | float] = _zero
 
 
-def _capture_point(com_m: np.ndarray, com_velocity_m_s: np.ndarray) -> float:
-    """y_c + y_c' / omega, omega = sqrt(g / z_c) [m] (module docstring)."""
-    _, y, z = com_m.tolist()
-    return y + float(com_velocity_m_s[1]) / math.sqrt(GRAVITY_M_S2 / z)
-
-
 #: ``progress`` is told the fraction done every this many steps (0.5 s).
 PROGRESS_STEPS = 500
 
@@ -201,7 +195,7 @@ def run_frontal(
     if progress is not None:
         progress(1.0)
     plan = controller.ref.plan
-    zmp_ref_y = np.interp(log.t[: log.n], plan.time_s, plan.cog.zmp_ref_m[:, 0])
+    zmp_ref_y = np.interp(log.column("t_s"), plan.time_s, plan.cog.zmp_ref_m[:, 0])
     result = log.result(dyn, switches, lost, inhibitor is not None, exercise, scenario,
                         zmp_ref_y, time.perf_counter() - wall_start)
     result = dataclasses.replace(result, planned_touchdowns_s=tuple(
@@ -225,17 +219,17 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
     q, v, tau_m, double, ref = state.q, state.v, state.tau_m, state.double, controller.ref
     a, force = state.accel or dyn.acceleration(q, v, tau_m + external, double)
     state.accel = None
-    reaction = dyn.ground_reaction(q, v, a, force)
-    com = reaction.com_m
-    cp = _capture_point(com, reaction.com_velocity_m_s)
+    reaction = dyn.ground_reaction_values(q, v, a, force)
+    zmp_y, stance_zmp_y, com_y, com_z, com_vel_y = (
+        reaction[1], reaction[3], reaction[10], reaction[11], reaction[13])
+    cp = com_y + com_vel_y / math.sqrt(GRAVITY_M_S2 / com_z)  # capture point (module docstring)
     active = False
     if inhibitor is not None:
         # A passive ankle's CoP only shows the motor's lag at the lift-off, not a patient's
         # action: the inhibitor watches the lean the patient asks for instead.
         passive = controller.passive_ankle
-        zmp_y = None if passive else reaction.stance_zmp_m[1]
         lean = controller.ankle_offset_rad if passive else None
-        active = inhibitor.update(t, com[1], cp, double, zmp_y, lean)
+        active = inhibitor.update(t, com_y, cp, double, None if passive else stance_zmp_y, lean)
     # The ankle's gains: the safe stop's hold once stopped, else the inhibitor's when active.
     controller.ankle_override = held or (inhibitor.ankle_gains if active and inhibitor else None)
     controller.update_admittance(
@@ -251,22 +245,18 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
         lo, hi = min(stance_y, -stance_y) - half_width_m, max(stance_y, -stance_y) + half_width_m
     else:
         lo, hi = stance_y - half_width_m, stance_y + half_width_m
-    foot, offset = ref.sample("foot", t), controller.foot_offset_m
+    foot_x, foot_y, foot_z = ref.sample("foot", t).tolist()
+    offset_y, offset_z = controller.foot_offset_m.tolist()
+    zmp_plan = ref.sample("zmp", t)
     k = log.n
-    log.foot_ref[k] = (foot[0], foot[1] + offset[0],
-                       foot[2] + offset[1] + controller.foot_lift_m(t))
-    log.t[k] = t
+    log.values[k] = (t, *reaction, *force.tolist(), cp, inputs.ankle_disturbance_nm(t), lo, hi,
+                     zmp_plan[0], zmp_plan[1], foot_x, foot_y + offset_y,
+                     foot_z + offset_z + controller.foot_lift_m(t))
     log.q[k], log.v[k], log.tau[k], log.ref[k] = q, v, tau_m, q_ref
     log.stance.append("double" if double else dyn.stance)
-    log.com[k], log.zmp[k], log.szmp[k], log.cp[k] = com, reaction.zmp_m, reaction.stance_zmp_m, cp
-    log.foot[k], log.force[k] = reaction.foot_m, force
-    log.sfz[k], log.ffz[k] = reaction.stance_fz_n, reaction.free_fz_n
-    log.dist[k], log.inh[k] = inputs.ankle_disturbance_nm(t), active
-    log.support[k] = lo, hi
-    log.zmp_plan[k] = ref.sample("zmp", t)[:2]
+    log.inh[k] = active
     log.n = k + 1
-    zmp_y = reaction.zmp_m[1] if double else reaction.stance_zmp_m[1]
-    return (lo, hi), (com[1], cp, zmp_y), a
+    return (lo, hi), (com_y, cp, zmp_y if double else stance_zmp_y), a
 
 
 def _lost_equilibrium(t: float, support: tuple[float, float],
