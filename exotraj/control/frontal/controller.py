@@ -71,14 +71,13 @@ controller asks for a ``MIN_DWELL_S`` stay after an early touchdown before unloa
 
 from __future__ import annotations
 
-import bisect
 import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
+from exotraj.control.frontal.contact_law import contact_torque, motion_part
 from exotraj.control.frontal.lqr import (
     GRAMIAN_HORIZON_S,
     LQR_ANGLE_SCALE_RAD,
@@ -100,12 +99,14 @@ from exotraj.control.frontal.reference import (
     UNLOAD_PULL_N,
     UNLOAD_RAMP_S,
     FrontalReference,
+    nearest_index,
     smoothstep,
 )
 from exotraj.model.frontal.dynamics import FrontalDynamics
 
 __all__ = [
     "BUMPLESS_TIME_CONSTANT_S",
+    "BUMP_NEGLIGIBLE",
     "CLEARANCE_BLEND_S",
     "CLEARANCE_M",
     "DOUBLE_STANCE_BANDWIDTH_RAD_S",
@@ -154,6 +155,10 @@ MIN_DWELL_S = 0.4
 LEAN_LAG_S = 1.0
 #: Time constant of the bumpless hand-over of the motor command at a switch [s].
 BUMPLESS_TIME_CONSTANT_S = 0.08
+#: The hand-over's bump is left out once it has decayed to this fraction (4.05 s after the
+#: switch): what is left out is below 1e-19 N m for any bump under 1 kN m, under half a unit
+#: in the last place of any command above 1 mN m.
+BUMP_NEGLIGIBLE = 1e-22
 #: The foot is commanded this far below the floor to set it down at the end of single stance.
 SET_DOWN_DEPTH_M = 0.002
 #: ... ramped in over this time [s] (a step would jerk the hips: the foot's height is
@@ -171,11 +176,6 @@ def floor_lift_m(height_m: float, clearance_m: float) -> float:
     if height_m <= 0.0:
         return c - height_m
     return c + height_m * height_m / (4.0 * c) - height_m
-
-
-#: What ``FrontalController.references`` depends on besides the plan: t [s], the design, the
-#: admittance's offset (the array object), the lean and the ankle offset [rad].
-_ReferenceKey = tuple[float, SingleStanceDesign, np.ndarray, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,11 +209,12 @@ class FrontalController:
         self.design = designs[0][1]
         self.admittance = admittance
         self.foot_offset_m = np.zeros(2)
-        self._references: tuple[_ReferenceKey, tuple[np.ndarray, np.ndarray]] | None = None
+        self._references: tuple | None = None  # the last ``references`` and their inputs
         self._foot_lift: tuple[float, float, np.ndarray, float] | None = None
         #: per design (by id: the schedules hold them): its actuated joints as a slice where
-        #: they are contiguous (cheaper than an index array), and whether the ankle is one
-        self._actuation: dict[int, tuple[slice | np.ndarray, bool]] = {}
+        #: they are contiguous (cheaper than an index array), whether the ankle is one, and
+        #: its foot gain's z column
+        self._actuation: dict[int, tuple[slice | np.ndarray, bool, np.ndarray]] = {}
         self._double: bool | None = None
         self._last_u = np.zeros(dyn.model.nv)
         self._bump = np.zeros(dyn.model.nv)
@@ -249,9 +250,7 @@ class FrontalController:
         k = self.admittance.stiffness_n_m * (stiffness_factor if frozen else 1.0)
         bound = self.passive_ankle and self._double is not False
         fy, fz = (0.0, 0.0) if frozen or bound else (float(force_n[0]), float(force_n[1]))
-        y, z = self.foot_offset_m.tolist()
-        b = self.admittance.viscosity_ns_m
-        # elementwise as floats: the same arithmetic as on the 2-vectors, a fraction of the cost
+        (y, z), b = self.foot_offset_m.tolist(), self.admittance.viscosity_ns_m
         self.foot_offset_m = np.array([y + dt * (fy - k * y) / b, z + dt * (fz - k * z) / b])
         # The stance ankle's compliance ([0044]): beta theta_o' + k theta_o = C_o.
         k_a = self.ankle_compliance[0] * (stiffness_factor if frozen else 1.0)
@@ -264,22 +263,20 @@ class FrontalController:
         admittance and the ankle compliance. Read-only: the loop asks it twice per sample
         (its log and the command), the second time from the first's result while the
         design, the offsets and ``t`` are the same."""
-        key = (t, self.design, self.foot_offset_m, self.ankle_lean_rad, self.ankle_offset_rad)
-        cached = self._references
-        if cached is not None:  # the same design and offset objects, the same numbers
-            (t0, design, offset, lean, ankle), out = cached
-            if (t0 == t and design is self.design and offset is self.foot_offset_m
-                    and lean == self.ankle_lean_rad and ankle == self.ankle_offset_rad):
-                return out
+        c = self._references  # (t, design, offset array, lean, ankle offset, q_ref, v_ref)
+        if c is not None and c[0] == t and c[1] is self.design and c[2] is self.foot_offset_m \
+                and c[3] == self.ankle_lean_rad and c[4] == self.ankle_offset_rad:
+            return c[5], c[6]
         q_ref = self.ref.sample("q", t) + self.design.foot_gain @ self.foot_offset_m
         if self.passive_ankle:  # the hips lean the body, the foot stays (module docstring)
             q_ref += self.design.ankle_gain * self.ankle_lean_rad
         else:
             q_ref[0] += self.ankle_offset_rad
         q_ref.setflags(write=False)
-        out = (q_ref, self.ref.sample("v", t))
-        self._references = (key, out)
-        return out
+        v_ref = self.ref.sample("v", t)
+        self._references = (t, self.design, self.foot_offset_m, self.ankle_lean_rad,
+                            self.ankle_offset_rad, q_ref, v_ref)
+        return q_ref, v_ref
 
     def unloading(self, t: float) -> bool:
         """Whether, in double stance at ``t``, the free foot's force is being ramped through
@@ -326,40 +323,19 @@ class FrontalController:
         if switched:
             self._bump = self._last_u - u
             if double:
-                self._bump = self._motion_part(q, self._bump)
+                self._bump = motion_part(self.dyn, q, self._bump)
             elif self.passive_ankle:
                 self._bump[0] = 0.0  # no ankle torque handed over to a passive ankle
-        if self._switch_t != -math.inf:  # (no switch yet: no bump)
-            u = u + self._bump * math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
+        decay = math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
+        if decay > BUMP_NEGLIGIBLE:
+            u = u + self._bump * decay
         self._last_u = u
         return u
 
-    def _motion_part(self, q: np.ndarray, torque: np.ndarray) -> np.ndarray:
-        """``torque`` without its part J^T lambda that only loads the contact [N m]:
-        b - J^T (J M^-1 J^T)^-1 J M^-1 b, so that J M^-1 b = 0 (no change of the force)."""
-        mass = self.dyn.mass_matrix(q)
-        jac = self.dyn.foot_jacobian(q)
-        minv_b = np.linalg.solve(mass, torque)
-        minv_jt = np.linalg.solve(mass, jac.T)
-        return torque - jac.T @ np.linalg.solve(jac @ minv_jt, jac @ minv_b)
-
     def _double_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Inverse dynamics on the contact manifold (module docstring), in the form
-        tau = M a_des + h - J^T (lambda + f_des) + D v with lambda = X^-1 (J a_des + gamma),
-        X = J M^-1 J^T: the same law as M a_c + h + D v - J^T f_des with
-        a_c = a_des - M^-1 J^T lambda, in one RNEA, one M^-1 and a 3x3 solve."""
-        model, data, dyn = self.dyn.model, self.dyn.data, self.dyn
+        """Inverse dynamics on the contact manifold (module docstring, ``contact_law``)."""
         q_ref, v_ref = self.references(t)
         a_des = self.ref.sample("a", t) + self.kp * (q_ref - q) + self.kd * (v_ref - v)
-        pin.forwardKinematics(model, data, q, v, a_des)
-        drift = pin.getFrameClassicalAcceleration(  # J a_des + gamma
-            model, data, dyn.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        ).linear.tolist()
-        jac_t = pin.computeFrameJacobian(
-            model, data, q, dyn.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )[:3].T
-        minv_jt = pin.computeMinverse(model, data, q) @ jac_t
-        lam = _solve_spd3((jac_t.T @ minv_jt).tolist(), drift)
         # After a touchdown the foot keeps PRELOAD_N for MIN_DWELL_S, then is unloaded again
         # if the plan wants it (an early touchdown, or one within the unloading ramp).
         s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
@@ -369,30 +345,25 @@ class FrontalController:
             fz = after_dwell
         elif self.ref.in_unload_ramp(t):
             fz = max(fz, after_dwell)
-        tau = pin.rnea(model, data, q, v, a_des) + dyn.damping * v
-        return tau - jac_t @ np.array([lam[0], lam[1], lam[2] + fz])
+        return contact_torque(self.dyn, q, v, a_des, fz)
 
     def _nearest_design(self, t: float) -> int:
         """The index of the design nearest ``t`` in time (the first of two as near)."""
-        times = self._design_list
         if not self._design_sorted:
             return int(np.argmin(np.abs(self._design_times - t)))
-        i = bisect.bisect_left(times, t)
-        if i == 0:
-            return 0
-        if i == len(times) or abs(times[i - 1] - t) <= abs(times[i] - t):
-            return i - 1
-        return i
+        return nearest_index(self._design_list, t)
 
-    def _actuation_of(self, design: SingleStanceDesign) -> tuple[slice | np.ndarray, bool]:
-        """``design``'s actuated joints (a slice where contiguous) and whether the stance
-        ankle (joint 0) is one of them."""
+    def _actuation_of(self, design: SingleStanceDesign
+                      ) -> tuple[slice | np.ndarray, bool, np.ndarray]:
+        """``design``'s actuated joints (a slice where contiguous), whether the stance ankle
+        (joint 0) is one of them, and ``foot_gain[:, 1]`` [rad/m]."""
         found = self._actuation.get(id(design))
         if found is None:
             act = np.asarray(design.actuated)
             contiguous = act.size > 0 and np.array_equal(act, np.arange(act[0], act[0] + act.size))
             index = slice(int(act[0]), int(act[0]) + act.size) if contiguous else act
-            found = self._actuation[id(design)] = (index, bool(0 in act))
+            found = (index, bool(0 in act), np.ascontiguousarray(design.foot_gain[:, 1]))
+            self._actuation[id(design)] = found
         return found
 
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -401,10 +372,10 @@ class FrontalController:
             schedule = self.inhibited_designs  # the inhibitor's ankle motor on
         self.design = schedule[self._nearest_design(t)][1]
         q_ref, v_ref = self.references(t)
-        q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
+        act, ankle, foot_z_gain = self._actuation_of(self.design)
+        q_ref = q_ref + foot_z_gain * self.foot_lift_m(t)
         x = np.concatenate([q - q_ref, v - v_ref])
         u = np.zeros(self.dyn.model.nv)
-        act, ankle = self._actuation_of(self.design)
         tau_ff = self.ref.sample("tau", t)
         u[act] = self.design.torque(tau_ff, x, v, v_ref, act)
         if self.ankle_feedforward and not ankle:
@@ -418,18 +389,3 @@ class FrontalController:
             u[0] = min(max(u[0], -self.ankle_limit_nm), self.ankle_limit_nm)
         return u
 
-
-def _solve_spd3(a: list[list[float]], b: list[float]) -> list[float]:
-    """x with a x = b for a symmetric positive definite 3x3 ``a`` (rows), by Cholesky in
-    floats (a 3x3 ``np.linalg.solve`` costs more than the whole law's arithmetic)."""
-    l00 = math.sqrt(a[0][0])
-    l10, l20 = a[1][0] / l00, a[2][0] / l00
-    l11 = math.sqrt(a[1][1] - l10 * l10)
-    l21 = (a[2][1] - l20 * l10) / l11
-    l22 = math.sqrt(a[2][2] - l20 * l20 - l21 * l21)
-    y0 = b[0] / l00
-    y1 = (b[1] - l10 * y0) / l11
-    y2 = (b[2] - l20 * y0 - l21 * y1) / l22
-    x2 = y2 / l22
-    x1 = (y1 - l21 * x2) / l11
-    return [(y0 - l10 * x1 - l20 * x2) / l00, x1, x2]

@@ -22,7 +22,8 @@ from exotraj.errors import DesignError
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.reference.plan import Plan
 
-__all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "smoothstep"]
+__all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "nearest_index",
+           "smoothstep"]
 
 #: The vertical force commanded on the unloading foot ends this far below zero [N] (about 1 %
 #: of body weight: the foot lifts off cleanly, without a torque jump).
@@ -84,6 +85,7 @@ class FrontalReference:
         self._liftoffs = [float(x) for x in self.liftoff_times_s]
         self._touchdowns = [float(x) for x in self.touchdown_times_s]
         self._grid: dict[str, np.ndarray] = {}
+        self._last_t, self._last_k = math.nan, 0  # the last loop instant sampled, its row
         self._grid_n = int(round(self.duration_s / STEP_S)) + 1
 
     @property
@@ -96,13 +98,17 @@ class FrontalReference:
 
     def sample(self, name: str, t: float) -> np.ndarray:
         """``name`` at ``t`` [s] (class docstring); do not write into the result."""
-        k = int(round(t / STEP_S))
-        if 0 <= k < self._grid_n and k * STEP_S == t:
-            table = self._grid.get(name)
-            if table is None:
-                table = self._grid[name] = self._tabulate(name)
-            return table[k]
-        return self._interpolate(name, t)
+        if t == self._last_t:  # the loop samples several names at one instant
+            k = self._last_k
+        else:
+            k = int(round(t / STEP_S))
+            if not (0 <= k < self._grid_n and k * STEP_S == t):
+                return self._interpolate(name, t)
+            self._last_t, self._last_k = t, k
+        table = self._grid.get(name)
+        if table is None:
+            table = self._grid[name] = self._tabulate(name)
+        return table[k]
 
     def _interpolate(self, name: str, t: float) -> np.ndarray:
         x = min(max(t * self.rate_hz, 0.0), self.n - 1.0)
@@ -166,3 +172,14 @@ class FrontalReference:
         """Time since the last planned touchdown at or before ``t`` [s] (inf if none)."""
         i = bisect.bisect_right(self._touchdowns, t + 1e-9)
         return t - self._touchdowns[i - 1] if i > 0 else math.inf
+
+
+def nearest_index(times: list[float], t: float) -> int:
+    """The index of the time in the sorted ``times`` [s] nearest ``t`` (the first of equally
+    near ones: ``np.argmin(np.abs(times - t))``), by bisection."""
+    i = bisect.bisect_left(times, t)
+    if i == 0:
+        return 0
+    if i == len(times) or abs(times[i - 1] - t) <= abs(times[i] - t):
+        return bisect.bisect_left(times, times[i - 1])  # the first of equal times
+    return i

@@ -248,10 +248,14 @@ def _with_emg_noise(inputs: FrontalInputs, seed: int | None, span_s: float) -> F
     rng = np.random.default_rng(seed)
     ankle_noise = emg_noise(rng, span_s, EMG_NOISE_NM, 1)
     foot_noise = emg_noise(rng, span_s, EMG_FOOT_NOISE_N, 2)
+    none = FrontalInputs()  # where the scenario has no intention, the noise alone (0 + x = x)
+    ankle, foot = inputs.patient_ankle_nm, inputs.patient_foot_force_n
     return FrontalInputs(
         ankle_disturbance_nm=inputs.ankle_disturbance_nm,
-        patient_ankle_nm=lambda t: inputs.patient_ankle_nm(t) + float(ankle_noise(t)[0]),
-        patient_foot_force_n=lambda t: inputs.patient_foot_force_n(t) + foot_noise(t),
+        patient_ankle_nm=(lambda t: float(ankle_noise(t)[0])) if ankle is none.patient_ankle_nm
+        else (lambda t: ankle(t) + float(ankle_noise(t)[0])),
+        patient_foot_force_n=foot_noise if foot is none.patient_foot_force_n
+        else (lambda t: foot(t) + foot_noise(t)),
     )
 
 

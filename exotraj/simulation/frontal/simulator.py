@@ -316,6 +316,9 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
 
 
 def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:
+    """The external joint torques at ``t`` [N m]: the ankle disturbance and the patient's."""
     ext = np.zeros(nq)
     ext[0] = inputs.ankle_disturbance_nm(t)
+    if inputs.patient_joint_nm is _zero:  # (+ 0.0: the same numbers)
+        return ext
     return ext + inputs.patient_joint_nm(t)
