@@ -338,14 +338,19 @@ class FrontalController:
         a_des = self.ref.sample("a", t) + self.kp * (q_ref - q) + self.kd * (v_ref - v)
         # After a touchdown the foot keeps PRELOAD_N for MIN_DWELL_S, then is unloaded again
         # if the plan wants it (an early touchdown, or one within the unloading ramp).
-        s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
-        after_dwell = (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
-        fz = self.ref.unload_force_n(t)
         if not self.ref.is_double(t):
-            fz = after_dwell
-        elif self.ref.in_unload_ramp(t):
-            fz = max(fz, after_dwell)
+            fz = self._after_dwell_n(t)
+        else:
+            fz = self.ref.unload_force_n(t)
+            if self.ref.in_unload_ramp(t):
+                fz = max(fz, self._after_dwell_n(t))
         return contact_torque(self.dyn, q, v, a_des, fz)
+
+    def _after_dwell_n(self, t: float) -> float:
+        """The foot's vertical force after a touchdown [N]: ``PRELOAD_N`` for ``MIN_DWELL_S``,
+        then blended to -``UNLOAD_PULL_N`` over ``UNLOAD_RAMP_S``."""
+        s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
+        return (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
 
     def _nearest_design(self, t: float) -> int:
         """The index of the design nearest ``t`` in time (the first of two as near)."""
@@ -373,7 +378,9 @@ class FrontalController:
         self.design = schedule[self._nearest_design(t)][1]
         q_ref, v_ref = self.references(t)
         act, ankle, foot_z_gain = self._actuation_of(self.design)
-        q_ref = q_ref + foot_z_gain * self.foot_lift_m(t)
+        lift = self.foot_lift_m(t)
+        if lift != 0.0:  # (+ 0: the same numbers)
+            q_ref = q_ref + foot_z_gain * lift
         x = np.concatenate([q - q_ref, v - v_ref])
         u = np.zeros(self.dyn.model.nv)
         tau_ff = self.ref.sample("tau", t)

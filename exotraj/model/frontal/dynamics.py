@@ -183,16 +183,6 @@ class FrontalDynamics:
     def foot_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return self.foot_jacobian(q) @ v
 
-    def foot_height_and_speed(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-        """The free foot's sole point's height [m] and vertical velocity [m/s], world frame
-        (one forward-kinematics pass: the contact check of every single-stance sample)."""
-        model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v)
-        height = pin.updateFramePlacement(model, data, self.foot_frame).translation[2]
-        speed = pin.getFrameVelocity(model, data, self.foot_frame,
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear[2]
-        return float(height), float(speed)
-
     def com(self, q: np.ndarray) -> np.ndarray:
         """Whole-body COG (fixed stance foot included) [m]."""
         return self.robot.com(q, self.data)

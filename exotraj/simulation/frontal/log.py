@@ -1,7 +1,8 @@
 """The frontal closed loop's log: preallocated arrays, one row per sample, written in place by
 the loop (``simulator._log_sample``) and turned into a ``FrontalResult`` once at the end (no
-per-sample lists or copies). The per-sample floats go into ONE row of ``values`` (one write
-per sample instead of one per quantity; the columns ``VALUE_COLUMNS``)."""
+per-sample copies). The per-sample floats are ONE tuple per sample, appended to ``rows``
+(the columns ``VALUE_COLUMNS``; a row write per quantity, or a 28-float row into an array,
+costs more), made one array at the end."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ class FrontalLog:
     """Room for ``n_samples`` samples of a model with ``n_joints`` joints; ``n`` rows written.
 
     Per sample: q, v, tau (motor), ref (joint reference) [rad, rad/s, N m, rad]; stance
-    ("double" or the stance side); inh (inhibitor on); ``values``: the floats of
+    ("double" or the stance side); inh (inhibitor on); ``rows``: the floats of
     ``VALUE_COLUMNS``."""
 
     def __init__(self, n_samples: int, n_joints: int) -> None:
@@ -40,12 +41,15 @@ class FrontalLog:
         self.n = 0
         self.q, self.v, self.tau, self.ref = (np.empty((n, nj)) for _ in range(4))
         self.stance: list[str] = []
-        self.values = np.empty((n, len(VALUE_COLUMNS)))
+        self.rows: list[tuple[float, ...]] = []
+        self._values: np.ndarray | None = None
         self.inh = np.zeros(n, dtype=bool)
 
     def column(self, first: str, count: int = 1) -> np.ndarray:
         """The ``n`` rows written of the column ``first`` (and the ``count`` - 1 after it)."""
-        return self.values[: self.n, _columns(first, count)]
+        if self._values is None or len(self._values) != len(self.rows):
+            self._values = np.array(self.rows, dtype=float).reshape(-1, len(VALUE_COLUMNS))
+        return self._values[: self.n, _columns(first, count)]
 
     def result(self, dyn: FrontalDynamics, switches: list[tuple[float, str]],
                lost: tuple[float, str] | None, inhibitor: bool, exercise: str, scenario: str,

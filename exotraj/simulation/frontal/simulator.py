@@ -249,9 +249,9 @@ def _log_sample(dyn: FrontalDynamics, controller: FrontalLaw, inputs: FrontalInp
     offset_y, offset_z = controller.foot_offset_m.tolist()
     zmp_plan = ref.sample("zmp", t)
     k = log.n
-    log.values[k] = (t, *reaction, *force.tolist(), cp, inputs.ankle_disturbance_nm(t), lo, hi,
+    log.rows.append((t, *reaction, *force.tolist(), cp, inputs.ankle_disturbance_nm(t), lo, hi,
                      zmp_plan[0], zmp_plan[1], foot_x, foot_y + offset_y,
-                     foot_z + offset_z + controller.foot_lift_m(t))
+                     foot_z + offset_z + controller.foot_lift_m(t)))
     log.q[k], log.v[k], log.tau[k], log.ref[k] = q, v, tau_m, q_ref
     log.stance.append("double" if double else dyn.stance)
     log.inh[k] = active
@@ -264,6 +264,9 @@ def _lost_equilibrium(t: float, support: tuple[float, float],
     """(t, "left" / "right") at the first of the COG, capture point or centre of pressure
     outside the support (module docstring); None while all are in."""
     lo, hi = support
+    com_y, cp, cop_y = watched
+    if lo <= com_y <= hi and lo <= cp <= hi and lo <= cop_y <= hi:  # (NaN: not inside)
+        return None
     for value in watched:
         if not lo <= value <= hi:
             return t, "left" if value > hi else "right"
@@ -299,7 +302,10 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
             return "double->single"
         state.accel = bound
         return None
-    height, speed = dyn.foot_height_and_speed(q, v)
+    height = float(dyn.foot_position(q)[2])
+    if height > TOUCHDOWN_DEPTH_M:  # (neither rule below can hold: no velocity needed)
+        return None
+    speed = float(dyn.foot_velocity(q, v)[2])
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
@@ -316,9 +322,20 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
 
 
 def _external(inputs: FrontalInputs, t: float, nq: int) -> np.ndarray:
-    """The external joint torques at ``t`` [N m]: the ankle disturbance and the patient's."""
+    """The external joint torques at ``t`` [N m]: the ankle disturbance and the patient's
+    (read-only)."""
+    if inputs.patient_joint_nm is _zero and inputs.ankle_disturbance_nm is _zero:
+        zeros = _ZEROS.get(nq)
+        if zeros is None:
+            zeros = _ZEROS[nq] = np.zeros(nq)
+            zeros.setflags(write=False)
+        return zeros
     ext = np.zeros(nq)
     ext[0] = inputs.ankle_disturbance_nm(t)
     if inputs.patient_joint_nm is _zero:  # (+ 0.0: the same numbers)
         return ext
     return ext + inputs.patient_joint_nm(t)
+
+
+#: ``_external``'s zero torques, per number of joints.
+_ZEROS: dict[int, np.ndarray] = {}

@@ -1,7 +1,6 @@
 """``FrontalDynamics.ground_reaction`` (one centroidal call, scalar arithmetic) equals the
 straightforward reaction: the RNEA root wrench after a full kinematics pass, ``Robot.com``
-and its Jacobian, the foot's placement; at rest it is the weight under the COG (statics);
-``foot_height_and_speed`` equals the foot's position and Jacobian times v."""
+and its Jacobian, the foot's placement; at rest it is the weight under the COG (statics)."""
 
 from __future__ import annotations
 
@@ -67,12 +66,3 @@ def test_at_rest_the_reaction_is_the_weight_under_the_cog() -> None:
     assert abs(got.stance_fz_n - weight) <= 1e-9 * weight
     assert np.array_equal(got.com_velocity_m_s, np.zeros(3))
 
-
-def test_foot_height_and_speed() -> None:
-    dyn = build_frontal_dynamics(Patient())
-    rng = np.random.default_rng(23)
-    for _ in range(10):
-        q, v = rng.normal(0, 0.2, 5), rng.normal(0, 0.5, 5)
-        height, speed = dyn.foot_height_and_speed(q, v)
-        assert height == dyn.foot_position(q)[2]
-        assert abs(speed - dyn.foot_velocity(q, v)[2]) <= 1e-14 * max(abs(speed), 1.0)
