@@ -155,7 +155,8 @@ class FrontalWatch:
         angle = (q if measured is None else measured).tolist()
         com_y, capture_y, cop_y = watched
         self.supervisor.set_support(support)
-        reason = self.supervisor.watch(angle, list(map(float, u)), [], (capture_y, 0.0, 1.0),
+        reason = self.supervisor.watch(angle, np.asarray(u, dtype=float).tolist(), [],
+                                       (capture_y, 0.0, 1.0),
                                        cop_y, com_y, True) or self._lean(controller)
         if reason is not None:
             record.stopped_at_s, record.reason = t, reason
