@@ -26,8 +26,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from exotraj.control.frontal.controller import floor_lift_m
-from exotraj.control.frontal.reference import smoothstep
+from exotraj.control.frontal.reference import floor_lift_m, smoothstep
 
 __all__ = [
     "CLEARANCE_BLEND_S",

@@ -99,6 +99,7 @@ from exotraj.control.frontal.reference import (
     UNLOAD_PULL_N,
     UNLOAD_RAMP_S,
     FrontalReference,
+    floor_lift_m,
     nearest_index,
     smoothstep,
 )
@@ -166,18 +167,6 @@ SET_DOWN_DEPTH_M = 0.002
 SET_DOWN_RAMP_S = 0.2
 
 
-def floor_lift_m(height_m: float, clearance_m: float) -> float:
-    """What to add to a foot height reference ``height_m`` [m] to give it a smooth floor at
-    ``clearance_m`` [m]: h = c for z <= 0, c + z^2 / (4 c) up to 2 c, then z (continuous in
-    value and slope, never below c, unchanged above 2 c). Returns h(z) - z [m]."""
-    c = clearance_m
-    if c <= 0.0 or height_m >= 2.0 * c:
-        return 0.0
-    if height_m <= 0.0:
-        return c - height_m
-    return c + height_m * height_m / (4.0 * c) - height_m
-
-
 @dataclass(frozen=True, slots=True)
 class FootAdmittance:
     """diag(1/(k_f + b_f s)) from the intended foot force [N] to the foot offset [m]."""
@@ -211,6 +200,7 @@ class FrontalController:
         self.foot_offset_m = np.zeros(2)
         self._references: tuple | None = None  # the last ``references`` and their inputs
         self._foot_lift: tuple[float, float, np.ndarray, float] | None = None
+        self._gains: dict[int, list[tuple[float, ...]]] = {}  # ``references``' per design
         #: per design (by id: the schedules hold them): its actuated joints as a slice where
         #: they are contiguous (cheaper than an index array), whether the ankle is one, and
         #: its foot gain's z column
@@ -267,11 +257,20 @@ class FrontalController:
         if c is not None and c[0] == t and c[1] is self.design and c[2] is self.foot_offset_m \
                 and c[3] == self.ankle_lean_rad and c[4] == self.ankle_offset_rad:
             return c[5], c[6]
-        q_ref = self.ref.sample("q", t) + self.design.foot_gain @ self.foot_offset_m
+        gains = self._gains.get(id(self.design))
+        if gains is None:  # per joint: d q / d(foot y, z), d q / d lean
+            gains = self._gains[id(self.design)] = [tuple(row) for row in np.column_stack(
+                [self.design.foot_gain, self.design.ankle_gain]).tolist()]
+        (y, z), lean = self.foot_offset_m.tolist(), self.ankle_lean_rad
+        # plan + G yz (+ the lean's gain), in floats: the arithmetic of the 5-vectors
+        plan = self.ref.sample("q", t).tolist()
+        rows = zip(plan, gains, strict=True)
         if self.passive_ankle:  # the hips lean the body, the foot stays (module docstring)
-            q_ref += self.design.ankle_gain * self.ankle_lean_rad
+            q = [p + (gy * y + gz * z) + ga * lean for p, (gy, gz, ga) in rows]
         else:
-            q_ref[0] += self.ankle_offset_rad
+            q = [p + (gy * y + gz * z) for p, (gy, gz, _) in rows]
+            q[0] += self.ankle_offset_rad
+        q_ref = np.array(q)
         q_ref.setflags(write=False)
         v_ref = self.ref.sample("v", t)
         self._references = (t, self.design, self.foot_offset_m, self.ankle_lean_rad,

@@ -22,8 +22,8 @@ from exotraj.errors import DesignError
 from exotraj.model.frontal.dynamics import STEP_S
 from exotraj.reference.plan import Plan
 
-__all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "nearest_index",
-           "smoothstep"]
+__all__ = ["PRELOAD_N", "UNLOAD_PULL_N", "UNLOAD_RAMP_S", "FrontalReference", "floor_lift_m",
+           "nearest_index", "smoothstep"]
 
 #: The vertical force commanded on the unloading foot ends this far below zero [N] (about 1 %
 #: of body weight: the foot lifts off cleanly, without a torque jump).
@@ -39,6 +39,18 @@ def smoothstep(x: float) -> float:
     """3 s^2 - 2 s^3 of s = x clipped to 0..1."""
     s = min(max(x, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
+
+
+def floor_lift_m(height_m: float, clearance_m: float) -> float:
+    """What to add to a foot height reference ``height_m`` [m] to give it a smooth floor at
+    ``clearance_m`` [m]: h = c for z <= 0, c + z^2 / (4 c) up to 2 c, then z (continuous in
+    value and slope, never below c, unchanged above 2 c). Returns h(z) - z [m]."""
+    c = clearance_m
+    if c <= 0.0 or height_m >= 2.0 * c:
+        return 0.0
+    if height_m <= 0.0:
+        return c - height_m
+    return c + height_m * height_m / (4.0 * c) - height_m
 
 
 class FrontalReference:
