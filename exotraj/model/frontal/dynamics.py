@@ -198,9 +198,6 @@ class FrontalDynamics:
         mass[self._lower] = mass.T[self._lower]
         return mass
 
-    def _guide_rows(self) -> np.ndarray:
-        return np.array([0, 1])
-
     def acceleration(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, double: bool
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -214,7 +211,30 @@ class FrontalDynamics:
             return np.array(a), np.array(self.data.lambda_c[:3])
         if self.binding == "free":
             return np.array(pin.aba(self.model, self.data, q, v, tau_net)), np.zeros(3)
-        return self.kkt_acceleration(q, v, tau_net, self._guide_rows())
+        return self._guide_acceleration(q, v, tau_net)
+
+    def _guide_acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau_net: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``kkt_acceleration`` of the vertical guide (the foot's x and y held), by its Schur
+        complement: a = a_free + M^-1 J^T f, f = -(J M^-1 J^T)^-1 (J a_free + gamma +
+        Baumgarte), a_free = ``pin.aba`` (the 2x2 solved in floats; the dense 7x7 KKT solve
+        costs three times as much)."""
+        model, data = self.model, self.data
+        a_free = np.array(pin.aba(model, data, q, v, tau_net))
+        jac = self.foot_jacobian(q)[:2]  # (computes the placements at q)
+        err_x, err_y = (data.oMf[self.foot_frame].translation[:2] - self.anchor_m[:2]).tolist()
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        gx, gy, _ = pin.getFrameClassicalAcceleration(
+            model, data, self.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear.tolist()
+        (dx, dy), (ax, ay) = (jac @ v).tolist(), (jac @ a_free).tolist()
+        minv_jt = pin.computeMinverse(model, data, q) @ jac.T
+        (x00, x01), (x10, x11) = (jac @ minv_jt).tolist()
+        bx = ax + gx + BAUMGARTE_KP * err_x + BAUMGARTE_KD * dx
+        by = ay + gy + BAUMGARTE_KP * err_y + BAUMGARTE_KD * dy
+        det = x00 * x11 - x01 * x10
+        fx, fy = -(x11 * bx - x01 * by) / det, -(x00 * by - x10 * bx) / det
+        return a_free + minv_jt @ np.array([fx, fy]), np.array([fx, fy, 0.0])
 
     def kkt_acceleration(
         self, q: np.ndarray, v: np.ndarray, tau_net: np.ndarray, rows: np.ndarray

@@ -46,3 +46,20 @@ def test_mass_matrix_is_the_symmetric_crba() -> None:
     full = pin.crba(dyn.model, dyn.data, q)
     full = np.triu(full) + np.triu(full, 1).T
     assert np.array_equal(dyn.mass_matrix(q), full)
+
+
+def test_the_vertical_guide_is_the_dense_kkt_solve() -> None:
+    """Single stance with the ``vertical`` binding: the Schur-complement solve of the guide
+    (``FrontalDynamics.acceleration``) equals the dense KKT system on the foot's x and y
+    (``kkt_acceleration``) to round-off (two orders of the same arithmetic), anchor off the
+    foot included (the Baumgarte terms)."""
+    dyn = build_frontal_dynamics(Patient(), binding="vertical")
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        q, v, tau = rng.normal(0, 0.2, 5), rng.normal(0, 0.5, 5), rng.normal(0, 30, 5)
+        dyn.set_anchor(dyn.foot_position(q + rng.normal(0, 0.01, 5)) * np.array([1.0, 1.0, 0.0]))
+        a, force = dyn.acceleration(q, v, tau, False)
+        a_kkt, force_kkt = dyn.kkt_acceleration(q, v, tau - dyn.damping * v, np.array([0, 1]))
+        assert np.max(np.abs(a - a_kkt)) <= 1e-12 * np.max(np.abs(a_kkt))
+        assert np.max(np.abs(force - force_kkt)) <= 1e-12 * np.max(np.abs(force_kkt))
+        assert force[2] == 0.0
