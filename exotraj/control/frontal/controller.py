@@ -199,7 +199,7 @@ class FrontalController:
         self.admittance = admittance
         self.foot_offset_m = np.zeros(2)
         self._references: tuple | None = None  # the last ``references`` and their inputs
-        self._foot_lift: tuple[float, float, np.ndarray, float] | None = None
+        self._foot_lift: tuple | None = None  # (t, switch, offset, ref, the lift)
         self._gains: dict[int, list[tuple[float, ...]]] = {}  # ``references``' per design
         #: per design (by id: the schedules hold them): its actuated joints as a slice where
         #: they are contiguous (cheaper than an index array), whether the ankle is one, and
@@ -252,11 +252,12 @@ class FrontalController:
         """The joint reference (q_ref [rad], v_ref [rad/s]) at ``t``: the plan's, moved by the
         admittance and the ankle compliance. Read-only: the loop asks it twice per sample
         (its log and the command), the second time from the first's result while the
-        design, the offsets and ``t`` are the same."""
-        c = self._references  # (t, design, offset array, lean, ankle offset, q_ref, v_ref)
-        if c is not None and c[0] == t and c[1] is self.design and c[2] is self.foot_offset_m \
-                and c[3] == self.ankle_lean_rad and c[4] == self.ankle_offset_rad:
-            return c[5], c[6]
+        reference, the design, the offsets and ``t`` are the same."""
+        c = self._references  # (t, ref, design, offset array, lean, ankle offset, q_ref, v_ref)
+        if c is not None and c[0] == t and c[1] is self.ref and c[2] is self.design and \
+                c[3] is self.foot_offset_m and c[4] == self.ankle_lean_rad and \
+                c[5] == self.ankle_offset_rad:
+            return c[6], c[7]
         gains = self._gains.get(id(self.design))
         if gains is None:  # per joint: d q / d(foot y, z), d q / d lean
             gains = self._gains[id(self.design)] = [tuple(row) for row in np.column_stack(
@@ -273,7 +274,7 @@ class FrontalController:
         q_ref = np.array(q)
         q_ref.setflags(write=False)
         v_ref = self.ref.sample("v", t)
-        self._references = (t, self.design, self.foot_offset_m, self.ankle_lean_rad,
+        self._references = (t, self.ref, self.design, self.foot_offset_m, self.ankle_lean_rad,
                             self.ankle_offset_rad, q_ref, v_ref)
         return q_ref, v_ref
 
@@ -292,15 +293,15 @@ class FrontalController:
     def foot_lift_m(self, t: float) -> float:
         """The single-stance correction of the foot's height reference at ``t`` [m]: the
         clearance floor, or the set-down depth (module docstring); 0 in double stance.
-        Computed once for the same ``t``, stance, last switch and admittance offset (the
-        loop's log and the command ask it)."""
+        Computed once for the same ``t``, stance, last switch, admittance offset and
+        reference (the loop's log and the command ask it)."""
         if self._double is not False:
             return 0.0
-        key = (t, self._switch_t, self.foot_offset_m)
-        cached = self._foot_lift
-        if cached is not None and cached[0] == t and cached[1] == self._switch_t and (
-                cached[2] is self.foot_offset_m):
-            return cached[3]
+        key = (t, self._switch_t, self.foot_offset_m, self.ref)
+        c = self._foot_lift
+        if c is not None and c[0] == t and c[1] == self._switch_t and c[2] is key[2] and \
+                c[3] is self.ref:
+            return c[4]
         z = float(self.ref.sample("foot", t)[2]) + float(self.foot_offset_m[1])
         if self.setting_down(t):  # the clearance has faded out at the planned touchdown
             ramp = min(self.ref.since_touchdown_s(t) / SET_DOWN_RAMP_S, 1.0)
