@@ -71,12 +71,13 @@ controller asks for a ``MIN_DWELL_S`` stay after an early touchdown before unloa
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
+from exotraj.control.frontal.contact_law import contact_torque, motion_part
 from exotraj.control.frontal.lqr import (
     GRAMIAN_HORIZON_S,
     LQR_ANGLE_SCALE_RAD,
@@ -98,12 +99,15 @@ from exotraj.control.frontal.reference import (
     UNLOAD_PULL_N,
     UNLOAD_RAMP_S,
     FrontalReference,
+    floor_lift_m,
+    nearest_index,
     smoothstep,
 )
 from exotraj.model.frontal.dynamics import FrontalDynamics
 
 __all__ = [
     "BUMPLESS_TIME_CONSTANT_S",
+    "BUMP_NEGLIGIBLE",
     "CLEARANCE_BLEND_S",
     "CLEARANCE_M",
     "DOUBLE_STANCE_BANDWIDTH_RAD_S",
@@ -152,23 +156,15 @@ MIN_DWELL_S = 0.4
 LEAN_LAG_S = 1.0
 #: Time constant of the bumpless hand-over of the motor command at a switch [s].
 BUMPLESS_TIME_CONSTANT_S = 0.08
+#: The hand-over's bump is left out once it has decayed to this fraction (4.05 s after the
+#: switch): what is left out is below 1e-19 N m for any bump under 1 kN m, under half a unit
+#: in the last place of any command above 1 mN m.
+BUMP_NEGLIGIBLE = 1e-22
 #: The foot is commanded this far below the floor to set it down at the end of single stance.
 SET_DOWN_DEPTH_M = 0.002
 #: ... ramped in over this time [s] (a step would jerk the hips: the foot's height is
 #: reached through the pelvis tilt, about 20 deg/m).
 SET_DOWN_RAMP_S = 0.2
-
-
-def floor_lift_m(height_m: float, clearance_m: float) -> float:
-    """What to add to a foot height reference ``height_m`` [m] to give it a smooth floor at
-    ``clearance_m`` [m]: h = c for z <= 0, c + z^2 / (4 c) up to 2 c, then z (continuous in
-    value and slope, never below c, unchanged above 2 c). Returns h(z) - z [m]."""
-    c = clearance_m
-    if c <= 0.0 or height_m >= 2.0 * c:
-        return 0.0
-    if height_m <= 0.0:
-        return c - height_m
-    return c + height_m * height_m / (4.0 * c) - height_m
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,9 +193,18 @@ class FrontalController:
         self.ref = reference
         self.designs = designs
         self._design_times = np.array([d[0] for d in designs])
+        self._design_list = [float(d[0]) for d in designs]
+        self._design_sorted = all(a <= b for a, b in itertools.pairwise(self._design_list))
         self.design = designs[0][1]
         self.admittance = admittance
         self.foot_offset_m = np.zeros(2)
+        self._references: tuple | None = None  # the last ``references`` and their inputs
+        self._foot_lift: tuple | None = None  # (t, switch, offset, ref, the lift)
+        self._gains: dict[int, list[tuple[float, ...]]] = {}  # ``references``' per design
+        #: per design (by id: the schedules hold them): its actuated joints as a slice where
+        #: they are contiguous (cheaper than an index array), whether the ankle is one, and
+        #: its foot gain's z column
+        self._actuation: dict[int, tuple[slice | np.ndarray, bool, np.ndarray]] = {}
         self._double: bool | None = None
         self._last_u = np.zeros(dyn.model.nv)
         self._bump = np.zeros(dyn.model.nv)
@@ -234,10 +239,9 @@ class FrontalController:
         (measured: a touchdown 0.05 s after the lift-off)."""
         k = self.admittance.stiffness_n_m * (stiffness_factor if frozen else 1.0)
         bound = self.passive_ankle and self._double is not False
-        f = np.zeros(2) if frozen or bound else np.asarray(force_n, dtype=float)
-        self.foot_offset_m = (
-            self.foot_offset_m + dt * (f - k * self.foot_offset_m) / self.admittance.viscosity_ns_m
-        )
+        fy, fz = (0.0, 0.0) if frozen or bound else (float(force_n[0]), float(force_n[1]))
+        (y, z), b = self.foot_offset_m.tolist(), self.admittance.viscosity_ns_m
+        self.foot_offset_m = np.array([y + dt * (fy - k * y) / b, z + dt * (fz - k * z) / b])
         # The stance ankle's compliance ([0044]): beta theta_o' + k theta_o = C_o.
         k_a = self.ankle_compliance[0] * (stiffness_factor if frozen else 1.0)
         c_o = 0.0 if frozen or bound else ankle_torque_nm
@@ -245,12 +249,34 @@ class FrontalController:
         self.ankle_lean_rad += dt * (self.ankle_offset_rad - self.ankle_lean_rad) / LEAN_LAG_S
 
     def references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        q_ref = self.ref.sample("q", t) + self.design.foot_gain @ self.foot_offset_m
+        """The joint reference (q_ref [rad], v_ref [rad/s]) at ``t``: the plan's, moved by the
+        admittance and the ankle compliance. Read-only: the loop asks it twice per sample
+        (its log and the command), the second time from the first's result while the
+        reference, the design, the offsets and ``t`` are the same."""
+        c = self._references  # (t, ref, design, offset array, lean, ankle offset, q_ref, v_ref)
+        if c is not None and c[0] == t and c[1] is self.ref and c[2] is self.design and \
+                c[3] is self.foot_offset_m and c[4] == self.ankle_lean_rad and \
+                c[5] == self.ankle_offset_rad:
+            return c[6], c[7]
+        gains = self._gains.get(id(self.design))
+        if gains is None:  # per joint: d q / d(foot y, z), d q / d lean
+            gains = self._gains[id(self.design)] = [tuple(row) for row in np.column_stack(
+                [self.design.foot_gain, self.design.ankle_gain]).tolist()]
+        (y, z), lean = self.foot_offset_m.tolist(), self.ankle_lean_rad
+        # plan + G yz (+ the lean's gain), in floats: the arithmetic of the 5-vectors
+        plan = self.ref.sample("q", t).tolist()
+        rows = zip(plan, gains, strict=True)
         if self.passive_ankle:  # the hips lean the body, the foot stays (module docstring)
-            q_ref += self.design.ankle_gain * self.ankle_lean_rad
+            q = [p + (gy * y + gz * z) + ga * lean for p, (gy, gz, ga) in rows]
         else:
-            q_ref[0] += self.ankle_offset_rad
-        return q_ref, self.ref.sample("v", t)
+            q = [p + (gy * y + gz * z) for p, (gy, gz, _) in rows]
+            q[0] += self.ankle_offset_rad
+        q_ref = np.array(q)
+        q_ref.setflags(write=False)
+        v_ref = self.ref.sample("v", t)
+        self._references = (t, self.ref, self.design, self.foot_offset_m, self.ankle_lean_rad,
+                            self.ankle_offset_rad, q_ref, v_ref)
+        return q_ref, v_ref
 
     def unloading(self, t: float) -> bool:
         """Whether, in double stance at ``t``, the free foot's force is being ramped through
@@ -266,16 +292,26 @@ class FrontalController:
 
     def foot_lift_m(self, t: float) -> float:
         """The single-stance correction of the foot's height reference at ``t`` [m]: the
-        clearance floor, or the set-down depth (module docstring); 0 in double stance."""
+        clearance floor, or the set-down depth (module docstring); 0 in double stance.
+        Computed once for the same ``t``, stance, last switch, admittance offset and
+        reference (the loop's log and the command ask it)."""
         if self._double is not False:
             return 0.0
+        key = (t, self._switch_t, self.foot_offset_m, self.ref)
+        c = self._foot_lift
+        if c is not None and c[0] == t and c[1] == self._switch_t and c[2] is key[2] and \
+                c[3] is self.ref:
+            return c[4]
         z = float(self.ref.sample("foot", t)[2]) + float(self.foot_offset_m[1])
         if self.setting_down(t):  # the clearance has faded out at the planned touchdown
             ramp = min(self.ref.since_touchdown_s(t) / SET_DOWN_RAMP_S, 1.0)
-            return ramp * (-z - SET_DOWN_DEPTH_M)
-        fade = smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
-        fade *= smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
-        return floor_lift_m(z, CLEARANCE_M * fade)
+            lift = ramp * (-z - SET_DOWN_DEPTH_M)
+        else:
+            fade = smoothstep((t - self._switch_t) / CLEARANCE_BLEND_S)
+            fade *= smoothstep(self.ref.until_touchdown_s(t) / CLEARANCE_BLEND_S)
+            lift = floor_lift_m(z, CLEARANCE_M * fade)
+        self._foot_lift = (*key, lift)
+        return lift
 
     def command(self, t: float, q: np.ndarray, v: np.ndarray, double: bool) -> np.ndarray:
         """The motor torque command [N m] for the measured state and contact mode."""
@@ -287,62 +323,71 @@ class FrontalController:
         if switched:
             self._bump = self._last_u - u
             if double:
-                self._bump = self._motion_part(q, self._bump)
+                self._bump = motion_part(self.dyn, q, self._bump)
             elif self.passive_ankle:
                 self._bump[0] = 0.0  # no ankle torque handed over to a passive ankle
-        u = u + self._bump * math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
+        decay = math.exp(-(t - self._switch_t) / BUMPLESS_TIME_CONSTANT_S)
+        if decay > BUMP_NEGLIGIBLE:
+            u = u + self._bump * decay
         self._last_u = u
         return u
 
-    def _motion_part(self, q: np.ndarray, torque: np.ndarray) -> np.ndarray:
-        """``torque`` without its part J^T lambda that only loads the contact [N m]:
-        b - J^T (J M^-1 J^T)^-1 J M^-1 b, so that J M^-1 b = 0 (no change of the force)."""
-        mass = self.dyn.mass_matrix(q)
-        jac = self.dyn.foot_jacobian(q)
-        minv_b = np.linalg.solve(mass, torque)
-        minv_jt = np.linalg.solve(mass, jac.T)
-        return torque - jac.T @ np.linalg.solve(jac @ minv_jt, jac @ minv_b)
-
     def _double_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        model, data, dyn = self.dyn.model, self.dyn.data, self.dyn
+        """Inverse dynamics on the contact manifold (module docstring, ``contact_law``)."""
         q_ref, v_ref = self.references(t)
         a_des = self.ref.sample("a", t) + self.kp * (q_ref - q) + self.kd * (v_ref - v)
-        mass = dyn.mass_matrix(q)
-        h = pin.nonLinearEffects(model, data, q, v)
-        jac = dyn.foot_jacobian(q)
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        gamma = pin.getFrameClassicalAcceleration(
-            model, data, dyn.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        ).linear
-        minv_jt = np.linalg.solve(mass, jac.T)
-        a_c = a_des - minv_jt @ np.linalg.solve(jac @ minv_jt, jac @ a_des + gamma)
         # After a touchdown the foot keeps PRELOAD_N for MIN_DWELL_S, then is unloaded again
         # if the plan wants it (an early touchdown, or one within the unloading ramp).
-        s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
-        after_dwell = (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
-        fz = self.ref.unload_force_n(t)
         if not self.ref.is_double(t):
-            fz = after_dwell
-        elif self.ref.in_unload_ramp(t):
-            fz = max(fz, after_dwell)
-        force = np.array([0.0, 0.0, fz])
-        return mass @ a_c + h + dyn.damping * v - jac.T @ force
+            fz = self._after_dwell_n(t)
+        else:
+            fz = self.ref.unload_force_n(t)
+            if self.ref.in_unload_ramp(t):
+                fz = max(fz, self._after_dwell_n(t))
+        return contact_torque(self.dyn, q, v, a_des, fz)
+
+    def _after_dwell_n(self, t: float) -> float:
+        """The foot's vertical force after a touchdown [N]: ``PRELOAD_N`` for ``MIN_DWELL_S``,
+        then blended to -``UNLOAD_PULL_N`` over ``UNLOAD_RAMP_S``."""
+        s = smoothstep((t - self._switch_t - MIN_DWELL_S) / UNLOAD_RAMP_S)
+        return (1.0 - s) * PRELOAD_N - s * UNLOAD_PULL_N
+
+    def _nearest_design(self, t: float) -> int:
+        """The index of the design nearest ``t`` in time (the first of two as near)."""
+        if not self._design_sorted:
+            return int(np.argmin(np.abs(self._design_times - t)))
+        return nearest_index(self._design_list, t)
+
+    def _actuation_of(self, design: SingleStanceDesign
+                      ) -> tuple[slice | np.ndarray, bool, np.ndarray]:
+        """``design``'s actuated joints (a slice where contiguous), whether the stance ankle
+        (joint 0) is one of them, and ``foot_gain[:, 1]`` [rad/m]."""
+        found = self._actuation.get(id(design))
+        if found is None:
+            act = np.asarray(design.actuated)
+            contiguous = act.size > 0 and np.array_equal(act, np.arange(act[0], act[0] + act.size))
+            index = slice(int(act[0]), int(act[0]) + act.size) if contiguous else act
+            found = (index, bool(0 in act), np.ascontiguousarray(design.foot_gain[:, 1]))
+            self._actuation[id(design)] = found
+        return found
 
     def _single_stance(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         schedule = self.designs
         if self.ankle_override is not None and self.inhibited_designs is not None:
             schedule = self.inhibited_designs  # the inhibitor's ankle motor on
-        self.design = schedule[int(np.argmin(np.abs(self._design_times - t)))][1]
+        self.design = schedule[self._nearest_design(t)][1]
         q_ref, v_ref = self.references(t)
-        q_ref = q_ref + self.design.foot_gain[:, 1] * self.foot_lift_m(t)
+        act, ankle, foot_z_gain = self._actuation_of(self.design)
+        lift = self.foot_lift_m(t)
+        if lift != 0.0:  # (+ 0: the same numbers)
+            q_ref = q_ref + foot_z_gain * lift
         x = np.concatenate([q - q_ref, v - v_ref])
         u = np.zeros(self.dyn.model.nv)
-        act = self.design.actuated
         tau_ff = self.ref.sample("tau", t)
-        u[act] = self.design.torque(tau_ff, x, v, v_ref)
-        if self.ankle_feedforward and 0 not in act:
+        u[act] = self.design.torque(tau_ff, x, v, v_ref, act)
+        if self.ankle_feedforward and not ankle:
             u[0] = tau_ff[0]
-        if self.passive_ankle and 0 not in act:
+        if self.passive_ankle and not ankle:
             u[0] = 0.0
         if self.ankle_override is not None and schedule is self.designs:
             k, beta = self.ankle_override  # (passive: the inhibited design drives the ankle)
@@ -350,3 +395,4 @@ class FrontalController:
         if self.passive_ankle:  # an ankle torque the stance foot can carry
             u[0] = min(max(u[0], -self.ankle_limit_nm), self.ankle_limit_nm)
         return u
+

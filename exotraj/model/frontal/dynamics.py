@@ -38,12 +38,17 @@ __all__ = [
     "BAUMGARTE_KP",
     "BINDINGS",
     "CONTACT_MU",
+    "REACTION_VALUES",
     "STEP_S",
     "FrontalDynamics",
     "GroundReaction",
     "build_frontal_dynamics",
 ]
 
+#: The names of ``FrontalDynamics.ground_reaction_values``'s floats, in order.
+REACTION_VALUES = ("zmp_x_m", "zmp_y_m", "stance_zmp_x_m", "stance_zmp_y_m", "stance_fz_n",
+                   "free_fz_n", "foot_x_m", "foot_y_m", "foot_z_m", "com_x_m", "com_y_m",
+                   "com_z_m", "com_vel_x_m_s", "com_vel_y_m_s", "com_vel_z_m_s")
 #: Integration step [s]: RK4 at 1 ms (the fastest pole, the motor lag, is at 100 rad/s).
 STEP_S = 1e-3
 #: Proximal regularisation of the contact solver: > 0 (0 gives NaN in pin 4.1), small enough
@@ -67,7 +72,8 @@ class GroundReaction:
     stance_zmp_m: that of the stance foot's reaction alone [m]; stance_fz_n and free_fz_n:
     vertical reaction on the stance and the free foot [N]; contact_force_n: the force the
     ground (contact or guide) applies to the free foot, world axes [N]; foot_m: the free
-    foot's sole point, world frame [m].
+    foot's sole point, world frame [m]; com_m and com_velocity_m_s: the whole-body COG
+    (welded stance foot included, ``Robot.com``) and its velocity [m], [m/s].
     """
 
     zmp_m: np.ndarray
@@ -76,6 +82,8 @@ class GroundReaction:
     free_fz_n: float
     contact_force_n: np.ndarray
     foot_m: np.ndarray
+    com_m: np.ndarray
+    com_velocity_m_s: np.ndarray
 
 
 class FrontalDynamics:
@@ -114,8 +122,18 @@ class FrontalDynamics:
         self.stance_ankle_y_m = float(self.model.jointPlacements[1].translation[1])
         self._lower = np.tril_indices(self.model.nv, -1)
         # The welded stance foot's weight [N] and its moment about the origin [N m].
-        self._fixed_weight_n = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
-        self._fixed_moment_nm = _cross(robot.fixed_com_m, self._fixed_weight_n)
+        weight = np.array([0.0, 0.0, robot.fixed_mass_kg * GRAVITY_M_S2])
+        self._fixed_weight_z_n = float(weight[2])
+        self._fixed_moment_nm = _cross(robot.fixed_com_m, weight).tolist()
+        # Pinocchio's COG and its velocity, read after each centroidal call (held: indexing
+        # ``data.com`` anew costs more than the call)
+        self._com_vector, self._vcom_vector = self.data.com, self.data.vcom
+        moving_kg = float(pin.computeTotalMass(self.model))
+        self._moving_weight_n = moving_kg * GRAVITY_M_S2
+        # whole-body COG = share * moving bodies' COG + fixed (``Robot.com``)
+        self._moving_share = moving_kg / robot.total_mass_kg
+        self._fixed_com_share = (robot.fixed_mass_kg * np.asarray(robot.fixed_com_m)
+                                 / robot.total_mass_kg).tolist()
 
     def with_torque_limit(self, torque_limit_nm: np.ndarray) -> FrontalDynamics:
         """New dynamics of the same robot, motor lag, binding and anchor whose motors saturate
@@ -180,9 +198,6 @@ class FrontalDynamics:
         mass[self._lower] = mass.T[self._lower]
         return mass
 
-    def _guide_rows(self) -> np.ndarray:
-        return np.array([0, 1])
-
     def acceleration(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, double: bool
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +211,30 @@ class FrontalDynamics:
             return np.array(a), np.array(self.data.lambda_c[:3])
         if self.binding == "free":
             return np.array(pin.aba(self.model, self.data, q, v, tau_net)), np.zeros(3)
-        return self.kkt_acceleration(q, v, tau_net, self._guide_rows())
+        return self._guide_acceleration(q, v, tau_net)
+
+    def _guide_acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau_net: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``kkt_acceleration`` of the vertical guide (the foot's x and y held), by its Schur
+        complement: a = a_free + M^-1 J^T f, f = -(J M^-1 J^T)^-1 (J a_free + gamma +
+        Baumgarte), a_free = ``pin.aba`` (the 2x2 solved in floats; the dense 7x7 KKT solve
+        costs three times as much)."""
+        model, data = self.model, self.data
+        a_free = np.array(pin.aba(model, data, q, v, tau_net))
+        jac = self.foot_jacobian(q)[:2]  # (computes the placements at q)
+        err_x, err_y = (data.oMf[self.foot_frame].translation[:2] - self.anchor_m[:2]).tolist()
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        gx, gy, _ = pin.getFrameClassicalAcceleration(
+            model, data, self.foot_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear.tolist()
+        (dx, dy), (ax, ay) = (jac @ v).tolist(), (jac @ a_free).tolist()
+        minv_jt = pin.computeMinverse(model, data, q) @ jac.T
+        (x00, x01), (x10, x11) = (jac @ minv_jt).tolist()
+        bx = ax + gx + BAUMGARTE_KP * err_x + BAUMGARTE_KD * dx
+        by = ay + gy + BAUMGARTE_KP * err_y + BAUMGARTE_KD * dy
+        det = x00 * x11 - x01 * x10
+        fx, fy = -(x11 * bx - x01 * by) / det, -(x00 * by - x10 * bx) / det
+        return a_free + minv_jt @ np.array([fx, fy]), np.array([fx, fy, 0.0])
 
     def kkt_acceleration(
         self, q: np.ndarray, v: np.ndarray, tau_net: np.ndarray, rows: np.ndarray
@@ -300,28 +338,46 @@ class FrontalDynamics:
     def ground_reaction(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
     ) -> GroundReaction:
-        """The ground reaction given the motion (q, v, a) and the force on the free foot [N].
+        """The ground reaction given the motion (q, v, a) and the force on the free foot [N]
+        (``ground_reaction_values``)."""
+        r = self.ground_reaction_values(q, v, a, contact_n)
+        return GroundReaction(np.array(r[0:2]), np.array(r[2:4]), r[4], r[5],
+                              np.array(contact_n), np.array(r[6:9]), np.array(r[9:12]),
+                              np.array(r[12:15]))
 
-        The whole reaction is the rate of change of momentum minus gravity (the RNEA root
-        wrench plus the welded foot's weight); the free foot's share is ``contact_n`` at the
-        foot's sole point; the stance foot carries the rest.
+    def ground_reaction_values(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, contact_n: np.ndarray
+    ) -> tuple[float, ...]:
+        """``ground_reaction`` as 15 floats (``REACTION_VALUES``, what the loop logs per
+        sample): zmp x, y, stance zmp x, y [m], stance and free fz [N], the foot's sole point
+        [m] (3), the whole-body COG [m] (3) and its velocity [m/s] (3).
+
+        The whole reaction is the rate of change of momentum minus gravity: the moving bodies'
+        m a_com + m g z about their COG (``pin.computeCentroidalMomentumTimeVariation``, one
+        call that also gives the COG and its velocity), moved to the origin, plus the welded
+        foot's weight; the free foot's share is ``contact_n`` at the foot's sole point; the
+        stance foot carries the rest. Scalar arithmetic: the 3-vectors cost more as arrays.
         """
         model, data = self.model, self.data
-        pin.rnea(model, data, q, v, a)
-        wrench = data.oMi[1].act(data.f[1])
-        force = wrench.linear + self._fixed_weight_n
-        moment = wrench.angular + self._fixed_moment_nm
-        zmp = np.array([-moment[1] / force[2], moment[0] / force[2]])
-        pin.updateFramePlacement(model, data, self.foot_frame)
-        point = np.array(data.oMf[self.foot_frame].translation)
-        stance_force = force - contact_n
-        stance_moment = moment - _cross(point, contact_n)
-        fz = stance_force[2] if abs(stance_force[2]) > 1e-9 else 1e-9
-        stance_zmp = np.array([-stance_moment[1] / fz, stance_moment[0] / fz])
-        return GroundReaction(
-            zmp, stance_zmp, float(stance_force[2]), float(contact_n[2]), np.array(contact_n),
-            point,
-        )
+        dhg = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+        lx, ly, lz = dhg.linear.tolist()
+        ax, ay, _ = dhg.angular.tolist()
+        cx, cy, cz = self._com_vector[0].tolist()
+        vx, vy, vz = self._vcom_vector[0].tolist()
+        lz += self._moving_weight_n  # the moving bodies' reaction: m a_com + m g z
+        (mx0, my0, _), fz = self._fixed_moment_nm, lz + self._fixed_weight_z_n
+        mx = ax + cy * lz - cz * ly + mx0
+        my = ay + cz * lx - cx * lz + my0
+        px, py, pz = pin.updateFramePlacement(model, data, self.foot_frame).translation.tolist()
+        nx, ny, nz = contact_n.tolist()
+        sfz = fz - nz
+        smx = mx - (py * nz - pz * ny)
+        smy = my - (pz * nx - px * nz)
+        div = sfz if abs(sfz) > 1e-9 else 1e-9
+        share, (fx, fy, fz0) = self._moving_share, self._fixed_com_share
+        return (-my / fz, mx / fz, -smy / div, smx / div, sfz, nz, px, py, pz,
+                share * cx + fx, share * cy + fy, share * cz + fz0,
+                share * vx, share * vy, share * vz)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
