@@ -1,20 +1,24 @@
 """The frontal closed loop: switched dynamics + gain-scheduled controller + inhibitor.
 
 One loop at ``STEP_S`` (1 ms): the controller runs every step (control period = 1 ms), then
-one RK4 step of the plant. After each step the contact is checked on the MEASURED state, with
-hysteresis so that the patient's EMG noise cannot make the foot chatter on the floor:
+one RK4 step of the plant. After each step the contact is checked on the MEASURED state. The
+floor is unilateral (issue 12, "honest contact"): it pushes and never pulls, and the foot goes
+at most ``PENETRATION_LIMIT_M`` into it.
 
-- double stance: the contact opens (single stance) when the vertical reaction on the free foot
-  reaches <= 0 while the controller unloads it (``FrontalController.unloading``: the planned
-  lift-off, detected at the sample where the force reaches zero), or when it stays <= 0 for
-  ``LIFTOFF_HOLD_S`` otherwise (a sustained pull does lift the foot; the transient of the
-  motors catching up after an impact, two motor time constants, does not);
-- single stance: touchdown (plastic impact, ``FrontalDynamics.touchdown``; double stance) when
-  the controller is setting the free foot down (``FrontalController.setting_down``) and it is
-  within ``TOUCHDOWN_DEPTH_M`` of the floor (above or below, however it moves), or when it
+- double stance: the contact opens (single stance) as soon as the vertical reaction on the
+  free foot would be <= 0. Where the controller unloads it (``FrontalController.unloading``)
+  that is the lift-off; otherwise it is a bounce: the law is still told double stance (the
+  footplate's contact switch, debounced) while the foot stays within ``TOUCHDOWN_DEPTH_M`` of
+  the floor, and learns of the lift-off once it has been above that for ``LIFTOFF_HOLD_S``;
+- single stance: the foot meets the floor (plastic impact, ``FrontalDynamics.touchdown``) when
+  the controller is setting it down (``FrontalController.setting_down``) or, after a bounce,
+  still presses it down, and it is within ``TOUCHDOWN_DEPTH_M`` of the floor; or when it
   lands: ``TOUCHDOWN_DEPTH_M`` below the floor and moving down faster than
   ``TOUCHDOWN_SPEED_M_S``, or pressed ``TOUCHDOWN_PRESS_M`` into it. A slower, shallower
-  graze is the sole's compliance brushing the floor, not a landing.
+  graze is the sole's compliance brushing the floor, not a landing. Where the ground would not
+  then push on the bound foot (the motors still lift it) the floor only stops its fall
+  (``FrontalDynamics.floor_impact``: its vertical velocity taken) and the law is told of the
+  contact, as after a bounce; the contact is made where the foot comes down again.
 
 The controller's clearance floor (``frontal_control.CLEARANCE_M``) keeps the free foot off the
 floor in single stance, so that a graze does not happen in the shipped protocols; with the
@@ -48,6 +52,7 @@ from exotraj.simulation.frontal.safe_stop import FrontalWatch
 __all__ = [
     "LIFTOFF_HOLD_S",
     "LIFT_HOLD_FRACTION",
+    "PENETRATION_LIMIT_M",
     "PROGRESS_STEPS",
     "STANCE_CODES",
     "TOUCHDOWN_DEPTH_M",
@@ -58,19 +63,24 @@ __all__ = [
     "run_frontal",
 ]
 
+#: The deepest the free foot may go below the floor [m] (issue 12, "honest contact"): the
+#: touchdown rules below make it at most ``TOUCHDOWN_PRESS_M`` plus one step's travel under
+#: ``TOUCHDOWN_SPEED_M_S`` (20 um), or ``TOUCHDOWN_DEPTH_M`` plus one step at up to 5 cm/s.
+PENETRATION_LIMIT_M = 1e-4
 #: The free foot touches down when its sole is this far below the floor [m]: the compliance of
 #: sole and footplate (a foot leaving the floor tangentially would otherwise "touch down" on
 #: round-off, every step).
-TOUCHDOWN_DEPTH_M = 5e-4
+TOUCHDOWN_DEPTH_M = 5e-5
 #: Outside a planned set-down, the foot lands when it comes down faster than this [m/s]
 #: (its slow noise-driven motion about the clearance is a few mm/s) ...
 TOUCHDOWN_SPEED_M_S = 0.02
-#: ... or is pressed this far into the floor [m] (twice the sole's compliance
-#: ``TOUCHDOWN_DEPTH_M``: the foot cannot go through the floor).
-TOUCHDOWN_PRESS_M = 1e-3
-#: Outside the controller's unloading, the contact opens when the vertical reaction stays
-#: <= 0 this long [s]: two motor time constants (10 ms), the time the motors take to hand the
-#: single-stance torque over to the double-stance one after an impact.
+#: ... or is pressed this far into the floor [m] (the foot does not go through the floor:
+#: this plus one slow step stays within ``PENETRATION_LIMIT_M``).
+TOUCHDOWN_PRESS_M = 8e-5
+#: After a bounce (the floor would pull outside the controller's unloading), the law learns
+#: of the lift-off once the foot has been above ``TOUCHDOWN_DEPTH_M`` this long [s]: two motor
+#: time constants (10 ms), the time the motors take to hand the single-stance torque over to
+#: the double-stance one after an impact.
 LIFTOFF_HOLD_S = 0.02
 
 
@@ -116,7 +126,8 @@ PROGRESS_STEPS = 500
 @dataclass(slots=True)
 class _State:
     """The loop's state between samples: joints [rad, rad/s], motor torques [N m], the contact
-    (double stance or not), since when the free foot's vertical reaction pulls [s];
+    (double stance or not), what the law is told of it (``told_double``: double stance through
+    a bounce), since when the foot is above the floor's compliance after a bounce [s];
     ``accel``: the plant's (accelerations [rad/s^2], force on the free foot [N]) at this
     state and the next sample's inputs when the contact check already computed them (None:
     not yet)."""
@@ -125,7 +136,8 @@ class _State:
     v: np.ndarray
     tau_m: np.ndarray
     double: bool
-    pull_since: float | None = None
+    told_double: bool
+    above_since: float | None = None
     accel: tuple[np.ndarray, np.ndarray] | None = None
 
 
@@ -139,7 +151,7 @@ def _initial_state(dyn: FrontalDynamics, controller: FrontalLaw) -> _State:
         dyn.set_anchor(dyn.foot_position(q) * np.array([1.0, 1.0, 0.0]))
     tau_m = ref.sample("tau", 0.0).copy()
     controller.command(0.0, q, v, double)
-    return _State(q, v, tau_m, double)
+    return _State(q, v, tau_m, double, double)
 
 
 def run_frontal(
@@ -284,7 +296,7 @@ def _step(dyn: FrontalDynamics, controller: FrontalLaw, state: _State, t: float,
     """The controller's command [N m], returned, and one RK4 step of the plant (command and
     the ``external`` joint torques [N m] held over it; ``a_start`` the sample's
     accelerations [rad/s^2])."""
-    u = controller.command(t, state.q, state.v, state.double)
+    u = controller.command(t, state.q, state.v, state.told_double)
     state.q, state.v, state.tau_m = dyn.step(state.q, state.v, state.tau_m, u, external,
                                              state.double, a_start=a_start)
     return u
@@ -299,28 +311,40 @@ def _switch_stance(dyn: FrontalDynamics, controller: FrontalLaw, state: _State,
     q, v = state.q, state.v
     if state.double:
         bound = dyn.acceleration(q, v, state.tau_m + external, True)
-        pull = state.pull_since
-        state.pull_since = (pull if pull is not None else t_end) if bound[1][2] <= 0.0 else None
-        if state.pull_since is not None and (
-            controller.unloading(t_end) or t_end - state.pull_since >= LIFTOFF_HOLD_S - 1e-9
-        ):
-            state.double, state.pull_since = False, None
+        if bound[1][2] <= 0.0:  # the floor would pull: the foot leaves it
+            state.double = False
+            if controller.unloading(t_end):  # the lift-off the law meant
+                state.told_double, state.above_since = False, None
             return "double->single"
         state.accel = bound
         return None
     height = dyn.foot_position(q)[2]
     speed = dyn.foot_velocity(q, v)[2]
+    if state.told_double:  # a bounce: the law learns of it if the foot stays up
+        if height <= TOUCHDOWN_DEPTH_M:
+            state.above_since = None
+        elif state.above_since is None:
+            state.above_since = t_end
+        elif t_end - state.above_since >= LIFTOFF_HOLD_S - 1e-9:
+            state.told_double, state.above_since = False, None
     # In a set-down, a foot within the sole's compliance of the floor is put down
     # whichever way it moves (waiting for it to press in and move down lets the
     # single-stance loop chase the plan's double stance, which leans on the foot's
-    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall).
-    if (controller.setting_down(t_end) and height <= TOUCHDOWN_DEPTH_M) or (
+    # force: 1.95 m / 110 kg step_machine, the stance hip at 200 N m, a fall); after a
+    # bounce, while the law still presses it down, once it comes down.
+    if ((controller.setting_down(t_end) or (state.told_double and speed < 0.0))
+            and height <= TOUCHDOWN_DEPTH_M) or (
         height <= -TOUCHDOWN_DEPTH_M
         and speed < 0.0
         and (speed <= -TOUCHDOWN_SPEED_M_S or height <= -TOUCHDOWN_PRESS_M)
     ):
-        state.v = dyn.touchdown(q, v)
-        state.double = True
+        landed = dyn.touchdown(q, v)
+        bound = dyn.acceleration(q, landed, state.tau_m + external, True)
+        state.told_double, state.above_since = True, None
+        if bound[1][2] <= 0.0:  # the floor would pull: it only stops the fall
+            state.v = dyn.floor_impact(q, v)
+            return None
+        state.v, state.double, state.accel = landed, True, bound
         return "single->double"
     return None
 
