@@ -33,8 +33,6 @@ from exotraj.simulation.frontal.scenarios import (
 )
 from exotraj.simulation.frontal.simulator import (
     LIFTOFF_HOLD_S,
-    TOUCHDOWN_DEPTH_M,
-    TOUCHDOWN_PRESS_M,
     TOUCHDOWN_SPEED_M_S,
     FrontalInputs,
 )
@@ -45,7 +43,18 @@ from exotraj.simulation.spatial.pushes import Push, push_force
 from exotraj.simulation.spatial.recorder import Recorder
 from exotraj.simulation.spatial.result import SpatialResult
 
-__all__ = ["run_frontal_plan"]
+__all__ = ["TOUCHDOWN_DEPTH_M", "TOUCHDOWN_PRESS_M", "run_frontal_plan"]
+
+#: The flat 3-D sole's compliance [m]: a sole set down within ``TOUCHDOWN_DEPTH_M`` of the
+#: floor is held, one that comes down ``TOUCHDOWN_DEPTH_M`` below it lands if it moves down
+#: faster than ``TOUCHDOWN_SPEED_M_S`` or is pressed ``TOUCHDOWN_PRESS_M`` in. The planar
+#: loop's point foot has its own (0.05 and 0.08 mm, with a unilateral floor); the 3-D sole
+#: keeps the values it was built with, and its 20 ms of pull (``LIFTOFF_HOLD_S``): with the
+#: planar loop's rules and values the flat sole, unloaded before the plan's lift-off, comes
+#: down within 30 ms, rests on the floor under no load, and step_machine is lost
+#: (CHANGELOG).
+TOUCHDOWN_DEPTH_M = 5e-4
+TOUCHDOWN_PRESS_M = 1e-3
 
 
 def _external(inputs: FrontalInputs, t: float) -> np.ndarray:
