@@ -6,7 +6,8 @@ For each exercise (default patient of the protocol, nominal scenario, seed 0): t
 run's margin (its own plane's axis), and in 3-D (``exotraj.simulation.spatial``) the margins
 along x and y for the symmetric patient, for the asymmetric one (left leg 10 % heavier, left
 shank 1 cm shorter) and for the symmetric one pushed at 45 deg (forward-left, 60 N peak on
-the pelvis at mid-exercise). "lost" marks a run that lost equilibrium (and when).
+the pelvis at mid-exercise). "lost" marks a run that lost equilibrium (and when); "no
+lift-off" a frontal run whose free foot never left the floor.
 """
 
 from __future__ import annotations
@@ -51,7 +52,9 @@ def planar_margin_m(plan) -> float:
 def _cell(result) -> str:
     x, y = result.zmp_margin_xy_m
     text = f"{x * 1000:.1f} / {y * 1000:.1f}"
-    return text if result.equilibrium_kept else f"lost at {result.lost_at_s:.2f} s ({text})"
+    if not result.equilibrium_kept:
+        return f"lost at {result.lost_at_s:.2f} s ({text})"
+    return text if result.stepped else f"kept, no lift-off ({text})"
 
 
 def row(name: str) -> str:

@@ -4,7 +4,8 @@ unchanged, on the device in 3-D (``exotraj.simulation.spatial``).
 ``simulate``: plans the exercise, runs it in 3-D, writes ``spatial.csv`` and ``spatial.json``
 into ``--out`` (default ``out/<exercise>_<scenario>_3d``) and prints the ZMP's margins (x and
 y). ``check``: runs every exercise asked (default: every shipped one) in 3-D; an exercise
-passes when equilibrium is kept and the ZMP stayed inside the footplates. Exit 0: all pass.
+passes when equilibrium is kept, the ZMP stayed inside the footplates and (a frontal plan)
+the free foot left the floor. Exit 0: all pass.
 """
 
 from __future__ import annotations
@@ -33,13 +34,15 @@ def _line(result) -> str:
     margin_x, margin_y = result.zmp_margin_xy_m
     kept = "kept" if result.equilibrium_kept else (
         f"LOST {result.lost_direction} at {result.lost_at_s:.3f} s")
+    if not result.stepped:
+        kept += " (the free foot never left the floor)"
     return (f"{result.exercise} / {result.scenario} (3-D): equilibrium {kept}; ZMP margin "
             f"{margin_x * 1000:.1f} mm along x, {margin_y * 1000:.1f} mm along y; "
             f"{result.real_time_factor:.2f}x real time")
 
 
 def _passed(result) -> bool:
-    return bool(result.equilibrium_kept and result.zmp_margin_m > 0.0)
+    return bool(result.equilibrium_kept and result.zmp_margin_m > 0.0 and result.stepped)
 
 
 def run_simulate_3d(args: argparse.Namespace, protocol: Protocol, patient: Patient,

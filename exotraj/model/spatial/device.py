@@ -121,22 +121,28 @@ class SpatialDevice:
         return q
 
     def start_posture(self, joints_rad: np.ndarray, side: str = "left",
-                      iterations: int = 20) -> np.ndarray:
+                      iterations: int = 20, com_y_m: float | None = None) -> np.ndarray:
         """The configuration nearest ``joints_rad`` [rad] with both soles flat at their home
         (``side``'s placed exactly, the other's reached by least-norm Newton steps on the
         joints): equal legs stand on ``joints_rad``; unequal ones need the rolls or a knee
-        to give."""
+        to give. ``com_y_m``: the whole COG's y [m] held too (one more row; None: free)."""
         other = "right" if side == "left" else "left"
         goal = pin.SE3(np.eye(3), self.sole_home_m(other))
         joints = np.array(joints_rad, dtype=float)
+        data = self.model.createData()
         for _ in range(iterations):
             q = self.place(joints, side)
             error = pin.log6(goal.actInv(self.sole_placement(q, other))).vector
+            jac = pin.computeFrameJacobian(self.model, data, q, self.sole_frames[other],
+                                           pin.ReferenceFrame.LOCAL)
+            basis = self.held_basis(q, side)
+            step = jac @ basis
+            if com_y_m is not None:
+                error = np.append(error, self.com(q, data)[1] - com_y_m)
+                row = pin.jacobianCenterOfMass(self.model, data, q)[1] @ basis
+                step = np.vstack([step, row])
             if np.abs(error).max() < 1e-12:
                 break
-            jac = pin.computeFrameJacobian(self.model, self.model.createData(), q,
-                                           self.sole_frames[other], pin.ReferenceFrame.LOCAL)
-            step = jac @ self.held_basis(q, side)
             joints = joints - np.linalg.pinv(step, rcond=1e-9) @ error
         return self.place(joints, side)
 

@@ -6,8 +6,9 @@ are built for the plan as the planar frontal run builds them
 (``exotraj.simulation.frontal.scenarios``), and stepped every sample as the planar loop steps
 them (``exotraj.simulation.frontal.simulator``), with the state read from the 3-D device: the
 frontal model's five joints (stance ankle roll, both hip rolls, the free hip pitch and knee
-pitch). The joints the frontal model takes as rigid (the stance leg's pitch joints, the free
-ankle) are held at 0 (``planes.HoldLaw``).
+pitch), less the start posture's difference to the plan (``start_difference``: unequal legs).
+The joints the frontal model takes as rigid (the stance leg's pitch joints, the free ankle)
+are held at their start posture (``planes.HoldLaw``; 0 for equal legs).
 
 The contacts follow the planar loop's rules, on the 3-D quantities: the free sole is released
 when the 3-D ground's vertical force on it reaches 0 while the law unloads it (or stays <= 0
@@ -22,7 +23,7 @@ import pinocchio as pin
 
 from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.frontal.dynamics import STEP_S, build_frontal_dynamics
-from exotraj.model.spatial.device import SpatialDevice
+from exotraj.model.spatial.device import BASE_NQ, SpatialDevice
 from exotraj.reference.plan_result import Plan
 from exotraj.simulation.frontal.scenarios import (
     _build_controller,
@@ -43,7 +44,7 @@ from exotraj.simulation.spatial.pushes import Push, push_force
 from exotraj.simulation.spatial.recorder import Recorder
 from exotraj.simulation.spatial.result import SpatialResult
 
-__all__ = ["TOUCHDOWN_DEPTH_M", "TOUCHDOWN_PRESS_M", "run_frontal_plan"]
+__all__ = ["TOUCHDOWN_DEPTH_M", "TOUCHDOWN_PRESS_M", "run_frontal_plan", "start_difference"]
 
 #: The flat 3-D sole's compliance [m]: a sole set down within ``TOUCHDOWN_DEPTH_M`` of the
 #: floor is held, one that comes down ``TOUCHDOWN_DEPTH_M`` below it lands if it moves down
@@ -78,12 +79,15 @@ def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
     view = PlanarView.of(device, dyn.robot.joint_names)
     q5, v5 = law.ref.sample("q", 0.0).copy(), law.ref.sample("v", 0.0).copy()
     double = law.ref.is_double(0.0)
-    q = device.start_posture(view.embed(q5, np.zeros(10)), stance)
+    planned = view.embed(q5, np.zeros(10))
+    q = device.start_posture(planned, stance,
+                             com_y_m=float(device.com(device.place(planned, stance))[1]))
     v = device.held_velocity(q, view.embed(v5, np.zeros(10)), stance)
+    start = start_difference(view, q, q5)
     plant = SpatialPlant(device, exo.motor_time_constant_s, STEP_S, q,
                          stance=("left", "right") if double else (stance,))
     ankle = np.array([device.joint(f"{free}_ankle_pitch"), device.joint(f"{free}_ankle_roll")])
-    hold = HoldLaw(device, np.setdiff1d(np.arange(10), view.owned), np.zeros(10),
+    hold = HoldLaw(device, np.setdiff1d(np.arange(10), view.owned), q[BASE_NQ:],
                    grounded={free: ankle})
     hold.set_stance(q, plant.stance)
     motor = view.torques(law.ref.sample("tau", 0.0))
@@ -100,7 +104,7 @@ def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
         wrench = plant.ground_wrench(q)
         if recorder.sample(t, q, v, motor, wrench) or k == n_steps:
             break
-        q5, v5 = view.angles(q), view.rates(v)
+        q5, v5 = view.angles(q) - start, view.rates(v)
         active = False
         if inhibitor is not None:
             com, cp = recorder.last_com_m, recorder.last_capture_point_m
@@ -129,6 +133,16 @@ def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
             double = True
             hold.set_stance(q, plant.stance)
     return recorder.result("frontal", plan.protocol.name, scenario, STEP_S)
+
+
+def start_difference(view: PlanarView, q: np.ndarray, plan_rad: np.ndarray) -> np.ndarray:
+    """The start posture's frontal joints minus the plan's first sample [rad] (5): 0 for equal
+    legs; unequal legs stand flat-footed only with the rolls turned (``start_posture``), a
+    posture the plan does not have. The law is fed the measured angles less this, so that it
+    holds the start's difference through the exercise (as the legs' difference law holds
+    d_0) instead of driving the closed chain to the symmetric plan's rolls from the first
+    sample."""
+    return view.angles(q) - np.asarray(plan_rad, dtype=float)
 
 
 def _free_force_z(plant: SpatialPlant, q: np.ndarray, v: np.ndarray, torque: np.ndarray,

@@ -75,6 +75,13 @@ class SpatialResult:
         return float(np.nanmin(self.margin_m))
 
     @property
+    def stepped(self) -> bool:
+        """Whether the exercise was done: a frontal plan's free foot left the floor (a run
+        that holds both feet down keeps a double stance's margins without doing the plan's
+        single stance); a sagittal plan has no step (True)."""
+        return self.plane != "frontal" or any(s != "double" for s in self.stance)
+
+    @property
     def zmp_margin_xy_m(self) -> tuple[float, float]:
         """The smallest x and y margins over the run [m]."""
         margin = self.margin_m
