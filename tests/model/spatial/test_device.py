@@ -54,6 +54,28 @@ def test_asymmetry_adds_a_tenth_of_the_legs_mass_and_lifts_the_short_legs_sole(
     np.testing.assert_allclose(pin.log3(rotation), 0.0, atol=1e-10)
 
 
+def test_a_start_with_the_cog_held_stands_both_soles_flat_with_the_cog_where_asked(
+        default_patient: Patient, exoskeleton: Exoskeleton) -> None:
+    """Unequal legs: the least change of the joints that stands both soles flat leans the
+    body (the COG's y 32 mm from the plan's); with the COG's y row added the soles are flat
+    and the COG's y is the plan's, to the Newton steps' tolerance; equal legs stand on the
+    plan's joints either way."""
+    uneven = build_spatial_device(default_patient, exoskeleton,
+                                  Asymmetry("left", 1.1, "left", 0.01))
+    target = float(uneven.com(uneven.place(np.zeros(10), "right"))[1])
+    free = uneven.start_posture(np.zeros(10), "right")
+    assert abs(uneven.com(free)[1] - target) > 0.02
+    held = uneven.start_posture(np.zeros(10), "right", com_y_m=target)
+    assert uneven.com(held)[1] == pytest.approx(target, abs=1e-10)
+    sole = uneven.sole_placement(held, "left")
+    np.testing.assert_allclose(sole.translation, uneven.sole_home_m("left"), atol=1e-10)
+    np.testing.assert_allclose(pin.log3(sole.rotation), 0.0, atol=1e-10)
+    even = build_spatial_device(default_patient, exoskeleton)
+    q = even.place(np.zeros(10), "right")
+    started = even.start_posture(np.zeros(10), "right", com_y_m=float(even.com(q)[1]))
+    np.testing.assert_allclose(started, q, atol=1e-12)
+
+
 @pytest.mark.parametrize("kwargs", [{"heavier_side": "middle"}, {"mass_factor": 3.0},
                                     {"shorter_m": 0.2}])
 def test_asymmetry_refuses_what_is_not_a_leg_difference(kwargs: dict) -> None:
