@@ -40,6 +40,7 @@ from exotraj.simulation.frontal.simulator import (
 from exotraj.simulation.names import DEFAULT_ANKLE
 from exotraj.simulation.spatial.planes import HoldLaw, PlanarView
 from exotraj.simulation.spatial.plant import SpatialPlant
+from exotraj.simulation.spatial.posture import CoupledPosture
 from exotraj.simulation.spatial.pushes import Push, push_force
 from exotraj.simulation.spatial.recorder import Recorder
 from exotraj.simulation.spatial.result import SpatialResult
@@ -66,8 +67,9 @@ def _external(inputs: FrontalInputs, t: float) -> np.ndarray:
 
 def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
                      scenario: str = "nominal", seed: int | None = 0,
-                     pushes: tuple[Push, ...] = ()) -> SpatialResult:
-    """``scenario`` of the frontal ``plan`` on ``device`` in 3-D (module docstring)."""
+                     pushes: tuple[Push, ...] = (), posture: str = "planar") -> SpatialResult:
+    """``scenario`` of the frontal ``plan`` on ``device`` in 3-D (module docstring);
+    ``posture``: "coupled" moves the stance pitch joints' hold by ``posture.CoupledPosture``."""
     reference = _check_options(plan, scenario, DEFAULT_ANKLE, None, None)
     stance = plan.protocol.stance or "right"
     free = "left" if stance == "right" else "right"
@@ -90,6 +92,7 @@ def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
     hold = HoldLaw(device, np.setdiff1d(np.arange(10), view.owned), q[BASE_NQ:],
                    grounded={free: ankle})
     hold.set_stance(q, plant.stance)
+    coupled = CoupledPosture(device, stance, q) if posture == "coupled" else None
     motor = view.torques(law.ref.sample("tau", 0.0))
     law.command(0.0, q5, v5, double)
     recorder = Recorder(plant, exo.footplate, watch_capture_point=True)
@@ -116,6 +119,8 @@ def run_frontal_plan(plan: Plan, device: SpatialDevice, exo: Exoskeleton,
         law.update_admittance(inputs.patient_foot_force_n(t), STEP_S, frozen=active,
                               stiffness_factor=inhibitor.stiffness_factor if inhibitor else 1.0,
                               ankle_torque_nm=inputs.patient_ankle_nm(t))
+        if coupled is not None:
+            hold.rest_rad[coupled.joints] = coupled.step(q, float(wrench.zmp_m[0]), STEP_S)
         u = view.torques(law.command(t, q5, v5, double)) + hold.torques(q, v)
         q, v, motor = plant.step(q, v, motor, u, other, a, base)
         t_end = t + STEP_S

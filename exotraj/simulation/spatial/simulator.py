@@ -15,6 +15,7 @@ from exotraj.model.exoskeleton import Exoskeleton
 from exotraj.model.spatial.device import Asymmetry, build_spatial_device
 from exotraj.reference.plan_result import Plan
 from exotraj.simulation.spatial.frontal import run_frontal_plan
+from exotraj.simulation.spatial.posture import POSTURES
 from exotraj.simulation.spatial.pushes import Push
 from exotraj.simulation.spatial.result import SpatialResult
 from exotraj.simulation.spatial.sagittal import run_sagittal_plan
@@ -25,8 +26,13 @@ __all__ = ["simulate_spatial"]
 def simulate_spatial(plan: Plan, scenario: str = "nominal", seed: int = 0, *,
                      exoskeleton: Exoskeleton | None = None,
                      asymmetry: Asymmetry | None = None,
-                     pushes: tuple[Push, ...] = ()) -> SpatialResult:
-    """``scenario`` of ``plan`` on the device in 3-D (module docstring)."""
+                     pushes: tuple[Push, ...] = (), posture: str = "planar") -> SpatialResult:
+    """``scenario`` of ``plan`` on the device in 3-D (module docstring); ``posture``
+    (``POSTURES``): a frontal plan's stance pitch joints held ("planar") or moved by the
+    coupled postural loop ("coupled", ``posture.CoupledPosture``)."""
+    if posture not in POSTURES:
+        raise SimulationInputError(f"posture = {posture!r}: expected one of "
+                                   f"{', '.join(POSTURES)}")
     if not isinstance(plan, Plan):
         raise SimulationInputError(f"plan: expected a Plan (exotraj.plan_protocol), got "
                                    f"{type(plan).__name__}")
@@ -34,4 +40,4 @@ def simulate_spatial(plan: Plan, scenario: str = "nominal", seed: int = 0, *,
     device = build_spatial_device(plan.patient, exo, asymmetry)
     if plan.protocol.plane == "sagittal":
         return run_sagittal_plan(plan, device, exo, scenario, seed, tuple(pushes))
-    return run_frontal_plan(plan, device, exo, scenario, seed, tuple(pushes))
+    return run_frontal_plan(plan, device, exo, scenario, seed, tuple(pushes), posture)
