@@ -8,7 +8,8 @@ A frontal plan has no sagittal loop: the frontal model takes the stance leg's pi
 3-D COG:
 
 1. velocity law: x'_des = k_x (x_r - x) - k_z (p_r - p), with x the whole COG's x and p the
-   feet's ZMP x [m], x_r = p_r the start's COG x (the plan's sagittal posture is static);
+   feet's ZMP x [m] low-passed at ``ZMP_FILTER_RAD_S``, x_r = p_r the start's COG x (the
+   plan's sagittal posture is static);
 2. perturbation (closed-loop inverse kinematics on the commanded posture theta_c =
    theta_0 + delta of the three stance pitch joints):
    delta' = J_W^+ k_p (x_des - COG_x(theta_c)), COG_x(theta_c) ~ x + J (theta_c - theta),
@@ -33,7 +34,12 @@ from exotraj.control.sagittal.posture import (
 )
 from exotraj.model.spatial.device import BASE_NQ, SpatialDevice
 
-__all__ = ["POSTURES", "CoupledPosture", "cog_x_row"]
+__all__ = ["POSTURES", "ZMP_FILTER_RAD_S", "CoupledPosture", "cog_x_row"]
+
+#: The feet's ZMP x is low-passed at this bandwidth [rad/s] before the velocity law: the
+#: sagittal loop reads it through its Kalman estimator (~25 rad/s, the F(s) of its small-gain
+#: argument), and the 3-D lift-off moves it by centimetres within tens of milliseconds.
+ZMP_FILTER_RAD_S = 25.0
 
 #: The 3-D run's postural settings: "planar" (the frontal plan's stance pitch joints held at
 #: rest) or "coupled" (``CoupledPosture``).
@@ -64,6 +70,7 @@ class CoupledPosture:
         self.delta_rad = np.zeros(3)
         self.x_ref_m = float(device.com(q0)[0])
         self.x_des_m = self.x_ref_m
+        self.zmp_x_m = self.x_ref_m
         self._weights = np.array(STRATEGY_WEIGHTS["ankle"], dtype=float)
         self._data = device.model.createData()
 
@@ -72,8 +79,9 @@ class CoupledPosture:
         theta_0 + delta [rad] (3)."""
         g = self.gains
         com_x = float(self.device.com(q, self._data)[0])
+        self.zmp_x_m += dt_s * ZMP_FILTER_RAD_S * (zmp_x_m - self.zmp_x_m)
         self.x_des_m += dt_s * (g.k_x_1_s * (self.x_ref_m - com_x)
-                                - g.k_z_1_s * (self.x_ref_m - zmp_x_m))
+                                - g.k_z_1_s * (self.x_ref_m - self.zmp_x_m))
         self.x_des_m = float(np.clip(self.x_des_m, com_x - g.x_des_window_m,
                                      com_x + g.x_des_window_m))
         row = cog_x_row(self.device, q, self.side, self.joints, self._data)

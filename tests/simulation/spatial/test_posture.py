@@ -9,7 +9,7 @@ import pytest
 from exotraj.control.sagittal.posture import STRATEGY_WEIGHTS, weighted_pseudo_inverse
 from exotraj.model import Exoskeleton, Patient
 from exotraj.model.spatial.device import BASE_NQ, build_spatial_device
-from exotraj.simulation.spatial.posture import CoupledPosture, cog_x_row
+from exotraj.simulation.spatial.posture import ZMP_FILTER_RAD_S, CoupledPosture, cog_x_row
 
 #: Central differences of step 1e-6 rad: truncation ~h^2 |COG'''| ~1e-12, round-off
 #: ~1e-16 / 1e-6 = 1e-10 m/rad.
@@ -71,7 +71,8 @@ def test_a_zmp_behind_the_reference_turns_the_commanded_cog_back_first(
         default_patient: Patient, exoskeleton: Exoskeleton) -> None:
     """At the reference (x = x_r), a ZMP p < p_r gives x'_des = -k_z (p_r - p) < 0: after one
     sample the commanded posture's COG x, by the row's linearisation, is
-    dt k_p s/(s+lambda) (x_des - x_r) behind, x_des - x_r = -dt k_z (p_r - p)."""
+    dt k_p s/(s+lambda) (x_des - x_r) behind, x_des - x_r = -dt k_z (p_r - p_f), p_f the
+    ZMP after one step of its low-pass: p_r - p_f = dt w_f (p_r - p)."""
     device = build_spatial_device(default_patient, exoskeleton)
     side = "right"
     q = device.place(np.zeros(10), side)
@@ -81,7 +82,7 @@ def test_a_zmp_behind_the_reference_turns_the_commanded_cog_back_first(
     g = loop.gains
     row = cog_x_row(device, q, side, loop.joints)
     s = float((row / np.array(STRATEGY_WEIGHTS["ankle"])) @ row)
-    x_des = loop.x_ref_m - dt * g.k_z_1_s * behind
+    x_des = loop.x_ref_m - dt * g.k_z_1_s * dt * ZMP_FILTER_RAD_S * behind
     expected = dt * g.clik_gain_1_s * s / (s + g.damping_m2_rad2) * (x_des - loop.x_ref_m)
     shift = float(row @ (commanded - q[BASE_NQ:][loop.joints]))
     assert shift < 0.0
