@@ -1,13 +1,17 @@
 """The table of docs/spatial.md: every shipped exercise's ZMP margin, planar against 3-D.
 
-    python scripts/spatial_margins.py [--exercise NAME ...] [--out docs/spatial_table.md]
+    python scripts/spatial_margins.py [--exercise NAME ...] [--posture planar|coupled]
+                                      [--out docs/spatial_table.md]
 
 For each exercise (default patient of the protocol, nominal scenario, seed 0): the planar
 run's margin (its own plane's axis), and in 3-D (``exotraj.simulation.spatial``) the margins
 along x and y for the symmetric patient, for the asymmetric one (left leg 10 % heavier, left
 shank 1 cm shorter) and for the symmetric one pushed at 45 deg (forward-left, 60 N peak on
 the pelvis at mid-exercise). "lost" marks a run that lost equilibrium (and when); "no
-lift-off" a frontal run whose free foot never left the floor.
+lift-off" a frontal run whose free foot never left the floor. ``--posture coupled``: the
+3-D runs of a frontal plan with the coupled postural loop
+(``exotraj.simulation.spatial.posture``) in place of the stance pitch joints' hold (default
+planar).
 """
 
 from __future__ import annotations
@@ -57,15 +61,16 @@ def _cell(result) -> str:
     return text if result.stepped else f"kept, no lift-off ({text})"
 
 
-def row(name: str) -> str:
-    """One exercise's table row."""
+def row(name: str, posture: str = "planar") -> str:
+    """One exercise's table row (``posture``: the 3-D runs', ``simulate_spatial``)."""
     protocol = load_exercise(name)
     plan = plan_protocol(protocol, patient_for(protocol), Exoskeleton())
     planar = planar_margin_m(plan)
-    symmetric = simulate_spatial(plan)
-    asymmetric = simulate_spatial(plan, asymmetry=ASYMMETRIC)
+    symmetric = simulate_spatial(plan, posture=posture)
+    asymmetric = simulate_spatial(plan, asymmetry=ASYMMETRIC, posture=posture)
     middle = 0.5 * float(symmetric.time_s[-1])
-    pushed = simulate_spatial(plan, pushes=(Push(middle, PUSH_PEAK_N, math.pi / 4),))
+    pushed = simulate_spatial(plan, pushes=(Push(middle, PUSH_PEAK_N, math.pi / 4),),
+                              posture=posture)
     return (f"| {name} ({protocol.plane}) | {planar * 1000:.1f} | {_cell(symmetric)} | "
             f"{_cell(asymmetric)} | {_cell(pushed)} | {symmetric.real_time_factor:.2f}x |")
 
@@ -73,13 +78,14 @@ def row(name: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--exercise", action="append", default=None)
+    parser.add_argument("--posture", choices=("planar", "coupled"), default="planar")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     names = args.exercise or [n for n, _ in list_exercises()]
     lines = [HEADER]
     print(HEADER, flush=True)
     for name in names:
-        lines.append(row(name))
+        lines.append(row(name, args.posture))
         print(lines[-1], flush=True)
     if args.out is not None:
         args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
