@@ -1,6 +1,7 @@
 """The free foot's floor contact on the step machine (issue 12 item 5, "honest contact"): the
 floor pushes and never pulls, the foot does not go through it, a touchdown is a plastic impact,
-and a touchdown off the plan is reported with its reason.
+and a touchdown off the plan is reported with its reason. The closed-loop runs (12 s of
+step_machine, twice) are acceptance tests; the impulse law is checked in the default tier.
 Asserted from physics: the impulse law of the impact, Newton's law of the whole body in double
 stance (the feet's vertical forces against the weight and the COG's acceleration, by finite
 differences of the logged COG), and the run's own force and penetration logs."""
@@ -64,6 +65,7 @@ def step_machine_runs(step_machine_plan):  # type: ignore[no-untyped-def]
             cache.run(simulate_plan, step_machine_plan, "nominal", ankle="passive", seed=None)]
 
 
+@pytest.mark.acceptance
 def test_the_floor_never_pulls_and_is_not_gone_through(step_machine_runs) -> None:
     """Issue 12 item 5 on the step machine: while the foot is bound the floor's vertical force
     on it is never below -``PULL_LIMIT_N``; the foot never goes more than
@@ -78,6 +80,7 @@ def test_the_floor_never_pulls_and_is_not_gone_through(step_machine_runs) -> Non
         assert "single->double" in r.switch_kinds  # the foot did land
 
 
+@pytest.mark.acceptance
 def test_double_stance_feet_carry_the_weight(step_machine_runs, step_machine_plan) -> None:
     """Newton's law of the whole body in double stance: the two feet's vertical forces sum to
     m (g + z_G''), z_G'' from the logged COG by central differences (away from the contact
@@ -103,6 +106,7 @@ def test_double_stance_feet_carry_the_weight(step_machine_runs, step_machine_pla
         assert total[1] == pytest.approx(mass * GRAVITY_M_S2, rel=1e-3)
 
 
+@pytest.mark.acceptance
 def test_each_touchdown_is_on_time_or_reported_with_its_reason(step_machine_runs) -> None:
     """Issue 12 item 5: the simulated touchdown is within ``TOUCHDOWN_TOLERANCE_S`` (50 ms) of
     the plan's, or the JSON says why, and the reason is what the logs show: a late foot was
