@@ -94,6 +94,7 @@ def test_runner_is_the_weighted_sum_of_the_designs_run_in_parallel(scheduled) ->
         np.testing.assert_allclose(runner.weights, weights, atol=1e-15)
 
 
+@pytest.mark.acceptance
 def test_inhibition_blends_each_design_with_its_variant(scheduled) -> None:
     """y = sum_i w_i ((1 - s) y_i + s y_i'): variants here are the designs in reverse order
     (any designs with the same interface test the arithmetic)."""
@@ -119,6 +120,7 @@ def test_inhibition_blends_each_design_with_its_variant(scheduled) -> None:
         np.testing.assert_allclose(y, expected, atol=STEP_ATOL)
 
 
+@pytest.mark.acceptance
 def test_fast_switching_is_recorded_not_hidden(scheduled) -> None:
     """A measured angle that jumps across the nodes moves the weights by 1 in one sample
     (nothing smooths it) and the runner reports that rate; a slow ramp reports its own."""
@@ -231,6 +233,7 @@ def test_bad_schedules_are_refused(schedule_dir, tmp_path, how, match) -> None:
     assert cache.main(["simulate", "--exercise", "sit_stand_cycle", "--controller", str(path)]) == 2
 
 
+@pytest.mark.acceptance
 def test_a_schedule_needs_two_increasing_nodes(scheduled) -> None:
     with pytest.raises(DesignError, match="expected 2 or more"):
         ScheduledController(scheduled.controllers[:1], (), scheduled.node_rad[:1], 1, (), "x")
