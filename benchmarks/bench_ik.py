@@ -33,6 +33,7 @@ from exotraj.export.opensim.solve import (
     Stage,
     rotation_vector,
     stages,
+    walk_start,
 )
 
 _STEP = 1e-6
@@ -163,11 +164,9 @@ def old_staged(problem, frames, x, bounds, max_iterations):
 
 
 def old_walked(problem, frames, bounds, max_iterations):
-    coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
-    rotational = np.array([coords[v].rotational for v in problem.variables])
     start = problem.initial[frames]
-    first = int(np.argmin(np.abs(start[:, rotational]).sum(axis=1)))
+    first = walk_start(problem, frames)  # shared with today's solver
     out = np.empty_like(start)
     out[first] = old_staged(problem, frames[first:first + 1], start[first:first + 1], bounds,
                             max_iterations)[0]

@@ -25,7 +25,7 @@ from exotraj.export.opensim.kinematics import compile_tree
 from exotraj.export.opensim.model import OsimModel
 
 __all__ = ["LENGTH_SCALE_M", "PLANTED_WEIGHT", "IkProblem", "IkSolution", "PoseTarget",
-           "Stage", "rotation_vector", "solve_ik", "stages"]
+           "Stage", "rotation_vector", "solve_ik", "stages", "walk_start"]
 
 #: A position error of this length weighs as 1 rad of orientation error [m].
 LENGTH_SCALE_M = 0.1
@@ -331,6 +331,15 @@ def stages(problem: IkProblem) -> tuple[Stage, ...]:
             *(Stage(every, cap=c) for c in (10.0, 100.0, np.inf)))
 
 
+def walk_start(problem: IkProblem, frames: np.ndarray) -> int:
+    """The index in ``frames`` of the frame a walk starts from: the one whose initial guess
+    is nearest the model's neutral pose (least summed |angle| of the rotational
+    coordinates)."""
+    coords = problem.model.coordinates
+    rotational = np.array([coords[v].rotational for v in problem.variables])
+    return int(np.argmin(np.abs(problem.initial[frames][:, rotational]).sum(axis=1)))
+
+
 def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_iterations: int
             ) -> np.ndarray:
     """``frames`` solved along the motion: the one nearest the model's neutral pose staged,
@@ -338,11 +347,9 @@ def _walked(residuals: _Residuals, frames: np.ndarray, bounds: np.ndarray, max_i
     the planted feet on the branch where they are planted as the model's ranges bind
     (Rajagopal's ankle stops at 30 deg of dorsiflexion, short of the seated posture)."""
     problem = residuals.problem
-    coords = problem.model.coordinates
     every = np.ones(len(problem.variables), dtype=bool)
-    rotational = np.array([coords[v].rotational for v in problem.variables])
     start = problem.initial[frames]
-    first = int(np.argmin(np.abs(start[:, rotational]).sum(axis=1)))
+    first = walk_start(problem, frames)
     out = np.empty_like(start)
     out[first] = _staged(residuals, frames[first:first + 1], start[first:first + 1], bounds,
                          max_iterations)[0]
